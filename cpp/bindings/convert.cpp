@@ -1,0 +1,92 @@
+#include "convert.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace usrt::py_convert {
+
+std::string shape_of(const py::array& a) {
+  std::ostringstream s;
+  s << "(";
+  for (py::ssize_t d = 0; d < a.ndim(); ++d) s << (d ? ", " : "") << a.shape(d);
+  if (a.ndim() == 1) s << ",";
+  s << ")";
+  return s.str();
+}
+
+namespace {
+CArray as_array(const py::handle& obj, const char* name) {
+  CArray a = CArray::ensure(obj);  // converts lists and other dtypes; null on failure
+  if (!a) throw py::value_error(std::string(name) + ": expected an array of numbers");
+  return a;
+}
+
+void check_finite(const CArray& a, const char* name) {
+  const double* p = a.data();
+  for (py::ssize_t i = 0; i < a.size(); ++i)
+    if (!std::isfinite(p[i])) {
+      std::ostringstream s;
+      s << name << ": value at flat index " << i << " is not finite (" << p[i] << ")";
+      throw py::value_error(s.str());
+    }
+}
+
+[[noreturn]] void wrong_shape(const char* name, const std::string& expected, const py::array& a) {
+  throw py::value_error(std::string(name) + ": expected shape " + expected + ", got " + shape_of(a));
+}
+}  // namespace
+
+Eigen::VectorXd vector(const py::handle& obj, const char* name, Eigen::Index n) {
+  const CArray a = as_array(obj, name);
+  if (a.ndim() != 1 || a.shape(0) != n) wrong_shape(name, "(" + std::to_string(n) + ",)", a);
+  check_finite(a, name);
+  return Eigen::Map<const Eigen::VectorXd>(a.data(), n);
+}
+
+Eigen::MatrixXd matrix(const py::handle& obj, const char* name, Eigen::Index rows, Eigen::Index cols) {
+  const CArray a = as_array(obj, name);
+  if (a.ndim() != 2 || a.shape(0) != rows || a.shape(1) != cols)
+    wrong_shape(name, "(" + std::to_string(rows) + ", " + std::to_string(cols) + ")", a);
+  check_finite(a, name);
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  return Eigen::Map<const RowMajor>(a.data(), rows, cols);
+}
+
+Eigen::MatrixXd stack(const py::handle& obj, const char* name, Eigen::Index rows, Eigen::Index cols) {
+  const CArray a = as_array(obj, name);
+  if (a.ndim() != 3 || a.shape(1) != rows || a.shape(2) != cols)
+    wrong_shape(name, "(steps, " + std::to_string(rows) + ", " + std::to_string(cols) + ")", a);
+  check_finite(a, name);
+  const Eigen::Index steps = a.shape(0);
+  Eigen::MatrixXd out(steps, rows * cols);
+  const double* p = a.data();
+  for (Eigen::Index s = 0; s < steps; ++s)
+    for (Eigen::Index r = 0; r < rows; ++r)
+      for (Eigen::Index c = 0; c < cols; ++c) out(s, c * rows + r) = p[(s * rows + r) * cols + c];
+  return out;
+}
+
+py::array_t<double> to_numpy(const Eigen::VectorXd& v) {
+  py::array_t<double> a(v.size());
+  std::copy(v.data(), v.data() + v.size(), a.mutable_data());
+  return a;
+}
+
+py::array_t<double> to_numpy(const Eigen::MatrixXd& m) {
+  py::array_t<double> a({m.rows(), m.cols()});
+  auto w = a.mutable_unchecked<2>();
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c) w(r, c) = m(r, c);
+  return a;
+}
+
+py::array_t<double> to_numpy_stack(const Eigen::MatrixXd& m, Eigen::Index rows, Eigen::Index cols) {
+  py::array_t<double> a({m.rows(), rows, cols});
+  auto w = a.mutable_unchecked<3>();
+  for (Eigen::Index s = 0; s < m.rows(); ++s)
+    for (Eigen::Index r = 0; r < rows; ++r)
+      for (Eigen::Index c = 0; c < cols; ++c) w(s, r, c) = m(s, c * rows + r);
+  return a;
+}
+
+}  // namespace usrt::py_convert

@@ -1,0 +1,31 @@
+// NumPy <-> Eigen at the Python boundary: shapes and finiteness are checked here, with
+// the argument's name in the message (ValueError); results are C-contiguous float64.
+#pragma once
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <Eigen/Core>
+#include <string>
+
+namespace usrt::py_convert {
+
+namespace py = pybind11;
+using CArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+std::string shape_of(const py::array& a);
+
+// 1-D array of n finite values.
+Eigen::VectorXd vector(const py::handle& obj, const char* name, Eigen::Index n);
+// 2-D array (rows, cols) of finite values.
+Eigen::MatrixXd matrix(const py::handle& obj, const char* name, Eigen::Index rows, Eigen::Index cols);
+// 3-D array (steps, rows, cols) flattened to steps x (rows cols), column-major per step
+// ((rows, cols) stored as [cable j, segment k] -> column 3k + j).
+Eigen::MatrixXd stack(const py::handle& obj, const char* name, Eigen::Index rows, Eigen::Index cols);
+
+py::array_t<double> to_numpy(const Eigen::VectorXd& v);
+py::array_t<double> to_numpy(const Eigen::MatrixXd& m);
+// steps x (rows cols) back to (steps, rows, cols)
+py::array_t<double> to_numpy_stack(const Eigen::MatrixXd& m, Eigen::Index rows, Eigen::Index cols);
+
+}  // namespace usrt::py_convert

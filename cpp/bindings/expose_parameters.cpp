@@ -1,0 +1,177 @@
+// usrt.Parameters: every field of usrt::Parameters as a snake_case property. A setter
+// validates the whole set on a copy and commits only if it passes, so a Parameters
+// object is always valid; the keyword constructor applies all fields, then validates.
+#include <pybind11/stl.h>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "convert.hpp"
+#include "usrt/parameters.hpp"
+
+namespace usrt {
+
+namespace py = pybind11;
+using py_convert::CArray;
+
+namespace {
+
+struct Field {
+  const char* name;
+  const char* doc;
+  std::function<py::object(const Parameters&)> get;
+  std::function<void(Parameters&, const py::handle&)> set;
+};
+
+CArray numbers(const py::handle& v, const char* name, int ndim) {
+  CArray a = CArray::ensure(v);
+  if (!a || a.ndim() != ndim)
+    throw py::value_error(std::string("Parameters.") + name + ": expected " +
+                          (ndim == 0 ? "a number" : ndim == 1 ? "a sequence of numbers" : "rows of numbers"));
+  return a;
+}
+
+Field scalar(const char* name, const char* doc, double Parameters::*member) {
+  return {name, doc, [member](const Parameters& p) { return py::object(py::float_(p.*member)); },
+          [member, name](Parameters& p, const py::handle& v) { p.*member = numbers(v, name, 0).data()[0]; }};
+}
+
+Field per_link(const char* name, const char* doc, std::vector<double> Parameters::*member) {
+  return {name, doc,
+          [member](const Parameters& p) {
+            return py::object(py_convert::to_numpy(Eigen::VectorXd(
+                Eigen::Map<const Eigen::VectorXd>((p.*member).data(), (p.*member).size()))));
+          },
+          [member, name](Parameters& p, const py::handle& v) {
+            const CArray a = numbers(v, name, 1);
+            p.*member = std::vector<double>(a.data(), a.data() + a.size());
+          }};
+}
+
+Field vector3(const char* name, const char* doc, Eigen::Vector3d Parameters::*member) {
+  return {name, doc, [member](const Parameters& p) { return py::object(py_convert::to_numpy(Eigen::VectorXd(p.*member))); },
+          [member, name](Parameters& p, const py::handle& v) {
+            const CArray a = numbers(v, name, 1);
+            if (a.size() != 3)
+              throw py::value_error(std::string("Parameters.") + name + ": expected 3 values (x, y, z), got " +
+                                    std::to_string(a.size()));
+            p.*member = Eigen::Vector3d(a.data()[0], a.data()[1], a.data()[2]);
+          }};
+}
+
+const std::vector<Field>& fields() {
+  static const std::vector<Field> table = {
+      scalar("l_j2j", "joint i to joint i+1, m", &Parameters::l_j2j),
+      scalar("l_h2h0", "hole-to-hole distance at q = 0, m", &Parameters::l_h2h0),
+      scalar("l_j2d", "joint i to disk i centre, m", &Parameters::l_j2d),
+      scalar("l_j2c", "joint i to link i centre of mass, m", &Parameters::l_j2c),
+      scalar("l_d2j0", "disk 0 centre to joint 1, m", &Parameters::l_d2j0),
+      scalar("r_hl", "cable routing-hole radius, m", &Parameters::r_hl),
+      per_link("mass", "link masses, kg (their number sets the number of links)", &Parameters::mass),
+      {"inertia", "(n_links, 3) principal inertias Ixx, Iyy, Izz about each COM, kg m^2",
+       [](const Parameters& p) {
+         Eigen::MatrixXd m(p.inertia.size(), 3);
+         for (std::size_t i = 0; i < p.inertia.size(); ++i) m.row(i) = p.inertia[i].transpose();
+         return py::object(py_convert::to_numpy(m));
+       },
+       [](Parameters& p, const py::handle& v) {
+         const CArray a = numbers(v, "inertia", 2);
+         if (a.shape(1) != 3)
+           throw py::value_error("Parameters.inertia: expected shape (n_links, 3), got " + py_convert::shape_of(a));
+         p.inertia.assign(a.shape(0), Eigen::Vector3d::Zero());
+         for (py::ssize_t i = 0; i < a.shape(0); ++i)
+           p.inertia[i] = Eigen::Vector3d(a.data()[3 * i], a.data()[3 * i + 1], a.data()[3 * i + 2]);
+       }},
+      scalar("g", "gravitational acceleration along -e_x, m/s^2", &Parameters::g),
+      vector3("p1", "extension-spring anchor on disk i-1 (disk i-1 frame), m", &Parameters::p1),
+      vector3("p2", "extension-spring anchor on disk i (disk i frame), m", &Parameters::p2),
+      scalar("l_spg0", "extension-spring unloaded length, m", &Parameters::l_spg0),
+      scalar("f_spg0", "extension-spring pretension, N", &Parameters::f_spg0),
+      per_link("k_ex", "extension-spring stiffness per joint, N/m", &Parameters::k_ex),
+      per_link("k_cp", "compression-spring stiffness per joint, N m/rad", &Parameters::k_cp),
+      per_link("c_dmp", "joint damping per joint, N m s/rad", &Parameters::c_dmp),
+      scalar("beta_lim", "bend angle where the joint stop engages, rad", &Parameters::beta_lim),
+      scalar("k0", "joint-stop stiffness, N m/rad", &Parameters::k0),
+      scalar("c1", "joint-stop damping slope, N m s/rad^2", &Parameters::c1),
+      scalar("kp", "constraint stabilisation gain on position, 1/s^2", &Parameters::kp),
+      scalar("kv", "constraint stabilisation gain on velocity, 1/s", &Parameters::kv),
+      {"tie_off", "disk (1-based) at which each segment's three cables end",
+       [](const Parameters& p) { return py::object(py::cast(p.tie_off)); },
+       [](Parameters& p, const py::handle& v) {
+         try {
+           p.tie_off = v.cast<std::vector<int>>();
+         } catch (const py::cast_error&) {
+           throw py::value_error("Parameters.tie_off: expected a sequence of disk indices (integers)");
+         }
+       }},
+  };
+  return table;
+}
+
+const Field& find_field(const std::string& name) {
+  for (const Field& f : fields())
+    if (name == f.name) return f;
+  std::vector<std::string> names;
+  for (const Field& f : fields()) names.emplace_back(f.name);
+  const py::object close = py::module_::import("difflib").attr("get_close_matches")(name, names, 1);
+  std::string hint = py::len(close) ? "; did you mean '" + close.attr("__getitem__")(0).cast<std::string>() + "'?" : "";
+  throw py::value_error("Parameters: unknown field '" + name + "'" + hint);
+}
+
+}  // namespace
+
+void expose_parameters(py::module_& m) {
+  auto cls = py::class_<Parameters>(m, "Parameters", R"doc(
+Physical parameters of a USRT (MODEL.md section 4), SI units; defaults are the spec's.
+
+Every field is a property; assigning one re-validates the whole set and raises
+ValueError naming the field if it is invalid (the object is left unchanged). To change
+the number of links, pass all per-link fields at once: Parameters(mass=..., inertia=...,
+k_ex=..., k_cp=..., c_dmp=..., tie_off=...).
+)doc");
+  cls.def(py::init([](const py::kwargs& kw) {
+            Parameters p;
+            for (const auto& item : kw) {
+              const std::string name = item.first.cast<std::string>();
+              find_field(name).set(p, item.second);
+            }
+            p.validate();
+            return p;
+          }),
+          "Parameters(**fields): spec defaults, overridden by any keyword fields.");
+  for (const Field& f : fields()) {
+    const Field* fp = &f;
+    cls.def_property(
+        f.name, [fp](const Parameters& p) { return fp->get(p); },
+        [fp](Parameters& p, const py::handle& v) {
+          Parameters staged = p;
+          fp->set(staged, v);
+          staged.validate();
+          p = staged;
+        },
+        f.doc);
+  }
+  cls.def_property_readonly("n_links", &Parameters::n_links);
+  cls.def_property_readonly("n_segments", &Parameters::n_segments);
+  cls.def_property_readonly_static("field_names", [](const py::object&) {
+    py::list names;
+    for (const Field& f : fields()) names.append(f.name);
+    return py::tuple(names);
+  });
+  cls.def("to_dict", [](const Parameters& p) {
+    py::dict d;
+    for (const Field& f : fields()) d[f.name] = f.get(p);
+    return d;
+  }, "All fields as a dict of floats, arrays and lists.");
+  cls.def("copy", [](const Parameters& p) { return Parameters(p); });
+  cls.def("__copy__", [](const Parameters& p) { return Parameters(p); });
+  cls.def("__deepcopy__", [](const Parameters& p, const py::dict&) { return Parameters(p); });
+  cls.def("__repr__", [](const Parameters& p) {
+    return "usrt.Parameters(n_links=" + std::to_string(p.n_links()) + ", tie_off=" +
+           py::repr(py::cast(p.tie_off)).cast<std::string>() + ")";
+  });
+  m.attr("DEFAULT_K_CP") = Parameters::default_k_cp();
+}
+
+}  // namespace usrt

@@ -1,0 +1,209 @@
+// Static solves on usrt.Tail (solve_static, solve_unloaded, static_trajectory), their
+// result types, StaticOptions, and the zero-actuation springs. The solver runs with
+// the GIL released, under the tail's solver lock.
+#include <pybind11/stl.h>
+
+#include "convert.hpp"
+#include "py_tail.hpp"
+#include "usrt/springs.hpp"
+
+namespace usrt {
+
+namespace py = pybind11;
+namespace cv = py_convert;
+
+int follower_of_pair(int code, const char* name) {
+  switch (code) {
+    case 12: case 21: return 2;
+    case 13: case 31: return 1;
+    case 23: case 32: return 0;
+    default:
+      throw py::value_error(std::string(name) + ": pair " + std::to_string(code) +
+                            " is not one of 12, 13, 23 (the two tensioned cables)");
+  }
+}
+
+namespace {
+
+struct PyTrajectory {
+  StaticTrajectory traj;
+  int n_segments;
+};
+
+std::vector<int> pair_codes(const std::vector<int>& followers) {
+  std::vector<int> codes;
+  for (int f : followers) codes.push_back(pair_code(f));
+  return codes;
+}
+
+std::vector<int> followers_from(const PyTail& t, const py::handle& pairs) {
+  std::vector<int> codes;
+  try {
+    codes = pairs.cast<std::vector<int>>();
+  } catch (const py::cast_error&) {
+    throw py::value_error("pairs: expected one pair code (12, 13 or 23) per segment");
+  }
+  if (static_cast<int>(codes.size()) != t.model->n_segments)
+    throw py::value_error("pairs: expected " + std::to_string(t.model->n_segments) + " pair codes, got " +
+                          std::to_string(codes.size()));
+  std::vector<int> f;
+  for (int c : codes) f.push_back(follower_of_pair(c, "pairs"));
+  return f;
+}
+
+}  // namespace
+
+void expose_statics(py::module_& m) {
+  py::class_<StaticOptions>(m, "StaticOptions", "Newton settings of the static solver.")
+      .def(py::init([](double tolerance, int max_iterations, double tension_tolerance, double max_step) {
+             StaticOptions o{tolerance, max_iterations, tension_tolerance, max_step};
+             o.validate();
+             return o;
+           }),
+           py::arg("tolerance") = 1e-10, py::arg("max_iterations") = 50, py::arg("tension_tolerance") = 1e-9,
+           py::arg("max_step") = 0.25)
+      .def_readonly("tolerance", &StaticOptions::tolerance, "max |residual| (N m joint rows, m cable rows)")
+      .def_readonly("max_iterations", &StaticOptions::max_iterations, "Newton iterations per pair choice")
+      .def_readonly("tension_tolerance", &StaticOptions::tension_tolerance, "N; tensions >= -this count as >= 0")
+      .def_readonly("max_step", &StaticOptions::max_step, "rad; largest angle change of one Newton step")
+      .def("__repr__", [](const StaticOptions& o) {
+        return "usrt.StaticOptions(tolerance=" + std::to_string(o.tolerance) +
+               ", max_iterations=" + std::to_string(o.max_iterations) + ")";
+      });
+
+  py::class_<StaticResult>(m, "StaticResult", R"doc(
+Answer of a static solve. q, T and delta are NaN unless converged: an unconverged
+iterate is never returned as an answer; status, residual and message say what happened.
+)doc")
+      .def_property_readonly("q", [](const StaticResult& r) { return cv::to_numpy(r.q); }, "(nq,) rad")
+      .def_property_readonly("T", [](const StaticResult& r) { return cv::to_numpy(r.T); },
+                             "(3, n_segments) cable tensions, N; 0 for the followers")
+      .def_property_readonly("delta", [](const StaticResult& r) { return cv::to_numpy(r.delta); },
+                             "(3, n_segments) geometric cable displacements at q, m")
+      .def_property_readonly("pairs", [](const StaticResult& r) { return pair_codes(r.follower); },
+                             "tensioned pair of each segment, e.g. [23, 12]; empty for the unloaded model")
+      .def_property_readonly("follower_stretch", [](const StaticResult& r) { return cv::to_numpy(r.follower_stretch); },
+                             "(n_segments,) delta_follower(q) - delta_des_follower, m (<= 0: slack)")
+      .def_readonly("converged", &StaticResult::converged)
+      .def_readonly("physical", &StaticResult::physical, "converged with every tension >= -tension_tolerance")
+      .def_property_readonly("status", [](const StaticResult& r) { return std::string(to_string(r.status)); })
+      .def_readonly("iterations", &StaticResult::iterations)
+      .def_readonly("pair_choices", &StaticResult::pair_choices)
+      .def_readonly("residual", &StaticResult::residual, "max |residual| at the answer (or the best failed attempt)")
+      .def_readonly("message", &StaticResult::message)
+      .def("__repr__", [](const StaticResult& r) {
+        return py::str("usrt.StaticResult(status='{}', pairs={}, iterations={}, residual={:.3g})")
+            .format(to_string(r.status), pair_codes(r.follower), r.iterations, r.residual)
+            .cast<std::string>();
+      });
+
+  py::class_<PyTrajectory>(m, "StaticTrajectory", "Per-step answers of Tail.static_trajectory; NaN on failed steps.")
+      .def_property_readonly("q", [](const PyTrajectory& r) { return cv::to_numpy(r.traj.q); }, "(steps, nq) rad")
+      .def_property_readonly("T",
+                             [](const PyTrajectory& r) {
+                               return cv::to_numpy_stack(r.traj.T, kCablesPerSegment, r.n_segments);
+                             },
+                             "(steps, 3, n_segments) N")
+      .def_property_readonly("pairs",
+                             [](const PyTrajectory& r) {
+                               py::array_t<int> a({static_cast<py::ssize_t>(r.traj.follower.rows()),
+                                                   static_cast<py::ssize_t>(r.n_segments)});
+                               auto w = a.mutable_unchecked<2>();
+                               for (Eigen::Index s = 0; s < r.traj.follower.rows(); ++s)
+                                 for (int k = 0; k < r.n_segments; ++k) {
+                                   const int f = r.traj.follower(s, k);
+                                   w(s, k) = f < 0 ? 0 : pair_code(f);
+                                 }
+                               return a;
+                             },
+                             "(steps, n_segments) tensioned pair codes (0 on failed steps)")
+      .def_property_readonly("converged",
+                             [](const PyTrajectory& r) {
+                               py::array_t<bool> a(static_cast<py::ssize_t>(r.traj.status.size()));
+                               for (std::size_t s = 0; s < r.traj.status.size(); ++s)
+                                 a.mutable_data()[s] = r.traj.status[s] == StaticStatus::converged;
+                               return a;
+                             })
+      .def_property_readonly("status",
+                             [](const PyTrajectory& r) {
+                               std::vector<std::string> s;
+                               for (StaticStatus x : r.traj.status) s.emplace_back(to_string(x));
+                               return s;
+                             })
+      .def_property_readonly("iterations",
+                             [](const PyTrajectory& r) {
+                               py::array_t<int> a(r.traj.iterations.size());
+                               std::copy(r.traj.iterations.data(), r.traj.iterations.data() + r.traj.iterations.size(),
+                                         a.mutable_data());
+                               return a;
+                             })
+      .def_property_readonly("residual", [](const PyTrajectory& r) { return cv::to_numpy(r.traj.residual); })
+      .def_property_readonly("failed_steps", [](const PyTrajectory& r) { return r.traj.failed_steps; })
+      .def("__len__", [](const PyTrajectory& r) { return r.traj.q.rows(); });
+
+  auto tail = py::reinterpret_borrow<py::class_<PyTail>>(m.attr("Tail"));
+  tail.def_property(
+      "static_options", [](PyTail& t) { return t.solver.options(); },
+      [](PyTail& t, const StaticOptions& o) {
+        std::lock_guard<std::mutex> lock(t.solver_mutex);
+        t.solver.set_options(o);
+      });
+  tail.def(
+      "solve_static",
+      [](PyTail& t, const py::handle& delta_des, const py::object& q0, const py::object& T0, const py::object& pairs) {
+        const TailModel& mdl = *t.model;
+        const MatrixX d = cv::matrix(delta_des, "delta_des", kCablesPerSegment, mdl.n_segments);
+        const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_pairs = !pairs.is_none();
+        const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
+        const MatrixX mT0 = has_T0 ? cv::matrix(T0, "T0", kCablesPerSegment, mdl.n_segments) : MatrixX();
+        const std::vector<int> f = has_pairs ? followers_from(t, pairs) : std::vector<int>();
+        py::gil_scoped_release release;
+        std::lock_guard<std::mutex> lock(t.solver_mutex);
+        if (has_pairs) return t.solver.solve_fixed(d, f, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
+        return t.solver.solve(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
+      },
+      py::arg("delta_des"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("pairs") = py::none(),
+      R"doc(
+Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
+
+Without pairs, every choice of tensioned pairs is solved and the physical one (all
+tensions >= 0) whose followers are least stretched beyond their delta_des is returned.
+With pairs (e.g. [12, 23]) only that choice is solved; result.physical says whether
+its tensions are all >= 0. q0 (nq,) and T0 (3, n_segments) are the initial guess.
+)doc");
+  tail.def(
+      "solve_unloaded",
+      [](PyTail& t, const py::object& q0) {
+        const bool has_q0 = !q0.is_none();
+        const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", t.model->nq) : VectorX();
+        py::gil_scoped_release release;
+        std::lock_guard<std::mutex> lock(t.solver_mutex);
+        return t.solver.solve_unloaded(has_q0 ? &vq0 : nullptr);
+      },
+      py::arg("q0") = py::none(), "Equilibrium with all tensions zero: the 2n joint rows in q.");
+  tail.def(
+      "static_trajectory",
+      [](PyTail& t, const py::handle& seq, const py::object& q0) {
+        const TailModel& mdl = *t.model;
+        const MatrixX d = cv::stack(seq, "delta_des_seq", kCablesPerSegment, mdl.n_segments);
+        const bool has_q0 = !q0.is_none();
+        const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
+        PyTrajectory out{StaticTrajectory(), mdl.n_segments};
+        {
+          py::gil_scoped_release release;
+          std::lock_guard<std::mutex> lock(t.solver_mutex);
+          out.traj = t.solver.solve_trajectory(d, has_q0 ? &vq0 : nullptr);
+        }
+        return out;
+      },
+      py::arg("delta_des_seq"), py::arg("q0") = py::none(), R"doc(
+Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches all
+pair choices; each later step starts from the previous converged one and switches pairs
+when a tension would turn negative. Failed steps are NaN with their status.
+)doc");
+
+  m.def("zero_actuation", &zero_actuation_stiffness, py::arg("params"),
+        "Extension-spring stiffnesses (n_links,), N/m, at which the unactuated tail rests straight.");
+}
+
+}  // namespace usrt

@@ -1,0 +1,18 @@
+// usrt._core: the C++ engine, one expose_* file per engine topic.
+#include <pybind11/pybind11.h>
+
+namespace py = pybind11;
+
+namespace usrt {
+void expose_parameters(py::module_& m);
+void expose_tail(py::module_& m);
+void expose_statics(py::module_& m);
+}  // namespace usrt
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "USRT engine: kinematics, loads, mass matrix, statics.";
+  usrt::expose_parameters(m);
+  usrt::expose_tail(m);
+  usrt::expose_statics(m);
+  m.attr("__version__") = USRT_VERSION;
+}

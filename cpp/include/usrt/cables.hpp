@@ -1,0 +1,31 @@
+// Cable displacements, their Jacobian and J-dot q-dot (MODEL.md section 2), and the
+// cable loads. Chord i of a cable depends only on (phi_i, theta_i), so J is built from
+// the subsegments' 2-vectors and J-dot q-dot from their 2x2 Hessians. All of these
+// need evaluate_subsegments first (with derivatives for jdot_qdot).
+//
+// Cable rows are ordered (cable j = 1..3 of segment 1, then segment 2, ...); T and
+// delta are 3 x n_segments, [cable j, segment k].
+#pragma once
+
+#include "usrt/kinematics.hpp"
+
+namespace usrt {
+
+// delta_{j,k} = sum_{i <= end_k} (ell_{i,j} - L_H2H0); out is 3 x n_segments.
+void cable_displacements(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> delta);
+
+// J = d delta / d q, (3 n_segments) x nq.
+void cable_jacobian(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> J);
+
+// Row r = 3k + j of J without forming J.
+void cable_jacobian_row(const TailModel& model, const TailData& data, int j, int k, Eigen::Ref<VectorX> row);
+
+// (d J / dt) qd, 3 n_segments; needs evaluate_subsegments with derivatives.
+void cable_jdot_qdot(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
+                     Eigen::Ref<VectorX> out);
+
+// Generalised cable forces -J^T T added to out (virtual work of tensions T, 3 x n_segments).
+void add_cable_forces(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
+                      Eigen::Ref<VectorX> out);
+
+}  // namespace usrt

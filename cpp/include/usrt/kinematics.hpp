@@ -1,0 +1,40 @@
+// Forward kinematics of the chain (MODEL.md sections 1-2): rotations, joint, disk and
+// COM positions, joint axes; and the local pass over the subsegments.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "usrt/model.hpp"
+
+namespace usrt {
+
+using VectorX = Eigen::VectorXd;
+using MatrixX = Eigen::MatrixXd;
+
+// Throws std::invalid_argument unless q has model.nq finite entries.
+void check_configuration(const TailModel& model, const Eigen::Ref<const VectorX>& q, const char* name = "q");
+
+// Fills data.R, o, d, c, rho, gam.
+void forward_kinematics(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q);
+
+// Fills data.sub[1..n] (chords, spring forces); with_derivatives adds the 2x2 blocks.
+void evaluate_subsegments(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
+                          bool with_derivatives);
+
+// Global position of cable hole j (0-based) of disk i (0..n); needs forward_kinematics.
+Eigen::Vector3d hole_position(const TailModel& model, const TailData& data, int i, int j);
+
+// Global extension-spring anchors of subsegment i (1..n); needs forward_kinematics.
+Eigen::Vector3d spring_anchor_lower(const TailModel& model, const TailData& data, int i);
+Eigen::Vector3d spring_anchor_upper(const TailModel& model, const TailData& data, int i);
+
+// Joint axis of generalised coordinate a (q index): rho_i for a pitch, gamma_i for a yaw.
+inline const Eigen::Vector3d& joint_axis(const TailModel& model, const TailData& data, int a) {
+  return a < model.n ? data.rho[a + 1] : data.gam[a - model.n + 1];
+}
+// Joint (1..n) that coordinate a belongs to.
+inline int joint_of(const TailModel& model, int a) { return a < model.n ? a + 1 : a - model.n + 1; }
+// Position of coordinate a along the chain (phi_1, theta_1, phi_2, ...): a lower rank is nearer the base.
+inline int chain_rank(const TailModel& model, int a) { return a < model.n ? 2 * a : 2 * (a - model.n) + 1; }
+
+}  // namespace usrt

@@ -1,0 +1,93 @@
+#include "usrt/inertia.hpp"
+
+namespace usrt {
+
+void add_inertia_forces(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& qd,
+                        const Eigen::Ref<const VectorX>& qdd, Eigen::Ref<VectorX> out) {
+  const Parameters& p = model.params;
+  const int n = model.n;
+  // forward: angular velocity and acceleration of each body, acceleration of each joint centre
+  data.omega[0].setZero();
+  data.alpha[0].setZero();
+  for (int i = 1; i <= n; ++i) {
+    const double dphi = qd[model.phi(i)], dtheta = qd[model.theta(i)];
+    const Eigen::Vector3d& rho = data.rho[i];
+    const Eigen::Vector3d& gam = data.gam[i];
+    const Eigen::Vector3d w_mid = data.omega[i - 1] + dphi * rho;  // after the pitch axis
+    data.omega[i] = w_mid + dtheta * gam;
+    data.alpha[i] = data.alpha[i - 1] + qdd[model.phi(i)] * rho + qdd[model.theta(i)] * gam +
+                    dphi * data.omega[i - 1].cross(rho) + dtheta * w_mid.cross(gam);
+    if (i == 1) {
+      data.acc_o[1].setZero();
+    } else {
+      const Eigen::Vector3d r = data.o[i] - data.o[i - 1];
+      const Eigen::Vector3d& w = data.omega[i - 1];
+      data.acc_o[i] = data.acc_o[i - 1] + data.alpha[i - 1].cross(r) + w.cross(w.cross(r));
+    }
+  }
+  // backward: d'Alembert force and moment of links i..n about o_i
+  Eigen::Vector3d f_sum = Eigen::Vector3d::Zero();  // sum F_j
+  Eigen::Vector3d m_sum = Eigen::Vector3d::Zero();  // sum N_j + c_j x F_j (about the origin)
+  for (int i = n; i >= 1; --i) {
+    const Eigen::Vector3d& w = data.omega[i];
+    const Eigen::Vector3d r = data.c[i] - data.o[i];
+    const Eigen::Vector3d acc_c = data.acc_o[i] + data.alpha[i].cross(r) + w.cross(w.cross(r));
+    const Eigen::Matrix3d I = data.R[i] * model.inertia_body[i] * data.R[i].transpose();
+    const Eigen::Vector3d F = -p.mass[i - 1] * acc_c;
+    const Eigen::Vector3d N = -(I * data.alpha[i] + w.cross(I * w));
+    f_sum += F;
+    m_sum += N + data.c[i].cross(F);
+    const Eigen::Vector3d M_inr = m_sum - data.o[i].cross(f_sum);
+    out[model.phi(i)] += data.rho[i].dot(M_inr);
+    out[model.theta(i)] += data.gam[i].dot(M_inr);
+  }
+}
+
+void mass_matrix(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> M) {
+  // M_ab = u_a . (K_b u_b + (o_b - o_a) x (u_b x G_b)) for a not after b along the chain, where
+  // K_b is the rotational inertia of bodies joint(b)..n about o_b and G_b their first moment about o_b.
+  for (int b = 0; b < model.nq; ++b) {
+    const int jb = joint_of(model, b);
+    const Eigen::Vector3d& ob = data.o[jb];
+    const double mc = data.comp_mass[jb];
+    const Eigen::Vector3d& S = data.comp_first[jb];
+    const Eigen::Vector3d G = S - mc * ob;
+    // sum m (c - o)(c - o)^T
+    const Eigen::Matrix3d P = data.comp_second[jb] - ob * S.transpose() - S * ob.transpose() + mc * ob * ob.transpose();
+    const Eigen::Matrix3d K = data.comp_rot[jb] + P.trace() * Eigen::Matrix3d::Identity() - P;
+    const Eigen::Vector3d& ub = joint_axis(model, data, b);
+    const Eigen::Vector3d w = K * ub;
+    const Eigen::Vector3d v = ub.cross(G);
+    for (int a = 0; a < model.nq; ++a) {
+      if (chain_rank(model, a) > chain_rank(model, b)) continue;
+      const Eigen::Vector3d& ua = joint_axis(model, data, a);
+      const double m_ab = ua.dot(w + (ob - data.o[joint_of(model, a)]).cross(v));
+      M(a, b) = m_ab;
+      M(b, a) = m_ab;
+    }
+  }
+}
+
+void bias_forces(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& qd,
+                 Eigen::Ref<VectorX> h) {
+  h.setZero();
+  add_inertia_forces(model, data, qd, VectorX::Zero(model.nq), h);
+  h = -h;
+}
+
+double kinetic_energy(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& qd) {
+  const Parameters& p = model.params;
+  double K = 0.0;
+  Eigen::Vector3d v_o = Eigen::Vector3d::Zero();  // velocity of joint centre i
+  Eigen::Vector3d w = Eigen::Vector3d::Zero();
+  for (int i = 1; i <= model.n; ++i) {
+    if (i > 1) v_o += w.cross(data.o[i] - data.o[i - 1]);
+    w += qd[model.phi(i)] * data.rho[i] + qd[model.theta(i)] * data.gam[i];
+    const Eigen::Vector3d v_c = v_o + w.cross(data.c[i] - data.o[i]);
+    const Eigen::Matrix3d I = data.R[i] * model.inertia_body[i] * data.R[i].transpose();
+    K += 0.5 * (p.mass[i - 1] * v_c.squaredNorm() + w.dot(I * w));
+  }
+  return K;
+}
+
+}  // namespace usrt

@@ -1,0 +1,62 @@
+#include "usrt/kinematics.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace usrt {
+
+void check_configuration(const TailModel& model, const Eigen::Ref<const VectorX>& q, const char* name) {
+  if (q.size() != model.nq)
+    throw std::invalid_argument(std::string(name) + ": expected " + std::to_string(model.nq) +
+                                " values (phi_1..phi_n, theta_1..theta_n), got " + std::to_string(q.size()));
+  for (Eigen::Index a = 0; a < q.size(); ++a)
+    if (!std::isfinite(q[a]))
+      throw std::invalid_argument(std::string(name) + "[" + std::to_string(a) + "] is not finite");
+}
+
+void forward_kinematics(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q) {
+  const Parameters& p = model.params;
+  const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
+  data.R[0].setIdentity();
+  data.d[0] = -p.l_d2j0 * ez;
+  for (int i = 1; i <= model.n; ++i) {
+    const double phi = q[model.phi(i)], theta = q[model.theta(i)];
+    const double cp = std::cos(phi), sp = std::sin(phi), ct = std::cos(theta), st = std::sin(theta);
+    Eigen::Matrix3d Q;
+    Q << cp, sp * st, sp * ct,
+         0.0, ct, -st,
+         -sp, cp * st, cp * ct;
+    data.o[i] = (i == 1) ? Eigen::Vector3d::Zero() : Eigen::Vector3d(data.o[i - 1] + p.l_j2j * data.R[i - 1].col(2));
+    data.rho[i] = data.R[i - 1].col(1);
+    data.R[i].noalias() = data.R[i - 1] * Q;
+    data.gam[i] = data.R[i].col(0);
+    data.d[i] = data.o[i] + p.l_j2d * data.R[i].col(2);
+    data.c[i] = data.o[i] + p.l_j2c * data.R[i].col(2);
+  }
+}
+
+void evaluate_subsegments(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
+                          bool with_derivatives) {
+  for (int i = 1; i <= model.n; ++i) {
+    const double phi = q[model.phi(i)], theta = q[model.theta(i)];
+    if (with_derivatives)
+      evaluate_subsegment_with_derivatives(model.sub[i], phi, theta, data.sub[i]);
+    else
+      evaluate_subsegment(model.sub[i], phi, theta, data.sub[i]);
+  }
+}
+
+Eigen::Vector3d hole_position(const TailModel& model, const TailData& data, int i, int j) {
+  return data.d[i] + data.R[i] * (model.params.r_hl * model.hole_dir[j]);
+}
+
+Eigen::Vector3d spring_anchor_lower(const TailModel& model, const TailData& data, int i) {
+  return data.d[i - 1] + data.R[i - 1] * model.params.p1;
+}
+
+Eigen::Vector3d spring_anchor_upper(const TailModel& model, const TailData& data, int i) {
+  return data.d[i] + data.R[i] * model.params.p2;
+}
+
+}  // namespace usrt
