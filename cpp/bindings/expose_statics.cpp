@@ -12,15 +12,18 @@ namespace usrt {
 namespace py = pybind11;
 namespace cv = py_convert;
 
-int follower_of_pair(int code, const char* name) {
-  switch (code) {
-    case 12: case 21: return 2;
-    case 13: case 31: return 1;
-    case 23: case 32: return 0;
-    default:
-      throw py::value_error(std::string(name) + ": pair " + std::to_string(code) +
-                            " is not one of 12, 13, 23 (the two tensioned cables)");
-  }
+int taut_code(int mask) {
+  int code = 0;
+  for (int j = 0; j < kCablesPerSegment; ++j)
+    if (mask >> j & 1) code = 10 * code + (j + 1);
+  return code;
+}
+
+int taut_mask(int code, const char* name) {
+  for (int mask = 0; mask < 8; ++mask)
+    if (taut_code(mask) == code) return mask;
+  throw py::value_error(std::string(name) + ": " + std::to_string(code) +
+                        " is not a set of taut cables (12, 13, 23, 1, 2, 3, 123 or 0)");
 }
 
 namespace {
@@ -30,42 +33,45 @@ struct PyTrajectory {
   int n_segments;
 };
 
-std::vector<int> pair_codes(const std::vector<int>& followers) {
+std::vector<int> taut_codes(const std::vector<int>& masks) {
   std::vector<int> codes;
-  for (int f : followers) codes.push_back(pair_code(f));
+  for (int m : masks) codes.push_back(taut_code(m));
   return codes;
 }
 
-std::vector<int> followers_from(const PyTail& t, const py::handle& pairs) {
+std::vector<int> masks_from(const PyTail& t, const py::handle& pairs) {
   std::vector<int> codes;
   try {
     codes = pairs.cast<std::vector<int>>();
   } catch (const py::cast_error&) {
-    throw py::value_error("pairs: expected one pair code (12, 13 or 23) per segment");
+    throw py::value_error("pairs: expected one taut-set code (e.g. 12, 13, 23) per segment");
   }
   if (static_cast<int>(codes.size()) != t.model->n_segments)
-    throw py::value_error("pairs: expected " + std::to_string(t.model->n_segments) + " pair codes, got " +
+    throw py::value_error("pairs: expected " + std::to_string(t.model->n_segments) + " codes, got " +
                           std::to_string(codes.size()));
-  std::vector<int> f;
-  for (int c : codes) f.push_back(follower_of_pair(c, "pairs"));
-  return f;
+  std::vector<int> masks;
+  for (int c : codes) masks.push_back(taut_mask(c, "pairs"));
+  return masks;
 }
 
 }  // namespace
 
 void expose_statics(py::module_& m) {
   py::class_<StaticOptions>(m, "StaticOptions", "Newton settings of the static solver.")
-      .def(py::init([](double tolerance, int max_iterations, double tension_tolerance, double max_step) {
-             StaticOptions o{tolerance, max_iterations, tension_tolerance, max_step};
+      .def(py::init([](double tolerance, int max_iterations, double tension_tolerance, double max_step,
+                       double slack_tolerance) {
+             StaticOptions o{tolerance, max_iterations, tension_tolerance, max_step, slack_tolerance};
              o.validate();
              return o;
            }),
            py::arg("tolerance") = 1e-10, py::arg("max_iterations") = 50, py::arg("tension_tolerance") = 1e-9,
-           py::arg("max_step") = 0.25)
+           py::arg("max_step") = 0.25, py::arg("slack_tolerance") = 1e-6)
       .def_readonly("tolerance", &StaticOptions::tolerance, "max |residual| (N m joint rows, m cable rows)")
       .def_readonly("max_iterations", &StaticOptions::max_iterations, "Newton iterations per pair choice")
       .def_readonly("tension_tolerance", &StaticOptions::tension_tolerance, "N; tensions >= -this count as >= 0")
       .def_readonly("max_step", &StaticOptions::max_step, "rad; largest angle change of one Newton step")
+      .def_readonly("slack_tolerance", &StaticOptions::slack_tolerance,
+                    "m; a slack cable may be this much longer than commanded")
       .def("__repr__", [](const StaticOptions& o) {
         return "usrt.StaticOptions(tolerance=" + std::to_string(o.tolerance) +
                ", max_iterations=" + std::to_string(o.max_iterations) + ")";
@@ -77,23 +83,25 @@ iterate is never returned as an answer; status, residual and message say what ha
 )doc")
       .def_property_readonly("q", [](const StaticResult& r) { return cv::to_numpy(r.q); }, "(nq,) rad")
       .def_property_readonly("T", [](const StaticResult& r) { return cv::to_numpy(r.T); },
-                             "(3, n_segments) cable tensions, N; 0 for the followers")
+                             "(3, n_segments) cable tensions, N; 0 for slack cables")
       .def_property_readonly("delta", [](const StaticResult& r) { return cv::to_numpy(r.delta); },
                              "(3, n_segments) geometric cable displacements at q, m")
-      .def_property_readonly("pairs", [](const StaticResult& r) { return pair_codes(r.follower); },
-                             "tensioned pair of each segment, e.g. [23, 12]; empty for the unloaded model")
-      .def_property_readonly("follower_stretch", [](const StaticResult& r) { return cv::to_numpy(r.follower_stretch); },
-                             "(n_segments,) delta_follower(q) - delta_des_follower, m (<= 0: slack)")
+      .def_property_readonly("pairs", [](const StaticResult& r) { return taut_codes(r.taut); },
+                             "taut cables of each segment, e.g. [23, 12] (1, 2, 3: one cable; 0: none); "
+                             "empty for the unloaded model")
+      .def_property_readonly("stretch", [](const StaticResult& r) { return cv::to_numpy(r.stretch); },
+                             "(3, n_segments) delta(q) - delta_des, m: 0 on taut cables, <= 0 on slack ones")
       .def_readonly("converged", &StaticResult::converged)
-      .def_readonly("physical", &StaticResult::physical, "converged with every tension >= -tension_tolerance")
+      .def_readonly("physical", &StaticResult::physical,
+                    "converged with T >= 0 on the taut cables and the slack ones not stretched")
       .def_property_readonly("status", [](const StaticResult& r) { return std::string(to_string(r.status)); })
       .def_readonly("iterations", &StaticResult::iterations)
-      .def_readonly("pair_choices", &StaticResult::pair_choices)
+      .def_readonly("taut_choices", &StaticResult::taut_choices, "combinations of taut sets solved")
       .def_readonly("residual", &StaticResult::residual, "max |residual| at the answer (or the best failed attempt)")
       .def_readonly("message", &StaticResult::message)
       .def("__repr__", [](const StaticResult& r) {
         return py::str("usrt.StaticResult(status='{}', pairs={}, iterations={}, residual={:.3g})")
-            .format(to_string(r.status), pair_codes(r.follower), r.iterations, r.residual)
+            .format(to_string(r.status), taut_codes(r.taut), r.iterations, r.residual)
             .cast<std::string>();
       });
 
@@ -106,17 +114,17 @@ iterate is never returned as an answer; status, residual and message say what ha
                              "(steps, 3, n_segments) N")
       .def_property_readonly("pairs",
                              [](const PyTrajectory& r) {
-                               py::array_t<int> a({static_cast<py::ssize_t>(r.traj.follower.rows()),
+                               py::array_t<int> a({static_cast<py::ssize_t>(r.traj.taut.rows()),
                                                    static_cast<py::ssize_t>(r.n_segments)});
                                auto w = a.mutable_unchecked<2>();
-                               for (Eigen::Index s = 0; s < r.traj.follower.rows(); ++s)
+                               for (Eigen::Index s = 0; s < r.traj.taut.rows(); ++s)
                                  for (int k = 0; k < r.n_segments; ++k) {
-                                   const int f = r.traj.follower(s, k);
-                                   w(s, k) = f < 0 ? 0 : pair_code(f);
+                                   const int m = r.traj.taut(s, k);
+                                   w(s, k) = m < 0 ? -1 : taut_code(m);
                                  }
                                return a;
                              },
-                             "(steps, n_segments) tensioned pair codes (0 on failed steps)")
+                             "(steps, n_segments) taut-set codes as in StaticResult.pairs (-1 on failed steps)")
       .def_property_readonly("converged",
                              [](const PyTrajectory& r) {
                                py::array_t<bool> a(static_cast<py::ssize_t>(r.traj.status.size()));
@@ -156,7 +164,7 @@ iterate is never returned as an answer; status, residual and message say what ha
         const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_pairs = !pairs.is_none();
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
         const MatrixX mT0 = has_T0 ? cv::matrix(T0, "T0", kCablesPerSegment, mdl.n_segments) : MatrixX();
-        const std::vector<int> f = has_pairs ? followers_from(t, pairs) : std::vector<int>();
+        const std::vector<int> f = has_pairs ? masks_from(t, pairs) : std::vector<int>();
         py::gil_scoped_release release;
         std::lock_guard<std::mutex> lock(t.solver_mutex);
         if (has_pairs) return t.solver.solve_fixed(d, f, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
@@ -166,10 +174,11 @@ iterate is never returned as an answer; status, residual and message say what ha
       R"doc(
 Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
 
-Without pairs, every choice of tensioned pairs is solved and the physical one (all
-tensions >= 0) whose followers are least stretched beyond their delta_des is returned.
-With pairs (e.g. [12, 23]) only that choice is solved; result.physical says whether
-its tensions are all >= 0. q0 (nq,) and T0 (3, n_segments) are the initial guess.
+Every cable is unilateral: taut (T >= 0, delta(q) = delta_des) or slack (T = 0,
+delta(q) <= delta_des). Without pairs the taut cables of each segment are chosen so that
+both hold: pairs first (the usual case), then one cable, none, all three. With pairs
+(e.g. [12, 23]) only that choice is solved and result.physical says whether it holds.
+q0 (nq,) and T0 (3, n_segments) are the initial guess.
 )doc");
   tail.def(
       "solve_unloaded",
@@ -197,9 +206,10 @@ its tensions are all >= 0. q0 (nq,) and T0 (3, n_segments) are the initial guess
         return out;
       },
       py::arg("delta_des_seq"), py::arg("q0") = py::none(), R"doc(
-Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches all
-pair choices; each later step starts from the previous converged one and switches pairs
-when a tension would turn negative. Failed steps are NaN with their status.
+Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches the
+taut sets; each later step starts from the previous converged one and changes the set
+where a taut cable would push (it hands over to the slack one) or a slack one would
+stretch. Failed steps are NaN with their status.
 )doc");
 
   m.def("zero_actuation", &zero_actuation_stiffness, py::arg("params"),

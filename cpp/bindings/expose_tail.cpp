@@ -24,7 +24,7 @@ MatrixX tensions(const PyTail& t, const py::handle& T) {
 // kinematics and the local subsegment pass, at q
 void at(PyTail& t, const VectorX& q, bool with_derivatives = false) {
   forward_kinematics(*t.model, t.data, q);
-  evaluate_subsegments(*t.model, t.data, q, with_derivatives);
+  evaluate_subsegments(*t.model, t.data, with_derivatives);
 }
 
 py::dict kinematics_dict(PyTail& t, const VectorX& q) {
@@ -111,7 +111,7 @@ ordered cable 1..3 of segment 1, then segment 2 (delta.T.ravel() order).
       .def("mass_matrix",
            [](PyTail& t, const py::handle& q) {
              forward_kinematics(*t.model, t.data, configuration(t, q));
-             compute_composites(*t.model, t.data);
+             compute_composites(*t.model, t.data, true);
              MatrixX M(t.model->nq, t.model->nq);
              mass_matrix(*t.model, t.data, M);
              return cv::to_numpy(M);

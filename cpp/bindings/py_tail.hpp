@@ -21,12 +21,9 @@ struct PyTail {
   StaticSolver solver;
 };
 
-// pair code (12, 13, 23: the tensioned cables, 1-based) <-> follower (0-based slack cable)
-inline int pair_code(int follower) {
-  int a, b;
-  tensioned_pair(follower, a, b);
-  return 10 * (a + 1) + (b + 1);
-}
-int follower_of_pair(int code, const char* name);
+// taut-set code <-> mask: the taut cables' numbers in ascending order (12, 13, 23 for
+// the usual pairs, 1, 2, 3 for one cable, 123 for all three), 0 for none
+int taut_code(int mask);
+int taut_mask(int code, const char* name);
 
 }  // namespace usrt

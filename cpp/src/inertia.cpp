@@ -32,9 +32,13 @@ void add_inertia_forces(const TailModel& model, TailData& data, const Eigen::Ref
     const Eigen::Vector3d& w = data.omega[i];
     const Eigen::Vector3d r = data.c[i] - data.o[i];
     const Eigen::Vector3d acc_c = data.acc_o[i] + data.alpha[i].cross(r) + w.cross(w.cross(r));
-    const Eigen::Matrix3d I = data.R[i] * model.inertia_body[i] * data.R[i].transpose();
+    // I alpha and I w in the body frame: R diag(I) R^T x without forming the product
+    const Eigen::Matrix3d& R = data.R[i];
+    const Eigen::Vector3d& Ib = model.params.inertia[i - 1];
+    const Eigen::Vector3d I_alpha = R * Ib.cwiseProduct(R.transpose() * data.alpha[i]);
+    const Eigen::Vector3d I_w = R * Ib.cwiseProduct(R.transpose() * w);
     const Eigen::Vector3d F = -p.mass[i - 1] * acc_c;
-    const Eigen::Vector3d N = -(I * data.alpha[i] + w.cross(I * w));
+    const Eigen::Vector3d N = -(I_alpha + w.cross(I_w));
     f_sum += F;
     m_sum += N + data.c[i].cross(F);
     const Eigen::Vector3d M_inr = m_sum - data.o[i].cross(f_sum);
@@ -84,8 +88,8 @@ double kinetic_energy(const TailModel& model, TailData& data, const Eigen::Ref<c
     if (i > 1) v_o += w.cross(data.o[i] - data.o[i - 1]);
     w += qd[model.phi(i)] * data.rho[i] + qd[model.theta(i)] * data.gam[i];
     const Eigen::Vector3d v_c = v_o + w.cross(data.c[i] - data.o[i]);
-    const Eigen::Matrix3d I = data.R[i] * model.inertia_body[i] * data.R[i].transpose();
-    K += 0.5 * (p.mass[i - 1] * v_c.squaredNorm() + w.dot(I * w));
+    const Eigen::Vector3d w_body = data.R[i].transpose() * w;
+    K += 0.5 * (p.mass[i - 1] * v_c.squaredNorm() + w_body.dot(p.inertia[i - 1].cwiseProduct(w_body)));
   }
   return K;
 }

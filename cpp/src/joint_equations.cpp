@@ -11,7 +11,7 @@ void joint_equations(const TailModel& model, TailData& data, const Eigen::Ref<co
                      const Eigen::Ref<const MatrixX>& T, Eigen::Ref<VectorX> out) {
   forward_kinematics(model, data, q);
   compute_composites(model, data);
-  evaluate_subsegments(model, data, q, false);
+  evaluate_subsegments(model, data, false);
   out.setZero();
   add_gravity_forces(model, data, out);
   add_spring_forces(model, data, out);
@@ -24,7 +24,7 @@ void static_forces(const TailModel& model, TailData& data, const Eigen::Ref<cons
                    const Eigen::Ref<const MatrixX>& T, Eigen::Ref<VectorX> out, MatrixX* dforces_dq) {
   forward_kinematics(model, data, q);
   compute_composites(model, data);
-  evaluate_subsegments(model, data, q, dforces_dq != nullptr);
+  evaluate_subsegments(model, data, dforces_dq != nullptr);
   out.setZero();
   add_gravity_forces(model, data, out);
   add_spring_forces(model, data, out);
@@ -52,7 +52,7 @@ void static_forces(const TailModel& model, TailData& data, const Eigen::Ref<cons
 double total_energy(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
                     const Eigen::Ref<const VectorX>& qd) {
   forward_kinematics(model, data, q);
-  evaluate_subsegments(model, data, q, false);
+  evaluate_subsegments(model, data, false);
   return kinetic_energy(model, data, qd) + potential_energy(model, data);
 }
 

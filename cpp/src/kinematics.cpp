@@ -21,8 +21,9 @@ void forward_kinematics(const TailModel& model, TailData& data, const Eigen::Ref
   data.R[0].setIdentity();
   data.d[0] = -p.l_d2j0 * ez;
   for (int i = 1; i <= model.n; ++i) {
-    const double phi = q[model.phi(i)], theta = q[model.theta(i)];
-    const double cp = std::cos(phi), sp = std::sin(phi), ct = std::cos(theta), st = std::sin(theta);
+    JointTrig& t = data.trig[i];
+    t = {std::cos(q[model.phi(i)]), std::sin(q[model.phi(i)]), std::cos(q[model.theta(i)]), std::sin(q[model.theta(i)])};
+    const double cp = t.cp, sp = t.sp, ct = t.ct, st = t.st;
     Eigen::Matrix3d Q;
     Q << cp, sp * st, sp * ct,
          0.0, ct, -st,
@@ -36,14 +37,12 @@ void forward_kinematics(const TailModel& model, TailData& data, const Eigen::Ref
   }
 }
 
-void evaluate_subsegments(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
-                          bool with_derivatives) {
+void evaluate_subsegments(const TailModel& model, TailData& data, bool with_derivatives) {
   for (int i = 1; i <= model.n; ++i) {
-    const double phi = q[model.phi(i)], theta = q[model.theta(i)];
     if (with_derivatives)
-      evaluate_subsegment_with_derivatives(model.sub[i], phi, theta, data.sub[i]);
+      evaluate_subsegment_with_derivatives(model.sub[i], data.trig[i], data.sub[i]);
     else
-      evaluate_subsegment(model.sub[i], phi, theta, data.sub[i]);
+      evaluate_subsegment(model.sub[i], data.trig[i], data.sub[i]);
   }
 }
 

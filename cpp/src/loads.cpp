@@ -4,18 +4,22 @@
 
 namespace usrt {
 
-void compute_composites(const TailModel& model, TailData& data) {
+void compute_composites(const TailModel& model, TailData& data, bool with_inertia) {
   const Parameters& p = model.params;
-  data.comp_mass[model.n + 1] = 0.0;
-  data.comp_first[model.n + 1].setZero();
-  data.comp_second[model.n + 1].setZero();
-  data.comp_rot[model.n + 1].setZero();
-  for (int i = model.n; i >= 1; --i) {
+  const int n = model.n;
+  data.comp_mass[n + 1] = 0.0;
+  data.comp_first[n + 1].setZero();
+  for (int i = n; i >= 1; --i) {
     const double m = p.mass[i - 1];
-    const Eigen::Vector3d& c = data.c[i];
     data.comp_mass[i] = data.comp_mass[i + 1] + m;
-    data.comp_first[i] = data.comp_first[i + 1] + m * c;
-    data.comp_second[i].noalias() = data.comp_second[i + 1] + m * c * c.transpose();
+    data.comp_first[i] = data.comp_first[i + 1] + m * data.c[i];
+  }
+  if (!with_inertia) return;
+  data.comp_second[n + 1].setZero();
+  data.comp_rot[n + 1].setZero();
+  for (int i = n; i >= 1; --i) {
+    const Eigen::Vector3d& c = data.c[i];
+    data.comp_second[i].noalias() = data.comp_second[i + 1] + p.mass[i - 1] * c * c.transpose();
     data.comp_rot[i].noalias() = data.comp_rot[i + 1] + data.R[i] * model.inertia_body[i] * data.R[i].transpose();
   }
 }

@@ -47,6 +47,7 @@ TailData::TailData(const TailModel& m)
       c(m.n + 1, Eigen::Vector3d::Zero()),
       rho(m.n + 1, Eigen::Vector3d::Zero()),
       gam(m.n + 1, Eigen::Vector3d::Zero()),
+      trig(m.n + 1),
       sub(m.n + 1),
       comp_mass(m.n + 2, 0.0),
       comp_first(m.n + 2, Eigen::Vector3d::Zero()),

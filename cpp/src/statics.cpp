@@ -2,8 +2,8 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
@@ -15,26 +15,48 @@ namespace usrt {
 
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr int kMasks = 8;  // taut sets of one segment
+// search order of one segment's taut sets: the pairs, single cables, none, all three
+constexpr int kMaskOrder[kMasks] = {0b011, 0b101, 0b110, 0b001, 0b010, 0b100, 0b000, 0b111};
 
-int combo_count(int n_segments) {
-  int c = 1;
-  for (int k = 0; k < n_segments; ++k) c *= kCablesPerSegment;
-  return c;
+int mask_rank(int mask) {
+  for (int r = 0; r < kMasks; ++r)
+    if (kMaskOrder[r] == mask) return r;
+  return kMasks;
 }
-std::vector<int> combo_followers(int index, int n_segments) {
-  std::vector<int> f(n_segments);
-  for (int k = 0; k < n_segments; ++k, index /= kCablesPerSegment) f[k] = index % kCablesPerSegment;
-  return f;
-}
-int combo_index(const std::vector<int>& f) {
+int combo_index(const std::vector<int>& taut) {
   int index = 0;
-  for (int k = static_cast<int>(f.size()) - 1; k >= 0; --k) index = index * kCablesPerSegment + f[k];
+  for (int k = static_cast<int>(taut.size()) - 1; k >= 0; --k) index = index * kMasks + taut[k];
   return index;
 }
-int hamming(const std::vector<int>& a, const std::vector<int>& b) {
+std::vector<int> combo_masks(int index, int n_segments) {
+  std::vector<int> taut(n_segments);
+  for (int k = 0; k < n_segments; ++k, index /= kMasks) taut[k] = index % kMasks;
+  return taut;
+}
+// every combination, ordered by summed rank: all pairs first
+std::vector<int> combos_in_search_order(int n_segments) {
+  int count = 1;
+  for (int k = 0; k < n_segments; ++k) count *= kMasks;
+  std::vector<int> order(count);
+  std::iota(order.begin(), order.end(), 0);
+  auto rank = [&](int c) {
+    int r = 0;
+    for (int m : combo_masks(c, n_segments)) r += mask_rank(m);
+    return r;
+  };
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return rank(a) < rank(b); });
+  return order;
+}
+int distance(const std::vector<int>& a, const std::vector<int>& b) {
   int d = 0;
-  for (std::size_t k = 0; k < a.size(); ++k) d += a[k] != b[k];
+  for (std::size_t k = 0; k < a.size(); ++k) d += taut_count(a[k] ^ b[k]);
   return d;
+}
+int unknown_tensions(const std::vector<int>& taut) {
+  int n = 0;
+  for (int m : taut) n += taut_count(m);
+  return n;
 }
 }  // namespace
 
@@ -44,27 +66,28 @@ const char* to_string(StaticStatus s) {
     case StaticStatus::max_iterations: return "max_iterations";
     case StaticStatus::line_search_failed: return "line_search_failed";
     case StaticStatus::singular_jacobian: return "singular_jacobian";
-    case StaticStatus::no_physical_pairs: return "no_physical_pairs";
+    case StaticStatus::no_physical_set: return "no_physical_set";
   }
   return "unknown";
 }
 
 void StaticOptions::validate() const {
-  if (!(tolerance > 0.0) || !std::isfinite(tolerance))
-    throw std::invalid_argument("StaticOptions.tolerance: must be a finite value > 0");
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  auto nonnegative = [](double v) { return std::isfinite(v) && v >= 0.0; };
+  if (!positive(tolerance)) throw std::invalid_argument("StaticOptions.tolerance: must be a finite value > 0");
   if (max_iterations < 1) throw std::invalid_argument("StaticOptions.max_iterations: must be >= 1");
-  if (!(tension_tolerance >= 0.0) || !std::isfinite(tension_tolerance))
+  if (!nonnegative(tension_tolerance))
     throw std::invalid_argument("StaticOptions.tension_tolerance: must be a finite value >= 0");
-  if (!(max_step > 0.0) || !std::isfinite(max_step))
-    throw std::invalid_argument("StaticOptions.max_step: must be a finite value > 0");
+  if (!positive(max_step)) throw std::invalid_argument("StaticOptions.max_step: must be a finite value > 0");
+  if (!nonnegative(slack_tolerance))
+    throw std::invalid_argument("StaticOptions.slack_tolerance: must be a finite value >= 0");
 }
 
 struct StaticSolver::Attempt {
-  VectorX x;  // q, then the tensioned pairs' tensions
+  VectorX x;  // q, then the taut cables' tensions (segment by segment, cables ascending)
   double residual = std::numeric_limits<double>::infinity();
   int iterations = 0;
   StaticStatus status = StaticStatus::max_iterations;
-  bool converged() const { return status == StaticStatus::converged; }
 };
 
 StaticSolver::StaticSolver(const TailModel& model, StaticOptions options)
@@ -74,21 +97,20 @@ StaticSolver::StaticSolver(const TailModel& model, StaticOptions options)
   dfdq_ = MatrixX::Zero(model.nq, model.nq);
   forces_ = VectorX::Zero(model.nq);
   row_ = VectorX::Zero(model.nq);
+  search_order_ = combos_in_search_order(model.n_segments);
+  tried_.assign(search_order_.size(), 0);
 }
 
-void StaticSolver::evaluate(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& followers,
+void StaticSolver::evaluate(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& taut,
                             const VectorX& x, bool with_jacobian) {
   const int nq = model_.nq;
   const int m = static_cast<int>(x.size());
   F_.resize(m);
   T_.setZero();
   if (delta_des != nullptr)
-    for (int k = 0; k < model_.n_segments; ++k) {
-      int a, b;
-      tensioned_pair(followers[k], a, b);
-      T_(a, k) = x[nq + 2 * k];
-      T_(b, k) = x[nq + 2 * k + 1];
-    }
+    for (int k = 0, r = nq; k < model_.n_segments; ++k)
+      for (int j = 0; j < kCablesPerSegment; ++j)
+        if (taut[k] >> j & 1) T_(j, k) = x[r++];
   static_forces(model_, data_, x.head(nq), T_, forces_, with_jacobian ? &dfdq_ : nullptr);
   F_.head(nq) = forces_;
   if (with_jacobian) {
@@ -97,11 +119,9 @@ void StaticSolver::evaluate(const Eigen::Ref<const MatrixX>* delta_des, const st
   }
   if (delta_des == nullptr) return;
   const double l0 = model_.params.l_h2h0;
-  for (int k = 0; k < model_.n_segments; ++k) {
-    int pair[2];
-    tensioned_pair(followers[k], pair[0], pair[1]);
-    for (int p = 0; p < 2; ++p) {
-      const int j = pair[p], r = nq + 2 * k + p;
+  for (int k = 0, r = nq; k < model_.n_segments; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      if (!(taut[k] >> j & 1)) continue;
       double delta = 0.0;
       for (int i = 1; i <= model_.seg_end[k]; ++i) delta += data_.sub[i].ell[j] - l0;
       F_[r] = delta - (*delta_des)(j, k);
@@ -110,32 +130,28 @@ void StaticSolver::evaluate(const Eigen::Ref<const MatrixX>* delta_des, const st
         jac_.block(0, r, nq, 1) = -row_;
         jac_.block(r, 0, 1, nq) = row_.transpose();
       }
+      ++r;
     }
-  }
 }
 
-StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delta_des,
-                                           const std::vector<int>& followers, const VectorX& q0,
-                                           const MatrixX* T0) {
+StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& taut,
+                                           const VectorX& q0, const MatrixX* T0) {
   const int nq = model_.nq;
-  const int nt = delta_des != nullptr ? 2 * model_.n_segments : 0;
+  const int nt = delta_des != nullptr ? unknown_tensions(taut) : 0;
   Attempt a;
   a.x = VectorX::Zero(nq + nt);
   a.x.head(nq) = q0;
 
   if (nt > 0) {
     if (T0 != nullptr) {
-      for (int k = 0; k < model_.n_segments; ++k) {
-        int i, j;
-        tensioned_pair(followers[k], i, j);
-        a.x[nq + 2 * k] = (*T0)(i, k);
-        a.x[nq + 2 * k + 1] = (*T0)(j, k);
-      }
+      for (int k = 0, r = nq; k < model_.n_segments; ++k)
+        for (int j = 0; j < kCablesPerSegment; ++j)
+          if (taut[k] >> j & 1) a.x[r++] = (*T0)(j, k);
     } else {
       // least-squares tensions balancing the joint rows at q0
-      evaluate(delta_des, followers, a.x, true);
-      const MatrixX Jp = jac_.bottomLeftCorner(nt, nq);
-      a.x.tail(nt) = (Jp * Jp.transpose()).ldlt().solve(Jp * F_.head(nq));
+      evaluate(delta_des, taut, a.x, true);
+      const MatrixX Jt = jac_.bottomLeftCorner(nt, nq);
+      a.x.tail(nt) = (Jt * Jt.transpose()).ldlt().solve(Jt * F_.head(nq));
     }
   }
 
@@ -148,7 +164,7 @@ StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delt
     return 0.5 * (F.head(nq).squaredNorm() + w_cable * w_cable * F.tail(nt).squaredNorm());
   };
 
-  evaluate(delta_des, followers, a.x, true);
+  evaluate(delta_des, taut, a.x, true);
   a.residual = F_.allFinite() ? F_.lpNorm<Eigen::Infinity>() : std::numeric_limits<double>::infinity();
   for (a.iterations = 0;; ++a.iterations) {
     if (a.residual <= options_.tolerance) {
@@ -171,7 +187,7 @@ StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delt
     bool accepted = false;
     for (int ls = 0; ls < 40 && !accepted; ++ls, alpha *= 0.5) {
       const VectorX x_try = a.x + alpha * step;
-      evaluate(delta_des, followers, x_try, true);
+      evaluate(delta_des, taut, x_try, true);
       if (F_.allFinite() && merit(F_) <= (1.0 - 2e-4 * alpha) * merit0) {
         a.x = x_try;
         a.residual = F_.lpNorm<Eigen::Infinity>();
@@ -185,27 +201,19 @@ StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delt
   }
 }
 
-bool StaticSolver::physical(const Attempt& a) const {
-  if (!a.converged()) return false;
-  const int nq = model_.nq;
-  for (Eigen::Index r = nq; r < a.x.size(); ++r)
-    if (a.x[r] < -options_.tension_tolerance) return false;
-  return true;
-}
-
 StaticResult StaticSolver::finish(const Attempt& a, const Eigen::Ref<const MatrixX>* delta_des,
-                                  const std::vector<int>& followers) {
+                                  const std::vector<int>& taut) {
   const int nq = model_.nq, S = model_.n_segments;
   StaticResult r;
-  r.converged = a.converged();
+  r.converged = a.status == StaticStatus::converged;
   r.status = a.status;
   r.iterations = a.iterations;
   r.residual = a.residual;
-  r.follower = followers;
+  r.taut = taut;
   r.q = VectorX::Constant(nq, kNaN);
   r.T = MatrixX::Constant(kCablesPerSegment, S, kNaN);
   r.delta = MatrixX::Constant(kCablesPerSegment, S, kNaN);
-  r.follower_stretch = VectorX::Constant(delta_des != nullptr ? S : 0, kNaN);
+  r.stretch = MatrixX::Constant(kCablesPerSegment, delta_des != nullptr ? S : 0, kNaN);
   if (!r.converged) {
     char residual[32];
     std::snprintf(residual, sizeof residual, "%.3e", a.residual);
@@ -217,16 +225,20 @@ StaticResult StaticSolver::finish(const Attempt& a, const Eigen::Ref<const Matri
   r.q = a.x.head(nq);
   r.T.setZero();
   cable_displacements(model_, data_, r.delta);
-  if (delta_des != nullptr)
-    for (int k = 0; k < S; ++k) {
-      int i, j;
-      tensioned_pair(followers[k], i, j);
-      r.T(i, k) = a.x[nq + 2 * k];
-      r.T(j, k) = a.x[nq + 2 * k + 1];
-      r.follower_stretch[k] = r.delta(followers[k], k) - (*delta_des)(followers[k], k);
-    }
-  r.message = "converged";
-  r.physical = physical(a);
+  r.physical = true;
+  if (delta_des != nullptr) {
+    r.stretch = r.delta - *delta_des;
+    for (int k = 0, row = nq; k < S; ++k)
+      for (int j = 0; j < kCablesPerSegment; ++j) {
+        if (taut[k] >> j & 1) {
+          r.T(j, k) = a.x[row++];
+          r.physical &= r.T(j, k) >= -options_.tension_tolerance;
+        } else {
+          r.physical &= r.stretch(j, k) <= options_.slack_tolerance;
+        }
+      }
+  }
+  r.message = r.physical ? "converged" : "converged, but a taut cable pushes or a slack one is stretched";
   return r;
 }
 
@@ -240,141 +252,166 @@ void check_delta(const TailModel& model, const Eigen::Ref<const MatrixX>& delta_
       if (!std::isfinite(delta_des(j, k)))
         throw std::invalid_argument("delta_des[" + std::to_string(j) + ", " + std::to_string(k) + "] is not finite");
 }
-void check_followers(const TailModel& model, const std::vector<int>& f) {
-  if (static_cast<int>(f.size()) != model.n_segments)
-    throw std::invalid_argument("followers: expected one per segment (" + std::to_string(model.n_segments) + ")");
-  for (int x : f)
-    if (x < 0 || x >= kCablesPerSegment) throw std::invalid_argument("followers: cable index out of range 0..2");
+void check_taut(const TailModel& model, const std::vector<int>& taut) {
+  if (static_cast<int>(taut.size()) != model.n_segments)
+    throw std::invalid_argument("taut: expected one set per segment (" + std::to_string(model.n_segments) + ")");
+  for (int m : taut)
+    if (m < 0 || m >= kMasks) throw std::invalid_argument("taut: set mask out of range 0..7");
 }
 void check_tensions(const TailModel& model, const MatrixX* T0) {
   if (T0 == nullptr) return;
   if (T0->rows() != kCablesPerSegment || T0->cols() != model.n_segments || !T0->allFinite())
     throw std::invalid_argument("T0: expected finite shape (3, " + std::to_string(model.n_segments) + ")");
 }
+
+// Neighbouring taut sets that mend a converged but unphysical answer, most likely first:
+// a pushing cable of a pair hands over to the slack one (MODEL.md section 5), or is
+// released; a stretched slack cable is taken up, in place of the weakest taut one.
+std::vector<std::vector<int>> proposals(const StaticResult& r, double tension_tol, double slack_tol) {
+  const int S = static_cast<int>(r.taut.size());
+  std::vector<std::vector<int>> options(S);
+  bool any = false;
+  for (int k = 0; k < S; ++k) {
+    const int m = r.taut[k];
+    int pushing = -1, stretched = -1, weakest = -1;
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      if (m >> j & 1) {
+        if (r.T(j, k) < -tension_tol && (pushing < 0 || r.T(j, k) < r.T(pushing, k))) pushing = j;
+        if (weakest < 0 || r.T(j, k) < r.T(weakest, k)) weakest = j;
+      } else if (r.stretch(j, k) > slack_tol && (stretched < 0 || r.stretch(j, k) > r.stretch(stretched, k))) {
+        stretched = j;
+      }
+    }
+    std::vector<int>& o = options[k];
+    if (pushing >= 0) {
+      const int released = m & ~(1 << pushing);
+      if (taut_count(m) == 2) o.push_back(released | (~m & 0b111));  // hand over to the slack cable
+      o.push_back(released);
+      if (stretched >= 0) o.push_back(released | (1 << stretched));
+    } else if (stretched >= 0) {
+      if (taut_count(m) >= 2) o.push_back((m & ~(1 << weakest)) | (1 << stretched));
+      o.push_back(m | (1 << stretched));
+    }
+    any |= !o.empty();
+    o.insert(o.begin(), m);  // option 0: keep
+  }
+  std::vector<std::vector<int>> out;
+  if (!any) return out;
+  // first choice everywhere, then each segment's alternatives one at a time
+  std::vector<int> first(S);
+  for (int k = 0; k < S; ++k) first[k] = options[k].size() > 1 ? options[k][1] : options[k][0];
+  out.push_back(first);
+  for (int k = 0; k < S; ++k)
+    for (std::size_t i = 1; i < options[k].size(); ++i) {
+      std::vector<int> p = r.taut;
+      p[k] = options[k][i];
+      out.push_back(p);
+    }
+  return out;
+}
 }  // namespace
 
-StaticResult StaticSolver::solve_fixed(const Eigen::Ref<const MatrixX>& delta_des, const std::vector<int>& followers,
+StaticResult StaticSolver::solve_fixed(const Eigen::Ref<const MatrixX>& delta_des, const std::vector<int>& taut,
                                        const VectorX* q0, const MatrixX* T0) {
   check_delta(model_, delta_des);
-  check_followers(model_, followers);
+  check_taut(model_, taut);
   if (q0 != nullptr) check_configuration(model_, *q0, "q0");
   check_tensions(model_, T0);
   const VectorX start = q0 != nullptr ? *q0 : VectorX::Zero(model_.nq);
-  const Attempt a = newton(&delta_des, followers, start, T0);
-  StaticResult r = finish(a, &delta_des, followers);
-  r.pair_choices = 1;
-  if (r.converged && !physical(a)) {
-    // the caller fixed the pairs; report the answer but say it is not physical
-    r.message = "converged, but a tensioned cable would push (negative tension)";
-  }
+  StaticResult r = finish(newton(&delta_des, taut, start, T0), &delta_des, taut);
+  r.taut_choices = 1;
   return r;
 }
 
 StaticResult StaticSolver::solve(const Eigen::Ref<const MatrixX>& delta_des, const VectorX* q0, const MatrixX* T0,
-                                 const std::vector<int>* followers0) {
+                                 const std::vector<int>* taut0) {
   check_delta(model_, delta_des);
   if (q0 != nullptr) check_configuration(model_, *q0, "q0");
   check_tensions(model_, T0);
-  if (followers0 != nullptr) check_followers(model_, *followers0);
-  const int S = model_.n_segments, n_combos = combo_count(S);
+  if (taut0 != nullptr) check_taut(model_, *taut0);
+  const int S = model_.n_segments;
   const VectorX start = q0 != nullptr ? *q0 : VectorX::Zero(model_.nq);
-
-  std::vector<bool> tried(n_combos, false);
+  const std::vector<int>& order = search_order_;
+  std::vector<char>& tried = tried_;
+  std::fill(tried.begin(), tried.end(), 0);
   int total_iterations = 0, choices = 0;
-  StaticResult best;             // physical answer kept (cold search)
-  bool have_best = false;
-  StaticResult failure;          // most informative failure
+  StaticResult failure;  // the most informative failure: converged but unphysical beats unconverged
   bool have_failure = false;
-  double best_stretch = std::numeric_limits<double>::infinity();
 
-  auto attempt = [&](const std::vector<int>& f, std::vector<int>* proposal) -> bool {
-    tried[combo_index(f)] = true;
+  auto attempt = [&](const std::vector<int>& taut) {
+    tried[combo_index(taut)] = 1;
     ++choices;
-    const Attempt a = newton(&delta_des, f, start, T0);
-    total_iterations += a.iterations;
-    StaticResult r = finish(a, &delta_des, f);
-    if (physical(a)) {
-      double stretch = 0.0;
-      for (int k = 0; k < S; ++k) stretch = std::max(stretch, r.follower_stretch[k]);
-      if (!have_best || stretch < best_stretch) {
-        best = std::move(r);
-        best_stretch = stretch;
-        have_best = true;
-      }
-      return true;
-    }
-    if (a.converged()) {
-      // a cable pushes: make it the follower, tension the slack one
-      if (proposal != nullptr) {
-        *proposal = f;
-        const int nq = model_.nq;
-        for (int k = 0; k < S; ++k) {
-          int i, j;
-          tensioned_pair(f[k], i, j);
-          const double ti = a.x[nq + 2 * k], tj = a.x[nq + 2 * k + 1];
-          if (std::min(ti, tj) < -options_.tension_tolerance) (*proposal)[k] = ti < tj ? i : j;
-        }
-      }
-      if (!have_failure || failure.status != StaticStatus::no_physical_pairs) {
-        failure = finish(Attempt{VectorX(), a.residual, a.iterations, StaticStatus::no_physical_pairs}, &delta_des, f);
-        have_failure = true;
-      }
-    } else if (!have_failure) {
-      failure = std::move(r);
+    StaticResult r = finish(newton(&delta_des, taut, start, T0), &delta_des, taut);
+    total_iterations += r.iterations;
+    if (!r.physical && (!have_failure || (r.converged && !failure.converged))) {
+      failure = r;
       have_failure = true;
     }
-    return false;
+    return r;
+  };
+  auto done = [&](StaticResult r) {
+    r.iterations = total_iterations;
+    r.taut_choices = choices;
+    return r;
   };
 
-  if (followers0 != nullptr) {
-    // continuation: follow the sign of the tensions from the previous pairs, then the nearest others
-    std::vector<int> f = *followers0, proposal;
+  if (taut0 != nullptr) {
+    // continuation: mend the previous sets as the answer asks, then the nearest others
+    std::vector<std::vector<int>> queue{*taut0};
     while (true) {
-      proposal.clear();
-      if (attempt(f, &proposal)) break;
-      if (!proposal.empty() && !tried[combo_index(proposal)]) {
-        f = proposal;
-        continue;
+      std::vector<int> taut;
+      while (!queue.empty() && taut.empty()) {
+        if (!tried[combo_index(queue.front())]) taut = queue.front();
+        queue.erase(queue.begin());
       }
-      int next = -1, next_distance = S + 1;
-      for (int c = 0; c < n_combos; ++c) {
-        if (tried[c]) continue;
-        const int dist = hamming(combo_followers(c, S), *followers0);
-        if (dist < next_distance) {
-          next = c;
-          next_distance = dist;
+      if (taut.empty()) {
+        int best = -1, best_distance = 0;
+        for (int c : order) {
+          if (tried[c]) continue;
+          const int dist = distance(combo_masks(c, S), *taut0);
+          if (best < 0 || dist < best_distance) {
+            best = c;
+            best_distance = dist;
+          }
         }
+        if (best < 0) break;
+        taut = combo_masks(best, S);
       }
-      if (next < 0) break;
-      f = combo_followers(next, S);
+      StaticResult r = attempt(taut);
+      if (r.physical) return done(std::move(r));
+      if (r.converged) {
+        std::vector<std::vector<int>> next = proposals(r, options_.tension_tolerance, options_.slack_tolerance);
+        queue.insert(queue.begin(), next.begin(), next.end());
+      }
     }
   } else {
-    for (int c = 0; c < n_combos; ++c) attempt(combo_followers(c, S), nullptr);
+    for (int c : order) {
+      StaticResult r = attempt(combo_masks(c, S));
+      if (r.physical) return done(std::move(r));
+    }
   }
 
-  StaticResult r = have_best ? std::move(best) : std::move(failure);
-  if (!have_best) {
+  StaticResult r = failure;
+  if (r.converged) {
     r.converged = false;
-    r.q.setConstant(kNaN);
-    r.T.setConstant(kNaN);
-    r.delta.setConstant(kNaN);
-    if (r.status == StaticStatus::no_physical_pairs)
-      r.message = "no choice of tensioned pairs gives non-negative tensions (" + std::to_string(choices) +
-                  " tried)";
+    r.physical = false;
+    r.status = StaticStatus::no_physical_set;
+    r.message = "no choice of taut cables gives T >= 0 on the taut ones and no stretch on the slack ones (" +
+                std::to_string(choices) + " tried)";
   }
-  r.iterations = total_iterations;
-  r.pair_choices = choices;
-  return r;
+  r.q.setConstant(kNaN);
+  r.T.setConstant(kNaN);
+  r.delta.setConstant(kNaN);
+  r.stretch.setConstant(kNaN);
+  return done(r);
 }
 
 StaticResult StaticSolver::solve_unloaded(const VectorX* q0) {
   if (q0 != nullptr) check_configuration(model_, *q0, "q0");
   const VectorX start = q0 != nullptr ? *q0 : VectorX::Zero(model_.nq);
   const std::vector<int> none;
-  const Attempt a = newton(nullptr, none, start, nullptr);
-  StaticResult r = finish(a, nullptr, none);
-  r.pair_choices = 0;
-  if (r.converged) r.T.setZero();
+  StaticResult r = finish(newton(nullptr, none, start, nullptr), nullptr, none);
+  r.taut_choices = 0;
   return r;
 }
 
@@ -392,7 +429,7 @@ StaticTrajectory StaticSolver::solve_trajectory(const Eigen::Ref<const MatrixX>&
   StaticTrajectory out;
   out.q.setConstant(steps, model_.nq, kNaN);
   out.T.setConstant(steps, kCablesPerSegment * S, kNaN);
-  out.follower.setConstant(steps, S, -1);
+  out.taut.setConstant(steps, S, -1);
   out.status.assign(steps, StaticStatus::max_iterations);
   out.iterations.setZero(steps);
   out.residual.setConstant(steps, kNaN);
@@ -400,12 +437,12 @@ StaticTrajectory StaticSolver::solve_trajectory(const Eigen::Ref<const MatrixX>&
   MatrixX delta(kCablesPerSegment, S);
   VectorX q_warm = q0 != nullptr ? *q0 : VectorX::Zero(model_.nq);
   MatrixX T_warm;
-  std::vector<int> f_warm;
+  std::vector<int> taut_warm;
   for (int s = 0; s < steps; ++s) {
     for (int k = 0; k < S; ++k)
       for (int j = 0; j < kCablesPerSegment; ++j) delta(j, k) = delta_seq(s, kCablesPerSegment * k + j);
-    const bool warm = !f_warm.empty();
-    const StaticResult r = solve(delta, &q_warm, warm ? &T_warm : nullptr, warm ? &f_warm : nullptr);
+    const bool warm = !taut_warm.empty();
+    const StaticResult r = solve(delta, &q_warm, warm ? &T_warm : nullptr, warm ? &taut_warm : nullptr);
     out.status[s] = r.status;
     out.iterations[s] = r.iterations;
     out.residual[s] = r.residual;
@@ -415,12 +452,12 @@ StaticTrajectory StaticSolver::solve_trajectory(const Eigen::Ref<const MatrixX>&
     }
     out.q.row(s) = r.q.transpose();
     for (int k = 0; k < S; ++k) {
-      out.follower(s, k) = r.follower[k];
+      out.taut(s, k) = r.taut[k];
       for (int j = 0; j < kCablesPerSegment; ++j) out.T(s, kCablesPerSegment * k + j) = r.T(j, k);
     }
     q_warm = r.q;
     T_warm = r.T;
-    f_warm = r.follower;
+    taut_warm = r.taut;
   }
   return out;
 }

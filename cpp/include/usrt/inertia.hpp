@@ -2,7 +2,7 @@
 // rho_i^T M_inr,i, gamma_i^T M_inr,i = -(M(q) qdd + h(q, qd)).
 //   inertia_forces: recursive Newton-Euler, O(n), for any qdd.
 //   mass_matrix:    composite-rigid-body algorithm, O(n^2).
-// Both need forward_kinematics; mass_matrix needs compute_composites too.
+// Both need forward_kinematics; mass_matrix needs compute_composites(with_inertia) too.
 #pragma once
 
 #include "usrt/kinematics.hpp"

@@ -14,12 +14,12 @@ using MatrixX = Eigen::MatrixXd;
 // Throws std::invalid_argument unless q has model.nq finite entries.
 void check_configuration(const TailModel& model, const Eigen::Ref<const VectorX>& q, const char* name = "q");
 
-// Fills data.R, o, d, c, rho, gam.
+// Fills data.R, o, d, c, rho, gam, trig.
 void forward_kinematics(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q);
 
 // Fills data.sub[1..n] (chords, spring forces); with_derivatives adds the 2x2 blocks.
-void evaluate_subsegments(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
-                          bool with_derivatives);
+// Needs forward_kinematics (its data.trig).
+void evaluate_subsegments(const TailModel& model, TailData& data, bool with_derivatives);
 
 // Global position of cable hole j (0-based) of disk i (0..n); needs forward_kinematics.
 Eigen::Vector3d hole_position(const TailModel& model, const TailData& data, int i, int j);

@@ -7,9 +7,10 @@
 
 namespace usrt {
 
-// Composite mass, first and second moments and rotational inertia of bodies i..n
-// (data.comp_*); needs forward_kinematics.
-void compute_composites(const TailModel& model, TailData& data);
+// Composite mass and first moment of bodies i..n (data.comp_mass, comp_first), and with
+// with_inertia their second moment and rotational inertia (comp_second, comp_rot, for
+// the mass matrix); needs forward_kinematics.
+void compute_composites(const TailModel& model, TailData& data, bool with_inertia = false);
 
 // Gravity rows added to out; needs compute_composites.
 void add_gravity_forces(const TailModel& model, const TailData& data, Eigen::Ref<VectorX> out);

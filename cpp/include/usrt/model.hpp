@@ -49,6 +49,7 @@ struct TailData {
   std::vector<Eigen::Vector3d> c;    // [1..n] centres of mass
   std::vector<Eigen::Vector3d> rho;  // [1..n] pitch axes R_{i-1} e_y
   std::vector<Eigen::Vector3d> gam;  // [1..n] yaw axes R_i e_x
+  std::vector<JointTrig> trig;       // [1..n] cos, sin of phi_i, theta_i
 
   // evaluate_subsegments: per subsegment i in [1..n]
   std::vector<SubsegmentState> sub;

@@ -1,9 +1,11 @@
-// Static model (MODEL.md section 5): unknowns q and the tensions of the two tensioned
-// cables of each segment; equations the static joint rows and delta_{j,k}(q) = delta_des
-// for the tensioned cables. Newton with the analytic Jacobian, step limit and Armijo
-// backtracking; the tensioned pairs are chosen so that every tension is >= 0.
-// An unconverged solve reports its status and residual and returns NaN, never its
-// last iterate.
+// Static model (MODEL.md section 5): unknowns q and the tensions of the taut cables;
+// equations the static joint rows and delta_{j,k}(q) = delta_des for the taut cables.
+// Each cable is unilateral: taut with T >= 0, or slack with delta(q) <= delta_des. In
+// the usual case two cables of a segment are taut (the tensioned pair) and the third
+// follows; a segment can also hang on one cable or on none. The solver chooses the
+// taut set of each segment so that both conditions hold, by Newton with the analytic
+// Jacobian, a step limit and Armijo backtracking. An unconverged solve reports its
+// status and residual and returns NaN, never its last iterate.
 #pragma once
 
 #include <Eigen/LU>
@@ -20,32 +22,37 @@ struct StaticOptions {
   int max_iterations = 50;          // Newton iterations per pair choice
   double tension_tolerance = 1e-9;  // N: a tension >= -this counts as non-negative
   double max_step = 0.25;           // rad: largest angle change of one Newton step
+  double slack_tolerance = 1e-6;    // m: a slack cable may be this much longer than commanded
   void validate() const;
 };
 
-enum class StaticStatus { converged, max_iterations, line_search_failed, singular_jacobian, no_physical_pairs };
+enum class StaticStatus { converged, max_iterations, line_search_failed, singular_jacobian, no_physical_set };
 const char* to_string(StaticStatus s);
+
+// Taut set of a segment: bit j set when cable j (0-based) is taut.
+constexpr int kPairMasks[3] = {0b011, 0b101, 0b110};  // 1+2, 1+3, 2+3
+inline int taut_count(int mask) { return (mask & 1) + ((mask >> 1) & 1) + ((mask >> 2) & 1); }
 
 struct StaticResult {
   VectorX q;                  // nq; NaN unless converged
-  MatrixX T;                  // 3 x n_segments, N; follower entries 0; NaN unless converged
+  MatrixX T;                  // 3 x n_segments, N; 0 for slack cables; NaN unless converged
   MatrixX delta;              // 3 x n_segments geometric displacements at q; NaN unless converged
-  std::vector<int> follower;  // per segment, the slack cable (0-based); empty for the unloaded model
-  VectorX follower_stretch;   // per segment, delta_f(q) - delta_des_f (> 0: longer than commanded)
+  MatrixX stretch;            // 3 x n_segments delta(q) - delta_des (> 0: longer than commanded)
+  std::vector<int> taut;      // per segment, the taut set (bit mask); empty for the unloaded model
   bool converged = false;
   StaticStatus status = StaticStatus::max_iterations;
-  int iterations = 0;         // Newton iterations, summed over the pair choices tried
-  int pair_choices = 0;       // pair combinations tried
+  int iterations = 0;         // Newton iterations, summed over the taut sets tried
+  int taut_choices = 0;       // combinations of taut sets tried
   double residual = 0;        // max |residual| at the answer (or of the best failed attempt)
   std::string message;
-  bool physical = false;      // converged with every tension >= -tension_tolerance
+  bool physical = false;      // converged, taut cables T >= 0, slack ones not stretched
 };
 
 // A static trajectory: one row per step (tensions as 3 n_segments, [segment][cable]).
 struct StaticTrajectory {
   MatrixX q;                        // steps x nq
   MatrixX T;                        // steps x 3 n_segments
-  Eigen::MatrixXi follower;         // steps x n_segments
+  Eigen::MatrixXi taut;             // steps x n_segments taut-set masks (-1 on failed steps)
   std::vector<StaticStatus> status; // per step
   Eigen::VectorXi iterations;
   VectorX residual;
@@ -56,15 +63,15 @@ class StaticSolver {
  public:
   explicit StaticSolver(const TailModel& model, StaticOptions options = {});
 
-  // delta_des: 3 x n_segments. q0 (nq) and T0 (3 x n_segments) are the warm start;
-  // followers0 fixes the first pair choice. With followers0, the first physical choice
-  // found from it is kept (continuation); without, every choice is solved and the
-  // physical one whose followers are least stretched is returned.
+  // delta_des: 3 x n_segments. q0 (nq) and T0 (3 x n_segments) are the warm start.
+  // With taut0 (per segment masks), the search starts there and moves to neighbouring
+  // sets as tensions or slack demand (continuation along a trajectory); without it,
+  // the taut sets are tried pairs first, then single cables, none, all three.
   StaticResult solve(const Eigen::Ref<const MatrixX>& delta_des, const VectorX* q0 = nullptr,
-                     const MatrixX* T0 = nullptr, const std::vector<int>* followers0 = nullptr);
+                     const MatrixX* T0 = nullptr, const std::vector<int>* taut0 = nullptr);
 
-  // Only the given pairs: no switching.
-  StaticResult solve_fixed(const Eigen::Ref<const MatrixX>& delta_des, const std::vector<int>& followers,
+  // Only the given taut sets: no switching; result.physical says whether they hold.
+  StaticResult solve_fixed(const Eigen::Ref<const MatrixX>& delta_des, const std::vector<int>& taut,
                            const VectorX* q0 = nullptr, const MatrixX* T0 = nullptr);
 
   // All tensions zero, no cable constraints: the 2n joint rows in q.
@@ -82,26 +89,21 @@ class StaticSolver {
 
  private:
   struct Attempt;
-  Attempt newton(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& followers, const VectorX& q0,
+  Attempt newton(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& taut, const VectorX& q0,
                  const MatrixX* T0);
-  void evaluate(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& followers, const VectorX& x,
+  void evaluate(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& taut, const VectorX& x,
                 bool with_jacobian);
-  StaticResult finish(const Attempt& a, const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& followers);
-  bool physical(const Attempt& a) const;
+  StaticResult finish(const Attempt& a, const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& taut);
 
   const TailModel& model_;
   StaticOptions options_;
   TailData data_;
   // workspace, sized once
-  MatrixX T_, dfdq_, jac_, Jrow_;
+  MatrixX T_, dfdq_, jac_;
   VectorX F_, forces_, row_;
   Eigen::PartialPivLU<MatrixX> lu_;
+  std::vector<int> search_order_;  // combinations of taut sets (index sum_k mask_k 8^k), pairs first
+  std::vector<char> tried_;        // per combination, during one solve
 };
-
-// The two tensioned cables (0-based, ascending) of a segment whose follower is f.
-inline void tensioned_pair(int f, int& a, int& b) {
-  a = f == 0 ? 1 : 0;
-  b = f == 2 ? 1 : 2;
-}
 
 }  // namespace usrt

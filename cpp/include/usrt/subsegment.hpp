@@ -77,12 +77,10 @@ struct Local {
   double beta;
 };
 
+// cp, sp, ct, st: cos and sin of phi_i and theta_i
 template <class S>
-Local<S> evaluate(const SubsegmentGeometry& g, const S& phi, const S& theta) {
-  using std::cos;
-  using std::sin;
+Local<S> evaluate(const SubsegmentGeometry& g, const S& cp, const S& sp, const S& ct, const S& st) {
   using std::sqrt;
-  const S cp = cos(phi), sp = sin(phi), ct = cos(theta), st = sin(theta);
   // Q = RY(phi) RX(theta)
   Eigen::Matrix<S, 3, 3> Q;
   Q << cp, sp * st, sp * ct,
@@ -125,9 +123,14 @@ Local<S> evaluate(const SubsegmentGeometry& g, const S& phi, const S& theta) {
 
 }  // namespace detail
 
+// cos and sin of a joint's two angles, shared by the chain and the subsegment passes
+struct JointTrig {
+  double cp = 1, sp = 0, ct = 1, st = 0;
+};
+
 // Values only (residual evaluations).
-inline void evaluate_subsegment(const SubsegmentGeometry& g, double phi, double theta, SubsegmentState& st) {
-  const detail::Local<double> l = detail::evaluate<double>(g, phi, theta);
+inline void evaluate_subsegment(const SubsegmentGeometry& g, const JointTrig& t, SubsegmentState& st) {
+  const detail::Local<double> l = detail::evaluate<double>(g, t.cp, t.sp, t.ct, t.st);
   for (int j = 0; j < 3; ++j) {
     st.ell[j] = l.ell[j];
     st.dell[j] = l.dell[j];
@@ -137,10 +140,12 @@ inline void evaluate_subsegment(const SubsegmentGeometry& g, double phi, double 
 }
 
 // Values with the 2x2 Hessian blocks (Jacobian evaluations).
-inline void evaluate_subsegment_with_derivatives(const SubsegmentGeometry& g, double phi, double theta,
+inline void evaluate_subsegment_with_derivatives(const SubsegmentGeometry& g, const JointTrig& t,
                                                  SubsegmentState& st) {
-  const AD2 ph(phi, 2, 0), th(theta, 2, 1);
-  const detail::Local<AD2> l = detail::evaluate<AD2>(g, ph, th);
+  // seeded with d/dphi and d/dtheta of the four trig values
+  const AD2 cp(t.cp, Vector2(-t.sp, 0.0)), sp(t.sp, Vector2(t.cp, 0.0));
+  const AD2 ct(t.ct, Vector2(0.0, -t.st)), st_(t.st, Vector2(0.0, t.ct));
+  const detail::Local<AD2> l = detail::evaluate<AD2>(g, cp, sp, ct, st_);
   for (int j = 0; j < 3; ++j) {
     st.ell[j] = l.ell[j].value();
     st.dell[j] << l.dell[j][0].value(), l.dell[j][1].value();

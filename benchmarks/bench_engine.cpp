@@ -1,0 +1,103 @@
+// Engine timings without Python in the way: medians over repeated runs, in
+// microseconds, printed as JSON for benchmarks/run.py.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <random>
+#include <vector>
+
+#include "usrt/cables.hpp"
+#include "usrt/inertia.hpp"
+#include "usrt/joint_equations.hpp"
+#include "usrt/loads.hpp"
+#include "usrt/statics.hpp"
+
+using namespace usrt;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// median over `repeats` of the mean time of `inner` calls, microseconds
+double median_us(const std::function<void()>& f, int inner, int repeats) {
+  std::vector<double> t;
+  for (int r = 0; r < repeats; ++r) {
+    const auto t0 = Clock::now();
+    for (int i = 0; i < inner; ++i) f();
+    t.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / inner);
+  }
+  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+  return t[t.size() / 2];
+}
+
+volatile double sink = 0;
+
+}  // namespace
+
+int main() {
+  const TailModel model{Parameters()};
+  TailData data(model);
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-0.4, 0.4);
+  VectorX q(model.nq), qd(model.nq), qdd(model.nq);
+  for (int a = 0; a < model.nq; ++a) {
+    q[a] = u(rng);
+    qd[a] = 5 * u(rng);
+    qdd[a] = 50 * u(rng);
+  }
+  MatrixX T = MatrixX::Constant(3, 2, 2.0);
+  VectorX rows(model.nq);
+  MatrixX M(model.nq, model.nq);
+
+  const double t_joint = median_us([&] { joint_equations(model, data, q, qd, qdd, T, rows); sink = rows[0]; }, 2000, 31);
+  const double t_mass = median_us(
+      [&] {
+        forward_kinematics(model, data, q);
+        compute_composites(model, data, true);
+        mass_matrix(model, data, M);
+        sink = M(0, 0);
+      },
+      2000, 31);
+
+  // reference sweep, 1 kHz
+  const int steps = 501;
+  MatrixX seq(steps, 6);
+  for (int s = 0; s < steps; ++s) {
+    VectorX qs = VectorX::Zero(model.nq);
+    for (int i = 1; i <= model.n; ++i) qs[model.theta(i)] = 15.0 * M_PI / 180.0 * std::cos(M_PI * s / (steps - 1.0));
+    forward_kinematics(model, data, qs);
+    evaluate_subsegments(model, data, false);
+    MatrixX delta(3, 2);
+    cable_displacements(model, data, delta);
+    seq.row(s) = Eigen::Map<const VectorX>(delta.data(), 6).transpose();
+  }
+  StaticSolver solver(model);
+  StaticTrajectory tr;
+  const double t_sweep = median_us([&] { tr = solver.solve_trajectory(seq); }, 1, 21);
+
+  // one warm solve: each step from the previous step's answer and pairs
+  std::vector<double> warm;
+  for (int rep = 0; rep < 5; ++rep)
+    for (int s = 1; s < steps; ++s) {
+      const VectorX q0 = tr.q.row(s - 1).transpose();
+      MatrixX T0(3, 2);
+      for (int c = 0; c < 6; ++c) T0(c % 3, c / 3) = tr.T(s - 1, c);
+      const std::vector<int> f0{tr.taut(s - 1, 0), tr.taut(s - 1, 1)};
+      const MatrixX d = Eigen::Map<const MatrixX>(seq.row(s).eval().data(), 3, 2);
+      const auto t0 = Clock::now();
+      const StaticResult r = solver.solve(d, &q0, &T0, &f0);
+      warm.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+      sink = r.residual;
+    }
+  std::sort(warm.begin(), warm.end());
+  double iterations = tr.iterations.cast<double>().mean();
+
+  std::printf(
+      "{\"joint_equations_us\": %.3f, \"mass_matrix_us\": %.3f, \"warm_static_solve_us_median\": %.3f, "
+      "\"warm_static_solve_us_p90\": %.3f, \"sweep_501_steps_ms\": %.3f, \"sweep_mean_newton_iterations\": %.3f, "
+      "\"sweep_failed_steps\": %d}\n",
+      t_joint, t_mass, warm[warm.size() / 2], warm[warm.size() * 9 / 10], t_sweep / 1000.0, iterations,
+      tr.failed_steps);
+  return 0;
+}

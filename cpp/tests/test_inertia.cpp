@@ -1,0 +1,76 @@
+// Mass matrix: symmetric positive definite, equal to the Newton-Euler inertia rows'
+// qdd-columns and to sum m Jc^T Jc + Jw^T I Jw; bias equal to Lagrange's terms.
+#include "fixture.hpp"
+#include "usrt/inertia.hpp"
+#include "usrt/loads.hpp"
+
+using namespace usrt;
+using namespace usrt::test;
+
+namespace {
+MatrixX mass(const TailModel& m, TailData& d, const VectorX& q) {
+  forward_kinematics(m, d, q);
+  compute_composites(m, d, true);
+  MatrixX M(m.nq, m.nq);
+  mass_matrix(m, d, M);
+  return M;
+}
+}  // namespace
+
+TEST(Inertia, MassMatrixIsSymmetricPositiveDefinite) {
+  const TailModel m{Parameters()};
+  TailData d(m);
+  std::mt19937 rng(17);
+  for (int trial = 0; trial < 20; ++trial) {
+    const MatrixX M = mass(m, d, random_q(rng, m.nq, 1.0));
+    EXPECT_LT(max_abs(M - M.transpose()), 1e-18);
+    EXPECT_EQ(Eigen::LLT<MatrixX>(M).info(), Eigen::Success);
+  }
+}
+
+TEST(Inertia, MassMatrixEqualsNewtonEulerColumns) {
+  const TailModel m{Parameters()};
+  TailData d(m);
+  std::mt19937 rng(19);
+  for (int trial = 0; trial < 10; ++trial) {
+    const VectorX q = random_q(rng, m.nq, 1.0), qd = random_q(rng, m.nq, 3.0);
+    const MatrixX M = mass(m, d, q);
+    VectorX h(m.nq);
+    bias_forces(m, d, qd, h);
+    for (int b = 0; b < m.nq; ++b) {
+      VectorX rows = VectorX::Zero(m.nq);
+      add_inertia_forces(m, d, qd, VectorX::Unit(m.nq, b), rows);
+      EXPECT_TRUE(near(-(rows + h), M.col(b), 1e-12));
+    }
+  }
+}
+
+TEST(Inertia, KineticEnergyIsHalfQdMQd) {
+  const TailModel m{Parameters()};
+  TailData d(m);
+  std::mt19937 rng(23);
+  for (int trial = 0; trial < 10; ++trial) {
+    const VectorX q = random_q(rng, m.nq, 1.0), qd = random_q(rng, m.nq, 3.0);
+    const MatrixX M = mass(m, d, q);
+    EXPECT_NEAR(kinetic_energy(m, d, qd), 0.5 * qd.dot(M * qd), 1e-14);
+  }
+}
+
+TEST(Inertia, BiasMatchesLagrange) {
+  // h = Mdot qd - dK/dq with K = qd^T M(q) qd / 2
+  const TailModel m{Parameters()};
+  TailData d(m);
+  std::mt19937 rng(29);
+  const double eps = 1e-6;
+  for (int trial = 0; trial < 10; ++trial) {
+    const VectorX q = random_q(rng, m.nq, 1.0), qd = random_q(rng, m.nq, 3.0);
+    const MatrixX Mdot = (mass(m, d, q + eps * qd) - mass(m, d, q - eps * qd)) / (2 * eps);
+    const MatrixX dK = central_difference(
+        [&](const VectorX& x) { return VectorX::Constant(1, 0.5 * qd.dot(mass(m, d, x) * qd)); }, q);
+    const VectorX lagrange = Mdot * qd - dK.transpose();
+    forward_kinematics(m, d, q);
+    VectorX h(m.nq);
+    bias_forces(m, d, qd, h);
+    EXPECT_TRUE(near(h, lagrange, 1e-7));
+  }
+}

@@ -1,0 +1,46 @@
+"""Writes the bundled example trajectories (run from the repository root):
+
+* sweep.csv -- the reference horizontal sweep of MODEL.md section 7: phi_i = 0,
+  theta_i = 15 deg cos(pi t / 0.5 s), 0 <= t <= 0.5 s, 1 kHz.
+* pitch_nod.csv -- the whole tail nodding up and down: phi_i = 10 deg sin(2 pi t / 1 s).
+* s_curve.csv -- a spatial S: both segments pitch up by 8 deg per joint while segment 1
+  yaws towards -y and segment 2 towards +y, 12 deg per joint at the peak.
+"""
+
+import os
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+N = 6
+
+
+def write(name, t, phi, theta, comment):
+    cols = ["t"] + [f"phi{i}" for i in range(1, N + 1)] + [f"theta{i}" for i in range(1, N + 1)]
+    with open(os.path.join(HERE, name), "w") as f:
+        f.write(f"# {comment}\n")
+        f.write(",".join(cols) + "\n")
+        for s in range(len(t)):
+            f.write(",".join(f"{v:.12g}" for v in [t[s], *phi[s], *theta[s]]) + "\n")
+
+
+def main():
+    t = np.linspace(0.0, 0.5, 501)
+    theta = np.repeat((np.radians(15.0) * np.cos(np.pi * t / 0.5))[:, None], N, axis=1)
+    write("sweep.csv", t, np.zeros_like(theta), theta,
+          "reference sweep (MODEL.md section 7): theta_i = 15 deg cos(pi t / 0.5 s), 1 kHz")
+
+    t = np.linspace(0.0, 1.0, 1001)
+    phi = np.repeat((np.radians(10.0) * np.sin(2 * np.pi * t))[:, None], N, axis=1)
+    write("pitch_nod.csv", t, phi, np.zeros_like(phi), "pitch nod: phi_i = 10 deg sin(2 pi t / 1 s), 1 kHz")
+
+    t = np.linspace(0.0, 1.0, 1001)
+    ramp = np.sin(np.pi * t) ** 2
+    phi = np.repeat((np.radians(8.0) * ramp)[:, None], N, axis=1)
+    theta = np.radians(12.0) * ramp[:, None] * np.array([1, 1, 1, -1, -1, -1])[None, :]
+    write("s_curve.csv", t, phi, theta,
+          "spatial S: phi_i = 8 deg, theta = +12 deg (segment 1) / -12 deg (segment 2) at the peak, sin^2 ramp")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,30 @@
+"""Exceptions raised by usrt's Python layer.
+
+``ValueError`` from the engine (bad shapes, non-finite values, bad parameters) stays a
+``ValueError``; the classes below subclass it where the error is about input.
+"""
+
+
+class UsrtError(Exception):
+    """Base of usrt's own exceptions."""
+
+
+class InputError(UsrtError, ValueError):
+    """A file or option given by the user is malformed; the message names where."""
+
+
+class TrajectoryError(InputError):
+    """A trajectory file is malformed: the message reads ``file:line: column = value ...``."""
+
+
+class ParameterFileError(InputError):
+    """A parameter file has an unknown key or an invalid value."""
+
+
+class SolverError(UsrtError):
+    """A numerical solve failed; ``status`` and ``residual`` say how."""
+
+    def __init__(self, message, status=None, residual=None):
+        super().__init__(message)
+        self.status = status
+        self.residual = residual
