@@ -91,6 +91,8 @@ iterate is never returned as an answer; status, residual and message say what ha
                              "empty for the unloaded model")
       .def_property_readonly("stretch", [](const StaticResult& r) { return cv::to_numpy(r.stretch); },
                              "(3, n_segments) delta(q) - delta_des, m: 0 on taut cables, <= 0 on slack ones")
+      .def_readonly("follower_stretch", &StaticResult::follower_stretch,
+                    "m: largest delta(q) - delta_des of a pair's follower (its motor pays out to the shape)")
       .def_readonly("converged", &StaticResult::converged)
       .def_readonly("physical", &StaticResult::physical,
                     "converged with T >= 0 on the taut cables and the slack ones not stretched")
@@ -174,10 +176,12 @@ iterate is never returned as an answer; status, residual and message say what ha
       R"doc(
 Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
 
-Every cable is unilateral: taut (T >= 0, delta(q) = delta_des) or slack (T = 0,
-delta(q) <= delta_des). Without pairs the taut cables of each segment are chosen so that
-both hold: pairs first (the usual case), then one cable, none, all three. With pairs
-(e.g. [12, 23]) only that choice is solved and result.physical says whether it holds.
+Usually two cables of each segment are taut (T >= 0, delta(q) = delta_des) and the
+third follows, paid out to the shape. Without pairs, every all-pairs choice is solved
+and the physical one whose followers are least stretched is returned; where no pair
+holds without a pushing cable, a segment hangs on one cable or none, its slack cables
+not stretched (delta(q) <= delta_des). With pairs (e.g. [12, 23]; 1, 2, 3, 0 or 123
+too) only that choice is solved and result.physical says whether it holds.
 q0 (nq,) and T0 (3, n_segments) are the initial guess.
 )doc");
   tail.def(

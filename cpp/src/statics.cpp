@@ -15,14 +15,15 @@ namespace usrt {
 
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr int kMasks = 8;  // taut sets of one segment
-// search order of one segment's taut sets: the pairs, single cables, none, all three
-constexpr int kMaskOrder[kMasks] = {0b011, 0b101, 0b110, 0b001, 0b010, 0b100, 0b000, 0b111};
+constexpr int kMasks = 8;  // taut sets of one segment, as bit masks
+// the searched ones, in order: the pairs, single cables, none (all three is not searched)
+constexpr int kSearched = 7;
+constexpr int kMaskOrder[kSearched] = {0b011, 0b101, 0b110, 0b001, 0b010, 0b100, 0b000};
 
 int mask_rank(int mask) {
-  for (int r = 0; r < kMasks; ++r)
+  for (int r = 0; r < kSearched; ++r)
     if (kMaskOrder[r] == mask) return r;
-  return kMasks;
+  return -1;
 }
 int combo_index(const std::vector<int>& taut) {
   int index = 0;
@@ -34,19 +35,27 @@ std::vector<int> combo_masks(int index, int n_segments) {
   for (int k = 0; k < n_segments; ++k, index /= kMasks) taut[k] = index % kMasks;
   return taut;
 }
-// every combination, ordered by summed rank: all pairs first
+// every searched combination, ordered by summed rank: all pairs first
 std::vector<int> combos_in_search_order(int n_segments) {
   int count = 1;
   for (int k = 0; k < n_segments; ++k) count *= kMasks;
-  std::vector<int> order(count);
-  std::iota(order.begin(), order.end(), 0);
-  auto rank = [&](int c) {
-    int r = 0;
-    for (int m : combo_masks(c, n_segments)) r += mask_rank(m);
-    return r;
-  };
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return rank(a) < rank(b); });
+  std::vector<int> order;
+  std::vector<int> rank(count, 0);
+  for (int c = 0; c < count; ++c) {
+    bool searched = true;
+    for (int m : combo_masks(c, n_segments)) {
+      searched &= mask_rank(m) >= 0;
+      rank[c] += mask_rank(m);
+    }
+    if (searched) order.push_back(c);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return rank[a] < rank[b]; });
   return order;
+}
+bool all_pairs(const std::vector<int>& taut) {
+  for (int m : taut)
+    if (taut_count(m) != 2) return false;
+  return true;
 }
 int distance(const std::vector<int>& a, const std::vector<int>& b) {
   int d = 0;
@@ -98,7 +107,9 @@ StaticSolver::StaticSolver(const TailModel& model, StaticOptions options)
   forces_ = VectorX::Zero(model.nq);
   row_ = VectorX::Zero(model.nq);
   search_order_ = combos_in_search_order(model.n_segments);
-  tried_.assign(search_order_.size(), 0);
+  int count = 1;
+  for (int k = 0; k < model.n_segments; ++k) count *= kMasks;
+  tried_.assign(count, 0);
 }
 
 void StaticSolver::evaluate(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& taut,
@@ -228,16 +239,22 @@ StaticResult StaticSolver::finish(const Attempt& a, const Eigen::Ref<const Matri
   r.physical = true;
   if (delta_des != nullptr) {
     r.stretch = r.delta - *delta_des;
-    for (int k = 0, row = nq; k < S; ++k)
+    r.follower_stretch = -std::numeric_limits<double>::infinity();
+    for (int k = 0, row = nq; k < S; ++k) {
+      const bool pair = taut_count(taut[k]) == 2;
       for (int j = 0; j < kCablesPerSegment; ++j) {
         if (taut[k] >> j & 1) {
           r.T(j, k) = a.x[row++];
           r.physical &= r.T(j, k) >= -options_.tension_tolerance;
-        } else {
+        } else if (pair) {
+          r.follower_stretch = std::max(r.follower_stretch, r.stretch(j, k));
+        } else if (taut_count(taut[k]) < 2) {
           r.physical &= r.stretch(j, k) <= options_.slack_tolerance;
         }
       }
+    }
   }
+  if (!std::isfinite(r.follower_stretch)) r.follower_stretch = 0.0;  // no pair
   r.message = r.physical ? "converged" : "converged, but a taut cable pushes or a slack one is stretched";
   return r;
 }
@@ -265,20 +282,20 @@ void check_tensions(const TailModel& model, const MatrixX* T0) {
 }
 
 // Neighbouring taut sets that mend a converged but unphysical answer, most likely first:
-// a pushing cable of a pair hands over to the slack one (MODEL.md section 5), or is
-// released; a stretched slack cable is taken up, in place of the weakest taut one.
+// a pushing cable of a pair hands over to the follower (MODEL.md section 5), or is
+// released; a stretched slack cable of a segment with fewer than two taut is taken up.
 std::vector<std::vector<int>> proposals(const StaticResult& r, double tension_tol, double slack_tol) {
   const int S = static_cast<int>(r.taut.size());
   std::vector<std::vector<int>> options(S);
   bool any = false;
   for (int k = 0; k < S; ++k) {
     const int m = r.taut[k];
-    int pushing = -1, stretched = -1, weakest = -1;
+    int pushing = -1, stretched = -1;
     for (int j = 0; j < kCablesPerSegment; ++j) {
       if (m >> j & 1) {
         if (r.T(j, k) < -tension_tol && (pushing < 0 || r.T(j, k) < r.T(pushing, k))) pushing = j;
-        if (weakest < 0 || r.T(j, k) < r.T(weakest, k)) weakest = j;
-      } else if (r.stretch(j, k) > slack_tol && (stretched < 0 || r.stretch(j, k) > r.stretch(stretched, k))) {
+      } else if (taut_count(m) < 2 && r.stretch(j, k) > slack_tol &&
+                 (stretched < 0 || r.stretch(j, k) > r.stretch(stretched, k))) {
         stretched = j;
       }
     }
@@ -289,7 +306,6 @@ std::vector<std::vector<int>> proposals(const StaticResult& r, double tension_to
       o.push_back(released);
       if (stretched >= 0) o.push_back(released | (1 << stretched));
     } else if (stretched >= 0) {
-      if (taut_count(m) >= 2) o.push_back((m & ~(1 << weakest)) | (1 << stretched));
       o.push_back(m | (1 << stretched));
     }
     any |= !o.empty();
@@ -385,10 +401,21 @@ StaticResult StaticSolver::solve(const Eigen::Ref<const MatrixX>& delta_des, con
       }
     }
   } else {
+    // all pairs: keep the physical choice whose followers are least stretched
+    StaticResult best;
+    bool have_best = false;
     for (int c : order) {
-      StaticResult r = attempt(combo_masks(c, S));
-      if (r.physical) return done(std::move(r));
+      const std::vector<int> taut = combo_masks(c, S);
+      if (have_best && !all_pairs(taut)) return done(std::move(best));
+      StaticResult r = attempt(taut);
+      if (!r.physical) continue;
+      if (!all_pairs(taut)) return done(std::move(r));
+      if (!have_best || r.follower_stretch < best.follower_stretch) {
+        best = std::move(r);
+        have_best = true;
+      }
     }
+    if (have_best) return done(std::move(best));
   }
 
   StaticResult r = failure;

@@ -126,7 +126,7 @@ TEST(Statics, FailuresAreReportedNotReturned) {
   const StaticResult s = solver.solve(impossible);
   EXPECT_FALSE(s.converged);
   EXPECT_TRUE(s.q.array().isNaN().all());
-  EXPECT_EQ(s.taut_choices, 64);
+  EXPECT_EQ(s.taut_choices, 49);  // every searched combination: 7 sets per segment
   EXPECT_NE(s.status, StaticStatus::converged);
   EXPECT_TRUE(std::isfinite(s.residual));
 }
@@ -139,4 +139,34 @@ TEST(Statics, WarmStartNeedsFewIterations) {
   ASSERT_EQ(tr.failed_steps, 0);
   // steps 1 ms apart: Newton from the previous answer converges quadratically
   for (int s = 1; s < seq.rows(); ++s) EXPECT_LE(tr.iterations[s], 8) << "step " << s;
+}
+
+TEST(Statics, PitchingDownHangsSegmentTwoOnTheBottomCable) {
+  // a pure pitch-down is pulled by cable 1 alone: a second taut cable would have to push
+  const TailModel m{Parameters()};
+  StaticSolver solver(m);
+  VectorX q = VectorX::Zero(m.nq);
+  for (int i = 1; i <= m.n; ++i) q[m.phi(i)] = -10.0 * M_PI / 180.0;
+  const MatrixX delta_des = displacements(m, q);
+  const StaticResult r = solver.solve(delta_des);
+  ASSERT_TRUE(r.converged) << r.message;
+  EXPECT_EQ(r.taut[1], 0b001);
+  EXPECT_GT(r.T(0, 1), 0.0);
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 3; ++j) {
+      if (r.taut[k] >> j & 1) {
+        EXPECT_GE(r.T(j, k), 0.0);
+        EXPECT_NEAR(r.delta(j, k), delta_des(j, k), 1e-10);
+      } else {
+        EXPECT_EQ(r.T(j, k), 0.0);
+        EXPECT_LE(r.delta(j, k), delta_des(j, k) + solver.options().slack_tolerance);
+      }
+    }
+  // no pair holds here: each needs a pushing cable
+  for (int pair : kPairMasks) {
+    const StaticResult p = solver.solve_fixed(delta_des, {r.taut[0], pair}, &r.q, &r.T);
+    EXPECT_FALSE(p.converged && p.physical) << "pair mask " << pair;
+  }
+  // and the shape is symmetric in y: no yaw
+  for (int i = 1; i <= m.n; ++i) EXPECT_NEAR(r.q[m.theta(i)], 0.0, 1e-9);
 }

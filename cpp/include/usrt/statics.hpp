@@ -1,11 +1,12 @@
 // Static model (MODEL.md section 5): unknowns q and the tensions of the taut cables;
 // equations the static joint rows and delta_{j,k}(q) = delta_des for the taut cables.
-// Each cable is unilateral: taut with T >= 0, or slack with delta(q) <= delta_des. In
-// the usual case two cables of a segment are taut (the tensioned pair) and the third
-// follows; a segment can also hang on one cable or on none. The solver chooses the
-// taut set of each segment so that both conditions hold, by Newton with the analytic
-// Jacobian, a step limit and Armijo backtracking. An unconverged solve reports its
-// status and residual and returns NaN, never its last iterate.
+// In the usual case two cables of a segment are taut (the tensioned pair, T >= 0) and
+// the third follows: its motor pays out to whatever the shape gives. Where no pair can
+// hold without a pushing cable, the segment hangs on one cable or on none; then the
+// slack cables must not be stretched, delta(q) <= delta_des. The solver chooses the
+// taut set of each segment so that these hold, by Newton with the analytic Jacobian,
+// a step limit and Armijo backtracking. An unconverged solve reports its status and
+// residual and returns NaN, never its last iterate.
 #pragma once
 
 #include <Eigen/LU>
@@ -22,7 +23,8 @@ struct StaticOptions {
   int max_iterations = 50;          // Newton iterations per pair choice
   double tension_tolerance = 1e-9;  // N: a tension >= -this counts as non-negative
   double max_step = 0.25;           // rad: largest angle change of one Newton step
-  double slack_tolerance = 1e-6;    // m: a slack cable may be this much longer than commanded
+  double slack_tolerance = 1e-6;    // m: a slack cable of a segment with < 2 taut may be this much
+                                    // longer than commanded
   void validate() const;
 };
 
@@ -38,6 +40,7 @@ struct StaticResult {
   MatrixX T;                  // 3 x n_segments, N; 0 for slack cables; NaN unless converged
   MatrixX delta;              // 3 x n_segments geometric displacements at q; NaN unless converged
   MatrixX stretch;            // 3 x n_segments delta(q) - delta_des (> 0: longer than commanded)
+  double follower_stretch = 0;  // largest stretch of a pair's follower (paid out by its motor)
   std::vector<int> taut;      // per segment, the taut set (bit mask); empty for the unloaded model
   bool converged = false;
   StaticStatus status = StaticStatus::max_iterations;
@@ -45,7 +48,7 @@ struct StaticResult {
   int taut_choices = 0;       // combinations of taut sets tried
   double residual = 0;        // max |residual| at the answer (or of the best failed attempt)
   std::string message;
-  bool physical = false;      // converged, taut cables T >= 0, slack ones not stretched
+  bool physical = false;      // converged, taut T >= 0, and (segments with < 2 taut) slack not stretched
 };
 
 // A static trajectory: one row per step (tensions as 3 n_segments, [segment][cable]).
@@ -65,8 +68,10 @@ class StaticSolver {
 
   // delta_des: 3 x n_segments. q0 (nq) and T0 (3 x n_segments) are the warm start.
   // With taut0 (per segment masks), the search starts there and moves to neighbouring
-  // sets as tensions or slack demand (continuation along a trajectory); without it,
-  // the taut sets are tried pairs first, then single cables, none, all three.
+  // sets as tensions or slack demand (continuation along a trajectory). Without it,
+  // every all-pairs choice is solved and the physical one whose followers are least
+  // stretched is kept; failing that, one cable or none per segment. All three taut is
+  // outside the model and only solved by solve_fixed.
   StaticResult solve(const Eigen::Ref<const MatrixX>& delta_des, const VectorX* q0 = nullptr,
                      const MatrixX* T0 = nullptr, const std::vector<int>* taut0 = nullptr);
 

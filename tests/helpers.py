@@ -1,0 +1,26 @@
+"""Helpers shared by the tests (importable as ``helpers``; pytest puts tests/ on the path)."""
+
+import os
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+EXAMPLES = os.path.join(ROOT, "examples")
+
+
+def central_difference(f, x, h=1e-6):
+    """d f / d x, columns per component of x."""
+    cols = []
+    for a in range(len(x)):
+        e = np.zeros_like(x)
+        e[a] = h
+        cols.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * h))
+    return np.stack(cols, axis=-1)
+
+
+def sweep_q(steps=501, amplitude_deg=15.0, t_end=0.5):
+    """The reference sweep of MODEL.md section 7: phi = 0, theta_i = A cos(pi t / T)."""
+    t = np.linspace(0.0, t_end, steps)
+    q = np.zeros((steps, 12))
+    q[:, 6:] = (np.radians(amplitude_deg) * np.cos(np.pi * t / t_end))[:, None]
+    return t, q

@@ -1,0 +1,140 @@
+"""Static model: residuals checked independently, non-negative tensions, slack cables
+unstretched, the reference sweep's switching, failures reported as failures."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import usrt
+from helpers import sweep_q
+from numpy_statics import NumpyTail
+
+SLACK = 1e-6
+
+
+def taut_mask(code):
+    return [str(j + 1) in str(code) and code != 0 for j in range(3)]
+
+
+def check_physical(tail, delta_des, q, T, pairs, tol=1e-10):
+    """Independent residual: static rows and each cable's complementarity."""
+    assert abs(tail.static_forces(q, T)).max() < tol
+    delta = tail.cable_displacements(q)
+    for k, code in enumerate(pairs):
+        for j, taut in enumerate(taut_mask(code)):
+            if taut:
+                assert abs(delta[j, k] - delta_des[j, k]) < tol
+                assert T[j, k] >= -1e-9
+            else:
+                assert T[j, k] == 0.0
+                if sum(taut_mask(code)) < 2:  # a pair's follower is paid out to the shape
+                    assert delta[j, k] <= delta_des[j, k] + SLACK
+
+
+@pytest.fixture(scope="module")
+def sweep():
+    tail = usrt.Tail()
+    t, q = sweep_q()
+    seq = np.array([tail.cable_displacements(x) for x in q])
+    return tail, t, seq, tail.static_trajectory(seq)
+
+
+def test_reference_sweep_solves_every_step(sweep):
+    tail, t, seq, sol = sweep
+    assert sol.failed_steps == 0 and sol.converged.all()
+    assert (sol.residual < 1e-10).all()
+    for s in range(0, len(t), 10):
+        check_physical(tail, seq[s], sol.q[s], sol.T[s], sol.pairs[s])
+
+
+def test_reference_sweep_switches_pairs_in_segment_two(sweep):
+    _, t, _, sol = sweep
+    assert (sol.pairs[:, 0] == 23).all()  # segment 1 hangs on the upper pair throughout
+    seg2 = sol.pairs[:, 1]
+    order = [seg2[0]] + [b for a, b in zip(seg2[:-1], seg2[1:]) if a != b]
+    assert order == [12, 23, 13]  # MODEL.md section 7
+    first = t[np.argmax(seg2 == 23)]
+    last = t[len(t) - 1 - np.argmax(seg2[::-1] == 23)]
+    assert first < 0.25 < last
+    assert abs((first + last) / 2 - 0.25) <= 0.0015  # symmetric about mid-sweep
+
+
+def test_reference_sweep_tensions_are_mirror_symmetric(sweep):
+    # theta -> -theta mirrors y: cable 1 keeps its tension, cables 2 and 3 swap
+    _, t, _, sol = sweep
+    T, Tm = sol.T, sol.T[::-1]
+    same = (sol.pairs[:, 1] != 23) | (sol.pairs[::-1, 1] == 23)
+    np.testing.assert_allclose(T[same][:, 0], Tm[same][:, 0], atol=1e-6)
+    np.testing.assert_allclose(T[same][:, 1], Tm[same][:, 2], atol=1e-6)
+
+
+def test_sweep_agrees_with_the_numpy_scipy_model(sweep):
+    tail, _, seq, sol = sweep
+    ref = NumpyTail(tail.params)
+    for s in [1, 100, 240, 260, 400, 500]:
+        q, T, ok, res = ref.solve_fixed(seq[s], sol.pairs[s], sol.q[s - 1], sol.T[s - 1])
+        assert ok and res < 1e-9
+        np.testing.assert_allclose(q, sol.q[s], atol=1e-8)
+        np.testing.assert_allclose(T, sol.T[s], atol=1e-6)
+
+
+def test_pitching_down_hangs_segment_two_on_the_bottom_cable(tail):
+    q = np.zeros(12)
+    q[:6] = np.radians(-10.0)
+    d = tail.cable_displacements(q)
+    r = tail.solve_static(d)
+    assert r.converged and r.physical and r.pairs[1] == 1
+    check_physical(tail, d, r.q, r.T, r.pairs)
+    for pair in (12, 13, 23):  # every pair would need a pushing cable
+        p = tail.solve_static(d, q0=r.q, T0=r.T, pairs=[r.pairs[0], pair])
+        assert not (p.converged and p.physical)
+
+
+def test_unconverged_solves_return_nan_and_say_so(tail):
+    tail.static_options = usrt.StaticOptions(max_iterations=1)
+    r = tail.solve_static(tail.cable_displacements(np.full(12, 0.3)))
+    assert not r.converged and r.status != "converged"
+    assert r.residual > 1e-10 and "did not converge" in r.message
+    assert np.isnan(r.q).all() and np.isnan(r.T).all()
+
+    tail.static_options = usrt.StaticOptions()
+    impossible = np.zeros((3, 2))
+    impossible[:, 1] = -0.30  # shorter than the segment is long
+    r = tail.solve_static(impossible)
+    assert not r.converged and np.isnan(r.q).all()
+    sol = tail.static_trajectory(np.stack([np.zeros((3, 2)), impossible, np.zeros((3, 2))]))
+    assert list(sol.converged) == [True, False, True] and sol.failed_steps == 1
+    assert np.isnan(sol.q[1]).all() and sol.pairs[1].tolist() == [-1, -1]
+
+
+def test_fixed_pairs_report_whether_they_are_physical(tail):
+    q = np.zeros(12)
+    q[6:] = np.radians(15.0)
+    d = tail.cable_displacements(q)
+    good = tail.solve_static(d, pairs=[23, 12])
+    assert good.converged and good.physical
+    bad = tail.solve_static(d, pairs=[23, 13], q0=good.q)
+    assert bad.converged and not bad.physical and bad.T.min() < 0
+
+
+def test_unloaded_and_zero_actuation(tail):
+    r = tail.solve_unloaded()
+    assert r.converged and r.pairs == []
+    assert abs(tail.static_forces(r.q, np.zeros((3, 2)))).max() < 1e-10
+    np.testing.assert_allclose(r.q[6:], 0.0, atol=1e-12)  # no yaw load
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.floats(-0.35, 0.35), min_size=12, max_size=12))
+def test_random_reachable_configurations_solve(angles):
+    """delta(q) of any configuration within the stops is a reachable command."""
+    tail = usrt.Tail()
+    q = np.asarray(angles)
+    beta = np.arccos(np.cos(q[:6]) * np.cos(q[6:]))
+    q = q * np.minimum(1.0, np.radians(30.0) / np.maximum(beta, 1e-12))[np.r_[0:6, 0:6]]
+    d = tail.cable_displacements(q)
+    r = tail.solve_static(d)
+    assert r.converged, r.message
+    assert r.residual < 1e-10
+    check_physical(tail, d, r.q, r.T, r.pairs)
