@@ -38,7 +38,8 @@ std::string at(const std::string& field, std::size_t i) { return field + "[" + s
 template <class Check>
 void check_per_link(const std::string& field, const std::vector<double>& v, std::size_t n, Check check) {
   if (v.size() != n)
-    fail(field, "expected " + std::to_string(n) + " values (one per link), got " + std::to_string(v.size()));
+    fail(field, "expected " + std::to_string(n) + " values (one per link; mass gives the number of links), got " +
+                    std::to_string(v.size()));
   for (std::size_t i = 0; i < n; ++i) check(at(field, i), v[i]);
 }
 
@@ -61,7 +62,8 @@ void Parameters::validate() const {
   const std::size_t n = mass.size();
   check_per_link("mass", mass, n, check_positive);
   if (inertia.size() != n)
-    fail("inertia", "expected " + std::to_string(n) + " rows (one per link), got " + std::to_string(inertia.size()));
+    fail("inertia", "expected " + std::to_string(n) + " rows (one per link; mass gives the number of links), got " +
+                        std::to_string(inertia.size()));
   for (std::size_t i = 0; i < n; ++i)
     for (int a = 0; a < 3; ++a) check_positive(at("inertia", i) + "[" + std::to_string(a) + "]", inertia[i][a]);
   check_nonnegative("g", g);

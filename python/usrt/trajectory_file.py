@@ -95,6 +95,13 @@ def read_trajectory(path, n_links=6, n_segments=2):
     if not has_joint and not has_cable:
         raise TrajectoryError(f"{label}:{header_line}: no joint-angle or cable-displacement columns")
 
+    if has_joint:
+        for name in joints:
+            if name in seen and name + "_deg" in seen:
+                raise TrajectoryError(f"{label}:{header_line}: both {name} and {name}_deg given")
+            if name not in seen and name + "_deg" not in seen:
+                raise TrajectoryError(f"{label}:{header_line}: missing joint column '{name}' (or '{name}_deg')")
+
     values = {h: [] for h in header}
     lines = []
     for n, text in rows[1:]:
@@ -117,20 +124,14 @@ def read_trajectory(path, n_links=6, n_segments=2):
     bad = np.nonzero(np.diff(t) <= 0)[0]
     if bad.size:
         i = bad[0] + 1
-        raise TrajectoryError(f"{label}:{lines[i]}: t = {t[i]!r} does not increase (previous {t[i - 1]!r})")
+        raise TrajectoryError(f"{label}:{lines[i]}: t = {float(t[i])!r} does not increase "
+                              f"(previous {float(t[i - 1])!r})")
 
     traj = Trajectory(path=path, t=t, kind="q" if has_joint else "delta", lines=lines)
     if has_joint:
         q = np.empty((len(t), 2 * n_links))
         for a, name in enumerate(joints):
-            if name in values and name + "_deg" in values:
-                raise TrajectoryError(f"{label}:{header_line}: both {name} and {name}_deg given")
-            if name in values:
-                q[:, a] = values[name]
-            elif name + "_deg" in values:
-                q[:, a] = np.radians(values[name + "_deg"])
-            else:
-                raise TrajectoryError(f"{label}:{header_line}: missing joint column '{name}' (or '{name}_deg')")
+            q[:, a] = values[name] if name in values else np.radians(values[name + "_deg"])
         traj.q_des = q
     else:
         delta = np.zeros((len(t), 3, n_segments))

@@ -1,0 +1,104 @@
+"""Benchmarks of the engine (`make bench`). Reports medians, and ratios against
+baselines measured in the same run:
+
+* engine timings from the C++ harness (no Python in the way): joint equations, mass
+  matrix, one warm-started static solve, the 501-step reference sweep;
+* the same sweep through the Python API;
+* the pure NumPy/SciPy statics of benchmarks/numpy_statics.py (scipy.optimize.root,
+  warm-started, pairs given) on the same steps: the code a user would otherwise write.
+"""
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+import usrt
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from numpy_statics import NumpyTail  # noqa: E402
+
+
+def sweep_commands(tail, steps=501):
+    t = np.linspace(0.0, 0.5, steps)
+    q = np.zeros((steps, tail.nq))
+    q[:, tail.n_links:] = (np.radians(15.0) * np.cos(np.pi * t / 0.5))[:, None]
+    return np.array([tail.cable_displacements(x) for x in q])
+
+
+def median_time(f, repeats):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--engine", help="path of the bench_engine binary (C++ timings)")
+    ap.add_argument("--baseline-steps", type=int, default=40, help="sweep steps the NumPy baseline solves")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    args = ap.parse_args()
+
+    report = {"machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"}
+    if args.engine:
+        out = subprocess.run([args.engine], check=True, capture_output=True, text=True).stdout
+        report["engine"] = json.loads(out)
+
+    tail = usrt.Tail()
+    seq = sweep_commands(tail)
+    sol = tail.static_trajectory(seq)
+    assert sol.failed_steps == 0
+    sweep_s = median_time(lambda: tail.static_trajectory(seq), 21)
+    report["python_sweep_501_steps_ms"] = sweep_s * 1e3
+    report["python_sweep_per_step_us"] = sweep_s / len(seq) * 1e6
+
+    ref = NumpyTail(tail.params)
+    steps = range(1, 1 + args.baseline_steps)
+
+    def baseline():
+        q, T = sol.q[0], sol.T[0]
+        for s in steps:
+            q, T, ok, _ = ref.solve_fixed(seq[s], sol.pairs[s], q, T)
+            assert ok
+        return q
+
+    base_s = median_time(baseline, 3) / len(steps)
+    q_ref = baseline()
+    report["numpy_scipy_per_step_us"] = base_s * 1e6
+    report["numpy_scipy_max_q_difference_rad"] = float(np.abs(q_ref - sol.q[steps[-1]]).max())
+    report["speedup_python_api_vs_numpy_scipy"] = base_s / (sweep_s / len(seq))
+    if args.engine:
+        report["speedup_engine_warm_solve_vs_numpy_scipy"] = base_s / (report["engine"]["warm_static_solve_us_median"] * 1e-6)
+
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return
+    e = report.get("engine")
+    print(f"machine: {report['machine']}")
+    if e:
+        print(f"joint equations        {e['joint_equations_us']:8.3f} us   (target <= 2)")
+        print(f"mass matrix            {e['mass_matrix_us']:8.3f} us   (target <= 2)")
+        print(f"warm static solve      {e['warm_static_solve_us_median']:8.3f} us   median, p90 "
+              f"{e['warm_static_solve_us_p90']:.3f} (target <= 25)")
+        print(f"sweep, 501 steps       {e['sweep_501_steps_ms']:8.3f} ms   C++ (target <= 15), "
+              f"{e['sweep_mean_newton_iterations']:.2f} Newton iterations a step")
+    print(f"sweep, 501 steps       {report['python_sweep_501_steps_ms']:8.3f} ms   through usrt.Tail.static_trajectory")
+    print(f"NumPy/SciPy baseline   {report['numpy_scipy_per_step_us'] / 1e3:8.3f} ms   a step "
+          f"(agrees to {report['numpy_scipy_max_q_difference_rad']:.1e} rad)")
+    print(f"ratio                  {report['speedup_python_api_vs_numpy_scipy']:8.0f} x    usrt (Python API) over NumPy/SciPy")
+    if e:
+        print(f"ratio                  {report['speedup_engine_warm_solve_vs_numpy_scipy']:8.0f} x    "
+              "engine warm solve over NumPy/SciPy")
+
+
+if __name__ == "__main__":
+    main()
