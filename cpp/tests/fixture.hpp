@@ -7,6 +7,7 @@
 #include <functional>
 #include <random>
 
+#include "usrt/cables.hpp"
 #include "usrt/joint_equations.hpp"
 #include "usrt/model.hpp"
 
@@ -31,6 +32,19 @@ inline MatrixX central_difference(const std::function<VectorX(const VectorX&)>& 
     D.col(a) = (f(qp) - f(qm)) / (2 * h);
   }
   return D;
+}
+
+// delta(q), 3 x n_segments, evaluated in d
+inline MatrixX displacements(const TailModel& m, TailData& d, const VectorX& q) {
+  forward_kinematics(m, d, q);
+  evaluate_subsegments(m, d, false);
+  MatrixX delta(3, m.n_segments);
+  cable_displacements(m, d, delta);
+  return delta;
+}
+inline MatrixX displacements(const TailModel& m, const VectorX& q) {
+  TailData d(m);
+  return displacements(m, d, q);
 }
 
 inline double max_abs(const MatrixX& m) { return m.cwiseAbs().maxCoeff(); }

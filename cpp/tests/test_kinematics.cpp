@@ -9,13 +9,6 @@ using namespace usrt;
 using namespace usrt::test;
 
 namespace {
-MatrixX displacements(const TailModel& m, TailData& d, const VectorX& q) {
-  forward_kinematics(m, d, q);
-  evaluate_subsegments(m, d, false);
-  MatrixX delta(3, m.n_segments);
-  cable_displacements(m, d, delta);
-  return delta;
-}
 VectorX flat(const MatrixX& delta) { return Eigen::Map<const VectorX>(delta.data(), delta.size()); }
 }  // namespace
 

@@ -12,15 +12,6 @@ using namespace usrt::test;
 
 namespace {
 
-MatrixX displacements(const TailModel& m, const VectorX& q) {
-  TailData d(m);
-  forward_kinematics(m, d, q);
-  evaluate_subsegments(m, d, false);
-  MatrixX delta(3, m.n_segments);
-  cable_displacements(m, d, delta);
-  return delta;
-}
-
 // the reference sweep: phi = 0, theta_i = 15 deg cos(pi t / 0.5), 1 kHz
 MatrixX reference_sweep(const TailModel& m, int steps = 501) {
   MatrixX seq(steps, 6);
