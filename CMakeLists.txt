@@ -37,6 +37,7 @@ if(SKBUILD)
     cpp/bindings/expose_parameters.cpp
     cpp/bindings/expose_tail.cpp
     cpp/bindings/expose_statics.cpp
+    cpp/bindings/expose_springs.cpp
     cpp/bindings/convert.cpp)
   target_link_libraries(_core PRIVATE usrt_engine)
   target_compile_definitions(_core PRIVATE USRT_VERSION="${PROJECT_VERSION}")

@@ -5,7 +5,9 @@ baselines measured in the same run:
   matrix, one warm-started static solve, the 501-step reference sweep;
 * the same sweep through the Python API;
 * the pure NumPy/SciPy statics of benchmarks/numpy_statics.py (scipy.optimize.root,
-  warm-started, pairs given) on the same steps: the code a user would otherwise write.
+  warm-started, pairs given) on the same steps: the code a user would otherwise write;
+* ``usrt-springs --method all`` wall time including start-up, against the start-up of a
+  bare ``python -c "import numpy, scipy.optimize"``.
 """
 
 import argparse
@@ -79,6 +81,13 @@ def main():
     if args.engine:
         report["speedup_engine_warm_solve_vs_numpy_scipy"] = base_s / (report["engine"]["warm_static_solve_us_median"] * 1e-6)
 
+    exe = os.path.join(os.path.dirname(sys.executable), "usrt-springs")
+    springs_s = median_time(lambda: subprocess.run([exe, "--method", "all"], check=True, capture_output=True), 5)
+    startup_s = median_time(lambda: subprocess.run([sys.executable, "-c", "import numpy, scipy.optimize"],
+                                                   check=True), 5)
+    report["usrt_springs_all_s"] = springs_s
+    report["python_numpy_scipy_startup_s"] = startup_s
+
     if args.json:
         print(json.dumps(report, indent=2))
         return
@@ -98,6 +107,8 @@ def main():
     if e:
         print(f"ratio                  {report['speedup_engine_warm_solve_vs_numpy_scipy']:8.0f} x    "
               "engine warm solve over NumPy/SciPy")
+    print(f"usrt-springs all       {springs_s:8.3f} s    wall, start-up included (target <= 1); "
+          f"bare numpy+scipy start-up {startup_s:.3f} s ({springs_s / startup_s:.2f} x)")
 
 
 if __name__ == "__main__":

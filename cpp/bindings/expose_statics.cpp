@@ -1,11 +1,10 @@
 // Static solves on usrt.Tail (solve_static, solve_unloaded, static_trajectory), their
-// result types, StaticOptions, and the zero-actuation springs. The solver runs with
+// result types and StaticOptions. The solver runs with
 // the GIL released, under the tail's solver lock.
 #include <pybind11/stl.h>
 
 #include "convert.hpp"
 #include "py_tail.hpp"
-#include "usrt/springs.hpp"
 
 namespace usrt {
 
@@ -215,9 +214,6 @@ taut sets; each later step starts from the previous converged one and changes th
 where a taut cable would push (it hands over to the slack one) or a slack one would
 stretch. Failed steps are NaN with their status.
 )doc");
-
-  m.def("zero_actuation", &zero_actuation_stiffness, py::arg("params"),
-        "Extension-spring stiffnesses (n_links,), N/m, at which the unactuated tail rests straight.");
 }
 
 }  // namespace usrt

@@ -35,6 +35,8 @@ struct SubsegmentState {
   Vector2 force;                 // generalised force of both springs and the stop (= -grad V)
   Matrix2 stiffness;             // d force / d(phi_i, theta_i)
   double beta = 0;               // bend angle
+  double spring_length = 0;      // extension-spring anchor distance L_i
+  Vector2 spring_dlength;        // d L_i / d(phi_i, theta_i)
 };
 
 namespace detail {
@@ -75,6 +77,8 @@ struct Local {
   std::array<Eigen::Matrix<S, 2, 1>, 3> dell;
   Eigen::Matrix<S, 2, 1> force;
   double beta;
+  S spring_length;
+  Eigen::Matrix<S, 2, 1> spring_dlength;
 };
 
 // cp, sp, ct, st: cos and sin of phi_i and theta_i
@@ -101,7 +105,9 @@ Local<S> evaluate(const SubsegmentGeometry& g, const S& cp, const S& sp, const S
   const Vec3<S> s = g.anchor_lower.cast<S>() - bp;
   const S L = sqrt(s.squaredNorm());
   const S f_spring = S(g.k_ex) * (L - S(g.l_spg0)) + S(g.f_spg0);
-  out.force = -f_spring * chord_gradient<S>(bp, s / L, yaw_axis);
+  out.spring_length = L;
+  out.spring_dlength = chord_gradient<S>(bp, s / L, yaw_axis);
+  out.force = -f_spring * out.spring_dlength;
 
   // compression spring: V = k_cp beta^2 / 2; sin(beta) grad(beta) = (sp ct, cp st)
   const S s2 = st * st + sp * sp * ct * ct;
@@ -137,6 +143,8 @@ inline void evaluate_subsegment(const SubsegmentGeometry& g, const JointTrig& t,
   }
   st.force = l.force;
   st.beta = l.beta;
+  st.spring_length = l.spring_length;
+  st.spring_dlength = l.spring_dlength;
 }
 
 // Values with the 2x2 Hessian blocks (Jacobian evaluations).
@@ -156,6 +164,8 @@ inline void evaluate_subsegment_with_derivatives(const SubsegmentGeometry& g, co
   st.stiffness.row(0) = l.force[0].derivatives().transpose();
   st.stiffness.row(1) = l.force[1].derivatives().transpose();
   st.beta = l.beta;
+  st.spring_length = l.spring_length.value();
+  st.spring_dlength << l.spring_dlength[0].value(), l.spring_dlength[1].value();
 }
 
 }  // namespace usrt
