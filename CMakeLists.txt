@@ -23,9 +23,22 @@ add_library(usrt_engine STATIC
   cpp/src/inertia.cpp
   cpp/src/joint_equations.cpp
   cpp/src/statics.cpp
-  cpp/src/springs.cpp)
+  cpp/src/springs.cpp
+  cpp/src/spline.cpp
+  cpp/src/trajectory.cpp
+  cpp/src/dynamics.cpp
+  cpp/src/integrator.cpp)
 target_include_directories(usrt_engine PUBLIC cpp/include)
-target_link_libraries(usrt_engine PUBLIC Eigen3::Eigen)
+# SUNDIALS 6 names its targets <lib>_shared; later releases also plain <lib>
+set(USRT_SUNDIALS_TARGETS)
+foreach(lib ida nvecserial sunmatrixdense sunlinsoldense)
+  if(TARGET SUNDIALS::${lib})
+    list(APPEND USRT_SUNDIALS_TARGETS SUNDIALS::${lib})
+  else()
+    list(APPEND USRT_SUNDIALS_TARGETS SUNDIALS::${lib}_shared)
+  endif()
+endforeach()
+target_link_libraries(usrt_engine PUBLIC Eigen3::Eigen ${USRT_SUNDIALS_TARGETS})
 set_target_properties(usrt_engine PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(usrt_engine PRIVATE -Wall -Wextra)
 

@@ -1,0 +1,51 @@
+// The index-reduced dynamic model (MODEL.md section 5) as a DAE F(t, y, y') = 0, with
+// y = (q, v, T): T holds all 3 n_segments tensions, [segment][cable]. For each cable:
+//   taut:  delta_des'' - delta'' + Kp (delta_des - delta) + Kv (delta_des' - delta') = 0,
+//          delta'' = J v' + Jdot v (algebraic in T through the joint rows)
+//   slack: T = 0.
+// The joint rows are the 2n joint equations with qdd = v'. Keeping every tension in y
+// fixes the size, so a switch between taut sets only changes which rows apply.
+#pragma once
+
+#include <vector>
+
+#include "usrt/kinematics.hpp"
+
+namespace usrt {
+
+// delta_des and its first two time derivatives, each 3 x n_segments
+struct CableTargets {
+  MatrixX delta, rate, accel;
+};
+
+class DaeModel {
+ public:
+  explicit DaeModel(const TailModel& model);
+
+  int size() const { return 2 * model_.nq + kCablesPerSegment * model_.n_segments; }
+  const TailModel& model() const { return model_; }
+
+  // targets may be null only when every taut set is empty (passive)
+  void residual(const CableTargets* targets, const std::vector<int>& taut, const VectorX& y, const VectorX& yp,
+                Eigen::Ref<VectorX> F);
+
+  // dF/dy + cj dF/dy' (size x size), analytic with forward AutoDiff for the inertia rows
+  void jacobian(const CableTargets* targets, const std::vector<int>& taut, const VectorX& y, const VectorX& yp,
+                double cj, Eigen::Ref<MatrixX> jac);
+
+  // v' and T (3 x n_segments) consistent with (q, v): the block system
+  // [M J_t^T; J_t 0] [v'; T_t] = [Q - h; stabilised cable accelerations]. False if singular.
+  bool consistent_rates(const CableTargets* targets, const std::vector<int>& taut, const VectorX& q, const VectorX& v,
+                        VectorX& vdot, MatrixX& T);
+
+  // delta(q), 3 x n_segments
+  MatrixX displacements(const VectorX& q);
+
+ private:
+  const TailModel& model_;
+  TailData data_;
+  VectorX rows_;
+  MatrixX K_, M_, J_;
+};
+
+}  // namespace usrt

@@ -1,0 +1,98 @@
+// Integration of the dynamic model with SUNDIALS IDA (BDF, dense linear solver with the
+// analytic Jacobian of DaeModel). Tension switching: a root function per cable -- the
+// tension of a taut one, delta_des - delta of a slack one; when a taut cable's tension
+// reaches zero it goes slack and, in a pair, the follower takes over (MODEL.md section
+// 5); when a slack cable would be stretched it becomes taut. At each switch the
+// integrator restarts from consistent v' and T. Output is IDA's interpolant at the
+// requested times.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "usrt/dynamics.hpp"
+#include "usrt/trajectory.hpp"
+
+namespace usrt {
+
+struct SimulationOptions {
+  double rtol = 1e-6;
+  double atol = 1e-8;
+  long max_steps = 500000;           // IDA steps between two output times
+  int max_events = 10000;            // switches in one run
+  double tension_tolerance = 1e-9;   // N: a taut cable is released below -this
+  double slack_tolerance = 1e-9;     // m: a slack cable is taken up when stretched more than this
+  void validate() const;
+};
+
+struct SwitchEvent {
+  double t;
+  int segment;      // 0-based
+  int from, to;     // taut-set masks
+  std::string reason;  // "tension" (a taut cable went slack) or "stretch" (a slack one was stretched)
+};
+
+struct SimulationStats {
+  long steps = 0, residual_evals = 0, jacobian_evals = 0, nonlinear_iterations = 0, error_test_failures = 0,
+       nonlinear_failures = 0;
+};
+
+struct SimulationResult {
+  VectorX t;                  // outputs x 1
+  MatrixX q, v;               // outputs x nq
+  MatrixX T, delta;           // outputs x 3 n_segments, [segment][cable]; T = 0 on slack cables
+  Eigen::MatrixXi taut;       // outputs x n_segments masks
+  std::vector<SwitchEvent> events;
+  SimulationStats stats;
+  int outputs = 0;            // rows filled (all of them unless the run failed)
+};
+
+// A failed run: where, IDA's flag name, and what was computed up to there.
+class SimulationError : public std::runtime_error {
+ public:
+  SimulationError(const std::string& what, double t, std::string flag, SimulationResult partial)
+      : std::runtime_error(what), t(t), flag(std::move(flag)), partial(std::move(partial)) {}
+  double t;
+  std::string flag;
+  SimulationResult partial;
+};
+
+class Simulator {
+ public:
+  explicit Simulator(const TailModel& model, SimulationOptions options = {});
+  ~Simulator();
+  Simulator(const Simulator&) = delete;
+  Simulator& operator=(const Simulator&) = delete;
+
+  // Prescribed motion. Without q0 the run starts from the static solution at the first
+  // output time (v0 = 0 unless given); with q0 (and v0) from that state, the taut sets
+  // chosen so that their tensions are >= 0.
+  SimulationResult simulate(const Trajectory& trajectory, const VectorX& t_out, const VectorX* q0 = nullptr,
+                            const VectorX* v0 = nullptr);
+
+  // No cables: the tail moves under gravity, springs, damping and stops alone.
+  SimulationResult simulate_passive(const VectorX& q0, const VectorX& v0, const VectorX& t_out);
+
+  // used by the IDA callbacks
+  struct Callbacks;
+
+ private:
+  SimulationResult run(const Trajectory* trajectory, const VectorX& t_out, VectorX q0, VectorX v0,
+                       std::vector<int> taut);
+  void update_targets(double t);
+  std::vector<int> choose_taut(const VectorX& q, const VectorX& v);
+
+  const TailModel& model_;
+  SimulationOptions options_;
+  DaeModel dae_;
+  TailData traj_data_;
+  const Trajectory* trajectory_ = nullptr;
+  CableTargets targets_;
+  std::vector<int> taut_;
+  VectorX y_, yp_, F_;
+  struct Ida;
+  Ida* ida_ = nullptr;
+};
+
+}  // namespace usrt

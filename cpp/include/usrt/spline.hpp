@@ -1,0 +1,30 @@
+// C2 cubic spline through samples of several channels on a common, strictly increasing
+// time grid; not-a-knot end conditions (exact for cubics), analytic first and second
+// derivatives.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace usrt {
+
+class CubicSpline {
+ public:
+  CubicSpline() = default;
+  // t: samples (>= 2, strictly increasing, finite); y: samples x channels.
+  CubicSpline(const Eigen::Ref<const Eigen::VectorXd>& t, const Eigen::Ref<const Eigen::MatrixXd>& y);
+
+  // value, first and second derivative of every channel at t (t within [t_begin, t_end])
+  void evaluate(double t, Eigen::Ref<Eigen::VectorXd> value, Eigen::Ref<Eigen::VectorXd> d1,
+                Eigen::Ref<Eigen::VectorXd> d2) const;
+
+  double t_begin() const { return t_[0]; }
+  double t_end() const { return t_[t_.size() - 1]; }
+  Eigen::Index channels() const { return y_.cols(); }
+
+ private:
+  Eigen::VectorXd t_;
+  Eigen::MatrixXd y_;  // samples x channels
+  Eigen::MatrixXd m_;  // second derivatives at the samples
+};
+
+}  // namespace usrt

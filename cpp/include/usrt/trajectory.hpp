@@ -1,0 +1,38 @@
+// A prescribed motion for the dynamic model: samples of the desired joint angles
+// q_des(t) (mapped through the kinematic model, MODEL.md section 5) or of the cable
+// displacements delta_des(t), interpolated by a C2 cubic spline.
+#pragma once
+
+#include "usrt/kinematics.hpp"
+#include "usrt/spline.hpp"
+
+namespace usrt {
+
+class Trajectory {
+ public:
+  enum class Kind { joint_angles, cable_displacements };
+
+  // t (samples), q (samples x nq)
+  static Trajectory joint_angles(const Eigen::Ref<const VectorX>& t, const Eigen::Ref<const MatrixX>& q);
+  // t (samples), delta (samples x 3 n_segments, row layout [segment][cable])
+  static Trajectory cable_displacements(const Eigen::Ref<const VectorX>& t, const Eigen::Ref<const MatrixX>& delta);
+
+  Kind kind() const { return kind_; }
+  double t_begin() const { return spline_.t_begin(); }
+  double t_end() const { return spline_.t_end(); }
+  Eigen::Index channels() const { return spline_.channels(); }
+
+  // delta_des, its first and second time derivatives at t, each 3 x n_segments.
+  // data is scratch for the kinematic map.
+  void cable_targets(const TailModel& model, TailData& data, double t, MatrixX& delta, MatrixX& ddelta,
+                     MatrixX& dddelta) const;
+
+  // q_des(t) (joint-angle trajectories only)
+  VectorX joint_angles_at(double t) const;
+
+ private:
+  Kind kind_ = Kind::cable_displacements;
+  CubicSpline spline_;
+};
+
+}  // namespace usrt

@@ -1,0 +1,195 @@
+#include "usrt/dynamics.hpp"
+
+#include <Eigen/LU>
+#include <stdexcept>
+#include <unsupported/Eigen/AutoDiff>
+
+#include "usrt/cable_acceleration.hpp"
+#include "usrt/cables.hpp"
+#include "usrt/inertia.hpp"
+#include "usrt/inertia_ad.hpp"
+#include "usrt/joint_equations.hpp"
+#include "usrt/loads.hpp"
+
+namespace usrt {
+
+namespace {
+constexpr int kMaxDirections = 64;  // 2 nq for up to 16 links, stored without heap allocation
+using ADq = Eigen::AutoDiffScalar<Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDirections, 1>>;
+using AD4 = Eigen::AutoDiffScalar<Eigen::Vector4d>;
+}  // namespace
+
+DaeModel::DaeModel(const TailModel& model)
+    : model_(model),
+      data_(model),
+      rows_(model.nq),
+      K_(model.nq, model.nq),
+      M_(model.nq, model.nq),
+      J_(kCablesPerSegment * model.n_segments, model.nq) {
+  if (2 * model.nq > kMaxDirections)
+    throw std::invalid_argument("dynamics: at most " + std::to_string(kMaxDirections / 4) + " links");
+}
+
+MatrixX DaeModel::displacements(const VectorX& q) {
+  forward_kinematics(model_, data_, q);
+  evaluate_subsegments(model_, data_, false);
+  MatrixX delta(kCablesPerSegment, model_.n_segments);
+  cable_displacements(model_, data_, delta);
+  return delta;
+}
+
+void DaeModel::residual(const CableTargets* targets, const std::vector<int>& taut, const VectorX& y,
+                        const VectorX& yp, Eigen::Ref<VectorX> F) {
+  const int nq = model_.nq, S = model_.n_segments;
+  const auto q = y.head(nq), v = y.segment(nq, nq);
+  const auto vdot = yp.segment(nq, nq);
+  const MatrixX T = Eigen::Map<const MatrixX>(y.data() + 2 * nq, kCablesPerSegment, S);
+  F.head(nq) = yp.head(nq) - v;
+  joint_equations(model_, data_, q, v, vdot, T, rows_);  // leaves data_.sub at q
+  F.segment(nq, nq) = rows_;
+  const Parameters& p = model_.params;
+  const double l0 = p.l_h2h0;
+  for (int k = 0; k < S; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      const int r = 2 * nq + kCablesPerSegment * k + j;
+      if (!(taut[k] >> j & 1)) {
+        F[r] = T(j, k);
+        continue;
+      }
+      double delta = 0.0, rate = 0.0, accel = 0.0;
+      for (int i = 1; i <= model_.seg_end[k]; ++i) {
+        const int a = model_.phi(i), b = model_.theta(i);
+        delta += data_.sub[i].ell[j] - l0;
+        rate += data_.sub[i].dell[j][0] * v[a] + data_.sub[i].dell[j][1] * v[b];
+        accel += chord_acceleration<double>(model_.sub[i], j, q[a], q[b], v[a], v[b], vdot[a], vdot[b]);
+      }
+      F[r] = targets->accel(j, k) - accel + p.kp * (targets->delta(j, k) - delta) +
+             p.kv * (targets->rate(j, k) - rate);
+    }
+}
+
+void DaeModel::jacobian(const CableTargets* targets, const std::vector<int>& taut, const VectorX& y,
+                        const VectorX& yp, double cj, Eigen::Ref<MatrixX> jac) {
+  (void)targets;  // the targets depend on t only
+  const int nq = model_.nq, n = model_.n, S = model_.n_segments, iv = nq, iT = 2 * nq;
+  const VectorX q = y.head(nq), v = y.segment(nq, nq), vdot = yp.segment(nq, nq);
+  const MatrixX T = Eigen::Map<const MatrixX>(y.data() + 2 * nq, kCablesPerSegment, S);
+  const Parameters& p = model_.params;
+  jac.setZero();
+  jac.block(0, 0, nq, nq).diagonal().setConstant(cj);
+  jac.block(0, iv, nq, nq).diagonal().setConstant(-1.0);
+
+  // joint rows: statics (gravity, springs, stop, cable Hessians) ...
+  static_forces(model_, data_, q, T, rows_, &K_);  // leaves data_.sub with derivatives at q
+  jac.block(nq, 0, nq, nq) = K_;
+  // ... damping, local to each joint ...
+  for (int i = 1; i <= n; ++i) {
+    const int a = model_.phi(i), b = model_.theta(i);
+    const SubsegmentState& s = data_.sub[i];
+    const bool stop = s.beta > p.beta_lim;
+    const double c = p.c_dmp[i - 1] + (stop ? p.c1 * (s.beta - p.beta_lim) : 0.0);
+    const double cph = data_.trig[i].cp, sph = data_.trig[i].sp;
+    jac(nq + a, iv + a) -= c;
+    jac(nq + b, iv + b) -= c * cph * cph;
+    jac(nq + b, a) += 2.0 * c * cph * sph * v[b];
+    if (stop) {  // c_lim = c1 (beta - beta_lim): d beta = (sp ct, cp st) / sin beta
+      const double sb = std::sin(s.beta);
+      const Vector2 dbeta(sph * data_.trig[i].ct / sb, cph * data_.trig[i].st / sb);
+      for (int x = 0; x < 2; ++x) {
+        const int col = x == 0 ? a : b;
+        jac(nq + a, col) -= p.c1 * dbeta[x] * v[a];
+        jac(nq + b, col) -= p.c1 * dbeta[x] * cph * cph * v[b];
+      }
+    }
+  }
+  // ... inertia, by forward AutoDiff over (q, v), and -cj M for v'
+  {
+    std::vector<ADq> qa(nq), va(nq), out(nq);
+    for (int a = 0; a < nq; ++a) {
+      qa[a] = ADq(q[a], 2 * nq, a);
+      va[a] = ADq(v[a], 2 * nq, nq + a);
+    }
+    inertia_rows_generic(model_, qa, va, vdot, out);
+    for (int r = 0; r < nq; ++r) {
+      jac.block(nq + r, 0, 1, nq) += out[r].derivatives().head(nq).transpose();
+      jac.block(nq + r, iv, 1, nq) += out[r].derivatives().tail(nq).transpose();
+    }
+    forward_kinematics(model_, data_, q);
+    compute_composites(model_, data_, true);
+    mass_matrix(model_, data_, M_);
+    jac.block(nq, iv, nq, nq) -= cj * M_;
+  }
+  // tension columns: -J^T
+  cable_jacobian(model_, data_, J_);
+  jac.block(nq, iT, nq, kCablesPerSegment * S) = -J_.transpose();
+
+  // cable rows
+  for (int k = 0; k < S; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      const int r = iT + kCablesPerSegment * k + j;
+      if (!(taut[k] >> j & 1)) {
+        jac(r, r) = 1.0;
+        continue;
+      }
+      for (int i = 1; i <= model_.seg_end[k]; ++i) {
+        const int a = model_.phi(i), b = model_.theta(i);
+        const AD4 ph(q[a], 4, 0), th(q[b], 4, 1), dph(v[a], 4, 2), dth(v[b], 4, 3);
+        const Eigen::Vector4d d = chord_acceleration<AD4>(model_.sub[i], j, ph, th, dph, dth, vdot[a], vdot[b])
+                                      .derivatives();
+        const Vector2& g = data_.sub[i].dell[j];
+        const Vector2 Hv = data_.sub[i].hell[j] * Vector2(v[a], v[b]);  // d(J v)/dq
+        jac(r, a) -= d[0] + p.kp * g[0] + p.kv * Hv[0];
+        jac(r, b) -= d[1] + p.kp * g[1] + p.kv * Hv[1];
+        jac(r, iv + a) -= d[2] + p.kv * g[0] + cj * g[0];
+        jac(r, iv + b) -= d[3] + p.kv * g[1] + cj * g[1];
+      }
+    }
+}
+
+bool DaeModel::consistent_rates(const CableTargets* targets, const std::vector<int>& taut, const VectorX& q,
+                                const VectorX& v, VectorX& vdot, MatrixX& T) {
+  const int nq = model_.nq, S = model_.n_segments;
+  const Parameters& p = model_.params;
+  std::vector<std::pair<int, int>> cables;  // taut (j, k)
+  for (int k = 0; k < S; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j)
+      if (taut[k] >> j & 1) cables.emplace_back(j, k);
+  const int nt = static_cast<int>(cables.size());
+
+  forward_kinematics(model_, data_, q);
+  compute_composites(model_, data_, true);
+  evaluate_subsegments(model_, data_, true);
+  mass_matrix(model_, data_, M_);
+  VectorX h(nq), Q = VectorX::Zero(nq);
+  bias_forces(model_, data_, v, h);
+  add_gravity_forces(model_, data_, Q);
+  add_spring_forces(model_, data_, Q);
+  add_damping_forces(model_, data_, q, v, Q);
+  cable_jacobian(model_, data_, J_);
+  VectorX jdqd(kCablesPerSegment * S);
+  cable_jdot_qdot(model_, data_, v, jdqd);
+  MatrixX delta(kCablesPerSegment, S);
+  cable_displacements(model_, data_, delta);
+
+  MatrixX A = MatrixX::Zero(nq + nt, nq + nt);
+  VectorX rhs(nq + nt);
+  A.topLeftCorner(nq, nq) = M_;
+  rhs.head(nq) = Q - h;
+  for (int c = 0; c < nt; ++c) {
+    const auto [j, k] = cables[c];
+    const int row = kCablesPerSegment * k + j;
+    A.block(0, nq + c, nq, 1) = J_.row(row).transpose();
+    A.block(nq + c, 0, 1, nq) = J_.row(row);
+    rhs[nq + c] = targets->accel(j, k) - jdqd[row] + p.kp * (targets->delta(j, k) - delta(j, k)) +
+                  p.kv * (targets->rate(j, k) - J_.row(row).dot(v));
+  }
+  Eigen::PartialPivLU<MatrixX> lu(A);
+  const VectorX x = lu.solve(rhs);
+  if (!x.allFinite() || lu.rcond() < 1e-14) return false;
+  vdot = x.head(nq);
+  T = MatrixX::Zero(kCablesPerSegment, S);
+  for (int c = 0; c < nt; ++c) T(cables[c].first, cables[c].second) = x[nq + c];
+  return true;
+}
+
+}  // namespace usrt

@@ -1,0 +1,346 @@
+#include "usrt/integrator.hpp"
+
+#include <ida/ida.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <cmath>
+#include <limits>
+
+#include "usrt/statics.hpp"
+
+namespace usrt {
+
+namespace {
+[[noreturn]] void ida_fail(const char* call, int flag) {
+  throw std::runtime_error(std::string(call) + " failed: " + IDAGetReturnFlagName(flag));
+}
+void check(const char* call, int flag) {
+  if (flag < 0) ida_fail(call, flag);
+}
+}  // namespace
+
+void SimulationOptions::validate() const {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!positive(rtol)) throw std::invalid_argument("SimulationOptions.rtol: must be a finite value > 0");
+  if (!positive(atol)) throw std::invalid_argument("SimulationOptions.atol: must be a finite value > 0");
+  if (max_steps < 1) throw std::invalid_argument("SimulationOptions.max_steps: must be >= 1");
+  if (max_events < 0) throw std::invalid_argument("SimulationOptions.max_events: must be >= 0");
+  if (!(tension_tolerance >= 0) || !(slack_tolerance >= 0))
+    throw std::invalid_argument("SimulationOptions: tolerances must be >= 0");
+}
+
+// Every SUNDIALS handle of one integration, released together.
+struct Simulator::Ida {
+  SUNContext ctx = nullptr;
+  N_Vector y = nullptr, yp = nullptr, id = nullptr;
+  SUNMatrix A = nullptr;
+  SUNLinearSolver LS = nullptr;
+  void* mem = nullptr;
+  int n = 0;
+
+  explicit Ida(int size) : n(size) {
+    check("SUNContext_Create", SUNContext_Create(nullptr, &ctx));
+    y = N_VNew_Serial(n, ctx);
+    yp = N_VNew_Serial(n, ctx);
+    id = N_VNew_Serial(n, ctx);
+    A = SUNDenseMatrix(n, n, ctx);
+    if (!y || !yp || !id || !A) throw std::runtime_error("SUNDIALS: out of memory");
+    LS = SUNLinSol_Dense(y, A, ctx);
+    mem = IDACreate(ctx);
+    if (!LS || !mem) throw std::runtime_error("SUNDIALS: out of memory");
+  }
+  ~Ida() {
+    if (mem) IDAFree(&mem);
+    if (LS) SUNLinSolFree(LS);
+    if (A) SUNMatDestroy(A);
+    if (id) N_VDestroy(id);
+    if (yp) N_VDestroy(yp);
+    if (y) N_VDestroy(y);
+    if (ctx) SUNContext_Free(&ctx);
+  }
+  double* y_data() { return N_VGetArrayPointer(y); }
+  double* yp_data() { return N_VGetArrayPointer(yp); }
+};
+
+// IDA's callbacks: no exception crosses into C; NaN asks IDA for a smaller step
+struct Simulator::Callbacks {
+  static int residual(realtype t, N_Vector yy, N_Vector yp, N_Vector rr, void* user) {
+    auto* s = static_cast<Simulator*>(user);
+    try {
+      const int n = s->dae_.size();
+      s->update_targets(t);
+      s->y_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yy), n);
+      s->yp_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yp), n);
+      Eigen::Map<VectorX> F(N_VGetArrayPointer(rr), n);
+      s->dae_.residual(s->trajectory_ ? &s->targets_ : nullptr, s->taut_, s->y_, s->yp_, F);
+      return F.allFinite() ? 0 : 1;
+    } catch (...) {
+      return -1;
+    }
+  }
+  static int jacobian(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector, SUNMatrix J, void* user,
+                      N_Vector, N_Vector, N_Vector) {
+    auto* s = static_cast<Simulator*>(user);
+    try {
+      const int n = s->dae_.size();
+      s->update_targets(t);
+      s->y_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yy), n);
+      s->yp_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yp), n);
+      Eigen::Map<MatrixX> jac(SUNDenseMatrix_Data(J), n, n);  // column-major, like Eigen
+      s->dae_.jacobian(s->trajectory_ ? &s->targets_ : nullptr, s->taut_, s->y_, s->yp_, cj, jac);
+      return jac.allFinite() ? 0 : 1;
+    } catch (...) {
+      return -1;
+    }
+  }
+  static int roots(realtype t, N_Vector yy, N_Vector, realtype* g, void* user) {
+    auto* s = static_cast<Simulator*>(user);
+    try {
+      const TailModel& m = s->model_;
+      const int nq = m.nq, S = m.n_segments;
+      const double* y = N_VGetArrayPointer(yy);
+      s->update_targets(t);
+      const MatrixX delta = s->dae_.displacements(Eigen::Map<const VectorX>(y, nq));
+      for (int k = 0; k < S; ++k)
+        for (int j = 0; j < kCablesPerSegment; ++j) {
+          const int r = kCablesPerSegment * k + j;
+          g[r] = (s->taut_[k] >> j & 1) ? y[2 * nq + r] + s->options_.tension_tolerance
+                                          : s->targets_.delta(j, k) - delta(j, k) + s->options_.slack_tolerance;
+        }
+      return 0;
+    } catch (...) {
+      return -1;
+    }
+  }
+};
+
+Simulator::Simulator(const TailModel& model, SimulationOptions options)
+    : model_(model), options_(options), dae_(model), traj_data_(model) {
+  options_.validate();
+}
+
+Simulator::~Simulator() { delete ida_; }
+
+void Simulator::update_targets(double t) {
+  if (trajectory_ != nullptr) trajectory_->cable_targets(model_, traj_data_, t, targets_.delta, targets_.rate, targets_.accel);
+}
+
+namespace {
+void check_times(const VectorX& t_out, double t_begin, double t_end) {
+  if (t_out.size() < 1) throw std::invalid_argument("t_out: needs at least one output time");
+  for (Eigen::Index i = 0; i < t_out.size(); ++i) {
+    if (!std::isfinite(t_out[i])) throw std::invalid_argument("t_out[" + std::to_string(i) + "] is not finite");
+    if (i > 0 && !(t_out[i] > t_out[i - 1]))
+      throw std::invalid_argument("t_out[" + std::to_string(i) + "] does not increase");
+  }
+  if (t_out[0] < t_begin || t_out[t_out.size() - 1] > t_end)
+    throw std::invalid_argument("t_out: outside the trajectory's time range [" + std::to_string(t_begin) + ", " +
+                                std::to_string(t_end) + "]");
+}
+
+int release(int mask, int j) {
+  const int out = mask & ~(1 << j);
+  return taut_count(mask) == 2 ? out | (~mask & 0b111) : out;  // a pair hands over to its follower
+}
+}  // namespace
+
+std::vector<int> Simulator::choose_taut(const VectorX& q, const VectorX& v) {
+  // the first taut set (pairs first) whose consistent tensions are all >= 0
+  const int S = model_.n_segments;
+  std::vector<int> order{0b011, 0b101, 0b110, 0b001, 0b010, 0b100, 0b000};
+  int combos = 1;
+  for (int k = 0; k < S; ++k) combos *= static_cast<int>(order.size());
+  VectorX vdot;
+  MatrixX T;
+  for (int c = 0; c < combos; ++c) {
+    std::vector<int> taut(S);
+    for (int k = 0, x = c; k < S; ++k, x /= static_cast<int>(order.size())) taut[k] = order[x % order.size()];
+    if (dae_.consistent_rates(&targets_, taut, q, v, vdot, T) && T.minCoeff() >= -options_.tension_tolerance)
+      return taut;
+  }
+  throw std::runtime_error("simulate: no taut set gives non-negative tensions at the initial state");
+}
+
+SimulationResult Simulator::simulate(const Trajectory& trajectory, const VectorX& t_out, const VectorX* q0,
+                                     const VectorX* v0) {
+  if (trajectory.channels() != (trajectory.kind() == Trajectory::Kind::joint_angles
+                                    ? model_.nq
+                                    : kCablesPerSegment * model_.n_segments))
+    throw std::invalid_argument("trajectory: its channels do not match this tail");
+  check_times(t_out, trajectory.t_begin(), trajectory.t_end());
+  trajectory_ = &trajectory;
+  update_targets(t_out[0]);
+  VectorX q, v = v0 != nullptr ? *v0 : VectorX::Zero(model_.nq);
+  if (v0 != nullptr) check_configuration(model_, *v0, "v0");
+  std::vector<int> taut;
+  if (q0 == nullptr) {
+    StaticSolver statics(model_);
+    const VectorX guess = trajectory.kind() == Trajectory::Kind::joint_angles ? trajectory.joint_angles_at(t_out[0])
+                                                                             : VectorX::Zero(model_.nq);
+    const StaticResult r = statics.solve(targets_.delta, &guess);
+    if (!r.converged) throw std::runtime_error("simulate: the static start did not solve: " + r.message);
+    q = r.q;
+    taut = r.taut;
+  } else {
+    check_configuration(model_, *q0, "q0");
+    q = *q0;
+    taut = choose_taut(q, v);
+  }
+  return run(&trajectory, t_out, q, v, taut);
+}
+
+SimulationResult Simulator::simulate_passive(const VectorX& q0, const VectorX& v0, const VectorX& t_out) {
+  check_configuration(model_, q0, "q0");
+  check_configuration(model_, v0, "v0");
+  check_times(t_out, t_out.size() ? t_out[0] : 0.0, std::numeric_limits<double>::infinity());
+  trajectory_ = nullptr;
+  return run(nullptr, t_out, q0, v0, std::vector<int>(model_.n_segments, 0));
+}
+
+SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_out, VectorX q, VectorX v,
+                                std::vector<int> taut) {
+  const int nq = model_.nq, S = model_.n_segments, nc = kCablesPerSegment * S, n = dae_.size();
+  const int outputs = static_cast<int>(t_out.size());
+  SimulationResult res;
+  res.t = t_out;
+  res.q.setConstant(outputs, nq, std::numeric_limits<double>::quiet_NaN());
+  res.v = res.q;
+  res.T.setConstant(outputs, nc, std::numeric_limits<double>::quiet_NaN());
+  res.delta = res.T;
+  res.taut.setConstant(outputs, S, -1);
+  taut_ = taut;
+
+  // consistent start
+  const double t0 = t_out[0];
+  update_targets(t0);
+  VectorX vdot;
+  MatrixX T;
+  if (!dae_.consistent_rates(trajectory ? &targets_ : nullptr, taut_, q, v, vdot, T))
+    throw std::runtime_error("simulate: the initial block system is singular");
+  VectorX y(n), yp = VectorX::Zero(n);
+  y << q, v, Eigen::Map<const VectorX>(T.data(), nc);
+  yp.head(nq) = v;
+  yp.segment(nq, nq) = vdot;
+
+  delete ida_;
+  ida_ = new Ida(n);
+  Ida& ida = *ida_;
+  Eigen::Map<VectorX>(ida.y_data(), n) = y;
+  Eigen::Map<VectorX>(ida.yp_data(), n) = yp;
+  Eigen::Map<VectorX> idv(N_VGetArrayPointer(ida.id), n);
+  idv.head(2 * nq).setOnes();
+  idv.tail(nc).setZero();  // tensions are algebraic
+  check("IDAInit", IDAInit(ida.mem, &Callbacks::residual, t0, ida.y, ida.yp));
+  check("IDASStolerances", IDASStolerances(ida.mem, options_.rtol, options_.atol));
+  check("IDASetUserData", IDASetUserData(ida.mem, this));
+  check("IDASetId", IDASetId(ida.mem, ida.id));
+  check("IDASetSuppressAlg", IDASetSuppressAlg(ida.mem, SUNTRUE));
+  check("IDASetLinearSolver", IDASetLinearSolver(ida.mem, ida.LS, ida.A));
+  check("IDASetJacFn", IDASetJacFn(ida.mem, &Callbacks::jacobian));
+  check("IDASetMaxNumSteps", IDASetMaxNumSteps(ida.mem, options_.max_steps));
+  if (trajectory != nullptr) {
+    check("IDASetStopTime", IDASetStopTime(ida.mem, trajectory->t_end()));
+    check("IDARootInit", IDARootInit(ida.mem, nc, &Callbacks::roots));
+    std::vector<int> direction(nc, -1);
+    check("IDASetRootDirection", IDASetRootDirection(ida.mem, direction.data()));
+  }
+
+  auto add_stats = [&] {
+    long x;
+    IDAGetNumSteps(ida.mem, &x), res.stats.steps += x;
+    IDAGetNumResEvals(ida.mem, &x), res.stats.residual_evals += x;
+    IDAGetNumJacEvals(ida.mem, &x), res.stats.jacobian_evals += x;
+    IDAGetNumNonlinSolvIters(ida.mem, &x), res.stats.nonlinear_iterations += x;
+    IDAGetNumErrTestFails(ida.mem, &x), res.stats.error_test_failures += x;
+    IDAGetNumNonlinSolvConvFails(ida.mem, &x), res.stats.nonlinear_failures += x;
+  };
+  auto record = [&](int i) {
+    const Eigen::Map<const VectorX> state(ida.y_data(), n);
+    res.q.row(i) = state.head(nq).transpose();
+    res.v.row(i) = state.segment(nq, nq).transpose();
+    res.T.row(i) = state.tail(nc).transpose();
+    const MatrixX d = dae_.displacements(state.head(nq));
+    res.delta.row(i) = Eigen::Map<const VectorX>(d.data(), nc).transpose();
+    for (int k = 0; k < S; ++k) res.taut(i, k) = taut_[k];
+    res.outputs = i + 1;
+  };
+  auto fail = [&](const std::string& what, double t, const std::string& flag) {
+    add_stats();
+    throw SimulationError(what, t, flag, res);
+  };
+
+  record(0);
+  std::vector<int> found(nc);
+  for (int i = 1; i < outputs; ++i) {
+    while (true) {
+      double t_reached = t0;
+      const int flag = IDASolve(ida.mem, t_out[i], &t_reached, ida.y, ida.yp, IDA_NORMAL);
+      if (flag < 0)
+        fail(std::string("IDA failed at t = ") + std::to_string(t_reached) + ": " + IDAGetReturnFlagName(flag),
+             t_reached, IDAGetReturnFlagName(flag));
+      if (flag != IDA_ROOT_RETURN) break;  // IDA_SUCCESS or IDA_TSTOP_RETURN at t_out[i]
+
+      // a cable reached zero tension or was stretched: change the taut sets
+      check("IDAGetRootInfo", IDAGetRootInfo(ida.mem, found.data()));
+      Eigen::Map<VectorX> state(ida.y_data(), n);
+      const std::vector<int> before = taut_;
+      std::vector<std::string> reason(S);
+      for (int r = 0; r < nc; ++r) {
+        if (found[r] == 0) continue;
+        const int k = r / kCablesPerSegment, j = r % kCablesPerSegment;
+        if (before[k] >> j & 1) {
+          taut_[k] = release(taut_[k], j);
+          reason[k] = "tension";
+        } else {
+          int m = taut_[k] | (1 << j);
+          if (taut_count(m) == 3) {  // take up the stretched cable in place of the weaker taut one
+            int weakest = -1;
+            for (int x = 0; x < kCablesPerSegment; ++x)
+              if (x != j && (m >> x & 1) && (weakest < 0 || state[2 * nq + r - j + x] < state[2 * nq + r - j + weakest]))
+                weakest = x;
+            m &= ~(1 << weakest);
+          }
+          taut_[k] = m;
+          reason[k] = "stretch";
+        }
+      }
+      update_targets(t_reached);
+      const VectorX qs = state.head(nq), vs = state.segment(nq, nq);
+      bool consistent = false;
+      for (int attempt = 0; attempt < 2 * kCablesPerSegment * S && !consistent; ++attempt) {
+        if (!dae_.consistent_rates(&targets_, taut_, qs, vs, vdot, T)) break;
+        consistent = true;
+        for (int k = 0; k < S; ++k)
+          for (int j = 0; j < kCablesPerSegment; ++j)
+            if ((taut_[k] >> j & 1) && T(j, k) < -options_.tension_tolerance) {
+              taut_[k] = release(taut_[k], j);  // the new set pushes: hand over again
+              if (reason[k].empty()) reason[k] = "tension";
+              consistent = false;
+            }
+      }
+      if (!consistent)
+        fail("no taut set is consistent after a switch at t = " + std::to_string(t_reached), t_reached,
+             "NO_PHYSICAL_TAUT_SET");
+      for (int k = 0; k < S; ++k)
+        if (taut_[k] != before[k]) res.events.push_back({t_reached, k, before[k], taut_[k], reason[k]});
+      if (static_cast<int>(res.events.size()) > options_.max_events)
+        fail("more than " + std::to_string(options_.max_events) + " switches (chattering)", t_reached,
+             "TOO_MANY_EVENTS");
+      state.tail(nc) = Eigen::Map<const VectorX>(T.data(), nc);
+      Eigen::Map<VectorX> rates(ida.yp_data(), n);
+      rates.head(nq) = vs;
+      rates.segment(nq, nq) = vdot;
+      rates.tail(nc).setZero();
+      add_stats();
+      check("IDAReInit", IDAReInit(ida.mem, t_reached, ida.y, ida.yp));
+    }
+    record(i);
+  }
+  add_stats();
+  return res;
+}
+
+}  // namespace usrt

@@ -1,0 +1,123 @@
+// Dynamic model: the spline, the generic inertia rows, the chord acceleration, the DAE
+// Jacobian against finite differences, and energy in a passive IDA run.
+#include <cmath>
+
+#include "fixture.hpp"
+#include "usrt/cable_acceleration.hpp"
+#include "usrt/dynamics.hpp"
+#include "usrt/inertia.hpp"
+#include "usrt/inertia_ad.hpp"
+#include "usrt/integrator.hpp"
+#include "usrt/spline.hpp"
+
+using namespace usrt;
+using namespace usrt::test;
+
+TEST(Spline, NotAKnotIsExactForCubics) {
+  const int n = 9;
+  VectorX t(n);
+  for (int i = 0; i < n; ++i) t[i] = 0.1 * i + 0.02 * std::sin(3.0 * i);  // uneven spacing
+  MatrixX y(n, 2);
+  auto f = [](double x) { return 2.0 - x + 3.0 * x * x - 4.0 * x * x * x; };
+  for (int i = 0; i < n; ++i) y.row(i) << f(t[i]), std::sin(t[i]);
+  const CubicSpline s(t, y);
+  VectorX v(2), d1(2), d2(2);
+  for (double x : {0.0, 0.137, 0.41, 0.7777, t[n - 1]}) {
+    s.evaluate(x, v, d1, d2);
+    EXPECT_NEAR(v[0], f(x), 1e-12);
+    EXPECT_NEAR(d1[0], -1.0 + 6.0 * x - 12.0 * x * x, 1e-11);
+    EXPECT_NEAR(d2[0], 6.0 - 24.0 * x, 1e-10);
+    EXPECT_NEAR(v[1], std::sin(x), 1e-4);
+  }
+  EXPECT_THROW(CubicSpline(VectorX::LinSpaced(3, 1.0, 0.0), MatrixX::Zero(3, 1)), std::invalid_argument);
+}
+
+TEST(Dynamics, GenericInertiaRowsEqualTheFastOnes) {
+  const TailModel m{Parameters()};
+  TailData d(m);
+  std::mt19937 rng(31);
+  for (int trial = 0; trial < 5; ++trial) {
+    const VectorX q = random_q(rng, m.nq, 1.0), qd = random_q(rng, m.nq, 3.0), qdd = random_q(rng, m.nq, 30.0);
+    forward_kinematics(m, d, q);
+    VectorX fast = VectorX::Zero(m.nq);
+    add_inertia_forces(m, d, qd, qdd, fast);
+    std::vector<double> qv(q.data(), q.data() + m.nq), qdv(qd.data(), qd.data() + m.nq), out(m.nq);
+    inertia_rows_generic(m, qv, qdv, qdd, out);
+    EXPECT_TRUE(near(Eigen::Map<const VectorX>(out.data(), m.nq), fast, 1e-13));
+  }
+}
+
+TEST(Dynamics, ChordAccelerationIsJqddPlusJdotQd) {
+  const TailModel m{Parameters()};
+  TailData d(m);
+  std::mt19937 rng(37);
+  for (int trial = 0; trial < 5; ++trial) {
+    const VectorX q = random_q(rng, m.nq, 0.6), qd = random_q(rng, m.nq, 3.0), qdd = random_q(rng, m.nq, 30.0);
+    forward_kinematics(m, d, q);
+    evaluate_subsegments(m, d, true);
+    MatrixX J(6, m.nq);
+    cable_jacobian(m, d, J);
+    VectorX jd(6);
+    cable_jdot_qdot(m, d, qd, jd);
+    const VectorX expected = J * qdd + jd;
+    for (int k = 0; k < 2; ++k)
+      for (int j = 0; j < 3; ++j) {
+        double acc = 0.0;
+        for (int i = 1; i <= m.seg_end[k]; ++i)
+          acc += chord_acceleration<double>(m.sub[i], j, q[m.phi(i)], q[m.theta(i)], qd[m.phi(i)],
+                                            qd[m.theta(i)], qdd[m.phi(i)], qdd[m.theta(i)]);
+        EXPECT_NEAR(acc, expected[3 * k + j], 1e-12);
+      }
+  }
+}
+
+TEST(Dynamics, JacobianMatchesFiniteDifferencesOfTheResidual) {
+  Parameters p;
+  p.c1 = 7.0;  // stop damping in play
+  const TailModel m{p};
+  DaeModel dae(m);
+  std::mt19937 rng(41);
+  const int n = dae.size(), nq = m.nq;
+  CableTargets targets{MatrixX::Random(3, 2) * 0.01, MatrixX::Random(3, 2) * 0.1, MatrixX::Random(3, 2)};
+  for (const std::vector<int>& taut : {std::vector<int>{0b110, 0b011}, std::vector<int>{0b001, 0b000},
+                                       std::vector<int>{0b101, 0b010}}) {
+    for (int trial = 0; trial < 3; ++trial) {
+      VectorX y(n), yp(n);
+      y << random_q(rng, nq, 0.8), random_q(rng, nq, 3.0), random_q(rng, 6, 5.0);
+      yp << random_q(rng, nq, 3.0), random_q(rng, nq, 30.0), random_q(rng, 6, 1.0);
+      const double cj = 123.0;
+      MatrixX jac(n, n);
+      dae.jacobian(&targets, taut, y, yp, cj, jac);
+      auto F = [&](const VectorX& yy, const VectorX& ypp) {
+        VectorX out(n);
+        dae.residual(&targets, taut, yy, ypp, out);
+        return out;
+      };
+      const MatrixX dy = central_difference([&](const VectorX& x) { return F(x, yp); }, y);
+      const MatrixX dyp = central_difference([&](const VectorX& x) { return F(y, x); }, yp);
+      EXPECT_TRUE(near(jac, dy + cj * dyp, 1e-6)) << "taut " << taut[0] << "," << taut[1];
+    }
+  }
+}
+
+TEST(Dynamics, PassiveRunConservesEnergyWithoutDamping) {
+  Parameters p;
+  p.c_dmp.assign(6, 0.0);
+  p.c1 = 0.0;
+  p.k0 = 0.0;
+  const TailModel m{p};
+  SimulationOptions o;
+  o.rtol = 1e-9;
+  o.atol = 1e-11;
+  Simulator sim(m, o);
+  VectorX q0 = VectorX::Constant(m.nq, 0.2), v0 = VectorX::Zero(m.nq);
+  const VectorX t = VectorX::LinSpaced(11, 0.0, 0.5);
+  const SimulationResult r = sim.simulate_passive(q0, v0, t);
+  TailData d(m);
+  const double e0 = total_energy(m, d, q0, v0);
+  double drift = 0.0;
+  for (int i = 0; i < t.size(); ++i)
+    drift = std::max(drift, std::abs(total_energy(m, d, r.q.row(i).transpose(), r.v.row(i).transpose()) - e0));
+  EXPECT_LT(drift, 1e-6 * std::abs(e0));
+  EXPECT_GT((r.q.row(10) - r.q.row(0)).norm(), 0.01);  // it moved
+}
