@@ -12,7 +12,7 @@ endif()
 
 # system libraries from Debian packages (libeigen3-dev, libsundials-dev), by their package configs
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(SUNDIALS 6 REQUIRED COMPONENTS ida nvecserial sunmatrixdense sunlinsoldense)
+find_package(SUNDIALS 6 REQUIRED COMPONENTS ida nvecserial sunmatrixdense)
 
 add_library(usrt_engine STATIC
   cpp/src/parameters.cpp
@@ -27,11 +27,12 @@ add_library(usrt_engine STATIC
   cpp/src/spline.cpp
   cpp/src/trajectory.cpp
   cpp/src/dynamics.cpp
-  cpp/src/integrator.cpp)
+  cpp/src/integrator.cpp
+  cpp/src/eigen_linear_solver.cpp)
 target_include_directories(usrt_engine PUBLIC cpp/include)
 # SUNDIALS 6 names its targets <lib>_shared; later releases also plain <lib>
 set(USRT_SUNDIALS_TARGETS)
-foreach(lib ida nvecserial sunmatrixdense sunlinsoldense)
+foreach(lib ida nvecserial sunmatrixdense)
   if(TARGET SUNDIALS::${lib})
     list(APPEND USRT_SUNDIALS_TARGETS SUNDIALS::${lib})
   else()
@@ -51,6 +52,7 @@ if(SKBUILD)
     cpp/bindings/expose_tail.cpp
     cpp/bindings/expose_statics.cpp
     cpp/bindings/expose_springs.cpp
+    cpp/bindings/expose_dynamics.cpp
     cpp/bindings/convert.cpp)
   target_link_libraries(_core PRIVATE usrt_engine)
   target_compile_definitions(_core PRIVATE USRT_VERSION="${PROJECT_VERSION}")

@@ -16,7 +16,25 @@ namespace usrt {
 namespace {
 constexpr int kMaxDirections = 64;  // 2 nq for up to 16 links, stored without heap allocation
 using ADq = Eigen::AutoDiffScalar<Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDirections, 1>>;
+using AD24 = Eigen::AutoDiffScalar<Eigen::Matrix<double, 24, 1>>;  // the six-link tail, vectorised
 using AD4 = Eigen::AutoDiffScalar<Eigen::Vector4d>;
+
+// d(inertia rows)/d(q, v) by forward AutoDiff, added to the joint rows of jac
+template <class AD>
+void add_inertia_derivatives(const TailModel& model, const VectorX& q, const VectorX& v, const VectorX& vdot,
+                             Eigen::Ref<MatrixX> jac) {
+  const int nq = model.nq;
+  std::vector<AD> qa(nq), va(nq), out(nq);
+  for (int a = 0; a < nq; ++a) {
+    qa[a] = AD(q[a], 2 * nq, a);
+    va[a] = AD(v[a], 2 * nq, nq + a);
+  }
+  inertia_rows_generic(model, qa, va, vdot, out);
+  for (int r = 0; r < nq; ++r) {
+    jac.block(nq + r, 0, 1, nq) += out[r].derivatives().head(nq).transpose();
+    jac.block(nq + r, nq, 1, nq) += out[r].derivatives().tail(nq).transpose();
+  }
+}
 }  // namespace
 
 DaeModel::DaeModel(const TailModel& model)
@@ -104,16 +122,10 @@ void DaeModel::jacobian(const CableTargets* targets, const std::vector<int>& tau
   }
   // ... inertia, by forward AutoDiff over (q, v), and -cj M for v'
   {
-    std::vector<ADq> qa(nq), va(nq), out(nq);
-    for (int a = 0; a < nq; ++a) {
-      qa[a] = ADq(q[a], 2 * nq, a);
-      va[a] = ADq(v[a], 2 * nq, nq + a);
-    }
-    inertia_rows_generic(model_, qa, va, vdot, out);
-    for (int r = 0; r < nq; ++r) {
-      jac.block(nq + r, 0, 1, nq) += out[r].derivatives().head(nq).transpose();
-      jac.block(nq + r, iv, 1, nq) += out[r].derivatives().tail(nq).transpose();
-    }
+    if (2 * nq == 24)
+      add_inertia_derivatives<AD24>(model_, q, v, vdot, jac);
+    else
+      add_inertia_derivatives<ADq>(model_, q, v, vdot, jac);
     forward_kinematics(model_, data_, q);
     compute_composites(model_, data_, true);
     mass_matrix(model_, data_, M_);
@@ -144,6 +156,39 @@ void DaeModel::jacobian(const CableTargets* targets, const std::vector<int>& tau
         jac(r, iv + b) -= d[3] + p.kv * g[1] + cj * g[1];
       }
     }
+}
+
+bool DaeModel::impact(const CableTargets& targets, const std::vector<int>& taut, const VectorX& q, VectorX& v,
+                      MatrixX& impulse) {
+  const int nq = model_.nq, S = model_.n_segments;
+  std::vector<std::pair<int, int>> cables;
+  for (int k = 0; k < S; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j)
+      if (taut[k] >> j & 1) cables.emplace_back(j, k);
+  const int nt = static_cast<int>(cables.size());
+  impulse = MatrixX::Zero(kCablesPerSegment, S);
+  if (nt == 0) return true;
+  forward_kinematics(model_, data_, q);
+  compute_composites(model_, data_, true);
+  evaluate_subsegments(model_, data_, false);
+  mass_matrix(model_, data_, M_);
+  cable_jacobian(model_, data_, J_);
+  MatrixX A = MatrixX::Zero(nq + nt, nq + nt);
+  VectorX rhs = VectorX::Zero(nq + nt);
+  A.topLeftCorner(nq, nq) = M_;
+  for (int c = 0; c < nt; ++c) {
+    const auto [j, k] = cables[c];
+    const int row = kCablesPerSegment * k + j;
+    A.block(0, nq + c, nq, 1) = J_.row(row).transpose();
+    A.block(nq + c, 0, 1, nq) = J_.row(row);
+    rhs[nq + c] = targets.rate(j, k) - J_.row(row).dot(v);
+  }
+  Eigen::PartialPivLU<MatrixX> lu(A);
+  const VectorX x = lu.solve(rhs);
+  if (!x.allFinite() || lu.rcond() < 1e-14) return false;
+  v += x.head(nq);
+  for (int c = 0; c < nt; ++c) impulse(cables[c].first, cables[c].second) = x[nq + c];
+  return true;
 }
 
 bool DaeModel::consistent_rates(const CableTargets* targets, const std::vector<int>& taut, const VectorX& q,

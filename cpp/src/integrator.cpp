@@ -3,12 +3,13 @@
 #include <ida/ida.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include "usrt/eigen_linear_solver.hpp"
 #include "usrt/statics.hpp"
 
 namespace usrt {
@@ -48,7 +49,9 @@ struct Simulator::Ida {
     id = N_VNew_Serial(n, ctx);
     A = SUNDenseMatrix(n, n, ctx);
     if (!y || !yp || !id || !A) throw std::runtime_error("SUNDIALS: out of memory");
-    LS = SUNLinSol_Dense(y, A, ctx);
+    N_VEnableFusedOps_Serial(y, SUNTRUE);  // IDA's vector arithmetic in fewer passes
+    N_VEnableFusedOps_Serial(yp, SUNTRUE);
+    LS = eigen_dense_linear_solver(n, ctx);
     mem = IDACreate(ctx);
     if (!LS || !mem) throw std::runtime_error("SUNDIALS: out of memory");
   }
@@ -125,7 +128,10 @@ Simulator::Simulator(const TailModel& model, SimulationOptions options)
 Simulator::~Simulator() { delete ida_; }
 
 void Simulator::update_targets(double t) {
-  if (trajectory_ != nullptr) trajectory_->cable_targets(model_, traj_data_, t, targets_.delta, targets_.rate, targets_.accel);
+  // IDA asks for the same time many times over (Newton iterations, roots)
+  if (trajectory_ == nullptr || t == targets_time_) return;
+  trajectory_->cable_targets(model_, traj_data_, t, targets_.delta, targets_.rate, targets_.accel);
+  targets_time_ = t;
 }
 
 namespace {
@@ -172,6 +178,7 @@ SimulationResult Simulator::simulate(const Trajectory& trajectory, const VectorX
     throw std::invalid_argument("trajectory: its channels do not match this tail");
   check_times(t_out, trajectory.t_begin(), trajectory.t_end());
   trajectory_ = &trajectory;
+  targets_time_ = std::numeric_limits<double>::quiet_NaN();
   update_targets(t_out[0]);
   VectorX q, v = v0 != nullptr ? *v0 : VectorX::Zero(model_.nq);
   if (v0 != nullptr) check_configuration(model_, *v0, "v0");
@@ -198,6 +205,86 @@ SimulationResult Simulator::simulate_passive(const VectorX& q0, const VectorX& v
   check_times(t_out, t_out.size() ? t_out[0] : 0.0, std::numeric_limits<double>::infinity());
   trajectory_ = nullptr;
   return run(nullptr, t_out, q0, v0, std::vector<int>(model_.n_segments, 0));
+}
+
+bool Simulator::switch_taut_sets(const std::vector<int>& found, const Eigen::Ref<const VectorX>& tensions,
+                                 const VectorX& q, const VectorX& v, VectorX& vdot, MatrixX& T) {
+  const int S = model_.n_segments;
+  const MatrixX delta = dae_.displacements(q);
+  // physical: taut tensions >= 0, slack cables not stretched (a cable taut until now lies
+  // on its constraint, up to the integration error: it is released as it is)
+  auto physical = [&](const std::vector<int>& taut) {
+    if (!dae_.consistent_rates(&targets_, taut, q, v, vdot, T)) return false;
+    for (int k = 0; k < S; ++k)
+      for (int j = 0; j < kCablesPerSegment; ++j) {
+        if (taut[k] >> j & 1) {
+          if (T(j, k) < -options_.tension_tolerance) return false;
+        } else if (!(taut_[k] >> j & 1) && targets_.delta(j, k) - delta(j, k) < -options_.slack_tolerance) {
+          return false;
+        }
+      }
+    return true;
+  };
+  // candidates per segment, most likely first: the switching rule (MODEL.md section 5),
+  // the plain release or take-up, then every other set
+  std::vector<std::vector<int>> options(S);
+  for (int k = 0; k < S; ++k) {
+    const int m = taut_[k];
+    int rule = m, plain = m;
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      if (!found[kCablesPerSegment * k + j]) continue;
+      if (m >> j & 1) {
+        rule = release(rule, j);
+        plain &= ~(1 << j);
+      } else {
+        int up = rule | (1 << j);
+        if (taut_count(up) == 3) {  // in place of the weaker taut cable
+          int weakest = -1;
+          for (int x = 0; x < kCablesPerSegment; ++x)
+            if (x != j && (up >> x & 1) && (weakest < 0 || tensions[kCablesPerSegment * k + x] <
+                                                               tensions[kCablesPerSegment * k + weakest]))
+              weakest = x;
+          up &= ~(1 << weakest);
+        }
+        rule = up;
+        plain |= 1 << j;
+      }
+    }
+    std::vector<int>& o = options[k];
+    o.push_back(m);  // unchanged, for segments without a root
+    if (rule != m) o.insert(o.begin(), rule);
+    if (plain != m && plain != rule && taut_count(plain) < 3) o.insert(o.begin() + 1, plain);
+    for (int x : {0b011, 0b101, 0b110, 0b001, 0b010, 0b100, 0b000})
+      if (std::find(o.begin(), o.end(), x) == o.end()) o.push_back(x);
+  }
+  // combinations in order of summed rank
+  std::vector<int> idx(S, 0);
+  int total = 1;
+  for (int k = 0; k < S; ++k) total *= static_cast<int>(options[k].size());
+  std::vector<std::pair<int, int>> order;  // (rank sum, combination)
+  for (int c = 0; c < total; ++c) {
+    int rank = 0;
+    for (int k = 0, x = c; k < S; ++k) {
+      rank += x % static_cast<int>(options[k].size());
+      x /= static_cast<int>(options[k].size());
+    }
+    order.emplace_back(rank, c);
+  }
+  std::stable_sort(order.begin(), order.end());
+  std::vector<int> taut(S);
+  for (const auto& [rank, c] : order) {
+    (void)rank;
+    for (int k = 0, x = c; k < S; ++k) {
+      taut[k] = options[k][x % options[k].size()];
+      x /= static_cast<int>(options[k].size());
+    }
+    if (taut == taut_) continue;  // the set that just failed
+    if (physical(taut)) {
+      taut_ = taut;
+      return true;
+    }
+  }
+  return false;
 }
 
 SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_out, VectorX q, VectorX v,
@@ -287,55 +374,42 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
       check("IDAGetRootInfo", IDAGetRootInfo(ida.mem, found.data()));
       Eigen::Map<VectorX> state(ida.y_data(), n);
       const std::vector<int> before = taut_;
-      std::vector<std::string> reason(S);
-      for (int r = 0; r < nc; ++r) {
-        if (found[r] == 0) continue;
-        const int k = r / kCablesPerSegment, j = r % kCablesPerSegment;
-        if (before[k] >> j & 1) {
-          taut_[k] = release(taut_[k], j);
-          reason[k] = "tension";
-        } else {
-          int m = taut_[k] | (1 << j);
-          if (taut_count(m) == 3) {  // take up the stretched cable in place of the weaker taut one
-            int weakest = -1;
-            for (int x = 0; x < kCablesPerSegment; ++x)
-              if (x != j && (m >> x & 1) && (weakest < 0 || state[2 * nq + r - j + x] < state[2 * nq + r - j + weakest]))
-                weakest = x;
-            m &= ~(1 << weakest);
-          }
-          taut_[k] = m;
-          reason[k] = "stretch";
-        }
-      }
       update_targets(t_reached);
       const VectorX qs = state.head(nq), vs = state.segment(nq, nq);
-      bool consistent = false;
-      for (int attempt = 0; attempt < 2 * kCablesPerSegment * S && !consistent; ++attempt) {
-        if (!dae_.consistent_rates(&targets_, taut_, qs, vs, vdot, T)) break;
-        consistent = true;
-        for (int k = 0; k < S; ++k)
-          for (int j = 0; j < kCablesPerSegment; ++j)
-            if ((taut_[k] >> j & 1) && T(j, k) < -options_.tension_tolerance) {
-              taut_[k] = release(taut_[k], j);  // the new set pushes: hand over again
-              if (reason[k].empty()) reason[k] = "tension";
-              consistent = false;
-            }
-      }
-      if (!consistent)
+      if (!switch_taut_sets(found, state.tail(nc), qs, vs, vdot, T))
         fail("no taut set is consistent after a switch at t = " + std::to_string(t_reached), t_reached,
              "NO_PHYSICAL_TAUT_SET");
+      // a cable drawn taut snaps to its commanded rate (impulsive tension), then v' and T follow
+      bool taken_up = false;
+      for (int k = 0; k < S; ++k) taken_up |= (taut_[k] & ~before[k]) != 0;
+      VectorX v_after = vs;
+      if (taken_up) {
+        MatrixX impulse;
+        if (!dae_.impact(targets_, taut_, qs, v_after, impulse) ||
+            !dae_.consistent_rates(&targets_, taut_, qs, v_after, vdot, T))
+          fail("the cables drawn taut at t = " + std::to_string(t_reached) + " cannot be held", t_reached,
+               "NO_PHYSICAL_TAUT_SET");
+        state.segment(nq, nq) = v_after;
+      }
       for (int k = 0; k < S; ++k)
-        if (taut_[k] != before[k]) res.events.push_back({t_reached, k, before[k], taut_[k], reason[k]});
+        if (taut_[k] != before[k]) {
+          bool released = false;
+          for (int j = 0; j < kCablesPerSegment; ++j) released |= found[kCablesPerSegment * k + j] && (before[k] >> j & 1);
+          res.events.push_back({t_reached, k, before[k], taut_[k], released ? "tension" : "stretch"});
+        }
       if (static_cast<int>(res.events.size()) > options_.max_events)
         fail("more than " + std::to_string(options_.max_events) + " switches (chattering)", t_reached,
              "TOO_MANY_EVENTS");
       state.tail(nc) = Eigen::Map<const VectorX>(T.data(), nc);
       Eigen::Map<VectorX> rates(ida.yp_data(), n);
-      rates.head(nq) = vs;
+      rates.head(nq) = v_after;
       rates.segment(nq, nq) = vdot;
       rates.tail(nc).setZero();
       add_stats();
+      double h_last = 0.0;  // restart at the step size reached, not from a tiny first step
+      check("IDAGetLastStep", IDAGetLastStep(ida.mem, &h_last));
       check("IDAReInit", IDAReInit(ida.mem, t_reached, ida.y, ida.yp));
+      if (h_last > 0.0) check("IDASetInitStep", IDASetInitStep(ida.mem, 0.5 * h_last));
     }
     record(i);
   }

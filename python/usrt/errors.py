@@ -28,3 +28,15 @@ class SolverError(UsrtError):
         super().__init__(message)
         self.status = status
         self.residual = residual
+
+
+class SimulationError(SolverError, RuntimeError):
+    """A dynamic run failed: ``t`` is the time reached, ``flag`` IDA's flag name (or the
+    switching failure), ``partial`` the SimulationResult up to there (``partial.partial``
+    is True)."""
+
+    def __init__(self, message, t=None, flag=None, partial=None):
+        super().__init__(message, status=flag)
+        self.t = t
+        self.flag = flag
+        self.partial = partial

@@ -38,6 +38,12 @@ class DaeModel {
   bool consistent_rates(const CableTargets* targets, const std::vector<int>& taut, const VectorX& q, const VectorX& v,
                         VectorX& vdot, MatrixX& T);
 
+  // Velocity after the taut cables snap to their commanded rates (a plastic impact of
+  // inextensible cables): v+ = v + dv with [M J_t^T; J_t 0] [dv; impulse] = [0; delta_des' - J_t v].
+  // impulse (3 x n_segments, N s) >= 0 pulls. False if singular.
+  bool impact(const CableTargets& targets, const std::vector<int>& taut, const VectorX& q, VectorX& v,
+              MatrixX& impulse);
+
   // delta(q), 3 x n_segments
   MatrixX displacements(const VectorX& q);
 

@@ -82,6 +82,9 @@ class Simulator {
                        std::vector<int> taut);
   void update_targets(double t);
   std::vector<int> choose_taut(const VectorX& q, const VectorX& v);
+  // after roots `found`: the next taut sets (taut_), with consistent v' and T; false if none
+  bool switch_taut_sets(const std::vector<int>& found, const Eigen::Ref<const VectorX>& tensions, const VectorX& q,
+                        const VectorX& v, VectorX& vdot, MatrixX& T);
 
   const TailModel& model_;
   SimulationOptions options_;
@@ -89,6 +92,7 @@ class Simulator {
   TailData traj_data_;
   const Trajectory* trajectory_ = nullptr;
   CableTargets targets_;
+  double targets_time_ = 0;  // time of targets_ (NaN: none yet)
   std::vector<int> taut_;
   VectorX y_, yp_, F_;
   struct Ida;

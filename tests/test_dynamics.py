@@ -1,0 +1,201 @@
+"""Dynamic model on IDA: energy, constraints, the static limit, switching events, an
+independent integrator, and failures reported with their partial results."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import usrt
+from helpers import sweep_q
+
+
+def no_damping(**kw):
+    return usrt.Parameters(c_dmp=[0.0] * 6, c1=0.0, k0=0.0, **kw)
+
+
+BENT = np.r_[np.full(6, 0.25), np.full(6, -0.1)]  # a bent state, released from rest
+
+
+def test_passive_energy_is_conserved_without_damping():
+    tail = usrt.Tail(no_damping())
+    opts = usrt.SimulationOptions(rtol=1e-9, atol=1e-11)
+    r = tail.simulate_passive(BENT, np.zeros(12), 2.0, np.linspace(0, 2, 201), options=opts)
+    e = np.array([tail.energy(q, v) for q, v in zip(r.q, r.v)])
+    assert np.abs(e - e[0]).max() < 1e-6 * abs(e[0])
+    assert np.abs(r.q - BENT).max() > 0.05  # it swung
+    assert r.stats["steps"] > 0 and r.stats["jacobian_evals"] > 0
+
+
+def test_passive_energy_never_increases_with_damping():
+    tail = usrt.Tail()
+    r = tail.simulate_passive(BENT, np.zeros(12), 1.0, np.linspace(0, 1, 201),
+                              options=usrt.SimulationOptions(rtol=1e-8, atol=1e-10))
+    e = np.array([tail.energy(q, v) for q, v in zip(r.q, r.v)])
+    assert (np.diff(e) <= 1e-9 * abs(e[0])).all()
+    assert e[-1] < e[0] - 1e-3  # and it does dissipate
+
+
+def test_passive_agrees_with_scipy_radau():
+    tail = usrt.Tail()
+    q0, v0 = BENT, np.zeros(12)
+
+    def rhs(_, x):
+        q, v = x[:12], x[12:]
+        forces = tail.gravity_forces(q) + tail.spring_forces(q) + tail.damping_forces(q, v)
+        return np.r_[v, np.linalg.solve(tail.mass_matrix(q), forces - tail.bias_forces(q, v))]
+
+    t = np.linspace(0, 0.5, 51)
+    ref = solve_ivp(rhs, (0, 0.5), np.r_[q0, v0], method="Radau", t_eval=t, rtol=1e-11, atol=1e-12)
+    assert ref.success
+    r = tail.simulate_passive(q0, v0, 0.5, t, options=usrt.SimulationOptions(rtol=1e-10, atol=1e-12))
+    np.testing.assert_allclose(r.q, ref.y[:12].T, atol=1e-6)
+
+
+def test_stops_engage_without_stalling():
+    tail = usrt.Tail()
+    q0 = np.zeros(12)
+    q0[:6] = np.radians(33.0)
+    v0 = np.zeros(12)
+    v0[:6] = 6.0  # swinging through the stops at 35 deg
+    r = tail.simulate_passive(q0, v0, 0.3, np.linspace(0, 0.3, 61))
+    beta = np.arccos(np.cos(r.q[:, :6]) * np.cos(r.q[:, 6:]))
+    assert beta.max() > np.radians(35.5)
+    assert len(r) == 61
+
+
+@pytest.fixture(scope="module")
+def sweep_run():
+    tail = usrt.Tail()
+    t, q = sweep_q()
+    res = tail.simulate(usrt.Trajectory(t, q_des=q), t)
+    return tail, t, q, res
+
+
+def test_sweep_tracks_the_taut_cables(sweep_run):
+    tail, t, q, r = sweep_run
+    assert len(r) == len(t) and not r.partial
+    delta_des = np.array([tail.cable_displacements(x) for x in q])
+    after = t >= 0.05  # past the start-up transient
+    for s in np.nonzero(after)[0]:
+        for k, code in enumerate(r.pairs[s]):
+            for j in range(3):
+                if str(j + 1) in str(code) and code:
+                    assert abs(r.delta[s, j, k] - delta_des[s, j, k]) < 1e-6
+                    assert r.T[s, j, k] >= -1e-6
+                else:
+                    assert r.T[s, j, k] == 0.0
+                    assert r.delta[s, j, k] <= delta_des[s, j, k] + 1e-6  # slack cables stay slack
+
+
+def test_sweep_switches_in_segment_two_like_the_statics(sweep_run, capsys):
+    tail, t, q, r = sweep_run
+    statics = tail.static_trajectory(np.array([tail.cable_displacements(x) for x in q]))
+    seg2 = [e for e in r.events if e["segment"] == 2]
+    # the same passage as the static model (12 -> 23 -> 13), possibly through one-cable sets
+    pairs = [seg2[0]["from"]] + [e["to"] for e in seg2]
+    assert [p for p in pairs if p in (12, 23, 13)] == [12, 23, 13]
+    static_switch = t[np.nonzero(np.diff(statics.pairs[:, 1]))[0] + 1]
+    dyn_into_23 = next(e["t"] for e in seg2 if e["to"] == 23)
+    dyn_out_of_23 = next(e["t"] for e in seg2 if e["from"] == 23)
+    with capsys.disabled():
+        print(f"\nsegment 2 leaves 1+2 at t = {seg2[0]['t']:.4f} s (static {static_switch[0]:.4f} s), "
+              f"2+3 from {dyn_into_23:.4f} to {dyn_out_of_23:.4f} s (static {static_switch[0]:.4f} to "
+              f"{static_switch[1]:.4f} s)")
+    assert abs(seg2[0]["t"] - static_switch[0]) < 0.15
+
+
+def test_static_limit_of_a_slow_sweep():
+    """At T_end = 20 s the dynamic answer is the static one: angles within 1e-3 rad, and
+    tensions within 1e-2 N once the viscous joint load of the slow motion (which statics
+    leaves out: ~0.1 N at the default damping) is added to the statics to first order,
+    [K -J_t^T; J_t 0] [dq; dT] = [-f_damping; 0]."""
+    tail = usrt.Tail()
+    t, q = sweep_q(steps=2001, t_end=20.0)
+    sel = slice(None, None, 50)
+    res = tail.simulate(usrt.Trajectory(t, q_des=q), t[sel])
+    statics = tail.static_trajectory(np.array([tail.cable_displacements(x) for x in q[sel]]))
+    # past the start-up transient and the short ring-down after each switch
+    late = t[sel] > 1.0
+    for e in res.events:
+        late &= ~((t[sel] >= e["t"]) & (t[sel] < e["t"] + 0.25))
+    same = np.nonzero((res.pairs == statics.pairs).all(axis=1) & late)[0]
+    assert len(same) > 0.8 * late.sum()
+    np.testing.assert_allclose(res.q[same], statics.q[same], atol=1e-3)
+    for s in same:
+        qs, Ts = statics.q[s], statics.T[s]
+        taut = [(j, k) for k, code in enumerate(statics.pairs[s]) for j in range(3) if code and str(j + 1) in str(code)]
+        J = tail.cable_jacobian(qs)[[3 * k + j for j, k in taut]]
+        K = tail.static_stiffness(qs, Ts)
+        A = np.block([[K, -J.T], [J, np.zeros((len(taut), len(taut)))]])
+        f = tail.damping_forces(qs, res.v[s])
+        dT = np.linalg.solve(A, np.r_[-f, np.zeros(len(taut))])[12:]
+        expected = Ts.copy()
+        for (j, k), d in zip(taut, dT):
+            expected[j, k] += d
+        np.testing.assert_allclose(res.T[s], expected, atol=1e-2)
+    # the correction is what closes the gap: without it the tensions differ by more
+    assert np.abs(res.T[same] - statics.T[same]).max() > 2e-2
+
+
+def test_one_switch_at_the_right_time():
+    """Segment 2's cable 1 loses its tension once as the sweep comes back towards the
+    middle; the event time agrees with a fine re-run bisected by hand."""
+    tail = usrt.Tail()
+    t, q = sweep_q()
+    tr = usrt.Trajectory(t, q_des=q)
+    first = tail.simulate(tr, np.linspace(0, 0.16, 161))
+    events = [e for e in first.events if e["segment"] == 2]
+    assert len(events) == 1 and events[0]["from"] == 12 and events[0]["reason"] == "tension"
+    te = events[0]["t"]
+    # hand bisection on a dense re-run of the tension of cable 1, segment 2
+    dense = np.linspace(te - 0.01, te - 1e-6, 2001)
+    fine = tail.simulate(tr, np.r_[0.0, dense], options=usrt.SimulationOptions(rtol=1e-9, atol=1e-11))
+    T1 = fine.T[1:, 0, 1]
+    assert (T1 > 0).all() and T1[0] > T1[-1]
+    slope = (T1[-1] - T1[-2]) / (dense[-1] - dense[-2])
+    crossing = dense[-1] - T1[-1] / slope
+    assert abs(crossing - te) < 1e-4
+
+
+def test_cable_displacement_trajectories_and_a_given_start():
+    tail = usrt.Tail()
+    t, q = sweep_q(steps=101, t_end=0.5)
+    d = np.array([tail.cable_displacements(x) for x in q])
+    a = tail.simulate(usrt.Trajectory(t, delta_des=d), t[:21])
+    b = tail.simulate(usrt.Trajectory(t, q_des=q), t[:21])
+    np.testing.assert_allclose(a.q, b.q, atol=1e-5)
+    c = tail.simulate(usrt.Trajectory(t, q_des=q), t[:21], q0=a.q[0], v0=np.zeros(12))
+    np.testing.assert_allclose(c.q[-1], a.q[-1], atol=1e-5)
+
+
+def test_failures_raise_with_the_time_flag_and_partial_result():
+    tail = usrt.Tail()
+    with pytest.raises(usrt.SimulationError) as err:
+        tail.simulate_passive(BENT, np.zeros(12), 1.0, np.linspace(0, 1, 11),
+                              options=usrt.SimulationOptions(max_steps=20))
+    e = err.value
+    assert e.flag == "IDA_TOO_MUCH_WORK" and 0 < e.t < 1.0
+    assert e.partial.partial and 1 <= len(e.partial) < 11
+    assert np.isfinite(e.partial.q).all()
+
+
+@pytest.mark.parametrize(
+    "call, words",
+    [
+        (lambda t, tr: t.simulate(tr, np.linspace(0, 0.6, 5)), "outside the trajectory's time range"),
+        (lambda t, tr: t.simulate(tr, [0.1, 0.05]), r"t_out\[1\] does not increase"),
+        (lambda t, tr: t.simulate(tr, [0.0, 0.1], q0=np.zeros(5)), "q0"),
+        (lambda t, tr: t.simulate_passive(np.zeros(12), np.zeros(12), -1.0), "t_end"),
+        (lambda t, tr: t.simulate_passive(np.zeros(12), np.zeros(12), 1.0, [0.5, 2.0]), r"\[0, t_end\]"),
+        (lambda t, tr: usrt.Trajectory([0.0, 0.0, 1.0], q_des=np.zeros((3, 12))), r"t\[1\]"),
+        (lambda t, tr: usrt.Trajectory([0.0, 1.0], q_des=np.zeros((2, 12)), delta_des=np.zeros((2, 3, 2))),
+         "exactly one"),
+        (lambda t, tr: t.simulate(usrt.Trajectory([0.0, 1.0], q_des=np.zeros((2, 11))), [0.0]), "channels"),
+        (lambda t, tr: usrt.SimulationOptions(rtol=0.0), "rtol"),
+    ],
+)
+def test_bad_input(call, words):
+    tail = usrt.Tail()
+    t, q = sweep_q(steps=51)
+    with pytest.raises(ValueError, match=words):
+        call(tail, usrt.Trajectory(t, q_des=q))
