@@ -7,7 +7,10 @@ baselines measured in the same run:
 * the pure NumPy/SciPy statics of benchmarks/numpy_statics.py (scipy.optimize.root,
   warm-started, pairs given) on the same steps: the code a user would otherwise write;
 * ``usrt-springs --method all`` wall time including start-up, against the start-up of a
-  bare ``python -c "import numpy, scipy.optimize"``.
+  bare ``python -c "import numpy, scipy.optimize"``;
+* the dynamic model on IDA: 1 s passive from a bent rest state and the 0.5 s reference
+  sweep at rtol 1e-6, against scipy.integrate.solve_ivp (Radau) on the same passive model
+  (usrt's mass matrix, bias and loads) at the same tolerance.
 """
 
 import argparse
@@ -88,6 +91,39 @@ def main():
     report["usrt_springs_all_s"] = springs_s
     report["python_numpy_scipy_startup_s"] = startup_s
 
+    from scipy.integrate import solve_ivp
+
+    q0 = np.r_[np.full(tail.n_links, 0.25), np.full(tail.n_links, -0.1)]
+    v0 = np.zeros(tail.nq)
+    t_out = np.linspace(0.0, 1.0, 101)
+    passive = tail.simulate_passive(q0, v0, 1.0, t_out)
+    report["ida_passive_1s_ms"] = median_time(lambda: tail.simulate_passive(q0, v0, 1.0, t_out), 11) * 1e3
+    report["ida_passive_stats"] = passive.stats
+    nq = tail.nq
+
+    def rhs(_, x):
+        q, v = x[:nq], x[nq:]
+        f = tail.gravity_forces(q) + tail.spring_forces(q) + tail.damping_forces(q, v)
+        return np.r_[v, np.linalg.solve(tail.mass_matrix(q), f - tail.bias_forces(q, v))]
+
+    radau = {}
+
+    def run_radau():
+        radau["sol"] = solve_ivp(rhs, (0.0, 1.0), np.r_[q0, v0], method="Radau", t_eval=t_out, rtol=1e-6, atol=1e-8)
+
+    report["radau_passive_1s_ms"] = median_time(run_radau, 3) * 1e3
+    report["radau_passive_stats"] = {"rhs_evals": int(radau["sol"].nfev), "jacobian_evals": int(radau["sol"].njev)}
+    report["ida_vs_radau_max_q_difference_rad"] = float(np.abs(passive.q - radau["sol"].y[:nq].T).max())
+    report["speedup_ida_vs_radau"] = report["radau_passive_1s_ms"] / report["ida_passive_1s_ms"]
+
+    ts = np.linspace(0.0, 0.5, 501)
+    qs = np.zeros((501, nq))
+    qs[:, tail.n_links:] = (np.radians(15.0) * np.cos(np.pi * ts / 0.5))[:, None]
+    traj = usrt.Trajectory(ts, q_des=qs)
+    sweep = tail.simulate(traj, ts)
+    report["ida_sweep_ms"] = median_time(lambda: tail.simulate(traj, ts), 11) * 1e3
+    report["ida_sweep_stats"] = sweep.stats
+
     if args.json:
         print(json.dumps(report, indent=2))
         return
@@ -109,6 +145,15 @@ def main():
               "engine warm solve over NumPy/SciPy")
     print(f"usrt-springs all       {springs_s:8.3f} s    wall, start-up included (target <= 1); "
           f"bare numpy+scipy start-up {startup_s:.3f} s ({springs_s / startup_s:.2f} x)")
+    ps, ss = report["ida_passive_stats"], report["ida_sweep_stats"]
+    print(f"dynamic, passive 1 s   {report['ida_passive_1s_ms']:8.3f} ms   IDA rtol 1e-6 (target <= 5): {ps['steps']} steps, "
+          f"{ps['residual_evals']} residuals, {ps['jacobian_evals']} Jacobians")
+    print(f"  solve_ivp Radau      {report['radau_passive_1s_ms']:8.3f} ms   same model and tolerance: "
+          f"{report['radau_passive_stats']['rhs_evals']} rhs, {report['radau_passive_stats']['jacobian_evals']} "
+          f"Jacobians; IDA {report['speedup_ida_vs_radau']:.0f} x faster, agree to "
+          f"{report['ida_vs_radau_max_q_difference_rad']:.1e} rad")
+    print(f"dynamic, sweep 0.5 s   {report['ida_sweep_ms']:8.3f} ms   IDA rtol 1e-6 (target <= 10): {ss['steps']} steps, "
+          f"{ss['residual_evals']} residuals, {ss['jacobian_evals']} Jacobians, {ss['events']} switches")
 
 
 if __name__ == "__main__":

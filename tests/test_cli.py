@@ -176,3 +176,24 @@ def test_four_cable_columns_fix_the_pairs(tmp_path):
     assert p.returncode == 0, p.stderr
     header, rows = read_solution(out / "solution.csv")
     assert rows[0][header.index("pair_1")] == "23" and rows[0][header.index("pair_2")] == "12"
+
+
+def test_dynamic_model_on_the_sweep(tmp_path):
+    out = tmp_path / "out"
+    p = run("--trajectory", os.path.join(EXAMPLES, "sweep.csv"), "--model", "dynamic", "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    header, rows = read_solution(out / "solution.csv")
+    assert header == HEADER and all(r[-1] == "dynamic" for r in rows)
+    tensions = np.stack([column(header, rows, f"T{j}_{k}") for k in (1, 2) for j in (1, 2, 3)])
+    assert tensions.min() >= -1e-6 and tensions.max() > 1.0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["model"] == "dynamic" and summary["solver"]["steps"] > 0
+    seg2 = [s for s in summary["pair_switches"] if s["segment"] == 2]
+    assert seg2[0]["from"] == 12 and seg2[-1]["to"] == 13
+
+
+def test_dynamic_model_refuses_four_cable_columns(tmp_path):
+    text = "t,d2_1,d3_1,d1_2,d2_2\n0,0,0,0,0\n0.1,0,0,0,0\n"
+    p = run("--trajectory", write(tmp_path / "four.csv", text), "--model", "dynamic", "--out", str(tmp_path / "o"))
+    assert p.returncode == 2 and "all six cable columns" in p.stderr
+    assert not (tmp_path / "o").exists()

@@ -1,5 +1,5 @@
-"""``usrt-run``: solve a trajectory file with the kinematic or static model and write
-``solution.csv`` and ``summary.json`` into the output directory.
+"""``usrt-run``: solve a trajectory file with the kinematic, static or dynamic model and
+write ``solution.csv`` and ``summary.json`` into the output directory.
 
 Exit status: 0 on success, 2 for malformed input (nothing is written), 1 when the
 solver failed on some step (the files are written, failed rows marked in ``status``).
@@ -14,11 +14,11 @@ import numpy as np
 
 from usrt import _core
 from usrt.atomic_files import write_csv, write_json
-from usrt.errors import InputError
+from usrt.errors import InputError, SimulationError
 from usrt.parameter_file import load_parameters
 from usrt.trajectory_file import cable_columns, first_row_beyond_stops, joint_columns, read_trajectory
 
-MODELS = ("kinematic", "static")
+MODELS = ("kinematic", "static", "dynamic")
 
 
 def build_parser():
@@ -32,7 +32,9 @@ def build_parser():
                    "or d1_1..d3_2 (m)")
     p.add_argument("--model", choices=MODELS, default="static",
                    help="kinematic: map q_des to cable displacements; static: solve shape and tensions "
-                   "(default)")
+                   "(default); dynamic: integrate the dynamic model (IDA) from the static start")
+    p.add_argument("--rtol", type=float, default=1e-6, help="dynamic model: relative tolerance (default 1e-6)")
+    p.add_argument("--atol", type=float, default=1e-8, help="dynamic model: absolute tolerance (default 1e-8)")
     p.add_argument("--out", metavar="DIR",
                    help="output directory (default ./usrt-out/<trajectory name>/)")
     p.add_argument("--params", metavar="FILE.toml", help="override any usrt.Parameters field")
@@ -49,7 +51,7 @@ def _kinematic(tail, traj):
     delta = np.array([tail.cable_displacements(q) for q in traj.q_des])
     steps = len(traj.t)
     nan_T = np.full((steps, 3, tail.n_segments), np.nan)
-    return traj.q_des, nan_T, delta, np.zeros((steps, tail.n_segments), int), ["kinematic"] * steps, {}
+    return traj.q_des, nan_T, delta, np.full((steps, tail.n_segments), -1), ["kinematic"] * steps, {}
 
 
 def _static(tail, traj):
@@ -64,7 +66,7 @@ def _static(tail, traj):
         steps = len(traj.t)
         q = np.full((steps, tail.nq), np.nan)
         T = np.full((steps, 3, tail.n_segments), np.nan)
-        pair_codes = np.zeros((steps, tail.n_segments), int)
+        pair_codes = np.full((steps, tail.n_segments), -1)
         status, iterations = [], np.zeros(steps, int)
         q0 = T0 = None
         for s in range(steps):
@@ -82,6 +84,30 @@ def _static(tail, traj):
     stats = {"newton_iterations_total": int(np.sum(iterations)),
              "newton_iterations_max": int(np.max(iterations))}
     return q, T, delta, pair_codes, list(status), stats
+
+
+def _dynamic(tail, traj, rtol, atol):
+    if traj.kind == "delta" and not traj.prescribed.all():
+        raise InputError(f"{os.path.basename(traj.path)}: the dynamic model needs joint angles or all six cable columns")
+    trajectory = _core.Trajectory(traj.t, q_des=traj.q_des) if traj.kind == "q" else \
+        _core.Trajectory(traj.t, delta_des=traj.delta_des)
+    options = _core.SimulationOptions(rtol=rtol, atol=atol)
+    steps = len(traj.t)
+    try:
+        res, failure = tail.simulate(trajectory, traj.t, options=options), None
+    except SimulationError as e:
+        res, failure = e.partial, e
+    n = len(res)
+    q = np.full((steps, tail.nq), np.nan)
+    T = np.full((steps, 3, tail.n_segments), np.nan)
+    delta = np.full_like(T, np.nan)
+    pairs = np.full((steps, tail.n_segments), -1)
+    q[:n], T[:n], delta[:n], pairs[:n] = res.q, res.T, res.delta, res.pairs
+    status = ["dynamic"] * n + ["not_reached"] * (steps - n)
+    stats = dict(res.stats, switch_events=res.events)
+    if failure is not None:
+        stats["failure"] = {"t": failure.t, "flag": failure.flag, "message": str(failure)}
+    return q, T, delta, pairs, status, stats
 
 
 def _fmt(v):
@@ -106,8 +132,15 @@ def main(argv=None):
     if args.model == "kinematic" and traj.kind != "q":
         return fail("--model kinematic needs joint-angle columns (phi1.., theta1..)")
 
-    solve = _kinematic if args.model == "kinematic" else _static
-    q, T, delta, pair_codes, status, stats = solve(tail, traj)
+    try:
+        if args.model == "kinematic":
+            q, T, delta, pair_codes, status, stats = _kinematic(tail, traj)
+        elif args.model == "static":
+            q, T, delta, pair_codes, status, stats = _static(tail, traj)
+        else:
+            q, T, delta, pair_codes, status, stats = _dynamic(tail, traj, args.rtol, args.atol)
+    except (InputError, ValueError) as e:
+        return fail(str(e))
     runtime = time.perf_counter() - started
 
     out = args.out or os.path.join("usrt-out", traj.name)
@@ -121,16 +154,21 @@ def main(argv=None):
         flat_T = T[s].T.ravel()  # [segment][cable]
         flat_d = delta[s].T.ravel()
         rows.append([_fmt(traj.t[s])] + [_fmt(v) for v in q[s]] + [_fmt(v) for v in flat_T] +
-                    [_fmt(v) for v in flat_d] + [str(c) if c else "" for c in pair_codes[s]] + [status[s]])
+                    [_fmt(v) for v in flat_d] + [str(c) if c >= 0 else "" for c in pair_codes[s]] + [status[s]])
     write_csv(os.path.join(out, "solution.csv"), header, rows)
 
-    failed = [s for s, st in enumerate(status) if st not in ("converged", "kinematic")]
+    failed = [s for s, st in enumerate(status) if st not in ("converged", "kinematic", "dynamic")]
     switches = []
-    for k in range(S):
-        for s in range(1, len(traj.t)):
-            a, b = pair_codes[s - 1, k], pair_codes[s, k]
-            if a and b and a != b:
-                switches.append({"t": float(traj.t[s]), "segment": k + 1, "from": int(a), "to": int(b)})
+    if "switch_events" in stats:  # the dynamic model's own event times
+        switches = [{"t": e["t"], "segment": e["segment"], "from": e["from"], "to": e["to"]}
+                    for e in stats.pop("switch_events")]
+    else:
+        for k in range(S):
+            for s in range(1, len(traj.t)):
+                a, b = pair_codes[s - 1, k], pair_codes[s, k]
+                if a >= 0 and b >= 0 and a != b:
+                    switches.append({"t": float(traj.t[s]), "segment": k + 1, "from": int(a), "to": int(b)})
+        switches.sort(key=lambda w: w["t"])
     with np.errstate(all="ignore"):
         peak = {f"T{j + 1}_{k + 1}": (float(np.nanmax(T[:, j, k])) if np.isfinite(T[:, j, k]).any() else None)
                 for k in range(S) for j in range(3)}
@@ -150,7 +188,7 @@ def main(argv=None):
     if not args.quiet:
         text = (f"{traj.name}: {len(traj.t)} samples over {traj.t[-1] - traj.t[0]:.3f} s, {args.model} model, "
                 f"solved in {runtime:.3f} s.")
-        if args.model == "static":
+        if args.model != "kinematic":
             tmax = max((v for v in peak.values() if v is not None), default=float("nan"))
             text += (f" Peak cable tension {tmax:.2f} N; {len(switches)} tensioned-pair switch"
                      f"{'es' if len(switches) != 1 else ''}"
