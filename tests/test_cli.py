@@ -143,9 +143,9 @@ def test_kinematic_then_static_round_trip(tmp_path):
     """Without gravity and extension springs, a shape uniform within each segment is
     what the static model makes of its own cable displacements."""
     params = write(tmp_path / "params.toml", "g = 0.0\nk_ex = [0, 0, 0, 0, 0, 0]\n")
-    t = np.linspace(0, 0.2, 21)
-    phi = np.radians(6.0) * np.sin(2 * np.pi * t / 0.2)
-    th1, th2 = np.radians(10.0) * t / 0.2, -np.radians(8.0) * t / 0.2
+    t = np.linspace(0, 2.0, 21)
+    phi = np.radians(6.0) * np.sin(2 * np.pi * t / 2.0)
+    th1, th2 = np.radians(10.0) * t / 2.0, -np.radians(8.0) * t / 2.0
     lines = [GOOD_HEADER] + [",".join(f"{v:.17g}" for v in [t[s]] + [phi[s]] * 6 + [th1[s]] * 3 + [th2[s]] * 3)
                              for s in range(len(t))]
     src = write(tmp_path / "uniform.csv", "\n".join(lines) + "\n")
@@ -197,3 +197,68 @@ def test_dynamic_model_refuses_four_cable_columns(tmp_path):
     p = run("--trajectory", write(tmp_path / "four.csv", text), "--model", "dynamic", "--out", str(tmp_path / "o"))
     assert p.returncode == 2 and "all six cable columns" in p.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_setpoints_plots_and_animation(tmp_path):
+    out = tmp_path / "out"
+    gif = tmp_path / "tail.gif"
+    p = run("--trajectory", os.path.join(EXAMPLES, "sweep.csv"), "--out", str(out), "--plot",
+            "--snapshots", "0,0.25,0.5", "--animate", str(gif))
+    assert p.returncode == 0, p.stderr
+    header, rows = read_solution(out / "setpoints.csv")
+    assert header[:4] == ["t", "m1_counts", "m1_velocity", "m1_torque"] and len(rows) == 501
+    assert all(float(r[header.index("m5_torque")]) <= 0 for r in rows)  # tension held against
+    for name in ("joint_angles", "tensions", "displacements", "snapshots"):
+        assert (out / f"{name}.png").stat().st_size > 20_000
+    assert gif.stat().st_size > 50_000
+    assert oct((out / "solution.csv").stat().st_mode & 0o777) != "0o600"
+
+
+def test_spring_choice_and_module_errors(tmp_path):
+    out = tmp_path / "out"
+    sweep = os.path.join(EXAMPLES, "sweep.csv")
+    p = run("--trajectory", sweep, "--springs", "horizontal", "--out", str(out), "--quiet")
+    assert p.returncode == 0, p.stderr
+    module = tmp_path / "m.toml"
+    module.write_text("[defaults]\ntorque_limit = 0.001\n")  # far too weak
+    bad = tmp_path / "bad"
+    p = run("--trajectory", sweep, "--module", str(module), "--out", str(bad))
+    assert p.returncode == 2 and "sweep.csv: line 3: motor" in p.stderr and "torque" in p.stderr
+    assert not bad.exists()
+    module.write_text("[defaults]\nspool_radiuss = 0.01\n")
+    p = run("--trajectory", sweep, "--module", str(module), "--out", str(bad))
+    assert p.returncode == 2 and "did you mean 'spool_radius'" in p.stderr and not bad.exists()
+    p = run("--trajectory", sweep, "--snapshots", "0,9", "--out", str(bad))
+    assert p.returncode == 2 and "9.0 s is outside" in p.stderr and not bad.exists()
+
+
+class _Terminal:
+    def __init__(self, tty):
+        self.tty, self.text = tty, ""
+
+    def isatty(self):
+        return self.tty
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+@pytest.mark.parametrize("tty, enabled, elapsed, shown", [
+    (True, True, 2.0, True),    # a long run on a terminal
+    (True, True, 0.1, False),   # short runs stay quiet
+    (False, True, 2.0, False),  # not a terminal
+    (True, False, 2.0, False),  # --quiet
+])
+def test_progress_bar(monkeypatch, tty, enabled, elapsed, shown):
+    from usrt import cli
+
+    term = _Terminal(tty)
+    monkeypatch.setattr(cli.sys, "stderr", term)
+    bar = cli.Progress(100, enabled)
+    bar.start -= elapsed
+    bar.update(50)
+    bar.close()
+    assert ("50/100" in term.text) == shown

@@ -195,24 +195,30 @@ q0 (nq,) and T0 (3, n_segments) are the initial guess.
       py::arg("q0") = py::none(), "Equilibrium with all tensions zero: the 2n joint rows in q.");
   tail.def(
       "static_trajectory",
-      [](PyTail& t, const py::handle& seq, const py::object& q0) {
+      [](PyTail& t, const py::handle& seq, const py::object& q0, const py::object& T0, const py::object& pairs) {
         const TailModel& mdl = *t.model;
         const MatrixX d = cv::stack(seq, "delta_des_seq", kCablesPerSegment, mdl.n_segments);
-        const bool has_q0 = !q0.is_none();
+        const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_pairs = !pairs.is_none();
+        if (has_T0 != has_pairs) throw py::value_error("T0 and pairs: give both or neither");
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
+        const MatrixX mT0 = has_T0 ? cv::matrix(T0, "T0", kCablesPerSegment, mdl.n_segments) : MatrixX();
+        const std::vector<int> taut0 = has_pairs ? masks_from(t, pairs) : std::vector<int>();
         PyTrajectory out{StaticTrajectory(), mdl.n_segments};
         {
           py::gil_scoped_release release;
           std::lock_guard<std::mutex> lock(t.solver_mutex);
-          out.traj = t.solver.solve_trajectory(d, has_q0 ? &vq0 : nullptr);
+          out.traj = t.solver.solve_trajectory(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr,
+                                               has_pairs ? &taut0 : nullptr);
         }
         return out;
       },
-      py::arg("delta_des_seq"), py::arg("q0") = py::none(), R"doc(
+      py::arg("delta_des_seq"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("pairs") = py::none(),
+      R"doc(
 Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches the
 taut sets; each later step starts from the previous converged one and changes the set
 where a taut cable would push (it hands over to the slack one) or a slack one would
-stretch. Failed steps are NaN with their status.
+stretch. Failed steps are NaN with their status. q0, T0 and pairs (the last step of an
+earlier call) continue a trajectory without a new search.
 )doc");
 }
 

@@ -442,7 +442,8 @@ StaticResult StaticSolver::solve_unloaded(const VectorX* q0) {
   return r;
 }
 
-StaticTrajectory StaticSolver::solve_trajectory(const Eigen::Ref<const MatrixX>& delta_seq, const VectorX* q0) {
+StaticTrajectory StaticSolver::solve_trajectory(const Eigen::Ref<const MatrixX>& delta_seq, const VectorX* q0,
+                                                const MatrixX* T0, const std::vector<int>* taut0) {
   const int S = model_.n_segments, steps = static_cast<int>(delta_seq.rows());
   if (delta_seq.cols() != kCablesPerSegment * S)
     throw std::invalid_argument("delta_des_seq: expected " + std::to_string(kCablesPerSegment * S) +
@@ -452,6 +453,9 @@ StaticTrajectory StaticSolver::solve_trajectory(const Eigen::Ref<const MatrixX>&
       if (!std::isfinite(delta_seq(s, c)))
         throw std::invalid_argument("delta_des_seq[" + std::to_string(s) + "] is not finite");
   if (q0 != nullptr) check_configuration(model_, *q0, "q0");
+  check_tensions(model_, T0);
+  if (taut0 != nullptr) check_taut(model_, *taut0);
+  if ((T0 == nullptr) != (taut0 == nullptr)) throw std::invalid_argument("T0 and taut0: give both or neither");
 
   StaticTrajectory out;
   out.q.setConstant(steps, model_.nq, kNaN);
@@ -463,8 +467,8 @@ StaticTrajectory StaticSolver::solve_trajectory(const Eigen::Ref<const MatrixX>&
 
   MatrixX delta(kCablesPerSegment, S);
   VectorX q_warm = q0 != nullptr ? *q0 : VectorX::Zero(model_.nq);
-  MatrixX T_warm;
-  std::vector<int> taut_warm;
+  MatrixX T_warm = T0 != nullptr ? *T0 : MatrixX();
+  std::vector<int> taut_warm = taut0 != nullptr ? *taut0 : std::vector<int>();
   for (int s = 0; s < steps; ++s) {
     for (int k = 0; k < S; ++k)
       for (int j = 0; j < kCablesPerSegment; ++j) delta(j, k) = delta_seq(s, kCablesPerSegment * k + j);

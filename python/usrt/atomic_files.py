@@ -12,6 +12,9 @@ from contextlib import contextmanager
 def atomic_open(path, mode="w", newline=""):
     directory = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=directory)
+    umask = os.umask(0)  # mkstemp makes 0600; give the file the mode a plain open() would
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
     try:
         with os.fdopen(fd, mode, newline=newline) as f:
             yield f

@@ -12,13 +12,35 @@ import time
 
 import numpy as np
 
-from usrt import _core
+from usrt import _core, springs
 from usrt.atomic_files import write_csv, write_json
+from usrt.control import ActuationModule
 from usrt.errors import InputError, SimulationError
 from usrt.parameter_file import load_parameters
 from usrt.trajectory_file import cable_columns, first_row_beyond_stops, joint_columns, read_trajectory
 
 MODELS = ("kinematic", "static", "dynamic")
+SPRING_CHOICES = ("zero", "vertical", "horizontal", "vertical-unconstrained", "horizontal-unconstrained", "paper")
+
+
+class Progress:
+    """A bar on stderr once a run has taken a second; silent when stderr is not a terminal."""
+
+    def __init__(self, total, enabled):
+        self.total, self.enabled, self.start, self.shown = total, enabled and sys.stderr.isatty(), time.time(), False
+
+    def update(self, done):
+        if not self.enabled or time.time() - self.start < 1.0:
+            return
+        self.shown = True
+        width = 40
+        filled = int(width * done / max(self.total, 1))
+        sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{self.total}")
+        sys.stderr.flush()
+
+    def close(self):
+        if self.shown:
+            sys.stderr.write("\n")
 
 
 def build_parser():
@@ -38,7 +60,19 @@ def build_parser():
     p.add_argument("--out", metavar="DIR",
                    help="output directory (default ./usrt-out/<trajectory name>/)")
     p.add_argument("--params", metavar="FILE.toml", help="override any usrt.Parameters field")
-    p.add_argument("--quiet", action="store_true", help="no summary on stdout")
+    p.add_argument("--springs", choices=SPRING_CHOICES,
+                   help="extension springs k_ex: zero actuation, the vertical or horizontal actuation-minimising "
+                   "design (k >= 0, or -unconstrained), or paper (the spec's defaults); overrides --params")
+    p.add_argument("--module", metavar="FILE.toml",
+                   help="actuation module: motor-to-cable map, spool radius (m), gear ratio, encoder counts per "
+                   "revolution, torque constant (N m/A), position (counts), speed (rad/s) and torque (N m) limits, "
+                   "slack_margin (m); default: six motors m1..m6 on cables 1..3 of segments 1, 2")
+    p.add_argument("--plot", action="store_true",
+                   help="write joint_angles.png, tensions.png, displacements.png and snapshots.png")
+    p.add_argument("--snapshots", metavar="T1,T2,...",
+                   help="times (s) of the 3-D views in snapshots.png (default: start, middle, end)")
+    p.add_argument("--animate", metavar="OUT.gif", help="write an animation of the tail")
+    p.add_argument("--quiet", action="store_true", help="no summary on stdout, no progress bar")
     return p
 
 
@@ -54,13 +88,25 @@ def _kinematic(tail, traj):
     return traj.q_des, nan_T, delta, np.full((steps, tail.n_segments), -1), ["kinematic"] * steps, {}
 
 
-def _static(tail, traj):
+def _static(tail, traj, progress):
     delta_des = traj.delta_des if traj.kind == "delta" else np.array([tail.cable_displacements(q) for q in traj.q_des])
     pairs = traj.pairs()
     if pairs is None:
-        sol = tail.static_trajectory(delta_des)
-        q, T, pair_codes, status = sol.q, sol.T, sol.pairs, sol.status
-        iterations = sol.iterations
+        # in chunks, each continuing from the last converged step, for the progress bar
+        parts, warm = [], {}
+        for start in range(0, len(traj.t), 250):
+            sol = tail.static_trajectory(delta_des[start:start + 250], **warm)
+            parts.append(sol)
+            ok = np.nonzero(sol.converged)[0]
+            if ok.size:
+                s = ok[-1]
+                warm = {"q0": sol.q[s], "T0": sol.T[s], "pairs": list(sol.pairs[s])}
+            progress.update(start + len(sol))
+        q = np.concatenate([p.q for p in parts])
+        T = np.concatenate([p.T for p in parts])
+        pair_codes = np.concatenate([p.pairs for p in parts])
+        status = [x for p in parts for x in p.status]
+        iterations = np.concatenate([p.iterations for p in parts])
     else:
         # two cables per segment prescribed: those are tensioned throughout
         steps = len(traj.t)
@@ -119,8 +165,25 @@ def main(argv=None):
     started = time.perf_counter()
     try:
         params = load_parameters(args.params) if args.params else _core.Parameters()
+        if args.springs and args.springs != "paper":
+            method, _, free = args.springs.partition("-")
+            params.k_ex = springs.design(params, method, constrained=not free).k
+        elif args.springs == "paper":
+            params.k_ex = _core.Parameters().k_ex
         tail = _core.Tail(params)
+        module = ActuationModule.from_toml(args.module, params.n_segments) if args.module else \
+            ActuationModule().validate(params.n_segments)
         traj = read_trajectory(args.trajectory, params.n_links, params.n_segments)
+        instants = None
+        if args.snapshots:
+            try:
+                instants = [float(x) for x in args.snapshots.split(",")]
+            except ValueError:
+                raise InputError(f"--snapshots {args.snapshots!r}: expected times in s, like 0,0.25,0.5") from None
+            outside = [x for x in instants if not traj.t[0] <= x <= traj.t[-1]]
+            if outside:
+                raise InputError(f"--snapshots: {outside[0]} s is outside the trajectory "
+                                 f"[{traj.t[0]}, {traj.t[-1]}] s")
     except (InputError, ValueError) as e:
         return fail(str(e))
     if traj.kind == "q":
@@ -136,15 +199,30 @@ def main(argv=None):
         if args.model == "kinematic":
             q, T, delta, pair_codes, status, stats = _kinematic(tail, traj)
         elif args.model == "static":
-            q, T, delta, pair_codes, status, stats = _static(tail, traj)
+            progress = Progress(len(traj.t), not args.quiet)
+            q, T, delta, pair_codes, status, stats = _static(tail, traj, progress)
+            progress.close()
         else:
             q, T, delta, pair_codes, status, stats = _dynamic(tail, traj, args.rtol, args.atol)
     except (InputError, ValueError) as e:
         return fail(str(e))
+    # setpoints for the motors; a sample beyond a limit stops the run before anything is written
+    solved = [s for s, st in enumerate(status) if st in ("converged", "kinematic", "dynamic")]
+    setpoints = None
+    try:
+        ok = np.array(solved, int)
+        if len(ok):
+            tension = np.where(np.isfinite(T[ok]), T[ok], 0.0)  # the kinematic model has none
+            setpoints = module.setpoints(traj.t[ok], delta[ok], tension, pair_codes[ok],
+                                         lines=[traj.lines[s] for s in ok])
+    except InputError as e:
+        return fail(f"{os.path.basename(traj.path)}: {e}")
     runtime = time.perf_counter() - started
 
     out = args.out or os.path.join("usrt-out", traj.name)
     os.makedirs(out, exist_ok=True)
+    if setpoints is not None:
+        write_csv(os.path.join(out, "setpoints.csv"), setpoints.header(), list(setpoints.rows()))
     S = tail.n_segments
     tension_cols = [f"T{j}_{k}" for k in range(1, S + 1) for j in range(1, 4)]
     header = ["t"] + joint_columns(params.n_links) + tension_cols + cable_columns(S) + \
@@ -184,6 +262,18 @@ def main(argv=None):
         "runtime_s": runtime,
     }
     write_json(os.path.join(out, "summary.json"), summary)
+    figures = []
+    if args.plot or args.animate:
+        from usrt import plots
+
+        title = f"{traj.name} ({args.model} model)"
+        if args.plot:
+            figures += plots.time_histories(os.path.join(out, ""), traj.t, q, T, delta, params, title)
+            mid = traj.t[0] + 0.5 * (traj.t[-1] - traj.t[0])
+            figures.append(plots.snapshots(os.path.join(out, "snapshots.png"), tail, traj.t, np.nan_to_num(q),
+                                           instants or [traj.t[0], mid, traj.t[-1]], title))
+        if args.animate:
+            figures.append(plots.animation(args.animate, tail, traj.t, np.nan_to_num(q), title))
 
     if not args.quiet:
         text = (f"{traj.name}: {len(traj.t)} samples over {traj.t[-1] - traj.t[0]:.3f} s, {args.model} model, "
@@ -194,7 +284,8 @@ def main(argv=None):
                      f"{'es' if len(switches) != 1 else ''}"
                      + (": " + ", ".join(f"segment {w['segment']} {w['from']}->{w['to']} at t = {w['t']:.3f} s"
                                          for w in switches) if switches else "") + ".")
-        text += f" Wrote {os.path.join(out, 'solution.csv')} and summary.json."
+        text += f" Wrote {os.path.join(out, 'solution.csv')}, setpoints.csv and summary.json" + \
+            (f" and {len(figures)} figure{'s' if len(figures) != 1 else ''}" if figures else "") + "."
         print(text)
     if failed:
         print(f"usrt-run: {len(failed)} of {len(traj.t)} samples did not solve; first at "

@@ -83,8 +83,10 @@ class StaticSolver {
   StaticResult solve_unloaded(const VectorX* q0 = nullptr);
 
   // Step-by-step, each step warm-started from the last converged one. delta_seq: steps x
-  // 3 n_segments, row layout [segment][cable].
-  StaticTrajectory solve_trajectory(const Eigen::Ref<const MatrixX>& delta_seq, const VectorX* q0 = nullptr);
+  // 3 n_segments, row layout [segment][cable]. q0, T0 and taut0 warm-start the first step
+  // (to continue an earlier trajectory); without taut0 the first step searches.
+  StaticTrajectory solve_trajectory(const Eigen::Ref<const MatrixX>& delta_seq, const VectorX* q0 = nullptr,
+                                    const MatrixX* T0 = nullptr, const std::vector<int>* taut0 = nullptr);
 
   const StaticOptions& options() const { return options_; }
   void set_options(const StaticOptions& options) {

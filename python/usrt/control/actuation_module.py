@@ -1,0 +1,238 @@
+"""The six-motor actuation module: which motor drives which cable, through what spool
+and gearbox, with what encoder and limits -- and the setpoints it needs to play a solved
+trajectory.
+
+Conventions (SI; angles of the motor shaft):
+
+* positive motor rotation pays cable out (the cable displacement delta grows); a motor
+  mounted the other way has ``direction = -1``;
+* position = direction * gear_ratio * delta_cmd / spool_radius (rad), in encoder counts
+  counts_per_rev / (2 pi) per rad, plus ``zero_counts``;
+* the commanded displacement is the solved (geometric) displacement of each cable, plus
+  ``slack_margin`` for a slack cable (the follower), so that it never pulls; the margin
+  ramps in over ``slack_ramp`` seconds after the cable goes slack and out over as many
+  before it is taut again (the whole trajectory is known), so no setpoint jumps;
+* torque feed-forward = -direction * T * spool_radius / gear_ratio: a tension unwinds the
+  spool, so the motor holds against it.
+"""
+
+import difflib
+import math
+from dataclasses import dataclass, field, fields
+from typing import List
+
+import numpy as np
+
+from usrt.errors import InputError
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
+
+
+class SetpointLimitError(InputError):
+    """A setpoint exceeds a motor limit; the message names the sample and the motor."""
+
+    def __init__(self, message, sample=None, motor=None):
+        super().__init__(message)
+        self.sample = sample
+        self.motor = motor
+
+
+@dataclass
+class Motor:
+    name: str
+    segment: int                         # 1-based
+    cable: int                           # 1-based, within the segment
+    direction: int = 1                   # +1: positive rotation pays out
+    spool_radius: float = 0.010          # m
+    gear_ratio: float = 10.0             # motor turns per spool turn
+    counts_per_rev: int = 4096           # encoder counts per motor revolution
+    zero_counts: int = 0                 # encoder reading at delta = 0
+    torque_constant: float = 0.06        # N m / A (for current readings and limits)
+    position_limit: float = 1.5e6        # counts, |position - zero_counts|
+    velocity_limit: float = 600.0        # rad/s at the motor shaft
+    torque_limit: float = 0.5            # N m at the motor shaft
+
+    def validate(self, n_segments):
+        where = f"motor {self.name!r}"
+        if not 1 <= self.segment <= n_segments:
+            raise InputError(f"{where}: segment {self.segment} is not in 1..{n_segments}")
+        if self.cable not in (1, 2, 3):
+            raise InputError(f"{where}: cable {self.cable} is not 1, 2 or 3")
+        if self.direction not in (1, -1):
+            raise InputError(f"{where}: direction must be 1 or -1, got {self.direction}")
+        for name in ("spool_radius", "gear_ratio", "torque_constant", "position_limit", "velocity_limit",
+                     "torque_limit"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"{where}: {name} must be a finite number > 0, got {v!r}")
+        if not (isinstance(self.counts_per_rev, int) and self.counts_per_rev > 0):
+            raise InputError(f"{where}: counts_per_rev must be a positive integer, got {self.counts_per_rev!r}")
+
+    def counts_per_metre(self):
+        return self.direction * self.gear_ratio / self.spool_radius * self.counts_per_rev / (2 * math.pi)
+
+
+@dataclass
+class Setpoints:
+    """Per sample and motor: position (counts), velocity (rad/s) and torque feed-forward (N m)."""
+
+    t: np.ndarray
+    position: np.ndarray   # (samples, motors) int64 counts
+    velocity: np.ndarray   # (samples, motors) rad/s
+    torque: np.ndarray     # (samples, motors) N m
+    motors: List[Motor]
+
+    def header(self):
+        cols = ["t"]
+        for m in self.motors:
+            cols += [f"{m.name}_counts", f"{m.name}_velocity", f"{m.name}_torque"]
+        return cols
+
+    def rows(self):
+        for s in range(len(self.t)):
+            row = [repr(float(self.t[s]))]
+            for i in range(len(self.motors)):
+                row += [str(int(self.position[s, i])), repr(float(self.velocity[s, i])), repr(float(self.torque[s, i]))]
+            yield row
+
+
+MOTOR_FIELDS = [f.name for f in fields(Motor)]
+
+
+@dataclass
+class ActuationModule:
+    motors: List[Motor] = field(default_factory=lambda: [
+        Motor(name=f"m{3 * (k - 1) + j}", segment=k, cable=j) for k in (1, 2) for j in (1, 2, 3)])
+    slack_margin: float = 0.002  # m paid out beyond a slack cable's geometric displacement
+    slack_ramp: float = 0.05     # s over which that margin is paid out or taken back
+
+    def validate(self, n_segments=2):
+        if not (math.isfinite(self.slack_margin) and self.slack_margin >= 0):
+            raise InputError(f"slack_margin must be a finite length >= 0 (m), got {self.slack_margin!r}")
+        if not (math.isfinite(self.slack_ramp) and self.slack_ramp > 0):
+            raise InputError(f"slack_ramp must be a finite time > 0 (s), got {self.slack_ramp!r}")
+        seen = {}
+        for m in self.motors:
+            m.validate(n_segments)
+            key = (m.segment, m.cable)
+            if key in seen:
+                raise InputError(f"motors {seen[key]!r} and {m.name!r} both drive cable {m.cable} of segment {m.segment}")
+            seen[key] = m.name
+        missing = [(k, j) for k in range(1, n_segments + 1) for j in (1, 2, 3) if (k, j) not in seen]
+        if missing:
+            raise InputError("no motor drives " + ", ".join(f"cable {j} of segment {k}" for k, j in missing))
+        return self
+
+    @classmethod
+    def from_toml(cls, path, n_segments=2):
+        """``slack_margin`` at the top, a ``[defaults]`` table of Motor fields, and one
+        ``[[motor]]`` table per motor (name, segment, cable, and any Motor field).
+
+        :raises InputError: naming the file and the bad key or value.
+        """
+        try:
+            with open(path, "rb") as f:
+                data = tomllib.load(f)
+        except OSError as e:
+            raise InputError(f"{path}: cannot read module file ({e.strerror})") from None
+        except tomllib.TOMLDecodeError as e:
+            raise InputError(f"{path}: {e}") from None
+
+        def check_keys(table, allowed, where):
+            for key in table:
+                if key not in allowed:
+                    close = difflib.get_close_matches(key, allowed, n=1)
+                    hint = f"; did you mean '{close[0]}'?" if close else ""
+                    if not close and difflib.get_close_matches(key, MOTOR_FIELDS, n=1):
+                        hint = "; motor fields go under [defaults] or [[motor]]"
+                    raise InputError(f"{path}: unknown key '{key}' in {where}{hint}")
+
+        check_keys(data, ["slack_margin", "slack_ramp", "defaults", "motor"], "the module")
+        defaults = data.get("defaults", {})
+        check_keys(defaults, [f for f in MOTOR_FIELDS if f not in ("name", "segment", "cable")], "[defaults]")
+        module = cls() if "motor" not in data else cls(motors=[])
+        if "motor" in data:
+            for i, table in enumerate(data["motor"]):
+                check_keys(table, MOTOR_FIELDS, f"[[motor]] #{i + 1}")
+                for need in ("segment", "cable"):
+                    if need not in table:
+                        raise InputError(f"{path}: [[motor]] #{i + 1} has no '{need}'")
+                spec = dict(defaults, **table)
+                spec.setdefault("name", f"m{i + 1}")
+                module.motors.append(Motor(**spec))
+        else:
+            module.motors = [Motor(**dict(vars(m), **defaults)) for m in module.motors]
+        for key in ("slack_margin", "slack_ramp"):
+            if key in data:
+                setattr(module, key, data[key])
+        try:
+            return module.validate(n_segments)
+        except InputError as e:
+            raise InputError(f"{path}: {e}") from None
+
+    def _margin(self, t, taut):
+        """Slack margin per sample: full while slack, ramped to zero towards taut samples."""
+        margin = np.zeros(len(t))
+        s = 0
+        while s < len(t):
+            if taut[s]:
+                s += 1
+                continue
+            e = s
+            while e < len(t) and not taut[e]:
+                e += 1
+            start = t[s - 1] if s > 0 else -np.inf   # last taut sample before the slack run
+            end = t[e] if e < len(t) else np.inf      # first taut sample after it
+            run = t[s:e]
+            margin[s:e] = self.slack_margin * np.clip(np.minimum(run - start, end - run) / self.slack_ramp, 0.0, 1.0)
+            s = e
+        return margin
+
+    def setpoints(self, t, delta, T, pairs, lines=None):
+        """Setpoints for a solved trajectory.
+
+        t (samples,), delta and T (samples, 3, n_segments) -- the solved geometric cable
+        displacements (m) and tensions (N) -- and pairs (samples, n_segments) taut-set codes.
+        Velocities are central differences of the commanded displacement.
+
+        :raises SetpointLimitError: at the first sample and motor beyond a limit, or a
+            sample that is not finite (it would never reach the bus); ``lines`` maps
+            samples to file lines for the message.
+        """
+        t = np.asarray(t, float)
+        n = len(t)
+        label = (lambda s: f"line {lines[s]}") if lines is not None else (lambda s: f"sample {s}")
+        cmd = np.empty((n, len(self.motors)))
+        tension = np.empty_like(cmd)
+        for i, m in enumerate(self.motors):
+            k, j = m.segment - 1, m.cable - 1
+            taut = np.array([code > 0 and str(m.cable) in str(code) for code in pairs[:, k]])
+            cmd[:, i] = delta[:, j, k] + self._margin(t, taut)
+            tension[:, i] = np.where(taut, T[:, j, k], 0.0)
+        bad = ~np.isfinite(cmd) | ~np.isfinite(tension)
+        if bad.any():
+            s, i = np.argwhere(bad)[0]
+            raise SetpointLimitError(f"{label(s)}: motor {self.motors[i].name} has no finite setpoint "
+                                     f"(the solution failed there)", s, self.motors[i].name)
+        scale = np.array([m.counts_per_metre() for m in self.motors])
+        position = np.rint(cmd * scale + np.array([m.zero_counts for m in self.motors])).astype(np.int64)
+        rate = np.gradient(cmd, t, axis=0) if n > 1 else np.zeros_like(cmd)
+        velocity = rate * scale * 2 * math.pi / np.array([m.counts_per_rev for m in self.motors])
+        torque = -tension * np.array([m.direction * m.spool_radius / m.gear_ratio for m in self.motors])
+        for what, values, limit, unit in (
+            ("position", np.abs(position - np.array([m.zero_counts for m in self.motors])),
+             [m.position_limit for m in self.motors], "counts"),
+            ("speed", np.abs(velocity), [m.velocity_limit for m in self.motors], "rad/s"),
+            ("torque", np.abs(torque), [m.torque_limit for m in self.motors], "N m"),
+        ):
+            over = values > np.array(limit)
+            if over.any():
+                s, i = np.argwhere(over)[0]
+                m = self.motors[i]
+                raise SetpointLimitError(
+                    f"{label(s)}: motor {m.name} (cable {m.cable} of segment {m.segment}) {what} "
+                    f"{values[s, i]:.4g} {unit} exceeds its limit {limit[i]:.4g} {unit}", s, m.name)
+        return Setpoints(t=t, position=position, velocity=velocity, torque=torque, motors=self.motors)

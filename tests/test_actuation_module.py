@@ -1,0 +1,93 @@
+"""Motor setpoints from solved cable trajectories (usrt.control.ActuationModule)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from usrt.control import ActuationModule, Motor, SetpointLimitError
+from usrt.errors import InputError
+
+
+def trajectory(n=201, t_end=1.0):
+    t = np.linspace(0, t_end, n)
+    delta = np.zeros((n, 3, 2))
+    delta[:, 0, 0] = 0.004 * np.sin(2 * np.pi * t)  # cable 1 of segment 1, m
+    T = np.zeros((n, 3, 2))
+    T[:, 1, 1] = 12.0                                # cable 2 of segment 2, N
+    pairs = np.tile([12, 23], (n, 1))
+    return t, delta, T, pairs
+
+
+def test_positions_speeds_and_torques_follow_the_mechanics():
+    m = ActuationModule()
+    t, delta, T, pairs = trajectory()
+    sp = m.setpoints(t, delta, T, pairs)
+    m1, m5 = m.motors[0], m.motors[4]
+    counts_per_m = m1.gear_ratio / m1.spool_radius * m1.counts_per_rev / (2 * math.pi)
+    np.testing.assert_array_equal(sp.position[:, 0], np.rint(delta[:, 0, 0] * counts_per_m))
+    # speed at the motor: d(delta)/dt * G / r
+    expected = 0.004 * 2 * np.pi * np.cos(2 * np.pi * t) * m1.gear_ratio / m1.spool_radius
+    np.testing.assert_allclose(sp.velocity[1:-1, 0], expected[1:-1], rtol=2e-3, atol=1e-9)
+    # a tension unwinds the spool: the motor holds with -T r / G
+    np.testing.assert_allclose(sp.torque[:, 4], -12.0 * m5.spool_radius / m5.gear_ratio)
+    assert (sp.torque[:, 0] == 0).all()
+    assert sp.header()[:4] == ["t", "m1_counts", "m1_velocity", "m1_torque"] and len(sp.header()) == 19
+
+
+def test_direction_and_zero_offset():
+    motors = [Motor(name=f"m{i}", segment=1 + i // 3, cable=1 + i % 3, direction=-1 if i == 0 else 1,
+                    zero_counts=1000) for i in range(6)]
+    m = ActuationModule(motors=motors).validate()
+    t, delta, T, pairs = trajectory()
+    sp = m.setpoints(t, delta, T, pairs)
+    base = ActuationModule().setpoints(t, delta, T, pairs)
+    np.testing.assert_array_equal(sp.position[:, 0] - 1000, -base.position[:, 0])
+
+
+def test_slack_cables_get_a_ramped_margin():
+    m = ActuationModule(slack_margin=0.002, slack_ramp=0.05)
+    t = np.linspace(0, 1, 1001)
+    delta, T = np.zeros((1001, 3, 2)), np.zeros((1001, 3, 2))
+    pairs = np.tile([23, 23], (1001, 1))
+    pairs[400:600, 0] = 12  # cable 1 of segment 1 taut from 0.4 s to 0.6 s
+    sp = m.setpoints(t, delta, T, pairs)
+    c = 1.0 / m.motors[0].counts_per_metre()
+    margin = sp.position[:, 0] * c
+    assert margin[0] == pytest.approx(0.002, abs=1e-6)            # slack from the start: full margin
+    assert np.abs(margin[400:600]).max() < 1e-6                   # taut: exactly its displacement
+    assert margin[399] < 0.0001 and margin[350] == pytest.approx(0.002, abs=1e-6)  # ramped out before
+    assert margin[600] < 0.0001 and margin[700] == pytest.approx(0.002, abs=1e-6)  # and in after
+    assert np.abs(np.diff(margin)).max() < 0.002 * 0.001 / 0.05 + 2 * c  # no jump (to a count)
+
+
+def test_limits_name_the_sample_and_motor():
+    t, delta, T, pairs = trajectory()
+    T[150, 1, 1] = 600.0  # 600 N * 0.01 m / 10 = 0.6 N m > 0.5
+    with pytest.raises(SetpointLimitError, match=r"line 999: motor m5 \(cable 2 of segment 2\) torque 0.6 N m"):
+        ActuationModule().setpoints(t, delta, T, pairs, lines=list(range(849, 849 + len(t))))
+    t, delta, T, pairs = trajectory(n=11, t_end=0.01)
+    delta[:, 0, 0] = t  # 1 m/s of cable: 1000 rad/s at the motor
+    with pytest.raises(SetpointLimitError, match="motor m1 .* speed 1000 rad/s exceeds its limit 600"):
+        ActuationModule().setpoints(t, delta, T, pairs)
+    t, delta, T, pairs = trajectory()
+    delta[5, 2, 0] = np.nan
+    with pytest.raises(SetpointLimitError, match="sample 5: motor m3 has no finite setpoint"):
+        ActuationModule().setpoints(t, delta, T, pairs)
+
+
+def test_module_file(tmp_path):
+    f = tmp_path / "module.toml"
+    f.write_text("slack_margin = 0.003\n[defaults]\ngear_ratio = 20.0\n" +
+                 "".join(f"[[motor]]\nname = 'a{i}'\nsegment = {1 + i // 3}\ncable = {1 + i % 3}\n" for i in range(6)))
+    m = ActuationModule.from_toml(str(f))
+    assert m.slack_margin == 0.003 and all(x.gear_ratio == 20.0 for x in m.motors) and m.motors[5].name == "a5"
+    for text, words in [("[defaults]\ngear_ration = 2.0\n", "did you mean 'gear_ratio'"),
+                        ("gear_ratio = 2.0\n", "under \\[defaults\\] or \\[\\[motor\\]\\]"),
+                        ("[defaults]\nspool_radius = -1.0\n", "spool_radius must be a finite number > 0"),
+                        ("[[motor]]\nsegment = 1\ncable = 1\n", "no motor drives cable 2 of segment 1"),
+                        ("[[motor]]\nsegment = 1\n", "has no 'cable'"),
+                        ("slack_margin = \n", "module.toml")]:
+        f.write_text(text)
+        with pytest.raises(InputError, match=words):
+            ActuationModule.from_toml(str(f))
