@@ -13,7 +13,7 @@ SOURCES := $(shell find cpp python -type f \( -name '*.cpp' -o -name '*.hpp' -o 
 .PHONY: demo test bench cpp-test py-test system clean
 
 demo: $(VENV)/.installed
-	$(VENV)/bin/usrt-run --trajectory examples/sweep.csv
+	$(VENV)/bin/usrt-run --trajectory examples/sweep.csv --plot
 
 test: cpp-test py-test
 

@@ -157,6 +157,14 @@ def test_one_switch_at_the_right_time():
     assert abs(crossing - te) < 1e-4
 
 
+def test_progress_callback_reports_every_output():
+    tail = usrt.Tail()
+    t, q = sweep_q(steps=51)
+    seen = []
+    tail.simulate(usrt.Trajectory(t, q_des=q), t[:11], progress=lambda done, total: seen.append((done, total)))
+    assert seen == [(i, 11) for i in range(2, 12)]
+
+
 def test_cable_displacement_trajectories_and_a_given_start():
     tail = usrt.Tail()
     t, q = sweep_q(steps=101, t_end=0.5)

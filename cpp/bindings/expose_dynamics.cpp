@@ -141,7 +141,7 @@ by a SimulationError: only the rows reached are present.
   tail.def(
       "simulate",
       [](PyTail& t, const Trajectory& traj, const py::handle& t_out, const py::object& q0, const py::object& v0,
-         const py::object& options) {
+         const py::object& options, const py::object& progress) {
         const TailModel& mdl = *t.model;
         const cv::CArray ta = cv::CArray::ensure(t_out);
         if (!ta || ta.ndim() != 1) throw py::value_error("t_out: expected a 1-D array of times");
@@ -154,15 +154,21 @@ by a SimulationError: only the rows reached are present.
         {
           py::gil_scoped_release release;
           Simulator sim(mdl, opt);
+          if (!progress.is_none())
+            sim.set_progress([&progress](int done, int total) {
+              py::gil_scoped_acquire gil;
+              progress(done, total);
+            });
           r = sim.simulate(traj, times, has_q0 ? &vq0 : nullptr, has_v0 ? &vv0 : nullptr);
         }
         return simulation_object(std::move(r), mdl.n_segments, false);
       },
       py::arg("trajectory"), py::arg("t_out"), py::arg("q0") = py::none(), py::arg("v0") = py::none(),
-      py::arg("options") = py::none(), R"doc(
+      py::arg("options") = py::none(), py::arg("progress") = py::none(), R"doc(
 Dynamic response to a prescribed Trajectory, output at t_out (within the trajectory).
 Without q0 the run starts from the static solution at t_out[0] at rest (v0 = 0 unless
-given). Raises SimulationError (with .t, .flag, .partial) if IDA fails.
+given). progress(done, total) is called after each output time. Raises SimulationError
+(with .t, .flag, .partial) if IDA fails.
 )doc");
   tail.def(
       "simulate_passive",

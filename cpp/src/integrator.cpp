@@ -412,6 +412,7 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
       if (h_last > 0.0) check("IDASetInitStep", IDASetInitStep(ida.mem, 0.5 * h_last));
     }
     record(i);
+    if (progress_) progress_(i + 1, outputs);
   }
   add_stats();
   return res;

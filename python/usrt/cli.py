@@ -132,7 +132,7 @@ def _static(tail, traj, progress):
     return q, T, delta, pair_codes, list(status), stats
 
 
-def _dynamic(tail, traj, rtol, atol):
+def _dynamic(tail, traj, rtol, atol, progress):
     if traj.kind == "delta" and not traj.prescribed.all():
         raise InputError(f"{os.path.basename(traj.path)}: the dynamic model needs joint angles or all six cable columns")
     trajectory = _core.Trajectory(traj.t, q_des=traj.q_des) if traj.kind == "q" else \
@@ -140,7 +140,8 @@ def _dynamic(tail, traj, rtol, atol):
     options = _core.SimulationOptions(rtol=rtol, atol=atol)
     steps = len(traj.t)
     try:
-        res, failure = tail.simulate(trajectory, traj.t, options=options), None
+        res, failure = tail.simulate(trajectory, traj.t, options=options,
+                                     progress=lambda done, total: progress.update(done)), None
     except SimulationError as e:
         res, failure = e.partial, e
     n = len(res)
@@ -203,7 +204,9 @@ def main(argv=None):
             q, T, delta, pair_codes, status, stats = _static(tail, traj, progress)
             progress.close()
         else:
-            q, T, delta, pair_codes, status, stats = _dynamic(tail, traj, args.rtol, args.atol)
+            progress = Progress(len(traj.t), not args.quiet)
+            q, T, delta, pair_codes, status, stats = _dynamic(tail, traj, args.rtol, args.atol, progress)
+            progress.close()
     except (InputError, ValueError) as e:
         return fail(str(e))
     # setpoints for the motors; a sample beyond a limit stops the run before anything is written

@@ -7,6 +7,7 @@
 // requested times.
 #pragma once
 
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -71,6 +72,9 @@ class Simulator {
   SimulationResult simulate(const Trajectory& trajectory, const VectorX& t_out, const VectorX* q0 = nullptr,
                             const VectorX* v0 = nullptr);
 
+  // Called after each output time with (outputs done, outputs in all).
+  void set_progress(std::function<void(int, int)> progress) { progress_ = std::move(progress); }
+
   // No cables: the tail moves under gravity, springs, damping and stops alone.
   SimulationResult simulate_passive(const VectorX& q0, const VectorX& v0, const VectorX& t_out);
 
@@ -97,6 +101,7 @@ class Simulator {
   VectorX y_, yp_, F_;
   struct Ida;
   Ida* ida_ = nullptr;
+  std::function<void(int, int)> progress_;
 };
 
 }  // namespace usrt
