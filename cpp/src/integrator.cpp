@@ -70,13 +70,18 @@ struct Simulator::Ida {
 
 // IDA's callbacks: no exception crosses into C; NaN asks IDA for a smaller step
 struct Simulator::Callbacks {
+  // targets at t and the state (y, y') copied in
+  static int load(Simulator* s, realtype t, N_Vector yy, N_Vector yp) {
+    const int n = s->dae_.size();
+    s->update_targets(t);
+    s->y_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yy), n);
+    s->yp_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yp), n);
+    return n;
+  }
   static int residual(realtype t, N_Vector yy, N_Vector yp, N_Vector rr, void* user) {
     auto* s = static_cast<Simulator*>(user);
     try {
-      const int n = s->dae_.size();
-      s->update_targets(t);
-      s->y_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yy), n);
-      s->yp_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yp), n);
+      const int n = load(s, t, yy, yp);
       Eigen::Map<VectorX> F(N_VGetArrayPointer(rr), n);
       s->dae_.residual(s->trajectory_ ? &s->targets_ : nullptr, s->taut_, s->y_, s->yp_, F);
       return F.allFinite() ? 0 : 1;
@@ -88,10 +93,7 @@ struct Simulator::Callbacks {
                       N_Vector, N_Vector, N_Vector) {
     auto* s = static_cast<Simulator*>(user);
     try {
-      const int n = s->dae_.size();
-      s->update_targets(t);
-      s->y_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yy), n);
-      s->yp_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yp), n);
+      const int n = load(s, t, yy, yp);
       Eigen::Map<MatrixX> jac(SUNDenseMatrix_Data(J), n, n);  // column-major, like Eigen
       s->dae_.jacobian(s->trajectory_ ? &s->targets_ : nullptr, s->taut_, s->y_, s->yp_, cj, jac);
       return jac.allFinite() ? 0 : 1;

@@ -5,11 +5,7 @@ import difflib
 
 from usrt import _core
 from usrt.errors import ParameterFileError
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python < 3.11
-    import tomli as tomllib
+from usrt.toml_file import load_toml
 
 
 def load_parameters(path, base=None):
@@ -17,13 +13,7 @@ def load_parameters(path, base=None):
 
     :raises ParameterFileError: unreadable file, TOML syntax, unknown key or invalid value.
     """
-    try:
-        with open(path, "rb") as f:
-            data = tomllib.load(f)
-    except OSError as e:
-        raise ParameterFileError(f"{path}: cannot read parameter file ({e.strerror})") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ParameterFileError(f"{path}: {e}") from None
+    data = load_toml(path, "parameter file", ParameterFileError)
     fields = _core.Parameters.field_names
     for key in data:
         if key not in fields:

@@ -24,11 +24,7 @@ from typing import List
 import numpy as np
 
 from usrt.errors import InputError
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python < 3.11
-    import tomli as tomllib
+from usrt.toml_file import load_toml
 
 
 class SetpointLimitError(InputError):
@@ -133,13 +129,7 @@ class ActuationModule:
 
         :raises InputError: naming the file and the bad key or value.
         """
-        try:
-            with open(path, "rb") as f:
-                data = tomllib.load(f)
-        except OSError as e:
-            raise InputError(f"{path}: cannot read module file ({e.strerror})") from None
-        except tomllib.TOMLDecodeError as e:
-            raise InputError(f"{path}: {e}") from None
+        data = load_toml(path, "module file")
 
         def check_keys(table, allowed, where):
             for key in table:
