@@ -61,7 +61,7 @@ void DaeModel::residual(const CableTargets* targets, const std::vector<int>& tau
   const int nq = model_.nq, S = model_.n_segments;
   const auto q = y.head(nq), v = y.segment(nq, nq);
   const auto vdot = yp.segment(nq, nq);
-  const MatrixX T = Eigen::Map<const MatrixX>(y.data() + 2 * nq, kCablesPerSegment, S);
+  const Eigen::Map<const MatrixX> T(y.data() + 2 * nq, kCablesPerSegment, S);
   F.head(nq) = yp.head(nq) - v;
   joint_equations(model_, data_, q, v, vdot, T, rows_);  // leaves data_.sub at q
   F.segment(nq, nq) = rows_;
@@ -86,12 +86,11 @@ void DaeModel::residual(const CableTargets* targets, const std::vector<int>& tau
     }
 }
 
-void DaeModel::jacobian(const CableTargets* targets, const std::vector<int>& taut, const VectorX& y,
-                        const VectorX& yp, double cj, Eigen::Ref<MatrixX> jac) {
-  (void)targets;  // the targets depend on t only
+void DaeModel::jacobian(const std::vector<int>& taut, const VectorX& y, const VectorX& yp, double cj,
+                        Eigen::Ref<MatrixX> jac) {
   const int nq = model_.nq, n = model_.n, S = model_.n_segments, iv = nq, iT = 2 * nq;
   const VectorX q = y.head(nq), v = y.segment(nq, nq), vdot = yp.segment(nq, nq);
-  const MatrixX T = Eigen::Map<const MatrixX>(y.data() + 2 * nq, kCablesPerSegment, S);
+  const Eigen::Map<const MatrixX> T(y.data() + 2 * nq, kCablesPerSegment, S);
   const Parameters& p = model_.params;
   jac.setZero();
   jac.block(0, 0, nq, nq).diagonal().setConstant(cj);

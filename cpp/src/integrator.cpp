@@ -6,6 +6,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include <algorithm>
+#include <iterator>
 #include <cmath>
 #include <limits>
 
@@ -95,7 +96,7 @@ struct Simulator::Callbacks {
     try {
       const int n = load(s, t, yy, yp);
       Eigen::Map<MatrixX> jac(SUNDenseMatrix_Data(J), n, n);  // column-major, like Eigen
-      s->dae_.jacobian(s->trajectory_ ? &s->targets_ : nullptr, s->taut_, s->y_, s->yp_, cj, jac);
+      s->dae_.jacobian(s->taut_, s->y_, s->yp_, cj, jac);
       return jac.allFinite() ? 0 : 1;
     } catch (...) {
       return -1;
@@ -158,7 +159,7 @@ int release(int mask, int j) {
 std::vector<int> Simulator::choose_taut(const VectorX& q, const VectorX& v) {
   // the first taut set (pairs first) whose consistent tensions are all >= 0
   const int S = model_.n_segments;
-  std::vector<int> order{0b011, 0b101, 0b110, 0b001, 0b010, 0b100, 0b000};
+  const std::vector<int> order(std::begin(kSearchedTautSets), std::end(kSearchedTautSets));
   int combos = 1;
   for (int k = 0; k < S; ++k) combos *= static_cast<int>(order.size());
   VectorX vdot;
@@ -256,7 +257,7 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, const Eigen::Ref
     o.push_back(m);  // unchanged, for segments without a root
     if (rule != m) o.insert(o.begin(), rule);
     if (plain != m && plain != rule && taut_count(plain) < 3) o.insert(o.begin() + 1, plain);
-    for (int x : {0b011, 0b101, 0b110, 0b001, 0b010, 0b100, 0b000})
+    for (int x : kSearchedTautSets)
       if (std::find(o.begin(), o.end(), x) == o.end()) o.push_back(x);
   }
   // combinations in order of summed rank

@@ -16,13 +16,9 @@ namespace usrt {
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kMasks = 8;  // taut sets of one segment, as bit masks
-// the searched ones, in order: the pairs, single cables, none (all three is not searched)
-constexpr int kSearched = 7;
-constexpr int kMaskOrder[kSearched] = {0b011, 0b101, 0b110, 0b001, 0b010, 0b100, 0b000};
-
 int mask_rank(int mask) {
-  for (int r = 0; r < kSearched; ++r)
-    if (kMaskOrder[r] == mask) return r;
+  for (int r = 0; r < 7; ++r)
+    if (kSearchedTautSets[r] == mask) return r;
   return -1;
 }
 int combo_index(const std::vector<int>& taut) {

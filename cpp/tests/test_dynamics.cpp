@@ -87,7 +87,7 @@ TEST(Dynamics, JacobianMatchesFiniteDifferencesOfTheResidual) {
       yp << random_q(rng, nq, 3.0), random_q(rng, nq, 30.0), random_q(rng, 6, 1.0);
       const double cj = 123.0;
       MatrixX jac(n, n);
-      dae.jacobian(&targets, taut, y, yp, cj, jac);
+      dae.jacobian(taut, y, yp, cj, jac);
       auto F = [&](const VectorX& yy, const VectorX& ypp) {
         VectorX out(n);
         dae.residual(&targets, taut, yy, ypp, out);

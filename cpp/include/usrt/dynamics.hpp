@@ -29,9 +29,10 @@ class DaeModel {
   void residual(const CableTargets* targets, const std::vector<int>& taut, const VectorX& y, const VectorX& yp,
                 Eigen::Ref<VectorX> F);
 
-  // dF/dy + cj dF/dy' (size x size), analytic with forward AutoDiff for the inertia rows
-  void jacobian(const CableTargets* targets, const std::vector<int>& taut, const VectorX& y, const VectorX& yp,
-                double cj, Eigen::Ref<MatrixX> jac);
+  // dF/dy + cj dF/dy' (size x size), analytic with forward AutoDiff for the inertia rows;
+  // the targets depend on t only, so they do not enter
+  void jacobian(const std::vector<int>& taut, const VectorX& y, const VectorX& yp, double cj,
+                Eigen::Ref<MatrixX> jac);
 
   // v' and T (3 x n_segments) consistent with (q, v): the block system
   // [M J_t^T; J_t 0] [v'; T_t] = [Q - h; stabilised cable accelerations]. False if singular.

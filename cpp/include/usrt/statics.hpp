@@ -33,6 +33,9 @@ const char* to_string(StaticStatus s);
 
 // Taut set of a segment: bit j set when cable j (0-based) is taut.
 constexpr int kPairMasks[3] = {0b011, 0b101, 0b110};  // 1+2, 1+3, 2+3
+// The taut sets searched for a segment, in order: the pairs, single cables, none
+// (all three taut is outside the model).
+constexpr int kSearchedTautSets[7] = {0b011, 0b101, 0b110, 0b001, 0b010, 0b100, 0b000};
 inline int taut_count(int mask) { return (mask & 1) + ((mask >> 1) & 1) + ((mask >> 2) & 1); }
 
 struct StaticResult {
