@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 BUILD  := build/cpp
 JOBS   ?= 2
 
-SOURCES := $(shell find cpp python -type f \( -name '*.cpp' -o -name '*.hpp' -o -name '*.py' -o -name '*.pyi' \)) \
+SOURCES := $(shell find cpp python firmware_sim -type f \( -name '*.cpp' -o -name '*.hpp' -o -name '*.py' -o -name '*.pyi' -o -name '*.eds' \)) \
            CMakeLists.txt pyproject.toml
 
 .PHONY: demo test bench cpp-test py-test system clean
@@ -21,6 +21,7 @@ bench: $(VENV)/.installed
 	cmake -S . -B build/bench -DCMAKE_BUILD_TYPE=Release -DUSRT_BUILD_BENCHMARKS=ON
 	cmake --build build/bench -j $(JOBS)
 	$(PY) benchmarks/run.py --engine build/bench/benchmarks/bench_engine
+	$(PY) benchmarks/can_loop.py
 
 system:
 	scripts/install-system-packages

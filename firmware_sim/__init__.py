@@ -1,2 +1,11 @@
-"""Simulated drives of the six-motor actuation module (CANopen CiA 402 on a python-can
-bus) for hardware-in-the-loop tests of the control layer. Empty in this release."""
+"""Simulated drives of the six-motor actuation module: CANopen CiA 402 servo drives in
+cyclic synchronous position mode, on any python-can bus, for hardware-in-the-loop tests
+of :mod:`usrt.control` (and for a real master on a vcan bus: ``usrt-firmware-sim``)."""
+
+from firmware_sim.drive import EDS, MotorModel, SimulatedDrive
+from firmware_sim.faults import DriveFaults, FaultPlan, FaultyBus
+from firmware_sim.loads import ConstantLoad, SpringLoad, TorqueProfile, tension_profile
+from firmware_sim.module import SimulatedModule
+
+__all__ = ["EDS", "MotorModel", "SimulatedDrive", "SimulatedModule", "DriveFaults", "FaultPlan", "FaultyBus",
+           "ConstantLoad", "SpringLoad", "TorqueProfile", "tension_profile"]

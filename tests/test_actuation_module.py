@@ -91,3 +91,39 @@ def test_module_file(tmp_path):
         f.write_text(text)
         with pytest.raises(InputError, match=words):
             ActuationModule.from_toml(str(f))
+
+
+def test_can_table_and_node_ids(tmp_path):
+    f = tmp_path / "module.toml"
+    f.write_text("[can]\nrate_hz = 200.0\nchannel = 'bench'\nheartbeat_ms = 50\n" +
+                 "".join(f"[[motor]]\nsegment = {1 + i // 3}\ncable = {1 + i % 3}\nnode_id = {10 + i}\n"
+                         for i in range(6)))
+    m = ActuationModule.from_toml(str(f))
+    assert (m.can.rate_hz, m.can.channel, m.can.heartbeat_ms) == (200.0, "bench", 50)
+    assert [x.node_id for x in m.motors] == list(range(10, 16))
+    assert [x.node_id for x in ActuationModule().validate().motors] == [1, 2, 3, 4, 5, 6]
+    for text, words in [("[can]\nrate = 100\n", "unknown key 'rate' in \\[can\\]; did you mean 'rate_hz'"),
+                        ("[can]\nbus_load_limit = 1.5\n", "bus_load_limit must be a fraction"),
+                        ("[can]\nheartbeat_ms = 70000\n", "16-bit 0x1017"),
+                        ("[defaults]\nnode_id = 3\n", "unknown key 'node_id' in \\[defaults\\]"),
+                        ("".join(f"[[motor]]\nsegment = {1 + i // 3}\ncable = {1 + i % 3}\nnode_id = 4\n"
+                                 for i in range(6)), "both have node_id 4"),
+                        ("[[motor]]\nsegment = 1\ncable = 1\nnode_id = 128\n", "node_id must be a CANopen node id")]:
+        f.write_text(text)
+        with pytest.raises(InputError, match=words):
+            ActuationModule.from_toml(str(f))
+
+
+def test_resample_to_the_cycle_rate():
+    m = ActuationModule()
+    t = np.linspace(0.0, 0.5, 11)  # every 50 ms
+    delta = np.zeros((11, 3, 2))
+    delta[:, 2, 1] = 0.01 * t      # linear: resampled exactly
+    T = np.zeros((11, 3, 2))
+    T[:, 0, 0] = 3.0 + t
+    pairs = np.tile([12, 23], (11, 1))
+    pairs[6:, 1] = 13              # a switch at 0.3 s
+    tc, dc, Tc, pc = m.resample(t, delta, T, pairs, rate_hz=250.0)
+    assert len(tc) == 126 and tc[-1] == pytest.approx(0.5) and np.allclose(np.diff(tc), 0.004)
+    assert np.allclose(dc[:, 2, 1], 0.01 * tc) and np.allclose(Tc[:, 0, 0], 3.0 + tc)
+    assert (pc[tc < 0.3 - 1e-9, 1] == 23).all() and (pc[tc >= 0.3 - 1e-9, 1] == 13).all()

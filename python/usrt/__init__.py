@@ -16,12 +16,18 @@ from usrt._core import (
     __version__,
 )
 from usrt import springs
-from usrt.errors import SimulationError
+from usrt.errors import BringUpError, ControlError, DriveFault, InputError, SimulationError, SolverError, UsrtError
 
 __all__ = [
+    "BringUpError",
+    "ControlError",
     "DEFAULT_K_CP",
+    "DriveFault",
+    "InputError",
     "Parameters",
     "SimulationError",
+    "SolverError",
+    "UsrtError",
     "SimulationOptions",
     "SimulationResult",
     "StaticOptions",

@@ -1,8 +1,10 @@
 """``usrt-run``: solve a trajectory file with the kinematic, static or dynamic model and
-write ``solution.csv`` and ``summary.json`` into the output directory.
+write ``solution.csv``, ``setpoints.csv`` and ``summary.json`` into the output directory;
+with ``--can``, stream the setpoints to the actuation module and write ``can_log.csv``.
 
 Exit status: 0 on success, 2 for malformed input (nothing is written), 1 when the
-solver failed on some step (the files are written, failed rows marked in ``status``).
+solver failed on some step (the files are written, failed rows marked in ``status``) or
+the CAN run failed (a drive did not come up, or the controller quick-stopped).
 """
 
 import argparse
@@ -15,7 +17,8 @@ import numpy as np
 from usrt import _core, springs
 from usrt.atomic_files import write_csv, write_json
 from usrt.control import ActuationModule
-from usrt.errors import InputError, SimulationError
+from usrt.control.can_bus import add_bus_arguments, bus_config
+from usrt.errors import ControlError, InputError, SimulationError
 from usrt.parameter_file import load_parameters
 from usrt.trajectory_file import cable_columns, first_row_beyond_stops, joint_columns, read_trajectory
 
@@ -73,6 +76,23 @@ def build_parser():
                    help="times (s) of the 3-D views in snapshots.png (default: start, middle, end)")
     p.add_argument("--animate", metavar="OUT.gif", help="write an animation of the tail")
     p.add_argument("--quiet", action="store_true", help="no summary on stdout, no progress bar")
+    g = p.add_argument_group("CAN (CANopen CiA 402, cyclic synchronous position)")
+    g.add_argument("--can", action="store_true",
+                   help="stream the setpoints, resampled to the cycle rate, to the actuation module and write "
+                   "can_log.csv (per cycle and motor: commanded, actual, following error, state)")
+    g.add_argument("--sim", action="store_true",
+                   help="with --can: run the simulated module (firmware_sim) in-process on the same bus, each cable "
+                   "loading its motor with the planned tension")
+    g.add_argument("--rate", type=float, metavar="HZ", help="cycle (SYNC) rate, default the module file's or 250")
+    g.add_argument("--realtime", action="store_true",
+                   help="pace the cycles by the wall clock (always so without --sim; with --sim the default is "
+                   "lockstep: as fast as possible and deterministic)")
+    g.add_argument("--sim-fault", action="append", default=[], metavar="SPEC",
+                   help="inject a fault into the simulated module (repeatable): drop=FRACTION, silent=NODE@T, "
+                   "silent-heartbeat=NODE@T, emcy=NODE@T[:overcurrent|following-error], refuse=NODE:STATE, "
+                   "send-errors=T[:COUNT] (the master's bus); T in s")
+    g.add_argument("--seed", type=int, default=0, help="seed of the simulated frame drops (default 0)")
+    add_bus_arguments(p)
     return p
 
 
@@ -220,6 +240,12 @@ def main(argv=None):
                                          lines=[traj.lines[s] for s in ok])
     except InputError as e:
         return fail(f"{os.path.basename(traj.path)}: {e}")
+    stream = None
+    if args.can:
+        try:
+            stream = _prepare_can(args, module, traj, ok, delta, T, pair_codes)
+        except InputError as e:
+            return fail(str(e))
     runtime = time.perf_counter() - started
 
     out = args.out or os.path.join("usrt-out", traj.name)
@@ -264,6 +290,9 @@ def main(argv=None):
         "pair_switches": switches,
         "runtime_s": runtime,
     }
+    can_failure = None
+    if stream is not None:
+        summary["can"], can_failure = _run_can(args, stream, os.path.join(out, "can_log.csv"))
     write_json(os.path.join(out, "summary.json"), summary)
     figures = []
     if args.plot or args.animate:
@@ -287,14 +316,74 @@ def main(argv=None):
                      f"{'es' if len(switches) != 1 else ''}"
                      + (": " + ", ".join(f"segment {w['segment']} {w['from']}->{w['to']} at t = {w['t']:.3f} s"
                                          for w in switches) if switches else "") + ".")
-        text += f" Wrote {os.path.join(out, 'solution.csv')}, setpoints.csv and summary.json" + \
+        if stream is not None:
+            c = summary["can"]
+            text += (f" CAN: {c['cycles']} cycles at {c['rate_hz']:g} Hz ({c['mode']}, bus load "
+                     f"{c['bus_load_percent']:.1f} %)"
+                     + (f", max following error {c['max_following_error_counts']} counts"
+                        if c["max_following_error_counts"] is not None else "")
+                     + (f"; stopped: {c['fault']['message']}" if c.get("fault") else "") + ".")
+        text += f" Wrote {os.path.join(out, 'solution.csv')}, setpoints.csv" + \
+            (", can_log.csv" if stream is not None else "") + " and summary.json" + \
             (f" and {len(figures)} figure{'s' if len(figures) != 1 else ''}" if figures else "") + "."
         print(text)
     if failed:
         print(f"usrt-run: {len(failed)} of {len(traj.t)} samples did not solve; first at "
               f"{os.path.basename(traj.path)}:{traj.lines[failed[0]]} ({status[failed[0]]})", file=sys.stderr)
-        return 1
-    return 0
+    if can_failure is not None:
+        print(f"usrt-run: CAN: {can_failure}", file=sys.stderr)
+    return 1 if failed or can_failure is not None else 0
+
+
+def _prepare_can(args, module, traj, ok, delta, T, pair_codes):
+    """The cycle-rate setpoints, the bus and the Controller: every check that can refuse
+    the run (limits, bus load, the bus itself) happens here, before anything is written."""
+    from firmware_sim import FaultPlan
+    from usrt.control.streaming import StreamRun
+
+    if not args.sim and (args.sim_fault or args.seed):
+        raise InputError("--sim-fault and --seed act on the simulated module: add --sim")
+    if len(ok) != len(traj.t):
+        raise InputError("--can needs every sample solved; fix the failing samples first")
+    if args.rate is not None:
+        module.can.rate_hz = args.rate
+        module.can.validate()
+    tension = np.where(np.isfinite(T), T, 0.0)
+    t, d, tt, pp = module.resample(traj.t, delta, tension, pair_codes)
+    setpoints = module.setpoints(t, d, tt, pp)
+    faults = FaultPlan(seed=args.seed)
+    for spec in args.sim_fault:
+        faults.add(spec)
+    config = bus_config(module.can, args)
+    return StreamRun(module, setpoints, config, sim=args.sim, faults=faults), config
+
+
+def _run_can(args, prepared, log_path):
+    """Stream; returns the summary's ``can`` section and the failure (None if none)."""
+    stream, config = prepared
+    realtime = args.realtime or not args.sim
+    c = stream.controller
+    section = {"interface": config.get("interface"), "channel": config.get("channel"), "rate_hz": 1 / c.period,
+               "mode": "real time" if realtime else "lockstep", "bus_load_percent": 100 * c.load.fraction,
+               "simulated_module": bool(args.sim)}
+    failure = None
+    try:
+        report = stream.run(realtime=realtime, log_path=log_path)
+        failure = report.fault
+        errors = [abs(e) for cyc in c.log.cycles if cyc[2] == "stream" for e in cyc[5] if e is not None]
+        section.update(cycles=report.cycles, wall_s=report.wall_s, max_following_error_counts=max(errors, default=0))
+        if realtime:
+            section.update(late_cycles=report.late_cycles, skipped_slots=report.skipped_slots,
+                           jitter_ms={f"p{k}": 1e3 * v for k, v in report.jitter_percentiles().items()})
+    except ControlError as e:
+        failure = e
+        section.update(cycles=c.cycle, max_following_error_counts=None)
+    finally:
+        stream.close()
+    if failure is not None:
+        section["fault"] = {"message": str(failure), "node": getattr(failure, "node", None),
+                            "reason": getattr(failure, "reason", str(failure)), "cycle": getattr(failure, "cycle", None)}
+    return section, failure
 
 
 if __name__ == "__main__":

@@ -40,3 +40,27 @@ class SimulationError(SolverError, RuntimeError):
         self.t = t
         self.flag = flag
         self.partial = partial
+
+
+class ControlError(UsrtError):
+    """The control layer could not run the actuation module."""
+
+
+class BringUpError(ControlError):
+    """A drive did not come up: no boot-up, an SDO failure, a wrong device or encoder;
+    ``node`` is its node id (None for the whole bus)."""
+
+    def __init__(self, message, node=None):
+        super().__init__(message)
+        self.node = node
+
+
+class DriveFault(ControlError):
+    """The controller quick-stopped the module: ``node`` and ``motor`` name the drive
+    (None for the bus), ``reason`` says why, ``cycle`` and ``t`` when it was detected."""
+
+    def __init__(self, reason, node=None, motor=None, cycle=None, t=None):
+        where = f"drive {node} ({motor})" if node is not None else "the bus"
+        super().__init__(f"{where}: {reason} (cycle {cycle}, t = {t:.4f} s)" if cycle is not None
+                         else f"{where}: {reason}")
+        self.reason, self.node, self.motor, self.cycle, self.t = reason, node, motor, cycle, t

@@ -1,5 +1,10 @@
-"""Control layer: from solved cable trajectories to motor setpoints (and, later, CAN)."""
+"""Control layer: from solved cable trajectories to motor setpoints, and over CAN
+(CANopen CiA 402, cyclic synchronous position) to the actuation module's drives."""
 
-from usrt.control.actuation_module import ActuationModule, Motor, Setpoints, SetpointLimitError
+from usrt.control.actuation_module import ActuationModule, CanSettings, Motor, Setpoints, SetpointLimitError
+from usrt.control.bus_load import BusLoad, bus_load, check_bus_load, frame_bits
+from usrt.control.controller import Controller
+from usrt.control.runners import RunReport, run_lockstep, run_realtime
 
-__all__ = ["ActuationModule", "Motor", "Setpoints", "SetpointLimitError"]
+__all__ = ["ActuationModule", "CanSettings", "Motor", "Setpoints", "SetpointLimitError", "BusLoad", "bus_load",
+           "check_bus_load", "frame_bits", "Controller", "RunReport", "run_lockstep", "run_realtime"]

@@ -14,12 +14,15 @@ Conventions (SI; angles of the motor shaft):
   before it is taut again (the whole trajectory is known), so no setpoint jumps;
 * torque feed-forward = -direction * T * spool_radius / gear_ratio: a tension unwinds the
   spool, so the motor holds against it.
+
+On the bus (:mod:`usrt.control.controller`) each motor is a CiA 402 drive with a CANopen
+node id; the ``[can]`` table of a module file holds the bus and cycle settings.
 """
 
 import difflib
 import math
 from dataclasses import dataclass, field, fields
-from typing import List
+from typing import List, Optional
 
 import numpy as np
 
@@ -50,6 +53,9 @@ class Motor:
     position_limit: float = 1.5e6        # counts, |position - zero_counts|
     velocity_limit: float = 600.0        # rad/s at the motor shaft
     torque_limit: float = 0.5            # N m at the motor shaft
+    node_id: int = 0                     # CANopen node id 1..127 (0: its place in the list, from 1)
+    rated_torque: float = 0.5            # N m, the drive's 0x6076: torque offset and actual are per mille of it
+    following_error_limit: float = 1000  # counts: the controller quick-stops beyond it
 
     def validate(self, n_segments):
         where = f"motor {self.name!r}"
@@ -60,12 +66,14 @@ class Motor:
         if self.direction not in (1, -1):
             raise InputError(f"{where}: direction must be 1 or -1, got {self.direction}")
         for name in ("spool_radius", "gear_ratio", "torque_constant", "position_limit", "velocity_limit",
-                     "torque_limit"):
+                     "torque_limit", "rated_torque", "following_error_limit"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"{where}: {name} must be a finite number > 0, got {v!r}")
         if not (isinstance(self.counts_per_rev, int) and self.counts_per_rev > 0):
             raise InputError(f"{where}: counts_per_rev must be a positive integer, got {self.counts_per_rev!r}")
+        if not (isinstance(self.node_id, int) and 1 <= self.node_id <= 127):
+            raise InputError(f"{where}: node_id must be a CANopen node id 1..127, got {self.node_id!r}")
 
     def counts_per_metre(self):
         return self.direction * self.gear_ratio / self.spool_radius * self.counts_per_rev / (2 * math.pi)
@@ -99,20 +107,65 @@ MOTOR_FIELDS = [f.name for f in fields(Motor)]
 
 
 @dataclass
+class CanSettings:
+    """The bus and the cycle. ``interface`` and ``channel`` left unset fall back to
+    python-can's configuration (environment, ``~/.canrc``), then to the ``virtual`` bus."""
+
+    interface: Optional[str] = None
+    channel: Optional[str] = None
+    bitrate: int = 1_000_000              # bit/s
+    rate_hz: float = 250.0                # SYNC (cycle) rate
+    bus_load_limit: float = 0.70          # refuse configurations above this fraction
+    heartbeat_ms: int = 100               # producer heartbeat time set on every drive
+    heartbeat_loss_periods: int = 3       # heartbeat older than this many periods: drive lost
+    tpdo_timeout_cycles: int = 3          # TPDO older than this many cycles: stale
+    enable_timeout_s: float = 0.5         # time allowed to reach OPERATION ENABLED
+    approach_speed: float = 0.05          # move to the first setpoint at this fraction of the speed limit
+    quick_stop_deceleration: float = 2000.0  # rad/s^2 at the motor, the drives' 0x6085
+
+    def validate(self):
+        for name in ("rate_hz", "enable_timeout_s", "quick_stop_deceleration"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"[can] {name} must be a finite number > 0, got {v!r}")
+        if not (isinstance(self.bus_load_limit, (int, float)) and 0 < self.bus_load_limit <= 1):
+            raise InputError(f"[can] bus_load_limit must be a fraction in (0, 1], got {self.bus_load_limit!r}")
+        if not (isinstance(self.approach_speed, (int, float)) and 0 < self.approach_speed <= 1):
+            raise InputError(f"[can] approach_speed must be a fraction in (0, 1], got {self.approach_speed!r}")
+        for name in ("bitrate", "heartbeat_ms", "heartbeat_loss_periods", "tpdo_timeout_cycles"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v > 0):
+                raise InputError(f"[can] {name} must be a positive integer, got {v!r}")
+        if self.heartbeat_ms > 0xFFFF:
+            raise InputError(f"[can] heartbeat_ms must fit the drive's 16-bit 0x1017, got {self.heartbeat_ms}")
+        return self
+
+
+CAN_FIELDS = [f.name for f in fields(CanSettings)]
+
+
+@dataclass
 class ActuationModule:
     motors: List[Motor] = field(default_factory=lambda: [
         Motor(name=f"m{3 * (k - 1) + j}", segment=k, cable=j) for k in (1, 2) for j in (1, 2, 3)])
     slack_margin: float = 0.002  # m paid out beyond a slack cable's geometric displacement
     slack_ramp: float = 0.05     # s over which that margin is paid out or taken back
+    can: CanSettings = field(default_factory=CanSettings)
 
     def validate(self, n_segments=2):
         if not (math.isfinite(self.slack_margin) and self.slack_margin >= 0):
             raise InputError(f"slack_margin must be a finite length >= 0 (m), got {self.slack_margin!r}")
         if not (math.isfinite(self.slack_ramp) and self.slack_ramp > 0):
             raise InputError(f"slack_ramp must be a finite time > 0 (s), got {self.slack_ramp!r}")
-        seen = {}
-        for m in self.motors:
+        self.can.validate()
+        seen, nodes = {}, {}
+        for place, m in enumerate(self.motors, 1):
+            if m.node_id == 0:
+                m.node_id = place
             m.validate(n_segments)
+            if m.node_id in nodes:
+                raise InputError(f"motors {nodes[m.node_id]!r} and {m.name!r} both have node_id {m.node_id}")
+            nodes[m.node_id] = m.name
             key = (m.segment, m.cable)
             if key in seen:
                 raise InputError(f"motors {seen[key]!r} and {m.name!r} both drive cable {m.cable} of segment {m.segment}")
@@ -125,7 +178,8 @@ class ActuationModule:
     @classmethod
     def from_toml(cls, path, n_segments=2):
         """``slack_margin`` at the top, a ``[defaults]`` table of Motor fields, and one
-        ``[[motor]]`` table per motor (name, segment, cable, and any Motor field).
+        ``[[motor]]`` table per motor (name, segment, cable, and any Motor field), and a
+        ``[can]`` table of CanSettings fields.
 
         :raises InputError: naming the file and the bad key or value.
         """
@@ -140,10 +194,12 @@ class ActuationModule:
                         hint = "; motor fields go under [defaults] or [[motor]]"
                     raise InputError(f"{path}: unknown key '{key}' in {where}{hint}")
 
-        check_keys(data, ["slack_margin", "slack_ramp", "defaults", "motor"], "the module")
+        check_keys(data, ["slack_margin", "slack_ramp", "defaults", "motor", "can"], "the module")
         defaults = data.get("defaults", {})
-        check_keys(defaults, [f for f in MOTOR_FIELDS if f not in ("name", "segment", "cable")], "[defaults]")
+        check_keys(defaults, [f for f in MOTOR_FIELDS if f not in ("name", "segment", "cable", "node_id")], "[defaults]")
+        check_keys(data.get("can", {}), CAN_FIELDS, "[can]")
         module = cls() if "motor" not in data else cls(motors=[])
+        module.can = CanSettings(**data.get("can", {}))
         if "motor" in data:
             for i, table in enumerate(data["motor"]):
                 check_keys(table, MOTOR_FIELDS, f"[[motor]] #{i + 1}")
@@ -180,6 +236,20 @@ class ActuationModule:
             margin[s:e] = self.slack_margin * np.clip(np.minimum(run - start, end - run) / self.slack_ramp, 0.0, 1.0)
             s = e
         return margin
+
+    def resample(self, t, delta, T, pairs, rate_hz=None):
+        """The solved trajectory at the cycle rate (default ``can.rate_hz``), from t[0] to
+        t[-1]: displacements and tensions linearly interpolated, taut sets held from the
+        last sample at or before each cycle. Returns (t, delta, T, pairs) for
+        :meth:`setpoints`."""
+        t = np.asarray(t, float)
+        period = 1.0 / (rate_hz or self.can.rate_hz)
+        cycles = np.arange(int(np.floor((t[-1] - t[0]) / period + 1e-9)) + 1) * period + t[0]
+        flat = lambda a: np.asarray(a, float).reshape(len(t), -1)
+        at = lambda a: np.stack([np.interp(cycles, t, col) for col in flat(a).T], axis=1).reshape(
+            (len(cycles),) + np.shape(a)[1:])
+        last = np.clip(np.searchsorted(t, cycles + 1e-12, side="right") - 1, 0, len(t) - 1)
+        return cycles, at(delta), at(T), np.asarray(pairs)[last]
 
     def setpoints(self, t, delta, T, pairs, lines=None):
         """Setpoints for a solved trajectory.

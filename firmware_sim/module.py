@@ -1,0 +1,119 @@
+"""The simulated six-motor actuation module: one drive per node id on one bus.
+
+Driven in one of two ways, over the same frame handling:
+
+* lockstep -- the caller alternates ``poll()`` (handle every frame waiting on the bus)
+  and ``advance(period)`` (run the motors for one cycle of module time); no threads, no
+  clocks, so a run is the same every time;
+* standalone -- ``serve_forever()`` polls and advances by the wall clock, for a real
+  master on a real or virtual bus (``usrt-firmware-sim``).
+
+``serving()`` answers frames from a thread while a master configures the drives over
+SDO (canopen's SDO client blocks for each answer); module time stands still meanwhile.
+"""
+
+import contextlib
+import threading
+import time
+
+from firmware_sim.clock_network import ClockNetwork
+from firmware_sim.drive import SimulatedDrive
+from firmware_sim.faults import FaultPlan
+
+SYNC_COB = 0x80
+
+
+class SimulatedModule:
+    def __init__(self, bus, node_ids=range(1, 7), motor=None, loads=None, faults=None):
+        """``motor``: one MotorModel for all drives, or a dict by node id; ``loads``: a
+        dict of cable loads by node id; ``faults``: a FaultPlan."""
+        self.bus = bus
+        self.faults = faults or FaultPlan()
+        self.network = ClockNetwork(bus, send_filter=self._may_send)
+        self.now = 0.0
+        self.drives = {}
+        loads = loads or {}
+        for node in node_ids:
+            m = motor.get(node) if isinstance(motor, dict) else motor
+            d = SimulatedDrive(node, self.network, m, loads.get(node), self.faults.drives.get(node),
+                               self.faults.rng(node))
+            d.drop_fraction, d.drop_from = self.faults.drop_fraction, self.faults.drop_from
+            self.drives[node] = d
+        self._rpdo = {}
+        for d in self.drives.values():
+            d.reset_communication()
+
+    def _may_send(self, can_id):
+        drive = self.drives.get(can_id & 0x7F)
+        return drive.may_send(can_id) if drive is not None else True
+
+    def _after_nmt(self):
+        self._rpdo = {}
+        for d in self.drives.values():
+            if d.node.nmt.state == "INITIALISING":
+                d.reset_communication()
+            d.operational = d.node.nmt.state == "OPERATIONAL"
+            if d.operational:
+                d.layout()
+                self._rpdo[d.rpdo_cob] = d
+
+    def handle(self, msg):
+        cid = msg.arbitration_id
+        if cid == SYNC_COB:
+            for d in self.drives.values():
+                d.on_sync()
+        elif cid in self._rpdo:
+            self._rpdo[cid].on_rpdo(msg.data)
+        elif not (msg.is_error_frame or msg.is_remote_frame):
+            self.network.notify(cid, msg.data, msg.timestamp)
+            if cid == 0:
+                self._after_nmt()
+
+    def poll(self, timeout=0.0):
+        """Handle every frame waiting on the bus (the first waits up to ``timeout`` s)."""
+        msg = self.bus.recv(timeout)
+        while msg is not None:
+            self.handle(msg)
+            msg = self.bus.recv(0.0)
+
+    def advance(self, dt):
+        """Run every drive for dt seconds of module time; heartbeats fall due."""
+        self.now += dt
+        for d in self.drives.values():
+            d.advance(dt)
+        self.network.advance_to(self.now)
+
+    @contextlib.contextmanager
+    def serving(self):
+        stop = threading.Event()
+
+        def answer():
+            while not stop.is_set():
+                self.poll(0.002)
+
+        thread = threading.Thread(target=answer, name="firmware-sim", daemon=True)
+        thread.start()
+        try:
+            yield self
+        finally:
+            stop.set()
+            thread.join()
+            self.poll()
+
+    def serve_forever(self, stop=None, clock=time.monotonic):
+        """Real time: handle frames as they come and advance by the clock, until ``stop``
+        (a threading.Event) is set."""
+        stop = stop or threading.Event()
+        last = clock()
+        while not stop.is_set():
+            self.poll(0.0005)
+            now = clock()
+            self.advance(now - last)
+            last = now
+
+    def states(self):
+        return {node: d.sm.state for node, d in self.drives.items()}
+
+    def shutdown(self):
+        for d in self.drives.values():
+            d.node.nmt.stop_heartbeat()

@@ -1,0 +1,68 @@
+"""CAN bus load of the cyclic traffic, with worst-case bit stuffing.
+
+A classical CAN data frame with an 11-bit identifier and n data bytes has 44 + 8n bits
+from start-of-frame to end-of-frame, plus 3 bits of interframe space. Stuffing can add
+one bit per four after the first of the 34 + 8n bits from start-of-frame to the end of
+the CRC, so the worst case is 47 + 8n + floor((34 + 8n - 1) / 4) bits: 135 for 8 bytes,
+55 for an empty SYNC.
+
+Per cycle: one RPDO and one TPDO per drive (8 bytes each) and one SYNC; the heartbeats
+(1 byte per drive per heartbeat period) are added as their average share.
+"""
+
+import math
+from dataclasses import dataclass
+
+from usrt.errors import InputError
+
+PDO_BYTES = 8
+SYNC_BYTES = 0
+HEARTBEAT_BYTES = 1
+
+
+def frame_bits(data_bytes):
+    """Worst-case bits on the wire of a classical CAN frame, 11-bit identifier."""
+    if not 0 <= data_bytes <= 8:
+        raise ValueError(f"a classical CAN frame carries 0..8 data bytes, not {data_bytes}")
+    return 47 + 8 * data_bytes + (34 + 8 * data_bytes - 1) // 4
+
+
+@dataclass
+class BusLoad:
+    drives: int
+    rate_hz: float
+    bitrate: int
+    heartbeat_ms: int
+    bits_per_cycle: float   # PDOs and SYNC, plus the heartbeats' share of a cycle
+    bits_per_second: float
+
+    @property
+    def fraction(self):
+        return self.bits_per_second / self.bitrate
+
+    def max_rate_hz(self, limit):
+        """The highest cycle rate under ``limit`` at this bitrate."""
+        per_cycle = self.drives * 2 * frame_bits(PDO_BYTES) + frame_bits(SYNC_BYTES)
+        heartbeat = self.drives * frame_bits(HEARTBEAT_BYTES) * 1000.0 / self.heartbeat_ms if self.heartbeat_ms else 0
+        return max(0.0, (limit * self.bitrate - heartbeat) / per_cycle)
+
+    def __str__(self):
+        return (f"{self.drives} drives at {self.rate_hz:g} Hz on {self.bitrate / 1e3:g} kbit/s: "
+                f"{self.bits_per_cycle:.0f} bits a cycle, {100 * self.fraction:.1f} % bus load (worst-case stuffing)")
+
+
+def bus_load(drives, rate_hz, bitrate, heartbeat_ms=100):
+    per_cycle = drives * 2 * frame_bits(PDO_BYTES) + frame_bits(SYNC_BYTES)
+    if heartbeat_ms:
+        per_cycle += drives * frame_bits(HEARTBEAT_BYTES) * (1000.0 / heartbeat_ms) / rate_hz
+    return BusLoad(drives, rate_hz, bitrate, heartbeat_ms, per_cycle, per_cycle * rate_hz)
+
+
+def check_bus_load(load, limit):
+    """:raises InputError: if the load is above ``limit`` (a fraction), naming the ways out."""
+    if load.fraction > limit:
+        raise InputError(
+            f"bus load too high: {load}, above the {100 * limit:.0f} % limit. Lower the rate "
+            f"(at most {math.floor(load.max_rate_hz(limit))} Hz on this bus), move to CAN FD, or split the "
+            f"drives over a second bus")
+    return load

@@ -1,0 +1,98 @@
+"""Two ways to run a Controller's cycles, over the same ``step()``.
+
+* :func:`run_lockstep` -- one thread, no sleeping: the controller's step, then (with an
+  in-process simulated module) the module's poll and one period of its time. Controller
+  time is the cycle count times the period, so two runs give identical logs.
+* :func:`run_realtime` -- cycles on the monotonic clock: sleep to just before the slot,
+  spin to it, step. A cycle is late when it starts half a period or more after its slot;
+  a cycle more than a period late skips the slots it missed rather than bursting. The
+  jitter reported is the SYNC's: how far each SYNC-to-SYNC interval is from the period.
+"""
+
+import gc
+import time
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+import numpy as np
+
+from usrt.errors import DriveFault
+
+
+@dataclass
+class RunReport:
+    cycles: int
+    fault: Optional[DriveFault]
+    wall_s: float
+    late_cycles: int = 0
+    skipped_slots: int = 0
+    period: float = 0.0
+    sync_s: List[float] = field(default_factory=list)  # controller time of each SYNC (real time)
+
+    def jitter_s(self):
+        """|SYNC interval - period| for every pair of consecutive SYNCs."""
+        return np.abs(np.diff(self.sync_s) - self.period)
+
+    def jitter_percentiles(self, q=(50, 99)):
+        jitter = self.jitter_s()
+        return {p: float(np.percentile(jitter, p)) for p in q} if len(jitter) else {}
+
+
+def run_lockstep(controller, module=None, on_cycle=None):
+    """Run to the end (or the quick stop). ``module``: a firmware_sim.SimulatedModule on
+    the same bus, stepped in between; ``on_cycle(controller)`` is called after each step."""
+    start = time.perf_counter()
+    period = controller.period
+    running = True
+    while running:
+        running = controller.step()
+        if on_cycle is not None:
+            on_cycle(controller)
+        if module is not None:
+            module.poll()
+            module.advance(period)
+    return RunReport(controller.cycle, controller.fault, time.perf_counter() - start)
+
+
+def run_realtime(controller, module=None, on_cycle=None, clock=time.monotonic, sleep=time.sleep):
+    # the garbage collector's pauses (milliseconds, at random cycles) are held off for the run
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        return _run_realtime(controller, module, on_cycle, clock, sleep)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _run_realtime(controller, module, on_cycle, clock, sleep):
+    period = controller.period
+    t0 = clock()
+    controller.clock = lambda: clock() - t0
+    report = RunReport(0, None, 0.0, period=period)
+    slot = t0
+    running = True
+    while running:
+        wait = slot - clock()
+        if wait > 0.002:
+            sleep(wait - 0.001)
+        while clock() < slot:
+            pass
+        if clock() - slot >= 0.5 * period:
+            report.late_cycles += 1
+        running = controller.step()
+        if controller.sync_time is not None:
+            report.sync_s.append(controller.sync_time)
+        if on_cycle is not None:
+            on_cycle(controller)
+        if module is not None:
+            module.poll()
+            module.advance(period)
+        slot += period
+        behind = clock() - slot
+        if behind > period:
+            missed = int(behind // period)
+            report.skipped_slots += missed
+            slot += missed * period
+    report.cycles, report.fault, report.wall_s = controller.cycle, controller.fault, clock() - t0
+    return report

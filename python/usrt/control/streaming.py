@@ -1,0 +1,91 @@
+"""One CAN run of the actuation module, as ``usrt-run --can`` makes it: the master's bus
+and Controller, optionally the simulated module in-process on the same bus (its cable
+loads the planned tensions), bring-up, the cycles, and the log written however the run
+ends."""
+
+import os
+
+from firmware_sim.faults import FaultyBus
+from firmware_sim.loads import TorqueProfile
+from firmware_sim.module import SimulatedModule
+from usrt.control.can_bus import open_bus
+from usrt.control.controller import Controller
+from usrt.control.runners import run_lockstep, run_realtime
+
+
+class StreamRun:
+    """:raises InputError: (from the constructor) for a bus that cannot be opened, a bus
+    load above the limit or setpoints that do not fit the PDOs; nothing has been sent."""
+
+    def __init__(self, module, setpoints, config, sim=False, faults=None, motor_model=None, loads=None):
+        """``loads``: the simulated drives' cable loads by node id (default: the planned
+        tensions); ``motor_model``: firmware_sim.MotorModel, one or by node id."""
+        self.module, self.setpoints = module, setpoints
+        self.bus = open_bus(config)
+        self.sim_bus = self.sim = None
+        self.brought_up = False
+        try:
+            bus = self.bus
+            if faults is not None and faults.master_send_errors_at is not None:
+                bus = FaultyBus(bus, lambda: self.controller.clock(), faults.master_send_errors_at,
+                                faults.master_send_errors)
+            self.controller = Controller(module, bus, setpoints)
+            if sim:
+                self._start_sim(config, faults, motor_model, loads)
+        except BaseException:
+            self.close()
+            raise
+
+    def _start_sim(self, config, faults, motor_model, loads):
+        self.sim_bus = open_bus(config)
+        t = self.setpoints.t - self.setpoints.t[0]
+        # each cable pulls with its planned tension: the torque the feed-forward cancels
+        self.loads = loads if loads is not None else {
+            m.node_id: TorqueProfile(t, -self.setpoints.torque[:, i], t_offset=float("inf"))
+            for i, m in enumerate(self.module.motors)}
+        self.sim = SimulatedModule(self.sim_bus, [m.node_id for m in self.module.motors], motor=motor_model,
+                                   loads=self.loads, faults=faults)
+
+    def _align_loads(self, controller):
+        """Sample k is sent at cycle stream_start + k and reached one period later."""
+        if controller.stream_start_cycle is not None and self.sim is not None:
+            start = (controller.stream_start_cycle + 1) * controller.period
+            for load in self.loads.values():
+                if isinstance(load, TorqueProfile) and load.t_offset != start:
+                    load.t_offset = start
+
+    def bring_up(self):
+        """:raises BringUpError: when a drive does not come up."""
+        if self.sim is not None:
+            with self.sim.serving():
+                self.controller.bring_up()
+        else:
+            self.controller.bring_up()
+        self.brought_up = True
+        return self
+
+    def run(self, realtime=False, log_path=None):
+        """Bring up (unless done), run the cycles, write ``log_path`` (on every way out).
+
+        :raises BringUpError: when a drive does not come up.
+        """
+        try:
+            if not self.brought_up:
+                self.bring_up()
+            runner = run_realtime if realtime else run_lockstep
+            report = runner(self.controller, self.sim, on_cycle=self._align_loads)
+            self.controller.shutdown()
+            if self.sim is not None:
+                self.sim.poll()
+            return report
+        finally:
+            if log_path is not None and len(self.controller.log):
+                os.makedirs(os.path.dirname(os.path.abspath(log_path)), exist_ok=True)
+                self.controller.log.write(log_path)
+
+    def close(self):
+        if self.sim is not None:
+            self.sim.shutdown()
+        for bus in (self.sim_bus, self.bus):
+            if bus is not None:
+                bus.shutdown()

@@ -1,0 +1,34 @@
+"""Hardware-in-the-loop fixtures: the controller and the simulated module on one python-can
+virtual bus (a fresh channel per test), as ``usrt-run --can --sim`` runs them."""
+
+import itertools
+import os
+
+import pytest
+
+from firmware_sim import FaultPlan
+from usrt.control import ActuationModule
+from usrt.control.streaming import StreamRun
+
+from hil_rig import smooth_move
+
+
+@pytest.fixture
+def make_run():
+    """make_run(setpoints=None, faults=None, module=None, **StreamRun options) -> StreamRun
+    on its own virtual channel (default setpoints: smooth_move)."""
+    made = []
+    count = itertools.count()
+
+    def make(setpoints=None, faults=None, module=None, interface="virtual", channel=None, **kw):
+        module = module or ActuationModule().validate()
+        setpoints = setpoints if setpoints is not None else smooth_move(module)
+        channel = channel or f"usrt-test-{os.getpid()}-{id(made)}-{next(count)}"
+        run = StreamRun(module, setpoints, {"interface": interface, "channel": channel}, sim=True,
+                        faults=faults or FaultPlan(), **kw)
+        made.append(run)
+        return run
+
+    yield make
+    for run in made:
+        run.close()

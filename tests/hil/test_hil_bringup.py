@@ -1,0 +1,108 @@
+"""Bring-up: NMT reset and start, SDO configuration, all six drives to OPERATION ENABLED
+in cyclic synchronous position mode."""
+
+import struct
+
+import pytest
+
+from firmware_sim.drive import MotorModel
+from usrt.control import ActuationModule
+from usrt.control.cia402 import STATES
+from usrt.errors import BringUpError
+
+from hil_rig import faults, needs_vcan0
+
+
+def bring_up_and_enable(run):
+    run.bring_up()
+    c = run.controller
+    while c.phase == "enable":
+        assert c.step()
+        run.sim.poll()
+        run.sim.advance(c.period)
+    return c
+
+
+def check_enabled(run):
+    c = bring_up_and_enable(run)
+    assert c.phase == "approach" and c.fault is None
+    for node, drive in run.sim.drives.items():
+        assert drive.node.nmt.state == "OPERATIONAL"
+        assert drive.sm.state == "OPERATION ENABLED"
+        # what the master wrote, read back from the drive's own object dictionary
+        assert drive.node.sdo[0x6060].raw == 8
+        assert drive.node.sdo[0x6061].raw == 8
+        assert drive.node.sdo[0x1017].raw == run.module.can.heartbeat_ms
+        assert drive.node.sdo[0x60C2][1].raw == 4 and drive.node.sdo[0x60C2][2].raw == -3  # 4 ms
+        assert drive.node.sdo[0x605A].raw == 6
+        rpdo = [drive.node.sdo[0x1600][k].raw for k in range(drive.node.sdo[0x1600][0].raw + 1)]
+        tpdo = [drive.node.sdo[0x1A00][k].raw for k in range(drive.node.sdo[0x1A00][0].raw + 1)]
+        assert rpdo == [3, 0x60400010, 0x607A0020, 0x60B20010]
+        assert tpdo == [3, 0x60410010, 0x60640020, 0x60770010]
+        assert drive.node.sdo[0x1400][2].raw == 1 and drive.node.sdo[0x1800][2].raw == 1  # synchronous
+    # three transitions, each seen in the TPDO two cycles after its controlword went out
+    assert len(c.log) <= 7
+    return c
+
+
+def test_all_six_drives_reach_operation_enabled_in_csp(make_run):
+    check_enabled(make_run())
+
+
+def test_sequencer_follows_cia402_path(make_run):
+    run = make_run()
+    c = bring_up_and_enable(run)
+    names = [STATES[state[0]] for state in c.log.column("state")]
+    words = [cw[0] for cw in c.log.column("controlword")]
+    # each state visited once, in order; each controlword answers the state the drive reported
+    seen = [n for k, n in enumerate(names) if k == 0 or names[k - 1] != n]
+    assert seen == ["SWITCH ON DISABLED", "READY TO SWITCH ON", "SWITCHED ON", "OPERATION ENABLED"]
+    command = {"SWITCH ON DISABLED": 0x06, "READY TO SWITCH ON": 0x07, "SWITCHED ON": 0x0F, "OPERATION ENABLED": 0x0F}
+    assert words == [command[n] for n in names]
+
+
+def test_a_missing_drive_is_named(make_run):
+    module = ActuationModule().validate()
+    module.motors[3].node_id = 42  # the module answers on 1..6 only
+    run = make_run(module=module)
+    run.sim.drives.pop(42, None)
+    with pytest.raises(BringUpError, match="no boot-up from node 42") as e:
+        run.bring_up()
+    assert e.value.node == 42
+
+
+def test_an_encoder_mismatch_is_named(make_run):
+    run = make_run(motor_model={n: MotorModel(counts_per_rev=8192 if n == 2 else 4096) for n in range(1, 7)})
+    with pytest.raises(BringUpError, match=r"node 2 \(m2\): its encoder has 8192/1 counts per revolution"):
+        run.bring_up()
+
+
+def test_a_drive_refusing_a_transition_is_named(make_run):
+    run = make_run(faults=faults("refuse=4:OPERATION ENABLED"))
+    c = bring_up_and_enable(run)
+    while c.step():
+        run.sim.poll()
+        run.sim.advance(c.period)
+    assert c.fault.node == 4
+    assert "did not reach OPERATION ENABLED" in c.fault.reason and "SWITCHED ON" in c.fault.reason
+    assert c.fault.t == pytest.approx(run.module.can.enable_timeout_s, abs=2 * c.period)
+    # the others were enabled and are quick-stopped; quick stop takes drive 4 from SWITCHED ON
+    # to SWITCH ON DISABLED (transition 10)
+    states = run.sim.states()
+    assert states.pop(4) == "SWITCH ON DISABLED"
+    assert set(states.values()) == {"QUICK STOP ACTIVE"}
+
+
+def test_pdo_frames_carry_the_mapped_layout(make_run):
+    run = make_run()
+    c = bring_up_and_enable(run)
+    # an RPDO as the drive latched it: controlword, target, torque offset, little-endian
+    drive = run.sim.drives[1]
+    assert len(drive.latched) == 8
+    cw, target, torque = struct.unpack("<Hih", drive.latched)
+    assert (cw, target, torque) == (0x0F, c.sent[-1][0], 0)
+
+
+@needs_vcan0
+def test_bring_up_on_socketcan_vcan0(make_run):
+    check_enabled(make_run(interface="socketcan", channel="vcan0"))

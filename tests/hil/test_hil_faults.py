@@ -1,0 +1,124 @@
+"""Every injected fault is detected: which drive, why, within how many cycles; all drives
+end in QUICK STOP ACTIVE or FAULT; the log is complete up to the end, on disk too."""
+
+import csv
+import math
+
+import pytest
+
+from firmware_sim import ConstantLoad
+from usrt.control import ActuationModule
+
+from hil_rig import STATE_AFTER_STOP, faults, log_is_complete, smooth_move
+
+
+def run_with(make_run, tmp_path, *specs, seed=0, **kw):
+    run = make_run(faults=faults(*specs, seed=seed), **kw)
+    path = tmp_path / "can_log.csv"
+    report = run.run(log_path=path)
+    c = run.controller
+    assert report.fault is c.fault is not None
+    assert c.phase == "stopped"
+    assert log_is_complete(c)
+    with open(path) as f:
+        cycles = sorted({int(row["cycle"]) for row in csv.DictReader(f)})
+    assert cycles == list(range(c.cycle))  # the file holds every cycle, the fault's and after
+    assert c.fault.cycle in cycles
+    # the quick stop went out in the cycle the fault was found
+    assert c.log.cycles[c.fault.cycle][9] == (0x02,) * 6
+    return run, c.fault
+
+
+def cycle_of(t, period):
+    return math.ceil(t / period - 1e-9)
+
+
+def test_silent_drive_is_a_stale_tpdo(make_run, tmp_path):
+    run, fault = run_with(make_run, tmp_path, "silent=3@0.2")
+    period = run.controller.period
+    assert fault.node == 3 and fault.reason.startswith("stale TPDO")
+    timeout = run.module.can.tpdo_timeout_cycles
+    assert fault.cycle - cycle_of(0.2, period) <= timeout + 1
+    # it still hears the master: quick-stopped like the others
+    assert set(run.sim.states().values()) == {"QUICK STOP ACTIVE"}
+
+
+def test_lost_heartbeat_after_three_periods(make_run, tmp_path):
+    run, fault = run_with(make_run, tmp_path, "silent-heartbeat=5@0.2")
+    c = run.controller
+    assert fault.node == 5 and fault.reason.startswith("heartbeat lost")
+    last = c.heartbeat_t[4]
+    limit = run.module.can.heartbeat_loss_periods * run.module.can.heartbeat_ms * 1e-3
+    assert last <= 0.2 + 1e-9
+    assert limit < fault.t - last <= limit + c.period + 1e-9
+    assert set(run.sim.states().values()) == {"QUICK STOP ACTIVE"}
+
+
+@pytest.mark.parametrize("kind, code", [("overcurrent", 0x2310), ("following-error", 0x8611)])
+def test_emcy_is_caught_in_the_next_cycle(make_run, tmp_path, kind, code):
+    run, fault = run_with(make_run, tmp_path, f"emcy=2@0.3:{kind}")
+    assert fault.node == 2 and fault.reason.startswith(f"EMCY 0x{code:04X}")
+    assert fault.cycle - cycle_of(0.3, run.controller.period) <= 1
+    states = run.sim.states()
+    assert states.pop(2) == "FAULT"
+    assert set(states.values()) == {"QUICK STOP ACTIVE"}
+
+
+def test_dropped_frames_are_caught(make_run, tmp_path):
+    run, fault = run_with(make_run, tmp_path, "drop=0.3@0.2", seed=7)
+    assert fault.reason.startswith(("stale TPDO", "heartbeat lost"))
+    assert all(s in STATE_AFTER_STOP for s in run.sim.states().values())
+
+
+def test_dropped_frames_are_seeded(make_run, tmp_path):
+    a = run_with(make_run, tmp_path, "drop=0.3@0.2", seed=7)[1]
+    b = run_with(make_run, tmp_path, "drop=0.3@0.2", seed=7)[1]
+    c = run_with(make_run, tmp_path, "drop=0.3@0.2", seed=8)[1]
+    assert (a.node, a.cycle, a.reason) == (b.node, b.cycle, b.reason)
+    assert (a.node, a.cycle) != (c.node, c.cycle)
+
+
+def test_bus_send_error_stops_the_run(make_run, tmp_path):
+    run, fault = run_with(make_run, tmp_path, "send-errors=0.3:2")
+    assert fault.reason.startswith("bus send error") and fault.node == 1
+    assert fault.cycle == cycle_of(0.3, run.controller.period)
+    # the second failure hits the first quick stop; the next cycle's gets through
+    assert set(run.sim.states().values()) == {"QUICK STOP ACTIVE"}
+
+
+def test_following_error_beyond_the_limit(make_run, tmp_path):
+    module = ActuationModule().validate()
+    # a cable load beyond what drive 5 may deliver (0.5 N m): it cannot hold its position
+    loads = {n: ConstantLoad(0.8 if n == 5 else 0.0) for n in range(1, 7)}
+    run, fault = run_with(make_run, tmp_path, module=module, setpoints=smooth_move(module), loads=loads)
+    assert fault.node == 5 and fault.reason.startswith("following error")
+    assert abs(int(fault.reason.split()[2])) > module.motors[4].following_error_limit
+    assert all(s in STATE_AFTER_STOP for s in run.sim.states().values())
+
+
+def test_a_drive_leaving_nmt_operational_is_caught(make_run):
+    run = make_run()
+    run.bring_up()
+    c, sim = run.controller, run.sim
+    while c.step():
+        sim.poll()
+        sim.advance(c.period)
+        if c.cycle == 100:
+            sim.drives[6].node.nmt.send_command(0x02)  # the drive drops to STOPPED on its own
+    assert c.fault.node == 6 and c.fault.reason == "left NMT OPERATIONAL (heartbeat reports STOPPED)"
+    # detected by the first heartbeat after it (one every 100 ms)
+    assert 0 < (c.fault.cycle - 100) * c.period <= run.module.can.heartbeat_ms * 1e-3 + c.period
+
+
+def test_a_statusword_matching_no_state_is_caught(make_run):
+    run = make_run()
+    run.bring_up()
+    c, sim = run.controller, run.sim
+    while c.step():
+        sim.poll()
+        sim.advance(c.period)
+        if c.cycle == 100:
+            sim.drives[2].sm.statusword = lambda: 0x0001  # no CiA 402 state has it
+            sim.drives[2]._compile_layout()
+    assert c.fault.node == 2 and c.fault.reason == "statusword 0x0001 matches no CiA 402 state"
+    assert c.fault.cycle - 100 <= 2

@@ -1,0 +1,103 @@
+"""usrt-run --can and usrt-firmware-sim from the command line."""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from helpers import EXAMPLES
+
+SWEEP = os.path.join(EXAMPLES, "sweep.csv")
+VCAN0 = os.path.exists("/sys/class/net/vcan0")
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "usrt", "--trajectory", SWEEP, *args], capture_output=True, text=True)
+
+
+def firmware_sim(*args):
+    return subprocess.run([sys.executable, "-m", "firmware_sim.cli", *args], capture_output=True, text=True,
+                          timeout=60)
+
+
+def test_streams_the_sweep_to_the_simulated_module(tmp_path):
+    p = run("--can", "--sim", "--out", str(tmp_path))
+    assert p.returncode == 0, p.stderr
+    assert "CAN: " in p.stdout and "lockstep" in p.stdout
+    summary = json.loads((tmp_path / "summary.json").read_text())["can"]
+    assert summary["interface"] == "virtual" and "fault" not in summary
+    assert summary["bus_load_percent"] == pytest.approx(42.265)
+    assert summary["max_following_error_counts"] < 150
+    with open(tmp_path / "can_log.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 6 * summary["cycles"]
+    streamed = [r for r in rows if r["phase"] == "stream"]
+    assert len(streamed) == 6 * 126  # 0.5 s at 250 Hz, both ends
+    assert {r["state"] for r in streamed} == {"OPERATION ENABLED"}
+    # the streamed targets are the setpoints, resampled: the first equals setpoints.csv's first
+    with open(tmp_path / "setpoints.csv") as f:
+        first = next(csv.DictReader(f))
+    assert int(streamed[0]["commanded_counts"]) == int(first["m1_counts"])
+
+
+def test_a_fault_stops_the_run_and_keeps_the_log(tmp_path):
+    p = run("--can", "--sim", "--sim-fault", "emcy=2@1.0", "--out", str(tmp_path), "--quiet")
+    assert p.returncode == 1
+    assert "drive 2 (m2): EMCY 0x2310" in p.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())["can"]
+    assert summary["fault"]["node"] == 2 and summary["fault"]["cycle"] == 250
+    with open(tmp_path / "can_log.csv") as f:
+        cycles = {int(r["cycle"]) for r in csv.DictReader(f)}
+    assert cycles == set(range(summary["cycles"])) and 250 in cycles
+
+
+def test_a_bus_load_above_the_limit_is_refused_and_nothing_written(tmp_path):
+    p = run("--can", "--sim", "--rate", "500", "--out", str(tmp_path / "out"))
+    assert p.returncode == 2
+    assert "bus load too high" in p.stderr and "at most 415 Hz" in p.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_no_module_on_the_bus_is_named(tmp_path):
+    p = run("--can", "--out", str(tmp_path), "--quiet")  # virtual bus, nobody there
+    assert p.returncode == 1
+    assert "no boot-up from nodes 1, 2, 3, 4, 5, 6" in p.stderr
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--sim-fault", "drop=2"], "the fraction must be in"),
+    (["--sim-fault", "silent=3@1"], "add --sim"),  # without --sim
+    (["--rate", "-5"], "rate_hz must be a finite number > 0"),
+])
+def test_bad_can_options(args, message, tmp_path):
+    extra = [] if "add --sim" in message else ["--sim"]
+    p = run("--can", *extra, *args, "--out", str(tmp_path / "out"))
+    assert p.returncode == 2 and message in p.stderr
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.skipif(VCAN0, reason="vcan0 exists here: the socketcan path is exercised by the HIL bring-up")
+def test_socketcan_without_vcan0_says_how_to_make_it(tmp_path):
+    p = run("--can", "--sim", "-i", "socketcan", "-c", "vcan0", "--out", str(tmp_path / "out"))
+    assert p.returncode == 2
+    assert "cannot open the CAN bus socketcan:vcan0" in p.stderr and "ip link add dev vcan0 type vcan" in p.stderr
+
+
+def test_firmware_sim_runs_standalone_for_a_while():
+    p = firmware_sim("--duration", "0.2", "--fault", "refuse=3:SWITCHED ON")
+    assert p.returncode == 0, p.stderr
+    assert "drives 1, 2, 3, 4, 5, 6 on virtual:usrt" in p.stderr
+    assert "drive 1: SWITCH ON DISABLED" in p.stderr
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--load", "spring:-1"], "expected constant:TORQUE or spring:STIFFNESS"),
+    (["--fault", "send-errors=1"], "acts on the master's bus"),
+    (["--fault", "emcy=1@x"], "could not convert"),
+])
+def test_firmware_sim_bad_options(args, message):
+    p = firmware_sim(*args, "--duration", "0.1")
+    assert p.returncode == 2 and message in p.stderr

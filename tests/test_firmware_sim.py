@@ -1,0 +1,168 @@
+"""The simulated drive on its own: the CiA 402 state machine against canopen's tables,
+the motor and its position loop against closed forms, heartbeats on module time, and
+the fault specs."""
+
+import math
+
+import can
+import numpy as np
+import pytest
+from canopen.profiles.p402 import State402
+
+from firmware_sim import FaultPlan, MotorModel, SimulatedModule, TorqueProfile
+from firmware_sim.cia402_drive import Cia402StateMachine
+from usrt.control import cia402
+from usrt.errors import InputError
+
+
+@pytest.fixture
+def module():
+    bus = can.Bus(interface="virtual", channel="usrt-fw-unit")
+    sim = SimulatedModule(bus, [1])
+    yield sim
+    sim.shutdown()
+    bus.shutdown()
+
+
+def machine_in(state):
+    sm = Cia402StateMachine()
+    sm.state = state
+    return sm
+
+
+COMMANDED = sorted((k, v) for k, v in State402.TRANSITIONTABLE.items()
+                   if k[0] not in ("START", "NOT READY TO SWITCH ON", "FAULT REACTION ACTIVE"))  # not automatic
+
+
+@pytest.mark.parametrize("transition, controlword", COMMANDED)
+def test_every_cia402_transition(transition, controlword):
+    start, end = transition
+    sm = machine_in(start)
+    assert sm.command(controlword) == end
+
+
+@pytest.mark.parametrize("state", cia402.STATES)
+@pytest.mark.parametrize("following_error", [False, True])
+def test_statusword_decodes_to_its_state(state, following_error):
+    sm = machine_in(state)
+    sm.following_error = following_error
+    word = sm.statusword()
+    assert cia402.state_of(word) == state
+    assert bool(word & (1 << 13)) == following_error
+
+
+@pytest.mark.parametrize("state", ["SWITCH ON DISABLED", "READY TO SWITCH ON", "SWITCHED ON", "QUICK STOP ACTIVE",
+                                   "FAULT", "OPERATION ENABLED"])
+def test_the_sequencer_enables_from_every_state(state):
+    sm = machine_in(state)
+    controlword = 0
+    for _ in range(6):
+        controlword = cia402.controlword_towards_enabled(sm.state, controlword)
+        sm.command(controlword)
+    assert sm.state == "OPERATION ENABLED"
+
+
+def test_a_refused_state_is_never_entered():
+    sm = Cia402StateMachine(refuse=["OPERATION ENABLED"])
+    sm.boot()
+    controlword = 0
+    for _ in range(10):
+        controlword = cia402.controlword_towards_enabled(sm.state, controlword)
+        sm.command(controlword)
+    assert sm.state == "SWITCHED ON"
+
+
+def enabled_drive(module):
+    d = module.drives[1]
+    d.sm.state = "OPERATION ENABLED"
+    d.mode = cia402.MODE_CSP
+    return d
+
+
+def test_position_loop_step_response_is_critically_damped(module):
+    d = enabled_drive(module)
+    d.motor.viscous_friction = 0.0
+    step = 0.01  # rad: far from the torque limit
+    d._ref_from = d._ref_to = step
+    d._segment_t = d.period  # the reference is at the target already
+    w = 2 * math.pi * d.motor.bandwidth_hz
+    for t in (0.002, 0.005, 0.01, 0.02):
+        d.advance(t - d.now)
+        exact = step * (1 - (1 + w * t) * math.exp(-w * t))  # zeta = 1
+        # the loop runs at 2 kHz (w h = 0.13): a few per cent from the continuous response
+        assert d.theta == pytest.approx(exact, abs=0.05 * step)
+
+
+def test_quick_stop_ramps_to_rest_at_the_deceleration(module):
+    d = enabled_drive(module)
+    speed = 50.0  # rad/s
+    d._ref_from, d._ref_to, d._ref_rate = 0.0, speed * d.period, speed
+    d.theta, d.omega = 0.0, speed
+    d.advance(0.002)
+    d.sm.state = "QUICK STOP ACTIVE"
+    d._ref_to = d._reference_at_stop()
+    start, decel = d._ref_to, d.qs_decel
+    d.advance(speed / decel + 0.1)
+    assert d._ref_rate == 0.0
+    # v^2 / 2a, less the half substep the discrete ramp takes off (it decelerates first)
+    h = d.h
+    assert d._ref_to - start == pytest.approx(speed ** 2 / (2 * decel) - speed * h / 2, abs=2 * decel * h * h)
+    assert d.theta == pytest.approx(d._ref_to, abs=2 * d.rad_per_count)
+
+
+def test_the_brake_holds_when_disabled(module):
+    d = module.drives[1]
+    d.load = TorqueProfile([0.0, 1.0], [0.3, 0.3])
+    d.advance(0.5)
+    assert d.theta == 0.0 and d.omega == 0.0
+
+
+def test_heartbeats_fall_due_on_module_time():
+    a = can.Bus(interface="virtual", channel="usrt-fw-hb")
+    b = can.Bus(interface="virtual", channel="usrt-fw-hb")
+    try:
+        sim = SimulatedModule(a, [7])
+        while b.recv(0) is not None:  # the boot-up
+            pass
+        sim.drives[7].node.sdo[0x1017].raw = 100  # ms: the first heartbeat goes at once
+        for _ in range(88):  # 0.352 s in 4 ms cycles
+            sim.advance(0.004)
+        frames = []
+        while (m := b.recv(0)) is not None:
+            frames.append(m)
+        assert [m.arbitration_id for m in frames] == [0x707] * 4  # at 0, 0.1, 0.2 and 0.3 s
+        assert all(m.data == bytearray([127]) for m in frames)  # PRE-OPERATIONAL
+        sim.shutdown()
+    finally:
+        a.shutdown()
+        b.shutdown()
+
+
+def test_torque_profile_interpolates():
+    t = np.linspace(0, 1, 11)
+    y = np.sin(3 * t)
+    p = TorqueProfile(t, y, t_offset=2.0)
+    probe = np.linspace(1.5, 3.5, 57)
+    assert [p(0, 0, x) for x in probe] == pytest.approx(np.interp(probe - 2.0, t, y))
+    with pytest.raises(ValueError, match="increase strictly"):
+        TorqueProfile([0, 0], [1, 1])
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("drop=1.5", "the fraction must be in"),
+    ("silent=3", "expected NODE@TIME"),
+    ("silent=200@1", "not in 1..127"),
+    ("emcy=2@0.1:meltdown", "is not one of"),
+    ("refuse=2:ASLEEP", "is not a CiA 402 state"),
+    ("jam=1", "unknown fault kind"),
+    ("drop", "expected KIND=VALUE"),
+])
+def test_bad_fault_specs_are_named(spec, message):
+    with pytest.raises(InputError, match=message) as e:
+        FaultPlan().add(spec)
+    assert repr(spec) in str(e.value)
+
+
+def test_encoder_resolution_is_the_drives(module):
+    d = module.drives[1]
+    assert d.node.sdo[0x608F][1].raw == MotorModel().counts_per_rev
