@@ -28,6 +28,8 @@ add_library(usrt_engine STATIC
   cpp/src/trajectory.cpp
   cpp/src/dynamics.cpp
   cpp/src/integrator.cpp
+  cpp/src/ida_handles.cpp
+  cpp/src/elastic_plant.cpp
   cpp/src/eigen_linear_solver.cpp)
 target_include_directories(usrt_engine PUBLIC cpp/include)
 # SUNDIALS 6 names its targets <lib>_shared; later releases also plain <lib>
@@ -53,6 +55,7 @@ if(SKBUILD)
     cpp/bindings/expose_statics.cpp
     cpp/bindings/expose_springs.cpp
     cpp/bindings/expose_dynamics.cpp
+    cpp/bindings/expose_plant.cpp
     cpp/bindings/convert.cpp)
   target_link_libraries(_core PRIVATE usrt_engine)
   target_compile_definitions(_core PRIVATE USRT_VERSION="${PROJECT_VERSION}")

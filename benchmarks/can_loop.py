@@ -5,6 +5,9 @@ drives of firmware_sim on python-can's virtual bus.
   repeats, against the floor measured in the same run: the same 13 frames a cycle (six
   RPDOs, a SYNC, six TPDOs) sent and received on the bare virtual bus, no CANopen and no
   drives;
+* closed loop: the reference sweep (static plan) through the tail itself on elastic
+  cables (firmware_sim.TailPlant), lockstep at 250 Hz: times faster than real time, the
+  plant's share of the wall time and its IDA steps a cycle;
 * wall clock: 250 Hz for 30 s (and 500 Hz, which needs the bus-load limit raised to 90 %:
   six drives at 500 Hz load 1 Mbit/s to 84 %): late cycles (started half a period or more
   after their slot), skipped slots, and the SYNC's cycle jitter (|interval - period|),
@@ -21,6 +24,7 @@ import time
 import can
 import numpy as np
 
+import usrt
 from usrt.control import ActuationModule
 from usrt.control.streaming import StreamRun
 
@@ -33,12 +37,13 @@ def move(module, seconds):
     return module.setpoints(*module.resample(t, delta, np.full_like(delta, 2.0), np.full((len(t), 2), 123)))
 
 
-def stream(module, setpoints, realtime, channel):
-    run = StreamRun(module, setpoints, {"interface": "virtual", "channel": channel}, sim=True)
+def stream(module, setpoints, realtime, channel, plant=None):
+    run = StreamRun(module, setpoints, {"interface": "virtual", "channel": channel}, sim=True, plant=plant)
     try:
         run.bring_up()
         report = run.run(realtime=realtime)
         assert report.fault is None, report.fault
+        report.plant = run.plant
         return report
     finally:
         run.close()
@@ -86,6 +91,24 @@ def main():
     report["lockstep"] = {"cycles": r.cycles, "cycles_per_s_median": lockstep, "x_real_time_at_250Hz": lockstep / 250,
                           "bare_bus_cycles_per_s": floor, "fraction_of_bare_bus": lockstep / floor}
 
+    tail = usrt.Tail(usrt.Parameters())
+    t = np.linspace(0.0, 0.5, 501)
+    q = np.zeros((501, tail.nq))
+    q[:, tail.n_links:] = (np.radians(15.0) * np.cos(np.pi * t / 0.5))[:, None]
+    delta = np.array([tail.cable_displacements(x) for x in q])
+    sol = tail.static_trajectory(delta)
+    module = ActuationModule().validate()
+    sweep = module.setpoints(*module.resample(t, delta, sol.T, sol.pairs))
+    closed, plant_share = [], []
+    for k in range(args.repeats):
+        r = stream(module, sweep, False, f"usrt-bench-plant-{k}", plant=dict(tail=tail))
+        closed.append(r.cycles * (1 / module.can.rate_hz) / r.wall_s)
+        plant_share.append(r.plant.wall_s / r.wall_s)
+    report["closed_loop"] = {"cycles": r.cycles, "x_real_time_median": statistics.median(closed),
+                             "plant_share_of_wall": statistics.median(plant_share),
+                             "plant_ida_steps_per_cycle": r.plant.plant.stats["steps"] / r.cycles,
+                             "cable_stiffness": r.plant.plant.stiffness}
+
     for hz, seconds, limit in ((250.0, args.realtime_seconds, 0.70), (500.0, args.fast_seconds, 0.90)):
         module = ActuationModule().validate()
         module.can.rate_hz, module.can.bus_load_limit = hz, limit
@@ -105,6 +128,11 @@ def main():
     print(f"  lockstep, six drives: {ls['cycles_per_s_median']:.0f} cycles/s median of {args.repeats} "
           f"({ls['x_real_time_at_250Hz']:.1f}x real time at 250 Hz); the bare virtual bus moving the same 13 frames: "
           f"{ls['bare_bus_cycles_per_s']:.0f} cycles/s (the loop runs at {100 * ls['fraction_of_bare_bus']:.0f} % of it)")
+    cl = report["closed_loop"]
+    print(f"  closed loop through the plant (reference sweep, {cl['cycles']} cycles at 250 Hz, cables "
+          f"{cl['cable_stiffness']:g} N/m): {cl['x_real_time_median']:.1f}x real time, median of {args.repeats}; the "
+          f"plant takes {100 * cl['plant_share_of_wall']:.0f} % of it, {cl['plant_ida_steps_per_cycle']:.1f} IDA steps "
+          f"a cycle")
     for key in ("wall_clock_250Hz", "wall_clock_500Hz"):
         w = report[key]
         j = w["jitter_us"]

@@ -6,6 +6,7 @@ from firmware_sim.drive import EDS, MotorModel, SimulatedDrive
 from firmware_sim.faults import DriveFaults, FaultPlan, FaultyBus
 from firmware_sim.loads import ConstantLoad, SpringLoad, TorqueProfile, tension_profile
 from firmware_sim.module import SimulatedModule
+from firmware_sim.tail_plant import TailPlant
 
-__all__ = ["EDS", "MotorModel", "SimulatedDrive", "SimulatedModule", "DriveFaults", "FaultPlan", "FaultyBus",
+__all__ = ["EDS", "MotorModel", "SimulatedDrive", "SimulatedModule", "TailPlant", "DriveFaults", "FaultPlan", "FaultyBus",
            "ConstantLoad", "SpringLoad", "TorqueProfile", "tension_profile"]

@@ -101,3 +101,28 @@ def test_firmware_sim_runs_standalone_for_a_while():
 def test_firmware_sim_bad_options(args, message):
     p = firmware_sim(*args, "--duration", "0.1")
     assert p.returncode == 2 and message in p.stderr
+
+
+def test_the_closed_loop_through_the_plant(tmp_path):
+    p = run("--can", "--sim", "--plant", "--plot", "--out", str(tmp_path), "--quiet")
+    assert p.returncode == 0, p.stderr
+    plant = json.loads((tmp_path / "summary.json").read_text())["can"]["plant"]
+    assert plant["cable_stiffness_N_per_m"] == 2e4 and plant["max_tip_error_m"] > 0
+    assert plant["max_joint_angle_error_rad"] < 0.3
+    with open(tmp_path / "plant.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0])[:3] == ["t", "t_trajectory", "phi1"] and "T3_2" in rows[0]
+    streamed = [r for r in rows if 0 <= float(r["t_trajectory"]) <= 0.5]
+    assert len(streamed) == 126
+    assert (tmp_path / "plant_vs_plan.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--can", "--plant"], "add --sim"),
+    (["--can", "--sim", "--plant", "--cable-stiffness", "0"], "--cable-stiffness 0.0: must be a finite number > 0"),
+    (["--can", "--sim", "--plant", "--cable-damping", "-1"], "--cable-damping -1.0: must be a finite number >= 0"),
+])
+def test_bad_plant_options(args, message, tmp_path):
+    p = run(*args, "--out", str(tmp_path / "out"))
+    assert p.returncode == 2 and message in p.stderr
+    assert not (tmp_path / "out").exists()

@@ -1,27 +1,17 @@
 #include "usrt/integrator.hpp"
 
-#include <ida/ida.h>
-#include <nvector/nvector_serial.h>
-#include <sundials/sundials_context.h>
-#include <sunmatrix/sunmatrix_dense.h>
-
 #include <algorithm>
 #include <iterator>
 #include <cmath>
 #include <limits>
 
-#include "usrt/eigen_linear_solver.hpp"
+#include "usrt/ida_handles.hpp"
 #include "usrt/statics.hpp"
 
 namespace usrt {
 
 namespace {
-[[noreturn]] void ida_fail(const char* call, int flag) {
-  throw std::runtime_error(std::string(call) + " failed: " + IDAGetReturnFlagName(flag));
-}
-void check(const char* call, int flag) {
-  if (flag < 0) ida_fail(call, flag);
-}
+const auto check = ida_check;
 }  // namespace
 
 void SimulationOptions::validate() const {
@@ -33,41 +23,6 @@ void SimulationOptions::validate() const {
   if (!(tension_tolerance >= 0) || !(slack_tolerance >= 0))
     throw std::invalid_argument("SimulationOptions: tolerances must be >= 0");
 }
-
-// Every SUNDIALS handle of one integration, released together.
-struct Simulator::Ida {
-  SUNContext ctx = nullptr;
-  N_Vector y = nullptr, yp = nullptr, id = nullptr;
-  SUNMatrix A = nullptr;
-  SUNLinearSolver LS = nullptr;
-  void* mem = nullptr;
-  int n = 0;
-
-  explicit Ida(int size) : n(size) {
-    check("SUNContext_Create", SUNContext_Create(nullptr, &ctx));
-    y = N_VNew_Serial(n, ctx);
-    yp = N_VNew_Serial(n, ctx);
-    id = N_VNew_Serial(n, ctx);
-    A = SUNDenseMatrix(n, n, ctx);
-    if (!y || !yp || !id || !A) throw std::runtime_error("SUNDIALS: out of memory");
-    N_VEnableFusedOps_Serial(y, SUNTRUE);  // IDA's vector arithmetic in fewer passes
-    N_VEnableFusedOps_Serial(yp, SUNTRUE);
-    LS = eigen_dense_linear_solver(n, ctx);
-    mem = IDACreate(ctx);
-    if (!LS || !mem) throw std::runtime_error("SUNDIALS: out of memory");
-  }
-  ~Ida() {
-    if (mem) IDAFree(&mem);
-    if (LS) SUNLinSolFree(LS);
-    if (A) SUNMatDestroy(A);
-    if (id) N_VDestroy(id);
-    if (yp) N_VDestroy(yp);
-    if (y) N_VDestroy(y);
-    if (ctx) SUNContext_Free(&ctx);
-  }
-  double* y_data() { return N_VGetArrayPointer(y); }
-  double* yp_data() { return N_VGetArrayPointer(yp); }
-};
 
 // IDA's callbacks: no exception crosses into C; NaN asks IDA for a smaller step
 struct Simulator::Callbacks {
@@ -316,8 +271,8 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
   yp.segment(nq, nq) = vdot;
 
   delete ida_;
-  ida_ = new Ida(n);
-  Ida& ida = *ida_;
+  ida_ = new IdaHandles(n);
+  IdaHandles& ida = *ida_;
   Eigen::Map<VectorX>(ida.y_data(), n) = y;
   Eigen::Map<VectorX>(ida.yp_data(), n) = yp;
   Eigen::Map<VectorX> idv(N_VGetArrayPointer(ida.id), n);

@@ -5,6 +5,7 @@ The C++ engine lives in :mod:`usrt._core`; this package re-exports it.
 
 from usrt._core import (
     DEFAULT_K_CP,
+    ElasticPlant,
     Parameters,
     SimulationOptions,
     SimulationResult,
@@ -23,6 +24,7 @@ __all__ = [
     "ControlError",
     "DEFAULT_K_CP",
     "DriveFault",
+    "ElasticPlant",
     "InputError",
     "Parameters",
     "SimulationError",

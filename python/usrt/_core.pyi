@@ -108,3 +108,19 @@ class Tail:
     def static_trajectory(self, delta_des_seq: ArrayLike, q0: Optional[ArrayLike] = None) -> StaticTrajectory: ...
 
 def zero_actuation(params: Parameters) -> List[float]: ...
+
+class ElasticPlant:
+    def __init__(self, tail: Tail, stiffness: float = 2e4, damping: float = 50.0, toe_tension: float = 1.0,
+                 rtol: float = 1e-6, atol: float = 1e-8) -> None: ...
+    def reset(self, t0: float, q0: ArrayLike, v0: Optional[ArrayLike] = None, u0: Optional[ArrayLike] = None) -> None: ...
+    def advance(self, t1: float, knots: ArrayLike, u: ArrayLike, du: Optional[ArrayLike] = None) -> None: ...
+    t: float
+    q: NDArray[np.float64]
+    v: NDArray[np.float64]
+    T: NDArray[np.float64]
+    elongations: NDArray[np.float64]
+    elastic_energy: float
+    stiffness: float
+    damping: float
+    toe_tension: float
+    stats: dict

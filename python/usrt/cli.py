@@ -92,6 +92,13 @@ def build_parser():
                    "silent-heartbeat=NODE@T, emcy=NODE@T[:overcurrent|following-error], refuse=NODE:STATE, "
                    "send-errors=T[:COUNT] (the master's bus); T in s")
     g.add_argument("--seed", type=int, default=0, help="seed of the simulated frame drops (default 0)")
+    g.add_argument("--plant", action="store_true",
+                   help="with --sim: the tail itself behind the drives, on elastic cables (closed loop); writes "
+                   "plant.csv (achieved joint angles and tensions) and, with --plot, plant_vs_plan.png")
+    g.add_argument("--cable-stiffness", type=float, default=2.0e4, metavar="N/m",
+                   help="--plant: axial stiffness of each cable (default 2e4)")
+    g.add_argument("--cable-damping", type=float, default=50.0, metavar="N s/m",
+                   help="--plant: axial damping of each cable (default 50)")
     add_bus_arguments(p)
     return p
 
@@ -243,7 +250,7 @@ def main(argv=None):
     stream = None
     if args.can:
         try:
-            stream = _prepare_can(args, module, traj, ok, delta, T, pair_codes)
+            stream = _prepare_can(args, module, tail, traj, ok, delta, T, pair_codes)
         except InputError as e:
             return fail(str(e))
     runtime = time.perf_counter() - started
@@ -290,9 +297,12 @@ def main(argv=None):
         "pair_switches": switches,
         "runtime_s": runtime,
     }
-    can_failure = None
+    can_failure = plant = None
     if stream is not None:
-        summary["can"], can_failure = _run_can(args, stream, os.path.join(out, "can_log.csv"))
+        summary["can"], can_failure = _run_can(args, stream, out)
+        plant = stream[0].plant
+        if plant is not None:
+            summary["can"]["plant"] = _plant_summary(stream[0], plant, tail, traj, q, T)
     write_json(os.path.join(out, "summary.json"), summary)
     figures = []
     if args.plot or args.animate:
@@ -306,6 +316,11 @@ def main(argv=None):
                                            instants or [traj.t[0], mid, traj.t[-1]], title))
         if args.animate:
             figures.append(plots.animation(args.animate, tail, traj.t, np.nan_to_num(q), title))
+        if args.plot and plant is not None and stream[0].stream_reached() is not None:
+            achieved_t = np.array(plant.t) - stream[0].stream_reached() + traj.t[0]
+            figures.append(plots.plan_and_plant(os.path.join(out, "plant_vs_plan.png"), traj.t, q, T, achieved_t,
+                                                np.array(plant.q), np.array(plant.T), params,
+                                                f"{traj.name}: planned ({args.model} model) and achieved (plant)"))
 
     if not args.quiet:
         text = (f"{traj.name}: {len(traj.t)} samples over {traj.t[-1] - traj.t[0]:.3f} s, {args.model} model, "
@@ -324,7 +339,8 @@ def main(argv=None):
                         if c["max_following_error_counts"] is not None else "")
                      + (f"; stopped: {c['fault']['message']}" if c.get("fault") else "") + ".")
         text += f" Wrote {os.path.join(out, 'solution.csv')}, setpoints.csv" + \
-            (", can_log.csv" if stream is not None else "") + " and summary.json" + \
+            (", can_log.csv" if stream is not None else "") + (", plant.csv" if plant is not None else "") + \
+            " and summary.json" + \
             (f" and {len(figures)} figure{'s' if len(figures) != 1 else ''}" if figures else "") + "."
         print(text)
     if failed:
@@ -335,14 +351,19 @@ def main(argv=None):
     return 1 if failed or can_failure is not None else 0
 
 
-def _prepare_can(args, module, traj, ok, delta, T, pair_codes):
+def _prepare_can(args, module, tail, traj, ok, delta, T, pair_codes):
     """The cycle-rate setpoints, the bus and the Controller: every check that can refuse
     the run (limits, bus load, the bus itself) happens here, before anything is written."""
     from firmware_sim import FaultPlan
     from usrt.control.streaming import StreamRun
 
-    if not args.sim and (args.sim_fault or args.seed):
-        raise InputError("--sim-fault and --seed act on the simulated module: add --sim")
+    if not args.sim and (args.sim_fault or args.seed or args.plant):
+        raise InputError("--sim-fault, --seed and --plant act on the simulated module: add --sim")
+    for name in ("cable_stiffness", "cable_damping"):
+        v = getattr(args, name)
+        if not (np.isfinite(v) and (v > 0 if name == "cable_stiffness" else v >= 0)):
+            raise InputError(f"--{name.replace('_', '-')} {v}: must be a finite number "
+                             f"{'> 0' if name == 'cable_stiffness' else '>= 0'}")
     if len(ok) != len(traj.t):
         raise InputError("--can needs every sample solved; fix the failing samples first")
     if args.rate is not None:
@@ -355,10 +376,34 @@ def _prepare_can(args, module, traj, ok, delta, T, pair_codes):
     for spec in args.sim_fault:
         faults.add(spec)
     config = bus_config(module.can, args)
-    return StreamRun(module, setpoints, config, sim=args.sim, faults=faults), config
+    plant = dict(tail=tail, stiffness=args.cable_stiffness, damping=args.cable_damping) if args.plant else None
+    return StreamRun(module, setpoints, config, sim=args.sim, faults=faults, plant=plant), config
 
 
-def _run_can(args, prepared, log_path):
+def _plant_summary(stream, plant, tail, traj, q, T):
+    """Achieved against planned over the streamed window: joint angles, tensions, tail tip."""
+    section = {"cable_stiffness_N_per_m": plant.plant.stiffness, "cable_damping_N_s_per_m": plant.plant.damping,
+               "ida": plant.plant.stats}
+    reached = stream.stream_reached()
+    if reached is None:
+        return section
+    t = np.array(plant.t) - reached + traj.t[0]
+    inside = (t >= traj.t[0] - 1e-9) & (t <= traj.t[-1] + 1e-9)
+    if not inside.any():
+        return section
+    achieved_q = np.array(plant.q)[inside]
+    planned_q = np.array([np.interp(t[inside], traj.t, q[:, i]) for i in range(q.shape[1])]).T
+    achieved_T = np.array(plant.T)[inside].reshape(len(achieved_q), -1)
+    planned_T = np.array([np.interp(t[inside], traj.t, col) for col in np.nan_to_num(T).reshape(len(T), -1).T]).T
+    tip = lambda x: tail.kinematics(x)["disks"][-1]
+    tip_error = [np.linalg.norm(tip(a) - tip(b)) for a, b in zip(achieved_q, planned_q)]
+    section.update(max_joint_angle_error_rad=float(np.abs(achieved_q - planned_q).max()),
+                   max_tension_error_N=float(np.abs(achieved_T - planned_T).max()),
+                   max_tip_error_m=float(max(tip_error)), rms_tip_error_m=float(np.sqrt(np.mean(np.square(tip_error)))))
+    return section
+
+
+def _run_can(args, prepared, out):
     """Stream; returns the summary's ``can`` section and the failure (None if none)."""
     stream, config = prepared
     realtime = args.realtime or not args.sim
@@ -368,7 +413,8 @@ def _run_can(args, prepared, log_path):
                "simulated_module": bool(args.sim)}
     failure = None
     try:
-        report = stream.run(realtime=realtime, log_path=log_path)
+        report = stream.run(realtime=realtime, log_path=os.path.join(out, "can_log.csv"),
+                            plant_path=os.path.join(out, "plant.csv"))
         failure = report.fault
         errors = [abs(e) for cyc in c.log.cycles if cyc[2] == "stream" for e in cyc[5] if e is not None]
         section.update(cycles=report.cycles, wall_s=report.wall_s, max_following_error_counts=max(errors, default=0))

@@ -130,3 +130,37 @@ def animation(path, tail, t, q, title, frames=60):
     anim.save(path, writer=PillowWriter(fps=15))
     plt.close(fig)
     return path
+
+
+def plan_and_plant(path, t, q, T, t_plant, q_plant, T_plant, params, title):
+    """Planned (dashed) and achieved (solid) pitch and yaw angles per joint and tensions
+    per cable, on the trajectory's time axis."""
+    plt = _pyplot()
+    n, S = params.n_links, len(params.tie_off)
+    fig, axes = plt.subplots(3, S, figsize=(5.5 * S, 8.5), squeeze=False, sharex=True)
+    segs = _segments(n, params.tie_off)
+    inside = (t_plant >= t[0] - 0.05 * (t[-1] - t[0])) & (t_plant <= t[-1] + 0.05 * (t[-1] - t[0]))
+    for s, joints in enumerate(segs):
+        for row, (name, offset) in enumerate((("pitch phi", 0), ("yaw theta", n))):
+            ax = axes[row, s]
+            for c, j in enumerate(joints):
+                color = f"C{c}"
+                ax.plot(t, np.degrees(q[:, offset + j - 1]), "--", color=color, lw=1)
+                ax.plot(t_plant[inside], np.degrees(q_plant[inside, offset + j - 1]), color=color, lw=1.2,
+                        label=f"joint {j}")
+            ax.set_title(f"segment {s + 1}: {name} (dashed: planned)", fontsize=10)
+            ax.set_ylabel("deg")
+            ax.legend(fontsize=7)
+        ax = axes[2, s]
+        for j in range(3):
+            ax.plot(t, T[:, j, s], "--", color=f"C{j}", lw=1)
+            ax.plot(t_plant[inside], T_plant[inside, j, s], color=f"C{j}", lw=1.2, label=f"cable {j + 1}")
+        ax.set_title(f"segment {s + 1}: tensions (dashed: planned)", fontsize=10)
+        ax.set_ylabel("N")
+        ax.set_xlabel("t, s")
+        ax.legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -17,6 +17,8 @@
 
 namespace usrt {
 
+struct IdaHandles;
+
 struct SimulationOptions {
   double rtol = 1e-6;
   double atol = 1e-8;
@@ -99,8 +101,7 @@ class Simulator {
   double targets_time_ = 0;  // time of targets_ (NaN: none yet)
   std::vector<int> taut_;
   VectorX y_, yp_, F_;
-  struct Ida;
-  Ida* ida_ = nullptr;
+  IdaHandles* ida_ = nullptr;
   std::function<void(int, int)> progress_;
 };
 

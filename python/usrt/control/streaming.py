@@ -1,13 +1,13 @@
 """One CAN run of the actuation module, as ``usrt-run --can`` makes it: the master's bus
 and Controller, optionally the simulated module in-process on the same bus (its cable
-loads the planned tensions), bring-up, the cycles, and the log written however the run
-ends."""
-
-import os
+loads the planned tensions, or with a plant the tail itself), bring-up, the cycles, and
+the logs written however the run ends."""
 
 from firmware_sim.faults import FaultyBus
 from firmware_sim.loads import TorqueProfile
 from firmware_sim.module import SimulatedModule
+from firmware_sim.tail_plant import TailPlant
+from usrt.atomic_files import write_csv
 from usrt.control.can_bus import open_bus
 from usrt.control.controller import Controller
 from usrt.control.runners import run_lockstep, run_realtime
@@ -17,12 +17,14 @@ class StreamRun:
     """:raises InputError: (from the constructor) for a bus that cannot be opened, a bus
     load above the limit or setpoints that do not fit the PDOs; nothing has been sent."""
 
-    def __init__(self, module, setpoints, config, sim=False, faults=None, motor_model=None, loads=None):
+    def __init__(self, module, setpoints, config, sim=False, faults=None, motor_model=None, loads=None, plant=None):
         """``loads``: the simulated drives' cable loads by node id (default: the planned
-        tensions); ``motor_model``: firmware_sim.MotorModel, one or by node id."""
+        tensions); ``motor_model``: firmware_sim.MotorModel, one or by node id;
+        ``plant``: a dict of firmware_sim.TailPlant arguments (``tail`` and any of
+        stiffness, damping, rtol, atol) to load the drives with the tail itself instead."""
         self.module, self.setpoints = module, setpoints
         self.bus = open_bus(config)
-        self.sim_bus = self.sim = None
+        self.sim_bus = self.sim = self.plant = None
         self.brought_up = False
         try:
             bus = self.bus
@@ -32,6 +34,9 @@ class StreamRun:
             self.controller = Controller(module, bus, setpoints)
             if sim:
                 self._start_sim(config, faults, motor_model, loads)
+                if plant is not None:
+                    self.plant = TailPlant(self.sim, module, **plant)
+                    self.loads = {}  # the plant's tensions load the drives
         except BaseException:
             self.close()
             raise
@@ -49,7 +54,7 @@ class StreamRun:
     def _align_loads(self, controller):
         """Sample k is sent at cycle stream_start + k and reached one period later."""
         if controller.stream_start_cycle is not None and self.sim is not None:
-            start = (controller.stream_start_cycle + 1) * controller.period
+            start = self.stream_reached()
             for load in self.loads.values():
                 if isinstance(load, TorqueProfile) and load.t_offset != start:
                     load.t_offset = start
@@ -64,24 +69,36 @@ class StreamRun:
         self.brought_up = True
         return self
 
-    def run(self, realtime=False, log_path=None):
-        """Bring up (unless done), run the cycles, write ``log_path`` (on every way out).
+    def run(self, realtime=False, log_path=None, plant_path=None, settle_s=1.0):
+        """Bring up (unless done), run the cycles, write ``log_path`` and, with a plant,
+        ``plant_path`` (on every way out). After a quick stop the plant goes on for
+        ``settle_s`` with the drives holding, to show where the tail comes to rest.
 
         :raises BringUpError: when a drive does not come up.
         """
+        stepped = self.plant if self.plant is not None else self.sim
         try:
             if not self.brought_up:
                 self.bring_up()
             runner = run_realtime if realtime else run_lockstep
-            report = runner(self.controller, self.sim, on_cycle=self._align_loads)
+            report = runner(self.controller, stepped, on_cycle=self._align_loads)
             self.controller.shutdown()
             if self.sim is not None:
                 self.sim.poll()
+            if self.plant is not None and report.fault is not None:
+                for _ in range(round(settle_s / self.controller.period)):
+                    self.plant.advance(self.controller.period)
             return report
         finally:
             if log_path is not None and len(self.controller.log):
-                os.makedirs(os.path.dirname(os.path.abspath(log_path)), exist_ok=True)
                 self.controller.log.write(log_path)
+            if plant_path is not None and self.plant is not None:
+                write_csv(plant_path, self.plant.header(), self.plant.rows(self.stream_reached()))
+
+    def stream_reached(self):
+        """Module time at which the first streamed sample was reached (None before)."""
+        c = self.controller
+        return None if c.stream_start_cycle is None else (c.stream_start_cycle + 1) * c.period
 
     def close(self):
         if self.sim is not None:

@@ -1,0 +1,271 @@
+#include "usrt/elastic_plant.hpp"
+
+#include <Eigen/LU>
+#include <cmath>
+
+#include "usrt/cables.hpp"
+#include "usrt/ida_handles.hpp"
+#include "usrt/inertia.hpp"
+#include "usrt/loads.hpp"
+#include "usrt/joint_equations.hpp"
+
+namespace usrt {
+
+void PlantOptions::validate() const {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!positive(stiffness)) throw std::invalid_argument("PlantOptions.stiffness: must be a finite value > 0 (N/m)");
+  if (!(std::isfinite(damping) && damping >= 0.0))
+    throw std::invalid_argument("PlantOptions.damping: must be a finite value >= 0 (N s/m)");
+  if (!(std::isfinite(toe_tension) && toe_tension >= 0.0))
+    throw std::invalid_argument("PlantOptions.toe_tension: must be a finite value >= 0 (N)");
+  if (!positive(rtol)) throw std::invalid_argument("PlantOptions.rtol: must be a finite value > 0");
+  if (!positive(atol)) throw std::invalid_argument("PlantOptions.atol: must be a finite value > 0");
+  if (max_steps < 1) throw std::invalid_argument("PlantOptions.max_steps: must be >= 1");
+}
+
+// IDA's callbacks: no exception crosses into C; NaN asks IDA for a smaller step
+struct ElasticCablePlant::Callbacks {
+  static int residual(realtype t, N_Vector yy, N_Vector yp, N_Vector rr, void* user) {
+    auto* p = static_cast<ElasticCablePlant*>(user);
+    try {
+      const int n = p->dae_.size();
+      p->y_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yy), n);
+      p->yp_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yp), n);
+      Eigen::Map<VectorX> F(N_VGetArrayPointer(rr), n);
+      p->residual(t, p->y_, p->yp_, F);
+      return F.allFinite() ? 0 : 1;
+    } catch (...) {
+      return -1;
+    }
+  }
+  static int jacobian(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector, SUNMatrix J, void* user,
+                      N_Vector, N_Vector, N_Vector) {
+    auto* p = static_cast<ElasticCablePlant*>(user);
+    try {
+      const int n = p->dae_.size();
+      p->y_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yy), n);
+      p->yp_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yp), n);
+      Eigen::Map<MatrixX> jac(SUNDenseMatrix_Data(J), n, n);
+      p->jacobian(t, p->y_, p->yp_, cj, jac);
+      return jac.allFinite() ? 0 : 1;
+    } catch (...) {
+      return -1;
+    }
+  }
+};
+
+ElasticCablePlant::ElasticCablePlant(const TailModel& model, PlantOptions options)
+    : model_(model),
+      options_(options),
+      dae_(model),
+      data_(model),
+      slack_(model.n_segments, 0),
+      u_(MatrixX::Zero(kCablesPerSegment, model.n_segments)),
+      du_(u_),
+      T_(u_),
+      delta_(u_),
+      J_(kCablesPerSegment * model.n_segments, model.nq) {
+  options_.validate();
+}
+
+ElasticCablePlant::~ElasticCablePlant() { delete ida_; }
+
+void ElasticCablePlant::inputs(double t) {
+  const Eigen::Index m = knots_.size();
+  const int nc = kCablesPerSegment * model_.n_segments;
+  const bool hermite = du_knots_.size() != 0;
+  Eigen::Map<VectorX> u(u_.data(), nc), du(du_.data(), nc);
+  if (m == 1 || t < knots_[0] || t > knots_[m - 1]) {
+    // outside the knots: continued with the end's rate (IDA may ask a hair past t1)
+    const Eigen::Index i = (m == 1 || t < knots_[0]) ? 0 : m - 1;
+    const VectorX rate = hermite ? VectorX(du_knots_.row(i).transpose())
+                                 : m == 1 ? VectorX::Zero(nc)
+                                          : VectorX((u_knots_.row(i == 0 ? 1 : m - 1) - u_knots_.row(i == 0 ? 0 : m - 2))
+                                                        .transpose() /
+                                                    (knots_[i == 0 ? 1 : m - 1] - knots_[i == 0 ? 0 : m - 2]));
+    u = u_knots_.row(i).transpose() + (t - knots_[i]) * rate;
+    du = rate;
+    return;
+  }
+  if (cursor_ >= m - 1 || knots_[cursor_] > t) cursor_ = 0;
+  while (cursor_ < m - 2 && knots_[cursor_ + 1] < t) ++cursor_;
+  const double t0 = knots_[cursor_], h = knots_[cursor_ + 1] - t0, s = (t - t0) / h;
+  const auto a = u_knots_.row(cursor_).transpose(), b = u_knots_.row(cursor_ + 1).transpose();
+  if (!hermite) {
+    u = a + s * (b - a);
+    du = (b - a) / h;
+    return;
+  }
+  // cubic Hermite on (u, u') at both ends
+  const auto da = du_knots_.row(cursor_).transpose(), db = du_knots_.row(cursor_ + 1).transpose();
+  const double s2 = s * s, s3 = s2 * s;
+  u = (2 * s3 - 3 * s2 + 1) * a + (s3 - 2 * s2 + s) * h * da + (-2 * s3 + 3 * s2) * b + (s3 - s2) * h * db;
+  du = ((6 * s2 - 6 * s) * a + (3 * s2 - 4 * s + 1) * h * da + (-6 * s2 + 6 * s) * b + (3 * s2 - 2 * s) * h * db) / h;
+}
+
+void ElasticCablePlant::elastic(const VectorX& q, const VectorX& v, MatrixX& T, MatrixX* dT_dq, MatrixX* dT_dv) {
+  const int nq = model_.nq, S = model_.n_segments;
+  const double k = options_.stiffness, c = options_.damping, band = options_.toe_band();
+  forward_kinematics(model_, data_, q);
+  evaluate_subsegments(model_, data_, true);
+  cable_displacements(model_, data_, delta_);
+  cable_jacobian(model_, data_, J_);
+  if (dT_dq) dT_dq->setZero(kCablesPerSegment * S, nq);
+  if (dT_dv) dT_dv->setZero(kCablesPerSegment * S, nq);
+  for (int s = 0; s < S; ++s)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      const int r = kCablesPerSegment * s + j;
+      const double e = delta_(j, s) - u_(j, s), de = J_.row(r).dot(v) - du_(j, s);
+      // the toe: f(e) = e^2 / 2 band below band, e - band / 2 above; g = f'
+      const bool toe = e < band;
+      const double f = e <= 0.0 ? 0.0 : toe ? 0.5 * e * e / band : e - 0.5 * band;
+      const double g = e <= 0.0 ? 0.0 : toe ? e / band : 1.0;
+      const double tension = k * f + c * g * de;
+      T(j, s) = tension > 0.0 ? tension : 0.0;
+      if (T(j, s) == 0.0 || !dT_dq) continue;
+      const double dT_de = k * g + (toe ? c * de / band : 0.0);
+      dT_dq->row(r) = dT_de * J_.row(r);
+      dT_dv->row(r) = c * g * J_.row(r);
+      for (int i = 1; i <= model_.seg_end[s]; ++i) {  // c g d(J v)/dq, local to each joint
+        const int a = model_.phi(i), b = model_.theta(i);
+        const Vector2 Hv = data_.sub[i].hell[j] * Vector2(v[a], v[b]);
+        (*dT_dq)(r, a) += c * g * Hv[0];
+        (*dT_dq)(r, b) += c * g * Hv[1];
+      }
+    }
+}
+
+void ElasticCablePlant::residual(double t, const VectorX& y, const VectorX& yp, Eigen::Ref<VectorX> F) {
+  const int nq = model_.nq, nc = kCablesPerSegment * model_.n_segments;
+  inputs(t);
+  dae_.residual(nullptr, slack_, y, yp, F);  // tension rows: T
+  elastic(y.head(nq), y.segment(nq, nq), T_, nullptr, nullptr);
+  F.tail(nc) -= Eigen::Map<const VectorX>(T_.data(), nc);
+}
+
+void ElasticCablePlant::jacobian(double t, const VectorX& y, const VectorX& yp, double cj, Eigen::Ref<MatrixX> jac) {
+  const int nq = model_.nq, nc = kCablesPerSegment * model_.n_segments;
+  inputs(t);
+  dae_.jacobian(slack_, y, yp, cj, jac);  // tension rows: the identity
+  MatrixX dT_dq, dT_dv;
+  elastic(y.head(nq), y.segment(nq, nq), T_, &dT_dq, &dT_dv);
+  jac.block(2 * nq, 0, nc, nq) -= dT_dq;
+  jac.block(2 * nq, nq, nc, nq) -= dT_dv;
+}
+
+void ElasticCablePlant::reset(double t0, const VectorX& q0, const VectorX& v0, const MatrixX& u0) {
+  const int nq = model_.nq, S = model_.n_segments, nc = kCablesPerSegment * S, n = dae_.size();
+  if (q0.size() != nq || v0.size() != nq) throw std::invalid_argument("reset: q0 and v0 must have nq entries");
+  if (u0.rows() != kCablesPerSegment || u0.cols() != S)
+    throw std::invalid_argument("reset: u0 must be 3 x n_segments");
+  if (!q0.allFinite() || !v0.allFinite() || !u0.allFinite() || !std::isfinite(t0))
+    throw std::invalid_argument("reset: t0, q0, v0 and u0 must be finite");
+  knots_ = VectorX::Constant(1, t0);
+  u_knots_ = Eigen::Map<const MatrixX>(u0.data(), 1, nc);
+  du_knots_.resize(0, 0);
+  cursor_ = 0;
+  inputs(t0);
+  elastic(q0, v0, T_, nullptr, nullptr);
+  // consistent v': the joint rows are linear in v' (their v' block is -M)
+  VectorX y(n), yp = VectorX::Zero(n), F(n);
+  y << q0, v0, Eigen::Map<const VectorX>(T_.data(), nc);
+  yp.head(nq) = v0;
+  dae_.residual(nullptr, slack_, y, yp, F);
+  forward_kinematics(model_, data_, q0);
+  compute_composites(model_, data_, true);
+  MatrixX M(nq, nq);
+  mass_matrix(model_, data_, M);
+  yp.segment(nq, nq) = M.partialPivLu().solve(F.segment(nq, nq));
+
+  delete ida_;
+  ida_ = nullptr;
+  ida_ = new IdaHandles(n);
+  IdaHandles& ida = *ida_;
+  Eigen::Map<VectorX>(ida.y_data(), n) = y;
+  Eigen::Map<VectorX>(ida.yp_data(), n) = yp;
+  Eigen::Map<VectorX> idv(N_VGetArrayPointer(ida.id), n);
+  idv.head(2 * nq).setOnes();
+  idv.tail(nc).setZero();  // tensions are algebraic
+  ida_check("IDAInit", IDAInit(ida.mem, &Callbacks::residual, t0, ida.y, ida.yp));
+  ida_check("IDASStolerances", IDASStolerances(ida.mem, options_.rtol, options_.atol));
+  ida_check("IDASetUserData", IDASetUserData(ida.mem, this));
+  ida_check("IDASetId", IDASetId(ida.mem, ida.id));
+  ida_check("IDASetSuppressAlg", IDASetSuppressAlg(ida.mem, SUNTRUE));
+  ida_check("IDASetLinearSolver", IDASetLinearSolver(ida.mem, ida.LS, ida.A));
+  ida_check("IDASetJacFn", IDASetJacFn(ida.mem, &Callbacks::jacobian));
+  ida_check("IDASetMaxNumSteps", IDASetMaxNumSteps(ida.mem, options_.max_steps));
+  t_ = t0;
+  stats_ = SimulationStats{};
+}
+
+void ElasticCablePlant::advance(double t1, const VectorX& knots, const MatrixX& u, const MatrixX& du) {
+  const int nc = kCablesPerSegment * model_.n_segments;
+  if (ida_ == nullptr) throw std::logic_error("advance: reset() first");
+  if (!(std::isfinite(t1) && t1 > t_))
+    throw std::invalid_argument("advance: t1 = " + std::to_string(t1) + " must be after t = " + std::to_string(t_));
+  if (knots.size() < 1 || u.rows() != knots.size() || u.cols() != nc)
+    throw std::invalid_argument("advance: expected knots (m) and u (m x " + std::to_string(nc) + ")");
+  for (Eigen::Index i = 1; i < knots.size(); ++i)
+    if (!(knots[i] > knots[i - 1])) throw std::invalid_argument("advance: knots must increase");
+  if (!(knots[0] <= t_ + 1e-12 && knots[knots.size() - 1] >= t1 - 1e-12))
+    throw std::invalid_argument("advance: the knots must span [t, t1]");
+  if (du.size() != 0 && (du.rows() != u.rows() || du.cols() != nc))
+    throw std::invalid_argument("advance: du must have the shape of u");
+  if (!u.allFinite() || !knots.allFinite() || !du.allFinite())
+    throw std::invalid_argument("advance: knots, u and du must be finite");
+  knots_ = knots;
+  u_knots_ = u;
+  du_knots_ = du;
+  cursor_ = 0;
+  IdaHandles& ida = *ida_;
+  ida_check("IDASetStopTime", IDASetStopTime(ida.mem, t1));
+  double reached = t_;
+  const int flag = IDASolve(ida.mem, t1, &reached, ida.y, ida.yp, IDA_NORMAL);
+  long x = 0;  // IDA's counters, since reset()
+  IDAGetNumSteps(ida.mem, &x), stats_.steps = x;
+  IDAGetNumResEvals(ida.mem, &x), stats_.residual_evals = x;
+  IDAGetNumJacEvals(ida.mem, &x), stats_.jacobian_evals = x;
+  IDAGetNumNonlinSolvIters(ida.mem, &x), stats_.nonlinear_iterations = x;
+  IDAGetNumErrTestFails(ida.mem, &x), stats_.error_test_failures = x;
+  IDAGetNumNonlinSolvConvFails(ida.mem, &x), stats_.nonlinear_failures = x;
+  if (flag < 0) {
+    SimulationResult partial;
+    throw SimulationError(std::string("plant: IDA failed at t = ") + std::to_string(reached) + ": " +
+                              IDAGetReturnFlagName(flag),
+                          reached, IDAGetReturnFlagName(flag), partial);
+  }
+  t_ = t1;
+}
+
+VectorX ElasticCablePlant::q() const { return Eigen::Map<const VectorX>(N_VGetArrayPointer(ida_->y), model_.nq); }
+
+VectorX ElasticCablePlant::v() const {
+  return Eigen::Map<const VectorX>(N_VGetArrayPointer(ida_->y) + model_.nq, model_.nq);
+}
+
+MatrixX ElasticCablePlant::tensions() const {
+  return Eigen::Map<const MatrixX>(N_VGetArrayPointer(ida_->y) + 2 * model_.nq, kCablesPerSegment,
+                                   model_.n_segments);
+}
+
+double ElasticCablePlant::elastic_energy() {
+  const MatrixX e = elongations();
+  const double k = options_.stiffness, b = options_.toe_band();
+  double energy = 0.0;
+  for (Eigen::Index i = 0; i < e.size(); ++i) {
+    const double x = e.data()[i];
+    if (x <= 0.0) continue;
+    energy += x < b ? k * x * x * x / (6.0 * b) : k * (0.5 * (x - 0.5 * b) * (x - 0.5 * b) + b * b / 24.0);
+  }
+  return energy;
+}
+
+MatrixX ElasticCablePlant::elongations() {
+  forward_kinematics(model_, data_, q());
+  evaluate_subsegments(model_, data_, false);
+  cable_displacements(model_, data_, delta_);
+  inputs(t_);
+  return delta_ - u_;
+}
+
+}  // namespace usrt
