@@ -180,20 +180,8 @@ void ElasticCablePlant::reset(double t0, const VectorX& q0, const VectorX& v0, c
   delete ida_;
   ida_ = nullptr;
   ida_ = new IdaHandles(n);
-  IdaHandles& ida = *ida_;
-  Eigen::Map<VectorX>(ida.y_data(), n) = y;
-  Eigen::Map<VectorX>(ida.yp_data(), n) = yp;
-  Eigen::Map<VectorX> idv(N_VGetArrayPointer(ida.id), n);
-  idv.head(2 * nq).setOnes();
-  idv.tail(nc).setZero();  // tensions are algebraic
-  ida_check("IDAInit", IDAInit(ida.mem, &Callbacks::residual, t0, ida.y, ida.yp));
-  ida_check("IDASStolerances", IDASStolerances(ida.mem, options_.rtol, options_.atol));
-  ida_check("IDASetUserData", IDASetUserData(ida.mem, this));
-  ida_check("IDASetId", IDASetId(ida.mem, ida.id));
-  ida_check("IDASetSuppressAlg", IDASetSuppressAlg(ida.mem, SUNTRUE));
-  ida_check("IDASetLinearSolver", IDASetLinearSolver(ida.mem, ida.LS, ida.A));
-  ida_check("IDASetJacFn", IDASetJacFn(ida.mem, &Callbacks::jacobian));
-  ida_check("IDASetMaxNumSteps", IDASetMaxNumSteps(ida.mem, options_.max_steps));
+  ida_->init(&Callbacks::residual, &Callbacks::jacobian, this, t0, y, yp, 2 * nq, options_.rtol, options_.atol,
+             options_.max_steps);  // tensions are algebraic
   t_ = t0;
   stats_ = SimulationStats{};
 }
@@ -221,13 +209,8 @@ void ElasticCablePlant::advance(double t1, const VectorX& knots, const MatrixX& 
   ida_check("IDASetStopTime", IDASetStopTime(ida.mem, t1));
   double reached = t_;
   const int flag = IDASolve(ida.mem, t1, &reached, ida.y, ida.yp, IDA_NORMAL);
-  long x = 0;  // IDA's counters, since reset()
-  IDAGetNumSteps(ida.mem, &x), stats_.steps = x;
-  IDAGetNumResEvals(ida.mem, &x), stats_.residual_evals = x;
-  IDAGetNumJacEvals(ida.mem, &x), stats_.jacobian_evals = x;
-  IDAGetNumNonlinSolvIters(ida.mem, &x), stats_.nonlinear_iterations = x;
-  IDAGetNumErrTestFails(ida.mem, &x), stats_.error_test_failures = x;
-  IDAGetNumNonlinSolvConvFails(ida.mem, &x), stats_.nonlinear_failures = x;
+  stats_ = SimulationStats{};  // IDA's counters run from reset()
+  ida.add_counters(stats_);
   if (flag < 0) {
     SimulationResult partial;
     throw SimulationError(std::string("plant: IDA failed at t = ") + std::to_string(reached) + ": " +

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "usrt/eigen_linear_solver.hpp"
+#include "usrt/integrator.hpp"
 
 namespace usrt {
 
@@ -40,6 +41,33 @@ IdaHandles::~IdaHandles() {
   if (y) N_VDestroy(y);
   if (ctx) SUNContext_Free(&ctx);
   mem = nullptr, LS = nullptr, A = nullptr, id = yp = y = nullptr, ctx = nullptr;
+}
+
+void IdaHandles::init(IDAResFn residual, IDALsJacFn jac, void* user, double t0, const VectorX& y0,
+                      const VectorX& yp0, int differential, double rtol, double atol, long max_steps) {
+  Eigen::Map<VectorX>(y_data(), n) = y0;
+  Eigen::Map<VectorX>(yp_data(), n) = yp0;
+  Eigen::Map<VectorX> idv(N_VGetArrayPointer(id), n);
+  idv.head(differential).setOnes();
+  idv.tail(n - differential).setZero();
+  ida_check("IDAInit", IDAInit(mem, residual, t0, y, yp));
+  ida_check("IDASStolerances", IDASStolerances(mem, rtol, atol));
+  ida_check("IDASetUserData", IDASetUserData(mem, user));
+  ida_check("IDASetId", IDASetId(mem, id));
+  ida_check("IDASetSuppressAlg", IDASetSuppressAlg(mem, SUNTRUE));
+  ida_check("IDASetLinearSolver", IDASetLinearSolver(mem, LS, A));
+  ida_check("IDASetJacFn", IDASetJacFn(mem, jac));
+  ida_check("IDASetMaxNumSteps", IDASetMaxNumSteps(mem, max_steps));
+}
+
+void IdaHandles::add_counters(SimulationStats& stats) const {
+  long x = 0;
+  IDAGetNumSteps(mem, &x), stats.steps += x;
+  IDAGetNumResEvals(mem, &x), stats.residual_evals += x;
+  IDAGetNumJacEvals(mem, &x), stats.jacobian_evals += x;
+  IDAGetNumNonlinSolvIters(mem, &x), stats.nonlinear_iterations += x;
+  IDAGetNumErrTestFails(mem, &x), stats.error_test_failures += x;
+  IDAGetNumNonlinSolvConvFails(mem, &x), stats.nonlinear_failures += x;
 }
 
 }  // namespace usrt

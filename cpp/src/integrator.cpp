@@ -273,19 +273,9 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
   delete ida_;
   ida_ = new IdaHandles(n);
   IdaHandles& ida = *ida_;
-  Eigen::Map<VectorX>(ida.y_data(), n) = y;
-  Eigen::Map<VectorX>(ida.yp_data(), n) = yp;
-  Eigen::Map<VectorX> idv(N_VGetArrayPointer(ida.id), n);
-  idv.head(2 * nq).setOnes();
-  idv.tail(nc).setZero();  // tensions are algebraic
-  check("IDAInit", IDAInit(ida.mem, &Callbacks::residual, t0, ida.y, ida.yp));
-  check("IDASStolerances", IDASStolerances(ida.mem, options_.rtol, options_.atol));
-  check("IDASetUserData", IDASetUserData(ida.mem, this));
-  check("IDASetId", IDASetId(ida.mem, ida.id));
-  check("IDASetSuppressAlg", IDASetSuppressAlg(ida.mem, SUNTRUE));
-  check("IDASetLinearSolver", IDASetLinearSolver(ida.mem, ida.LS, ida.A));
-  check("IDASetJacFn", IDASetJacFn(ida.mem, &Callbacks::jacobian));
-  check("IDASetMaxNumSteps", IDASetMaxNumSteps(ida.mem, options_.max_steps));
+  // tensions are algebraic
+  ida.init(&Callbacks::residual, &Callbacks::jacobian, this, t0, y, yp, 2 * nq, options_.rtol, options_.atol,
+           options_.max_steps);
   if (trajectory != nullptr) {
     check("IDASetStopTime", IDASetStopTime(ida.mem, trajectory->t_end()));
     check("IDARootInit", IDARootInit(ida.mem, nc, &Callbacks::roots));
@@ -293,15 +283,7 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
     check("IDASetRootDirection", IDASetRootDirection(ida.mem, direction.data()));
   }
 
-  auto add_stats = [&] {
-    long x;
-    IDAGetNumSteps(ida.mem, &x), res.stats.steps += x;
-    IDAGetNumResEvals(ida.mem, &x), res.stats.residual_evals += x;
-    IDAGetNumJacEvals(ida.mem, &x), res.stats.jacobian_evals += x;
-    IDAGetNumNonlinSolvIters(ida.mem, &x), res.stats.nonlinear_iterations += x;
-    IDAGetNumErrTestFails(ida.mem, &x), res.stats.error_test_failures += x;
-    IDAGetNumNonlinSolvConvFails(ida.mem, &x), res.stats.nonlinear_failures += x;
-  };
+  auto add_stats = [&] { ida.add_counters(res.stats); };
   auto record = [&](int i) {
     const Eigen::Map<const VectorX> state(ida.y_data(), n);
     res.q.row(i) = state.head(nq).transpose();

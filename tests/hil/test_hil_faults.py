@@ -96,29 +96,33 @@ def test_following_error_beyond_the_limit(make_run, tmp_path):
     assert all(s in STATE_AFTER_STOP for s in run.sim.states().values())
 
 
-def test_a_drive_leaving_nmt_operational_is_caught(make_run):
-    run = make_run()
+def run_breaking_at(run, cycle, breakage):
+    """Lockstep, with ``breakage(sim)`` done to the module after ``cycle`` cycles."""
     run.bring_up()
     c, sim = run.controller, run.sim
     while c.step():
         sim.poll()
         sim.advance(c.period)
-        if c.cycle == 100:
-            sim.drives[6].node.nmt.send_command(0x02)  # the drive drops to STOPPED on its own
+        if c.cycle == cycle:
+            breakage(sim)
+    return c
+
+
+def test_a_drive_leaving_nmt_operational_is_caught(make_run):
+    # the drive drops to STOPPED on its own
+    run = make_run()
+    c = run_breaking_at(run, 100, lambda sim: sim.drives[6].node.nmt.send_command(0x02))
     assert c.fault.node == 6 and c.fault.reason == "left NMT OPERATIONAL (heartbeat reports STOPPED)"
     # detected by the first heartbeat after it (one every 100 ms)
     assert 0 < (c.fault.cycle - 100) * c.period <= run.module.can.heartbeat_ms * 1e-3 + c.period
 
 
 def test_a_statusword_matching_no_state_is_caught(make_run):
+    def garble(sim):
+        sim.drives[2].sm.statusword = lambda: 0x0001  # no CiA 402 state has it
+        sim.drives[2]._compile_layout()
+
     run = make_run()
-    run.bring_up()
-    c, sim = run.controller, run.sim
-    while c.step():
-        sim.poll()
-        sim.advance(c.period)
-        if c.cycle == 100:
-            sim.drives[2].sm.statusword = lambda: 0x0001  # no CiA 402 state has it
-            sim.drives[2]._compile_layout()
+    c = run_breaking_at(run, 100, garble)
     assert c.fault.node == 2 and c.fault.reason == "statusword 0x0001 matches no CiA 402 state"
     assert c.fault.cycle - 100 <= 2

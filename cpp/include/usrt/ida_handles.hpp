@@ -8,7 +8,11 @@
 #include <sundials/sundials_context.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include "usrt/kinematics.hpp"
+
 namespace usrt {
+
+struct SimulationStats;
 
 // throws std::runtime_error "<call> failed: <IDA flag name>"
 [[noreturn]] void ida_fail(const char* call, int flag);
@@ -30,6 +34,15 @@ struct IdaHandles {
   IdaHandles& operator=(const IdaHandles&) = delete;
   double* y_data() { return N_VGetArrayPointer(y); }
   double* yp_data() { return N_VGetArrayPointer(yp); }
+
+  // IDAInit from (y, y') at t0 with the first `differential` components differential and
+  // the rest algebraic (excluded from the error test), the dense Eigen solver with `jac`,
+  // and `user` passed to both callbacks.
+  void init(IDAResFn residual, IDALsJacFn jac, void* user, double t0, const VectorX& y0, const VectorX& yp0,
+            int differential, double rtol, double atol, long max_steps);
+
+  // IDA's counters since the last IDAInit / IDAReInit, added to stats
+  void add_counters(SimulationStats& stats) const;
 };
 
 }  // namespace usrt
