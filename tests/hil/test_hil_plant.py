@@ -117,3 +117,14 @@ def test_feed_forward_keeps_the_tip_where_ideal_drives_put_it(make_run, tail):
     without = np.linalg.norm(hold_tip(make_run, tail, module, none, 40.0) - ideal, axis=1).max()
     assert without > 5e-5  # the sag is visible at the tip: tens of micrometres at 40 Hz
     assert with_ff < 0.2 * without
+
+
+def test_the_closed_loop_is_deterministic(make_run, tail, tmp_path):
+    module = ActuationModule().validate()
+    sp = solved_sweep(module)
+    logs = []
+    for k in range(2):
+        run = make_run(setpoints=sp, module=module, plant=dict(tail=tail))
+        run.run(log_path=tmp_path / f"can{k}.csv", plant_path=tmp_path / f"plant{k}.csv")
+        logs.append(((tmp_path / f"can{k}.csv").read_bytes(), (tmp_path / f"plant{k}.csv").read_bytes()))
+    assert logs[0] == logs[1]
