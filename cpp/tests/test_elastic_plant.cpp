@@ -24,11 +24,13 @@ TEST_F(PlantTest, JacobianMatchesCentralDifferences) {
   ElasticCablePlant plant(model, o);
   const int nq = model.nq, n = plant.dae_size();
   const VectorX q = test::random_q(rng, nq, 0.3), v = test::random_q(rng, nq, 2.0);
-  // motors paid out 1 mm less than the shape asks on cables 1 and 2 (taut), 1 mm more on 3 (slack)
+  // motors paid out 1 mm less than the shape asks on cables 1 and 2 (taut), 1 mm more on 3
+  // (slack), and one cable in the toe
   MatrixX u = test::displacements(model, q);
   u.row(0).array() -= 1e-3;
   u.row(1).array() -= 1e-3;
   u.row(2).array() += 1e-3;
+  u(0, 1) = test::displacements(model, q)(0, 1) - 0.5 * o.toe_band();  // in the toe
   plant.reset(0.0, q, v, u);
   VectorX y(n), yp(n);
   y << q, v, VectorX::Constant(n - 2 * nq, 3.0);
