@@ -4,6 +4,7 @@ virtual bus (a fresh channel per test), as ``usrt-run --can --sim`` runs them.""
 import itertools
 import os
 
+import can
 import pytest
 
 from firmware_sim import FaultPlan
@@ -32,3 +33,16 @@ def make_run():
     yield make
     for run in made:
         run.close()
+
+
+@pytest.fixture
+def channel_pair():
+    """Two buses on one fresh virtual channel: the master's and the device's."""
+    channel = f"usrt-test-{os.getpid()}-pair-{next(_pairs)}"
+    buses = can.Bus(interface="virtual", channel=channel), can.Bus(interface="virtual", channel=channel)
+    yield buses
+    for bus in buses:
+        bus.shutdown()
+
+
+_pairs = itertools.count()

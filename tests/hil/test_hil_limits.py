@@ -1,7 +1,6 @@
 """Limits: setpoints beyond a motor limit are refused before streaming; NaN and inf,
 and values that do not fit the PDOs, never reach the bus."""
 
-import can
 import numpy as np
 import pytest
 
@@ -11,16 +10,6 @@ from usrt.errors import InputError
 from hil_rig import smooth_move
 
 
-@pytest.fixture
-def listener():
-    """A master bus and a listener on the same virtual channel."""
-    master = can.Bus(interface="virtual", channel="usrt-limits")
-    ear = can.Bus(interface="virtual", channel="usrt-limits")
-    yield master, ear
-    master.shutdown()
-    ear.shutdown()
-
-
 def test_a_setpoint_beyond_a_motor_limit_is_refused_before_streaming():
     module = ActuationModule().validate()
     module.motors[2].velocity_limit = 5.0  # rad/s; the move needs ~13 at the motor
@@ -28,8 +17,8 @@ def test_a_setpoint_beyond_a_motor_limit_is_refused_before_streaming():
         smooth_move(module)
 
 
-def test_nan_never_reaches_the_bus(listener):
-    master, ear = listener
+def test_nan_never_reaches_the_bus(channel_pair):
+    master, ear = channel_pair
     module = ActuationModule().validate()
     sp = smooth_move(module)
     sp.torque[40, 1] = np.nan
@@ -38,8 +27,8 @@ def test_nan_never_reaches_the_bus(listener):
     assert ear.recv(0.05) is None
 
 
-def test_a_torque_offset_beyond_16_bits_is_refused(listener):
-    master, ear = listener
+def test_a_torque_offset_beyond_16_bits_is_refused(channel_pair):
+    master, ear = channel_pair
     module = ActuationModule().validate()
     module.motors[0].rated_torque = 1e-5  # N m: 0.004 N m is 400 000 per mille
     sp = smooth_move(module)
@@ -48,8 +37,8 @@ def test_a_torque_offset_beyond_16_bits_is_refused(listener):
     assert ear.recv(0.05) is None
 
 
-def test_a_target_beyond_32_bits_is_refused(listener):
-    master, ear = listener
+def test_a_target_beyond_32_bits_is_refused(channel_pair):
+    master, ear = channel_pair
     module = ActuationModule().validate()
     sp = smooth_move(module)
     sp.position[10, 4] = 2 ** 31

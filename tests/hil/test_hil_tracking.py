@@ -89,3 +89,32 @@ def test_realtime_runner_keeps_the_cycle(make_run):
     assert len(report.sync_s) == report.cycles
     assert log_is_complete(run.controller)
     assert report.wall_s >= 0.9 * report.cycles * run.controller.period
+
+
+def test_a_module_served_on_the_wall_clock(channel_pair):
+    """firmware_sim standalone (serve_forever, its own thread and clock), as
+    usrt-firmware-sim runs it, against the real-time runner. Timing here shares two cores
+    with the test run, so the staleness limits are relaxed; the protocol is the same."""
+    import threading
+
+    from firmware_sim import SimulatedModule
+    from usrt.control import Controller, run_realtime
+
+    master, device = channel_pair
+    module = ActuationModule().validate()
+    module.can.tpdo_timeout_cycles, module.can.enable_timeout_s = 50, 2.0
+    sim = SimulatedModule(device)
+    stop = threading.Event()
+    thread = threading.Thread(target=sim.serve_forever, args=(stop,), daemon=True)
+    thread.start()
+    try:
+        c = Controller(module, master, smooth_move(module, seconds=0.3))
+        c.bring_up()
+        report = run_realtime(c)
+    finally:
+        stop.set()
+        thread.join()
+        sim.shutdown()
+    assert report.fault is None and c.phase == "done"
+    assert set(sim.states().values()) == {"READY TO SWITCH ON"}
+    assert np.abs(stream_errors(c)).max() < 200
