@@ -1,6 +1,6 @@
 """Type stub of the C++ engine (usrt._core)."""
 
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -106,6 +106,39 @@ class Tail:
                      pairs: Optional[Sequence[int]] = None) -> StaticResult: ...
     def solve_unloaded(self, q0: Optional[ArrayLike] = None) -> StaticResult: ...
     def static_trajectory(self, delta_des_seq: ArrayLike, q0: Optional[ArrayLike] = None) -> StaticTrajectory: ...
+    def simulate(self, trajectory: Trajectory, t_out: ArrayLike, q0: Optional[ArrayLike] = None,
+                 v0: Optional[ArrayLike] = None, options: Optional[SimulationOptions] = None,
+                 progress: Optional[Callable[[int, int], Any]] = None) -> SimulationResult: ...
+    def simulate_passive(self, q0: ArrayLike, v0: ArrayLike, t_end: float, t_out: Optional[ArrayLike] = None,
+                         options: Optional[SimulationOptions] = None) -> SimulationResult: ...
+
+class Trajectory:
+    def __init__(self, t: ArrayLike, q_des: Optional[ArrayLike] = None, delta_des: Optional[ArrayLike] = None) -> None: ...
+    t_begin: float
+    t_end: float
+    kind: str
+
+class SimulationOptions:
+    def __init__(self, rtol: float = 1e-6, atol: float = 1e-8, max_steps: int = 500000, max_events: int = 10000,
+                 tension_tolerance: float = 1e-9, slack_tolerance: float = 1e-9) -> None: ...
+    rtol: float
+    atol: float
+    max_steps: int
+    max_events: int
+    tension_tolerance: float
+    slack_tolerance: float
+
+class SimulationResult:
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    v: NDArray[np.float64]
+    T: NDArray[np.float64]
+    delta: NDArray[np.float64]
+    pairs: NDArray[np.int64]
+    events: List[Dict[str, Any]]
+    stats: Dict[str, int]
+    partial: bool
+    def __len__(self) -> int: ...
 
 def zero_actuation(params: Parameters) -> List[float]: ...
 
