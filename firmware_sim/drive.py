@@ -151,11 +151,13 @@ class SimulatedDrive:
     def torque_per_mille(self):
         return max(-32768, min(32767, round(1000.0 * self.tau / self.rated_torque)))
 
+    def _interpolated(self):
+        """Where the CSP reference is along this cycle's segment."""
+        s = min(self._segment_t / self.period, 1.0)
+        return self._ref_from + (self._ref_to - self._ref_from) * s
+
     def _reference(self):
-        if self.sm.state == "OPERATION ENABLED":
-            s = min(self._segment_t / self.period, 1.0)
-            return self._ref_from + (self._ref_to - self._ref_from) * s
-        return self._ref_to
+        return self._interpolated() if self.sm.state == "OPERATION ENABLED" else self._ref_to
 
     # ----- bus -----------------------------------------------------------------------------
 
@@ -205,10 +207,11 @@ class SimulatedDrive:
             self._ref_to, self._ref_rate = self.theta, 0.0
 
     def _reference_at_stop(self):
-        s = min(self._segment_t / self.period, 1.0)
-        if s >= 1.0:
+        """The quick stop starts from the reference where it is, at its speed if the
+        segment is not done."""
+        if self._segment_t >= self.period:
             self._ref_rate = 0.0
-        return self._ref_from + (self._ref_to - self._ref_from) * s
+        return self._interpolated()
 
     def fault(self, code):
         """Fault reaction: FAULT, brake on, EMCY with the code and the error register."""

@@ -61,10 +61,6 @@ class TailPlant:
         self.cable_energy = [self.plant.elastic_energy]
         self.wall_s = 0.0  # spent integrating the plant
 
-    @property
-    def drives(self):
-        return self.module.drives
-
     def paid_out(self):
         """u (3, n_segments), m: each cable's length paid out by its motor's shaft angle."""
         u = np.zeros((3, self.tail.n_segments))
@@ -114,9 +110,3 @@ class TailPlant:
         for t, q, T in zip(self.t, self.q, self.T):
             yield ([f"{t:.6f}", "" if t_offset is None else f"{t - t_offset:.6f}"] + [repr(float(x)) for x in q] +
                    [repr(float(x)) for x in T.T.ravel()])
-
-    def states(self):
-        return self.module.states()
-
-    def shutdown(self):
-        self.module.shutdown()

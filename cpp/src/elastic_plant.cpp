@@ -103,13 +103,17 @@ void ElasticCablePlant::inputs(double t) {
   du = ((6 * s2 - 6 * s) * a + (3 * s2 - 4 * s + 1) * h * da + (-6 * s2 + 6 * s) * b + (3 * s2 - 2 * s) * h * db) / h;
 }
 
-void ElasticCablePlant::elastic(const VectorX& q, const VectorX& v, MatrixX& T, MatrixX* dT_dq, MatrixX* dT_dv) {
+const TailData& ElasticCablePlant::evaluate(const VectorX& q, bool with_derivatives) {
+  forward_kinematics(model_, data_, q);
+  evaluate_subsegments(model_, data_, with_derivatives);
+  return data_;
+}
+
+void ElasticCablePlant::elastic(const TailData& at, const VectorX& v, MatrixX& T, MatrixX* dT_dq, MatrixX* dT_dv) {
   const int nq = model_.nq, S = model_.n_segments;
   const double k = options_.stiffness, c = options_.damping, band = options_.toe_band();
-  forward_kinematics(model_, data_, q);
-  evaluate_subsegments(model_, data_, true);
-  cable_displacements(model_, data_, delta_);
-  cable_jacobian(model_, data_, J_);
+  cable_displacements(model_, at, delta_);
+  cable_jacobian(model_, at, J_);
   if (dT_dq) dT_dq->setZero(kCablesPerSegment * S, nq);
   if (dT_dv) dT_dv->setZero(kCablesPerSegment * S, nq);
   for (int s = 0; s < S; ++s)
@@ -128,7 +132,7 @@ void ElasticCablePlant::elastic(const VectorX& q, const VectorX& v, MatrixX& T, 
       dT_dv->row(r) = c * g * J_.row(r);
       for (int i = 1; i <= model_.seg_end[s]; ++i) {  // c g d(J v)/dq, local to each joint
         const int a = model_.phi(i), b = model_.theta(i);
-        const Vector2 Hv = data_.sub[i].hell[j] * Vector2(v[a], v[b]);
+        const Vector2 Hv = at.sub[i].hell[j] * Vector2(v[a], v[b]);
         (*dT_dq)(r, a) += c * g * Hv[0];
         (*dT_dq)(r, b) += c * g * Hv[1];
       }
@@ -138,8 +142,8 @@ void ElasticCablePlant::elastic(const VectorX& q, const VectorX& v, MatrixX& T, 
 void ElasticCablePlant::residual(double t, const VectorX& y, const VectorX& yp, Eigen::Ref<VectorX> F) {
   const int nq = model_.nq, nc = kCablesPerSegment * model_.n_segments;
   inputs(t);
-  dae_.residual(nullptr, slack_, y, yp, F);  // tension rows: T
-  elastic(y.head(nq), y.segment(nq, nq), T_, nullptr, nullptr);
+  dae_.residual(nullptr, slack_, y, yp, F);  // tension rows: T; leaves its data at q
+  elastic(dae_.data(), y.segment(nq, nq), T_, nullptr, nullptr);
   F.tail(nc) -= Eigen::Map<const VectorX>(T_.data(), nc);
 }
 
@@ -148,7 +152,7 @@ void ElasticCablePlant::jacobian(double t, const VectorX& y, const VectorX& yp, 
   inputs(t);
   dae_.jacobian(slack_, y, yp, cj, jac);  // tension rows: the identity
   MatrixX dT_dq, dT_dv;
-  elastic(y.head(nq), y.segment(nq, nq), T_, &dT_dq, &dT_dv);
+  elastic(evaluate(y.head(nq), true), y.segment(nq, nq), T_, &dT_dq, &dT_dv);
   jac.block(2 * nq, 0, nc, nq) -= dT_dq;
   jac.block(2 * nq, nq, nc, nq) -= dT_dv;
 }
@@ -165,7 +169,7 @@ void ElasticCablePlant::reset(double t0, const VectorX& q0, const VectorX& v0, c
   du_knots_.resize(0, 0);
   cursor_ = 0;
   inputs(t0);
-  elastic(q0, v0, T_, nullptr, nullptr);
+  elastic(evaluate(q0, false), v0, T_, nullptr, nullptr);
   // consistent v': the joint rows are linear in v' (their v' block is -M)
   VectorX y(n), yp = VectorX::Zero(n), F(n);
   y << q0, v0, Eigen::Map<const VectorX>(T_.data(), nc);
@@ -244,9 +248,7 @@ double ElasticCablePlant::elastic_energy() {
 }
 
 MatrixX ElasticCablePlant::elongations() {
-  forward_kinematics(model_, data_, q());
-  evaluate_subsegments(model_, data_, false);
-  cable_displacements(model_, data_, delta_);
+  cable_displacements(model_, evaluate(q(), false), delta_);
   inputs(t_);
   return delta_ - u_;
 }

@@ -48,6 +48,10 @@ class DaeModel {
   // delta(q), 3 x n_segments
   MatrixX displacements(const VectorX& q);
 
+  // the scratchpad: kinematics and subsegments (chords and their gradients) at the q of
+  // the last residual()
+  const TailData& data() const { return data_; }
+
  private:
   const TailModel& model_;
   TailData data_;

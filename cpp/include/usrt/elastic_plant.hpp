@@ -84,8 +84,11 @@ class ElasticCablePlant {
  private:
   // u and u' at t from the knots
   void inputs(double t);
-  // T_elastic at (q, v) with u_, du_ set; optionally its derivatives (rows [segment][cable])
-  void elastic(const VectorX& q, const VectorX& v, MatrixX& T, MatrixX* dT_dq, MatrixX* dT_dv);
+  // T_elastic at (q, v) with u_, du_ set, from `at`: kinematics and subsegments at q
+  // (with their derivatives when dT_dq and dT_dv, rows [segment][cable], are asked for)
+  void elastic(const TailData& at, const VectorX& v, MatrixX& T, MatrixX* dT_dq, MatrixX* dT_dv);
+  // data_ at q, for elastic()
+  const TailData& evaluate(const VectorX& q, bool with_derivatives);
 
   const TailModel& model_;
   PlantOptions options_;

@@ -32,7 +32,8 @@ def bus_config(settings, namespace=None):
         config.update(namespace.bus_kwargs)
     try:
         config = can.util.load_config(config=config)
-    except can.CanInterfaceNotImplementedError:  # no interface anywhere: the in-process bus
+    except can.CanInterfaceNotImplementedError:
+        # no interface named anywhere: fall back to the in-process bus
         config = can.util.load_config(config=dict(config, interface="virtual"))
     if config["interface"] == "virtual" and not config.get("channel"):
         config["channel"] = DEFAULT_VIRTUAL_CHANNEL
