@@ -21,6 +21,7 @@ add_library(usrt_engine STATIC
   cpp/src/cables.cpp
   cpp/src/loads.cpp
   cpp/src/inertia.cpp
+  cpp/src/inertia_derivatives.cpp
   cpp/src/joint_equations.cpp
   cpp/src/statics.cpp
   cpp/src/springs.cpp
@@ -29,6 +30,7 @@ add_library(usrt_engine STATIC
   cpp/src/dynamics.cpp
   cpp/src/integrator.cpp
   cpp/src/ida_handles.cpp
+  cpp/src/serial_kernels.cpp
   cpp/src/elastic_plant.cpp
   cpp/src/eigen_linear_solver.cpp)
 target_include_directories(usrt_engine PUBLIC cpp/include)

@@ -1,5 +1,7 @@
 #include "usrt/cables.hpp"
 
+#include "usrt/cable_acceleration.hpp"
+
 namespace usrt {
 
 void cable_displacements(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> delta) {
@@ -53,6 +55,40 @@ void add_cable_forces(const TailModel& model, const TailData& data, const Eigen:
     }
     out[model.phi(i)] += f[0];
     out[model.theta(i)] += f[1];
+  }
+}
+
+void cable_motion(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
+                  const Eigen::Ref<const VectorX>& qdd, Eigen::Ref<MatrixX> delta, Eigen::Ref<MatrixX> rate,
+                  Eigen::Ref<MatrixX> accel) {
+  const double l0 = model.params.l_h2h0;
+  delta.setZero();
+  rate.setZero();
+  accel.setZero();
+  std::array<ChordMotion, 3> c;
+  for (int i = 1; i <= model.n; ++i) {
+    const int a = model.phi(i), b = model.theta(i);
+    chord_motion(model.sub[i], data.trig[i], qd[a], qd[b], qdd[a], qdd[b], c);
+    for (int k = 0; k < model.n_segments; ++k) {
+      if (model.seg_end[k] < i) continue;
+      for (int j = 0; j < kCablesPerSegment; ++j) {
+        delta(j, k) += c[j].ell - l0;
+        rate(j, k) += c[j].rate;
+        accel(j, k) += c[j].accel;
+      }
+    }
+  }
+}
+
+void cable_displacements_from_trig(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> delta) {
+  const double l0 = model.params.l_h2h0;
+  delta.setZero();
+  std::array<double, 3> ell;
+  for (int i = 1; i <= model.n; ++i) {
+    chord_lengths(model.sub[i], data.trig[i], ell);
+    for (int k = 0; k < model.n_segments; ++k)
+      if (model.seg_end[k] >= i)
+        for (int j = 0; j < kCablesPerSegment; ++j) delta(j, k) += ell[j] - l0;
   }
 }
 

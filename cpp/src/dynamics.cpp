@@ -7,34 +7,14 @@
 #include "usrt/cable_acceleration.hpp"
 #include "usrt/cables.hpp"
 #include "usrt/inertia.hpp"
-#include "usrt/inertia_ad.hpp"
+#include "usrt/inertia_derivatives.hpp"
 #include "usrt/joint_equations.hpp"
 #include "usrt/loads.hpp"
 
 namespace usrt {
 
 namespace {
-constexpr int kMaxDirections = 64;  // 2 nq for up to 16 links, stored without heap allocation
-using ADq = Eigen::AutoDiffScalar<Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDirections, 1>>;
-using AD24 = Eigen::AutoDiffScalar<Eigen::Matrix<double, 24, 1>>;  // the six-link tail, vectorised
 using AD4 = Eigen::AutoDiffScalar<Eigen::Vector4d>;
-
-// d(inertia rows)/d(q, v) by forward AutoDiff, added to the joint rows of jac
-template <class AD>
-void add_inertia_derivatives(const TailModel& model, const VectorX& q, const VectorX& v, const VectorX& vdot,
-                             Eigen::Ref<MatrixX> jac) {
-  const int nq = model.nq;
-  std::vector<AD> qa(nq), va(nq), out(nq);
-  for (int a = 0; a < nq; ++a) {
-    qa[a] = AD(q[a], 2 * nq, a);
-    va[a] = AD(v[a], 2 * nq, nq + a);
-  }
-  inertia_rows_generic(model, qa, va, vdot, out);
-  for (int r = 0; r < nq; ++r) {
-    jac.block(nq + r, 0, 1, nq) += out[r].derivatives().head(nq).transpose();
-    jac.block(nq + r, nq, 1, nq) += out[r].derivatives().tail(nq).transpose();
-  }
-}
 }  // namespace
 
 DaeModel::DaeModel(const TailModel& model)
@@ -43,16 +23,17 @@ DaeModel::DaeModel(const TailModel& model)
       rows_(model.nq),
       K_(model.nq, model.nq),
       M_(model.nq, model.nq),
-      J_(kCablesPerSegment * model.n_segments, model.nq) {
-  if (2 * model.nq > kMaxDirections)
-    throw std::invalid_argument("dynamics: at most " + std::to_string(kMaxDirections / 4) + " links");
-}
+      J_(kCablesPerSegment * model.n_segments, model.nq),
+      d_dq_(model.nq, model.nq),
+      d_dv_(model.nq, model.nq),
+      delta_(kCablesPerSegment, model.n_segments),
+      rate_(kCablesPerSegment, model.n_segments),
+      accel_(kCablesPerSegment, model.n_segments) {}
 
 MatrixX DaeModel::displacements(const VectorX& q) {
-  forward_kinematics(model_, data_, q);
-  evaluate_subsegments(model_, data_, false);
+  joint_trig(model_, data_, q);
   MatrixX delta(kCablesPerSegment, model_.n_segments);
-  cable_displacements(model_, data_, delta);
+  cable_displacements_from_trig(model_, data_, delta);
   return delta;
 }
 
@@ -66,23 +47,15 @@ void DaeModel::residual(const CableTargets* targets, const std::vector<int>& tau
   joint_equations(model_, data_, q, v, vdot, T, rows_);  // leaves data_.sub at q
   F.segment(nq, nq) = rows_;
   const Parameters& p = model_.params;
-  const double l0 = p.l_h2h0;
+  bool any_taut = false;
+  for (int k = 0; k < S; ++k) any_taut |= taut[k] != 0;
+  if (any_taut) cable_motion(model_, data_, v, vdot, delta_, rate_, accel_);  // data_.trig is at q
   for (int k = 0; k < S; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j) {
       const int r = 2 * nq + kCablesPerSegment * k + j;
-      if (!(taut[k] >> j & 1)) {
-        F[r] = T(j, k);
-        continue;
-      }
-      double delta = 0.0, rate = 0.0, accel = 0.0;
-      for (int i = 1; i <= model_.seg_end[k]; ++i) {
-        const int a = model_.phi(i), b = model_.theta(i);
-        delta += data_.sub[i].ell[j] - l0;
-        rate += data_.sub[i].dell[j][0] * v[a] + data_.sub[i].dell[j][1] * v[b];
-        accel += chord_acceleration<double>(model_.sub[i], j, q[a], q[b], v[a], v[b], vdot[a], vdot[b]);
-      }
-      F[r] = targets->accel(j, k) - accel + p.kp * (targets->delta(j, k) - delta) +
-             p.kv * (targets->rate(j, k) - rate);
+      F[r] = !(taut[k] >> j & 1) ? T(j, k)
+                                 : targets->accel(j, k) - accel_(j, k) + p.kp * (targets->delta(j, k) - delta_(j, k)) +
+                                       p.kv * (targets->rate(j, k) - rate_(j, k));
     }
 }
 
@@ -119,17 +92,12 @@ void DaeModel::jacobian(const std::vector<int>& taut, const VectorX& y, const Ve
       }
     }
   }
-  // ... inertia, by forward AutoDiff over (q, v), and -cj M for v'
-  {
-    if (2 * nq == 24)
-      add_inertia_derivatives<AD24>(model_, q, v, vdot, jac);
-    else
-      add_inertia_derivatives<ADq>(model_, q, v, vdot, jac);
-    forward_kinematics(model_, data_, q);
-    compute_composites(model_, data_, true);
-    mass_matrix(model_, data_, M_);
-    jac.block(nq, iv, nq, nq) -= cj * M_;
-  }
+  // ... inertia, analytic (inertia_derivatives.hpp), and -cj M for v'
+  compute_composites(model_, data_, true);
+  mass_matrix(model_, data_, M_);
+  inertia_row_derivatives(model_, data_, v, vdot, d_dq_, d_dv_);
+  jac.block(nq, 0, nq, nq) += d_dq_;
+  jac.block(nq, iv, nq, nq) += d_dv_ - cj * M_;
   // tension columns: -J^T
   cable_jacobian(model_, data_, J_);
   jac.block(nq, iT, nq, kCablesPerSegment * S) = -J_.transpose();

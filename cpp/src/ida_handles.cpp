@@ -5,6 +5,7 @@
 
 #include "usrt/eigen_linear_solver.hpp"
 #include "usrt/integrator.hpp"
+#include "usrt/serial_kernels.hpp"
 
 namespace usrt {
 
@@ -22,8 +23,9 @@ IdaHandles::IdaHandles(int size) : n(size) {
     this->~IdaHandles();
     throw std::runtime_error("SUNDIALS: out of memory");
   }
-  N_VEnableFusedOps_Serial(y, SUNTRUE);  // IDA's vector arithmetic in fewer passes
-  N_VEnableFusedOps_Serial(yp, SUNTRUE);
+  // IDA's vector arithmetic, fused, with the engine's own compiled loops; its clones inherit them
+  for (N_Vector v : {y, yp, id}) install_serial_kernels(v);
+  install_dense_zero(A);
   LS = eigen_dense_linear_solver(n, ctx);
   mem = IDACreate(ctx);
   if (!LS || !mem) {

@@ -15,19 +15,20 @@ void check_configuration(const TailModel& model, const Eigen::Ref<const VectorX>
       throw std::invalid_argument(std::string(name) + "[" + std::to_string(a) + "] is not finite");
 }
 
+void joint_trig(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q) {
+  for (int i = 1; i <= model.n; ++i)
+    data.trig[i] = {std::cos(q[model.phi(i)]), std::sin(q[model.phi(i)]), std::cos(q[model.theta(i)]),
+                    std::sin(q[model.theta(i)])};
+}
+
 void forward_kinematics(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q) {
   const Parameters& p = model.params;
   const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
   data.R[0].setIdentity();
   data.d[0] = -p.l_d2j0 * ez;
+  joint_trig(model, data, q);
   for (int i = 1; i <= model.n; ++i) {
-    JointTrig& t = data.trig[i];
-    t = {std::cos(q[model.phi(i)]), std::sin(q[model.phi(i)]), std::cos(q[model.theta(i)]), std::sin(q[model.theta(i)])};
-    const double cp = t.cp, sp = t.sp, ct = t.ct, st = t.st;
-    Eigen::Matrix3d Q;
-    Q << cp, sp * st, sp * ct,
-         0.0, ct, -st,
-         -sp, cp * st, cp * ct;
+    const Eigen::Matrix3d Q = joint_rotation(data.trig[i]);
     data.o[i] = (i == 1) ? Eigen::Vector3d::Zero() : Eigen::Vector3d(data.o[i - 1] + p.l_j2j * data.R[i - 1].col(2));
     data.rho[i] = data.R[i - 1].col(1);
     data.R[i].noalias() = data.R[i - 1] * Q;

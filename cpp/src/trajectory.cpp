@@ -29,7 +29,7 @@ VectorX Trajectory::joint_angles_at(double t) const {
 
 void Trajectory::cable_targets(const TailModel& model, TailData& data, double t, MatrixX& delta, MatrixX& ddelta,
                                MatrixX& dddelta) const {
-  const int S = model.n_segments, nc = kCablesPerSegment * S;
+  const int S = model.n_segments;
   delta.resize(kCablesPerSegment, S);
   ddelta.resize(kCablesPerSegment, S);
   dddelta.resize(kCablesPerSegment, S);
@@ -41,17 +41,9 @@ void Trajectory::cable_targets(const TailModel& model, TailData& data, double t,
     dddelta = Eigen::Map<const MatrixX>(d2.data(), kCablesPerSegment, S);
     return;
   }
-  // kinematic model: delta = delta(q), delta' = J q', delta'' = J q'' + J' q'
-  forward_kinematics(model, data, v);
-  evaluate_subsegments(model, data, true);
-  usrt::cable_displacements(model, data, delta);
-  MatrixX J(nc, model.nq);
-  cable_jacobian(model, data, J);
-  VectorX jdqd(nc);
-  cable_jdot_qdot(model, data, d1, jdqd);
-  const VectorX rate = J * d1, acc = J * d2 + jdqd;
-  ddelta = Eigen::Map<const MatrixX>(rate.data(), kCablesPerSegment, S);
-  dddelta = Eigen::Map<const MatrixX>(acc.data(), kCablesPerSegment, S);
+  // kinematic model: delta = delta(q), delta' = J q', delta'' = J q'' + J' q', chord by chord
+  joint_trig(model, data, v);
+  cable_motion(model, data, d1, d2, delta, ddelta, dddelta);
 }
 
 }  // namespace usrt

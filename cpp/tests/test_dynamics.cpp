@@ -1,12 +1,14 @@
-// Dynamic model: the spline, the generic inertia rows, the chord acceleration, the DAE
-// Jacobian against finite differences, and energy in a passive IDA run.
+// Dynamic model: the spline, the generic inertia rows and their analytic derivatives, the
+// chord acceleration, the DAE Jacobian against finite differences, and energy in a passive
+// IDA run.
 #include <cmath>
 
 #include "fixture.hpp"
+#include "inertia_ad.hpp"
 #include "usrt/cable_acceleration.hpp"
 #include "usrt/dynamics.hpp"
 #include "usrt/inertia.hpp"
-#include "usrt/inertia_ad.hpp"
+#include "usrt/inertia_derivatives.hpp"
 #include "usrt/integrator.hpp"
 #include "usrt/spline.hpp"
 
@@ -47,6 +49,52 @@ TEST(Dynamics, GenericInertiaRowsEqualTheFastOnes) {
   }
 }
 
+TEST(Dynamics, InertiaRowDerivativesEqualAutoDiffAndFiniteDifferences) {
+  using AD = Eigen::AutoDiffScalar<Eigen::VectorXd>;
+  for (int links : {6, 4}) {
+    Parameters p;
+    if (links == 4) {  // a shorter tail with uneven, anisotropic bodies
+      p.mass = {0.05, 0.08, 0.06, 0.03};
+      p.inertia = {Eigen::Vector3d(4e-5, 6e-5, 2e-5), Eigen::Vector3d(7e-5, 3e-5, 5e-5),
+                   Eigen::Vector3d(2e-5, 2e-5, 9e-5), Eigen::Vector3d(5e-5, 8e-5, 1e-5)};
+      p.k_ex.resize(4);
+      p.k_cp.resize(4);
+      p.c_dmp.resize(4);
+      p.tie_off = {2, 4};
+    }
+    const TailModel m{p};
+    TailData d(m);
+    const int nq = m.nq;
+    std::mt19937 rng(43 + links);
+    for (int trial = 0; trial < 5; ++trial) {
+      const VectorX q = random_q(rng, nq, 1.0), qd = random_q(rng, nq, 3.0), qdd = random_q(rng, nq, 30.0);
+      forward_kinematics(m, d, q);
+      MatrixX dq(nq, nq), dqd(nq, nq);
+      inertia_row_derivatives(m, d, qd, qdd, dq, dqd);
+
+      std::vector<AD> qa(nq), qda(nq), out(nq);
+      for (int a = 0; a < nq; ++a) {
+        qa[a] = AD(q[a], 2 * nq, a);
+        qda[a] = AD(qd[a], 2 * nq, nq + a);
+      }
+      inertia_rows_generic(m, qa, qda, qdd, out);
+      MatrixX ad(nq, 2 * nq);
+      for (int r = 0; r < nq; ++r) ad.row(r) = out[r].derivatives().transpose();
+      EXPECT_TRUE(near(dq, ad.leftCols(nq), 1e-11)) << links << " links, trial " << trial;
+      EXPECT_TRUE(near(dqd, ad.rightCols(nq), 1e-11)) << links << " links, trial " << trial;
+
+      auto rows = [&](const VectorX& qq, const VectorX& qqd) {
+        forward_kinematics(m, d, qq);
+        VectorX r = VectorX::Zero(nq);
+        add_inertia_forces(m, d, qqd, qdd, r);
+        return r;
+      };
+      EXPECT_TRUE(near(dq, central_difference([&](const VectorX& x) { return rows(x, qd); }, q), 1e-5));
+      EXPECT_TRUE(near(dqd, central_difference([&](const VectorX& x) { return rows(q, x); }, qd), 1e-5));
+    }
+  }
+}
+
 TEST(Dynamics, ChordAccelerationIsJqddPlusJdotQd) {
   const TailModel m{Parameters()};
   TailData d(m);
@@ -68,6 +116,17 @@ TEST(Dynamics, ChordAccelerationIsJqddPlusJdotQd) {
                                             qd[m.theta(i)], qdd[m.phi(i)], qdd[m.theta(i)]);
         EXPECT_NEAR(acc, expected[3 * k + j], 1e-12);
       }
+    // the chord-by-chord path from the joints' trig alone
+    TailData local(m);
+    joint_trig(m, local, q);
+    MatrixX delta(3, 2), rate(3, 2), accel(3, 2), lengths(3, 2);
+    cable_motion(m, local, qd, qdd, delta, rate, accel);
+    cable_displacements_from_trig(m, local, lengths);
+    const VectorX jqd = J * qd;
+    EXPECT_TRUE(near(delta, displacements(m, d, q), 1e-14));
+    EXPECT_TRUE(near(lengths, delta, 1e-15));
+    EXPECT_TRUE(near(Eigen::Map<const VectorX>(rate.data(), 6), jqd, 1e-12));
+    EXPECT_TRUE(near(Eigen::Map<const VectorX>(accel.data(), 6), expected, 1e-11));
   }
 }
 

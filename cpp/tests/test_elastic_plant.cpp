@@ -100,7 +100,9 @@ TEST_F(PlantTest, SettlesToTheStaticShapeOfItsCables) {
   const MatrixX e = plant.elongations(), T = plant.tensions();
   for (int k = 0; k < model.n_segments; ++k)
     for (int j = 0; j < 3; ++j)
-      if (T(j, k) > o.toe_tension) EXPECT_NEAR(e(j, k), T(j, k) / o.stiffness + 0.5 * o.toe_band(), 1e-9);
+      if (T(j, k) > o.toe_tension) {
+        EXPECT_NEAR(e(j, k), T(j, k) / o.stiffness + 0.5 * o.toe_band(), 1e-9);
+      }
 }
 
 TEST_F(PlantTest, BadInputIsRefused) {

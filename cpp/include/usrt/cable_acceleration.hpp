@@ -4,10 +4,14 @@
 //   u' = -omega x Q p,  u'' = -(alpha x Q p + omega x (omega x Q p)),
 //   ell'' = (|u'|^2 + u . u'' - (u_hat . u')^2) / ell.
 // Summed over a cable's subsegments it is J qdd + Jdot qd; templated for AutoDiff.
+// chord_motion is the plain-double path for all three cables of a subsegment at once,
+// from the joint's cosines and sines: a chord depends on its own joint only, so the
+// cable targets, the residual's cable rows and the root functions need no chain pass.
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
 
 #include "usrt/subsegment.hpp"
@@ -35,6 +39,34 @@ S chord_acceleration(const SubsegmentGeometry& g, int j, const S& phi, const S& 
   const S ell = sqrt(u.squaredNorm());
   const S rate = u.dot(du) / ell;
   return (du.squaredNorm() + u.dot(ddu) - rate * rate) / ell;
+}
+
+struct ChordMotion {
+  double ell = 0, rate = 0, accel = 0;  // length and its first two time derivatives
+};
+
+inline void chord_motion(const SubsegmentGeometry& g, const JointTrig& tr, double dphi, double dtheta, double ddphi,
+                         double ddtheta, std::array<ChordMotion, 3>& out) {
+  using Eigen::Vector3d;
+  const Eigen::Matrix3d Q = joint_rotation(tr);
+  const Vector3d ey = Vector3d::UnitY(), yaw = Q.col(0);
+  const Vector3d omega = dphi * ey + dtheta * yaw;
+  const Vector3d alpha = ddphi * ey + ddtheta * yaw + dtheta * dphi * ey.cross(yaw);
+  for (int j = 0; j < 3; ++j) {
+    const Vector3d qp = Q * g.hole_upper[j];
+    const Vector3d u = g.hole_lower[j] - qp;
+    const Vector3d w_qp = omega.cross(qp);
+    const Vector3d du = -w_qp;
+    const Vector3d ddu = -(alpha.cross(qp) + omega.cross(w_qp));
+    const double ell = u.norm(), rate = u.dot(du) / ell;
+    out[j] = {ell, rate, (du.squaredNorm() + u.dot(ddu) - rate * rate) / ell};
+  }
+}
+
+// Chord lengths only, for all three cables of a subsegment.
+inline void chord_lengths(const SubsegmentGeometry& g, const JointTrig& tr, std::array<double, 3>& ell) {
+  const Eigen::Matrix3d Q = joint_rotation(tr);
+  for (int j = 0; j < 3; ++j) ell[j] = (g.hole_lower[j] - Q * g.hole_upper[j]).norm();
 }
 
 }  // namespace usrt

@@ -24,6 +24,16 @@ void cable_jacobian_row(const TailModel& model, const TailData& data, int j, int
 void cable_jdot_qdot(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
                      Eigen::Ref<VectorX> out);
 
+// delta, delta' = J qd and delta'' = J qdd + Jdot qd (each 3 x n_segments) straight from
+// each joint's own motion (chord_motion); needs data.trig only (joint_trig or
+// forward_kinematics at q).
+void cable_motion(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
+                  const Eigen::Ref<const VectorX>& qdd, Eigen::Ref<MatrixX> delta, Eigen::Ref<MatrixX> rate,
+                  Eigen::Ref<MatrixX> accel);
+
+// delta alone from data.trig.
+void cable_displacements_from_trig(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> delta);
+
 // Generalised cable forces -J^T T added to out (virtual work of tensions T, 3 x n_segments).
 void add_cable_forces(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
                       Eigen::Ref<VectorX> out);

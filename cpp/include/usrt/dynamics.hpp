@@ -29,7 +29,7 @@ class DaeModel {
   void residual(const CableTargets* targets, const std::vector<int>& taut, const VectorX& y, const VectorX& yp,
                 Eigen::Ref<VectorX> F);
 
-  // dF/dy + cj dF/dy' (size x size), analytic with forward AutoDiff for the inertia rows;
+  // dF/dy + cj dF/dy' (size x size), analytic;
   // the targets depend on t only, so they do not enter
   void jacobian(const std::vector<int>& taut, const VectorX& y, const VectorX& yp, double cj,
                 Eigen::Ref<MatrixX> jac);
@@ -49,14 +49,15 @@ class DaeModel {
   MatrixX displacements(const VectorX& q);
 
   // the scratchpad: kinematics and subsegments (chords and their gradients) at the q of
-  // the last residual()
+  // the last residual(); displacements() leaves only data().trig at its q
   const TailData& data() const { return data_; }
 
  private:
   const TailModel& model_;
   TailData data_;
   VectorX rows_;
-  MatrixX K_, M_, J_;
+  MatrixX K_, M_, J_, d_dq_, d_dv_;
+  MatrixX delta_, rate_, accel_;  // the cables' motion at the last residual()
 };
 
 }  // namespace usrt

@@ -14,6 +14,9 @@ using MatrixX = Eigen::MatrixXd;
 // Throws std::invalid_argument unless q has model.nq finite entries.
 void check_configuration(const TailModel& model, const Eigen::Ref<const VectorX>& q, const char* name = "q");
 
+// Fills data.trig alone: each joint's cosines and sines (what a chord depends on).
+void joint_trig(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q);
+
 // Fills data.R, o, d, c, rho, gam, trig.
 void forward_kinematics(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q);
 

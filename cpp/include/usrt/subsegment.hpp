@@ -134,6 +134,13 @@ struct JointTrig {
   double cp = 1, sp = 0, ct = 1, st = 0;
 };
 
+// Q_i = RY(phi_i) RX(theta_i), the relative rotation of frame i in frame i-1 (MODEL.md section 1)
+inline Eigen::Matrix3d joint_rotation(const JointTrig& t) {
+  Eigen::Matrix3d Q;
+  Q << t.cp, t.sp * t.st, t.sp * t.ct, 0.0, t.ct, -t.st, -t.sp, t.cp * t.st, t.cp * t.ct;
+  return Q;
+}
+
 // Values only (residual evaluations).
 inline void evaluate_subsegment(const SubsegmentGeometry& g, const JointTrig& t, SubsegmentState& st) {
   const detail::Local<double> l = detail::evaluate<double>(g, t.cp, t.sp, t.ct, t.st);

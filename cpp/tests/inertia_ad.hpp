@@ -1,7 +1,7 @@
-// The inertia rows -(M(q) qdd + h(q, qd)) written once more for any scalar type, so that
-// forward AutoDiff over (q, qd) yields their exact derivatives for the DAE Jacobian.
-// Same recursion as inertia.cpp (which stays the fast double path); the two are tested
-// against each other.
+// Test oracle: the inertia rows -(M(q) qdd + h(q, qd)) written once more for any scalar
+// type, so that forward AutoDiff over (q, qd) gives their derivatives independently of
+// the spatial-algebra ones in inertia_derivatives.cpp. Same recursion as inertia.cpp; the
+// two are tested against each other.
 #pragma once
 
 #include <Eigen/Core>
