@@ -32,7 +32,7 @@ add_library(usrt_engine STATIC
   cpp/src/ida_handles.cpp
   cpp/src/serial_kernels.cpp
   cpp/src/elastic_plant.cpp
-  cpp/src/eigen_linear_solver.cpp)
+  cpp/src/newton_linear_solver.cpp)
 target_include_directories(usrt_engine PUBLIC cpp/include)
 # SUNDIALS 6 names its targets <lib>_shared; later releases also plain <lib>
 set(USRT_SUNDIALS_TARGETS)

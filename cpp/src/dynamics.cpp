@@ -1,8 +1,8 @@
 #include "usrt/dynamics.hpp"
 
 #include <Eigen/LU>
+#include <array>
 #include <stdexcept>
-#include <unsupported/Eigen/AutoDiff>
 
 #include "usrt/cable_acceleration.hpp"
 #include "usrt/cables.hpp"
@@ -12,10 +12,6 @@
 #include "usrt/loads.hpp"
 
 namespace usrt {
-
-namespace {
-using AD4 = Eigen::AutoDiffScalar<Eigen::Vector4d>;
-}  // namespace
 
 DaeModel::DaeModel(const TailModel& model)
     : model_(model),
@@ -28,13 +24,13 @@ DaeModel::DaeModel(const TailModel& model)
       d_dv_(model.nq, model.nq),
       delta_(kCablesPerSegment, model.n_segments),
       rate_(kCablesPerSegment, model.n_segments),
-      accel_(kCablesPerSegment, model.n_segments) {}
+      accel_(kCablesPerSegment, model.n_segments),
+      displacements_(kCablesPerSegment, model.n_segments) {}
 
-MatrixX DaeModel::displacements(const VectorX& q) {
+const MatrixX& DaeModel::displacements(const Eigen::Ref<const VectorX>& q) {
   joint_trig(model_, data_, q);
-  MatrixX delta(kCablesPerSegment, model_.n_segments);
-  cable_displacements_from_trig(model_, data_, delta);
-  return delta;
+  cable_displacements_from_trig(model_, data_, displacements_);
+  return displacements_;
 }
 
 void DaeModel::residual(const CableTargets* targets, const std::vector<int>& taut, const VectorX& y,
@@ -102,27 +98,37 @@ void DaeModel::jacobian(const std::vector<int>& taut, const VectorX& y, const Ve
   cable_jacobian(model_, data_, J_);
   jac.block(nq, iT, nq, kCablesPerSegment * S) = -J_.transpose();
 
-  // cable rows
-  for (int k = 0; k < S; ++k)
+  // cable rows: F = delta_des'' - ell''-sums + Kp (delta_des - delta) + Kv (delta_des' - delta'),
+  // each chord a 2 x 2 block (cable_acceleration.hpp), evaluated once for all cables through it
+  std::array<bool, kCablesPerSegment> through{};
+  std::array<Vector2, kCablesPerSegment> d_accel;
+  for (int i = 1; i <= n; ++i) {
     for (int j = 0; j < kCablesPerSegment; ++j) {
-      const int r = iT + kCablesPerSegment * k + j;
-      if (!(taut[k] >> j & 1)) {
-        jac(r, r) = 1.0;
-        continue;
-      }
-      for (int i = 1; i <= model_.seg_end[k]; ++i) {
-        const int a = model_.phi(i), b = model_.theta(i);
-        const AD4 ph(q[a], 4, 0), th(q[b], 4, 1), dph(v[a], 4, 2), dth(v[b], 4, 3);
-        const Eigen::Vector4d d = chord_acceleration<AD4>(model_.sub[i], j, ph, th, dph, dth, vdot[a], vdot[b])
-                                      .derivatives();
-        const Vector2& g = data_.sub[i].dell[j];
-        const Vector2 Hv = data_.sub[i].hell[j] * Vector2(v[a], v[b]);  // d(J v)/dq
-        jac(r, a) -= d[0] + p.kp * g[0] + p.kv * Hv[0];
-        jac(r, b) -= d[1] + p.kp * g[1] + p.kv * Hv[1];
-        jac(r, iv + a) -= d[2] + p.kv * g[0] + cj * g[0];
-        jac(r, iv + b) -= d[3] + p.kv * g[1] + cj * g[1];
+      through[j] = false;
+      for (int k = 0; k < S; ++k) through[j] = through[j] || (model_.seg_end[k] >= i && (taut[k] >> j & 1));
+    }
+    if (!(through[0] || through[1] || through[2])) continue;
+    const int a = model_.phi(i), b = model_.theta(i);
+    const Vector2 vi(v[a], v[b]);
+    chord_acceleration_gradients(model_.sub[i], data_.trig[i], v[a], v[b], vdot[a], vdot[b], d_accel);
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      if (!through[j]) continue;
+      const Vector2& g = data_.sub[i].dell[j];
+      const Vector2 Hv = data_.sub[i].hell[j] * vi;  // d(J v)/dq, and half of d ell''/d(rates)
+      const Vector2 dq = d_accel[j] + p.kp * g + p.kv * Hv, dv = 2.0 * Hv + (p.kv + cj) * g;
+      for (int k = 0; k < S; ++k) {
+        if (model_.seg_end[k] < i || !(taut[k] >> j & 1)) continue;
+        const int r = iT + kCablesPerSegment * k + j;
+        jac(r, a) -= dq[0];
+        jac(r, b) -= dq[1];
+        jac(r, iv + a) -= dv[0];
+        jac(r, iv + b) -= dv[1];
       }
     }
+  }
+  for (int k = 0; k < S; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j)
+      if (!(taut[k] >> j & 1)) jac(iT + kCablesPerSegment * k + j, iT + kCablesPerSegment * k + j) = 1.0;
 }
 
 bool DaeModel::impact(const CableTargets& targets, const std::vector<int>& taut, const VectorX& q, VectorX& v,

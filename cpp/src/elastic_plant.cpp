@@ -183,7 +183,7 @@ void ElasticCablePlant::reset(double t0, const VectorX& q0, const VectorX& v0, c
 
   delete ida_;
   ida_ = nullptr;
-  ida_ = new IdaHandles(n);
+  ida_ = new IdaHandles(n, nq);
   ida_->init(&Callbacks::residual, &Callbacks::jacobian, this, t0, y, yp, 2 * nq, options_.rtol, options_.atol,
              options_.max_steps);  // tensions are algebraic
   t_ = t0;

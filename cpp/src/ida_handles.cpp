@@ -3,8 +3,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "usrt/eigen_linear_solver.hpp"
 #include "usrt/integrator.hpp"
+#include "usrt/newton_linear_solver.hpp"
 #include "usrt/serial_kernels.hpp"
 
 namespace usrt {
@@ -13,20 +13,21 @@ void ida_fail(const char* call, int flag) {
   throw std::runtime_error(std::string(call) + " failed: " + IDAGetReturnFlagName(flag));
 }
 
-IdaHandles::IdaHandles(int size) : n(size) {
+IdaHandles::IdaHandles(int size, int kinematic) : n(size) {
   ida_check("SUNContext_Create", SUNContext_Create(nullptr, &ctx));
   y = N_VNew_Serial(n, ctx);
   yp = N_VNew_Serial(n, ctx);
   id = N_VNew_Serial(n, ctx);
+  dense = N_VNew_Serial(n, ctx);
   A = SUNDenseMatrix(n, n, ctx);
-  if (!y || !yp || !id || !A) {
+  if (!y || !yp || !id || !dense || !A) {
     this->~IdaHandles();
     throw std::runtime_error("SUNDIALS: out of memory");
   }
   // IDA's vector arithmetic, fused, with the engine's own compiled loops; its clones inherit them
-  for (N_Vector v : {y, yp, id}) install_serial_kernels(v);
+  for (N_Vector v : {y, yp, id, dense}) install_serial_kernels(v);
   install_dense_zero(A);
-  LS = eigen_dense_linear_solver(n, ctx);
+  LS = newton_linear_solver(n, kinematic, ctx);
   mem = IDACreate(ctx);
   if (!LS || !mem) {
     this->~IdaHandles();
@@ -38,11 +39,12 @@ IdaHandles::~IdaHandles() {
   if (mem) IDAFree(&mem);
   if (LS) SUNLinSolFree(LS);
   if (A) SUNMatDestroy(A);
+  if (dense) N_VDestroy(dense);
   if (id) N_VDestroy(id);
   if (yp) N_VDestroy(yp);
   if (y) N_VDestroy(y);
   if (ctx) SUNContext_Free(&ctx);
-  mem = nullptr, LS = nullptr, A = nullptr, id = yp = y = nullptr, ctx = nullptr;
+  mem = nullptr, LS = nullptr, A = nullptr, dense = id = yp = y = nullptr, ctx = nullptr;
 }
 
 void IdaHandles::init(IDAResFn residual, IDALsJacFn jac, void* user, double t0, const VectorX& y0,
@@ -60,6 +62,11 @@ void IdaHandles::init(IDAResFn residual, IDALsJacFn jac, void* user, double t0, 
   ida_check("IDASetLinearSolver", IDASetLinearSolver(mem, LS, A));
   ida_check("IDASetJacFn", IDASetJacFn(mem, jac));
   ida_check("IDASetMaxNumSteps", IDASetMaxNumSteps(mem, max_steps));
+  // a fresh Jacobian once cj (the BDF coefficient over the step) has moved 10 %, not
+  // IDA's 25 %: through the tail's stiff transients after a switch the fresher Newton
+  // matrix saves more iterations and error-test failures than its cost (reference sweep:
+  // 1489 residuals and 1185 steps against 1761 and 1243)
+  ida_check("IDASetDeltaCjLSetup", IDASetDeltaCjLSetup(mem, 0.1));
 }
 
 void IdaHandles::add_counters(SimulationStats& stats) const {

@@ -63,13 +63,13 @@ struct Simulator::Callbacks {
       const TailModel& m = s->model_;
       const int nq = m.nq, S = m.n_segments;
       const double* y = N_VGetArrayPointer(yy);
-      s->update_targets(t);
-      const MatrixX delta = s->dae_.displacements(Eigen::Map<const VectorX>(y, nq));
+      const MatrixX& delta = s->dae_.displacements(Eigen::Map<const VectorX>(y, nq));
+      const MatrixX& delta_des = s->desired_displacements(t);
       for (int k = 0; k < S; ++k)
         for (int j = 0; j < kCablesPerSegment; ++j) {
           const int r = kCablesPerSegment * k + j;
           g[r] = (s->taut_[k] >> j & 1) ? y[2 * nq + r] + s->options_.tension_tolerance
-                                          : s->targets_.delta(j, k) - delta(j, k) + s->options_.slack_tolerance;
+                                          : delta_des(j, k) - delta(j, k) + s->options_.slack_tolerance;
         }
       return 0;
     } catch (...) {
@@ -88,8 +88,19 @@ Simulator::~Simulator() { delete ida_; }
 void Simulator::update_targets(double t) {
   // IDA asks for the same time many times over (Newton iterations, roots)
   if (trajectory_ == nullptr || t == targets_time_) return;
-  trajectory_->cable_targets(model_, traj_data_, t, targets_.delta, targets_.rate, targets_.accel);
+  trajectory_->cable_targets(model_, traj_data_, t, targets_);
   targets_time_ = t;
+}
+
+const MatrixX& Simulator::desired_displacements(double t) {
+  // the root functions also look between steps (output times, root bisection): there
+  // delta_des alone, without evicting the residual's targets
+  if (t == targets_time_) return targets_.delta;
+  if (t != root_targets_time_) {
+    trajectory_->displacement_targets(model_, traj_data_, t, root_targets_);
+    root_targets_time_ = t;
+  }
+  return root_targets_.delta;
 }
 
 namespace {
@@ -136,7 +147,7 @@ SimulationResult Simulator::simulate(const Trajectory& trajectory, const VectorX
     throw std::invalid_argument("trajectory: its channels do not match this tail");
   check_times(t_out, trajectory.t_begin(), trajectory.t_end());
   trajectory_ = &trajectory;
-  targets_time_ = std::numeric_limits<double>::quiet_NaN();
+  targets_time_ = root_targets_time_ = std::numeric_limits<double>::quiet_NaN();
   update_targets(t_out[0]);
   VectorX q, v = v0 != nullptr ? *v0 : VectorX::Zero(model_.nq);
   if (v0 != nullptr) check_configuration(model_, *v0, "v0");
@@ -271,7 +282,7 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
   yp.segment(nq, nq) = vdot;
 
   delete ida_;
-  ida_ = new IdaHandles(n);
+  ida_ = new IdaHandles(n, nq);
   IdaHandles& ida = *ida_;
   // tensions are algebraic
   ida.init(&Callbacks::residual, &Callbacks::jacobian, this, t0, y, yp, 2 * nq, options_.rtol, options_.atol,
@@ -284,75 +295,79 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
   }
 
   auto add_stats = [&] { ida.add_counters(res.stats); };
-  auto record = [&](int i) {
-    const Eigen::Map<const VectorX> state(ida.y_data(), n);
+  auto record = [&](int i, N_Vector from) {
+    const Eigen::Map<const VectorX> state(N_VGetArrayPointer(from), n);
     res.q.row(i) = state.head(nq).transpose();
     res.v.row(i) = state.segment(nq, nq).transpose();
     res.T.row(i) = state.tail(nc).transpose();
-    const MatrixX d = dae_.displacements(state.head(nq));
+    const MatrixX& d = dae_.displacements(state.head(nq));
     res.delta.row(i) = Eigen::Map<const VectorX>(d.data(), nc).transpose();
     for (int k = 0; k < S; ++k) res.taut(i, k) = taut_[k];
     res.outputs = i + 1;
+    if (progress_) progress_(i + 1, outputs);
   };
   auto fail = [&](const std::string& what, double t, const std::string& flag) {
     add_stats();
     throw SimulationError(what, t, flag, res);
   };
 
-  record(0);
+  // IDA steps on its own (one step a call); the outputs that a step passes are read from
+  // its interpolating polynomial, and the root functions are looked at once a step
+  record(0, ida.y);
   std::vector<int> found(nc);
-  for (int i = 1; i < outputs; ++i) {
-    while (true) {
-      double t_reached = t0;
-      const int flag = IDASolve(ida.mem, t_out[i], &t_reached, ida.y, ida.yp, IDA_NORMAL);
-      if (flag < 0)
-        fail(std::string("IDA failed at t = ") + std::to_string(t_reached) + ": " + IDAGetReturnFlagName(flag),
-             t_reached, IDAGetReturnFlagName(flag));
-      if (flag != IDA_ROOT_RETURN) break;  // IDA_SUCCESS or IDA_TSTOP_RETURN at t_out[i]
-
-      // a cable reached zero tension or was stretched: change the taut sets
-      check("IDAGetRootInfo", IDAGetRootInfo(ida.mem, found.data()));
-      Eigen::Map<VectorX> state(ida.y_data(), n);
-      const std::vector<int> before = taut_;
-      update_targets(t_reached);
-      const VectorX qs = state.head(nq), vs = state.segment(nq, nq);
-      if (!switch_taut_sets(found, state.tail(nc), qs, vs, vdot, T))
-        fail("no taut set is consistent after a switch at t = " + std::to_string(t_reached), t_reached,
-             "NO_PHYSICAL_TAUT_SET");
-      // a cable drawn taut snaps to its commanded rate (impulsive tension), then v' and T follow
-      bool taken_up = false;
-      for (int k = 0; k < S; ++k) taken_up |= (taut_[k] & ~before[k]) != 0;
-      VectorX v_after = vs;
-      if (taken_up) {
-        MatrixX impulse;
-        if (!dae_.impact(targets_, taut_, qs, v_after, impulse) ||
-            !dae_.consistent_rates(&targets_, taut_, qs, v_after, vdot, T))
-          fail("the cables drawn taut at t = " + std::to_string(t_reached) + " cannot be held", t_reached,
-               "NO_PHYSICAL_TAUT_SET");
-        state.segment(nq, nq) = v_after;
-      }
-      for (int k = 0; k < S; ++k)
-        if (taut_[k] != before[k]) {
-          bool released = false;
-          for (int j = 0; j < kCablesPerSegment; ++j) released |= found[kCablesPerSegment * k + j] && (before[k] >> j & 1);
-          res.events.push_back({t_reached, k, before[k], taut_[k], released ? "tension" : "stretch"});
-        }
-      if (static_cast<int>(res.events.size()) > options_.max_events)
-        fail("more than " + std::to_string(options_.max_events) + " switches (chattering)", t_reached,
-             "TOO_MANY_EVENTS");
-      state.tail(nc) = Eigen::Map<const VectorX>(T.data(), nc);
-      Eigen::Map<VectorX> rates(ida.yp_data(), n);
-      rates.head(nq) = v_after;
-      rates.segment(nq, nq) = vdot;
-      rates.tail(nc).setZero();
-      add_stats();
-      double h_last = 0.0;  // restart at the step size reached, not from a tiny first step
-      check("IDAGetLastStep", IDAGetLastStep(ida.mem, &h_last));
-      check("IDAReInit", IDAReInit(ida.mem, t_reached, ida.y, ida.yp));
-      if (h_last > 0.0) check("IDASetInitStep", IDASetInitStep(ida.mem, 0.5 * h_last));
+  int next = 1;  // the next output to record
+  while (next < outputs) {
+    double t_reached = t0;
+    const int flag = IDASolve(ida.mem, t_out[outputs - 1], &t_reached, ida.y, ida.yp, IDA_ONE_STEP);
+    if (flag < 0)
+      fail(std::string("IDA failed at t = ") + std::to_string(t_reached) + ": " + IDAGetReturnFlagName(flag),
+           t_reached, IDAGetReturnFlagName(flag));
+    for (; next < outputs && t_out[next] <= t_reached; ++next) {
+      check("IDAGetDky", IDAGetDky(ida.mem, t_out[next], 0, ida.dense));
+      record(next, ida.dense);
     }
-    record(i);
-    if (progress_) progress_(i + 1, outputs);
+    if (flag != IDA_ROOT_RETURN || next == outputs) continue;
+
+    // a cable reached zero tension or was stretched: change the taut sets
+    check("IDAGetRootInfo", IDAGetRootInfo(ida.mem, found.data()));
+    Eigen::Map<VectorX> state(ida.y_data(), n);
+    const std::vector<int> before = taut_;
+    update_targets(t_reached);
+    const VectorX qs = state.head(nq), vs = state.segment(nq, nq);
+    if (!switch_taut_sets(found, state.tail(nc), qs, vs, vdot, T))
+      fail("no taut set is consistent after a switch at t = " + std::to_string(t_reached), t_reached,
+           "NO_PHYSICAL_TAUT_SET");
+    // a cable drawn taut snaps to its commanded rate (impulsive tension), then v' and T follow
+    bool taken_up = false;
+    for (int k = 0; k < S; ++k) taken_up |= (taut_[k] & ~before[k]) != 0;
+    VectorX v_after = vs;
+    if (taken_up) {
+      MatrixX impulse;
+      if (!dae_.impact(targets_, taut_, qs, v_after, impulse) ||
+          !dae_.consistent_rates(&targets_, taut_, qs, v_after, vdot, T))
+        fail("the cables drawn taut at t = " + std::to_string(t_reached) + " cannot be held", t_reached,
+             "NO_PHYSICAL_TAUT_SET");
+      state.segment(nq, nq) = v_after;
+    }
+    for (int k = 0; k < S; ++k)
+      if (taut_[k] != before[k]) {
+        bool released = false;
+        for (int j = 0; j < kCablesPerSegment; ++j) released |= found[kCablesPerSegment * k + j] && (before[k] >> j & 1);
+        res.events.push_back({t_reached, k, before[k], taut_[k], released ? "tension" : "stretch"});
+      }
+    if (static_cast<int>(res.events.size()) > options_.max_events)
+      fail("more than " + std::to_string(options_.max_events) + " switches (chattering)", t_reached,
+           "TOO_MANY_EVENTS");
+    state.tail(nc) = Eigen::Map<const VectorX>(T.data(), nc);
+    Eigen::Map<VectorX> rates(ida.yp_data(), n);
+    rates.head(nq) = v_after;
+    rates.segment(nq, nq) = vdot;
+    rates.tail(nc).setZero();
+    add_stats();
+    double h_last = 0.0;  // restart at the step size reached, not from a tiny first step
+    check("IDAGetLastStep", IDAGetLastStep(ida.mem, &h_last));
+    check("IDAReInit", IDAReInit(ida.mem, t_reached, ida.y, ida.yp));
+    if (h_last > 0.0) check("IDASetInitStep", IDASetInitStep(ida.mem, 0.5 * h_last));
   }
   add_stats();
   return res;

@@ -108,17 +108,25 @@ TEST(Dynamics, ChordAccelerationIsJqddPlusJdotQd) {
     VectorX jd(6);
     cable_jdot_qdot(m, d, qd, jd);
     const VectorX expected = J * qdd + jd;
-    for (int k = 0; k < 2; ++k)
-      for (int j = 0; j < 3; ++j) {
-        double acc = 0.0;
-        for (int i = 1; i <= m.seg_end[k]; ++i)
-          acc += chord_acceleration<double>(m.sub[i], j, q[m.phi(i)], q[m.theta(i)], qd[m.phi(i)],
-                                            qd[m.theta(i)], qdd[m.phi(i)], qdd[m.theta(i)]);
-        EXPECT_NEAR(acc, expected[3 * k + j], 1e-12);
-      }
-    // the chord-by-chord path from the joints' trig alone
-    TailData local(m);
+    TailData local(m);  // the chord-by-chord path reads the joints' trig alone
     joint_trig(m, local, q);
+    // d ell''/d(phi, theta) per chord against central differences
+    for (int i = 1; i <= m.n; ++i) {
+      const int a = m.phi(i), b = m.theta(i);
+      std::array<Vector2, 3> grad;
+      chord_acceleration_gradients(m.sub[i], local.trig[i], qd[a], qd[b], qdd[a], qdd[b], grad);
+      for (int x = 0; x < 2; ++x) {
+        const double h = 1e-6;
+        std::array<std::array<ChordMotion, 3>, 2> side;
+        for (int s = 0; s < 2; ++s) {
+          const double phi = q[a] + (x == 0 ? (s ? h : -h) : 0.0), theta = q[b] + (x == 1 ? (s ? h : -h) : 0.0);
+          const JointTrig t{std::cos(phi), std::sin(phi), std::cos(theta), std::sin(theta)};
+          chord_motion(m.sub[i], t, qd[a], qd[b], qdd[a], qdd[b], side[s]);
+        }
+        for (int j = 0; j < 3; ++j)
+          EXPECT_NEAR(grad[j][x], (side[1][j].accel - side[0][j].accel) / (2 * h), 1e-6 * (1.0 + std::abs(grad[j][x])));
+      }
+    }
     MatrixX delta(3, 2), rate(3, 2), accel(3, 2), lengths(3, 2);
     cable_motion(m, local, qd, qdd, delta, rate, accel);
     cable_displacements_from_trig(m, local, lengths);

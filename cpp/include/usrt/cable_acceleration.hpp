@@ -1,12 +1,11 @@
-// Second time derivative of a cable chord in subsegment i, from the joint's angles,
-// rates and accelerations (frame i-1): with u = h_lower - Q p, omega = phi' e_y +
-// theta' Q e_x and alpha = phi'' e_y + theta'' Q e_x + theta' phi' (e_y x Q e_x),
+// Length, rate and acceleration of the three cable chords of subsegment i, from the
+// joint's cosines and sines, rates and accelerations (frame i-1): with u = h_lower - Q p,
+// omega = phi' e_y + theta' Q e_x and alpha = phi'' e_y + theta'' Q e_x + theta' phi' (e_y x Q e_x),
 //   u' = -omega x Q p,  u'' = -(alpha x Q p + omega x (omega x Q p)),
-//   ell'' = (|u'|^2 + u . u'' - (u_hat . u')^2) / ell.
-// Summed over a cable's subsegments it is J qdd + Jdot qd; templated for AutoDiff.
-// chord_motion is the plain-double path for all three cables of a subsegment at once,
-// from the joint's cosines and sines: a chord depends on its own joint only, so the
-// cable targets, the residual's cable rows and the root functions need no chain pass.
+//   ell' = u_hat . u',  ell'' = (|u'|^2 + u . u'' - ell'^2) / ell.
+// Summed over a cable's subsegments they are delta, J qd and J qdd + Jdot qd. A chord
+// depends on its own joint only, so the cable targets, the residual's cable rows and the
+// root functions need no chain pass, and the Jacobian's cable rows are 2 x 2 blocks.
 #pragma once
 
 #include <Eigen/Core>
@@ -19,48 +18,52 @@
 namespace usrt {
 
 template <class S>
-S chord_acceleration(const SubsegmentGeometry& g, int j, const S& phi, const S& theta, const S& dphi,
-                     const S& dtheta, double ddphi, double ddtheta) {
-  using std::cos;
-  using std::sin;
+struct ChordMotionOf {
+  S ell = S(0.0), rate = S(0.0), accel = S(0.0);  // length and its first two time derivatives
+};
+using ChordMotion = ChordMotionOf<double>;
+
+namespace detail {
+template <class S>
+void chord_motion(const SubsegmentGeometry& g, const S& cp, const S& sp, const S& ct, const S& st, double dphi,
+                  double dtheta, double ddphi, double ddtheta, std::array<ChordMotionOf<S>, 3>& out) {
   using std::sqrt;
   using V3 = Eigen::Matrix<S, 3, 1>;
-  const S cp = cos(phi), sp = sin(phi), ct = cos(theta), st = sin(theta);
-  Eigen::Matrix<S, 3, 3> Q;
+  Eigen::Matrix<S, 3, 3> Q;  // RY(phi) RX(theta)
   Q << cp, sp * st, sp * ct, S(0.0), ct, -st, -sp, cp * st, cp * ct;
-  const V3 ey(S(0.0), S(1.0), S(0.0));
   const V3 yaw = Q.col(0);
-  const V3 qp = Q * g.hole_upper[j].cast<S>();
-  const V3 u = g.hole_lower[j].cast<S>() - qp;
-  const V3 omega = dphi * ey + dtheta * yaw;
-  const V3 alpha = S(ddphi) * ey + S(ddtheta) * yaw + dtheta * dphi * ey.cross(yaw);
-  const V3 du = -omega.cross(qp);
-  const V3 ddu = -(alpha.cross(qp) + omega.cross(omega.cross(qp)));
-  const S ell = sqrt(u.squaredNorm());
-  const S rate = u.dot(du) / ell;
-  return (du.squaredNorm() + u.dot(ddu) - rate * rate) / ell;
+  V3 omega = S(dtheta) * yaw, alpha = S(ddtheta) * yaw;
+  omega.y() += S(dphi);
+  alpha.y() += S(ddphi);
+  alpha += S(dtheta * dphi) * V3(yaw.z(), S(0.0), -yaw.x());  // e_y x yaw
+  for (int j = 0; j < 3; ++j) {
+    const V3 qp = Q * g.hole_upper[j].template cast<S>();
+    const V3 u = g.hole_lower[j].template cast<S>() - qp;
+    const V3 w_qp = omega.cross(qp);  // -u'
+    const V3 ddu = -(alpha.cross(qp) + omega.cross(w_qp));
+    const S ell = sqrt(u.squaredNorm()), rate = -u.dot(w_qp) / ell;
+    out[j].ell = ell;
+    out[j].rate = rate;
+    out[j].accel = (w_qp.squaredNorm() + u.dot(ddu) - rate * rate) / ell;
+  }
 }
-
-struct ChordMotion {
-  double ell = 0, rate = 0, accel = 0;  // length and its first two time derivatives
-};
+}  // namespace detail
 
 inline void chord_motion(const SubsegmentGeometry& g, const JointTrig& tr, double dphi, double dtheta, double ddphi,
                          double ddtheta, std::array<ChordMotion, 3>& out) {
-  using Eigen::Vector3d;
-  const Eigen::Matrix3d Q = joint_rotation(tr);
-  const Vector3d ey = Vector3d::UnitY(), yaw = Q.col(0);
-  const Vector3d omega = dphi * ey + dtheta * yaw;
-  const Vector3d alpha = ddphi * ey + ddtheta * yaw + dtheta * dphi * ey.cross(yaw);
-  for (int j = 0; j < 3; ++j) {
-    const Vector3d qp = Q * g.hole_upper[j];
-    const Vector3d u = g.hole_lower[j] - qp;
-    const Vector3d w_qp = omega.cross(qp);
-    const Vector3d du = -w_qp;
-    const Vector3d ddu = -(alpha.cross(qp) + omega.cross(w_qp));
-    const double ell = u.norm(), rate = u.dot(du) / ell;
-    out[j] = {ell, rate, (du.squaredNorm() + u.dot(ddu) - rate * rate) / ell};
-  }
+  detail::chord_motion<double>(g, tr.cp, tr.sp, tr.ct, tr.st, dphi, dtheta, ddphi, ddtheta, out);
+}
+
+// d ell'' / d(phi_i, theta_i) at fixed rates and accelerations, per chord (AutoDiff in two
+// directions, seeded with the derivatives of the trig values). d ell'' / d(rates) is
+// 2 H (phi', theta') with H the chord's Hessian, since ell'' = grad . q'' + q'^T H q'.
+inline void chord_acceleration_gradients(const SubsegmentGeometry& g, const JointTrig& t, double dphi, double dtheta,
+                                         double ddphi, double ddtheta, std::array<Vector2, 3>& grad) {
+  const AD2 cp(t.cp, Vector2(-t.sp, 0.0)), sp(t.sp, Vector2(t.cp, 0.0));
+  const AD2 ct(t.ct, Vector2(0.0, -t.st)), st(t.st, Vector2(0.0, t.ct));
+  std::array<ChordMotionOf<AD2>, 3> m;
+  detail::chord_motion<AD2>(g, cp, sp, ct, st, dphi, dtheta, ddphi, ddtheta, m);
+  for (int j = 0; j < 3; ++j) grad[j] = m[j].accel.derivatives();
 }
 
 // Chord lengths only, for all three cables of a subsegment.

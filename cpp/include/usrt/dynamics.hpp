@@ -10,13 +10,9 @@
 #include <vector>
 
 #include "usrt/kinematics.hpp"
+#include "usrt/trajectory.hpp"
 
 namespace usrt {
-
-// delta_des and its first two time derivatives, each 3 x n_segments
-struct CableTargets {
-  MatrixX delta, rate, accel;
-};
 
 class DaeModel {
  public:
@@ -45,8 +41,8 @@ class DaeModel {
   bool impact(const CableTargets& targets, const std::vector<int>& taut, const VectorX& q, VectorX& v,
               MatrixX& impulse);
 
-  // delta(q), 3 x n_segments
-  MatrixX displacements(const VectorX& q);
+  // delta(q), 3 x n_segments, valid until the next call
+  const MatrixX& displacements(const Eigen::Ref<const VectorX>& q);
 
   // the scratchpad: kinematics and subsegments (chords and their gradients) at the q of
   // the last residual(); displacements() leaves only data().trig at its q
@@ -58,6 +54,7 @@ class DaeModel {
   VectorX rows_;
   MatrixX K_, M_, J_, d_dq_, d_dv_;
   MatrixX delta_, rate_, accel_;  // the cables' motion at the last residual()
+  MatrixX displacements_;         // at the last displacements()
 };
 
 }  // namespace usrt

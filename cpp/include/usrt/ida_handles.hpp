@@ -1,5 +1,5 @@
 // Every SUNDIALS handle of one IDA integration (context, state vectors, the dense matrix,
-// the Eigen-backed linear solver, IDA's memory), created together and released together,
+// the Newton linear solver, IDA's memory), created together and released together,
 // and the flag check that turns a failed call into an exception naming it.
 #pragma once
 
@@ -23,12 +23,14 @@ inline void ida_check(const char* call, int flag) {
 struct IdaHandles {
   SUNContext ctx = nullptr;
   N_Vector y = nullptr, yp = nullptr, id = nullptr;
+  N_Vector dense = nullptr;  // y at an output time, from IDAGetDky
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
   void* mem = nullptr;
   int n = 0;
 
-  explicit IdaHandles(int size);
+  // y of `size` whose first `kinematic` residuals are q' - v = 0 (newton_linear_solver.hpp)
+  IdaHandles(int size, int kinematic);
   ~IdaHandles();
   IdaHandles(const IdaHandles&) = delete;
   IdaHandles& operator=(const IdaHandles&) = delete;
@@ -36,7 +38,7 @@ struct IdaHandles {
   double* yp_data() { return N_VGetArrayPointer(yp); }
 
   // IDAInit from (y, y') at t0 with the first `differential` components differential and
-  // the rest algebraic (excluded from the error test), the dense Eigen solver with `jac`,
+  // the rest algebraic (excluded from the error test), the dense Newton solver with `jac`,
   // and `user` passed to both callbacks.
   void init(IDAResFn residual, IDALsJacFn jac, void* user, double t0, const VectorX& y0, const VectorX& yp0,
             int differential, double rtol, double atol, long max_steps);

@@ -87,6 +87,7 @@ class Simulator {
   SimulationResult run(const Trajectory* trajectory, const VectorX& t_out, VectorX q0, VectorX v0,
                        std::vector<int> taut);
   void update_targets(double t);
+  const MatrixX& desired_displacements(double t);  // delta_des at t
   std::vector<int> choose_taut(const VectorX& q, const VectorX& v);
   // after roots `found`: the next taut sets (taut_), with consistent v' and T; false if none
   bool switch_taut_sets(const std::vector<int>& found, const Eigen::Ref<const VectorX>& tensions, const VectorX& q,
@@ -99,6 +100,8 @@ class Simulator {
   const Trajectory* trajectory_ = nullptr;
   CableTargets targets_;
   double targets_time_ = 0;  // time of targets_ (NaN: none yet)
+  CableTargets root_targets_;  // delta_des only, at root_targets_time_
+  double root_targets_time_ = 0;
   std::vector<int> taut_;
   VectorX y_, yp_, F_;
   IdaHandles* ida_ = nullptr;

@@ -44,17 +44,24 @@ namespace detail {
 inline double value_of(double x) { return x; }
 inline double value_of(const AD2& x) { return x.value(); }
 
-// beta / sin(beta) from s2 = sin^2(beta) and c = cos(beta). The series of asin(s)/s is
-// used where it equals the closed form to machine precision, so the value and its
-// derivatives are smooth and defined at beta = 0.
+// beta and beta / sin(beta) from s2 = sin^2(beta) and c = cos(beta). The series of
+// asin(s)/s is used where it equals the closed form to machine precision, so the ratio
+// and its derivatives are smooth and defined at beta = 0; beta itself is exact there too.
 template <class S>
-S beta_over_sin(const S& s2, const S& c) {
+struct Bend {
+  S beta, ratio;
+};
+template <class S>
+Bend<S> bend(const S& s2, const S& c) {
   using std::atan2;
   using std::sqrt;
-  if (value_of(s2) < 1e-6 && value_of(c) > 0.0)
-    return S(1.0) + s2 * (S(1.0 / 6.0) + s2 * (S(3.0 / 40.0) + s2 * S(5.0 / 112.0)));
+  if (value_of(s2) < 1e-6 && value_of(c) > 0.0) {
+    const S ratio = S(1.0) + s2 * (S(1.0 / 6.0) + s2 * (S(3.0 / 40.0) + s2 * S(5.0 / 112.0)));
+    return {ratio * sqrt(s2), ratio};
+  }
   const S s = sqrt(s2);
-  return atan2(s, c) / s;
+  const S beta = atan2(s, c);
+  return {beta, beta / s};
 }
 
 template <class S>
@@ -114,16 +121,11 @@ Local<S> evaluate(const SubsegmentGeometry& g, const S& cp, const S& sp, const S
   const S cb = cp * ct;
   Eigen::Matrix<S, 2, 1> sin_grad_beta;
   sin_grad_beta << sp * ct, cp * st;
-  out.force -= S(g.k_cp) * beta_over_sin(s2, cb) * sin_grad_beta;
-
+  const Bend<S> b = bend(s2, cb);
+  out.force -= S(g.k_cp) * b.ratio * sin_grad_beta;
   // joint stop: V = k0 (beta - beta_lim)^2 / 2 above beta_lim (beta is far from 0 there)
-  out.beta = std::atan2(std::sqrt(value_of(s2)), value_of(cb));
-  if (out.beta > g.beta_lim) {
-    using std::atan2;
-    const S sb = sqrt(s2);
-    const S beta = atan2(sb, cb);
-    out.force -= S(g.k0) * (beta - S(g.beta_lim)) / sb * sin_grad_beta;
-  }
+  out.beta = value_of(b.beta);
+  if (out.beta > g.beta_lim) out.force -= S(g.k0) * (b.beta - S(g.beta_lim)) / sqrt(s2) * sin_grad_beta;
   return out;
 }
 

@@ -8,6 +8,13 @@
 
 namespace usrt {
 
+// delta_des and its first two time derivatives, each 3 x n_segments, and the spline's
+// channels at the same time (kept so that evaluating targets allocates nothing)
+struct CableTargets {
+  MatrixX delta, rate, accel;
+  VectorX value, d1, d2;  // q_des or delta_des, and their first two derivatives
+};
+
 class Trajectory {
  public:
   enum class Kind { joint_angles, cable_displacements };
@@ -22,10 +29,11 @@ class Trajectory {
   double t_end() const { return spline_.t_end(); }
   Eigen::Index channels() const { return spline_.channels(); }
 
-  // delta_des, its first and second time derivatives at t, each 3 x n_segments.
-  // data is scratch for the kinematic map.
-  void cable_targets(const TailModel& model, TailData& data, double t, MatrixX& delta, MatrixX& ddelta,
-                     MatrixX& dddelta) const;
+  // delta_des, its first and second time derivatives at t. data is scratch for the
+  // kinematic map.
+  void cable_targets(const TailModel& model, TailData& data, double t, CableTargets& out) const;
+  // delta_des at t alone (out.rate and out.accel are left as they were), for root functions
+  void displacement_targets(const TailModel& model, TailData& data, double t, CableTargets& out) const;
 
   // q_des(t) (joint-angle trajectories only)
   VectorX joint_angles_at(double t) const;
