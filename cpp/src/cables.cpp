@@ -80,6 +80,33 @@ void cable_motion(const TailModel& model, const TailData& data, const Eigen::Ref
   }
 }
 
+void taut_cable_motion(const TailModel& model, const TailData& data, const std::vector<int>& taut,
+                       const Eigen::Ref<const VectorX>& qd, const Eigen::Ref<const VectorX>& qdd, Eigen::Ref<MatrixX> delta,
+                       Eigen::Ref<MatrixX> rate, Eigen::Ref<MatrixX> accel) {
+  const double l0 = model.params.l_h2h0;
+  delta.setZero();
+  rate.setZero();
+  accel.setZero();
+  std::array<ChordMotion, 3> c;
+  for (int i = 1; i <= model.n; ++i) {
+    int mask = 0;  // the chords of subsegment i that a taut cable runs through
+    for (int k = 0; k < model.n_segments; ++k)
+      if (model.seg_end[k] >= i) mask |= taut[k];
+    if (mask == 0) continue;
+    const int a = model.phi(i), b = model.theta(i);
+    chord_motion_at(model.sub[i], data.sub[i], data.trig[i], mask, qd[a], qd[b], qdd[a], qdd[b], c);
+    for (int k = 0; k < model.n_segments; ++k) {
+      if (model.seg_end[k] < i) continue;
+      for (int j = 0; j < kCablesPerSegment; ++j)
+        if (taut[k] >> j & 1) {
+          delta(j, k) += c[j].ell - l0;
+          rate(j, k) += c[j].rate;
+          accel(j, k) += c[j].accel;
+        }
+    }
+  }
+}
+
 void cable_displacements_from_trig(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> delta) {
   const double l0 = model.params.l_h2h0;
   delta.setZero();

@@ -45,7 +45,7 @@ void DaeModel::residual(const CableTargets* targets, const std::vector<int>& tau
   const Parameters& p = model_.params;
   bool any_taut = false;
   for (int k = 0; k < S; ++k) any_taut |= taut[k] != 0;
-  if (any_taut) cable_motion(model_, data_, v, vdot, delta_, rate_, accel_);  // data_.trig is at q
+  if (any_taut) taut_cable_motion(model_, data_, taut, v, vdot, delta_, rate_, accel_);  // data_.sub is at q
   for (int k = 0; k < S; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j) {
       const int r = 2 * nq + kCablesPerSegment * k + j;

@@ -5,103 +5,129 @@
 namespace usrt {
 
 namespace {
+using Eigen::Matrix3d;
 using Eigen::Vector3d;
+using Vector6 = Eigen::Matrix<double, 6, 1>;
+using Matrix6 = Eigen::Matrix<double, 6, 6>;
 
-// a spatial vector as its two 3-vectors: motion [w; v at the origin] or force [moment
-// about the origin; force]
-struct Vec6 {
-  Vector3d top = Vector3d::Zero(), bottom = Vector3d::Zero();
-  Vec6 operator+(const Vec6& o) const { return {top + o.top, bottom + o.bottom}; }
-  Vec6 operator-(const Vec6& o) const { return {top - o.top, bottom - o.bottom}; }
-  Vec6 operator*(double c) const { return {c * top, c * bottom}; }
-  Vec6& operator+=(const Vec6& o) {
-    top += o.top, bottom += o.bottom;
-    return *this;
-  }
-  double dot(const Vec6& f) const { return top.dot(f.top) + bottom.dot(f.bottom); }  // motion . force
-};
-
-inline Vec6 cross_motion(const Vec6& a, const Vec6& b) {
-  return {a.top.cross(b.top), a.top.cross(b.bottom) + a.bottom.cross(b.top)};
+// spatial vectors [angular; linear] in the world frame about the origin
+Vector6 spatial(const Vector3d& top, const Vector3d& bottom) {
+  Vector6 x;
+  x << top, bottom;
+  return x;
 }
 
-inline Vec6 cross_force(const Vec6& a, const Vec6& f) {
-  return {a.top.cross(f.top) + a.bottom.cross(f.bottom), a.top.cross(f.bottom)};
+Matrix3d skew(const Vector3d& a) {
+  Matrix3d m;
+  m << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
+  return m;
 }
 
-// one rigid body's spatial inertia about the origin: mass, centre of mass, rotational
-// inertia about the centre of mass (world frame)
-struct Body {
-  double m = 0;
-  Vector3d c = Vector3d::Zero();
-  Eigen::Matrix3d Ic = Eigen::Matrix3d::Zero();
-  Vec6 operator*(const Vec6& x) const {  // momentum of the motion x
-    const Vector3d p = m * (x.bottom + x.top.cross(c));
-    return {Ic * x.top + c.cross(p), p};
+Vector6 cross_motion(const Vector6& a, const Vector6& b) {  // a x b
+  const Vector3d w = a.head<3>(), v = a.tail<3>();
+  return spatial(w.cross(b.head<3>()), w.cross(b.tail<3>()) + v.cross(b.head<3>()));
+}
+
+Vector6 cross_force(const Vector6& a, const Vector6& f) {  // a x* f
+  const Vector3d w = a.head<3>(), v = a.tail<3>();
+  return spatial(w.cross(f.head<3>()) + v.cross(f.tail<3>()), w.cross(f.tail<3>()));
+}
+
+// Psi = I (V x) + (V x)^T I for a body (I symmetric, (V x) = [w 0; v w] with w, v the
+// cross-product matrices of V's parts) is symmetric with a zero lower-right block:
+//   Psi = [T, k x; -k x, 0],  T = A w - w A + m (C v + v C),  k = m (c x omega - v_lin),
+// where A is the upper-left block of I and C the cross-product matrix of the centre of
+// mass. Sums over bodies keep the form.
+struct Psi {
+  Matrix3d T = Matrix3d::Zero();
+  Vector3d k = Vector3d::Zero();
+  Vector6 operator*(const Vector6& x) const {
+    return spatial(T * x.head<3>() + k.cross(x.tail<3>()), -k.cross(x.head<3>()));
   }
 };
+
+// a rigid body's spatial inertia about the origin from its mass, centre of mass and
+// rotational inertia about the centre of mass
+Matrix6 spatial_inertia(double m, const Vector3d& c, const Matrix3d& Ic) {
+  const Matrix3d C = skew(c);
+  Matrix6 I;
+  I.topLeftCorner<3, 3>() = Ic - m * C * C;
+  I.topRightCorner<3, 3>() = m * C;
+  I.bottomLeftCorner<3, 3>() = -m * C;
+  I.bottomRightCorner<3, 3>() = m * Matrix3d::Identity();
+  return I;
+}
 }  // namespace
 
 void inertia_row_derivatives(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
                              const Eigen::Ref<const VectorX>& qdd, Eigen::Ref<MatrixX> d_dq,
                              Eigen::Ref<MatrixX> d_dqd) {
   const int n = model.n, nr = 2 * n;
-  // chain order r: coordinate index, axis, velocity and acceleration after it; V[-1] = A[-1] = 0
+  // chain order r (phi_1, theta_1, phi_2, ...): coordinate index, axis, and the velocity and
+  // acceleration before it (V[r], A[r]; V[r + 1] is after it)
   std::vector<int> coord(nr);
-  std::vector<Vec6> S(nr), V(nr + 1), A(nr + 1);  // V[r + 1] is V_r
+  std::vector<Vector6> S(nr), V(nr + 1), A(nr + 1);
+  V[0].setZero();
+  A[0].setZero();
   for (int r = 0; r < nr; ++r) {
     const int i = r / 2 + 1;
     const int a = r % 2 == 0 ? model.phi(i) : model.theta(i);
     coord[r] = a;
     const Vector3d& u = joint_axis(model, data, a);
-    S[r] = {u, data.o[i].cross(u)};
+    S[r] = spatial(u, data.o[i].cross(u));
     V[r + 1] = V[r] + S[r] * qd[a];
     A[r + 1] = A[r] + S[r] * qdd[a] + cross_motion(V[r], S[r]) * qd[a];
   }
-  // bodies: body i (1..n) sits at chain position r = 2 i - 1; I A and I V of each
-  std::vector<Body> body(n + 1);
-  std::vector<Vec6> IA(n + 1), IV(n + 1);
-  std::vector<Vec6> f_after(nr);  // sum of F_i over the bodies after coordinate r
-  Vec6 f_sum;
+  // per joint j, sums over the bodies j..n (body i moves with both coordinates of joint i):
+  // inertia Ic, momentum I V, force F = I A + V x* I V, and Psi = I (V x) - (V x*) I
+  std::vector<Matrix6> Ic(n + 2, Matrix6::Zero());
+  std::vector<Psi> psi(n + 2);
+  std::vector<Vector6> P_IV(n + 2, Vector6::Zero()), P_F(n + 2, Vector6::Zero());
   for (int i = n; i >= 1; --i) {
-    const Eigen::Matrix3d& R = data.R[i];
-    body[i] = {model.params.mass[i - 1], data.c[i], R * model.params.inertia[i - 1].asDiagonal() * R.transpose()};
-    IA[i] = body[i] * A[2 * i];
-    IV[i] = body[i] * V[2 * i];
-    f_sum += IA[i] + cross_force(V[2 * i], IV[i]);
-    f_after[2 * i - 1] = f_sum;
-    f_after[2 * i - 2] = f_sum;
+    const Matrix3d& R = data.R[i];
+    const double m = model.params.mass[i - 1];
+    const Vector3d& c = data.c[i];
+    const Matrix6 I = spatial_inertia(m, c, R * model.params.inertia[i - 1].asDiagonal() * R.transpose());
+    const Vector6& Vi = V[2 * i];
+    const Vector6 IV = I * Vi;
+    Ic[i] = Ic[i + 1] + I;
+    P_IV[i] = P_IV[i + 1] + IV;
+    P_F[i] = P_F[i + 1] + I * A[2 * i] + cross_force(Vi, IV);
+    const Matrix3d top = I.topLeftCorner<3, 3>(), w = skew(Vi.head<3>()), v = skew(Vi.tail<3>()), C = skew(c);
+    psi[i].T = psi[i + 1].T + top * w - w * top + m * (C * v + v * C);
+    psi[i].k = psi[i + 1].k + m * (c.cross(Vi.head<3>()) - Vi.tail<3>());
   }
 
-  // tau_r = S_r . f_after[r]; the rows are -tau. Per body, the rotation of its inertia
-  // cancels the rigid part of dA and dV, which leaves (with W = V_{b-1}, A_b = A_{b-1})
-  //   dF/dq_b  = S_b x* I A + dV x* I V + V x* (S_b x* I V) - I (S_b x A_b + (S_b x W) x (V - W)) - V x* I (S_b x W),
-  //   dF/dqd_b = I (S_b x (V - 2 W)) + S_b x* I V + V x* I S_b,  with dV = S_b x (V - W).
-  std::vector<Vec6> dq_after(nr), dqd_after(nr);  // d f_after[r] / d(q_b, qd_b), for r >= b
+  // Differentiating tau_r = S_r . sum_{i after r} F_i (header) and summing over the bodies
+  // with the Jacobi identity (a x b) x* f = a x* (b x* f) - b x* (a x* f) leaves, with
+  // W = V_{b-1}, X_b = S_b x W, Z_b = S_b x A_{b-1} - X_b x W and the sums from the joint of k:
+  //   d(sum F)/dq_b  = S_b x* P_F - X_b x* P_IV - Ic Z_b + Psi X_b,
+  //   d(sum F)/dqd_b = -Psi S_b - 2 Ic X_b + S_b x* P_IV,
+  // taken at k = b for the rows r <= b. For r > b, with dS_r/dq_b = S_b x S_r, these become
+  // dot products of per-row vectors beta_r = Ic S_r, gamma_r = S_r x* P_IV + Psi^T S_r
+  // with X_b, Z_b and S_b:
+  //   d tau_r/dq_b = gamma_r . X_b - beta_r . Z_b,   d tau_r/dqd_b = -(gamma_r . S_b + 2 beta_r . X_b).
+  std::vector<Vector6> beta(nr), gamma(nr);
+  for (int r = 0; r < nr; ++r) {
+    const int j = r / 2 + 1;
+    beta[r] = Ic[j] * S[r];
+    gamma[r] = cross_force(S[r], P_IV[j]) + psi[j] * S[r];  // Psi is symmetric
+  }
   for (int b = 0; b < nr; ++b) {
-    const Vec6& Sb = S[b];
-    const Vec6& W = V[b];
-    const Vec6 Sb_x_W = cross_motion(Sb, W), Sb_x_Ab = cross_motion(Sb, A[b]);
-    Vec6 sq, sqd;
-    for (int i = n; 2 * i - 1 >= b; --i) {
-      const Body& B = body[i];
-      const Vec6& Vi = V[2 * i];
-      const Vec6 rel = Vi - W;
-      const Vec6 dV = cross_motion(Sb, rel);
-      sq += cross_force(Sb, IA[i]) + cross_force(dV, IV[i]) + cross_force(Vi, cross_force(Sb, IV[i])) -
-            B * (Sb_x_Ab + cross_motion(Sb_x_W, rel)) - cross_force(Vi, B * Sb_x_W);
-      sqd += B * (dV - Sb_x_W) + cross_force(Sb, IV[i]) + cross_force(Vi, B * Sb);
-      dq_after[2 * i - 1] = dq_after[2 * i - 2] = sq;
-      dqd_after[2 * i - 1] = dqd_after[2 * i - 2] = sqd;
+    const int j = b / 2 + 1, cb = coord[b];
+    const Vector6& Sb = S[b];
+    const Vector6 Xb = cross_motion(Sb, V[b]);
+    const Vector6 Zb = cross_motion(Sb, A[b]) - cross_motion(Xb, V[b]);
+    const Vector6 dF_dq = cross_force(Sb, P_F[j]) - cross_force(Xb, P_IV[j]) - Ic[j] * Zb + psi[j] * Xb;
+    const Vector6 dF_dqd = cross_force(Sb, P_IV[j]) - psi[j] * Sb - 2.0 * (Ic[j] * Xb);
+    // the rows are -tau
+    for (int r = 0; r <= b; ++r) {
+      d_dq(coord[r], cb) = -S[r].dot(dF_dq);
+      d_dqd(coord[r], cb) = -S[r].dot(dF_dqd);
     }
-    const int cb = coord[b];
-    for (int r = 0; r < nr; ++r) {
-      const int k = r > b ? r : b;  // bodies before b do not move with q_b
-      const int row = coord[r];
-      double dq = S[r].dot(dq_after[k]);
-      if (r > b) dq += cross_motion(Sb, S[r]).dot(f_after[r]);
-      d_dq(row, cb) = -dq;
-      d_dqd(row, cb) = -S[r].dot(dqd_after[k]);
+    for (int r = b + 1; r < nr; ++r) {
+      d_dq(coord[r], cb) = beta[r].dot(Zb) - gamma[r].dot(Xb);
+      d_dqd(coord[r], cb) = gamma[r].dot(Sb) + 2.0 * beta[r].dot(Xb);
     }
   }
 }

@@ -135,6 +135,22 @@ TEST(Dynamics, ChordAccelerationIsJqddPlusJdotQd) {
     EXPECT_TRUE(near(lengths, delta, 1e-15));
     EXPECT_TRUE(near(Eigen::Map<const VectorX>(rate.data(), 6), jqd, 1e-12));
     EXPECT_TRUE(near(Eigen::Map<const VectorX>(accel.data(), 6), expected, 1e-11));
+    // the taut cables' motion from the evaluated subsegments: the same entries, zeros elsewhere
+    const std::vector<int> taut{trial % 2 ? 0b011 : 0b101, trial % 3 ? 0b110 : 0b001};
+    for (const bool with_derivatives : {false, true}) {
+      TailData e(m);
+      forward_kinematics(m, e, q);
+      evaluate_subsegments(m, e, with_derivatives);
+      MatrixX td(3, 2), tr(3, 2), ta(3, 2);
+      taut_cable_motion(m, e, taut, qd, qdd, td, tr, ta);
+      for (int k = 0; k < 2; ++k)
+        for (int j = 0; j < 3; ++j) {
+          const bool on = taut[k] >> j & 1;
+          EXPECT_NEAR(td(j, k), on ? delta(j, k) : 0.0, 1e-14);
+          EXPECT_NEAR(tr(j, k), on ? rate(j, k) : 0.0, 1e-12);
+          EXPECT_NEAR(ta(j, k), on ? accel(j, k) : 0.0, 1e-11);
+        }
+    }
   }
 }
 
@@ -145,7 +161,10 @@ TEST(Dynamics, JacobianMatchesFiniteDifferencesOfTheResidual) {
   DaeModel dae(m);
   std::mt19937 rng(41);
   const int n = dae.size(), nq = m.nq;
-  CableTargets targets{MatrixX::Random(3, 2) * 0.01, MatrixX::Random(3, 2) * 0.1, MatrixX::Random(3, 2)};
+  CableTargets targets;
+  targets.delta = MatrixX::Random(3, 2) * 0.01;
+  targets.rate = MatrixX::Random(3, 2) * 0.1;
+  targets.accel = MatrixX::Random(3, 2);
   for (const std::vector<int>& taut : {std::vector<int>{0b110, 0b011}, std::vector<int>{0b001, 0b000},
                                        std::vector<int>{0b101, 0b010}}) {
     for (int trial = 0; trial < 3; ++trial) {

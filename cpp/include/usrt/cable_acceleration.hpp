@@ -54,6 +54,26 @@ inline void chord_motion(const SubsegmentGeometry& g, const JointTrig& tr, doubl
   detail::chord_motion<double>(g, tr.cp, tr.sp, tr.ct, tr.st, dphi, dtheta, ddphi, ddtheta, out);
 }
 
+// ell' and ell'' of the chords in `mask` (bit j: chord j) from the subsegment as evaluated
+// at q (ell, grad ell, Q p): ell' = grad . q', and ell'' = grad . q'' + q'^T H q' with
+// the quadratic part from u' and the rate-product part of u''. The rest are left as they were.
+inline void chord_motion_at(const SubsegmentGeometry& g, const SubsegmentState& s, const JointTrig& tr, int mask,
+                            double dphi, double dtheta, double ddphi, double ddtheta, std::array<ChordMotion, 3>& out) {
+  using Eigen::Vector3d;
+  const Vector3d yaw(tr.cp, 0.0, -tr.sp);  // Q e_x
+  const Vector3d omega(dtheta * yaw.x(), dphi, dtheta * yaw.z());
+  const Vector3d alpha_vv = dtheta * dphi * Vector3d(yaw.z(), 0.0, -yaw.x());  // theta' phi' (e_y x yaw)
+  for (int j = 0; j < 3; ++j) {
+    if (!(mask >> j & 1)) continue;
+    const Vector3d& qp = s.hole_rotated[j];
+    const Vector3d u = g.hole_lower[j] - qp;
+    const Vector3d w_qp = omega.cross(qp);  // -u'
+    const double rate = s.dell[j][0] * dphi + s.dell[j][1] * dtheta;
+    const double quadratic = (w_qp.squaredNorm() - u.dot(alpha_vv.cross(qp) + omega.cross(w_qp)) - rate * rate) / s.ell[j];
+    out[j] = {s.ell[j], rate, s.dell[j][0] * ddphi + s.dell[j][1] * ddtheta + quadratic};
+  }
+}
+
 // d ell'' / d(phi_i, theta_i) at fixed rates and accelerations, per chord (AutoDiff in two
 // directions, seeded with the derivatives of the trig values). d ell'' / d(rates) is
 // 2 H (phi', theta') with H the chord's Hessian, since ell'' = grad . q'' + q'^T H q'.

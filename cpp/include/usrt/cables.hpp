@@ -7,6 +7,8 @@
 // delta are 3 x n_segments, [cable j, segment k].
 #pragma once
 
+#include <vector>
+
 #include "usrt/kinematics.hpp"
 
 namespace usrt {
@@ -30,6 +32,12 @@ void cable_jdot_qdot(const TailModel& model, const TailData& data, const Eigen::
 void cable_motion(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
                   const Eigen::Ref<const VectorX>& qdd, Eigen::Ref<MatrixX> delta, Eigen::Ref<MatrixX> rate,
                   Eigen::Ref<MatrixX> accel);
+
+// The same for the cables whose bits are set in taut[k] (the other entries are left
+// zero), from data.sub as evaluate_subsegments left it at q.
+void taut_cable_motion(const TailModel& model, const TailData& data, const std::vector<int>& taut,
+                       const Eigen::Ref<const VectorX>& qd, const Eigen::Ref<const VectorX>& qdd, Eigen::Ref<MatrixX> delta,
+                       Eigen::Ref<MatrixX> rate, Eigen::Ref<MatrixX> accel);
 
 // delta alone from data.trig.
 void cable_displacements_from_trig(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> delta);

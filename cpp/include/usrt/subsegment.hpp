@@ -32,6 +32,7 @@ struct SubsegmentState {
   std::array<double, 3> ell{};   // chord lengths of cables j = 1..3
   std::array<Vector2, 3> dell;   // d ell_j / d(phi_i, theta_i)
   std::array<Matrix2, 3> hell;   // d^2 ell_j / d(phi_i, theta_i)^2
+  std::array<Eigen::Vector3d, 3> hole_rotated;  // Q p_j: disk i's holes in frame i-1, from o_i
   Vector2 force;                 // generalised force of both springs and the stop (= -grad V)
   Matrix2 stiffness;             // d force / d(phi_i, theta_i)
   double beta = 0;               // bend angle
@@ -82,6 +83,7 @@ template <class S>
 struct Local {
   std::array<S, 3> ell;
   std::array<Eigen::Matrix<S, 2, 1>, 3> dell;
+  std::array<Vec3<S>, 3> hole_rotated;
   Eigen::Matrix<S, 2, 1> force;
   double beta;
   S spring_length;
@@ -103,6 +105,7 @@ Local<S> evaluate(const SubsegmentGeometry& g, const S& cp, const S& sp, const S
   for (int j = 0; j < 3; ++j) {
     const Vec3<S> hp = Q * g.hole_upper[j].cast<S>();
     const Vec3<S> u = g.hole_lower[j].cast<S>() - hp;
+    out.hole_rotated[j] = hp;
     out.ell[j] = sqrt(u.squaredNorm());
     out.dell[j] = chord_gradient<S>(hp, u / out.ell[j], yaw_axis);
   }
@@ -149,6 +152,7 @@ inline void evaluate_subsegment(const SubsegmentGeometry& g, const JointTrig& t,
   for (int j = 0; j < 3; ++j) {
     st.ell[j] = l.ell[j];
     st.dell[j] = l.dell[j];
+    st.hole_rotated[j] = l.hole_rotated[j];
   }
   st.force = l.force;
   st.beta = l.beta;
@@ -166,6 +170,7 @@ inline void evaluate_subsegment_with_derivatives(const SubsegmentGeometry& g, co
   for (int j = 0; j < 3; ++j) {
     st.ell[j] = l.ell[j].value();
     st.dell[j] << l.dell[j][0].value(), l.dell[j][1].value();
+    for (int x = 0; x < 3; ++x) st.hole_rotated[j][x] = l.hole_rotated[j][x].value();
     st.hell[j].row(0) = l.dell[j][0].derivatives().transpose();
     st.hell[j].row(1) = l.dell[j][1].derivatives().transpose();
   }
