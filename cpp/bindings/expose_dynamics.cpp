@@ -120,6 +120,7 @@ by a SimulationError: only the rows reached are present.
         d["nonlinear_iterations"] = s.r.stats.nonlinear_iterations;
         d["error_test_failures"] = s.r.stats.error_test_failures;
         d["nonlinear_failures"] = s.r.stats.nonlinear_failures;
+        d["matrix_setups"] = s.r.stats.matrix_setups;
         d["events"] = s.r.events.size();
         return d;
       })

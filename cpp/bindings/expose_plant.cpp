@@ -100,6 +100,7 @@ ElasticPlant(tail, stiffness=2e4 N/m, damping=50 N s/m, toe_tension=1 N, rtol=1e
         d["nonlinear_iterations"] = s.nonlinear_iterations;
         d["error_test_failures"] = s.error_test_failures;
         d["nonlinear_failures"] = s.nonlinear_failures;
+        d["matrix_setups"] = s.matrix_setups;
         return d;
       });
 }

@@ -107,15 +107,21 @@ void taut_cable_motion(const TailModel& model, const TailData& data, const std::
   }
 }
 
-void cable_displacements_from_trig(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> delta) {
+void cable_displacements_from_trig(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> delta,
+                                   const std::vector<int>* wanted) {
   const double l0 = model.params.l_h2h0;
   delta.setZero();
-  std::array<double, 3> ell;
+  std::array<double, 3> ell{};
   for (int i = 1; i <= model.n; ++i) {
-    chord_lengths(model.sub[i], data.trig[i], ell);
+    int mask = 0;  // the chords of subsegment i that a wanted cable runs through
+    for (int k = 0; k < model.n_segments; ++k)
+      if (model.seg_end[k] >= i) mask |= wanted ? (*wanted)[k] : 0b111;
+    if (mask == 0) continue;
+    chord_lengths(model.sub[i], data.trig[i], mask, ell);
     for (int k = 0; k < model.n_segments; ++k)
       if (model.seg_end[k] >= i)
-        for (int j = 0; j < kCablesPerSegment; ++j) delta(j, k) += ell[j] - l0;
+        for (int j = 0; j < kCablesPerSegment; ++j)
+          if (!wanted || ((*wanted)[k] >> j & 1)) delta(j, k) += ell[j] - l0;
   }
 }
 

@@ -27,9 +27,9 @@ DaeModel::DaeModel(const TailModel& model)
       accel_(kCablesPerSegment, model.n_segments),
       displacements_(kCablesPerSegment, model.n_segments) {}
 
-const MatrixX& DaeModel::displacements(const Eigen::Ref<const VectorX>& q) {
+const MatrixX& DaeModel::displacements(const Eigen::Ref<const VectorX>& q, const std::vector<int>* wanted) {
   joint_trig(model_, data_, q);
-  cable_displacements_from_trig(model_, data_, displacements_);
+  cable_displacements_from_trig(model_, data_, displacements_, wanted);
   return displacements_;
 }
 
@@ -129,6 +129,21 @@ void DaeModel::jacobian(const std::vector<int>& taut, const VectorX& y, const Ve
   for (int k = 0; k < S; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j)
       if (!(taut[k] >> j & 1)) jac(iT + kCablesPerSegment * k + j, iT + kCablesPerSegment * k + j) = 1.0;
+
+  // kept for reform_jacobian: dF/dy' is I (q rows), -M (joint rows) and -J (taut cable rows)
+  last_jac_ = jac;
+  last_cj_ = cj;
+  d_dyp_.setZero(size(), size());
+  d_dyp_.block(0, 0, nq, nq).diagonal().setOnes();
+  d_dyp_.block(nq, iv, nq, nq) = -M_;
+  for (int k = 0; k < S; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j)
+      if (taut[k] >> j & 1) d_dyp_.row(iT + kCablesPerSegment * k + j).segment(iv, nq) = -J_.row(kCablesPerSegment * k + j);
+}
+
+void DaeModel::reform_jacobian(double cj, Eigen::Ref<MatrixX> jac) const {
+  if (last_jac_.rows() != size()) throw std::logic_error("reform_jacobian: no jacobian() yet");
+  jac = last_jac_ + (cj - last_cj_) * d_dyp_;
 }
 
 bool DaeModel::impact(const CableTargets& targets, const std::vector<int>& taut, const VectorX& q, VectorX& v,

@@ -33,7 +33,7 @@ struct ElasticCablePlant::Callbacks {
       p->yp_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yp), n);
       Eigen::Map<VectorX> F(N_VGetArrayPointer(rr), n);
       p->residual(t, p->y_, p->yp_, F);
-      return F.allFinite() ? 0 : 1;
+      return all_finite(F.data(), F.size()) ? 0 : 1;
     } catch (...) {
       return -1;
     }
@@ -47,7 +47,7 @@ struct ElasticCablePlant::Callbacks {
       p->yp_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yp), n);
       Eigen::Map<MatrixX> jac(SUNDenseMatrix_Data(J), n, n);
       p->jacobian(t, p->y_, p->yp_, cj, jac);
-      return jac.allFinite() ? 0 : 1;
+      return all_finite(jac.data(), jac.size()) ? 0 : 1;
     } catch (...) {
       return -1;
     }

@@ -73,7 +73,7 @@ void IdaHandles::add_counters(SimulationStats& stats) const {
   long x = 0;
   IDAGetNumSteps(mem, &x), stats.steps += x;
   IDAGetNumResEvals(mem, &x), stats.residual_evals += x;
-  IDAGetNumJacEvals(mem, &x), stats.jacobian_evals += x;
+  IDAGetNumJacEvals(mem, &x), stats.jacobian_evals += x, stats.matrix_setups += x;
   IDAGetNumNonlinSolvIters(mem, &x), stats.nonlinear_iterations += x;
   IDAGetNumErrTestFails(mem, &x), stats.error_test_failures += x;
   IDAGetNumNonlinSolvConvFails(mem, &x), stats.nonlinear_failures += x;

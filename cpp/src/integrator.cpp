@@ -40,7 +40,7 @@ struct Simulator::Callbacks {
       const int n = load(s, t, yy, yp);
       Eigen::Map<VectorX> F(N_VGetArrayPointer(rr), n);
       s->dae_.residual(s->trajectory_ ? &s->targets_ : nullptr, s->taut_, s->y_, s->yp_, F);
-      return F.allFinite() ? 0 : 1;
+      return all_finite(F.data(), F.size()) ? 0 : 1;
     } catch (...) {
       return -1;
     }
@@ -51,8 +51,21 @@ struct Simulator::Callbacks {
     try {
       const int n = load(s, t, yy, yp);
       Eigen::Map<MatrixX> jac(SUNDenseMatrix_Data(J), n, n);  // column-major, like Eigen
-      s->dae_.jacobian(s->taut_, s->y_, s->yp_, cj, jac);
-      return jac.allFinite() ? 0 : 1;
+      // IDA asks for a new matrix whenever cj has moved; dF/dy is re-evaluated only every
+      // few steps, and at once when the last re-formed matrix was asked for again in the
+      // same step (its Newton iteration failed)
+      long step = 0;
+      IDAGetNumSteps(s->ida_->mem, &step);
+      if (s->jacobian_step_ >= 0 && step > s->reformed_step_ && step - s->jacobian_step_ < kJacobianReuseSteps) {
+        s->dae_.reform_jacobian(cj, jac);
+        s->reformed_step_ = step;
+        ++s->reformed_;
+      } else {
+        s->dae_.jacobian(s->taut_, s->y_, s->yp_, cj, jac);
+        s->jacobian_step_ = step;
+        s->reformed_step_ = -1;
+      }
+      return all_finite(jac.data(), jac.size()) ? 0 : 1;
     } catch (...) {
       return -1;
     }
@@ -63,7 +76,8 @@ struct Simulator::Callbacks {
       const TailModel& m = s->model_;
       const int nq = m.nq, S = m.n_segments;
       const double* y = N_VGetArrayPointer(yy);
-      const MatrixX& delta = s->dae_.displacements(Eigen::Map<const VectorX>(y, nq));
+      for (int k = 0; k < S; ++k) s->slack_[k] = ~s->taut_[k] & 0b111;
+      const MatrixX& delta = s->dae_.displacements(Eigen::Map<const VectorX>(y, nq), &s->slack_);
       const MatrixX& delta_des = s->desired_displacements(t);
       for (int k = 0; k < S; ++k)
         for (int j = 0; j < kCablesPerSegment; ++j) {
@@ -268,6 +282,7 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
   res.delta = res.T;
   res.taut.setConstant(outputs, S, -1);
   taut_ = taut;
+  slack_.assign(S, 0);
 
   // consistent start
   const double t0 = t_out[0];
@@ -294,7 +309,13 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
     check("IDASetRootDirection", IDASetRootDirection(ida.mem, direction.data()));
   }
 
-  auto add_stats = [&] { ida.add_counters(res.stats); };
+  jacobian_step_ = reformed_step_ = -1;
+  reformed_ = 0;
+  auto add_stats = [&] {  // IDA counts every matrix; jacobian_evals are the fresh ones
+    ida.add_counters(res.stats);
+    res.stats.jacobian_evals -= reformed_;
+    reformed_ = 0;
+  };
   auto record = [&](int i, N_Vector from) {
     const Eigen::Map<const VectorX> state(N_VGetArrayPointer(from), n);
     res.q.row(i) = state.head(nq).transpose();
@@ -304,7 +325,7 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
     res.delta.row(i) = Eigen::Map<const VectorX>(d.data(), nc).transpose();
     for (int k = 0; k < S; ++k) res.taut(i, k) = taut_[k];
     res.outputs = i + 1;
-    if (progress_) progress_(i + 1, outputs);
+    if (progress_ && i > 0) progress_(i + 1, outputs);  // the start is not a step
   };
   auto fail = [&](const std::string& what, double t, const std::string& flag) {
     add_stats();
@@ -315,16 +336,22 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
   // its interpolating polynomial, and the root functions are looked at once a step
   record(0, ida.y);
   std::vector<int> found(nc);
-  int next = 1;  // the next output to record
+  int next = 1;                // the next output to record
+  long steps_since_output = 0;  // against max_steps, as IDA counts them in its normal mode
   while (next < outputs) {
     double t_reached = t0;
     const int flag = IDASolve(ida.mem, t_out[outputs - 1], &t_reached, ida.y, ida.yp, IDA_ONE_STEP);
     if (flag < 0)
       fail(std::string("IDA failed at t = ") + std::to_string(t_reached) + ": " + IDAGetReturnFlagName(flag),
            t_reached, IDAGetReturnFlagName(flag));
+    if (++steps_since_output > options_.max_steps)
+      fail("IDA failed at t = " + std::to_string(t_reached) + ": more than " + std::to_string(options_.max_steps) +
+               " steps before the output at t = " + std::to_string(t_out[next]),
+           t_reached, "IDA_TOO_MUCH_WORK");
     for (; next < outputs && t_out[next] <= t_reached; ++next) {
       check("IDAGetDky", IDAGetDky(ida.mem, t_out[next], 0, ida.dense));
       record(next, ida.dense);
+      steps_since_output = 0;
     }
     if (flag != IDA_ROOT_RETURN || next == outputs) continue;
 
@@ -364,10 +391,14 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
     rates.segment(nq, nq) = vdot;
     rates.tail(nc).setZero();
     add_stats();
-    double h_last = 0.0;  // restart at the step size reached, not from a tiny first step
+    // restart a thousandth of the step size reached: the switch excites the tail's fast
+    // modes (joint damping on light links, ~1e3 1/s), which a first step near the old one
+    // meets with a run of error-test failures; from there IDA doubles its way back up
+    double h_last = 0.0;
     check("IDAGetLastStep", IDAGetLastStep(ida.mem, &h_last));
     check("IDAReInit", IDAReInit(ida.mem, t_reached, ida.y, ida.yp));
-    if (h_last > 0.0) check("IDASetInitStep", IDASetInitStep(ida.mem, 0.5 * h_last));
+    jacobian_step_ = reformed_step_ = -1;  // a new taut set: a new Jacobian
+    if (h_last > 0.0) check("IDASetInitStep", IDASetInitStep(ida.mem, 1e-3 * h_last));
   }
   add_stats();
   return res;

@@ -133,6 +133,11 @@ TEST(Dynamics, ChordAccelerationIsJqddPlusJdotQd) {
     const VectorX jqd = J * qd;
     EXPECT_TRUE(near(delta, displacements(m, d, q), 1e-14));
     EXPECT_TRUE(near(lengths, delta, 1e-15));
+    const std::vector<int> wanted{0b010, 0b101};
+    MatrixX some(3, 2);
+    cable_displacements_from_trig(m, local, some, &wanted);
+    for (int k = 0; k < 2; ++k)
+      for (int j = 0; j < 3; ++j) EXPECT_EQ(some(j, k), (wanted[k] >> j & 1) ? lengths(j, k) : 0.0);
     EXPECT_TRUE(near(Eigen::Map<const VectorX>(rate.data(), 6), jqd, 1e-12));
     EXPECT_TRUE(near(Eigen::Map<const VectorX>(accel.data(), 6), expected, 1e-11));
     // the taut cables' motion from the evaluated subsegments: the same entries, zeros elsewhere
@@ -182,6 +187,11 @@ TEST(Dynamics, JacobianMatchesFiniteDifferencesOfTheResidual) {
       const MatrixX dy = central_difference([&](const VectorX& x) { return F(x, yp); }, y);
       const MatrixX dyp = central_difference([&](const VectorX& x) { return F(y, x); }, yp);
       EXPECT_TRUE(near(jac, dy + cj * dyp, 1e-6)) << "taut " << taut[0] << "," << taut[1];
+      // re-formed for another cj at the same state: the matrix jacobian() gives there
+      MatrixX reformed(n, n), direct(n, n);
+      dae.reform_jacobian(4.5e3, reformed);
+      dae.jacobian(taut, y, yp, 4.5e3, direct);
+      EXPECT_TRUE(near(reformed, direct, 1e-9)) << "taut " << taut[0] << "," << taut[1];
     }
   }
 }

@@ -9,6 +9,8 @@
 #include <Eigen/Dense>
 #include <random>
 
+#include "usrt/dense_lu.hpp"
+#include "usrt/ida_handles.hpp"
 #include "usrt/newton_linear_solver.hpp"
 
 using namespace usrt;
@@ -95,6 +97,38 @@ TEST_F(NewtonSolver, ReportsAZeroPivot) {
   Eigen::Map<Eigen::MatrixXd>(SUNDenseMatrix_Data(A_), kN, kN) = a;
   EXPECT_EQ(SUNLinSolSetup(LS_, A_), SUNLS_LUFACT_FAIL);
   EXPECT_NE(SUNLinSolLastFlag(LS_), 0);
+}
+
+TEST(DenseLu, SolvesEvenAndOddSizesLikeEigen) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int n = 1; n <= 9; ++n) {
+    Eigen::MatrixXd a(n, n);
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) a(i, j) = u(rng);
+    Eigen::VectorXd b(n);
+    for (int i = 0; i < n; ++i) b[i] = u(rng);
+    Eigen::MatrixXd lu = a;
+    std::vector<int> piv(n);
+    ASSERT_TRUE(dense_lu_factor(n, lu.data(), piv.data()));
+    Eigen::VectorXd x = b;
+    dense_lu_solve(n, lu.data(), piv.data(), x.data());
+    const Eigen::VectorXd ref = a.partialPivLu().solve(b);
+    EXPECT_LT((x - ref).norm(), 1e-10 * ref.norm()) << "n " << n;
+  }
+}
+
+TEST(AllFinite, FindsNaNAndInfinityAnywhere) {
+  std::vector<double> x(31, 1.5);
+  EXPECT_TRUE(all_finite(x.data(), 31));
+  for (int at : {0, 17, 27, 28, 30})  // in the unrolled part and in the remainder
+    for (double bad : {std::nan(""), double(INFINITY), -double(INFINITY)}) {
+      std::vector<double> y = x;
+      y[at] = bad;
+      EXPECT_FALSE(all_finite(y.data(), 31)) << at;
+    }
+  x[5] = 1e308;  // large but finite
+  EXPECT_TRUE(all_finite(x.data(), 31));
 }
 
 }  // namespace

@@ -86,10 +86,11 @@ inline void chord_acceleration_gradients(const SubsegmentGeometry& g, const Join
   for (int j = 0; j < 3; ++j) grad[j] = m[j].accel.derivatives();
 }
 
-// Chord lengths only, for all three cables of a subsegment.
-inline void chord_lengths(const SubsegmentGeometry& g, const JointTrig& tr, std::array<double, 3>& ell) {
+// Chord lengths only, of the chords in `mask` (bit j: chord j); the rest are left as they were.
+inline void chord_lengths(const SubsegmentGeometry& g, const JointTrig& tr, int mask, std::array<double, 3>& ell) {
   const Eigen::Matrix3d Q = joint_rotation(tr);
-  for (int j = 0; j < 3; ++j) ell[j] = (g.hole_lower[j] - Q * g.hole_upper[j]).norm();
+  for (int j = 0; j < 3; ++j)
+    if (mask >> j & 1) ell[j] = (g.hole_lower[j] - Q * g.hole_upper[j]).norm();
 }
 
 }  // namespace usrt

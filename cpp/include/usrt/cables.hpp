@@ -39,8 +39,10 @@ void taut_cable_motion(const TailModel& model, const TailData& data, const std::
                        const Eigen::Ref<const VectorX>& qd, const Eigen::Ref<const VectorX>& qdd, Eigen::Ref<MatrixX> delta,
                        Eigen::Ref<MatrixX> rate, Eigen::Ref<MatrixX> accel);
 
-// delta alone from data.trig.
-void cable_displacements_from_trig(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> delta);
+// delta alone from data.trig; with `wanted` (a mask per segment) only those cables, the
+// other entries left zero.
+void cable_displacements_from_trig(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> delta,
+                                   const std::vector<int>* wanted = nullptr);
 
 // Generalised cable forces -J^T T added to out (virtual work of tensions T, 3 x n_segments).
 void add_cable_forces(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,

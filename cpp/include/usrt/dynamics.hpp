@@ -30,6 +30,10 @@ class DaeModel {
   void jacobian(const std::vector<int>& taut, const VectorX& y, const VectorX& yp, double cj,
                 Eigen::Ref<MatrixX> jac);
 
+  // the last jacobian() for another cj: its dF/dy kept (a modified-Newton matrix, as IDA
+  // itself keeps one over several steps), cj dF/dy' exact. Needs a jacobian() first.
+  void reform_jacobian(double cj, Eigen::Ref<MatrixX> jac) const;
+
   // v' and T (3 x n_segments) consistent with (q, v): the block system
   // [M J_t^T; J_t 0] [v'; T_t] = [Q - h; stabilised cable accelerations]. False if singular.
   bool consistent_rates(const CableTargets* targets, const std::vector<int>& taut, const VectorX& q, const VectorX& v,
@@ -41,8 +45,9 @@ class DaeModel {
   bool impact(const CableTargets& targets, const std::vector<int>& taut, const VectorX& q, VectorX& v,
               MatrixX& impulse);
 
-  // delta(q), 3 x n_segments, valid until the next call
-  const MatrixX& displacements(const Eigen::Ref<const VectorX>& q);
+  // delta(q), 3 x n_segments, valid until the next call; with `wanted` (a mask per
+  // segment) only those cables, the others zero
+  const MatrixX& displacements(const Eigen::Ref<const VectorX>& q, const std::vector<int>* wanted = nullptr);
 
   // the scratchpad: kinematics and subsegments (chords and their gradients) at the q of
   // the last residual(); displacements() leaves only data().trig at its q
@@ -55,6 +60,8 @@ class DaeModel {
   MatrixX K_, M_, J_, d_dq_, d_dv_;
   MatrixX delta_, rate_, accel_;  // the cables' motion at the last residual()
   MatrixX displacements_;         // at the last displacements()
+  MatrixX last_jac_, d_dyp_;      // the last jacobian() and its dF/dy'
+  double last_cj_ = 0;
 };
 
 }  // namespace usrt

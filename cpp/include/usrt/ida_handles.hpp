@@ -20,6 +20,22 @@ inline void ida_check(const char* call, int flag) {
   if (flag < 0) ida_fail(call, flag);
 }
 
+// whether every entry is finite, for the callbacks' return codes: x * 0 is 0 for finite x
+// and NaN otherwise, so sums decide (four of them, to pipeline: a fifth of the time of
+// Eigen's allFinite on IDA's matrices)
+inline bool all_finite(const double* x, long n) {
+  double a = 0.0, b = 0.0, c = 0.0, d = 0.0;
+  const long blocks = n / 4;
+  for (long k = 0; k < blocks; ++k, x += 4) {
+    a += x[0] * 0.0;
+    b += x[1] * 0.0;
+    c += x[2] * 0.0;
+    d += x[3] * 0.0;
+  }
+  for (long r = 0; r < n % 4; ++r) a += x[r] * 0.0;
+  return a + b + c + d == 0.0;
+}
+
 struct IdaHandles {
   SUNContext ctx = nullptr;
   N_Vector y = nullptr, yp = nullptr, id = nullptr;

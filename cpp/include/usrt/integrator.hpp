@@ -39,6 +39,7 @@ struct SwitchEvent {
 struct SimulationStats {
   long steps = 0, residual_evals = 0, jacobian_evals = 0, nonlinear_iterations = 0, error_test_failures = 0,
        nonlinear_failures = 0;
+  long matrix_setups = 0;  // Newton matrices factored: fresh Jacobians and ones re-formed for a new cj
 };
 
 struct SimulationResult {
@@ -103,9 +104,15 @@ class Simulator {
   CableTargets root_targets_;  // delta_des only, at root_targets_time_
   double root_targets_time_ = 0;
   std::vector<int> taut_;
+  std::vector<int> slack_;  // the complement of taut_, for the root functions
   VectorX y_, yp_, F_;
   IdaHandles* ida_ = nullptr;
   std::function<void(int, int)> progress_;
+  // Jacobian reuse: IDA's step count at the last fresh Jacobian and at the last re-formed
+  // matrix (-1: none since the last (re)initialisation), and re-formed matrices not yet
+  // taken out of IDA's count
+  static constexpr long kJacobianReuseSteps = 10;
+  long jacobian_step_ = -1, reformed_step_ = -1, reformed_ = 0;
 };
 
 }  // namespace usrt
