@@ -147,13 +147,14 @@ def main():
           f"bare numpy+scipy start-up {startup_s:.3f} s ({springs_s / startup_s:.2f} x)")
     ps, ss = report["ida_passive_stats"], report["ida_sweep_stats"]
     print(f"dynamic, passive 1 s   {report['ida_passive_1s_ms']:8.3f} ms   IDA rtol 1e-6 (target <= 5): {ps['steps']} steps, "
-          f"{ps['residual_evals']} residuals, {ps['jacobian_evals']} Jacobians")
+          f"{ps['residual_evals']} residuals, {ps['jacobian_evals']} Jacobians ({ps['matrix_setups']} Newton matrices)")
     print(f"  solve_ivp Radau      {report['radau_passive_1s_ms']:8.3f} ms   same model and tolerance: "
           f"{report['radau_passive_stats']['rhs_evals']} rhs, {report['radau_passive_stats']['jacobian_evals']} "
           f"Jacobians; IDA {report['speedup_ida_vs_radau']:.0f} x faster, agree to "
           f"{report['ida_vs_radau_max_q_difference_rad']:.1e} rad")
     print(f"dynamic, sweep 0.5 s   {report['ida_sweep_ms']:8.3f} ms   IDA rtol 1e-6 (target <= 10): {ss['steps']} steps, "
-          f"{ss['residual_evals']} residuals, {ss['jacobian_evals']} Jacobians, {ss['events']} switches")
+          f"{ss['residual_evals']} residuals, {ss['jacobian_evals']} Jacobians ({ss['matrix_setups']} Newton matrices), "
+          f"{ss['events']} switches")
 
 
 if __name__ == "__main__":

@@ -24,6 +24,8 @@ def test_passive_energy_is_conserved_without_damping():
     assert np.abs(e - e[0]).max() < 1e-6 * abs(e[0])
     assert np.abs(r.q - BENT).max() > 0.05  # it swung
     assert r.stats["steps"] > 0 and r.stats["jacobian_evals"] > 0
+    # fresh Jacobians are kept over steps and re-formed for IDA's new cj in between
+    assert r.stats["matrix_setups"] > r.stats["jacobian_evals"]
 
 
 def test_passive_energy_never_increases_with_damping():

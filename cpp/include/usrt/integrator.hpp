@@ -108,10 +108,11 @@ class Simulator {
   VectorX y_, yp_, F_;
   IdaHandles* ida_ = nullptr;
   std::function<void(int, int)> progress_;
-  // Jacobian reuse: IDA's step count at the last fresh Jacobian and at the last re-formed
-  // matrix (-1: none since the last (re)initialisation), and re-formed matrices not yet
-  // taken out of IDA's count
-  static constexpr long kJacobianReuseSteps = 10;
+  // Jacobian reuse: dF/dy is kept for up to kJacobianReuseSteps steps (on the reference
+  // sweep 20 gives the fewest steps and residuals, 1164 and 1425, with 56 fresh Jacobians);
+  // IDA's step count at the last fresh Jacobian and at the last re-formed matrix (-1: none
+  // since the last (re)initialisation), and re-formed matrices not yet taken out of IDA's count
+  static constexpr long kJacobianReuseSteps = 20;
   long jacobian_step_ = -1, reformed_step_ = -1, reformed_ = 0;
 };
 

@@ -68,12 +68,12 @@ Bend<S> bend(const S& s2, const S& c) {
 template <class S>
 using Vec3 = Eigen::Matrix<S, 3, 1>;
 
-// d|v(phi,theta)|/d(phi,theta) for a chord v = fixed - Q p, with unit vector vhat:
-// a rotation of p about the pitch axis e_y or the yaw axis Q e_x shortens it by
-// axis . (Q p x vhat).
+// |v| d|v(phi,theta)|/d(phi,theta) for a chord v = fixed - Q p: a rotation of p about the
+// pitch axis e_y or the yaw axis Q e_x shortens it by axis . (Q p x v / |v|). The caller
+// divides by |v| once.
 template <class S>
-Eigen::Matrix<S, 2, 1> chord_gradient(const Vec3<S>& qp, const Vec3<S>& vhat, const Vec3<S>& yaw_axis) {
-  const Vec3<S> m = qp.cross(vhat);
+Eigen::Matrix<S, 2, 1> chord_gradient(const Vec3<S>& qp, const Vec3<S>& v, const Vec3<S>& yaw_axis) {
+  const Vec3<S> m = qp.cross(v);
   Eigen::Matrix<S, 2, 1> g;
   g << -m.y(), -yaw_axis.dot(m);
   return g;
@@ -107,7 +107,7 @@ Local<S> evaluate(const SubsegmentGeometry& g, const S& cp, const S& sp, const S
     const Vec3<S> u = g.hole_lower[j].cast<S>() - hp;
     out.hole_rotated[j] = hp;
     out.ell[j] = sqrt(u.squaredNorm());
-    out.dell[j] = chord_gradient<S>(hp, u / out.ell[j], yaw_axis);
+    out.dell[j] = chord_gradient<S>(hp, u, yaw_axis) / out.ell[j];
   }
 
   // extension spring: V = k (L - L0)^2 / 2 + F0 L
@@ -116,7 +116,7 @@ Local<S> evaluate(const SubsegmentGeometry& g, const S& cp, const S& sp, const S
   const S L = sqrt(s.squaredNorm());
   const S f_spring = S(g.k_ex) * (L - S(g.l_spg0)) + S(g.f_spg0);
   out.spring_length = L;
-  out.spring_dlength = chord_gradient<S>(bp, s / L, yaw_axis);
+  out.spring_dlength = chord_gradient<S>(bp, s, yaw_axis) / L;
   out.force = -f_spring * out.spring_dlength;
 
   // compression spring: V = k_cp beta^2 / 2; sin(beta) grad(beta) = (sp ct, cp st)
