@@ -58,10 +58,33 @@ void add_cable_forces(const TailModel& model, const TailData& data, const Eigen:
   }
 }
 
+int chords_through(const TailModel& model, int i, const std::vector<int>* cables) {
+  int mask = 0;
+  for (int k = 0; k < model.n_segments; ++k)
+    if (model.seg_end[k] >= i) mask |= cables ? (*cables)[k] : 0b111;
+  return mask;
+}
+
+namespace {
+// subsegment i's chord motion added to the cables in `cables` (null: all) that run through it
+void add_chord_motion(const TailModel& model, int i, const std::vector<int>* cables,
+                      const std::array<ChordMotion, 3>& c, Eigen::Ref<MatrixX> delta, Eigen::Ref<MatrixX> rate,
+                      Eigen::Ref<MatrixX> accel) {
+  for (int k = 0; k < model.n_segments; ++k) {
+    if (model.seg_end[k] < i) continue;
+    for (int j = 0; j < kCablesPerSegment; ++j)
+      if (!cables || ((*cables)[k] >> j & 1)) {
+        delta(j, k) += c[j].ell - model.params.l_h2h0;
+        rate(j, k) += c[j].rate;
+        accel(j, k) += c[j].accel;
+      }
+  }
+}
+}  // namespace
+
 void cable_motion(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
                   const Eigen::Ref<const VectorX>& qdd, Eigen::Ref<MatrixX> delta, Eigen::Ref<MatrixX> rate,
                   Eigen::Ref<MatrixX> accel) {
-  const double l0 = model.params.l_h2h0;
   delta.setZero();
   rate.setZero();
   accel.setZero();
@@ -69,41 +92,23 @@ void cable_motion(const TailModel& model, const TailData& data, const Eigen::Ref
   for (int i = 1; i <= model.n; ++i) {
     const int a = model.phi(i), b = model.theta(i);
     chord_motion(model.sub[i], data.trig[i], qd[a], qd[b], qdd[a], qdd[b], c);
-    for (int k = 0; k < model.n_segments; ++k) {
-      if (model.seg_end[k] < i) continue;
-      for (int j = 0; j < kCablesPerSegment; ++j) {
-        delta(j, k) += c[j].ell - l0;
-        rate(j, k) += c[j].rate;
-        accel(j, k) += c[j].accel;
-      }
-    }
+    add_chord_motion(model, i, nullptr, c, delta, rate, accel);
   }
 }
 
 void taut_cable_motion(const TailModel& model, const TailData& data, const std::vector<int>& taut,
                        const Eigen::Ref<const VectorX>& qd, const Eigen::Ref<const VectorX>& qdd, Eigen::Ref<MatrixX> delta,
                        Eigen::Ref<MatrixX> rate, Eigen::Ref<MatrixX> accel) {
-  const double l0 = model.params.l_h2h0;
   delta.setZero();
   rate.setZero();
   accel.setZero();
   std::array<ChordMotion, 3> c;
   for (int i = 1; i <= model.n; ++i) {
-    int mask = 0;  // the chords of subsegment i that a taut cable runs through
-    for (int k = 0; k < model.n_segments; ++k)
-      if (model.seg_end[k] >= i) mask |= taut[k];
+    const int mask = chords_through(model, i, &taut);
     if (mask == 0) continue;
     const int a = model.phi(i), b = model.theta(i);
     chord_motion_at(model.sub[i], data.sub[i], data.trig[i], mask, qd[a], qd[b], qdd[a], qdd[b], c);
-    for (int k = 0; k < model.n_segments; ++k) {
-      if (model.seg_end[k] < i) continue;
-      for (int j = 0; j < kCablesPerSegment; ++j)
-        if (taut[k] >> j & 1) {
-          delta(j, k) += c[j].ell - l0;
-          rate(j, k) += c[j].rate;
-          accel(j, k) += c[j].accel;
-        }
-    }
+    add_chord_motion(model, i, &taut, c, delta, rate, accel);
   }
 }
 
@@ -113,9 +118,7 @@ void cable_displacements_from_trig(const TailModel& model, const TailData& data,
   delta.setZero();
   std::array<double, 3> ell{};
   for (int i = 1; i <= model.n; ++i) {
-    int mask = 0;  // the chords of subsegment i that a wanted cable runs through
-    for (int k = 0; k < model.n_segments; ++k)
-      if (model.seg_end[k] >= i) mask |= wanted ? (*wanted)[k] : 0b111;
+    const int mask = chords_through(model, i, wanted);
     if (mask == 0) continue;
     chord_lengths(model.sub[i], data.trig[i], mask, ell);
     for (int k = 0; k < model.n_segments; ++k)

@@ -100,19 +100,15 @@ void DaeModel::jacobian(const std::vector<int>& taut, const VectorX& y, const Ve
 
   // cable rows: F = delta_des'' - ell''-sums + Kp (delta_des - delta) + Kv (delta_des' - delta'),
   // each chord a 2 x 2 block (cable_acceleration.hpp), evaluated once for all cables through it
-  std::array<bool, kCablesPerSegment> through{};
   std::array<Vector2, kCablesPerSegment> d_accel;
   for (int i = 1; i <= n; ++i) {
-    for (int j = 0; j < kCablesPerSegment; ++j) {
-      through[j] = false;
-      for (int k = 0; k < S; ++k) through[j] = through[j] || (model_.seg_end[k] >= i && (taut[k] >> j & 1));
-    }
-    if (!(through[0] || through[1] || through[2])) continue;
+    const int through = chords_through(model_, i, &taut);
+    if (through == 0) continue;
     const int a = model_.phi(i), b = model_.theta(i);
     const Vector2 vi(v[a], v[b]);
     chord_acceleration_gradients(model_.sub[i], data_.trig[i], v[a], v[b], vdot[a], vdot[b], d_accel);
     for (int j = 0; j < kCablesPerSegment; ++j) {
-      if (!through[j]) continue;
+      if (!(through >> j & 1)) continue;
       const Vector2& g = data_.sub[i].dell[j];
       const Vector2 Hv = data_.sub[i].hell[j] * vi;  // d(J v)/dq, and half of d ell''/d(rates)
       const Vector2 dq = d_accel[j] + p.kp * g + p.kv * Hv, dv = 2.0 * Hv + (p.kv + cj) * g;

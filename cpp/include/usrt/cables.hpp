@@ -26,6 +26,10 @@ void cable_jacobian_row(const TailModel& model, const TailData& data, int j, int
 void cable_jdot_qdot(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
                      Eigen::Ref<VectorX> out);
 
+// The chords of subsegment i (bit j: chord j) that a cable in `cables` (a mask per
+// segment; null: every cable) runs through.
+int chords_through(const TailModel& model, int i, const std::vector<int>* cables);
+
 // delta, delta' = J qd and delta'' = J qdd + Jdot qd (each 3 x n_segments) straight from
 // each joint's own motion (chord_motion); needs data.trig only (joint_trig or
 // forward_kinematics at q).
