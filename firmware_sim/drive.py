@@ -102,6 +102,10 @@ class SimulatedDrive:
     def _on_write(self, index, subindex, od, data):
         if 0x1400 <= index <= 0x1BFF:
             self._layout = None
+        elif index == 0x6040:  # a controlword by SDO acts at once, as one in an RPDO does at its SYNC
+            before = self.sm.state
+            self.sm.command(int.from_bytes(data, "little"))
+            self._apply(before, self._ref_to)
         elif index >= 0x6000:
             self.node.data_store.setdefault(index, {})[subindex] = bytes(data)
             self._load_settings()

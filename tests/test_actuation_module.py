@@ -45,20 +45,95 @@ def test_direction_and_zero_offset():
     np.testing.assert_array_equal(sp.position[:, 0] - 1000, -base.position[:, 0])
 
 
-def test_slack_cables_get_a_ramped_margin():
+def quintic(x):
+    """6x^5 - 15x^4 + 10x^3 on [0, 1], written out here as the test's own reference."""
+    x = np.clip(x, 0.0, 1.0)
+    return 6 * x ** 5 - 15 * x ** 4 + 10 * x ** 3
+
+
+def slack_run(n=1001, t_end=1.0, taut=(400, 600)):
+    """Cable 1 of segment 1 taut over samples taut[0]:taut[1], slack otherwise; nothing moves."""
+    t = np.linspace(0, t_end, n)
+    delta, T = np.zeros((n, 3, 2)), np.zeros((n, 3, 2))
+    pairs = np.tile([23, 23], (n, 1))
+    pairs[taut[0]:taut[1], 0] = 12
+    return t, delta, T, pairs
+
+
+def test_slack_cables_get_an_eased_margin():
     m = ActuationModule(slack_margin=0.002, slack_ramp=0.05)
-    t = np.linspace(0, 1, 1001)
-    delta, T = np.zeros((1001, 3, 2)), np.zeros((1001, 3, 2))
-    pairs = np.tile([23, 23], (1001, 1))
-    pairs[400:600, 0] = 12  # cable 1 of segment 1 taut from 0.4 s to 0.6 s
+    t, delta, T, pairs = slack_run()
     sp = m.setpoints(t, delta, T, pairs)
     c = 1.0 / m.motors[0].counts_per_metre()
     margin = sp.position[:, 0] * c
-    assert margin[0] == pytest.approx(0.002, abs=1e-6)            # slack from the start: full margin
-    assert np.abs(margin[400:600]).max() < 1e-6                   # taut: exactly its displacement
-    assert margin[399] < 0.0001 and margin[350] == pytest.approx(0.002, abs=1e-6)  # ramped out before
-    assert margin[600] < 0.0001 and margin[700] == pytest.approx(0.002, abs=1e-6)  # and in after
-    assert np.abs(np.diff(margin)).max() < 0.002 * 0.001 / 0.05 + 2 * c  # no jump (to a count)
+    assert margin[0] == pytest.approx(0.002, abs=c)             # slack from the start: full margin
+    assert np.abs(margin[400:600]).max() < c                    # taut: exactly its displacement
+    # eased out before the taut run (last slack sample 399) and in after it (first taut sample
+    # after is none: the run ends at 599, the slack starts again at 600)
+    before = 0.002 * quintic((t[400] - t[:400]) / 0.05)
+    after = 0.002 * quintic((t[600:] - t[599]) / 0.05)
+    np.testing.assert_allclose(margin[:400], before, atol=c)
+    np.testing.assert_allclose(margin[600:], after, atol=c)
+
+
+def test_the_margin_is_smooth_in_speed_and_acceleration():
+    """Sampled ten times finer, the speed setpoint of the easing changes by at most the
+    smoothstep's peak acceleration times the step: no jump (a linear ramp jumps by
+    slack_margin / slack_ramp whatever the step), and the acceleration stays at the
+    closed-form peak 10 / sqrt(3) * slack_margin / slack_ramp^2 (to the motor)."""
+    m = ActuationModule(slack_margin=0.002, slack_ramp=0.05).validate()
+    t, delta, T, pairs = slack_run(n=10001)
+    sp = m.setpoints(t, delta, T, pairs)
+    dt = t[1] - t[0]
+    to_motor = m.motors[0].gear_ratio / m.motors[0].spool_radius  # rad at the motor per m of cable
+    peak_speed = 15 / 8 * 0.002 / 0.05 * to_motor
+    peak_acceleration = 10 / np.sqrt(3) * 0.002 / 0.05 ** 2 * to_motor
+    v = sp.velocity[:, 0]
+    assert np.abs(v).max() == pytest.approx(peak_speed, rel=1e-3)
+    assert np.abs(np.diff(v)).max() <= peak_acceleration * dt * 1.001
+    a = np.gradient(v, t)
+    assert np.abs(a).max() == pytest.approx(peak_acceleration, rel=1e-3)
+    # it starts and ends at rest: speed and acceleration vanish at the taut samples' side
+    assert abs(v[4000]) < 1e-6 * peak_speed and abs(a[3999]) < 1e-3 * peak_acceleration
+
+
+def test_a_short_slack_run_eases_in_and_out_at_once():
+    """Slack for 60 ms between two taut runs, shorter than two 50 ms ramps: the margin is
+    the product of the two easings -- never full, and without a corner at its peak (the
+    speed changes by at most the product's bound on curvature, |f''| + 2|f'||g'| + |g''|
+    <= 2 * 10/sqrt(3) + 2 * (15/8)^2 in slack_margin / slack_ramp^2, times the step)."""
+    m = ActuationModule(slack_margin=0.002, slack_ramp=0.05)
+    t, delta, T, pairs = slack_run(n=10001, taut=(0, 10001))
+    pairs[4000:4600, 0] = 23  # slack from sample 4000 to 4599; taut at 3999 and 4600
+    sp = m.setpoints(t, delta, T, pairs)
+    c = 1.0 / m.motors[0].counts_per_metre()
+    margin = sp.position[:, 0] * c
+    run = t[4000:4600]
+    expected = 0.002 * quintic((run - t[3999]) / 0.05) * quintic((t[4600] - run) / 0.05)
+    np.testing.assert_allclose(margin[4000:4600], expected, atol=c)
+    assert margin.max() < 0.002 * 0.7
+    to_motor = m.motors[0].gear_ratio / m.motors[0].spool_radius
+    bound = (2 * 10 / np.sqrt(3) + 2 * (15 / 8) ** 2) * 0.002 / 0.05 ** 2 * to_motor
+    assert np.abs(np.diff(sp.velocity[:, 0])).max() <= bound * (t[1] - t[0])
+
+
+def test_acceleration_beyond_the_limit_names_the_line_and_motor():
+    t, delta, T, pairs = trajectory()
+    # 4 mm at 1 Hz: (2 pi)^2 * 0.004 m/s^2 of cable, 157.9 rad/s^2 at the motor
+    module = ActuationModule()
+    module.motors[0].acceleration_limit = 150.0
+    with pytest.raises(SetpointLimitError, match=r"line 1\d\d: motor m1 \(cable 1 of segment 1\) acceleration "
+                                                 r"15\d\.?\d* rad/s\^2 exceeds its limit 150 rad/s\^2$") as e:
+        module.setpoints(t, delta, T, pairs, lines=list(range(100, 100 + len(t))))
+    assert e.value.motor == "m1" and abs(t[e.value.sample] - 0.25) < 0.1  # near the first peak, at 0.25 s
+    module.motors[0].acceleration_limit = 160.0
+    module.setpoints(t, delta, T, pairs)
+    # a slack margin eased in too fast is named as the cause
+    module = ActuationModule(slack_ramp=0.02)  # 5.77 * 2 mm / (20 ms)^2: 28 868 rad/s^2 at the motor
+    t, delta, T, pairs = slack_run()
+    with pytest.raises(SetpointLimitError, match="motor m1 .* acceleration .*its slack margin eases in or out there "
+                                                 "over slack_ramp = 0.02 s"):
+        module.setpoints(t, delta, T, pairs)
 
 
 def test_limits_name_the_sample_and_motor():

@@ -3,6 +3,7 @@
 import csv
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -126,3 +127,233 @@ def test_bad_plant_options(args, message, tmp_path):
     p = run(*args, "--out", str(tmp_path / "out"))
     assert p.returncode == 2 and message in p.stderr
     assert not (tmp_path / "out").exists()
+
+
+def in_process(*args):
+    from usrt.cli import main
+
+    return main(["--trajectory", SWEEP, *args])
+
+
+@pytest.mark.parametrize("how", [["-b", "125000"], ["--bus-kwargs", "bitrate=125000"], "module", "environment"])
+def test_the_bitrate_set_anywhere_is_the_one_checked(how, tmp_path, monkeypatch, capsys):
+    """-b, --bus-kwargs, the module file and python-can's environment: one bitrate, the one
+    the bus opens at, the bus-load check sizes (8 times 42.3 % at 125 kbit/s) and the summary names."""
+    args = ["--can", "--sim", "--out", str(tmp_path / "out")]
+    if how == "module":
+        (tmp_path / "m.toml").write_text("[can]\nbitrate = 125000\n")
+        args += ["--module", str(tmp_path / "m.toml")]
+    elif how == "environment":
+        monkeypatch.setenv("CAN_BITRATE", "125000")
+    else:
+        args += how
+    assert in_process(*args) == 2
+    err = capsys.readouterr().err
+    assert "bus load too high" in err and "on 125 kbit/s" in err and "338.1 %" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_summary_reports_the_bitrate_the_bus_opened_at(tmp_path, monkeypatch):
+    opened = []
+    import can
+
+    real = can.Bus
+
+    def spy(*a, **kw):
+        opened.append(kw.get("bitrate"))
+        return real(*a, **kw)
+
+    monkeypatch.setattr(can, "Bus", spy)
+    assert in_process("--can", "--sim", "--rate", "100", "-b", "500000", "--out", str(tmp_path), "--quiet") == 0
+    c = json.loads((tmp_path / "summary.json").read_text())["can"]
+    # per cycle: 12 PDOs of 135 bits and a 55-bit SYNC; 6 heartbeats of 65 bits every 100 ms (a tenth a cycle)
+    expected = 100 * (12 * 135 + 55 + 6 * 65 / 10) / 500_000
+    assert c["bitrate"] == 500_000 and c["bus_load_percent"] == pytest.approx(100 * expected)
+    assert opened and set(opened) == {500_000}  # the master's bus and the simulated module's
+
+
+def saturated(log_rows, limit_nm=0.5):
+    """(motor -> streamed cycles whose reported torque is at the limit), counted from the log."""
+    counts = {}
+    for r in log_rows:
+        if r["phase"] == "stream":
+            counts.setdefault(r["motor"], 0)
+            if r["torque_actual_Nm"] and abs(float(r["torque_actual_Nm"])) >= limit_nm - 0.5e-3:
+                counts[r["motor"]] += 1
+    return counts
+
+
+def test_torque_saturation_is_counted_and_reported(tmp_path, capsys):
+    assert in_process("--can", "--sim", "--out", str(tmp_path)) == 0
+    out = capsys.readouterr().out
+    c = json.loads((tmp_path / "summary.json").read_text())["can"]
+    with open(tmp_path / "can_log.csv") as f:
+        from_log = saturated(list(csv.DictReader(f)))
+    sat = c["torque_saturation"]
+    assert sat["torque_actual"] == from_log and sum(from_log.values()) > 300  # the fast sweep saturates
+    assert sat["streamed_samples"] == 126 and sat["refused"] is False
+    assert sat["feed_forward"] == {f"m{i}": 0 for i in range(1, 7)}
+    total = sum(from_log.values())
+    assert f"drive torque at its limit in {total} of 756 streamed motor samples (" in out
+    assert ", ".join(f"{m} {n}" for m, n in from_log.items() if n) in out
+
+
+def test_refused_saturation_stops_the_run_at_the_first_saturated_sample(tmp_path, capsys):
+    assert in_process("--can", "--sim", "--refuse-saturation", "--out", str(tmp_path), "--quiet") == 1
+    err = capsys.readouterr().err
+    assert re.search(r"drive \d \(m\d\): torque actual -?0.5 N m at its limit 0.5 N m \(\[can\] refuse_torque_saturation\)",
+                     err)
+    c = json.loads((tmp_path / "summary.json").read_text())["can"]
+    assert set(c["drive_states"].values()) == {"QUICK STOP ACTIVE"}
+    with open(tmp_path / "can_log.csv") as f:
+        rows = list(csv.DictReader(f))
+    # the cycle that read the first torque at the limit quick-stopped (its row's phase is "stopping")
+    at_limit = lambda r: r["torque_actual_Nm"] and abs(float(r["torque_actual_Nm"])) >= 0.4995
+    assert not any(at_limit(r) for r in rows if r["phase"] == "stream")
+    stopped = [r for r in rows if int(r["cycle"]) == c["fault"]["cycle"]]
+    assert any(at_limit(r) and int(r["node"]) == c["fault"]["node"] for r in stopped)
+    assert {r["controlword"] for r in rows if int(r["cycle"]) >= c["fault"]["cycle"]} == {"0x0002"}
+
+
+def test_a_feed_forward_at_the_limit_is_counted_or_refused(tmp_path, capsys):
+    """A held pose whose largest cable tension needs exactly the torque limit as
+    feed-forward: counted in every streamed sample of that motor, or refused up front."""
+    from usrt.cli import main
+
+    traj = tmp_path / "hold.csv"
+    traj.write_text("t," + ",".join(f"d{j}_{k}" for k in (1, 2) for j in (1, 2, 3)) + "\n"
+                    + "".join(f"{0.01 * s:.2f},0,0,0,0,0,0\n" for s in range(11)))
+    assert main(["--trajectory", str(traj), "--out", str(tmp_path / "plan"), "--quiet"]) == 0
+    with open(tmp_path / "plan" / "setpoints.csv") as f:
+        first = next(csv.DictReader(f))
+    torque = {m: abs(float(first[f"{m}_torque"])) for m in (f"m{i}" for i in range(1, 7))}
+    limit = max(torque.values())
+    # the drive's 0x6072 and the offsets are per mille of the rated torque: at the limit is 1000 of it
+    at_limit = [m for m, tq in torque.items() if round(1000 * tq / limit) >= 1000]
+    (tmp_path / "m.toml").write_text(f"[defaults]\ntorque_limit = {limit!r}\nrated_torque = {limit!r}\n")
+    args = ["--trajectory", str(traj), "--module", str(tmp_path / "m.toml"), "--can", "--sim", "--quiet"]
+    main(args + ["--out", str(tmp_path / "counted")])
+    sat = json.loads((tmp_path / "counted" / "summary.json").read_text())["can"]["torque_saturation"]
+    assert sat["streamed_samples"] == 26  # 0.1 s at 250 Hz
+    assert sat["feed_forward"] == {m: 26 if m in at_limit else 0 for m in torque}
+    capsys.readouterr()
+    assert main(args + ["--refuse-saturation", "--out", str(tmp_path / "refused")]) == 2
+    err = capsys.readouterr().err
+    assert f"sample 0: motor {at_limit[0]} torque feed-forward {-limit:.4g} N m is at its limit {limit:g} N m " \
+           f"([can] refuse_torque_saturation); nothing was sent" in err
+    assert not (tmp_path / "refused").exists()
+
+
+def stream_in_the_background(tmp_path):
+    """usrt-run --can --sim --realtime on the sweep (a quick approach), once it is streaming:
+    (process, output folder); the partial log on disk says when."""
+    (tmp_path / "m.toml").write_text("[can]\napproach_speed = 1.0\n")
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "usrt", "--trajectory", SWEEP, "--module", str(tmp_path / "m.toml"),
+                          "--can", "--sim", "--realtime", "--out", str(out)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for_phase(p, out, "stream")
+    return p, out
+
+
+def wait_for_phase(p, out, phase, timeout=30.0):
+    import time
+
+    partial = out / "can_log.partial.csv"
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if partial.exists() and f",{phase}," in partial.read_text():
+            return
+        if p.poll() is not None:
+            raise AssertionError(f"usrt-run ended before the {phase} phase: {p.communicate()}")
+        time.sleep(0.001)
+    p.kill()
+    raise AssertionError(f"no {phase} phase within {timeout} s")
+
+
+@pytest.mark.parametrize("signals, code", [(["SIGINT"], 130), (["SIGTERM"], 143), (["SIGINT", "SIGINT"], 130)])
+def test_a_signal_while_streaming_quick_stops_every_drive(signals, code, tmp_path):
+    import signal
+
+    p, out = stream_in_the_background(tmp_path)
+    p.send_signal(getattr(signal, signals[0]))
+    if len(signals) > 1:
+        wait_for_phase(p, out, "stopping")  # the second comes while the drives are stopping
+        p.send_signal(getattr(signal, signals[1]))
+    stdout, stderr = p.communicate(timeout=30)
+    assert p.returncode == code, stderr
+    lines = stderr.splitlines()
+    assert len(lines) == 1 and stdout == ""
+    assert re.fullmatch(rf"usrt-run: CAN: interrupted by {signals[0]} at cycle \d+ \(t = [\d.]+ s, stream\): every "
+                        rf"drive quick-stopped{' [(]2 signals[)]' if len(signals) > 1 else ''}; wrote can_log.csv "
+                        rf"and summary.json in {re.escape(str(out))}", lines[0])
+    summary = json.loads((out / "summary.json").read_text())["can"]
+    fault = summary["fault"]
+    assert fault["signal"] == signals[0] and fault["node"] is None
+    assert set(summary["drive_states"].values()) == {"QUICK STOP ACTIVE"}
+    with open(out / "can_log.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert not (out / "can_log.partial.csv").exists()
+    last = {r["motor"]: r for r in rows}  # each node's last row: what it was last sent and last said
+    assert {r["controlword"] for r in last.values()} == {"0x0002"}
+    assert {r["state"] for r in last.values()} == {"QUICK STOP ACTIVE"}
+    # the cycle that saw the signal sent the quick stop; the one before streamed
+    words = {int(r["cycle"]): r["controlword"] for r in rows}
+    assert words[fault["cycle"]] == "0x0002" and words[fault["cycle"] - 1] == "0x000F"
+    assert {words[k] for k in words if k >= fault["cycle"]} == {"0x0002"}
+
+
+def test_a_killed_run_keeps_its_log_up_to_the_last_cycle(tmp_path):
+    """SIGKILL cannot be caught: what the log streamed is on disk, whole cycles, as a
+    partial log (can_log.csv appears only for a run that ended)."""
+    import signal
+
+    p, out = stream_in_the_background(tmp_path)
+    p.send_signal(signal.SIGKILL)
+    p.communicate(timeout=30)
+    assert p.returncode == -signal.SIGKILL
+    assert not (out / "can_log.csv").exists()
+    with open(out / "can_log.partial.csv") as f:
+        rows = list(csv.DictReader(f))
+    cycles = [int(r["cycle"]) for r in rows]
+    assert cycles == [k for k in range(cycles[-1] + 1) for _ in range(6)]  # every cycle, every motor, in order
+    assert all(r["state"] for r in rows) and "stream" in {r["phase"] for r in rows}
+
+
+@pytest.mark.skipif(not VCAN0, reason="no vcan0 (ip link add dev vcan0 type vcan && ip link set up vcan0); this kernel "
+                                      "may have no CAN support")
+def test_sigint_against_drives_in_another_process_as_the_bus_saw_it(tmp_path):
+    """usrt-firmware-sim in its own process on vcan0, usrt-run streaming to it, a bus
+    listener in this one: after SIGINT the last RPDO to every node carries the quick stop,
+    and the drives say they are in QUICK STOP ACTIVE when the simulator ends."""
+    import signal
+
+    import can
+
+    last = {}
+
+    def on_frame(msg):
+        if 0x201 <= msg.arbitration_id <= 0x27F and len(msg.data) >= 2:  # RPDO1: the controlword first
+            last[msg.arbitration_id - 0x200] = int.from_bytes(msg.data[:2], "little")
+
+    listener = can.Bus(interface="socketcan", channel="vcan0")
+    notifier = can.Notifier(listener, [on_frame])
+    drives = subprocess.Popen([sys.executable, "-m", "firmware_sim.cli", "-i", "socketcan", "-c", "vcan0"],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        (tmp_path / "m.toml").write_text("[can]\napproach_speed = 1.0\n")
+        out = tmp_path / "out"
+        p = subprocess.Popen([sys.executable, "-m", "usrt", "--trajectory", SWEEP, "--module", str(tmp_path / "m.toml"),
+                              "--can", "-i", "socketcan", "-c", "vcan0", "--out", str(out)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        wait_for_phase(p, out, "stream")
+        p.send_signal(signal.SIGINT)
+        _, stderr = p.communicate(timeout=30)
+        assert p.returncode == 130, stderr
+    finally:
+        drives.send_signal(signal.SIGTERM)
+        _, states = drives.communicate(timeout=30)
+        notifier.stop()
+        listener.shutdown()
+    assert last == {n: 0x02 for n in range(1, 7)}
+    assert all(f"drive {n}: QUICK STOP ACTIVE" in states for n in range(1, 7)), states

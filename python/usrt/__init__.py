@@ -17,7 +17,8 @@ from usrt._core import (
     __version__,
 )
 from usrt import springs
-from usrt.errors import BringUpError, ControlError, DriveFault, InputError, SimulationError, SolverError, UsrtError
+from usrt.errors import (BringUpError, ControlError, DriveFault, InputError, Interrupted, SimulationError, SolverError,
+                         UsrtError)
 
 __all__ = [
     "BringUpError",
@@ -26,6 +27,7 @@ __all__ = [
     "DriveFault",
     "ElasticPlant",
     "InputError",
+    "Interrupted",
     "Parameters",
     "SimulationError",
     "SolverError",

@@ -4,11 +4,15 @@ with ``--can``, stream the setpoints to the actuation module and write ``can_log
 
 Exit status: 0 on success, 2 for malformed input (nothing is written), 1 when the
 solver failed on some step (the files are written, failed rows marked in ``status``) or
-the CAN run failed (a drive did not come up, or the controller quick-stopped).
+the CAN run failed (a drive did not come up, or the controller quick-stopped), 128 + the
+signal's number (130, 143) when SIGINT or SIGTERM stopped a CAN run: every drive was
+quick-stopped, ``can_log.csv`` and ``summary.json`` are written, one line says so.
 """
 
 import argparse
+import contextlib
 import os
+import signal
 import sys
 import time
 
@@ -18,7 +22,8 @@ from usrt import _core, springs
 from usrt.atomic_files import write_csv, write_json
 from usrt.control import ActuationModule
 from usrt.control.can_bus import add_bus_arguments, bus_config
-from usrt.errors import ControlError, InputError, SimulationError
+from usrt.control.interrupts import StopOnSignals
+from usrt.errors import ControlError, InputError, Interrupted, SimulationError
 from usrt.parameter_file import load_parameters
 from usrt.trajectory_file import cable_columns, first_row_beyond_stops, joint_columns, read_trajectory
 
@@ -99,6 +104,9 @@ def build_parser():
                    help="--plant: axial stiffness of each cable (default 2e4)")
     g.add_argument("--cable-damping", type=float, default=50.0, metavar="N s/m",
                    help="--plant: axial damping of each cable (default 50)")
+    g.add_argument("--refuse-saturation", action="store_true",
+                   help="refuse a torque feed-forward at a motor's torque limit, and quick-stop when a drive reports "
+                   "its torque at the limit while streaming (the module file's [can] refuse_torque_saturation)")
     add_bus_arguments(p)
     return p
 
@@ -298,12 +306,17 @@ def main(argv=None):
         "runtime_s": runtime,
     }
     can_failure = plant = None
-    if stream is not None:
-        summary["can"], can_failure = _run_can(args, stream, out)
-        plant = stream[0].plant
-        if plant is not None:
-            summary["can"]["plant"] = _plant_summary(stream[0], plant, tail, traj, q, T)
-    write_json(os.path.join(out, "summary.json"), summary)
+    # from the CAN run's first frame to the summary, SIGINT and SIGTERM quick-stop the module
+    signals = StopOnSignals(stream[0].controller, redeliver=False) if stream is not None else contextlib.nullcontext()
+    with signals:
+        if stream is not None:
+            summary["can"], can_failure = _run_can(args, stream, out)
+            plant = stream[0].plant
+            if plant is not None:
+                summary["can"]["plant"] = _plant_summary(stream[0], plant, tail, traj, q, T)
+        write_json(os.path.join(out, "summary.json"), summary)
+    if stream is not None and signals.received:
+        return _interrupted(signals.received, can_failure, out, len(stream[0].controller.log) > 0, plant is not None)
     figures = []
     if args.plot or args.animate:
         from usrt import plots
@@ -334,9 +347,10 @@ def main(argv=None):
         if stream is not None:
             c = summary["can"]
             text += (f" CAN: {c['cycles']} cycles at {c['rate_hz']:g} Hz ({c['mode']}, bus load "
-                     f"{c['bus_load_percent']:.1f} %)"
+                     f"{c['bus_load_percent']:.1f} % of {c['bitrate'] / 1e3:g} kbit/s)"
                      + (f", max following error {c['max_following_error_counts']} counts"
                         if c["max_following_error_counts"] is not None else "")
+                     + _saturation_text(c["torque_saturation"])
                      + (f"; stopped: {c['fault']['message']}" if c.get("fault") else "") + ".")
         text += f" Wrote {os.path.join(out, 'solution.csv')}, setpoints.csv" + \
             (", can_log.csv" if stream is not None else "") + (", plant.csv" if plant is not None else "") + \
@@ -369,13 +383,14 @@ def _prepare_can(args, module, tail, traj, ok, delta, T, pair_codes):
     if args.rate is not None:
         module.can.rate_hz = args.rate
         module.can.validate()
+    module.can.refuse_torque_saturation |= args.refuse_saturation
     tension = np.where(np.isfinite(T), T, 0.0)
     t, d, tt, pp = module.resample(traj.t, delta, tension, pair_codes)
     setpoints = module.setpoints(t, d, tt, pp)
     faults = FaultPlan(seed=args.seed)
     for spec in args.sim_fault:
         faults.add(spec)
-    config = bus_config(module.can, args)
+    config = bus_config(module.can, args)  # its bitrate: the bus's, the bus-load check's and the summary's
     plant = dict(tail=tail, stiffness=args.cable_stiffness, damping=args.cable_damping) if args.plant else None
     return StreamRun(module, setpoints, config, sim=args.sim, faults=faults, plant=plant), config
 
@@ -408,15 +423,15 @@ def _run_can(args, prepared, out):
     stream, config = prepared
     realtime = args.realtime or not args.sim
     c = stream.controller
-    section = {"interface": config.get("interface"), "channel": config.get("channel"), "rate_hz": 1 / c.period,
-               "mode": "real time" if realtime else "lockstep", "bus_load_percent": 100 * c.load.fraction,
-               "simulated_module": bool(args.sim)}
+    section = {"interface": config.get("interface"), "channel": config.get("channel"), "bitrate": c.load.bitrate,
+               "rate_hz": 1 / c.period, "mode": "real time" if realtime else "lockstep",
+               "bus_load_percent": 100 * c.load.fraction, "simulated_module": bool(args.sim)}
     failure = None
     try:
         report = stream.run(realtime=realtime, log_path=os.path.join(out, "can_log.csv"),
                             plant_path=os.path.join(out, "plant.csv"))
         failure = report.fault
-        errors = [abs(e) for cyc in c.log.cycles if cyc[2] == "stream" for e in cyc[5] if e is not None]
+        errors = [e for e in c.max_following_error if e is not None]
         section.update(cycles=report.cycles, wall_s=report.wall_s, max_following_error_counts=max(errors, default=0))
         if realtime:
             section.update(late_cycles=report.late_cycles, skipped_slots=report.skipped_slots,
@@ -426,10 +441,42 @@ def _run_can(args, prepared, out):
         section.update(cycles=c.cycle, max_following_error_counts=None)
     finally:
         stream.close()
+    section["torque_saturation"] = dict(c.saturation(), streamed_samples=len(c.positions),
+                                        refused=c.settings.refuse_torque_saturation)
+    section["drive_states"] = {m.name: c.state_name(i) for i, m in enumerate(c.motors)}
     if failure is not None:
         section["fault"] = {"message": str(failure), "node": getattr(failure, "node", None),
                             "reason": getattr(failure, "reason", str(failure)), "cycle": getattr(failure, "cycle", None)}
+        if getattr(failure, "signal", None) is not None:
+            section["fault"]["signal"] = signal.Signals(failure.signal).name
     return section, failure
+
+
+def _saturation_text(saturation):
+    """The stdout clause on torque saturation; empty when no sample saturated."""
+    parts = []
+    for key, what in (("feed_forward", "torque feed-forward"), ("torque_actual", "drive torque")):
+        counts = {name: n for name, n in saturation[key].items() if n}
+        if counts:
+            total = saturation["streamed_samples"] * len(saturation[key])
+            parts.append(f"{what} at its limit in {sum(counts.values())} of {total} streamed motor samples ("
+                         + ", ".join(f"{name} {n}" for name, n in counts.items()) + ")")
+    return "".join(f"; {p}" for p in parts)
+
+
+def _interrupted(received, failure, out, logged, plant):
+    """The one line of a CAN run stopped by a signal; the exit status 128 + its number."""
+    first = received[0]
+    if isinstance(failure, Interrupted):
+        what = str(failure)
+    else:
+        what = f"{signal.Signals(first).name} after the run had " + \
+            (f"stopped ({failure})" if failure is not None else "ended (the drives disabled)")
+    more = f" ({len(received)} signals)" if len(received) > 1 else ""
+    files = (["can_log.csv"] if logged else []) + (["plant.csv"] if plant else []) + ["summary.json"]
+    print(f"usrt-run: CAN: {what}{more}; wrote " + ", ".join(files[:-1]) + (" and " if len(files) > 1 else "")
+          + files[-1] + f" in {out}", file=sys.stderr)
+    return 128 + first
 
 
 if __name__ == "__main__":

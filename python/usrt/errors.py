@@ -64,3 +64,18 @@ class DriveFault(ControlError):
         super().__init__(f"{where}: {reason} (cycle {cycle}, t = {t:.4f} s)" if cycle is not None
                          else f"{where}: {reason}")
         self.reason, self.node, self.motor, self.cycle, self.t = reason, node, motor, cycle, t
+
+
+class Interrupted(ControlError):
+    """The run was stopped from outside -- a signal (``signal``: SIGINT, SIGTERM) or an
+    exception in the cycle loop -- and the controller quick-stopped every drive;
+    ``cycle`` and ``t`` say when, ``phase`` in which phase (``node`` and ``motor`` are
+    None: no drive is to blame)."""
+
+    node = motor = None
+
+    def __init__(self, reason, signal=None, cycle=None, t=None, phase=None):
+        when = f" at cycle {cycle} (t = {t:.4f} s, {phase})" if cycle is not None else \
+            (f" during the {phase}" if phase else "")
+        super().__init__(f"interrupted by {reason}{when}: every drive quick-stopped")
+        self.reason, self.signal, self.cycle, self.t, self.phase = reason, signal, cycle, t, phase

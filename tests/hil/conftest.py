@@ -17,7 +17,8 @@ from hil_rig import smooth_move
 @pytest.fixture
 def make_run():
     """make_run(setpoints=None, faults=None, module=None, **StreamRun options) -> StreamRun
-    on its own virtual channel (default setpoints: smooth_move)."""
+    on its own virtual channel (default setpoints: smooth_move), its cycles kept in memory
+    for the checks."""
     made = []
     count = itertools.count()
 
@@ -25,6 +26,7 @@ def make_run():
         module = module or ActuationModule().validate()
         setpoints = setpoints if setpoints is not None else smooth_move(module)
         channel = channel or f"usrt-test-{os.getpid()}-{id(made)}-{next(count)}"
+        kw.setdefault("keep_log", True)
         run = StreamRun(module, setpoints, {"interface": interface, "channel": channel}, sim=True,
                         faults=faults or FaultPlan(), **kw)
         made.append(run)

@@ -108,7 +108,7 @@ def test_a_module_served_on_the_wall_clock(channel_pair):
     thread = threading.Thread(target=sim.serve_forever, args=(stop,), daemon=True)
     thread.start()
     try:
-        c = Controller(module, master, smooth_move(module, seconds=0.3))
+        c = Controller(module, master, smooth_move(module, seconds=0.3), keep_log=True)
         c.bring_up()
         report = run_realtime(c)
     finally:

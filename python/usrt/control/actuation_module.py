@@ -10,8 +10,9 @@ Conventions (SI; angles of the motor shaft):
   counts_per_rev / (2 pi) per rad, plus ``zero_counts``;
 * the commanded displacement is the solved (geometric) displacement of each cable, plus
   ``slack_margin`` for a slack cable (the follower), so that it never pulls; the margin
-  ramps in over ``slack_ramp`` seconds after the cable goes slack and out over as many
-  before it is taut again (the whole trajectory is known), so no setpoint jumps;
+  eases in over ``slack_ramp`` seconds after the cable goes slack and out over as many
+  before it is taut again (the whole trajectory is known) along a quintic smoothstep, so
+  that neither the position nor the speed nor the acceleration setpoint jumps;
 * torque feed-forward = -direction * T * spool_radius / gear_ratio: a tension unwinds the
   spool, so the motor holds against it.
 
@@ -28,6 +29,12 @@ import numpy as np
 
 from usrt.errors import InputError
 from usrt.toml_file import load_toml
+
+
+def smoothstep(x):
+    """The quintic 6x^5 - 15x^4 + 10x^3 from 0 to 1 on [0, 1]: zero slope and curvature at
+    both ends; its slope peaks at 15/8, its curvature at 10/sqrt(3)."""
+    return x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
 
 
 class SetpointLimitError(InputError):
@@ -52,6 +59,9 @@ class Motor:
     torque_constant: float = 0.06        # N m / A (for current readings and limits)
     position_limit: float = 1.5e6        # counts, |position - zero_counts|
     velocity_limit: float = 600.0        # rad/s at the motor shaft
+    # rad/s^2 at the motor shaft: below the 25 000 rad/s^2 the default torque limit gives firmware_sim's
+    # default rotor (2e-5 kg m^2), the rest left to the position loop and the cable loads
+    acceleration_limit: float = 20_000.0
     torque_limit: float = 0.5            # N m at the motor shaft
     node_id: int = 0                     # CANopen node id 1..127 (0: its place in the list, from 1)
     rated_torque: float = 0.5            # N m, the drive's 0x6076: torque offset and actual are per mille of it
@@ -66,7 +76,7 @@ class Motor:
         if self.direction not in (1, -1):
             raise InputError(f"{where}: direction must be 1 or -1, got {self.direction}")
         for name in ("spool_radius", "gear_ratio", "torque_constant", "position_limit", "velocity_limit",
-                     "torque_limit", "rated_torque", "following_error_limit"):
+                     "acceleration_limit", "torque_limit", "rated_torque", "following_error_limit"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"{where}: {name} must be a finite number > 0, got {v!r}")
@@ -113,7 +123,7 @@ class CanSettings:
 
     interface: Optional[str] = None
     channel: Optional[str] = None
-    bitrate: int = 1_000_000              # bit/s
+    bitrate: Optional[int] = None         # bit/s; unset: python-can's configuration, else 1 Mbit/s
     rate_hz: float = 250.0                # SYNC (cycle) rate
     bus_load_limit: float = 0.70          # refuse configurations above this fraction
     heartbeat_ms: int = 100               # producer heartbeat time set on every drive
@@ -122,6 +132,7 @@ class CanSettings:
     enable_timeout_s: float = 0.5         # time allowed to reach OPERATION ENABLED
     approach_speed: float = 0.05          # move to the first setpoint at this fraction of the speed limit
     quick_stop_deceleration: float = 2000.0  # rad/s^2 at the motor, the drives' 0x6085
+    refuse_torque_saturation: bool = False  # refuse a feed-forward at the torque limit, stop on a drive at it
 
     def validate(self):
         for name in ("rate_hz", "enable_timeout_s", "quick_stop_deceleration"):
@@ -134,8 +145,11 @@ class CanSettings:
             raise InputError(f"[can] approach_speed must be a fraction in (0, 1], got {self.approach_speed!r}")
         for name in ("bitrate", "heartbeat_ms", "heartbeat_loss_periods", "tpdo_timeout_cycles"):
             v = getattr(self, name)
-            if not (isinstance(v, int) and v > 0):
+            if not (isinstance(v, int) and v > 0) and not (name == "bitrate" and v is None):
                 raise InputError(f"[can] {name} must be a positive integer, got {v!r}")
+        if not isinstance(self.refuse_torque_saturation, bool):
+            raise InputError(f"[can] refuse_torque_saturation must be true or false, got "
+                             f"{self.refuse_torque_saturation!r}")
         if self.heartbeat_ms > 0xFFFF:
             raise InputError(f"[can] heartbeat_ms must fit the drive's 16-bit 0x1017, got {self.heartbeat_ms}")
         return self
@@ -220,7 +234,11 @@ class ActuationModule:
             raise InputError(f"{path}: {e}") from None
 
     def _margin(self, t, taut):
-        """Slack margin per sample: full while slack, ramped to zero towards taut samples."""
+        """Slack margin per sample: full while slack, eased to zero towards the taut samples
+        on either side over ``slack_ramp`` (a smoothstep each way, their product where a
+        short slack run has them overlap: C2, the margin's speed and acceleration start
+        and end at zero)."""
+        ease = lambda dt: smoothstep(np.clip(dt / self.slack_ramp, 0.0, 1.0))
         margin = np.zeros(len(t))
         s = 0
         while s < len(t):
@@ -233,7 +251,7 @@ class ActuationModule:
             start = t[s - 1] if s > 0 else -np.inf   # last taut sample before the slack run
             end = t[e] if e < len(t) else np.inf      # first taut sample after it
             run = t[s:e]
-            margin[s:e] = self.slack_margin * np.clip(np.minimum(run - start, end - run) / self.slack_ramp, 0.0, 1.0)
+            margin[s:e] = self.slack_margin * ease(run - start) * ease(end - run)
             s = e
         return margin
 
@@ -256,7 +274,8 @@ class ActuationModule:
 
         t (samples,), delta and T (samples, 3, n_segments) -- the solved geometric cable
         displacements (m) and tensions (N) -- and pairs (samples, n_segments) taut-set codes.
-        Velocities are central differences of the commanded displacement.
+        Velocities are central differences of the commanded displacement, accelerations
+        central differences of the velocities.
 
         :raises SetpointLimitError: at the first sample and motor beyond a limit, or a
             sample that is not finite (it would never reach the bus); ``lines`` maps
@@ -266,11 +285,12 @@ class ActuationModule:
         n = len(t)
         label = (lambda s: f"line {lines[s]}") if lines is not None else (lambda s: f"sample {s}")
         cmd = np.empty((n, len(self.motors)))
-        tension = np.empty_like(cmd)
+        tension, margin = np.empty_like(cmd), np.empty_like(cmd)
         for i, m in enumerate(self.motors):
             k, j = m.segment - 1, m.cable - 1
             taut = np.array([code > 0 and str(m.cable) in str(code) for code in pairs[:, k]])
-            cmd[:, i] = delta[:, j, k] + self._margin(t, taut)
+            margin[:, i] = self._margin(t, taut)
+            cmd[:, i] = delta[:, j, k] + margin[:, i]
             tension[:, i] = np.where(taut, T[:, j, k], 0.0)
         bad = ~np.isfinite(cmd) | ~np.isfinite(tension)
         if bad.any():
@@ -281,18 +301,23 @@ class ActuationModule:
         position = np.rint(cmd * scale + np.array([m.zero_counts for m in self.motors])).astype(np.int64)
         rate = np.gradient(cmd, t, axis=0) if n > 1 else np.zeros_like(cmd)
         velocity = rate * scale * 2 * math.pi / np.array([m.counts_per_rev for m in self.motors])
+        acceleration = np.gradient(velocity, t, axis=0) if n > 1 else np.zeros_like(cmd)
         torque = -tension * np.array([m.direction * m.spool_radius / m.gear_ratio for m in self.motors])
         for what, values, limit, unit in (
             ("position", np.abs(position - np.array([m.zero_counts for m in self.motors])),
              [m.position_limit for m in self.motors], "counts"),
             ("speed", np.abs(velocity), [m.velocity_limit for m in self.motors], "rad/s"),
+            ("acceleration", np.abs(acceleration), [m.acceleration_limit for m in self.motors], "rad/s^2"),
             ("torque", np.abs(torque), [m.torque_limit for m in self.motors], "N m"),
         ):
             over = values > np.array(limit)
             if over.any():
                 s, i = np.argwhere(over)[0]
                 m = self.motors[i]
+                easing = 0 < margin[s, i] < self.slack_margin
+                hint = (f" (its slack margin eases in or out there over slack_ramp = {self.slack_ramp:g} s: a longer "
+                        f"ramp or a smaller slack_margin lowers it)") if easing and what in ("speed", "acceleration") else ""
                 raise SetpointLimitError(
                     f"{label(s)}: motor {m.name} (cable {m.cable} of segment {m.segment}) {what} "
-                    f"{values[s, i]:.4g} {unit} exceeds its limit {limit[i]:.4g} {unit}", s, m.name)
+                    f"{values[s, i]:.4g} {unit} exceeds its limit {limit[i]:.4g} {unit}{hint}", s, m.name)
         return Setpoints(t=t, position=position, velocity=velocity, torque=torque, motors=self.motors)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from usrt.errors import InputError
 
+DEFAULT_BITRATE = 1_000_000  # bit/s, when neither the command line, the module file nor python-can's config sets one
 PDO_BYTES = 8
 SYNC_BYTES = 0
 HEARTBEAT_BYTES = 1

@@ -16,6 +16,11 @@ interpolation period, heartbeat, one RPDO and one TPDO mapped), NMT start.
    a cycle), ``disable`` (shutdown at the end), or ``stopping`` (quick stop);
 4. send the RPDOs, then the SYNC; log the cycle.
 
+``request_stop()`` (from a signal handler, :class:`~usrt.control.interrupts.StopOnSignals`,
+or a runner whose cycle raised) quick-stops every drive at the next cycle, as a fault
+does; during ``bring_up()`` it ends the bring-up at the next SDO transfer, and every
+drive is sent the quick stop by SDO and put back in NMT PRE-OPERATIONAL.
+
 A drive applies the target of SYNC k over the cycle after it and reports its position at
 SYNC k + 1, which the controller reads at step k + 2: the following error is the actual
 position against the target sent two cycles before.
@@ -30,10 +35,10 @@ import canopen
 import numpy as np
 
 from usrt.control import cia402
-from usrt.control.bus_load import bus_load, check_bus_load
+from usrt.control.bus_load import DEFAULT_BITRATE, bus_load, check_bus_load
 from usrt.control.cycle_log import CycleLog
 from usrt.control.pdo_layout import pdo_struct
-from usrt.errors import BringUpError, DriveFault, InputError
+from usrt.errors import BringUpError, DriveFault, InputError, Interrupted
 
 RPDO_MAP = ((0x6040, 0), (0x607A, 0), (0x60B2, 0))  # controlword, target position, torque offset
 TPDO_MAP = ((0x6041, 0), (0x6064, 0), (0x6077, 0))  # statusword, position actual, torque actual
@@ -41,6 +46,7 @@ CIA402_PROFILE = 0x0192
 NMT_OPERATIONAL = 5
 QUICK_STOP_HOLD = 6  # 0x605A: decelerate on the quick-stop ramp and stay in QUICK STOP ACTIVE
 QUICK_STOP_CYCLES = 50  # the longest the quick stop is repeated for a drive that does not confirm it
+SECURE_SDO_TIMEOUT = 0.1  # s per SDO attempt when quick-stopping an interrupted bring-up
 INT32 = (-2 ** 31, 2 ** 31 - 1)
 INT16 = (-2 ** 15, 2 ** 15 - 1)
 
@@ -70,21 +76,33 @@ class Controller:
     :meth:`ActuationModule.setpoints` of a resampled trajectory) to the module's drives.
 
     ``clock`` gives controller time in s; by default the cycle count times the period
-    (lockstep). :raises InputError: for a configuration above the bus-load limit or
-    setpoints that do not fit the PDOs -- before any frame is sent.
+    (lockstep). ``bitrate``: the bus's, bit/s, for the bus-load check (default: the
+    module's ``[can] bitrate``, else 1 Mbit/s). ``keep_log``: keep every cycle in memory
+    (``log.cycles``) as well as streaming it to the log file.
+
+    :raises InputError: for a configuration above the bus-load limit, setpoints that do
+        not fit the PDOs, or (``[can] refuse_torque_saturation``) a torque feed-forward
+        at the drive's torque limit -- before any frame is sent.
     """
 
-    def __init__(self, module, bus, setpoints, eds=None, clock=None):
+    def __init__(self, module, bus, setpoints, eds=None, clock=None, bitrate=None, keep_log=False):
         self.module, self.bus, self.settings = module, bus, module.can
         self.motors = module.motors
         self.period = 1.0 / self.settings.rate_hz
-        self.load = check_bus_load(bus_load(len(self.motors), self.settings.rate_hz, self.settings.bitrate,
+        self.load = check_bus_load(bus_load(len(self.motors), self.settings.rate_hz,
+                                            bitrate or self.settings.bitrate or DEFAULT_BITRATE,
                                             self.settings.heartbeat_ms), self.settings.bus_load_limit)
         self._check_setpoints(setpoints)
         self.setpoints = setpoints
         self.positions = [tuple(int(v) for v in row) for row in setpoints.position]
         rated = np.array([m.rated_torque for m in self.motors])
-        self.torque_per_mille = [tuple(int(v) for v in row) for row in np.rint(1000.0 * setpoints.torque / rated)]
+        per_mille = np.rint(1000.0 * setpoints.torque / rated)
+        self.torque_per_mille = [tuple(int(v) for v in row) for row in per_mille]
+        # the drives' 0x6072, per mille of the rated torque: the torque they saturate at
+        self.max_torque_per_mille = [min(0xFFFF, round(1000 * m.torque_limit / m.rated_torque)) for m in self.motors]
+        self.feed_forward_saturated = self._check_feed_forward(setpoints, per_mille)
+        self.torque_saturated = [0] * len(self.motors)  # stream cycles with the reported torque at the limit
+        self.max_following_error = [None] * len(self.motors)  # |counts| over the stream
         self.cycle = 0
         self.clock = clock or (lambda: self.cycle * self.period)
         self.network = canopen.Network(bus)
@@ -103,8 +121,9 @@ class Controller:
         self.sent = []                      # targets sent, by cycle
         self.torque_sent = (0,) * n
         self._emcy = []
-        self.log = CycleLog(self.motors)
+        self.log = CycleLog(self.motors, keep=keep_log)
         self.fault = None
+        self._stop_request = None            # (reason, signal number or None), from request_stop()
         self.phase = "enable"
         self.phase_start = 0
         self.stream_start_cycle = None
@@ -131,13 +150,34 @@ class Controller:
             raise InputError(f"sample {s}: motor {self.motors[i].name} torque offset {sp.torque[s, i]:.4g} N m does not "
                              f"fit 0x60B2 (per mille of the rated {rated[i]:g} N m); nothing was sent")
 
+    def _check_feed_forward(self, sp, per_mille):
+        """Samples per motor whose feed-forward is at the drive's torque limit (no headroom
+        left for the position loop); refused with ``refuse_torque_saturation``."""
+        at_limit = np.abs(per_mille) >= np.array(self.max_torque_per_mille)
+        if self.settings.refuse_torque_saturation and at_limit.any():
+            s, i = np.argwhere(at_limit)[0]
+            m = self.motors[i]
+            raise InputError(f"sample {s}: motor {m.name} torque feed-forward {sp.torque[s, i]:.4g} N m is at its "
+                             f"limit {m.torque_limit:g} N m ([can] refuse_torque_saturation); nothing was sent")
+        return [int(n) for n in at_limit.sum(axis=0)]
+
+    def request_stop(self, reason, signal=None):
+        """Quick-stop every drive at the next cycle (or end the bring-up at its next SDO
+        transfer). Safe from a signal handler: it only records the request; the first
+        one counts."""
+        if self._stop_request is None:
+            self._stop_request = (reason, signal)
+
     # ----- bring-up (blocking) -----------------------------------------------------------
 
     def bring_up(self, timeout=1.0):
         """NMT reset, boot-up, SDO configuration and NMT start of every drive.
 
         :raises BringUpError: naming the node that did not boot, answer or match.
+        :raises Interrupted: after :meth:`request_stop`: every drive was sent the quick stop
+            by SDO and NMT PRE-OPERATIONAL.
         """
+        self._interrupt_bring_up()  # before the first frame: nothing to undo
         notifier = can.Notifier(self.bus, self.network.listeners, 0.01)
         booted = set()
         expected = {m.node_id for m in self.motors}
@@ -151,16 +191,22 @@ class Controller:
             for cob, hook in hooks:
                 self.network.subscribe(cob, hook)
             self.network.nmt.send_command(0x82)  # reset communication, every node
-            deadline = time.monotonic() + timeout
-            while booted != expected and time.monotonic() < deadline:
-                time.sleep(0.001)
-            missing = sorted(expected - booted)
-            if missing:
-                raise BringUpError(f"no boot-up from node{'s' if len(missing) > 1 else ''} "
-                                   f"{', '.join(map(str, missing))} within {timeout:g} s", missing[0])
-            for i, (m, node) in enumerate(zip(self.motors, self.nodes)):
-                self._configure(i, m, node)
-            self.network.nmt.send_command(0x01)  # start every node
+            try:
+                deadline = time.monotonic() + timeout
+                while booted != expected and time.monotonic() < deadline:
+                    self._interrupt_bring_up()
+                    time.sleep(0.001)
+                missing = sorted(expected - booted)
+                if missing:
+                    raise BringUpError(f"no boot-up from node{'s' if len(missing) > 1 else ''} "
+                                       f"{', '.join(map(str, missing))} within {timeout:g} s", missing[0])
+                for i, (m, node) in enumerate(zip(self.motors, self.nodes)):
+                    self._configure(i, m, node)
+                self._interrupt_bring_up()
+                self.network.nmt.send_command(0x01)  # start every node
+            except Interrupted:
+                self._secure_by_sdo()
+                raise
         finally:
             for cob, hook in hooks:
                 self.network.unsubscribe(cob, hook)
@@ -170,8 +216,28 @@ class Controller:
             node.emcy.add_callback(partial(self._on_emcy, i))
         return self
 
+    def _interrupt_bring_up(self):
+        if self._stop_request is not None:
+            reason, signal = self._stop_request
+            raise Interrupted(reason, signal, phase="bring-up")
+
+    def _secure_by_sdo(self):
+        """An interrupted bring-up: the quick stop to every drive by SDO (a drive left enabled
+        before this run stops too; one that is not enabled ignores it), then NMT
+        PRE-OPERATIONAL for all. A drive that does not answer is passed over."""
+        for node in self.nodes:
+            timeout, node.sdo.RESPONSE_TIMEOUT = node.sdo.RESPONSE_TIMEOUT, SECURE_SDO_TIMEOUT
+            try:
+                node.sdo[0x6040].raw = cia402.CW_QUICK_STOP
+            except (canopen.SdoCommunicationError, canopen.SdoAbortedError, can.CanError):
+                pass
+            finally:
+                node.sdo.RESPONSE_TIMEOUT = timeout
+        self.shutdown()
+
     def _configure(self, i, m, node):
         def sdo(what, index, sub=None, value=None):
+            self._interrupt_bring_up()
             var = node.sdo[index] if sub is None else node.sdo[index][sub]
             try:
                 if value is None:
@@ -195,7 +261,7 @@ class Controller:
         value, index = interpolation_period(self.period)
         sdo("modes of operation", 0x6060, value=cia402.MODE_CSP)
         sdo("motor rated torque", 0x6076, value=round(1000 * m.rated_torque))
-        sdo("max torque", 0x6072, value=min(0xFFFF, round(1000 * m.torque_limit / m.rated_torque)))
+        sdo("max torque", 0x6072, value=self.max_torque_per_mille[i])
         sdo("following error window", 0x6065, value=round(2 * m.following_error_limit))
         sdo("following error time out", 0x6066, value=max(1, round(2000 * self.period)))
         sdo("quick stop option code", 0x605A, value=QUICK_STOP_HOLD)
@@ -251,11 +317,26 @@ class Controller:
         errors = [self._following_error(i) for i in range(len(self.motors))]
         if self.phase != "stopping":
             self._check(now, errors)
+            if self.fault is None and self._stop_request is not None:
+                reason, signal = self._stop_request
+                self.fault = Interrupted(reason, signal, self.cycle, now, self.phase)
+                self.phase, self.phase_start = "stopping", self.cycle
         controlword, target, torque = self._transmit(now, *self._command(now))
+        if self.phase == "stream":
+            self._stream_statistics(errors)
         self.log.record(self.cycle, now, self.phase, target, self.actual, errors, torque, self.torque_actual,
                         self.state, controlword)
         self.cycle += 1
         return self.phase not in ("done", "stopped")
+
+    def _stream_statistics(self, errors):
+        for i, limit in enumerate(self.max_torque_per_mille):
+            e = errors[i]
+            if e is not None and (self.max_following_error[i] is None or abs(e) > self.max_following_error[i]):
+                self.max_following_error[i] = abs(e)
+            tq = self.torque_actual[i]
+            if tq is not None and abs(tq) >= limit:
+                self.torque_saturated[i] += 1
 
     def _receive(self):
         recv, index = self.bus.recv, self._tpdo_index
@@ -311,6 +392,12 @@ class Controller:
                 if error is not None and abs(error) > self.motors[i].following_error_limit:
                     return self._stop(now, f"following error {error} counts, beyond the limit "
                                            f"{self.motors[i].following_error_limit:g}", i)
+            if self.phase == "stream" and s.refuse_torque_saturation:
+                tq = self.torque_actual[i]
+                if tq is not None and abs(tq) >= self.max_torque_per_mille[i]:
+                    m = self.motors[i]
+                    return self._stop(now, f"torque actual {tq * m.rated_torque * 1e-3:.4g} N m at its limit "
+                                           f"{m.torque_limit:g} N m ([can] refuse_torque_saturation)", i)
 
     def _following_error(self, i):
         """Actual position against the target the drive's reference had reached when it
@@ -366,10 +453,12 @@ class Controller:
     def _begin_approach(self, hold):
         self._approach_from = hold
         speed = np.array([self.settings.approach_speed * m.velocity_limit for m in self.motors])  # rad/s
+        acceleration = np.array([self.settings.approach_speed * m.acceleration_limit for m in self.motors])
         rad_per_count = np.array([2 * math.pi / m.counts_per_rev for m in self.motors])
         distance = np.abs(np.subtract(self.positions[0], hold)) * rad_per_count
-        # a cosine move peaks at pi/2 times its mean speed
-        duration = float(np.max(0.5 * math.pi * distance / speed))
+        # a cosine move over d in T peaks at pi d / 2T in speed and pi^2 d / 2T^2 in acceleration
+        duration = float(np.max(np.maximum(0.5 * math.pi * distance / speed,
+                                           math.pi * np.sqrt(0.5 * distance / acceleration))))
         self._approach_cycles = max(2, math.ceil(duration / self.period))
         self.phase, self.phase_start = "approach", self.cycle
 
@@ -404,6 +493,36 @@ class Controller:
         self._sending = None
         bus.send(self._sync)
         self.sync_time = self.clock()
+
+    def send_quick_stop(self):
+        """The quick stop to every configured drive at once, outside the cycle (the last
+        resort of a runner whose cycles keep failing); send errors are passed over."""
+        for i, node in enumerate(self.nodes):
+            msg = getattr(node, "rpdo_msg", None)
+            if msg is None:
+                continue
+            values = (cia402.CW_QUICK_STOP, self.sent[-1][i] if self.sent else self.actual[i] or 0,
+                      self.torque_sent[i])
+            try:
+                self.bus.send(can.Message(arbitration_id=msg.arbitration_id, is_extended_id=False,
+                                          data=node.rx_struct.pack(*[values[k] for k in node.rx_order])))
+            except can.CanError:
+                pass
+        try:
+            self.bus.send(self._sync)
+        except can.CanError:
+            pass
+
+    def state_name(self, i):
+        """Drive i's CiA 402 state as it last reported it ("UNKNOWN" before any statusword)."""
+        return cia402.STATES[self.state[i]] if self.state[i] >= 0 else "UNKNOWN"
+
+    def saturation(self):
+        """Per motor name: streamed samples whose feed-forward was at the torque limit, and
+        stream cycles in which the drive reported its torque (0x6077) at the limit."""
+        names = [m.name for m in self.motors]
+        return {"feed_forward": dict(zip(names, self.feed_forward_saturated)),
+                "torque_actual": dict(zip(names, self.torque_saturated))}
 
     def shutdown(self):
         """NMT pre-operational for every drive (after a run)."""

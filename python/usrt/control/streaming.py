@@ -1,7 +1,13 @@
 """One CAN run of the actuation module, as ``usrt-run --can`` makes it: the master's bus
 and Controller, optionally the simulated module in-process on the same bus (its cable
 loads the planned tensions, or with a plant the tail itself), bring-up, the cycles, and
-the logs written however the run ends."""
+the logs written however the run ends.
+
+From the bring-up to the last file, SIGINT and SIGTERM quick-stop the module (or end the
+bring-up with every drive quick-stopped by SDO) and are held until the logs are written;
+then they take their usual effect (KeyboardInterrupt, the end of the process) -- unless
+an outer :class:`~usrt.control.interrupts.StopOnSignals` holds them longer, as
+``usrt-run`` does to write its summary and exit with 128 + the signal's number."""
 
 from firmware_sim.faults import FaultyBus
 from firmware_sim.loads import TorqueProfile
@@ -10,6 +16,7 @@ from firmware_sim.tail_plant import TailPlant
 from usrt.atomic_files import write_csv
 from usrt.control.can_bus import open_bus
 from usrt.control.controller import Controller
+from usrt.control.interrupts import StopOnSignals
 from usrt.control.runners import run_lockstep, run_realtime
 
 
@@ -17,11 +24,15 @@ class StreamRun:
     """:raises InputError: (from the constructor) for a bus that cannot be opened, a bus
     load above the limit or setpoints that do not fit the PDOs; nothing has been sent."""
 
-    def __init__(self, module, setpoints, config, sim=False, faults=None, motor_model=None, loads=None, plant=None):
-        """``loads``: the simulated drives' cable loads by node id (default: the planned
-        tensions); ``motor_model``: firmware_sim.MotorModel, one or by node id;
-        ``plant``: a dict of firmware_sim.TailPlant arguments (``tail`` and any of
-        stiffness, damping, rtol, atol) to load the drives with the tail itself instead."""
+    def __init__(self, module, setpoints, config, sim=False, faults=None, motor_model=None, loads=None, plant=None,
+                 keep_log=False):
+        """``config``: python-can's, as :func:`usrt.control.can_bus.bus_config` makes it (its
+        ``bitrate`` is the bus-load check's); ``loads``: the simulated drives' cable loads
+        by node id (default: the planned tensions); ``motor_model``:
+        firmware_sim.MotorModel, one or by node id; ``plant``: a dict of
+        firmware_sim.TailPlant arguments (``tail`` and any of stiffness, damping, rtol,
+        atol) to load the drives with the tail itself instead; ``keep_log``: keep every
+        cycle in memory too (``controller.log.cycles``)."""
         self.module, self.setpoints = module, setpoints
         self.bus = open_bus(config)
         self.sim_bus = self.sim = self.plant = None
@@ -31,7 +42,7 @@ class StreamRun:
             if faults is not None and faults.master_send_errors_at is not None:
                 bus = FaultyBus(bus, lambda: self.controller.clock(), faults.master_send_errors_at,
                                 faults.master_send_errors)
-            self.controller = Controller(module, bus, setpoints)
+            self.controller = Controller(module, bus, setpoints, bitrate=config.get("bitrate"), keep_log=keep_log)
             if sim:
                 self._start_sim(config, faults, motor_model, loads)
                 if plant is not None:
@@ -60,40 +71,56 @@ class StreamRun:
                     load.t_offset = start
 
     def bring_up(self):
-        """:raises BringUpError: when a drive does not come up."""
-        if self.sim is not None:
-            with self.sim.serving():
+        """:raises BringUpError: when a drive does not come up; :raises Interrupted: on
+        SIGINT or SIGTERM (every drive quick-stopped by SDO)."""
+        with StopOnSignals(self.controller):
+            if self.sim is not None:
+                with self.sim.serving():
+                    self.controller.bring_up()
+            else:
                 self.controller.bring_up()
-        else:
-            self.controller.bring_up()
         self.brought_up = True
         return self
 
-    def run(self, realtime=False, log_path=None, plant_path=None, settle_s=1.0):
-        """Bring up (unless done), run the cycles, write ``log_path`` and, with a plant,
-        ``plant_path`` (on every way out). After a quick stop the plant goes on for
-        ``settle_s`` with the drives holding, to show where the tail comes to rest.
+    def run(self, realtime=False, log_path=None, plant_path=None, settle_s=1.0, on_cycle=None):
+        """Bring up (unless done), run the cycles, stream the log into ``log_path`` (see
+        :mod:`usrt.control.cycle_log`) and write, with a plant, ``plant_path``, on every
+        way out. After a quick stop the plant goes on for ``settle_s`` with the drives
+        holding, to show where the tail comes to rest. ``on_cycle(controller)`` is called
+        after each cycle.
 
-        :raises BringUpError: when a drive does not come up.
+        :raises BringUpError: when a drive does not come up; :raises Interrupted: on
+            SIGINT or SIGTERM during the bring-up. A signal during the cycles ends them
+            with ``report.fault`` an Interrupted.
         """
         stepped = self.plant if self.plant is not None else self.sim
-        try:
-            if not self.brought_up:
-                self.bring_up()
-            runner = run_realtime if realtime else run_lockstep
-            report = runner(self.controller, stepped, on_cycle=self._align_loads)
-            self.controller.shutdown()
-            if self.sim is not None:
-                self.sim.poll()
-            if self.plant is not None and report.fault is not None:
-                for _ in range(round(settle_s / self.controller.period)):
-                    self.plant.advance(self.controller.period)
-            return report
-        finally:
-            if log_path is not None and len(self.controller.log):
-                self.controller.log.write(log_path)
-            if plant_path is not None and self.plant is not None:
-                write_csv(plant_path, self.plant.header(), self.plant.rows(self.stream_reached()))
+        log = self.controller.log
+        with StopOnSignals(self.controller):
+            try:
+                if log_path is not None:
+                    log.open(log_path)
+                if not self.brought_up:
+                    self.bring_up()
+                runner = run_realtime if realtime else run_lockstep
+                def after_cycle(controller):
+                    self._align_loads(controller)
+                    if on_cycle is not None:
+                        on_cycle(controller)
+
+                try:
+                    report = runner(self.controller, stepped, on_cycle=after_cycle)
+                finally:
+                    self.controller.shutdown()
+                if self.sim is not None:
+                    self.sim.poll()
+                if self.plant is not None and report.fault is not None:
+                    for _ in range(round(settle_s / self.controller.period)):
+                        self.plant.advance(self.controller.period)
+                return report
+            finally:
+                log.close()
+                if plant_path is not None and self.plant is not None:
+                    write_csv(plant_path, self.plant.header(), self.plant.rows(self.stream_reached()))
 
     def stream_reached(self):
         """Module time at which the first streamed sample was reached (None before)."""

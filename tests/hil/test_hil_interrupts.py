@@ -1,0 +1,208 @@
+"""Stops from outside the bus: a stop request, SIGINT (once and twice) and an exception in
+the cycle loop quick-stop every drive in the cycle that sees them, in every phase; an
+interrupted bring-up leaves no drive enabled; the log streams to disk as the run goes."""
+
+import csv
+import os
+import signal
+
+import pytest
+
+from usrt.control import ActuationModule, Controller
+from usrt.control.cia402 import CW_QUICK_STOP
+from usrt.control.cycle_log import partial_path
+from usrt.control.interrupts import StopOnSignals
+from usrt.errors import Interrupted
+
+from hil_rig import log_is_complete
+
+QUICK_STOPPED = {"QUICK STOP ACTIVE"}
+
+
+def read_log(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def when(phase, then, cycles_into=0):
+    """on_cycle: ``then(controller)`` once, ``cycles_into`` cycles after ``phase`` began."""
+    done = []
+
+    def on_cycle(c):
+        if not done and c.phase == phase and c.cycle - c.phase_start >= cycles_into + 1:
+            done.append(c.cycle)
+            then(c)
+    on_cycle.at = done
+    return on_cycle
+
+
+def check_quick_stopped_from(c, cycle):
+    """Every cycle from ``cycle`` on sent the quick stop to every drive, none before."""
+    words = [cw for cw in c.log.column("controlword")]
+    assert all(w == (CW_QUICK_STOP,) * 6 for w in words[cycle:])
+    assert words[cycle - 1] != (CW_QUICK_STOP,) * 6
+    assert c.phase == "stopped"
+
+
+@pytest.mark.parametrize("phase, cycles_into", [("enable", 1), ("approach", 20), ("stream", 40), ("disable", 0)])
+def test_a_stop_request_quick_stops_in_the_next_cycle_in_every_phase(make_run, phase, cycles_into):
+    module = ActuationModule().validate()
+    for m in module.motors:
+        m.zero_counts = 3000  # the drives start at 0: an approach of 3000 counts, 40 cycles
+    run = make_run(module=module)
+    hook = when(phase, lambda c: c.request_stop("a test"), cycles_into)
+    report = run.run(on_cycle=hook)
+    c = run.controller
+    after = hook.at[0]  # the request came between this cycle and the one before
+    assert isinstance(report.fault, Interrupted) and report.fault.cycle == after
+    assert report.fault.phase == phase and report.fault.signal is None
+    check_quick_stopped_from(c, after)
+    assert log_is_complete(c)
+    states = set(run.sim.states().values())
+    assert "OPERATION ENABLED" not in states
+    if phase in ("approach", "stream"):
+        assert states == QUICK_STOPPED
+    # each drive confirmed it in a TPDO: the controller saw it too
+    assert {c.state_name(i) for i in range(6)} == states
+
+
+def test_sigint_while_streaming_stops_then_raises_after_the_log(make_run, tmp_path):
+    """A real SIGINT, and a second one while the drives are stopping: both only ask for the
+    stop; the stop runs to the end, the log is written, then the KeyboardInterrupt comes."""
+    run = make_run()
+    sent = []
+
+    def on_cycle(c):
+        if c.phase == "stream" and not sent:
+            sent.append(c.cycle)
+            os.kill(os.getpid(), signal.SIGINT)
+        elif c.phase == "stopping" and len(sent) == 1:
+            sent.append(c.cycle)
+            os.kill(os.getpid(), signal.SIGINT)
+
+    path = tmp_path / "can_log.csv"
+    with pytest.raises(KeyboardInterrupt):
+        run.run(log_path=path, on_cycle=on_cycle)
+    c = run.controller
+    assert len(sent) == 2 and isinstance(c.fault, Interrupted) and c.fault.signal == signal.SIGINT
+    assert c.fault.reason == "SIGINT" and c.fault.cycle == sent[0]
+    check_quick_stopped_from(c, sent[0])
+    assert set(run.sim.states().values()) == QUICK_STOPPED
+    rows = read_log(path)
+    assert len(rows) == 6 * c.cycle and {r["controlword"] for r in rows[-6:]} == {"0x0002"}
+    assert not os.path.exists(partial_path(path))
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
+
+
+def test_an_outer_holder_keeps_the_signal(make_run):
+    run = make_run()
+    hook = when("stream", lambda c: os.kill(os.getpid(), signal.SIGTERM), 10)
+    with StopOnSignals(run.controller, redeliver=False) as held:
+        report = run.run(on_cycle=hook)
+    assert held.received == [signal.SIGTERM]
+    assert isinstance(report.fault, Interrupted) and report.fault.reason == "SIGTERM"
+    assert set(run.sim.states().values()) == QUICK_STOPPED
+
+
+def test_an_exception_in_the_cycle_loop_quick_stops_before_it_is_raised(make_run, tmp_path):
+    run = make_run()
+
+    def broken(c):
+        raise RuntimeError("a bug in the caller's callback")
+
+    path = tmp_path / "can_log.csv"
+    hook = when("stream", broken, 20)
+    with pytest.raises(RuntimeError, match="a bug in the caller's callback"):
+        run.run(log_path=path, on_cycle=hook)
+    c = run.controller
+    assert isinstance(c.fault, Interrupted) and "RuntimeError in the cycle loop" in c.fault.reason
+    check_quick_stopped_from(c, hook.at[0])
+    assert set(run.sim.states().values()) == QUICK_STOPPED
+    assert len(read_log(path)) == 6 * c.cycle
+
+
+def test_cycles_that_keep_failing_still_send_the_quick_stop(make_run):
+    """The module itself raises every cycle from some point on (say the plant fails): the
+    cycle after the first failure sends the quick stop, the second failure sends it bare,
+    and the exception is raised; the drives act on it when they next read the bus."""
+    run = make_run()
+    run.bring_up()
+    c, sim = run.controller, run.sim
+
+    class Failing:
+        broken = False
+
+        def poll(self):
+            self.broken |= c.phase == "stream" and c.cycle - c.phase_start > 30
+            if self.broken:
+                raise OSError("the module's link is gone")
+            sim.poll()
+
+        def advance(self, dt):
+            sim.advance(dt)
+
+    from usrt.control import run_lockstep
+
+    with pytest.raises(OSError, match="link is gone"):
+        run_lockstep(c, Failing())
+    assert c.log.column("controlword")[-1] == (CW_QUICK_STOP,) * 6
+    assert set(sim.states().values()) == {"OPERATION ENABLED"}  # nothing read yet
+    sim.poll()
+    assert set(sim.states().values()) == QUICK_STOPPED
+
+
+def test_an_interrupted_bring_up_leaves_no_drive_enabled(make_run):
+    """Drives left enabled by an earlier master (it crashed): a new master's bring-up is
+    interrupted by SIGINT halfway through the SDO configuration; every drive ends
+    quick-stopped by SDO and in NMT PRE-OPERATIONAL."""
+    run = make_run()
+    run.bring_up()
+    first = run.controller
+    while first.phase == "enable":
+        first.step()
+        run.sim.poll()
+        run.sim.advance(first.period)
+    assert set(run.sim.states().values()) == {"OPERATION ENABLED"}
+    second = Controller(run.module, run.bus, run.setpoints)
+    configure = second._configure
+
+    def interrupted_at_the_third_drive(i, m, node):
+        if i == 2:
+            os.kill(os.getpid(), signal.SIGINT)
+        configure(i, m, node)
+
+    second._configure = interrupted_at_the_third_drive
+    with StopOnSignals(second, redeliver=False) as held, run.sim.serving():
+        with pytest.raises(Interrupted, match="interrupted by SIGINT during the bring-up: every drive quick-stopped"):
+            second.bring_up()
+    assert held.received == [signal.SIGINT]
+    assert set(run.sim.states().values()) == QUICK_STOPPED
+    assert {d.node.nmt.state for d in run.sim.drives.values()} == {"PRE-OPERATIONAL"}
+
+
+def test_a_stop_requested_before_the_bring_up_sends_nothing(make_run, channel_pair):
+    master, ear = channel_pair
+    run = make_run()
+    c = Controller(run.module, master, run.setpoints)
+    c.request_stop("a test")
+    with pytest.raises(Interrupted):
+        c.bring_up()
+    assert ear.recv(0.05) is None
+
+
+def test_the_log_streams_to_disk_as_the_run_goes(make_run, tmp_path):
+    run = make_run(keep_log=False)
+    path = tmp_path / "can_log.csv"
+    seen = []
+
+    def on_cycle(c):
+        if c.cycle == 100:
+            rows = read_log(partial_path(path))
+            seen.append(len(rows))
+            assert [int(r["cycle"]) for r in rows[::6]] == list(range(100))
+            assert not path.exists()
+
+    report = run.run(log_path=path, on_cycle=on_cycle)
+    assert report.fault is None and seen == [600]
+    assert run.controller.log.cycles == []  # nothing held in memory
+    assert len(read_log(path)) == 6 * report.cycles and not os.path.exists(partial_path(path))
