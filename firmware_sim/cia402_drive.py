@@ -1,50 +1,12 @@
 """The drive's side of the CiA 402 state machine: controlword commands in, state and
-statusword out (state names as canopen's ``State402``)."""
+statusword out (state names as canopen's ``State402``), by the profile's tables in
+:mod:`usrt.control.cia402`; what a real drive adds -- states it refuses (fault
+injection), a controlword repeated every cycle acting once -- is here."""
 
 from canopen.profiles.p402 import State402
 
-from usrt.control.cia402 import CW_FAULT_RESET
-
-#: states in which the power stage is on and the position loop runs
-POWERED = ("OPERATION ENABLED", "QUICK STOP ACTIVE")
-_VOLTAGE_ENABLED = ("READY TO SWITCH ON", "SWITCHED ON", "OPERATION ENABLED", "QUICK STOP ACTIVE")
-_REMOTE = 1 << 9
-_VOLTAGE = 1 << 4
-_FOLLOWING_ERROR = 1 << 13
-
-
-def command_of(controlword):
-    """The device-control command a controlword encodes (CiA 402 table 5), or None."""
-    if controlword & 0x82 == 0x00:
-        return "disable voltage"
-    if controlword & 0x86 == 0x02:
-        return "quick stop"
-    if controlword & 0x87 == 0x06:
-        return "shutdown"
-    if controlword & 0x8F == 0x07:
-        return "switch on"
-    if controlword & 0x8F == 0x0F:
-        return "enable operation"
-    return None
-
-
-# (state, command) -> next state
-_TRANSITIONS = {
-    ("SWITCH ON DISABLED", "shutdown"): "READY TO SWITCH ON",           # 2
-    ("READY TO SWITCH ON", "switch on"): "SWITCHED ON",                 # 3
-    ("SWITCHED ON", "enable operation"): "OPERATION ENABLED",           # 4
-    ("OPERATION ENABLED", "switch on"): "SWITCHED ON",                  # 5
-    ("SWITCHED ON", "shutdown"): "READY TO SWITCH ON",                  # 6
-    ("READY TO SWITCH ON", "disable voltage"): "SWITCH ON DISABLED",    # 7
-    ("READY TO SWITCH ON", "quick stop"): "SWITCH ON DISABLED",         # 7
-    ("OPERATION ENABLED", "shutdown"): "READY TO SWITCH ON",            # 8
-    ("OPERATION ENABLED", "disable voltage"): "SWITCH ON DISABLED",     # 9
-    ("SWITCHED ON", "disable voltage"): "SWITCH ON DISABLED",           # 10
-    ("SWITCHED ON", "quick stop"): "SWITCH ON DISABLED",                # 10
-    ("OPERATION ENABLED", "quick stop"): "QUICK STOP ACTIVE",           # 11
-    ("QUICK STOP ACTIVE", "disable voltage"): "SWITCH ON DISABLED",     # 12
-    ("QUICK STOP ACTIVE", "enable operation"): "OPERATION ENABLED",     # 16
-}
+from usrt.control.cia402 import (CW_FAULT_RESET, SW_FOLLOWING_ERROR, SW_REMOTE, SW_VOLTAGE_ENABLED, TRANSITIONS,
+                                 VOLTAGE_ENABLED, command_of)
 
 
 class Cia402StateMachine:
@@ -70,7 +32,7 @@ class Cia402StateMachine:
             if rising_reset and "SWITCH ON DISABLED" not in self.refuse:
                 self.state = "SWITCH ON DISABLED"                     # 15
         elif self.state not in ("NOT READY TO SWITCH ON", "FAULT REACTION ACTIVE"):
-            target = _TRANSITIONS.get((self.state, command_of(controlword)))
+            target = TRANSITIONS.get((self.state, command_of(controlword)))
             if target is not None and target not in self.refuse:
                 self.state = target
         if self.state != self._settled:
@@ -88,9 +50,9 @@ class Cia402StateMachine:
         return word
 
     def _statusword(self):
-        word = State402.SW_MASK[self.state][1] | _REMOTE
-        if self.state in _VOLTAGE_ENABLED:
-            word |= _VOLTAGE
+        word = State402.SW_MASK[self.state][1] | SW_REMOTE
+        if self.state in VOLTAGE_ENABLED:
+            word |= SW_VOLTAGE_ENABLED
         if self.following_error:
-            word |= _FOLLOWING_ERROR
+            word |= SW_FOLLOWING_ERROR
         return word

@@ -1,5 +1,6 @@
-"""One simulated CiA 402 cable drive: a canopen local node with the project's EDS, the
-402 state machine, and a motor with its position loop.
+"""One simulated CiA 402 cable drive: a canopen local node with the project's EDS
+(:data:`usrt.control.cia402.EDS`), the 402 state machine, and a motor with its position
+loop.
 
 Cycle (SYNC-driven, cyclic synchronous position): on SYNC the drive transmits its TPDO
 (statusword, position actual, torque actual, sampled at the SYNC), then applies the
@@ -17,23 +18,18 @@ keeping the torque offset (quick stop option code 6).
 """
 
 import math
-import os
 from dataclasses import dataclass
 
 import can
 import canopen
 
-from firmware_sim.cia402_drive import POWERED, Cia402StateMachine
+from firmware_sim.cia402_drive import Cia402StateMachine
 from firmware_sim.faults import DriveFaults
 from firmware_sim.loads import ConstantLoad
-from usrt.control.cia402 import MODE_CSP
+from usrt.control.cia402 import (CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED, STATUSWORD, TARGET_POSITION,
+                                 TORQUE_ACTUAL, TORQUE_OFFSET)
 from usrt.control.pdo_layout import pdo_struct
 
-EDS = os.path.join(os.path.dirname(__file__), "usrt_drive.eds")
-
-CONTROLWORD, STATUSWORD = (0x6040, 0), (0x6041, 0)
-TARGET, POSITION = (0x607A, 0), (0x6064, 0)
-TORQUE_OFFSET, TORQUE = (0x60B2, 0), (0x6077, 0)
 EMCY_FOLLOWING_ERROR = 0x8611
 ERROR_REGISTER = {0x2310: 0x03, 0x8611: 0x21}  # generic + current / generic + manufacturer
 
@@ -102,7 +98,7 @@ class SimulatedDrive:
     def _on_write(self, index, subindex, od, data):
         if 0x1400 <= index <= 0x1BFF:
             self._layout = None
-        elif index == 0x6040:  # a controlword by SDO acts at once, as one in an RPDO does at its SYNC
+        elif (index, subindex) == CONTROLWORD:  # by SDO it acts at once, as one in an RPDO does at its SYNC
             before = self.sm.state
             self.sm.command(int.from_bytes(data, "little"))
             self._apply(before, self._ref_to)
@@ -134,8 +130,9 @@ class SimulatedDrive:
         self._rx, rx_keys = pdo_struct(rpdo)
         self._tx, tx_keys = pdo_struct(tpdo)
         self._rx_at = {key: rx_keys.index(key) if key in rx_keys else None
-                       for key in (CONTROLWORD, TARGET, TORQUE_OFFSET)}
-        live = {STATUSWORD: self.sm.statusword, POSITION: self.position_counts, TORQUE: self.torque_per_mille}
+                       for key in (CONTROLWORD, TARGET_POSITION, TORQUE_OFFSET)}
+        live = {STATUSWORD: self.sm.statusword, POSITION_ACTUAL: self.position_counts,
+                TORQUE_ACTUAL: self.torque_per_mille}
         self._tx_values = [live.get(key, lambda: 0) for key in tx_keys]
         self._bus = self.node.network.bus
         self._tpdo_msg = can.Message(arbitration_id=tpdo.cob_id, data=bytes(self._tx.size), is_extended_id=False)
@@ -192,7 +189,8 @@ class SimulatedDrive:
             before = self.sm.state
             if at[CONTROLWORD] is not None:
                 self.sm.command(values[at[CONTROLWORD]])
-            target = values[at[TARGET]] * self.rad_per_count if at[TARGET] is not None else self._ref_to
+            target = values[at[TARGET_POSITION]] * self.rad_per_count if at[TARGET_POSITION] is not None else \
+                self._ref_to
             self.tau_offset = values[at[TORQUE_OFFSET]] * 1e-3 * self.rated_torque \
                 if at[TORQUE_OFFSET] is not None else 0.0
             self._apply(before, target)

@@ -86,8 +86,8 @@ def build_parser():
                    help="stream the setpoints, resampled to the cycle rate, to the actuation module and write "
                    "can_log.csv (per cycle and motor: commanded, actual, following error, state)")
     g.add_argument("--sim", action="store_true",
-                   help="with --can: run the simulated module (firmware_sim) in-process on the same bus, each cable "
-                   "loading its motor with the planned tension")
+                   help="with --can: run the simulated module (the usrt.simulated_modules entry point: firmware_sim) "
+                   "in-process on the same bus, each cable loading its motor with the planned tension")
     g.add_argument("--rate", type=float, metavar="HZ", help="cycle (SYNC) rate, default the module file's or 250")
     g.add_argument("--realtime", action="store_true",
                    help="pace the cycles by the wall clock (always so without --sim; with --sim the default is "
@@ -367,8 +367,8 @@ def main(argv=None):
 
 def _prepare_can(args, module, tail, traj, ok, delta, T, pair_codes):
     """The cycle-rate setpoints, the bus and the Controller: every check that can refuse
-    the run (limits, bus load, the bus itself) happens here, before anything is written."""
-    from firmware_sim import FaultPlan
+    the run (limits, bus load, the bus itself, the simulator's options) happens here,
+    before anything is written."""
     from usrt.control.streaming import StreamRun
 
     if not args.sim and (args.sim_fault or args.seed or args.plant):
@@ -387,12 +387,11 @@ def _prepare_can(args, module, tail, traj, ok, delta, T, pair_codes):
     tension = np.where(np.isfinite(T), T, 0.0)
     t, d, tt, pp = module.resample(traj.t, delta, tension, pair_codes)
     setpoints = module.setpoints(t, d, tt, pp)
-    faults = FaultPlan(seed=args.seed)
-    for spec in args.sim_fault:
-        faults.add(spec)
     config = bus_config(module.can, args)  # its bitrate: the bus's, the bus-load check's and the summary's
+    if not args.sim:
+        return StreamRun(module, setpoints, config), config
     plant = dict(tail=tail, stiffness=args.cable_stiffness, damping=args.cable_damping) if args.plant else None
-    return StreamRun(module, setpoints, config, sim=args.sim, faults=faults, plant=plant), config
+    return StreamRun(module, setpoints, config, sim=True, faults=args.sim_fault, seed=args.seed, plant=plant), config
 
 
 def _plant_summary(stream, plant, tail, traj, q, T):
@@ -431,7 +430,7 @@ def _run_can(args, prepared, out):
         report = stream.run(realtime=realtime, log_path=os.path.join(out, "can_log.csv"),
                             plant_path=os.path.join(out, "plant.csv"))
         failure = report.fault
-        errors = [e for e in c.max_following_error if e is not None]
+        errors = [d.max_following_error for d in c.drives if d.max_following_error is not None]
         section.update(cycles=report.cycles, wall_s=report.wall_s, max_following_error_counts=max(errors, default=0))
         if realtime:
             section.update(late_cycles=report.late_cycles, skipped_slots=report.skipped_slots,
@@ -443,7 +442,7 @@ def _run_can(args, prepared, out):
         stream.close()
     section["torque_saturation"] = dict(c.saturation(), streamed_samples=len(c.positions),
                                         refused=c.settings.refuse_torque_saturation)
-    section["drive_states"] = {m.name: c.state_name(i) for i, m in enumerate(c.motors)}
+    section["drive_states"] = {d.motor.name: d.state_name for d in c.drives}
     if failure is not None:
         section["fault"] = {"message": str(failure), "node": getattr(failure, "node", None),
                             "reason": getattr(failure, "reason", str(failure)), "cycle": getattr(failure, "cycle", None)}

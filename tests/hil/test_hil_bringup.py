@@ -6,7 +6,7 @@ import struct
 import pytest
 
 from firmware_sim.drive import MotorModel
-from usrt.control import ActuationModule
+from usrt.control import ActuationModule, Phase
 from usrt.control.cia402 import STATES
 from usrt.errors import BringUpError
 
@@ -16,7 +16,7 @@ from hil_rig import faults, needs_vcan0
 def bring_up_and_enable(run):
     run.bring_up()
     c = run.controller
-    while c.phase == "enable":
+    while c.phase is Phase.ENABLE:
         assert c.step()
         run.sim.poll()
         run.sim.advance(c.period)
@@ -25,7 +25,7 @@ def bring_up_and_enable(run):
 
 def check_enabled(run):
     c = bring_up_and_enable(run)
-    assert c.phase == "approach" and c.fault is None
+    assert c.phase is Phase.APPROACH and c.fault is None
     for node, drive in run.sim.drives.items():
         assert drive.node.nmt.state == "OPERATIONAL"
         assert drive.sm.state == "OPERATION ENABLED"
@@ -100,7 +100,7 @@ def test_pdo_frames_carry_the_mapped_layout(make_run):
     drive = run.sim.drives[1]
     assert len(drive.latched) == 8
     cw, target, torque = struct.unpack("<Hih", drive.latched)
-    assert (cw, target, torque) == (0x0F, c.sent[-1][0], 0)
+    assert (cw, target, torque) == (0x0F, c.last_sent[0], 0)
 
 
 @needs_vcan0

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from firmware_sim import ConstantLoad
-from usrt.control import ActuationModule
+from usrt.control import ActuationModule, Phase
 
 from hil_rig import STATE_AFTER_STOP, faults, log_is_complete, smooth_move
 
@@ -18,7 +18,7 @@ def run_with(make_run, tmp_path, *specs, seed=0, **kw):
     report = run.run(log_path=path)
     c = run.controller
     assert report.fault is c.fault is not None
-    assert c.phase == "stopped"
+    assert c.phase is Phase.STOPPED
     assert log_is_complete(c)
     with open(path) as f:
         cycles = sorted({int(row["cycle"]) for row in csv.DictReader(f)})
@@ -47,7 +47,7 @@ def test_lost_heartbeat_after_three_periods(make_run, tmp_path):
     run, fault = run_with(make_run, tmp_path, "silent-heartbeat=5@0.2")
     c = run.controller
     assert fault.node == 5 and fault.reason.startswith("heartbeat lost")
-    last = c.heartbeat_t[4]
+    last = c.drives[4].heartbeat_t
     limit = run.module.can.heartbeat_loss_periods * run.module.can.heartbeat_ms * 1e-3
     assert last <= 0.2 + 1e-9
     assert limit < fault.t - last <= limit + c.period + 1e-9

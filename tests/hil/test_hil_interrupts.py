@@ -8,7 +8,7 @@ import signal
 
 import pytest
 
-from usrt.control import ActuationModule, Controller
+from usrt.control import ActuationModule, Controller, Phase
 from usrt.control.cia402 import CW_QUICK_STOP
 from usrt.control.cycle_log import partial_path
 from usrt.control.interrupts import StopOnSignals
@@ -29,7 +29,7 @@ def when(phase, then, cycles_into=0):
     done = []
 
     def on_cycle(c):
-        if not done and c.phase == phase and c.cycle - c.phase_start >= cycles_into + 1:
+        if not done and c.phase is phase and c.cycle - c.phase_start >= cycles_into + 1:
             done.append(c.cycle)
             then(c)
     on_cycle.at = done
@@ -41,10 +41,11 @@ def check_quick_stopped_from(c, cycle):
     words = [cw for cw in c.log.column("controlword")]
     assert all(w == (CW_QUICK_STOP,) * 6 for w in words[cycle:])
     assert words[cycle - 1] != (CW_QUICK_STOP,) * 6
-    assert c.phase == "stopped"
+    assert c.phase is Phase.STOPPED
 
 
-@pytest.mark.parametrize("phase, cycles_into", [("enable", 1), ("approach", 20), ("stream", 40), ("disable", 0)])
+@pytest.mark.parametrize("phase, cycles_into", [(Phase.ENABLE, 1), (Phase.APPROACH, 20), (Phase.STREAM, 40),
+                                                (Phase.DISABLE, 0)])
 def test_a_stop_request_quick_stops_in_the_next_cycle_in_every_phase(make_run, phase, cycles_into):
     module = ActuationModule().validate()
     for m in module.motors:
@@ -55,15 +56,15 @@ def test_a_stop_request_quick_stops_in_the_next_cycle_in_every_phase(make_run, p
     c = run.controller
     after = hook.at[0]  # the request came between this cycle and the one before
     assert isinstance(report.fault, Interrupted) and report.fault.cycle == after
-    assert report.fault.phase == phase and report.fault.signal is None
+    assert report.fault.phase == phase.value and report.fault.signal is None
     check_quick_stopped_from(c, after)
     assert log_is_complete(c)
     states = set(run.sim.states().values())
     assert "OPERATION ENABLED" not in states
-    if phase in ("approach", "stream"):
+    if phase in (Phase.APPROACH, Phase.STREAM):
         assert states == QUICK_STOPPED
     # each drive confirmed it in a TPDO: the controller saw it too
-    assert {c.state_name(i) for i in range(6)} == states
+    assert {d.state_name for d in c.drives} == states
 
 
 def test_sigint_while_streaming_stops_then_raises_after_the_log(make_run, tmp_path):
@@ -73,10 +74,10 @@ def test_sigint_while_streaming_stops_then_raises_after_the_log(make_run, tmp_pa
     sent = []
 
     def on_cycle(c):
-        if c.phase == "stream" and not sent:
+        if c.phase is Phase.STREAM and not sent:
             sent.append(c.cycle)
             os.kill(os.getpid(), signal.SIGINT)
-        elif c.phase == "stopping" and len(sent) == 1:
+        elif c.phase is Phase.STOPPING and len(sent) == 1:
             sent.append(c.cycle)
             os.kill(os.getpid(), signal.SIGINT)
 
@@ -96,7 +97,7 @@ def test_sigint_while_streaming_stops_then_raises_after_the_log(make_run, tmp_pa
 
 def test_an_outer_holder_keeps_the_signal(make_run):
     run = make_run()
-    hook = when("stream", lambda c: os.kill(os.getpid(), signal.SIGTERM), 10)
+    hook = when(Phase.STREAM, lambda c: os.kill(os.getpid(), signal.SIGTERM), 10)
     with StopOnSignals(run.controller, redeliver=False) as held:
         report = run.run(on_cycle=hook)
     assert held.received == [signal.SIGTERM]
@@ -111,7 +112,7 @@ def test_an_exception_in_the_cycle_loop_quick_stops_before_it_is_raised(make_run
         raise RuntimeError("a bug in the caller's callback")
 
     path = tmp_path / "can_log.csv"
-    hook = when("stream", broken, 20)
+    hook = when(Phase.STREAM, broken, 20)
     with pytest.raises(RuntimeError, match="a bug in the caller's callback"):
         run.run(log_path=path, on_cycle=hook)
     c = run.controller
@@ -133,7 +134,7 @@ def test_cycles_that_keep_failing_still_send_the_quick_stop(make_run):
         broken = False
 
         def poll(self):
-            self.broken |= c.phase == "stream" and c.cycle - c.phase_start > 30
+            self.broken |= c.phase is Phase.STREAM and c.cycle - c.phase_start > 30
             if self.broken:
                 raise OSError("the module's link is gone")
             sim.poll()
@@ -158,7 +159,7 @@ def test_an_interrupted_bring_up_leaves_no_drive_enabled(make_run):
     run = make_run()
     run.bring_up()
     first = run.controller
-    while first.phase == "enable":
+    while first.phase is Phase.ENABLE:
         first.step()
         run.sim.poll()
         run.sim.advance(first.period)
@@ -166,10 +167,10 @@ def test_an_interrupted_bring_up_leaves_no_drive_enabled(make_run):
     second = Controller(run.module, run.bus, run.setpoints)
     configure = second._configure
 
-    def interrupted_at_the_third_drive(i, m, node):
+    def interrupted_at_the_third_drive(i, drive):
         if i == 2:
             os.kill(os.getpid(), signal.SIGINT)
-        configure(i, m, node)
+        configure(i, drive)
 
     second._configure = interrupted_at_the_third_drive
     with StopOnSignals(second, redeliver=False) as held, run.sim.serving():

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from firmware_sim import ConstantLoad
-from usrt.control import ActuationModule
+from usrt.control import ActuationModule, Phase
 
 from hil_rig import log_is_complete, solved_sweep, smooth_move
 
@@ -25,7 +25,7 @@ def test_every_motor_follows_the_reference_sweep(make_run, tmp_path):
     run = make_run(setpoints=sp, module=module)
     report = run.run(log_path=tmp_path / "can_log.csv")
     c = run.controller
-    assert report.fault is None and c.phase == "done"
+    assert report.fault is None and c.phase is Phase.DONE
     assert log_is_complete(c)
     errors = stream_errors(c)
     assert len(errors) == len(sp.t)
@@ -85,7 +85,7 @@ def test_realtime_runner_keeps_the_cycle(make_run):
     module = ActuationModule().validate()
     run = make_run(setpoints=smooth_move(module, seconds=0.2), module=module)
     report = run.run(realtime=True)
-    assert report.fault is None and run.controller.phase == "done"
+    assert report.fault is None and run.controller.phase is Phase.DONE
     assert len(report.sync_s) == report.cycles
     assert log_is_complete(run.controller)
     assert report.wall_s >= 0.9 * report.cycles * run.controller.period
@@ -115,6 +115,6 @@ def test_a_module_served_on_the_wall_clock(channel_pair):
         stop.set()
         thread.join()
         sim.shutdown()
-    assert report.fault is None and c.phase == "done"
+    assert report.fault is None and c.phase is Phase.DONE
     assert set(sim.states().values()) == {"READY TO SWITCH ON"}
     assert np.abs(stream_errors(c)).max() < 200

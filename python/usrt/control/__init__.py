@@ -3,9 +3,9 @@
 
 from usrt.control.actuation_module import ActuationModule, CanSettings, Motor, Setpoints, SetpointLimitError
 from usrt.control.bus_load import BusLoad, bus_load, check_bus_load, frame_bits
-from usrt.control.controller import Controller
+from usrt.control.controller import Controller, Phase
 from usrt.control.interrupts import StopOnSignals
 from usrt.control.runners import RunReport, run_lockstep, run_realtime
 
 __all__ = ["ActuationModule", "CanSettings", "Motor", "Setpoints", "SetpointLimitError", "BusLoad", "bus_load",
-           "check_bus_load", "frame_bits", "Controller", "StopOnSignals", "RunReport", "run_lockstep", "run_realtime"]
+           "check_bus_load", "frame_bits", "Controller", "Phase", "StopOnSignals", "RunReport", "run_lockstep", "run_realtime"]

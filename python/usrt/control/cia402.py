@@ -1,9 +1,24 @@
-"""CiA 402 drive states, as both ends of the bus see them: the statusword decoded into
-canopen's state names, the controlword commands, and the one-cycle-at-a-time path to
-OPERATION ENABLED that the controller's sequencer follows (never canopen's blocking
-``BaseNode402.state`` setter, which waits for the drive inside the call)."""
+"""The CiA 402 profile as both ends of the bus use it: the drive's electronic data sheet,
+the objects the cycle maps, the statusword decoded into canopen's state names, the
+controlword commands and the device-control transitions, and the one-cycle-at-a-time path
+to OPERATION ENABLED that the controller's sequencer follows (never canopen's blocking
+``BaseNode402.state`` setter, which waits for the drive inside the call). The simulated
+drives (``firmware_sim``) implement the drive's side from the same tables."""
+
+import importlib.resources
 
 from canopen.profiles.p402 import State402
+
+#: the electronic data sheet of the project's drive: its object dictionary
+EDS = str(importlib.resources.files(__package__) / "usrt_drive.eds")
+
+#: 0x1000 device type, low word: the drive profile
+DEVICE_PROFILE = 0x0192
+
+#: (index, subindex) of the objects the cycle carries
+CONTROLWORD, STATUSWORD = (0x6040, 0), (0x6041, 0)
+TARGET_POSITION, POSITION_ACTUAL = (0x607A, 0), (0x6064, 0)
+TORQUE_OFFSET, TORQUE_ACTUAL = (0x60B2, 0), (0x6077, 0)
 
 #: the state names, in a fixed order: the index is the state code in logs
 STATES = tuple(State402.SW_MASK)
@@ -17,8 +32,40 @@ CW_SWITCH_ON = State402.CW_SWITCH_ON               # 0x07 (also "disable operati
 CW_ENABLE_OPERATION = State402.CW_OPERATION_ENABLED  # 0x0F
 CW_FAULT_RESET = 0x80                              # acts on the rising edge of bit 7
 
+#: statusword bits beside the state
+SW_VOLTAGE_ENABLED = 1 << 4
+SW_REMOTE = 1 << 9
+SW_FOLLOWING_ERROR = 1 << 13
+
 #: CiA 402 operation mode: cyclic synchronous position
 MODE_CSP = 8
+
+#: 0x605A quick stop option code 6: decelerate on the quick-stop ramp, stay in QUICK STOP ACTIVE
+QUICK_STOP_HOLD = 6
+
+#: states in which the power stage is on and the position loop runs
+POWERED = ("OPERATION ENABLED", "QUICK STOP ACTIVE")
+#: states whose statusword has SW_VOLTAGE_ENABLED
+VOLTAGE_ENABLED = ("READY TO SWITCH ON", "SWITCHED ON", "OPERATION ENABLED", "QUICK STOP ACTIVE")
+
+#: (state, device-control command) -> next state, the commanded transitions (numbers as
+#: in CiA 402); 1, 13, 14 happen in the drive on their own, 15 is the fault reset's edge
+TRANSITIONS = {
+    ("SWITCH ON DISABLED", "shutdown"): "READY TO SWITCH ON",           # 2
+    ("READY TO SWITCH ON", "switch on"): "SWITCHED ON",                 # 3
+    ("SWITCHED ON", "enable operation"): "OPERATION ENABLED",           # 4
+    ("OPERATION ENABLED", "switch on"): "SWITCHED ON",                  # 5
+    ("SWITCHED ON", "shutdown"): "READY TO SWITCH ON",                  # 6
+    ("READY TO SWITCH ON", "disable voltage"): "SWITCH ON DISABLED",    # 7
+    ("READY TO SWITCH ON", "quick stop"): "SWITCH ON DISABLED",         # 7
+    ("OPERATION ENABLED", "shutdown"): "READY TO SWITCH ON",            # 8
+    ("OPERATION ENABLED", "disable voltage"): "SWITCH ON DISABLED",     # 9
+    ("SWITCHED ON", "disable voltage"): "SWITCH ON DISABLED",           # 10
+    ("SWITCHED ON", "quick stop"): "SWITCH ON DISABLED",                # 10
+    ("OPERATION ENABLED", "quick stop"): "QUICK STOP ACTIVE",           # 11
+    ("QUICK STOP ACTIVE", "disable voltage"): "SWITCH ON DISABLED",     # 12
+    ("QUICK STOP ACTIVE", "enable operation"): "OPERATION ENABLED",     # 16
+}
 
 #: the controlword that takes a drive one transition closer to OPERATION ENABLED
 _TOWARDS_ENABLED = {
@@ -30,6 +77,21 @@ _TOWARDS_ENABLED = {
     "QUICK STOP ACTIVE": CW_DISABLE_VOLTAGE,       # back through SWITCH ON DISABLED
     "FAULT REACTION ACTIVE": CW_DISABLE_VOLTAGE,   # the drive ends it on its own
 }
+
+
+def command_of(controlword):
+    """The device-control command a controlword encodes (CiA 402 table 5), or None."""
+    if controlword & 0x82 == 0x00:
+        return "disable voltage"
+    if controlword & 0x86 == 0x02:
+        return "quick stop"
+    if controlword & 0x87 == 0x06:
+        return "shutdown"
+    if controlword & 0x8F == 0x07:
+        return "switch on"
+    if controlword & 0x8F == 0x0F:
+        return "enable operation"
+    return None
 
 
 def code_of(statusword):
@@ -46,6 +108,11 @@ def state_of(statusword):
     if code == UNKNOWN:
         raise ValueError(f"statusword 0x{statusword:04X} matches no CiA 402 state")
     return STATES[code]
+
+
+def name_of(code):
+    """The state name of a state code; "UNKNOWN" for UNKNOWN."""
+    return STATES[code] if code >= 0 else "UNKNOWN"
 
 
 def controlword_towards_enabled(state, previous_controlword):

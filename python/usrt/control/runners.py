@@ -64,8 +64,9 @@ def _cycles(controller, cycle):
 
 
 def run_lockstep(controller, module=None, on_cycle=None):
-    """Run to the end (or the quick stop). ``module``: a firmware_sim.SimulatedModule on
-    the same bus, stepped in between; ``on_cycle(controller)`` is called after each step."""
+    """Run to the end (or the quick stop). ``module``: a simulated module on the same
+    channel (``poll()``, ``advance(dt)``), stepped in between; ``on_cycle(controller)`` is
+    called after each step."""
     start = time.perf_counter()
     period = controller.period
 

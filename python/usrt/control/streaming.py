@@ -1,7 +1,7 @@
 """One CAN run of the actuation module, as ``usrt-run --can`` makes it: the master's bus
-and Controller, optionally the simulated module in-process on the same bus (its cable
-loads the planned tensions, or with a plant the tail itself), bring-up, the cycles, and
-the logs written however the run ends.
+and Controller, optionally a simulated module in-process on the same channel (a plugin:
+:mod:`usrt.control.simulated_modules`), bring-up, the cycles, and the logs written
+however the run ends.
 
 From the bring-up to the last file, SIGINT and SIGTERM quick-stop the module (or end the
 bring-up with every drive quick-stopped by SDO) and are held until the logs are written;
@@ -9,11 +9,8 @@ then they take their usual effect (KeyboardInterrupt, the end of the process) --
 an outer :class:`~usrt.control.interrupts.StopOnSignals` holds them longer, as
 ``usrt-run`` does to write its summary and exit with 128 + the signal's number."""
 
-from firmware_sim.faults import FaultyBus
-from firmware_sim.loads import TorqueProfile
-from firmware_sim.module import SimulatedModule
-from firmware_sim.tail_plant import TailPlant
 from usrt.atomic_files import write_csv
+from usrt.control import simulated_modules
 from usrt.control.can_bus import open_bus
 from usrt.control.controller import Controller
 from usrt.control.interrupts import StopOnSignals
@@ -22,53 +19,39 @@ from usrt.control.runners import run_lockstep, run_realtime
 
 class StreamRun:
     """:raises InputError: (from the constructor) for a bus that cannot be opened, a bus
-    load above the limit or setpoints that do not fit the PDOs; nothing has been sent."""
+    load above the limit, setpoints that do not fit the PDOs, or simulator options the
+    simulated module refuses; nothing has been sent."""
 
-    def __init__(self, module, setpoints, config, sim=False, faults=None, motor_model=None, loads=None, plant=None,
-                 keep_log=False):
+    def __init__(self, module, setpoints, config, sim=False, keep_log=False, **sim_options):
         """``config``: python-can's, as :func:`usrt.control.can_bus.bus_config` makes it (its
-        ``bitrate`` is the bus-load check's); ``loads``: the simulated drives' cable loads
-        by node id (default: the planned tensions); ``motor_model``:
-        firmware_sim.MotorModel, one or by node id; ``plant``: a dict of
-        firmware_sim.TailPlant arguments (``tail`` and any of stiffness, damping, rtol,
-        atol) to load the drives with the tail itself instead; ``keep_log``: keep every
-        cycle in memory too (``controller.log.cycles``)."""
+        ``bitrate`` is the bus-load check's); ``sim``: True for the simulated module
+        installed (or its entry point's name), started in this process with
+        ``sim_options`` -- for firmware_sim's: ``faults`` (a FaultPlan, or fault specs
+        with ``seed``), ``loads`` (cable loads by node id; default the planned
+        tensions), ``motor_model``, ``plant`` (TailPlant arguments: the tail itself
+        behind the drives); ``keep_log``: keep every cycle in memory too
+        (``controller.log.cycles``)."""
+        if sim_options and not sim:
+            raise TypeError(f"{', '.join(sim_options)}: options of the simulated module, given without sim")
         self.module, self.setpoints = module, setpoints
         self.bus = open_bus(config)
-        self.sim_bus = self.sim = self.plant = None
+        self.sim = None
         self.brought_up = False
         try:
             bus = self.bus
-            if faults is not None and faults.master_send_errors_at is not None:
-                bus = FaultyBus(bus, lambda: self.controller.clock(), faults.master_send_errors_at,
-                                faults.master_send_errors)
-            self.controller = Controller(module, bus, setpoints, bitrate=config.get("bitrate"), keep_log=keep_log)
             if sim:
-                self._start_sim(config, faults, motor_model, loads)
-                if plant is not None:
-                    self.plant = TailPlant(self.sim, module, **plant)
-                    self.loads = {}  # the plant's tensions load the drives
+                factory = simulated_modules.load(None if sim is True else sim)
+                self.sim = factory(module, setpoints, config, **sim_options)
+                bus = self.sim.master_bus(bus, lambda: self.controller.clock())
+            self.controller = Controller(module, bus, setpoints, bitrate=config.get("bitrate"), keep_log=keep_log)
         except BaseException:
             self.close()
             raise
 
-    def _start_sim(self, config, faults, motor_model, loads):
-        self.sim_bus = open_bus(config)
-        t = self.setpoints.t - self.setpoints.t[0]
-        # each cable pulls with its planned tension: the torque the feed-forward cancels
-        self.loads = loads if loads is not None else {
-            m.node_id: TorqueProfile(t, -self.setpoints.torque[:, i], t_offset=float("inf"))
-            for i, m in enumerate(self.module.motors)}
-        self.sim = SimulatedModule(self.sim_bus, [m.node_id for m in self.module.motors], motor=motor_model,
-                                   loads=self.loads, faults=faults)
-
-    def _align_loads(self, controller):
-        """Sample k is sent at cycle stream_start + k and reached one period later."""
-        if controller.stream_start_cycle is not None and self.sim is not None:
-            start = self.stream_reached()
-            for load in self.loads.values():
-                if isinstance(load, TorqueProfile) and load.t_offset != start:
-                    load.t_offset = start
+    @property
+    def plant(self):
+        """The tail behind the simulated drives, None without one."""
+        return None if self.sim is None else self.sim.plant
 
     def bring_up(self):
         """:raises BringUpError: when a drive does not come up; :raises Interrupted: on
@@ -93,43 +76,37 @@ class StreamRun:
             SIGINT or SIGTERM during the bring-up. A signal during the cycles ends them
             with ``report.fault`` an Interrupted.
         """
-        stepped = self.plant if self.plant is not None else self.sim
-        log = self.controller.log
-        with StopOnSignals(self.controller):
+        c, sim = self.controller, self.sim
+        hooks = [h for h in (sim.on_cycle if sim is not None else None, on_cycle) if h is not None]
+
+        def after_cycle(controller):
+            for hook in hooks:
+                hook(controller)
+
+        with StopOnSignals(c):
             try:
                 if log_path is not None:
-                    log.open(log_path)
+                    c.log.open(log_path)
                 if not self.brought_up:
                     self.bring_up()
                 runner = run_realtime if realtime else run_lockstep
-                def after_cycle(controller):
-                    self._align_loads(controller)
-                    if on_cycle is not None:
-                        on_cycle(controller)
-
                 try:
-                    report = runner(self.controller, stepped, on_cycle=after_cycle)
+                    report = runner(c, sim, on_cycle=after_cycle)
                 finally:
-                    self.controller.shutdown()
-                if self.sim is not None:
-                    self.sim.poll()
-                if self.plant is not None and report.fault is not None:
-                    for _ in range(round(settle_s / self.controller.period)):
-                        self.plant.advance(self.controller.period)
+                    c.shutdown()
+                if sim is not None:
+                    sim.after_run(report.fault is not None, c.period, settle_s)
                 return report
             finally:
-                log.close()
+                c.log.close()
                 if plant_path is not None and self.plant is not None:
                     write_csv(plant_path, self.plant.header(), self.plant.rows(self.stream_reached()))
 
     def stream_reached(self):
         """Module time at which the first streamed sample was reached (None before)."""
-        c = self.controller
-        return None if c.stream_start_cycle is None else (c.stream_start_cycle + 1) * c.period
+        return self.controller.stream_reached()
 
     def close(self):
         if self.sim is not None:
-            self.sim.shutdown()
-        for bus in (self.sim_bus, self.bus):
-            if bus is not None:
-                bus.shutdown()
+            self.sim.close()
+        self.bus.shutdown()
