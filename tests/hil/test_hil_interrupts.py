@@ -1,7 +1,9 @@
 """Stops from outside the bus: a stop request, SIGINT (once and twice) and an exception in
-the cycle loop quick-stop every drive in the cycle that sees them, in every phase; an
-interrupted bring-up leaves no drive enabled; the log streams to disk as the run goes."""
+the cycle loop quick-stop every drive in the cycle that sees them, in every phase; a
+bring-up interrupted or failed leaves no drive enabled; the log streams to disk as the
+run goes."""
 
+import copy
 import csv
 import os
 import signal
@@ -12,7 +14,7 @@ from usrt.control import ActuationModule, Controller, Phase
 from usrt.control.cia402 import CW_QUICK_STOP
 from usrt.control.cycle_log import partial_path
 from usrt.control.interrupts import StopOnSignals
-from usrt.errors import Interrupted
+from usrt.errors import BringUpError, Interrupted
 
 from hil_rig import log_is_complete
 
@@ -152,11 +154,8 @@ def test_cycles_that_keep_failing_still_send_the_quick_stop(make_run):
     assert set(sim.states().values()) == QUICK_STOPPED
 
 
-def test_an_interrupted_bring_up_leaves_no_drive_enabled(make_run):
-    """Drives left enabled by an earlier master (it crashed): a new master's bring-up is
-    interrupted by SIGINT halfway through the SDO configuration; every drive ends
-    quick-stopped by SDO and in NMT PRE-OPERATIONAL."""
-    run = make_run()
+def enabled_by_an_earlier_master(run):
+    """Bring the drives to OPERATION ENABLED and leave them so, as a master that crashed."""
     run.bring_up()
     first = run.controller
     while first.phase is Phase.ENABLE:
@@ -164,6 +163,13 @@ def test_an_interrupted_bring_up_leaves_no_drive_enabled(make_run):
         run.sim.poll()
         run.sim.advance(first.period)
     assert set(run.sim.states().values()) == {"OPERATION ENABLED"}
+
+
+def test_an_interrupted_bring_up_leaves_no_drive_enabled(make_run):
+    """A new master's bring-up is interrupted by SIGINT halfway through the SDO
+    configuration; every drive ends quick-stopped by SDO and in NMT PRE-OPERATIONAL."""
+    run = make_run()
+    enabled_by_an_earlier_master(run)
     second = Controller(run.module, run.bus, run.setpoints)
     configure = second._configure
 
@@ -177,6 +183,18 @@ def test_an_interrupted_bring_up_leaves_no_drive_enabled(make_run):
         with pytest.raises(Interrupted, match="interrupted by SIGINT during the bring-up: every drive quick-stopped"):
             second.bring_up()
     assert held.received == [signal.SIGINT]
+    assert set(run.sim.states().values()) == QUICK_STOPPED
+    assert {d.node.nmt.state for d in run.sim.drives.values()} == {"PRE-OPERATIONAL"}
+
+
+def test_a_failed_bring_up_leaves_no_drive_enabled(make_run):
+    run = make_run()
+    enabled_by_an_earlier_master(run)
+    module = copy.deepcopy(run.module)
+    module.motors[3].counts_per_rev = 8192  # the fourth drive's encoder does not match
+    second = Controller(module, run.bus, run.setpoints)
+    with run.sim.serving(), pytest.raises(BringUpError, match=r"node 4 \(m4\): its encoder has 4096/1"):
+        second.bring_up()
     assert set(run.sim.states().values()) == QUICK_STOPPED
     assert {d.node.nmt.state for d in run.sim.drives.values()} == {"PRE-OPERATIONAL"}
 

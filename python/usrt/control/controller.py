@@ -175,9 +175,13 @@ class Controller:
     def bring_up(self, timeout=1.0):
         """NMT reset, boot-up, SDO configuration and NMT start of every drive.
 
+        A bring-up that does not finish -- interrupted by :meth:`request_stop`, a drive
+        that fails, an exception -- sends every CiA 402 drive the quick stop by SDO and
+        NMT PRE-OPERATIONAL before it raises.
+
         :raises BringUpError: naming the node that did not boot, answer or match.
-        :raises Interrupted: after :meth:`request_stop`: every drive was sent the quick stop
-            by SDO and NMT PRE-OPERATIONAL.
+        :raises Interrupted: after :meth:`request_stop` (also when it came during an SDO
+            transfer that then failed).
         """
         self._interrupt_bring_up()  # before the first frame: nothing to undo
         notifier = can.Notifier(self.bus, self.network.listeners, 0.01)
@@ -206,8 +210,11 @@ class Controller:
                     self._configure(i, d)
                 self._interrupt_bring_up()
                 self.network.nmt.send_command(0x01)  # start every node
-            except Interrupted:
+            except BaseException as e:
                 self._secure_by_sdo()
+                if self._stop_request is not None and not isinstance(e, Interrupted):
+                    reason, signal = self._stop_request
+                    raise Interrupted(reason, signal, phase="bring-up") from e
                 raise
         finally:
             for cob, hook in hooks:
@@ -224,14 +231,16 @@ class Controller:
             raise Interrupted(reason, signal, phase="bring-up")
 
     def _secure_by_sdo(self):
-        """An interrupted bring-up: the quick stop to every drive by SDO (a drive left enabled
-        before this run stops too; one that is not enabled ignores it), then NMT
-        PRE-OPERATIONAL for all. A drive that does not answer is passed over."""
+        """A bring-up that did not finish: the quick stop by SDO to every node that says it
+        is a CiA 402 drive (one left enabled before this run stops too; one that is not
+        enabled ignores it), then NMT PRE-OPERATIONAL for all. A node that does not
+        answer is passed over."""
         for d in self.drives:
             sdo = d.node.sdo
             timeout, sdo.RESPONSE_TIMEOUT = sdo.RESPONSE_TIMEOUT, SECURE_SDO_TIMEOUT
             try:
-                sdo[0x6040].raw = cia402.CW_QUICK_STOP
+                if sdo[0x1000].raw & 0xFFFF == cia402.DEVICE_PROFILE:
+                    sdo[0x6040].raw = cia402.CW_QUICK_STOP
             except (canopen.SdoCommunicationError, canopen.SdoAbortedError, can.CanError):
                 pass
             finally:
