@@ -74,8 +74,10 @@ class Interrupted(ControlError):
 
     node = motor = None
 
-    def __init__(self, reason, signal=None, cycle=None, t=None, phase=None):
+    def __init__(self, reason, signal=None, cycle=None, t=None, phase=None, sent=True):
+        """``sent``: False when it came before the first frame (nothing to stop)."""
         when = f" at cycle {cycle} (t = {t:.4f} s, {phase})" if cycle is not None else \
             (f" during the {phase}" if phase else "")
-        super().__init__(f"interrupted by {reason}{when}: every drive quick-stopped")
+        outcome = "every drive quick-stopped" if sent else "nothing was sent"
+        super().__init__(f"interrupted by {reason}{when}: {outcome}")
         self.reason, self.signal, self.cycle, self.t, self.phase = reason, signal, cycle, t, phase

@@ -204,7 +204,7 @@ def test_a_stop_requested_before_the_bring_up_sends_nothing(make_run, channel_pa
     run = make_run()
     c = Controller(run.module, master, run.setpoints)
     c.request_stop("a test")
-    with pytest.raises(Interrupted):
+    with pytest.raises(Interrupted, match="interrupted by a test during the bring-up: nothing was sent"):
         c.bring_up()
     assert ear.recv(0.05) is None
 

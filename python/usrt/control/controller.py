@@ -183,7 +183,7 @@ class Controller:
         :raises Interrupted: after :meth:`request_stop` (also when it came during an SDO
             transfer that then failed).
         """
-        self._interrupt_bring_up()  # before the first frame: nothing to undo
+        self._interrupt_bring_up(sent=False)  # before the first frame: nothing to undo
         notifier = can.Notifier(self.bus, self.network.listeners, 0.01)
         booted = set()
         expected = {m.node_id for m in self.motors}
@@ -225,10 +225,10 @@ class Controller:
             d.node.emcy.add_callback(partial(self._on_emcy, d))
         return self
 
-    def _interrupt_bring_up(self):
+    def _interrupt_bring_up(self, sent=True):
         if self._stop_request is not None:
             reason, signal = self._stop_request
-            raise Interrupted(reason, signal, phase="bring-up")
+            raise Interrupted(reason, signal, phase="bring-up", sent=sent)
 
     def _secure_by_sdo(self):
         """A bring-up that did not finish: the quick stop by SDO to every node that says it
