@@ -197,12 +197,14 @@ class Controller:
             for cob, hook in hooks:
                 self.network.subscribe(cob, hook)
             self.network.nmt.send_command(0x82)  # reset communication, every node
+            silent = ()  # nodes that did not boot in the time allowed: none will answer an SDO
             try:
                 deadline = time.monotonic() + timeout
                 while booted != expected and time.monotonic() < deadline:
                     self._interrupt_bring_up()
                     time.sleep(0.001)
                 missing = sorted(expected - booted)
+                silent = set(missing)
                 if missing:
                     raise BringUpError(f"no boot-up from node{'s' if len(missing) > 1 else ''} "
                                        f"{', '.join(map(str, missing))} within {timeout:g} s", missing[0])
@@ -211,7 +213,7 @@ class Controller:
                 self._interrupt_bring_up()
                 self.network.nmt.send_command(0x01)  # start every node
             except BaseException as e:
-                self._secure_by_sdo()
+                self._secure_by_sdo([d for d in self.drives if d.motor.node_id not in silent])
                 if self._stop_request is not None and not isinstance(e, Interrupted):
                     reason, signal = self._stop_request
                     raise Interrupted(reason, signal, phase="bring-up") from e
@@ -230,12 +232,12 @@ class Controller:
             reason, signal = self._stop_request
             raise Interrupted(reason, signal, phase="bring-up", sent=sent)
 
-    def _secure_by_sdo(self):
-        """A bring-up that did not finish: the quick stop by SDO to every node that says it
-        is a CiA 402 drive (one left enabled before this run stops too; one that is not
-        enabled ignores it), then NMT PRE-OPERATIONAL for all. A node that does not
-        answer is passed over."""
-        for d in self.drives:
+    def _secure_by_sdo(self, drives):
+        """A bring-up that did not finish: the quick stop by SDO to each of ``drives`` that
+        says it is a CiA 402 drive (one left enabled before this run stops too; one that
+        is not enabled ignores it), then NMT PRE-OPERATIONAL for all. A node that does
+        not answer is passed over."""
+        for d in drives:
             sdo = d.node.sdo
             timeout, sdo.RESPONSE_TIMEOUT = sdo.RESPONSE_TIMEOUT, SECURE_SDO_TIMEOUT
             try:
