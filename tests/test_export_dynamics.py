@@ -1,0 +1,160 @@
+"""MuJoCo simulating the exported tail against the engine (a passive release), the base
+reaction against the d'Alembert sum of MODEL.md section 8, and the passive callback's
+installation."""
+
+import mujoco
+import numpy as np
+import pytest
+
+import usrt
+from usrt.export import TailCoordinates, mjcf
+from usrt.export.passive import passive_callback
+from usrt.export.reaction import base_reaction
+
+RELEASE_Q0 = np.radians([10, -8, 12, 6, -10, 9, -12, 9, 7, -11, 8, 10])
+
+
+def release(params, timestep, exact, integrator=mujoco.mjtIntegrator.mjINT_RK4, t_end=1.0, every=0.01):
+    """MuJoCo's passive release from RELEASE_Q0 at rest: q every ``every`` s, (samples, 12)."""
+    model = mujoco.MjModel.from_xml_string(mjcf(params, actuators="none"))
+    model.opt.timestep, model.opt.integrator = timestep, integrator
+    data = mujoco.MjData(model)
+    coords = TailCoordinates(model, params.n_links)
+    coords.set_state(data, RELEASE_Q0, np.zeros(12))
+    callback = passive_callback(model, params) if exact else None
+    out = [coords.q(data)]
+    steps = int(round(every / timestep))
+    try:
+        for _ in range(int(round(t_end / every))):
+            for _ in range(steps):
+                mujoco.mj_step(model, data)
+            out.append(coords.q(data))
+    finally:
+        if callback is not None:
+            callback.uninstall()
+    return np.array(out)
+
+
+def test_passive_release_agrees_with_the_engine(capsys):
+    """1 s from a bent rest shape: MuJoCo RK4 at 0.5 ms with the exact callback against
+    tail.simulate_passive (IDA, rtol 1e-10); halving MuJoCo's step changes it by far less
+    than the tolerance (converged). The native model's difference is reported."""
+    params = usrt.Parameters()
+    tail = usrt.Tail(params)
+    t = np.linspace(0.0, 1.0, 101)
+    ref = tail.simulate_passive(RELEASE_Q0, np.zeros(12), 1.0, t, usrt.SimulationOptions(rtol=1e-10, atol=1e-12))
+    exact = release(params, 5e-4, exact=True)
+    finer = release(params, 2.5e-4, exact=True)
+    native = release(params, 5e-4, exact=False)
+    error = np.abs(exact - ref.q).max()
+    step_change = np.abs(exact - finer).max()
+    native_difference = np.abs(native - ref.q).max()
+    with capsys.disabled():
+        print(f"\n  passive release over 1 s, max |q_MuJoCo - q_engine|: exact callback (RK4, 0.5 ms) "
+              f"{error:.2e} rad (halving the step changes it by {step_change:.2e} rad); "
+              f"native model {native_difference:.2e} rad")
+    assert error < 1e-4
+    assert step_change < 1e-5
+    assert np.abs(ref.q).max() > 0.1                    # the tail did swing
+    assert native_difference > 10 * error               # the native approximation is visible
+
+
+def _dalembert(tail, q, v, vdot, g_base, h=1e-4):
+    """MODEL.md section 8's body wrench written out: COM accelerations from second
+    differences of positions along q(t) = q + v t + vdot t^2 / 2, angular velocities from
+    the joint axes, angular accelerations by central differences of them."""
+    params = tail.params
+    n = params.n_links
+
+    def kin(s):
+        return tail.kinematics(q + v * s + 0.5 * vdot * s * s)
+
+    def omegas(s):
+        k = kin(s)
+        rate = v + vdot * s
+        w, out = np.zeros(3), []
+        for i in range(n):
+            w = w + rate[i] * k["pitch_axes"][i] + rate[n + i] * k["yaw_axes"][i]
+            out.append(w)
+        return np.array(out)
+
+    k0, kp, km = kin(0.0), kin(h), kin(-h)
+    acc = (kp["coms"] - 2 * k0["coms"] + km["coms"]) / h ** 2
+    w = omegas(0.0)
+    alpha = (omegas(h) - omegas(-h)) / (2 * h)
+    force, moment = np.zeros(3), np.zeros(3)
+    for j in range(n):
+        m = params.mass[j]
+        R = k0["rotations"][j + 1]
+        inertia = R @ np.diag(params.inertia[j]) @ R.T
+        f = m * (g_base - acc[j])
+        force += f
+        moment += np.cross(k0["coms"][j], f) - (inertia @ alpha[j] + np.cross(w[j], inertia @ w[j]))
+    return force, moment
+
+
+def test_base_reaction_is_the_dalembert_sum(tail, rng):
+    params = usrt.Parameters()
+    model = mujoco.MjModel.from_xml_string(mjcf(params))
+    g = np.array([-params.g, 0.0, 0.0])
+    for _ in range(5):
+        q, v, vdot = rng.uniform(-0.5, 0.5, 12), rng.uniform(-4, 4, 12), rng.uniform(-60, 60, 12)
+        force, moment = base_reaction(model, q, v, vdot)
+        f_ref, m_ref = _dalembert(tail, q, v, vdot, g)
+        assert np.abs(force - f_ref).max() < 1e-5 * max(1.0, np.abs(f_ref).max())
+        assert np.abs(moment - m_ref).max() < 1e-5 * max(1.0, np.abs(m_ref).max())
+    # statics, exactly: the weight and its moment
+    q = rng.uniform(-0.5, 0.5, 12)
+    force, moment = base_reaction(model, q, np.zeros(12), np.zeros(12))
+    coms = tail.kinematics(q)["coms"]
+    assert np.abs(force - params.mass.sum() * g).max() < 1e-12
+    assert np.abs(moment - sum(np.cross(c, m * g) for c, m in zip(coms, params.mass))).max() < 1e-12
+
+
+def test_callback_dispatch_per_model_and_previous_callback(tail):
+    """Two tails in two models and a user's own callback: each model gets its tail's forces
+    and the user's, and uninstalling restores the user's callback alone."""
+    params = usrt.Parameters()
+    calls = []
+
+    def users(model, data):
+        calls.append(model)
+
+    a = mujoco.MjModel.from_xml_string(mjcf(params, prefix="a_", actuators="none"))
+    b = mujoco.MjModel.from_xml_string(mjcf(params, prefix="b_", actuators="none"))
+    plain = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><joint/><geom size='1'/></body>"
+                                           "</worldbody></mujoco>")
+    mujoco.set_mjcb_passive(users)   # after compiling: see passive_callback's note
+    try:
+        q = np.radians(np.linspace(-30, 30, 12))
+        with passive_callback(a, params, "a_"), passive_callback(b, params, "b_"):
+            with pytest.raises(ValueError, match="already installed"):
+                passive_callback(a, params, "a_")
+            for model, prefix in ((a, "a_"), (b, "b_")):
+                data = mujoco.MjData(model)
+                coords = TailCoordinates(model, 6, prefix)
+                coords.set_state(data, q)
+                mujoco.mj_forward(model, data)
+                assert np.abs(data.qfrc_passive[coords.dof] - tail.spring_forces(q)).max() < 1e-10
+            mujoco.mj_forward(plain, mujoco.MjData(plain))   # a model without a tail is left alone
+            assert calls[-1] is plain and mujoco.get_mjcb_passive() is not users
+        assert mujoco.get_mjcb_passive() is users
+    finally:
+        mujoco.set_mjcb_passive(None)
+    assert any(m is a for m in calls) and any(m is b for m in calls)
+
+
+def test_callback_respects_the_spring_and_damper_disable_flags(tail):
+    params = usrt.Parameters()
+    model = mujoco.MjModel.from_xml_string(mjcf(params, actuators="none"))
+    data = mujoco.MjData(model)
+    coords = TailCoordinates(model, 6)
+    q, v = np.radians(np.linspace(-20, 25, 12)), np.linspace(-2, 2, 12)
+    coords.set_state(data, q, v)
+    with passive_callback(model, params):
+        model.opt.disableflags = mujoco.mjtDisableBit.mjDSBL_SPRING
+        mujoco.mj_forward(model, data)
+        assert np.abs(data.qfrc_passive[coords.dof] - tail.damping_forces(q, v)).max() < 1e-12
+        model.opt.disableflags = mujoco.mjtDisableBit.mjDSBL_DAMPER
+        mujoco.mj_forward(model, data)
+        assert np.abs(data.qfrc_passive[coords.dof] - tail.spring_forces(q)).max() < 1e-10
