@@ -2,12 +2,16 @@
 reaction against the d'Alembert sum of MODEL.md section 8, and the passive callback's
 installation."""
 
+import os
+
 import mujoco
 import numpy as np
 import pytest
 
 import usrt
+from helpers import ROOT
 from usrt.export import TailCoordinates, mjcf
+from usrt.export.attach import attach
 from usrt.export.passive import passive_callback
 from usrt.export.reaction import base_reaction
 
@@ -109,6 +113,28 @@ def test_base_reaction_is_the_dalembert_sum(tail, rng):
     coms = tail.kinematics(q)["coms"]
     assert np.abs(force - params.mass.sum() * g).max() < 1e-12
     assert np.abs(moment - sum(np.cross(c, m * g) for c, m in zip(coms, params.mass))).max() < 1e-12
+
+
+def test_base_reaction_on_a_robot_is_in_base_axes(tail, rng):
+    """The tail at a tilted site of a still robot: the reaction in base axes is the
+    d'Alembert sum with gravity g_b = R_b^T (0, 0, -g); the robot's state comes from data."""
+    robot = os.path.join(ROOT, "tests", "data", "quadruped", "quadruped.xml")
+    out = os.path.join(ROOT, "tests", "data", "quadruped", "combined.xml")   # not written: assets resolve here
+    spec = mujoco.MjSpec.from_string(attach(robot, "tail_mount", out))
+    spec.modelfiledir = os.path.dirname(out)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qpos[3:7] = [np.cos(0.2), 0.0, np.sin(0.2), 0.0]    # torso pitched by 0.4 rad
+    mujoco.mj_kinematics(model, data)                         # held still: qvel = qacc = 0
+    coords = TailCoordinates(model, 6)
+    R_b = data.xmat[coords.base].reshape(3, 3)
+    g_b = R_b.T @ model.opt.gravity
+    q, v, vdot = rng.uniform(-0.4, 0.4, 12), rng.uniform(-3, 3, 12), rng.uniform(-40, 40, 12)
+    force, moment = base_reaction(model, q, v, vdot, data=data)
+    f_ref, m_ref = _dalembert(tail, q, v, vdot, g_b)
+    assert np.abs(force - f_ref).max() < 1e-5 * np.abs(f_ref).max()
+    assert np.abs(moment - m_ref).max() < 1e-5 * np.abs(m_ref).max()
+    assert np.abs(g_b - [-9.81, 0.0, 0.0]).max() > 1.0     # the tilt matters
 
 
 def test_callback_dispatch_per_model_and_previous_callback(tail):
