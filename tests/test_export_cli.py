@@ -1,5 +1,5 @@
-"""usrt-export (alone and --attach) and the README's MJCF attach recipe; bad input
-exits 2 and writes nothing."""
+"""usrt-export (alone and --attach), the README's MJCF attach recipe, and
+usrt-run --export-mjcf; bad input exits 2 and writes nothing."""
 
 import os
 import shutil
@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 import usrt
-from helpers import ROOT
+from helpers import EXAMPLES, ROOT
+from usrt.cli import main as usrt_run
 from usrt.export import TailCoordinates, names
 from usrt.export.cli import main
 from usrt.export.passive import passive_callback
@@ -179,3 +180,27 @@ def test_readme_mjcf_attach_recipe(tmp_path, tail, monkeypatch):
     assert max(np.abs(local[i] - expected[s]).max() for i, s in enumerate(sites)) < 1e-12
     assert model.nu == 6 and model.ntendon == 12
     assert model.opt.gravity[2] == -9.81 and not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+def test_usrt_run_export_mjcf_keyframes_hold_the_solved_shapes(tmp_path, tail):
+    out = tmp_path / "sweep"
+    argv = ["--trajectory", os.path.join(EXAMPLES, "sweep.csv"), "--out", str(out), "--snapshots", "0,0.25,0.5",
+            "--export-mjcf", "--quiet"]
+    assert usrt_run(argv) == 0
+    model = mujoco.MjModel.from_xml_path(str(out / "tail.xml"))
+    assert [model.key(i).name for i in range(model.nkey)] == ["t=0s", "t=0.25s", "t=0.5s"]
+    rows = np.genfromtxt(out / "solution.csv", delimiter=",", names=True)
+    params = usrt.Parameters()
+    data = mujoco.MjData(model)
+    coords = TailCoordinates(model, 6)
+    full = np.zeros((model.nv, model.nv))
+    with passive_callback(model, params):
+        for i, instant in enumerate([0.0, 0.25, 0.5]):
+            s = int(np.argmin(np.abs(rows["t"] - instant)))
+            q = np.array([rows[f"phi{j}"][s] for j in range(1, 7)] + [rows[f"theta{j}"][s] for j in range(1, 7)])
+            mujoco.mj_resetDataKeyframe(model, data, i)
+            assert np.array_equal(coords.q(data), q) and data.time == rows["t"][s]
+            mujoco.mj_forward(model, data)
+            mujoco.mj_fullM(model, data, full)
+            # the keyframe's controls hold the shape: no acceleration beyond the solver's residual
+            assert np.abs(coords.matrix(full) @ data.qacc[coords.dof]).max() < 1e-8

@@ -76,6 +76,9 @@ def build_parser():
                    help="times (s) of the 3-D views in snapshots.png (default: start, middle, end)")
     p.add_argument("--animate", metavar="OUT.gif", help="write an animation of the tail")
     p.add_argument("--quiet", action="store_true", help="no summary on stdout, no progress bar")
+    p.add_argument("--export-mjcf", action="store_true",
+                   help="write tail.xml: the tail as a MuJoCo model (usrt-export's) with a keyframe per --snapshots "
+                   "time (default: start, middle, end) holding the solved shape")
     g = p.add_argument_group("CAN (CANopen CiA 402, cyclic synchronous position)")
     g.add_argument("--can", action="store_true",
                    help="stream the setpoints, resampled to the cycle rate, to the actuation module and write "
@@ -270,6 +273,10 @@ def main(argv=None):
         rows.append([_fmt(traj.t[s])] + [_fmt(v) for v in q[s]] + [_fmt(v) for v in flat_T] +
                     [_fmt(v) for v in flat_d] + [str(c) if c >= 0 else "" for c in pair_codes[s]] + [status[s]])
     write_csv(os.path.join(out, "solution.csv"), header, rows)
+    if args.export_mjcf:
+        from usrt.export.solution_model import write_solution_model
+
+        write_solution_model(os.path.join(out, "tail.xml"), params, module, traj.t, q, delta, T, pair_codes, instants)
 
     failed = [s for s, st in enumerate(status) if st not in ("converged", "kinematic", "dynamic")]
     switches = []
