@@ -204,3 +204,19 @@ def test_usrt_run_export_mjcf_keyframes_hold_the_solved_shapes(tmp_path, tail):
             mujoco.mj_fullM(model, data, full)
             # the keyframe's controls hold the shape: no acceleration beyond the solver's residual
             assert np.abs(coords.matrix(full) @ data.qacc[coords.dof]).max() < 1e-8
+
+
+def test_usrt_run_export_mjcf_kinematic_model_holds_every_cable(tmp_path):
+    """The kinematic model knows no taut cables: each servo holds its cable's length; two
+    snapshot times on one sample give one keyframe."""
+    out = tmp_path / "nod"
+    argv = ["--trajectory", os.path.join(EXAMPLES, "pitch_nod.csv"), "--out", str(out), "--model", "kinematic",
+            "--snapshots", "0,0.0001", "--export-mjcf", "--quiet"]
+    assert usrt_run(argv) == 0
+    model = mujoco.MjModel.from_xml_path(str(out / "tail.xml"))
+    assert model.nkey == 1
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    lengths = [data.ten_length[model.actuator_trnid[a, 0]] for a in range(model.nu)]
+    assert np.abs(data.ctrl - lengths).max() < 1e-15

@@ -202,9 +202,11 @@ def test_servos_hold_a_static_solution(tail):
             assert data.sensor(f"tail_cable{s.cable}_{s.segment}_force").data[0] == data.actuator_force[a]
 
 
-def test_servos_settle_on_the_static_solution_at_the_stated_timestep(tail):
-    """From a perturbed shape, implicitfast at the file's 0.5 ms brings the tail to the
-    engine's static solution (the servos pull-only, the follower slack)."""
+def settling(tail, timestep, steps):
+    """Servos holding the static solution of the sweep's start (theta = 15 deg), the tail
+    released 0.02 rad away from it, exact callback, implicitfast: the deviation from the
+    solution after each step (stopping once it exceeds 0.5 rad: MuJoCo resets a diverged
+    state) and the final actuator forces."""
     params = usrt.Parameters()
     q_target = np.zeros(12)
     q_target[6:] = np.radians(15.0)
@@ -212,14 +214,32 @@ def test_servos_settle_on_the_static_solution_at_the_stated_timestep(tail):
     module = ActuationModule().validate(2)
     model, data = compiled(params, module=module)
     assert model.opt.timestep == 0.0005 and model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    model.opt.timestep = timestep
     coords = TailCoordinates(model, 6)
     data.ctrl[:] = hold_controls(params, cable_servos(params, module), r.delta, r.T, r.pairs, module.slack_margin)
     coords.set_state(data, r.q + 0.02, np.zeros(12))
+    deviation = []
     with passive_callback(model, params):
-        for _ in range(2000):
+        for _ in range(steps):
             mujoco.mj_step(model, data)
-    assert np.abs(coords.q(data) - r.q).max() < 1e-5
-    assert np.abs(data.actuator_force).max() <= 500.0 and (data.actuator_force <= 0).all()
+            deviation.append(np.abs(coords.q(data) - r.q).max())
+            if deviation[-1] > 0.5:
+                break
+    return np.array(deviation), data.actuator_force.copy()
+
+
+def test_servos_settle_on_the_static_solution_at_the_files_timestep(tail):
+    """At the file's 0.5 ms the tail comes to the engine's static solution (the servos
+    pull-only, the follower slack)."""
+    deviation, force = settling(tail, 0.0005, 2000)
+    assert deviation[-1] < 1e-5
+    assert np.abs(force).max() <= 500.0 and (force <= 0).all()
+
+
+def test_servos_do_not_settle_at_a_robots_usual_2_ms(tail):
+    """The README's warning: the stiff servos need the short step; at 2 ms it diverges."""
+    deviation, _ = settling(tail, 0.002, 500)
+    assert deviation.max() > 0.5
 
 
 def test_servo_gains_are_the_drive_loop_referred_to_the_cable(tmp_path):
@@ -296,26 +316,3 @@ def test_bad_arguments_are_named():
     model, _ = compiled()
     with pytest.raises(ValueError, match="joint 'other_pitch1'"):
         TailCoordinates(model, 6, "other_")
-
-
-def test_servos_do_not_settle_at_a_robots_usual_2_ms(tail):
-    """The README's warning: the stiff servos need the short step; at 2 ms the same
-    settling diverges (MuJoCo resets a diverged state, so watch the deviation)."""
-    params = usrt.Parameters()
-    q_target = np.zeros(12)
-    q_target[6:] = np.radians(15.0)
-    r = tail.solve_static(tail.cable_displacements(q_target))
-    module = ActuationModule().validate(2)
-    model, data = compiled(params, module=module)
-    model.opt.timestep = 0.002
-    coords = TailCoordinates(model, 6)
-    data.ctrl[:] = hold_controls(params, cable_servos(params, module), r.delta, r.T, r.pairs, module.slack_margin)
-    coords.set_state(data, r.q + 0.02, np.zeros(12))
-    worst = 0.0
-    with passive_callback(model, params):
-        for _ in range(500):
-            mujoco.mj_step(model, data)
-            worst = max(worst, np.abs(coords.q(data) - r.q).max())
-            if worst > 0.5:
-                break
-    assert worst > 0.5

@@ -9,19 +9,23 @@ from usrt.export.mjcf import Keyframe, mjcf
 
 
 def solution_keyframes(params, servos, slack_margin, t, q, delta, T, pairs, instants):
-    """A Keyframe per instant, at the nearest solved sample (rows with NaN are skipped).
-    Where the taut cables are unknown (the kinematic model) every cable holds its length."""
+    """A Keyframe per instant, at the nearest solved sample (rows with NaN are skipped;
+    instants sharing a sample share its keyframe). Where the taut cables are unknown (the
+    kinematic model) every cable holds its length."""
     solved = np.nonzero(np.isfinite(q).all(axis=1) & np.isfinite(delta).reshape(len(t), -1).all(axis=1))[0]
-    keys = []
+    keys, used = [], set()
     for instant in instants:
         if not len(solved):
             break
         s = solved[np.argmin(np.abs(t[solved] - instant))]
+        if s in used:
+            continue
+        used.add(s)
         tension = np.nan_to_num(T[s])
         known = np.asarray(pairs[s]) >= 0
         codes = np.where(known, pairs[s], 123)     # unknown: all three taut, with no tension
         ctrl = hold_controls(params, servos, delta[s], tension, codes, slack_margin)
-        keys.append(Keyframe(name=f"t={t[s]:.4g}s", time=float(t[s]), q=q[s], ctrl=ctrl))
+        keys.append(Keyframe(name=f"t={t[s]:.9g}s", time=float(t[s]), q=q[s], ctrl=ctrl))
     return keys
 
 
