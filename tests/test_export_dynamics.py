@@ -1,5 +1,5 @@
 """MuJoCo simulating the exported tail against the engine (a passive release), the base
-reaction against the d'Alembert sum of MODEL.md section 8, and the passive callback's
+reaction against the d'Alembert sum of docs/model.md section 8, and the passive callback's
 installation."""
 
 import os
@@ -64,7 +64,7 @@ def test_passive_release_agrees_with_the_engine(capsys):
 
 
 def _dalembert(tail, q, v, vdot, g_base, h=1e-4):
-    """MODEL.md section 8's body wrench written out: COM accelerations from second
+    """docs/model.md section 8's body wrench written out: COM accelerations from second
     differences of positions along q(t) = q + v t + vdot t^2 / 2, angular velocities from
     the joint axes, angular accelerations by central differences of them."""
     params = tail.params

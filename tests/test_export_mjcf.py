@@ -273,7 +273,8 @@ def test_control_range_covers_the_stop_free_displacements(tail, rng):
     for _ in range(300):
         beta = params.beta_lim * np.sqrt(rng.uniform(0, 1, 6))
         psi = rng.uniform(0, 2 * np.pi, 6)
-        q = np.concatenate([np.arctan2(np.sin(beta) * np.cos(psi), np.cos(beta)), -np.arcsin(np.sin(beta) * np.sin(psi))])
+        q = np.concatenate([np.arctan2(np.sin(beta) * np.cos(psi), np.cos(beta)),
+                            -np.arcsin(np.sin(beta) * np.sin(psi))])
         lengths.append(tail.cable_displacements(q) + np.array([3, 6]) * params.l_h2h0)
     lengths = np.array(lengths)
     for s in servos:

@@ -16,7 +16,7 @@ import numpy as np
 
 from usrt.errors import InputError
 from usrt.export.coordinates import require_mujoco
-from usrt.export.mjcf import build
+from usrt.export.mjcf import build, to_text
 from usrt.export.passive import suspended
 
 
@@ -138,8 +138,7 @@ def attach(robot_path, site, out_path, params=None, prefix="tail_", actuators="p
         known = sorted(s.name for s in robot.sites if s.name)
         raise AttachError(f"{robot_path}: no site named {site!r}"
                           + (f" (its sites: {', '.join(known)})" if known else " (it has no named sites)"))
-    args = (params, actuators, module, motor_model)
-    tail = mujoco.MjSpec.from_string(_text(build(params, "", *args[1:], options=False)))
+    tail = mujoco.MjSpec.from_string(to_text(build(params, "", actuators, module, motor_model, options=False)))
     try:
         robot.attach(tail, site=site, prefix=prefix)
         with suspended():
@@ -151,22 +150,17 @@ def attach(robot_path, site, out_path, params=None, prefix="tail_", actuators="p
     with suspended():   # writing recompiles
         combined = ET.fromstring(robot.to_xml())
     _asset_dirs(combined, robot, robot_path, out_dir)
-    exact = build(params, prefix, *args[1:], options=False)
+    exact = build(params, prefix, actuators, module, motor_model, options=False)
     _restore(combined, exact, prefix)
     combined.insert(0, copy.deepcopy(next(e for e in exact if e.tag is ET.Comment)))
-    text = _text(combined)
+    text = to_text(combined)
     spec = mujoco.MjSpec.from_string(text)
     spec.modelfiledir = out_dir
     try:
         with suspended():
             model = spec.compile()
-            tail_model = mujoco.MjModel.from_xml_string(_text(exact))
+            tail_model = mujoco.MjModel.from_xml_string(to_text(exact))
     except Exception as e:
         raise AttachError(f"the combined model does not compile ({str(e).strip()})") from None
     _check_tail(model, tail_model, prefix)
     return text
-
-
-def _text(root):
-    ET.indent(root, space="  ")
-    return ET.tostring(root, encoding="unicode") + "\n"

@@ -1,5 +1,5 @@
 """The tail as an MJCF model (MuJoCo's XML): bodies, hinges, inertias, sites, cable and
-spring tendons, cable actuators and sensors, from usrt.Parameters (MODEL.md sections 1-4).
+spring tendons, cable actuators and sensors, from usrt.Parameters (docs/model.md sections 1-4).
 
 Writing the XML needs no MuJoCo; compiling, attaching and the exact passive forces do
 (``pip install usrt[mujoco]``). Numbers are written with repr(), which round-trips, so
@@ -19,7 +19,7 @@ from usrt.export.actuators import cable_servos
 ACTUATOR_CHOICES = ("position", "none")
 TIMESTEP = 0.0005   # s: the stiff cable servos hold and settle with implicitfast at this step
 
-# visual only: MODEL.md gives the disks no outer radius and the spine no size
+# visual only: docs/model.md gives the disks no outer radius and the spine no size
 DISK_RADIUS_PER_HOLE_RADIUS = 1.25
 DISK_HALF_THICKNESS = 0.0015
 SPINE_RADIUS_PER_HOLE_RADIUS = 0.25
@@ -82,7 +82,7 @@ def compression_spring_error(params):
 def _comment(params, prefix, servos, has_pretension):
     n, tie = params.n_links, params.tie_off
     lines = [
-        f"USRT tail exported by usrt {_core.__version__} (MODEL.md sections 1-4), SI units.",
+        f"USRT tail exported by usrt {_core.__version__} (usrt's docs/model.md sections 1-4), SI units.",
         f"Frames: the root body {prefix}base is the tail's base frame (body 0, the actuation module): z along",
         "the straight tail, x up, joint 1 at its origin; standalone, gravity is along -x. Mount it with x up",
         f"and z pointing away from the robot. Body {prefix}link<i> has its origin at joint i and the axes of",
@@ -217,8 +217,9 @@ def build(params=None, prefix="tail_", actuators="position", module=None, motor_
     if servos or pretension:
         actuator = ET.SubElement(root, "actuator")
         for s in servos:
-            ET.SubElement(actuator, "position", name=f"{prefix}{s.name}", tendon=nm["cables"][s.cable - 1][s.segment - 1],
-                          kp=_num(s.kp), kv=_num(s.kv), ctrllimited="true", ctrlrange=_vec(*s.ctrl_range),
+            ET.SubElement(actuator, "position", name=f"{prefix}{s.name}",
+                          tendon=nm["cables"][s.cable - 1][s.segment - 1], kp=_num(s.kp), kv=_num(s.kv),
+                          ctrllimited="true", ctrlrange=_vec(*s.ctrl_range),
                           forcelimited="true", forcerange=_vec(-s.force_limit, 0))
         for i in pretension:  # a constant pull F_spg0 along the spring: force = bias = -F_spg0
             ET.SubElement(actuator, "general", name=f"{nm['springs'][i]}_pretension", tendon=nm["springs"][i],
@@ -264,6 +265,10 @@ def mjcf(params=None, prefix="tail_", actuators="position", module=None, motor_m
 
     :raises ValueError: naming the bad argument.
     """
-    root = build(params, prefix, actuators, module, motor_model, keyframes, options)
+    return to_text(build(params, prefix, actuators, module, motor_model, keyframes, options))
+
+
+def to_text(root):
+    """An MJCF element tree as indented XML text."""
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="unicode") + "\n"

@@ -1,5 +1,5 @@
 """The passive joint moments MuJoCo cannot express natively, installed through
-``mjcb_passive``: MODEL.md section 3's compression spring (k_cp beta / sin beta), damping
+``mjcb_passive``: docs/model.md section 3's compression spring (k_cp beta / sin beta), damping
 (the roll-free relative angular velocity) and joint stop, per joint i, as generalised
 forces on (phi_i, theta_i):
 

@@ -1,11 +1,11 @@
-"""MuJoCo's view of the load the tail puts on its base: the body wrench of MODEL.md
+"""MuJoCo's view of the load the tail puts on its base: the body wrench of docs/model.md
 section 8, from MuJoCo's own recursive Newton-Euler pass (mj_rnePostConstraint).
 
 ``cfrc_int`` of the base body (massless: the export gives it no inertia) is the spatial
 force that the body it is fixed to exerts on the base and the links together, about the
 tree's centre of mass in world axes. The springs and cables run between the base and the
 links, so whether MuJoCo counts their forces as body forces (``cfrc_ext``, as MuJoCo 4
-does) or only as joint forces, they cancel inside that subtree, as MODEL.md section 8
+does) or only as joint forces, they cancel inside that subtree, as docs/model.md section 8
 says. The body wrench is its opposite, moved to joint 1 (the base body's origin) and
 turned into base axes. The tail's geoms are visual (no contacts), so nothing else loads
 the tail.
