@@ -18,7 +18,6 @@ keeping the torque offset (quick stop option code 6).
 """
 
 import math
-from dataclasses import dataclass
 
 import can
 import canopen
@@ -28,22 +27,11 @@ from firmware_sim.faults import DriveFaults
 from firmware_sim.loads import ConstantLoad
 from usrt.control.cia402 import (CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED, STATUSWORD, TARGET_POSITION,
                                  TORQUE_ACTUAL, TORQUE_OFFSET)
+from usrt.control.motor_model import MotorModel
 from usrt.control.pdo_layout import pdo_struct
 
 EMCY_FOLLOWING_ERROR = 0x8611
 ERROR_REGISTER = {0x2310: 0x03, 0x8611: 0x21}  # generic + current / generic + manufacturer
-
-
-@dataclass
-class MotorModel:
-    rotor_inertia: float = 2e-5      # kg m^2 at the motor, spool and gearbox reflected
-    viscous_friction: float = 1e-4   # N m s / rad
-    peak_torque: float = 1.0         # N m, the power stage (0x6072 may lower it)
-    counts_per_rev: int = 4096       # encoder, reported in 0x608F
-    loop_rate_hz: float = 2000.0     # position loop
-    bandwidth_hz: float = 40.0       # position loop
-    damping_ratio: float = 1.0
-    initial_counts: int = 0          # encoder reading at power-up
 
 
 class SimulatedDrive:

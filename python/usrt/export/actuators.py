@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usrt import _core
+from usrt.control.motor_model import MotorModel
 
 
 @dataclass
@@ -42,8 +43,6 @@ class CableServo:
 
 def _motor_model(motor_model, node_id):
     if motor_model is None:
-        from firmware_sim.drive import MotorModel
-
         return MotorModel()
     return motor_model.get(node_id) if isinstance(motor_model, dict) else motor_model
 
