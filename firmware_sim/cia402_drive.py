@@ -5,8 +5,8 @@ injection), a controlword repeated every cycle acting once -- is here."""
 
 from canopen.profiles.p402 import State402
 
-from usrt.control.cia402 import (CW_FAULT_RESET, SW_FOLLOWING_ERROR, SW_REMOTE, SW_VOLTAGE_ENABLED, TRANSITIONS,
-                                 VOLTAGE_ENABLED, command_of)
+from usrt.control.cia402 import (CW_FAULT_RESET, SW_FOLLOWING_ERROR, SW_REMOTE, SW_TARGET_REACHED,
+                                 SW_VOLTAGE_ENABLED, TRANSITIONS, VOLTAGE_ENABLED, command_of)
 
 
 class Cia402StateMachine:
@@ -14,6 +14,7 @@ class Cia402StateMachine:
         self.state = "NOT READY TO SWITCH ON"
         self.refuse = set(refuse)   # fault injection: states this drive will not enter
         self.following_error = False
+        self.target_reached = False  # statusword bit 10: a quick stop has come to rest
         self._previous = 0
         self._settled = None        # the state the last controlword left: repeating it changes nothing
         self._words = {}
@@ -43,7 +44,7 @@ class Cia402StateMachine:
         self.state = "FAULT"  # 13 and 14: the reaction (brake on, power off) is immediate
 
     def statusword(self):
-        key = (self.state, self.following_error)
+        key = (self.state, self.following_error, self.target_reached)
         word = self._words.get(key)
         if word is None:
             word = self._words[key] = self._statusword()
@@ -55,4 +56,6 @@ class Cia402StateMachine:
             word |= SW_VOLTAGE_ENABLED
         if self.following_error:
             word |= SW_FOLLOWING_ERROR
+        if self.target_reached:
+            word |= SW_TARGET_REACHED
         return word

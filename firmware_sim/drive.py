@@ -13,8 +13,9 @@ tau = clamp(Kp (theta_ref - theta) + Kd (w_ref - w) + tau_offset, +-tau_max),
 Kp = J (2 pi f)^2, Kd = 2 zeta J (2 pi f), integrated semi-implicitly at the loop rate.
 The encoder reports round(theta * counts_per_rev / 2 pi). With the power stage off
 (every state but OPERATION ENABLED and QUICK STOP ACTIVE) the holding brake holds the
-shaft. QUICK STOP ACTIVE ramps the reference speed to zero at 0x6085 and holds there,
-keeping the torque offset (quick stop option code 6).
+shaft and the motor makes no torque. QUICK STOP ACTIVE ramps the reference speed to zero
+at 0x6085 and holds there, keeping the torque offset (quick stop option code 6), with
+statusword bit 10 set once it is at rest; Disable Voltage then brakes it (transition 12).
 """
 
 import math
@@ -57,7 +58,6 @@ class SimulatedDrive:
         self.error_code = 0
         self.emcy_sent = False
         self.latched = None
-        self.operational = False  # NMT OPERATIONAL: kept by the module as NMT commands arrive
         self._layout = None
         self._ref_from = self._ref_to = self.theta
         self._ref_rate = 0.0
@@ -134,6 +134,12 @@ class SimulatedDrive:
 
     # ----- live values -------------------------------------------------------------------
 
+    @property
+    def energised(self):
+        """The power stage is on and the motor can make torque; otherwise the holding brake
+        holds the shaft."""
+        return self.sm.state in POWERED
+
     def position_counts(self):
         return round(self.theta / self.rad_per_count)
 
@@ -160,8 +166,14 @@ class SimulatedDrive:
             return False
         return not self.dropped()
 
+    @property
+    def operational(self):
+        """NMT OPERATIONAL: PDOs are processed (the NMT state may change by a command on
+        the bus or by the drive itself)."""
+        return self.node.nmt.state == "OPERATIONAL"
+
     def on_rpdo(self, data):
-        if not self.dropped():
+        if self.operational and not self.dropped():
             self.latched = data
 
     def on_sync(self):
@@ -193,8 +205,9 @@ class SimulatedDrive:
             self._segment_t = 0.0
         elif state == "QUICK STOP ACTIVE" and before != state:
             self._ref_to = self._reference_at_stop()
-        elif state not in POWERED:
+        elif state not in POWERED:  # the brake engages: the shaft stops where it is
             self._ref_to, self._ref_rate = self.theta, 0.0
+            self.omega = self.tau = 0.0
 
     def _reference_at_stop(self):
         """The quick stop starts from the reference where it is, at its speed if the
@@ -206,6 +219,7 @@ class SimulatedDrive:
     def fault(self, code):
         """Fault reaction: FAULT, brake on, EMCY with the code and the error register."""
         self.sm.fault()
+        self.omega = self.tau = 0.0
         self.error_code = code
         self.node.emcy.send(code, ERROR_REGISTER.get(code, 0x01))
         self.emcy_sent = True
@@ -231,8 +245,9 @@ class SimulatedDrive:
     def _run(self, steps):
         h = self.h
         state = self.sm.state
-        if state not in POWERED:
+        if state not in POWERED:  # the brake holds the shaft, the power stage makes no torque
             self.omega = self.tau = 0.0
+            self.sm.target_reached = False
             self.now += steps * h
             return
         J, b = self.motor.rotor_inertia, self.motor.viscous_friction
@@ -273,6 +288,8 @@ class SimulatedDrive:
         self._segment_t, self._ref_to = segment_t, ref_to
         if quick_stop:
             self._ref_rate = rate
+        # bit 10 in QUICK STOP ACTIVE: the ramp is over and the shaft moves less than a count a cycle
+        self.sm.target_reached = quick_stop and rate == 0.0 and abs(omega) * period <= self.rad_per_count
         self.sm.following_error = fe_time > 0
         if fe_time > fe_timeout:
             self.fault(EMCY_FOLLOWING_ERROR)  # the rest of the period passes braked

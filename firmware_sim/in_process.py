@@ -81,7 +81,7 @@ class InProcessModule:
 
     def after_run(self, fault, period, settle_s=1.0):
         """The frames of the last cycle read; after a quick stop the plant goes on for
-        ``settle_s`` with the drives holding, to show where the tail comes to rest."""
+        ``settle_s`` with the drives braked, to show where the tail comes to rest."""
         self.module.poll()
         if self.plant is not None and fault:
             for _ in range(round(settle_s / period)):

@@ -21,6 +21,7 @@ from firmware_sim.drive import SimulatedDrive
 from firmware_sim.faults import FaultPlan
 
 SYNC_COB = 0x80
+SDO_REQUEST = 0x600
 
 
 class SimulatedModule:
@@ -47,12 +48,15 @@ class SimulatedModule:
         drive = self.drives.get(can_id & 0x7F)
         return drive.may_send(can_id) if drive is not None else True
 
+    def _stopped(self, node):
+        d = self.drives.get(node)
+        return d is not None and d.node.nmt.state == "STOPPED"
+
     def _after_nmt(self):
         self._rpdo = {}
         for d in self.drives.values():
             if d.node.nmt.state == "INITIALISING":
                 d.reset_communication()
-            d.operational = d.node.nmt.state == "OPERATIONAL"
             if d.operational:
                 d.layout()
                 self._rpdo[d.rpdo_cob] = d
@@ -64,6 +68,8 @@ class SimulatedModule:
                 d.on_sync()
         elif cid in self._rpdo:
             self._rpdo[cid].on_rpdo(msg.data)
+        elif SDO_REQUEST < cid <= SDO_REQUEST + 0x7F and self._stopped(cid - SDO_REQUEST):
+            pass  # NMT STOPPED: no SDO (CiA 301), only NMT and the heartbeat
         elif not (msg.is_error_frame or msg.is_remote_frame):
             self.network.notify(cid, msg.data, msg.timestamp)
             if cid == 0:

@@ -204,7 +204,7 @@ def test_refused_saturation_stops_the_run_at_the_first_saturated_sample(tmp_path
     assert re.search(r"drive \d \(m\d\): torque actual -?0.5 N m at its limit 0.5 N m \(\[can\] refuse_torque_saturation\)",
                      err)
     c = json.loads((tmp_path / "summary.json").read_text())["can"]
-    assert set(c["drive_states"].values()) == {"QUICK STOP ACTIVE"}
+    assert set(c["drive_states"].values()) == {"SWITCH ON DISABLED"}
     with open(tmp_path / "can_log.csv") as f:
         rows = list(csv.DictReader(f))
     # the cycle that read the first torque at the limit quick-stopped (its row's phase is "stopping")
@@ -212,7 +212,9 @@ def test_refused_saturation_stops_the_run_at_the_first_saturated_sample(tmp_path
     assert not any(at_limit(r) for r in rows if r["phase"] == "stream")
     stopped = [r for r in rows if int(r["cycle"]) == c["fault"]["cycle"]]
     assert any(at_limit(r) and int(r["node"]) == c["fault"]["node"] for r in stopped)
-    assert {r["controlword"] for r in rows if int(r["cycle"]) >= c["fault"]["cycle"]} == {"0x0002"}
+    after = [r for r in rows if int(r["cycle"]) >= c["fault"]["cycle"]]
+    assert [r["controlword"] for r in after] == sorted((r["controlword"] for r in after), reverse=True)
+    assert {r["controlword"] for r in after} == {"0x0002", "0x0000"}  # the quick stop, then Disable Voltage
 
 
 def test_a_feed_forward_at_the_limit_is_counted_or_refused(tmp_path, capsys):
@@ -272,7 +274,7 @@ def wait_for_phase(p, out, phase, timeout=30.0):
 
 
 @pytest.mark.parametrize("signals, code", [(["SIGINT"], 130), (["SIGTERM"], 143), (["SIGINT", "SIGINT"], 130)])
-def test_a_signal_while_streaming_quick_stops_every_drive(signals, code, tmp_path):
+def test_a_signal_while_streaming_stops_and_disables_every_drive(signals, code, tmp_path):
     import signal
 
     p, out = stream_in_the_background(tmp_path)
@@ -285,22 +287,26 @@ def test_a_signal_while_streaming_quick_stops_every_drive(signals, code, tmp_pat
     lines = stderr.splitlines()
     assert len(lines) == 1 and stdout == ""
     assert re.fullmatch(rf"usrt-run: CAN: interrupted by {signals[0]} at cycle \d+ \(t = [\d.]+ s, stream\): every "
-                        rf"drive quick-stopped{' [(]2 signals[)]' if len(signals) > 1 else ''}; wrote can_log.csv "
+                        rf"drive stopped and disabled{' [(]2 signals[)]' if len(signals) > 1 else ''}; wrote "
+                        rf"can_log.csv "
                         rf"and summary.json in {re.escape(str(out))}", lines[0])
     summary = json.loads((out / "summary.json").read_text())["can"]
     fault = summary["fault"]
     assert fault["signal"] == signals[0] and fault["node"] is None
-    assert set(summary["drive_states"].values()) == {"QUICK STOP ACTIVE"}
+    assert set(summary["drive_states"].values()) == {"SWITCH ON DISABLED"}
     with open(out / "can_log.csv") as f:
         rows = list(csv.DictReader(f))
     assert not (out / "can_log.partial.csv").exists()
     last = {r["motor"]: r for r in rows}  # each node's last row: what it was last sent and last said
-    assert {r["controlword"] for r in last.values()} == {"0x0002"}
-    assert {r["state"] for r in last.values()} == {"QUICK STOP ACTIVE"}
-    # the cycle that saw the signal sent the quick stop; the one before streamed
+    assert {r["controlword"] for r in last.values()} == {"0x0000"}
+    assert {r["state"] for r in last.values()} == {"SWITCH ON DISABLED"}
+    # the cycle that saw the signal sent the quick stop; the one before streamed; Disable Voltage
+    # once the drives were at rest
     words = {int(r["cycle"]): r["controlword"] for r in rows}
+    phases = {int(r["cycle"]): r["phase"] for r in rows}
     assert words[fault["cycle"]] == "0x0002" and words[fault["cycle"] - 1] == "0x000F"
-    assert {words[k] for k in words if k >= fault["cycle"]} == {"0x0002"}
+    assert {(phases[k], words[k]) for k in words if k >= fault["cycle"]} == \
+        {("stopping", "0x0002"), ("disable", "0x0000"), ("stopped", "0x0000")}
 
 
 def test_a_killed_run_keeps_its_log_up_to_the_last_cycle(tmp_path):
@@ -324,8 +330,8 @@ def test_a_killed_run_keeps_its_log_up_to_the_last_cycle(tmp_path):
                                       "may have no CAN support")
 def test_sigint_against_drives_in_another_process_as_the_bus_saw_it(tmp_path):
     """usrt-firmware-sim in its own process on vcan0, usrt-run streaming to it, a bus
-    listener in this one: after SIGINT the last RPDO to every node carries the quick stop,
-    and the drives say they are in QUICK STOP ACTIVE when the simulator ends."""
+    listener in this one: after SIGINT the last RPDO to every node carries Disable
+    Voltage, and the drives say they are in SWITCH ON DISABLED when the simulator ends."""
     import signal
 
     import can
@@ -355,5 +361,5 @@ def test_sigint_against_drives_in_another_process_as_the_bus_saw_it(tmp_path):
         _, states = drives.communicate(timeout=30)
         notifier.stop()
         listener.shutdown()
-    assert last == {n: 0x02 for n in range(1, 7)}
-    assert all(f"drive {n}: QUICK STOP ACTIVE" in states for n in range(1, 7)), states
+    assert last == {n: 0x00 for n in range(1, 7)}
+    assert all(f"drive {n}: SWITCH ON DISABLED" in states for n in range(1, 7)), states

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from canopen.profiles.p402 import State402
 
-from firmware_sim import FaultPlan, MotorModel, SimulatedModule, TorqueProfile
+from firmware_sim import ConstantLoad, FaultPlan, MotorModel, SimulatedModule, TorqueProfile
 from firmware_sim.cia402_drive import Cia402StateMachine
 from usrt.control import cia402
 from usrt.errors import InputError
@@ -108,6 +108,33 @@ def test_quick_stop_ramps_to_rest_at_the_deceleration(module):
     h = d.h
     assert d._ref_to - start == pytest.approx(speed ** 2 / (2 * decel) - speed * h / 2, abs=2 * decel * h * h)
     assert d.theta == pytest.approx(d._ref_to, abs=2 * d.rad_per_count)
+
+
+def test_a_quick_stop_reports_rest_then_disable_voltage_brakes(module):
+    """Under a cable load: the quick stop ramps down with bit 10 clear, holds at rest with
+    it set (still powered, the motor holding the load), and Disable Voltage (transition
+    12) takes the power off: no torque, the brake holds the shaft where it stopped."""
+    d = enabled_drive(module)
+    d.load = ConstantLoad(0.3)
+    speed = 50.0
+    d._ref_from, d._ref_to, d._ref_rate = 0.0, speed * d.period, speed
+    d.theta, d.omega = 0.0, speed
+    d.node.sdo[0x6085].raw = round(2000.0 / d.rad_per_count)  # 2000 rad/s^2
+    d.advance(0.002)
+    d.node.sdo[0x6040].raw = cia402.CW_QUICK_STOP
+    assert d.sm.state == "QUICK STOP ACTIVE" and d.energised
+    d.advance(0.5 * speed / d.qs_decel)
+    assert not d.sm.statusword() & cia402.SW_TARGET_REACHED and d.omega > 1.0
+    d.advance(speed / d.qs_decel + 0.1)
+    assert d.sm.statusword() & cia402.SW_TARGET_REACHED and d.energised
+    assert d.tau == pytest.approx(-0.3, rel=0.05)  # holding the load
+    d.node.sdo[0x6040].raw = cia402.CW_DISABLE_VOLTAGE
+    assert d.sm.state == "SWITCH ON DISABLED" and not d.energised
+    assert d.tau == 0.0 and d.omega == 0.0 and d.torque_per_mille() == 0
+    stopped = d.theta
+    d.advance(0.5)
+    assert d.theta == stopped and d.tau == 0.0
+    assert not d.sm.statusword() & cia402.SW_TARGET_REACHED and not d.sm.statusword() & cia402.SW_VOLTAGE_ENABLED
 
 
 def test_the_brake_holds_when_disabled(module):

@@ -450,6 +450,7 @@ def _run_can(args, prepared, out):
     section["torque_saturation"] = dict(c.saturation(), streamed_samples=len(c.positions),
                                         refused=c.settings.refuse_torque_saturation)
     section["drive_states"] = {d.motor.name: d.state_name for d in c.drives}
+    section["not_confirmed_disabled"] = dict(c.not_disabled)  # by neither TPDO nor SDO: with the state last known
     if failure is not None:
         section["fault"] = {"message": str(failure), "node": getattr(failure, "node", None),
                             "reason": getattr(failure, "reason", str(failure)), "cycle": getattr(failure, "cycle", None)}

@@ -68,7 +68,7 @@ class DriveFault(ControlError):
 
 class Interrupted(ControlError):
     """The run was stopped from outside -- a signal (``signal``: SIGINT, SIGTERM) or an
-    exception in the cycle loop -- and the controller quick-stopped every drive;
+    exception in the cycle loop -- and the controller quick-stopped and disabled every drive;
     ``cycle`` and ``t`` say when, ``phase`` in which phase (``node`` and ``motor`` are
     None: no drive is to blame)."""
 
@@ -78,6 +78,6 @@ class Interrupted(ControlError):
         """``sent``: False when it came before the first frame (nothing to stop)."""
         when = f" at cycle {cycle} (t = {t:.4f} s, {phase})" if cycle is not None else \
             (f" during the {phase}" if phase else "")
-        outcome = "every drive quick-stopped" if sent else "nothing was sent"
+        outcome = "every drive stopped and disabled" if sent else "nothing was sent"
         super().__init__(f"interrupted by {reason}{when}: {outcome}")
         self.reason, self.signal, self.cycle, self.t, self.phase = reason, signal, cycle, t, phase

@@ -11,14 +11,14 @@ from firmware_sim import FaultPlan
 from usrt.control import ActuationModule
 from usrt.control.streaming import StreamRun
 
-from hil_rig import smooth_move
+from hil_rig import BusEar, smooth_move
 
 
 @pytest.fixture
 def make_run():
     """make_run(setpoints=None, faults=None, module=None, **StreamRun options) -> StreamRun
     on its own virtual channel (default setpoints: smooth_move), its cycles kept in memory
-    for the checks."""
+    for the checks; ``run.ear`` (a hil_rig.BusEar, on the virtual bus) hears the channel."""
     made = []
     count = itertools.count()
 
@@ -29,12 +29,15 @@ def make_run():
         kw.setdefault("keep_log", True)
         run = StreamRun(module, setpoints, {"interface": interface, "channel": channel}, sim=True,
                         faults=faults or FaultPlan(), **kw)
+        run.ear = BusEar(channel) if interface == "virtual" else None
         made.append(run)
         return run
 
     yield make
     for run in made:
         run.close()
+        if run.ear is not None:
+            run.ear.close()
 
 
 @pytest.fixture

@@ -2,11 +2,13 @@
 
 import os
 
+import can
 import numpy as np
 import pytest
 
 import usrt
 from firmware_sim import FaultPlan
+from usrt.control.cia402 import CONTROLWORD, DE_ENERGISED
 
 from helpers import sweep_q
 
@@ -14,7 +16,8 @@ VCAN0 = os.path.exists("/sys/class/net/vcan0")
 needs_vcan0 = pytest.mark.skipif(not VCAN0, reason="no vcan0 (ip link add dev vcan0 type vcan && "
                                                    "ip link set up vcan0); this kernel may have no CAN support")
 
-STATE_AFTER_STOP = ("QUICK STOP ACTIVE", "FAULT")
+STATE_AFTER_STOP = ("SWITCH ON DISABLED", "FAULT")
+NMT_PRE_OPERATIONAL = bytes([0x80, 0])
 
 
 def solved_sweep(module):
@@ -48,3 +51,42 @@ def log_is_complete(controller):
     """One entry per cycle, in order, up to the last cycle stepped."""
     cycles = [c[0] for c in controller.log.cycles]
     return cycles == list(range(controller.cycle))
+
+
+class BusEar:
+    """A node on the run's channel that only listens, for what the bus carried last: per
+    node the last controlword it was sent (in its RPDO, or written by SDO), and the last
+    NMT command."""
+
+    def __init__(self, channel):
+        self.bus = can.Bus(interface="virtual", channel=channel)
+        self.controlword, self.nmt = {}, None
+
+    def hear(self):
+        """Read what the bus carried since the last call; returns self."""
+        while (m := self.bus.recv(0)) is not None:
+            cob, data = m.arbitration_id, bytes(m.data)
+            if cob == 0:
+                self.nmt = data
+            elif 0x201 <= cob <= 0x27F:  # RPDO1: the controlword first (the controller's mapping)
+                self.controlword[cob - 0x200] = int.from_bytes(data[:2], "little")
+            elif 0x601 <= cob <= 0x67F and data[0] & 0xE3 == 0x23 and (data[2] << 8 | data[1], data[3]) == CONTROLWORD:
+                self.controlword[cob - 0x600] = int.from_bytes(data[4:6], "little")  # an expedited SDO download
+        return self
+
+    def close(self):
+        self.bus.shutdown()
+
+
+def assert_left_de_energised(run, nodes=None):
+    """Every drive, by its own state in firmware_sim, has its power stage off and its brake
+    on (SWITCH ON DISABLED, or FAULT); the last controlword each was sent is Disable
+    Voltage, and the last NMT command put every node in PRE-OPERATIONAL."""
+    for node, d in run.sim.drives.items():
+        assert d.sm.state in DE_ENERGISED and not d.energised, (node, d.sm.state)
+        assert d.tau == 0.0 and d.omega == 0.0
+        assert d.node.nmt.state == "PRE-OPERATIONAL"
+    ear = run.ear.hear()
+    nodes = sorted(run.sim.drives) if nodes is None else nodes
+    assert {n: ear.controlword.get(n) for n in nodes} == {n: 0x0000 for n in nodes}
+    assert ear.nmt == NMT_PRE_OPERATIONAL

@@ -86,11 +86,12 @@ def test_a_drive_refusing_a_transition_is_named(make_run):
     assert c.fault.node == 4
     assert "did not reach OPERATION ENABLED" in c.fault.reason and "SWITCHED ON" in c.fault.reason
     assert c.fault.t == pytest.approx(run.module.can.enable_timeout_s, abs=2 * c.period)
-    # the others were enabled and are quick-stopped; quick stop takes drive 4 from SWITCHED ON
-    # to SWITCH ON DISABLED (transition 10)
-    states = run.sim.states()
-    assert states.pop(4) == "SWITCH ON DISABLED"
-    assert set(states.values()) == {"QUICK STOP ACTIVE"}
+    # the others were enabled: quick-stopped, then disabled; the quick stop takes drive 4 from
+    # SWITCHED ON to SWITCH ON DISABLED at once (transition 10)
+    assert set(run.sim.states().values()) == {"SWITCH ON DISABLED"}
+    phases = [row[2] for row in c.log.cycles]
+    stopped_at = phases.index("stopping")
+    assert c.log.cycles[stopped_at + 2][8][3] == STATES.index("SWITCH ON DISABLED")
 
 
 def test_pdo_frames_carry_the_mapped_layout(make_run):

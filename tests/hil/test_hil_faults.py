@@ -1,5 +1,6 @@
 """Every injected fault is detected: which drive, why, within how many cycles; all drives
-end in QUICK STOP ACTIVE or FAULT; the log is complete up to the end, on disk too."""
+end de-energised (SWITCH ON DISABLED, or FAULT), by their own state and by the last
+controlwords on the bus; the log is complete up to the end, on disk too."""
 
 import csv
 import math
@@ -9,7 +10,7 @@ import pytest
 from firmware_sim import ConstantLoad
 from usrt.control import ActuationModule, Phase
 
-from hil_rig import STATE_AFTER_STOP, faults, log_is_complete, smooth_move
+from hil_rig import STATE_AFTER_STOP, assert_left_de_energised, faults, log_is_complete, smooth_move
 
 
 def run_with(make_run, tmp_path, *specs, seed=0, **kw):
@@ -26,6 +27,8 @@ def run_with(make_run, tmp_path, *specs, seed=0, **kw):
     assert c.fault.cycle in cycles
     # the quick stop went out in the cycle the fault was found
     assert c.log.cycles[c.fault.cycle][9] == (0x02,) * 6
+    assert c.log.cycles[-1][9] == (0x00,) * 6  # and Disable Voltage last
+    assert_left_de_energised(run)
     return run, c.fault
 
 
@@ -39,8 +42,9 @@ def test_silent_drive_is_a_stale_tpdo(make_run, tmp_path):
     assert fault.node == 3 and fault.reason.startswith("stale TPDO")
     timeout = run.module.can.tpdo_timeout_cycles
     assert fault.cycle - cycle_of(0.2, period) <= timeout + 1
-    # it still hears the master: quick-stopped like the others
-    assert set(run.sim.states().values()) == {"QUICK STOP ACTIVE"}
+    # it still hears the master: stopped and disabled like the others, but it cannot say so
+    assert set(run.sim.states().values()) == {"SWITCH ON DISABLED"}
+    assert run.controller.not_disabled == {"m3": "OPERATION ENABLED"}
 
 
 def test_lost_heartbeat_after_three_periods(make_run, tmp_path):
@@ -51,7 +55,8 @@ def test_lost_heartbeat_after_three_periods(make_run, tmp_path):
     limit = run.module.can.heartbeat_loss_periods * run.module.can.heartbeat_ms * 1e-3
     assert last <= 0.2 + 1e-9
     assert limit < fault.t - last <= limit + c.period + 1e-9
-    assert set(run.sim.states().values()) == {"QUICK STOP ACTIVE"}
+    assert set(run.sim.states().values()) == {"SWITCH ON DISABLED"}
+    assert c.not_disabled == {}  # its TPDOs still say so
 
 
 @pytest.mark.parametrize("kind, code", [("overcurrent", 0x2310), ("following-error", 0x8611)])
@@ -61,7 +66,7 @@ def test_emcy_is_caught_in_the_next_cycle(make_run, tmp_path, kind, code):
     assert fault.cycle - cycle_of(0.3, run.controller.period) <= 1
     states = run.sim.states()
     assert states.pop(2) == "FAULT"
-    assert set(states.values()) == {"QUICK STOP ACTIVE"}
+    assert set(states.values()) == {"SWITCH ON DISABLED"}
 
 
 def test_dropped_frames_are_caught(make_run, tmp_path):
@@ -83,7 +88,7 @@ def test_bus_send_error_stops_the_run(make_run, tmp_path):
     assert fault.reason.startswith("bus send error") and fault.node == 1
     assert fault.cycle == cycle_of(0.3, run.controller.period)
     # the second failure hits the first quick stop; the next cycle's gets through
-    assert set(run.sim.states().values()) == {"QUICK STOP ACTIVE"}
+    assert set(run.sim.states().values()) == {"SWITCH ON DISABLED"}
 
 
 def test_following_error_beyond_the_limit(make_run, tmp_path):
@@ -108,13 +113,26 @@ def run_breaking_at(run, cycle, breakage):
     return c
 
 
-def test_a_drive_leaving_nmt_operational_is_caught(make_run):
-    # the drive drops to STOPPED on its own
-    run = make_run()
+@pytest.mark.parametrize("tpdo_timeout", [3, 50])
+def test_a_drive_leaving_nmt_operational_is_caught(make_run, tpdo_timeout):
+    """The drive drops to NMT STOPPED on its own: no more PDOs (a stale TPDO after
+    ``tpdo_timeout`` cycles), and its next heartbeat says so (one every 100 ms)."""
+    module = ActuationModule().validate()
+    module.can.tpdo_timeout_cycles = tpdo_timeout
+    run = make_run(module=module)
     c = run_breaking_at(run, 100, lambda sim: sim.drives[6].node.nmt.send_command(0x02))
-    assert c.fault.node == 6 and c.fault.reason == "left NMT OPERATIONAL (heartbeat reports STOPPED)"
-    # detected by the first heartbeat after it (one every 100 ms)
-    assert 0 < (c.fault.cycle - 100) * c.period <= run.module.can.heartbeat_ms * 1e-3 + c.period
+    assert c.fault.node == 6
+    if tpdo_timeout == 3:
+        assert c.fault.reason == "stale TPDO: none for 3 cycles" and c.fault.cycle == 100 + 3
+    else:
+        assert c.fault.reason == "left NMT OPERATIONAL (heartbeat reports STOPPED)"
+        assert 0 < (c.fault.cycle - 100) * c.period <= run.module.can.heartbeat_ms * 1e-3 + c.period
+    # in NMT STOPPED it takes neither PDO nor SDO: still enabled after the cycles, until the end of
+    # the run brings it to PRE-OPERATIONAL and disables it by SDO
+    assert run.sim.drives[6].sm.state == "OPERATION ENABLED" and run.sim.drives[6].energised
+    run.finish()
+    assert c.not_disabled == {} and c.drives[5].state_name == "SWITCH ON DISABLED"
+    assert_left_de_energised(run)
 
 
 def test_a_statusword_matching_no_state_is_caught(make_run):

@@ -1,7 +1,7 @@
-"""Stops from outside the bus: a stop request, SIGINT (once and twice) and an exception in
-the cycle loop quick-stop every drive in the cycle that sees them, in every phase; a
-bring-up interrupted or failed leaves no drive enabled; the log streams to disk as the
-run goes."""
+"""Stops from outside the bus: a stop request, SIGINT (once and twice), SIGTERM and an
+exception in the cycle loop quick-stop every drive in the cycle that sees them, in every
+phase, and every drive ends disabled; a bring-up interrupted or failed leaves no drive
+energised; the log streams to disk as the run goes."""
 
 import copy
 import csv
@@ -11,14 +11,16 @@ import signal
 import pytest
 
 from usrt.control import ActuationModule, Controller, Phase
-from usrt.control.cia402 import CW_QUICK_STOP
+from usrt.control.cia402 import STATE_CODE
+from usrt.control.cia402 import CW_DISABLE_VOLTAGE, CW_QUICK_STOP
 from usrt.control.cycle_log import partial_path
 from usrt.control.interrupts import StopOnSignals
 from usrt.errors import BringUpError, Interrupted
 
-from hil_rig import log_is_complete
+from hil_rig import assert_left_de_energised, log_is_complete
 
-QUICK_STOPPED = {"QUICK STOP ACTIVE"}
+DISABLED = {"SWITCH ON DISABLED"}
+QUICK_STOP_ACTIVE = STATE_CODE["QUICK STOP ACTIVE"]
 
 
 def read_log(path):
@@ -39,15 +41,20 @@ def when(phase, then, cycles_into=0):
 
 
 def check_quick_stopped_from(c, cycle):
-    """Every cycle from ``cycle`` on sent the quick stop to every drive, none before."""
+    """Every cycle from ``cycle`` on sent the quick stop to every drive until each was at
+    rest, then Disable Voltage to the end; none before."""
     words = [cw for cw in c.log.column("controlword")]
-    assert all(w == (CW_QUICK_STOP,) * 6 for w in words[cycle:])
+    phases = [row[2] for row in c.log.cycles]
+    disabled = phases.index("disable", cycle)
+    assert set(phases[cycle:disabled]) == {"stopping"} and set(phases[disabled:-1]) == {"disable"}
+    assert all(w == (CW_QUICK_STOP,) * 6 for w in words[cycle:disabled])
+    assert all(w == (CW_DISABLE_VOLTAGE,) * 6 for w in words[disabled:])
     assert words[cycle - 1] != (CW_QUICK_STOP,) * 6
-    assert c.phase is Phase.STOPPED
+    assert c.phase is Phase.STOPPED and phases[-1] == "stopped"
 
 
 @pytest.mark.parametrize("phase, cycles_into", [(Phase.ENABLE, 1), (Phase.APPROACH, 20), (Phase.STREAM, 40),
-                                                (Phase.DISABLE, 0)])
+                                                (Phase.SETTLE, 0), (Phase.DISABLE, 0)])
 def test_a_stop_request_quick_stops_in_the_next_cycle_in_every_phase(make_run, phase, cycles_into):
     module = ActuationModule().validate()
     for m in module.motors:
@@ -61,12 +68,13 @@ def test_a_stop_request_quick_stops_in_the_next_cycle_in_every_phase(make_run, p
     assert report.fault.phase == phase.value and report.fault.signal is None
     check_quick_stopped_from(c, after)
     assert log_is_complete(c)
-    states = set(run.sim.states().values())
-    assert "OPERATION ENABLED" not in states
-    if phase in (Phase.APPROACH, Phase.STREAM):
-        assert states == QUICK_STOPPED
+    if phase in (Phase.APPROACH, Phase.STREAM, Phase.SETTLE):
+        # the quick stop was confirmed in a TPDO, then rest (bit 10), before Disable Voltage
+        states = [row[8] for row in c.log.cycles[after:]]
+        assert any(s == (QUICK_STOP_ACTIVE,) * 6 for s in states)
+    assert_left_de_energised(run)
     # each drive confirmed it in a TPDO: the controller saw it too
-    assert {d.state_name for d in c.drives} == states
+    assert {d.state_name for d in c.drives} == DISABLED and c.not_disabled == {}
 
 
 def test_sigint_while_streaming_stops_then_raises_after_the_log(make_run, tmp_path):
@@ -90,9 +98,9 @@ def test_sigint_while_streaming_stops_then_raises_after_the_log(make_run, tmp_pa
     assert len(sent) == 2 and isinstance(c.fault, Interrupted) and c.fault.signal == signal.SIGINT
     assert c.fault.reason == "SIGINT" and c.fault.cycle == sent[0]
     check_quick_stopped_from(c, sent[0])
-    assert set(run.sim.states().values()) == QUICK_STOPPED
+    assert_left_de_energised(run)
     rows = read_log(path)
-    assert len(rows) == 6 * c.cycle and {r["controlword"] for r in rows[-6:]} == {"0x0002"}
+    assert len(rows) == 6 * c.cycle and {r["controlword"] for r in rows[-6:]} == {"0x0000"}
     assert not os.path.exists(partial_path(path))
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
 
@@ -104,7 +112,8 @@ def test_an_outer_holder_keeps_the_signal(make_run):
         report = run.run(on_cycle=hook)
     assert held.received == [signal.SIGTERM]
     assert isinstance(report.fault, Interrupted) and report.fault.reason == "SIGTERM"
-    assert set(run.sim.states().values()) == QUICK_STOPPED
+    check_quick_stopped_from(run.controller, hook.at[0])
+    assert_left_de_energised(run)
 
 
 def test_an_exception_in_the_cycle_loop_quick_stops_before_it_is_raised(make_run, tmp_path):
@@ -120,14 +129,15 @@ def test_an_exception_in_the_cycle_loop_quick_stops_before_it_is_raised(make_run
     c = run.controller
     assert isinstance(c.fault, Interrupted) and "RuntimeError in the cycle loop" in c.fault.reason
     check_quick_stopped_from(c, hook.at[0])
-    assert set(run.sim.states().values()) == QUICK_STOPPED
+    assert_left_de_energised(run)
     assert len(read_log(path)) == 6 * c.cycle
 
 
-def test_cycles_that_keep_failing_still_send_the_quick_stop(make_run):
+def test_cycles_that_keep_failing_still_stop_and_disable(make_run):
     """The module itself raises every cycle from some point on (say the plant fails): the
     cycle after the first failure sends the quick stop, the second failure sends it bare,
-    and the exception is raised; the drives act on it when they next read the bus."""
+    then Disable Voltage after the quick stop's time, and the exception is raised; the
+    drives act on it when they next read the bus, and the run's end secures them by SDO."""
     run = make_run()
     run.bring_up()
     c, sim = run.controller, run.sim
@@ -151,7 +161,10 @@ def test_cycles_that_keep_failing_still_send_the_quick_stop(make_run):
     assert c.log.column("controlword")[-1] == (CW_QUICK_STOP,) * 6
     assert set(sim.states().values()) == {"OPERATION ENABLED"}  # nothing read yet
     sim.poll()
-    assert set(sim.states().values()) == QUICK_STOPPED
+    assert set(sim.states().values()) == DISABLED
+    run.finish()  # as StreamRun.run ends: no TPDO confirmed it, the SDO reads do
+    assert c.not_disabled == {} and {d.state_name for d in c.drives} == DISABLED
+    assert_left_de_energised(run)
 
 
 def enabled_by_an_earlier_master(run):
@@ -165,9 +178,10 @@ def enabled_by_an_earlier_master(run):
     assert set(run.sim.states().values()) == {"OPERATION ENABLED"}
 
 
-def test_an_interrupted_bring_up_leaves_no_drive_enabled(make_run):
+def test_an_interrupted_bring_up_leaves_no_drive_energised(make_run):
     """A new master's bring-up is interrupted by SIGINT halfway through the SDO
-    configuration; every drive ends quick-stopped by SDO and in NMT PRE-OPERATIONAL."""
+    configuration; every drive (left enabled by an earlier master) ends quick-stopped,
+    then disabled by SDO, and in NMT PRE-OPERATIONAL."""
     run = make_run()
     enabled_by_an_earlier_master(run)
     second = Controller(run.module, run.bus, run.setpoints)
@@ -180,14 +194,14 @@ def test_an_interrupted_bring_up_leaves_no_drive_enabled(make_run):
 
     second._configure = interrupted_at_the_third_drive
     with StopOnSignals(second, redeliver=False) as held, run.sim.serving():
-        with pytest.raises(Interrupted, match="interrupted by SIGINT during the bring-up: every drive quick-stopped"):
+        with pytest.raises(Interrupted, match="interrupted by SIGINT during the bring-up: every drive stopped and "
+                                              "disabled"):
             second.bring_up()
     assert held.received == [signal.SIGINT]
-    assert set(run.sim.states().values()) == QUICK_STOPPED
-    assert {d.node.nmt.state for d in run.sim.drives.values()} == {"PRE-OPERATIONAL"}
+    assert_left_de_energised(run)
 
 
-def test_a_failed_bring_up_leaves_no_drive_enabled(make_run):
+def test_a_failed_bring_up_leaves_no_drive_energised(make_run):
     run = make_run()
     enabled_by_an_earlier_master(run)
     module = copy.deepcopy(run.module)
@@ -195,8 +209,7 @@ def test_a_failed_bring_up_leaves_no_drive_enabled(make_run):
     second = Controller(module, run.bus, run.setpoints)
     with run.sim.serving(), pytest.raises(BringUpError, match=r"node 4 \(m4\): its encoder has 4096/1"):
         second.bring_up()
-    assert set(run.sim.states().values()) == QUICK_STOPPED
-    assert {d.node.nmt.state for d in run.sim.drives.values()} == {"PRE-OPERATIONAL"}
+    assert_left_de_energised(run)
 
 
 def test_a_stop_requested_before_the_bring_up_sends_nothing(make_run, channel_pair):
@@ -223,5 +236,6 @@ def test_the_log_streams_to_disk_as_the_run_goes(make_run, tmp_path):
 
     report = run.run(log_path=path, on_cycle=on_cycle)
     assert report.fault is None and seen == [600]
+    assert_left_de_energised(run)  # the normal end
     assert run.controller.log.cycles == []  # nothing held in memory
     assert len(read_log(path)) == 6 * report.cycles and not os.path.exists(partial_path(path))

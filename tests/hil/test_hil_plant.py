@@ -78,8 +78,8 @@ def test_a_drive_fault_mid_sweep_brings_the_tail_to_rest(make_run, tail, tmp_pat
     assert c.log.cycles[report.fault.cycle][2] == "stopping"
     assert log_is_complete(c)
     states = run.sim.states()
-    assert states.pop(3) == "FAULT" and set(states.values()) == {"QUICK STOP ACTIVE"}
-    # the plant went on after the stop, the drives holding: its energy only falls, to rest
+    assert states.pop(3) == "FAULT" and set(states.values()) == {"SWITCH ON DISABLED"}
+    # the plant went on after the stop, the drives braked: its energy only falls, to rest
     t = np.array(run.plant.t)
     after = t > report.fault.t + 3 * c.period
     energy = run.plant.energy()[after]

@@ -7,7 +7,7 @@ import pytest
 from firmware_sim import ConstantLoad
 from usrt.control import ActuationModule, Phase
 
-from hil_rig import log_is_complete, solved_sweep, smooth_move
+from hil_rig import assert_left_de_energised, log_is_complete, solved_sweep, smooth_move
 
 # Stated bound on the sweep: 150 counts = 0.23 mm of cable at the default spool and gear
 # (651 898 counts/m), at motor speeds up to ~290 rad/s and the default 40 Hz drive loop.
@@ -35,10 +35,12 @@ def test_every_motor_follows_the_reference_sweep(make_run, tmp_path):
     # the motors really moved: the sweep spans tens of thousands of counts
     span = sp.position.max(axis=0) - sp.position.min(axis=0)
     assert span.max() > 50_000
-    # every drive is left disabled, holding where the sweep ended
-    assert set(run.sim.states().values()) == {"READY TO SWITCH ON"}
-    last = np.array(c.log.cycles[-1][4])
-    assert np.abs(last - sp.position[-1]).max() < 20
+    # every drive came to rest where the sweep ended, then was disabled: braked, no torque
+    phases = [row[2] for row in c.log.cycles]
+    settled = phases.index("disable")
+    assert phases[settled - 1] == "settle" and phases[-1] == "done"
+    assert np.abs(np.array(c.log.cycles[settled][4]) - sp.position[-1]).max() < 20
+    assert_left_de_energised(run)
 
 
 def test_feed_forward_cancels_the_cable_load(make_run):
@@ -111,10 +113,11 @@ def test_a_module_served_on_the_wall_clock(channel_pair):
         c = Controller(module, master, smooth_move(module, seconds=0.3), keep_log=True)
         c.bring_up()
         report = run_realtime(c)
+        c.finish()
     finally:
         stop.set()
         thread.join()
         sim.shutdown()
-    assert report.fault is None and c.phase is Phase.DONE
-    assert set(sim.states().values()) == {"READY TO SWITCH ON"}
+    assert report.fault is None and c.phase is Phase.DONE and c.not_disabled == {}
+    assert set(sim.states().values()) == {"SWITCH ON DISABLED"}
     assert np.abs(stream_errors(c)).max() < 200

@@ -36,6 +36,9 @@ CW_FAULT_RESET = 0x80                              # acts on the rising edge of 
 SW_VOLTAGE_ENABLED = 1 << 4
 SW_REMOTE = 1 << 9
 SW_FOLLOWING_ERROR = 1 << 13
+#: bit 10, target reached: reserved in CSP's own table; by the general definition it is set
+#: once a quick stop (or halt) has brought the drive to rest
+SW_TARGET_REACHED = 1 << 10
 
 #: CiA 402 operation mode: cyclic synchronous position
 MODE_CSP = 8
@@ -45,6 +48,10 @@ QUICK_STOP_HOLD = 6
 
 #: states in which the power stage is on and the position loop runs
 POWERED = ("OPERATION ENABLED", "QUICK STOP ACTIVE")
+#: the states a run ends in: power stage off, brake applied, voltage not enabled (READY
+#: TO SWITCH ON and SWITCHED ON have the power stage off too, but report voltage enabled:
+#: a controlword or two from torque)
+DE_ENERGISED = ("NOT READY TO SWITCH ON", "SWITCH ON DISABLED", "FAULT")
 #: states whose statusword has SW_VOLTAGE_ENABLED
 VOLTAGE_ENABLED = ("READY TO SWITCH ON", "SWITCHED ON", "OPERATION ENABLED", "QUICK STOP ACTIVE")
 

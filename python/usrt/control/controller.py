@@ -13,15 +13,24 @@ interpolation period, heartbeat, one RPDO and one TPDO mapped), NMT start.
 3. move to the phase due (:class:`Phase`) and choose each drive's controlword, target
    and torque offset for it: ``enable`` (the CiA 402 sequence, targets held at the
    actual positions), ``approach`` (a cosine move to the first setpoint), ``stream``
-   (the setpoints, one a cycle), ``disable`` (shutdown at the end), or ``stopping``
-   (quick stop);
-4. send the RPDOs, then the SYNC; conclude ``disable`` or ``stopping`` once every drive
-   has answered; log the cycle.
+   (the setpoints, one a cycle), ``settle`` (the last setpoint held until every drive
+   is at rest), or ``stopping`` (quick stop, until every drive has confirmed it and
+   come to rest); then ``disable`` (Disable Voltage, until every drive reports SWITCH
+   ON DISABLED);
+4. send the RPDOs, then the SYNC; conclude ``disable`` once every drive has confirmed
+   it (or after its longest wait); log the cycle.
+
+Every run ends with every drive de-energised (:data:`~usrt.control.cia402.DE_ENERGISED`:
+SWITCH ON DISABLED, or FAULT for a drive that faulted), the normal end as well as the
+quick stop: a quick-stopped drive (option code 6) would otherwise hold in QUICK STOP
+ACTIVE with its power stage on. :meth:`finish` then sends Disable Voltage by SDO to any
+drive that did not confirm it in a TPDO, reads its state back, and puts every node in
+NMT PRE-OPERATIONAL.
 
 ``request_stop()`` (from a signal handler, :class:`~usrt.control.interrupts.StopOnSignals`,
 or a runner whose cycle raised) quick-stops every drive at the next cycle, as a fault
 does; during ``bring_up()`` it ends the bring-up at the next SDO transfer, and every
-drive is sent the quick stop by SDO and put back in NMT PRE-OPERATIONAL.
+drive is stopped and disabled by SDO and put back in NMT PRE-OPERATIONAL.
 
 A drive applies the target of SYNC k over the cycle after it and reports its position at
 SYNC k + 1, which the controller reads at step k + 2: the following error is the actual
@@ -41,18 +50,22 @@ import numpy as np
 from usrt.control import cia402
 from usrt.control.bus_load import DEFAULT_BITRATE, bus_load, check_bus_load
 from usrt.control.cycle_log import CycleLog
-from usrt.control.drive import RPDO_MAP, TPDO_MAP, Drive
+from usrt.control.drive import RPDO_MAP, STANDSTILL_COUNTS, TPDO_MAP, Drive
 from usrt.errors import BringUpError, DriveFault, InputError, Interrupted
 
 QUICK_STOP_CYCLES = 50  # the longest the quick stop is repeated for a drive that does not confirm it
-DISABLE_CYCLES = 10     # the longest the shutdown at the end waits for every drive to confirm it
-SECURE_SDO_TIMEOUT = 0.1  # s per SDO attempt when quick-stopping an interrupted bring-up
+DISABLE_CYCLES = 10     # the longest Disable Voltage is repeated for a drive that does not confirm it
+REST_MARGIN_S = 0.1     # beyond the quick stop's own time from the speed limit: the longest wait for rest
+SECURE_SDO_TIMEOUT = 0.1  # s per SDO attempt when securing drives outside the cycle
+SDO_POLL_S = 0.01       # between SDO reads while waiting for a drive to come to rest
 INT32 = (-2 ** 31, 2 ** 31 - 1)
 INT16 = (-2 ** 15, 2 ** 15 - 1)
 
 ENABLED = cia402.STATE_CODE["OPERATION ENABLED"]
-READY = cia402.STATE_CODE["READY TO SWITCH ON"]
+QUICK_STOP_ACTIVE = cia402.STATE_CODE["QUICK STOP ACTIVE"]
 FAULT = cia402.STATE_CODE["FAULT"]
+POWERED = frozenset(cia402.STATE_CODE[s] for s in cia402.POWERED)
+DE_ENERGISED = frozenset(cia402.STATE_CODE[s] for s in cia402.DE_ENERGISED)
 
 
 class Phase(enum.Enum):
@@ -61,10 +74,11 @@ class Phase(enum.Enum):
     ENABLE = "enable"
     APPROACH = "approach"
     STREAM = "stream"
-    DISABLE = "disable"
-    STOPPING = "stopping"
-    DONE = "done"        # streamed and disabled
-    STOPPED = "stopped"  # quick-stopped
+    SETTLE = "settle"      # the last setpoint held until every drive is at rest
+    STOPPING = "stopping"  # quick stop until every drive has confirmed it and is at rest
+    DISABLE = "disable"    # Disable Voltage until every drive reports SWITCH ON DISABLED
+    DONE = "done"          # streamed and disabled
+    STOPPED = "stopped"    # quick-stopped and disabled
 
 
 OVER = (Phase.DONE, Phase.STOPPED)
@@ -131,6 +145,11 @@ class Controller:
         self._sync = can.Message(arbitration_id=0x80, data=b"", is_extended_id=False)
         self.sync_time = None                # controller time the last SYNC went out
         self.stop_send_errors = 0            # sends that failed while quick-stopping
+        # the longest wait for rest, settling or quick-stopped: the quick stop's time from the speed limit
+        stop_s = max(m.velocity_limit for m in self.motors) / self.settings.quick_stop_deceleration
+        self._rest_cycles = math.ceil((stop_s + REST_MARGIN_S) / self.period)
+        self._disable_from = None            # the cycle Disable Voltage first went out
+        self.not_disabled = {}               # motor name -> last state, of drives that never confirmed it
         self._sending = None
         self._by_tpdo = {}                   # TPDO COB-ID -> (index, Drive)
 
@@ -213,7 +232,10 @@ class Controller:
                 self._interrupt_bring_up()
                 self.network.nmt.send_command(0x01)  # start every node
             except BaseException as e:
-                self._secure_by_sdo([d for d in self.drives if d.motor.node_id not in silent])
+                answering = [d for d in self.drives if d.motor.node_id not in silent]
+                self._secure_by_sdo([d for d in answering if (self._sdo(d, 0x1000) or 0) & 0xFFFF ==
+                                     cia402.DEVICE_PROFILE])
+                self.shutdown()
                 if self._stop_request is not None and not isinstance(e, Interrupted):
                     reason, signal = self._stop_request
                     raise Interrupted(reason, signal, phase="bring-up") from e
@@ -233,21 +255,58 @@ class Controller:
             raise Interrupted(reason, signal, phase="bring-up", sent=sent)
 
     def _secure_by_sdo(self, drives):
-        """A bring-up that did not finish: the quick stop by SDO to each of ``drives`` that
-        says it is a CiA 402 drive (one left enabled before this run stops too; one that
-        is not enabled ignores it), then NMT PRE-OPERATIONAL for all. A node that does
-        not answer is passed over."""
-        for d in drives:
-            sdo = d.node.sdo
-            timeout, sdo.RESPONSE_TIMEOUT = sdo.RESPONSE_TIMEOUT, SECURE_SDO_TIMEOUT
-            try:
-                if sdo[0x1000].raw & 0xFFFF == cia402.DEVICE_PROFILE:
-                    sdo[0x6040].raw = cia402.CW_QUICK_STOP
-            except (canopen.SdoCommunicationError, canopen.SdoAbortedError, can.CanError):
-                pass
-            finally:
-                sdo.RESPONSE_TIMEOUT = timeout
-        self.shutdown()
+        """Outside the cycle: each of ``drives`` that answers is brought to SWITCH ON
+        DISABLED by SDO -- the quick stop if it is OPERATION ENABLED, the quick stop's time
+        to come to rest, Disable Voltage -- and its state read back. Returns {drive: state
+        code, or None for one that did not answer}."""
+        states = {d: self._sdo(d, 0x6041) for d in drives}
+        moving = []
+        for d, sw in states.items():
+            state = None if sw is None else cia402.code_of(sw)
+            if state == ENABLED:
+                self._sdo(d, 0x6040, cia402.CW_QUICK_STOP)
+            if state in POWERED:
+                moving.append(d)
+        self._rest_by_sdo(moving)
+        for d, sw in states.items():
+            if sw is not None:
+                self._sdo(d, 0x6040, cia402.CW_DISABLE_VOLTAGE)
+                sw = self._sdo(d, 0x6041)
+            states[d] = None if sw is None else cia402.code_of(sw)
+        return states
+
+    def _sdo(self, d, index, value=None):
+        """One SDO transfer outside the cycle, with a short timeout: the value read (or
+        written), None if it failed."""
+        sdo = d.node.sdo
+        timeout, sdo.RESPONSE_TIMEOUT = sdo.RESPONSE_TIMEOUT, SECURE_SDO_TIMEOUT
+        try:
+            if value is None:
+                return sdo[index].raw
+            sdo[index].raw = value
+            return value
+        except (canopen.SdoCommunicationError, canopen.SdoAbortedError, can.CanError):
+            return None
+        finally:
+            sdo.RESPONSE_TIMEOUT = timeout
+
+    def _rest_by_sdo(self, drives):
+        """Wait, at most the quick stop's time from the speed limit, until each drive has
+        its power stage off, reports the end of its quick stop (bit 10), or holds still
+        between two reads."""
+        deadline = time.monotonic() + self._rest_cycles * self.period
+        waiting = {d: None for d in drives}  # drive -> the position it last read
+        while waiting and time.monotonic() < deadline:
+            for d, last in list(waiting.items()):
+                sw, position = self._sdo(d, 0x6041), self._sdo(d, 0x6064)
+                state = None if sw is None else cia402.code_of(sw)
+                if state is None or state not in POWERED or sw & cia402.SW_TARGET_REACHED or \
+                        (None not in (last, position) and abs(position - last) <= STANDSTILL_COUNTS):
+                    del waiting[d]
+                else:
+                    waiting[d] = position
+            if waiting:
+                time.sleep(SDO_POLL_S)
 
     def _configure(self, i, d):
         m, node = d.motor, d.node
@@ -322,7 +381,7 @@ class Controller:
             return False
         now = self.clock()
         self._receive()
-        if self.phase is not Phase.STOPPING:
+        if self.fault is None:
             self._check(now)
             if self.fault is None and self._stop_request is not None:
                 reason, signal = self._stop_request
@@ -402,7 +461,8 @@ class Controller:
         """The phase changes due before this cycle's command; one can follow another."""
         while True:
             k = self.cycle - self.phase_start
-            if self.phase is Phase.ENABLE:
+            phase = self.phase
+            if phase is Phase.ENABLE:
                 if all(d.state == ENABLED for d in self.drives):
                     self._begin_approach()
                     continue
@@ -412,34 +472,53 @@ class Controller:
                     self._stop(now, f"did not reach OPERATION ENABLED within {self.settings.enable_timeout_s:g} s: "
                                     f"stays in {state}", d)
                 return
-            if self.phase is Phase.APPROACH and k >= self._approach_cycles:
+            if phase is Phase.APPROACH and k >= self._approach_cycles:
                 self._enter(Phase.STREAM)
                 self.stream_start_cycle = self.cycle
                 continue
-            if self.phase is Phase.STREAM and k >= len(self.positions):
-                self._enter(Phase.DISABLE)
+            if phase is Phase.STREAM and k >= len(self.positions):
+                self._enter(Phase.SETTLE)
+                continue
+            if phase is Phase.SETTLE and (self._all_at_rest() or k >= self._rest_cycles):
+                self._enter_disable()
+            elif phase is Phase.STOPPING:
+                # every drive reports, in a fresh TPDO, that it has left OPERATION ENABLED and is
+                # at rest -- or, for one that cannot say so, the longest wait is over
+                confirmed = k >= 2 and all(d.state != ENABLED for d in self.drives) and self._all_at_rest()
+                if confirmed or k >= max(QUICK_STOP_CYCLES, self._rest_cycles):
+                    self._enter_disable()
             return
 
+    def _all_at_rest(self):
+        """Every drive, in the TPDO answering the last SYNC: not powered, or reporting the
+        end of its quick stop (bit 10), or still over the last few TPDOs."""
+        fresh = self.cycle - 1
+        return all(d.tpdo_cycle == fresh and d.at_rest() for d in self.drives)
+
+    def _enter_disable(self):
+        self._enter(Phase.DISABLE)
+        self._disable_from = self.cycle
+
     def _conclude_phase(self):
-        """Disable and quick stop end once every drive has confirmed them (or after their
-        longest wait); the cycle that ends them is logged as done / stopped."""
-        k = self.cycle - self.phase_start
+        """Disable ends once every drive has confirmed it in a TPDO (or after its longest
+        wait); the cycle that ends it is logged as done / stopped."""
         if self.phase is Phase.DISABLE:
-            if all(d.state == READY for d in self.drives) or k > DISABLE_CYCLES:
-                self.phase = Phase.DONE
-        elif self.phase is Phase.STOPPING:
-            # every drive reports, in a fresh TPDO, that it has left OPERATION ENABLED -- or,
-            # for one that cannot say so, the quick stop has gone out QUICK_STOP_CYCLES times
-            fresh = self.cycle - 1
-            confirmed = all(d.state != ENABLED and d.tpdo_cycle == fresh for d in self.drives)
-            if k >= 2 and confirmed or k >= QUICK_STOP_CYCLES:
-                self.phase = Phase.STOPPED
+            k = self.cycle - self.phase_start
+            if k >= 2 and all(self._confirmed_off(d) for d in self.drives) or k > DISABLE_CYCLES:
+                self.phase = Phase.DONE if self.fault is None else Phase.STOPPED
+
+    def _confirmed_off(self, d):
+        """The drive reported a de-energised state in a TPDO sampled after Disable Voltage
+        reached it (sent at step s, applied at SYNC s, reported at SYNC s + 1)."""
+        return self._disable_from is not None and d.tpdo_cycle > self._disable_from and d.state in DE_ENERGISED
 
     def _command(self):
         """This cycle's (controlwords, targets, torque offsets) for the phase."""
         n = len(self.drives)
         k = self.cycle - self.phase_start
         phase = self.phase
+        if phase is Phase.STREAM:
+            return (cia402.CW_ENABLE_OPERATION,) * n, self.positions[k], self.torque_per_mille[k]
         if phase is Phase.ENABLE:
             cw = tuple(cia402.controlword_towards_enabled(cia402.STATES[d.state], d.controlword)
                        if d.state >= 0 else cia402.CW_DISABLE_VOLTAGE for d in self.drives)
@@ -449,11 +528,11 @@ class Controller:
             target = tuple(round(a + (b - a) * s) for a, b in zip(self._approach_from, self.positions[0]))
             torque = tuple(round(s * t) for t in self.torque_per_mille[0])
             return (cia402.CW_ENABLE_OPERATION,) * n, target, torque
-        if phase is Phase.STREAM:
-            return (cia402.CW_ENABLE_OPERATION,) * n, self.positions[k], self.torque_per_mille[k]
-        if phase is Phase.DISABLE:
-            return (cia402.CW_SHUTDOWN,) * n, self.last_sent, (0,) * n
-        return (cia402.CW_QUICK_STOP,) * n, self.last_sent or self._hold(), self.torque_sent
+        if phase is Phase.SETTLE:
+            return (cia402.CW_ENABLE_OPERATION,) * n, self.last_sent, self.torque_sent
+        if phase is Phase.STOPPING:
+            return (cia402.CW_QUICK_STOP,) * n, self.last_sent or self._hold(), self.torque_sent
+        return (cia402.CW_DISABLE_VOLTAGE,) * n, self.last_sent or self._hold(), (0,) * n
 
     def _hold(self):
         return tuple(d.actual if d.actual is not None else 0 for d in self.drives)
@@ -516,22 +595,64 @@ class Controller:
         reached, one period after it was sent; None before the stream."""
         return None if self.stream_start_cycle is None else (self.stream_start_cycle + 1) * self.period
 
-    def send_quick_stop(self):
-        """The quick stop to every configured drive at once, outside the cycle (the last
-        resort of a runner whose cycles keep failing); send errors are passed over."""
+    def send_stop(self):
+        """The last resort of a runner whose cycles keep failing, outside the cycle: the
+        quick stop to every configured drive at once, the time the quick stop needs from
+        the speed last commanded, then Disable Voltage; send errors are passed over."""
+        self._send_outside_cycle(cia402.CW_QUICK_STOP)
+        time.sleep(self._stop_time())
+        self._send_outside_cycle(cia402.CW_DISABLE_VOLTAGE)
+
+    def _send_outside_cycle(self, controlword):
         hold = self.last_sent or self._hold()
         for d, position, tq in zip(self.drives, hold, self.torque_sent):
             if d.rpdo_msg is None:
                 continue
             try:
                 self.bus.send(can.Message(arbitration_id=d.rpdo_msg.arbitration_id, is_extended_id=False,
-                                          data=d.rpdo_data(cia402.CW_QUICK_STOP, position, tq)))
+                                          data=d.rpdo_data(controlword, position, tq)))
             except can.CanError:
                 pass
         try:
             self.bus.send(self._sync)
         except can.CanError:
             pass
+
+    def _stop_time(self):
+        """s: the quick stop's time from the fastest speed the last two targets commanded,
+        at most its time from the speed limit."""
+        if len(self._sent) < 2:
+            return 0.0
+        (c0, a), (c1, b) = self._sent
+        rad_per_count = [2 * math.pi / m.counts_per_rev for m in self.motors]
+        speed = max(abs(y - x) * r for x, y, r in zip(a, b, rad_per_count)) / (max(1, c1 - c0) * self.period)
+        return min(speed / self.settings.quick_stop_deceleration + REST_MARGIN_S, self._rest_cycles * self.period)
+
+    def finish(self):
+        """After the cycles, on every way out: every node to NMT PRE-OPERATIONAL (no PDO
+        acts there any more, and SDO does, even for a node that had gone to STOPPED), then
+        each drive that did not confirm SWITCH ON DISABLED in a TPDO is secured by SDO
+        (:meth:`_secure_by_sdo`). ``not_disabled`` names the drives that confirmed it
+        neither way (no answer, or another state), with the state last known; one makes
+        the run's fault when it had none."""
+        self.shutdown()
+        unconfirmed = [d for d in self.drives if d.rpdo_msg is not None and not self._confirmed_off(d)]
+        secured = {}
+        if unconfirmed:
+            notifier = can.Notifier(self.bus, self.network.listeners, 0.01)  # the SDO answers
+            try:
+                secured = self._secure_by_sdo(unconfirmed)
+            finally:
+                notifier.stop()
+        for d, state in secured.items():
+            if state is not None:
+                d.state = state
+            if state not in DE_ENERGISED:
+                self.not_disabled[d.motor.name] = d.state_name
+        if self.not_disabled and self.fault is None:
+            d = next(d for d in self.drives if d.motor.name in self.not_disabled)
+            self.fault = DriveFault(f"did not confirm SWITCH ON DISABLED at the end of the run (last known state: "
+                                    f"{d.state_name})", d.motor.node_id, d.motor.name)
 
     def saturation(self):
         """Per motor name: streamed samples whose feed-forward was at the torque limit, and

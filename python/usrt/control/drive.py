@@ -13,6 +13,10 @@ from usrt.control.pdo_layout import pdo_struct
 RPDO_MAP = (cia402.CONTROLWORD, cia402.TARGET_POSITION, cia402.TORQUE_OFFSET)
 TPDO_MAP = (cia402.STATUSWORD, cia402.POSITION_ACTUAL, cia402.TORQUE_ACTUAL)
 NMT_OPERATIONAL = 5
+STANDSTILL_COUNTS = 2  # the most a drive at rest moves between two TPDOs (encoder and loop jitter)
+STANDSTILL_TPDOS = 3   # TPDOs in a row within it: at rest
+_POWERED = frozenset(cia402.STATE_CODE[s] for s in cia402.POWERED)
+_QUICK_STOP_ACTIVE = cia402.STATE_CODE["QUICK STOP ACTIVE"]
 
 
 @dataclass(eq=False)
@@ -28,6 +32,7 @@ class Drive:
     torque_actual: Optional[int] = None     # per mille of the rated torque, as 0x6077
     following_error: Optional[int] = None   # counts: the target the reported position answers, less it
     tpdo_cycle: int = -1                    # the SYNC the latest TPDO answered
+    still: int = 0                          # TPDOs in a row that moved at most STANDSTILL_COUNTS
     heartbeat_t: float = 0.0                # controller time of the latest heartbeat, s
     nmt_state: Optional[int] = None         # as the latest heartbeat reported it
     nmt_operational: bool = False           # a heartbeat has reported OPERATIONAL
@@ -78,10 +83,20 @@ class Drive:
         if sw != self.statusword:
             self.statusword = sw
             self.state = cia402.code_of(sw)
+        last = self.actual
+        self.still = self.still + 1 if last is not None and -STANDSTILL_COUNTS <= pos - last <= STANDSTILL_COUNTS \
+            else 0
         self.actual = pos
         self.torque_actual = tq
         self.tpdo_cycle = answered
         self.following_error = None if target_before is None else target_before - pos
+
+    def at_rest(self):
+        """As last reported: power stage off, or the quick stop ended (statusword bit 10 in
+        QUICK STOP ACTIVE), or still over STANDSTILL_TPDOS TPDOs."""
+        state = self.state
+        return state not in _POWERED or self.still >= STANDSTILL_TPDOS or \
+            (state == _QUICK_STOP_ACTIVE and bool(self.statusword & cia402.SW_TARGET_REACHED))
 
     def take_heartbeat(self, t, data):
         self.heartbeat_t = t

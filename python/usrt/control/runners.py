@@ -10,10 +10,11 @@
 
 Both hold SIGINT and SIGTERM for the run (:class:`~usrt.control.interrupts.StopOnSignals`):
 a signal quick-stops the module at the next cycle, the cycles go on until every drive
-has confirmed it, and the signal takes its usual effect when the runner returns. An
-exception in a cycle (the controller's, the module's or ``on_cycle``'s) quick-stops the
-module the same way before it is raised; should the cycles keep failing, the quick stop
-is sent once more, bare, and the exception raised.
+has confirmed it, come to rest and been disabled, and the signal takes its usual effect
+when the runner returns. An exception in a cycle (the controller's, the module's or
+``on_cycle``'s) stops the module the same way before it is raised; should the cycles
+keep failing, the quick stop and then Disable Voltage are sent once more outside the
+cycle (:meth:`~usrt.control.controller.Controller.send_stop`) and the exception raised.
 """
 
 import gc
@@ -55,7 +56,7 @@ def _cycles(controller, cycle):
                 break
         except BaseException as e:
             if failure is not None:
-                controller.send_quick_stop()
+                controller.send_stop()
                 break
             failure = e
             controller.request_stop(f"{type(e).__name__} in the cycle loop: {e}")

@@ -4,7 +4,7 @@ and Controller, optionally a simulated module in-process on the same channel (a 
 however the run ends.
 
 From the bring-up to the last file, SIGINT and SIGTERM quick-stop the module (or end the
-bring-up with every drive quick-stopped by SDO) and are held until the logs are written;
+bring-up with every drive stopped and disabled by SDO) and are held until the logs are written;
 then they take their usual effect (KeyboardInterrupt, the end of the process) -- unless
 an outer :class:`~usrt.control.interrupts.StopOnSignals` holds them longer, as
 ``usrt-run`` does to write its summary and exit with 128 + the signal's number."""
@@ -55,7 +55,7 @@ class StreamRun:
 
     def bring_up(self):
         """:raises BringUpError: when a drive does not come up; :raises Interrupted: on
-        SIGINT or SIGTERM (every drive quick-stopped by SDO)."""
+        SIGINT or SIGTERM (every drive stopped and disabled by SDO)."""
         with StopOnSignals(self.controller):
             if self.sim is not None:
                 with self.sim.serving():
@@ -68,8 +68,9 @@ class StreamRun:
     def run(self, realtime=False, log_path=None, plant_path=None, settle_s=1.0, on_cycle=None):
         """Bring up (unless done), run the cycles, stream the log into ``log_path`` (see
         :mod:`usrt.control.cycle_log`) and write, with a plant, ``plant_path``, on every
-        way out. After a quick stop the plant goes on for ``settle_s`` with the drives
-        holding, to show where the tail comes to rest. ``on_cycle(controller)`` is called
+        way out; then every drive is confirmed de-energised (:meth:`finish`). After a
+        quick stop the plant goes on for ``settle_s`` with the drives braked, to show
+        where the tail comes to rest. ``on_cycle(controller)`` is called
         after each cycle.
 
         :raises BringUpError: when a drive does not come up; :raises Interrupted: on
@@ -93,7 +94,8 @@ class StreamRun:
                 try:
                     report = runner(c, sim, on_cycle=after_cycle)
                 finally:
-                    c.shutdown()
+                    self.finish()
+                report.fault = c.fault  # a drive that did not confirm it is disabled fails the run
                 if sim is not None:
                     sim.after_run(report.fault is not None, c.period, settle_s)
                 return report
@@ -101,6 +103,15 @@ class StreamRun:
                 c.log.close()
                 if plant_path is not None and self.plant is not None:
                     write_csv(plant_path, self.plant.header(), self.plant.rows(self.stream_reached()))
+
+    def finish(self):
+        """The controller's end of the cycles (:meth:`Controller.finish`), the simulated
+        module answering its SDO transfers."""
+        if self.sim is not None:
+            with self.sim.serving():
+                self.controller.finish()
+        else:
+            self.controller.finish()
 
     def stream_reached(self):
         """Module time at which the first streamed sample was reached (None before)."""
