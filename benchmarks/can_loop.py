@@ -8,17 +8,25 @@ drives of firmware_sim on python-can's virtual bus.
 * closed loop: the reference sweep (static plan) through the tail itself on elastic
   cables (firmware_sim.TailPlant), lockstep at 250 Hz: times faster than real time, the
   plant's share of the wall time and its IDA steps a cycle;
-* wall clock: 250 Hz for 30 s (and 500 Hz, which needs the bus-load limit raised to 90 %:
-  six drives at 500 Hz load 1 Mbit/s to 84 %): late cycles (started half a period or more
-  after their slot), skipped slots, and the SYNC's cycle jitter (|interval - period|),
-  p50/p99/max.
+* wall clock, the SYNC from python-can's periodic sending: 250 Hz idle and with one core
+  kept busy by another process, and 500 Hz idle (which needs the bus-load limit raised to
+  90 %: six drives at 500 Hz load 1 Mbit/s to 84 %), with SCHED_FIFO when this process
+  may have it (and 250 Hz idle without, for comparison): the RPDO windows missed (all
+  drives' over all their windows, and the worst drive's), slots skipped, the SYNC's
+  jitter (|interval - period|), the loop's wake-up latency and work, p50/p99/max, and the
+  work's parts; against the floor measured in the same run: a loop that only sleeps to
+  the same deadlines, and how often it wakes too late to leave the median cycle its work.
 """
 
 import argparse
+import cProfile
 import json
 import os
 import platform
+import pstats
 import statistics
+import subprocess
+import sys
 import time
 
 import can
@@ -26,7 +34,9 @@ import numpy as np
 
 import usrt
 from usrt.control import ActuationModule
+from usrt.control.scheduling import RealtimeScheduling, check_realtime, sleep_until
 from usrt.control.streaming import StreamRun
+from usrt.errors import InputError
 
 
 def move(module, seconds):
@@ -37,16 +47,87 @@ def move(module, seconds):
     return module.setpoints(*module.resample(t, delta, np.full_like(delta, 2.0), np.full((len(t), 2), 123)))
 
 
-def stream(module, setpoints, realtime, channel, plant=None):
-    run = StreamRun(module, setpoints, {"interface": "virtual", "channel": channel}, sim=True, plant=plant)
+def stream(module, setpoints, realtime, channel, plant=None, priority=None, profile=None):
+    run = StreamRun(module, setpoints, {"interface": "virtual", "channel": channel}, sim=True, plant=plant,
+                    rt_priority=priority)
     try:
         run.bring_up()
+        if profile is not None:
+            profile.enable()
         report = run.run(realtime=realtime)
+        if profile is not None:
+            profile.disable()
         assert report.fault is None, report.fault
         report.plant = run.plant
+        report.controller = run.controller
         return report
     finally:
         run.close()
+
+
+# where the lockstep loop's time goes: cProfile's own time per function, gathered by where it lives
+WHERE = (("the virtual bus (python-can)", ("can/interfaces/virtual", "can/bus.py", "can/message.py", "copy.py",
+                                           "queue.py", "threading.py")),
+         ("the simulated drives (firmware_sim)", ("firmware_sim/",)),
+         ("the controller (usrt.control)", ("usrt/control/",)),
+         ("canopen (heartbeats, EMCY)", ("canopen/",)),
+         ("struct, time and the rest", ("",)))
+
+
+def time_split(profile):
+    stats = pstats.Stats(profile)
+    split = dict.fromkeys([name for name, _ in WHERE], 0.0)
+    for (path, _, _), (_, _, own, _, _) in stats.stats.items():
+        path = path.replace(os.sep, "/")
+        name = next(name for name, parts in WHERE if any(p in path for p in parts))
+        split[name] += own
+    total = sum(split.values())
+    return {name: v / total for name, v in split.items()}
+
+
+def timer_floor(period, budget, seconds, priority):
+    """A loop that only sleeps to the same absolute deadlines: how often it wakes more than
+    ``budget`` s late (a real cycle would miss its window), and its latency p50/p99/max."""
+    late = []
+    with RealtimeScheduling(priority):
+        t0 = time.monotonic()
+        for n in range(1, int(seconds / period)):
+            deadline = t0 + n * period
+            sleep_until(deadline)
+            late.append(time.monotonic() - deadline)
+    late = np.array(late)
+    return {"late_percent": 100 * float((late > budget).mean()),
+            "latency_us": {k: 1e6 * float(np.percentile(late, q)) for k, q in (("p50", 50), ("p99", 99))} |
+            {"max": 1e6 * float(late.max())}}
+
+
+def busy_core():
+    """Another process keeping one core busy (a Python spin loop); stop it with .kill()."""
+    return subprocess.Popen([sys.executable, "-c", "while True: pass"])
+
+
+def wall_clock(hz, seconds, limit, priority, busy):
+    module = ActuationModule().validate()
+    module.can.rate_hz, module.can.bus_load_limit = hz, limit
+    spinner = busy_core() if busy else None
+    try:
+        time.sleep(0.2 if busy else 0.0)
+        r = stream(module, move(module, seconds), True, f"usrt-bench-rt-{hz:g}-{busy}-{priority}", priority=priority)
+        t = r.timing.summary(r.controller)
+        work_p50 = t["work_us"]["p50"] * 1e-6
+        floor = timer_floor(1 / hz, 1 / hz - r.timing.offset - work_p50, min(seconds, 10.0), priority)
+    finally:
+        if spinner is not None:
+            spinner.kill()
+            spinner.wait()
+    windows = max(1, t["syncs"] - 1) * len(t["missed_windows"])
+    return {"hz": hz, "seconds": seconds, "busy_core": busy, "rt_priority": priority, "sync_source": t["sync_source"],
+            "cycles": t["cycles"], "syncs": t["syncs"],
+            "missed_percent_all": 100 * sum(t["missed_windows"].values()) / windows,
+            "missed_percent_worst_drive": max(t["missed_windows_percent"].values()),
+            "skipped_slots": t["skipped_slots"], "sync_jitter_us": t["sync_jitter_us"],
+            "wake_latency_us": t["wake_latency_us"], "work_us": t["work_us"], "work_p50_us": t["work_p50_us"],
+            "cycle_offset_us": t["cycle_offset_us"], "timer_floor": floor, "bus_load_limit": limit}
 
 
 def bare_bus_cycles_per_s(cycles=3000):
@@ -74,8 +155,10 @@ def bare_bus_cycles_per_s(cycles=3000):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--realtime-seconds", type=float, default=30.0, help="length of the 250 Hz wall-clock run")
+    ap.add_argument("--realtime-seconds", type=float, default=20.0, help="length of each 250 Hz wall-clock run")
     ap.add_argument("--fast-seconds", type=float, default=10.0, help="length of the 500 Hz wall-clock run")
+    ap.add_argument("--rt-priority", type=int, default=50, help="SCHED_FIFO priority of the wall-clock runs, when "
+                    "permitted (default 50)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     report = {"machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"}
@@ -88,8 +171,11 @@ def main():
         rates.append(r.cycles / r.wall_s)
     floor = statistics.median(bare_bus_cycles_per_s() for _ in range(3))
     lockstep = statistics.median(rates)
+    profile = cProfile.Profile()
+    stream(module, sp, False, "usrt-bench-profile", profile=profile)
     report["lockstep"] = {"cycles": r.cycles, "cycles_per_s_median": lockstep, "x_real_time_at_250Hz": lockstep / 250,
-                          "bare_bus_cycles_per_s": floor, "fraction_of_bare_bus": lockstep / floor}
+                          "bare_bus_cycles_per_s": floor, "fraction_of_bare_bus": lockstep / floor,
+                          "goal_fraction_of_bare_bus": 0.60, "time_split": time_split(profile)}
 
     tail = usrt.Tail(usrt.Parameters())
     t = np.linspace(0.0, 0.5, 501)
@@ -109,16 +195,22 @@ def main():
                              "plant_ida_steps_per_cycle": r.plant.plant.stats["steps"] / r.cycles,
                              "cable_stiffness": r.plant.plant.stiffness}
 
-    for hz, seconds, limit in ((250.0, args.realtime_seconds, 0.70), (500.0, args.fast_seconds, 0.90)):
-        module = ActuationModule().validate()
-        module.can.rate_hz, module.can.bus_load_limit = hz, limit
-        r = stream(module, move(module, seconds), True, f"usrt-bench-rt-{hz:g}")
-        jitter = r.jitter_s()
-        report[f"wall_clock_{hz:g}Hz"] = {
-            "cycles": r.cycles, "seconds": r.wall_s, "late_cycles": r.late_cycles,
-            "late_percent": 100 * r.late_cycles / r.cycles, "skipped_slots": r.skipped_slots,
-            "jitter_us": {"p50": 1e6 * float(np.percentile(jitter, 50)), "p99": 1e6 * float(np.percentile(jitter, 99)),
-                          "max": 1e6 * float(jitter.max())}, "bus_load_limit": limit}
+    try:
+        check_realtime(args.rt_priority)
+        priority = args.rt_priority
+    except InputError as e:
+        priority = None
+        report["rt_priority_refused"] = str(e)
+    runs = [(250.0, args.realtime_seconds, 0.70, priority, False, 0.1), (250.0, args.realtime_seconds, 0.70, priority,
+                                                                          True, 1.0),
+            (500.0, args.fast_seconds, 0.90, priority, False, 1.0)]
+    if priority is not None:
+        runs.append((250.0, args.realtime_seconds, 0.70, None, False, None))
+    report["wall_clock"] = []
+    for hz, seconds, limit, prio, busy, goal in runs:
+        w = wall_clock(hz, seconds, limit, prio, busy)
+        w["goal_missed_percent"] = goal
+        report["wall_clock"].append(w)
 
     if args.json:
         print(json.dumps(report, indent=2))
@@ -133,12 +225,23 @@ def main():
           f"{cl['cable_stiffness']:g} N/m): {cl['x_real_time_median']:.1f}x real time, median of {args.repeats}; the "
           f"plant takes {100 * cl['plant_share_of_wall']:.0f} % of it, {cl['plant_ida_steps_per_cycle']:.1f} IDA steps "
           f"a cycle")
-    for key in ("wall_clock_250Hz", "wall_clock_500Hz"):
-        w = report[key]
-        j = w["jitter_us"]
-        print(f"  {key.replace('_', ' ')}: {w['cycles']} cycles in {w['seconds']:.1f} s, {w['late_cycles']} late "
-              f"({w['late_percent']:.3f} %), {w['skipped_slots']} slots skipped; SYNC jitter p50 {j['p50']:.0f} us, "
-              f"p99 {j['p99']:.0f} us, max {j['max']:.0f} us")
+    split = ", ".join(f"{name} {100 * v:.0f} %" for name, v in ls["time_split"].items())
+    print(f"    goal >= {100 * ls['goal_fraction_of_bare_bus']:.0f} % of the bare bus; the loop's own time: {split}")
+    if "rt_priority_refused" in report:
+        print(f"  SCHED_FIFO refused ({report['rt_priority_refused']}): the wall-clock runs are without it")
+    for w in report["wall_clock"]:
+        j, lat, work, floor = w["sync_jitter_us"], w["wake_latency_us"], w["work_us"], w["timer_floor"]
+        parts = ", ".join(f"{k} {v:.0f}" for k, v in w["work_p50_us"].items())
+        goal = f" (goal <= {w['goal_missed_percent']:g} %)" if w["goal_missed_percent"] is not None else ""
+        print(f"  wall clock {w['hz']:g} Hz{', one core busy' if w['busy_core'] else ', idle'}, "
+              f"{'SCHED_FIFO ' + str(w['rt_priority']) if w['rt_priority'] else 'no SCHED_FIFO'}, {w['syncs']} SYNCs "
+              f"({w['sync_source']}): missed windows {w['missed_percent_all']:.3f} % of all, "
+              f"{w['missed_percent_worst_drive']:.3f} % for the worst drive{goal}; {w['skipped_slots']} slots skipped")
+        print(f"    SYNC jitter p50 {j['p50']:.0f} p99 {j['p99']:.0f} max {j['max']:.0f} us; wake-up latency p50 "
+              f"{lat['p50']:.0f} p99 {lat['p99']:.0f} max {lat['max']:.0f} us; work p50 {work['p50']:.0f} p99 "
+              f"{work['p99']:.0f} us ({parts}); the bare sleep loop wakes too late "
+              f"{floor['late_percent']:.3f} % (latency p50 {floor['latency_us']['p50']:.0f} p99 "
+              f"{floor['latency_us']['p99']:.0f} max {floor['latency_us']['max']:.0f} us)")
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ statusword bit 10 set once it is at rest; Disable Voltage then brakes it (transi
 """
 
 import math
+from collections import deque
 
 import can
 import canopen
@@ -26,13 +27,19 @@ import canopen
 from firmware_sim.cia402_drive import Cia402StateMachine
 from firmware_sim.faults import DriveFaults
 from firmware_sim.loads import ConstantLoad
-from usrt.control.cia402 import (CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED, STATUSWORD, TARGET_POSITION,
-                                 TORQUE_ACTUAL, TORQUE_OFFSET)
+from usrt.control.cia402 import (CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED, STATUSWORD,
+                                 SYNC_LOSS_TIMEOUT, TARGET_POSITION, TORQUE_ACTUAL, TORQUE_OFFSET,
+                                 interpolation_period)
 from usrt.control.motor_model import MotorModel
 from usrt.control.pdo_layout import pdo_struct
 
 EMCY_FOLLOWING_ERROR = 0x8611
-ERROR_REGISTER = {0x2310: 0x03, 0x8611: 0x21}  # generic + current / generic + manufacturer
+EMCY_PARAMETER = 0x6320   # the interpolation period is not the SYNC period: CSP refused
+EMCY_SYNC_LOST = 0x8700   # CiA 402's "sync controller": no SYNC for longer than 0x2100
+# generic + current / generic + manufacturer / generic / generic + communication
+ERROR_REGISTER = {0x2310: 0x03, 0x8611: 0x21, 0x6320: 0x01, 0x8700: 0x11}
+SYNC_WINDOW = 8           # the SYNC intervals the period is judged over
+SYNC_TOLERANCE = 0.10     # of 0x60C2: an interval within it is on time; most of the window on time: synchronised
 
 
 class SimulatedDrive:
@@ -44,7 +51,12 @@ class SimulatedDrive:
         self.node = canopen.LocalNode(node_id, canopen.import_od(eds, node_id))
         network.add_node(self.node)
         self.id = node_id
-        self.sm = Cia402StateMachine(self.faults.refuse)
+        self.sm = Cia402StateMachine(self.faults.refuse, gate=self._may_enter)
+        self._last_sync = None    # module time of the last SYNC
+        self._intervals = deque(maxlen=SYNC_WINDOW)
+        self._on_time = deque(maxlen=SYNC_WINDOW)      # per interval: within SYNC_TOLERANCE of 0x60C2
+        self._on_time_count = 0
+        self.refused_csp = False  # the EMCY for this refusal went out
         m = self.motor
         self.rad_per_count = 2 * math.pi / m.counts_per_rev
         self.theta = m.initial_counts * self.rad_per_count
@@ -58,6 +70,9 @@ class SimulatedDrive:
         self.error_code = 0
         self.emcy_sent = False
         self.latched = None
+        self.syncs = 0            # SYNCs seen in NMT OPERATIONAL
+        self.reused_at = []       # the SYNCs (by that count) with no new RPDO since the last: its target again
+        self._applied_rpdo = None
         self._layout = None
         self._ref_from = self._ref_to = self.theta
         self._ref_rate = 0.0
@@ -75,12 +90,15 @@ class SimulatedDrive:
 
     def _load_settings(self):
         self.mode = self._setting(0x6060)
+        self.sm.csp = self.mode == MODE_CSP
         self.rated_torque = self._setting(0x6076) * 1e-3          # N m
         self.max_torque = self._setting(0x6072) * 1e-3 * self.rated_torque
         self.fe_window = self._setting(0x6065)                    # counts
         self.fe_timeout = self._setting(0x6066) * 1e-3            # s
         self.qs_decel = self._setting(0x6085) * self.rad_per_count  # rad/s^2
-        self.period = self._setting(0x60C2, 1) * 10.0 ** self._setting(0x60C2, 2)
+        fixed = self.faults.interpolation_s
+        self.period = fixed if fixed is not None else self._setting(0x60C2, 1) * 10.0 ** self._setting(0x60C2, 2)
+        self.sync_loss_timeout = self._setting(SYNC_LOSS_TIMEOUT) * 1e-3  # s, 0: off
         self._tau_max = min(self.motor.peak_torque, self.max_torque)
 
     def _on_write(self, index, subindex, od, data):
@@ -90,7 +108,7 @@ class SimulatedDrive:
             before = self.sm.state
             self.sm.command(int.from_bytes(data, "little"))
             self._apply(before, self._ref_to)
-        elif index >= 0x6000:
+        elif index >= 0x6000 or index == SYNC_LOSS_TIMEOUT:
             self.node.data_store.setdefault(index, {})[subindex] = bytes(data)
             self._load_settings()
 
@@ -99,13 +117,65 @@ class SimulatedDrive:
                 0x6061: lambda: self.mode, 0x603F: lambda: self.error_code,
                 0x1001: lambda: ERROR_REGISTER.get(self.error_code, 0),
                 0x60F4: lambda: round((self._reference() - self.theta) / self.rad_per_count)}
+        fixed = self.faults.interpolation_s
+        if index == 0x60C2 and subindex in (1, 2) and fixed is not None:
+            return interpolation_period(fixed)[subindex - 1]  # its own, whatever was written
         return live[index]() if index in live and subindex == 0 else None
+
+    # ----- synchronisation ---------------------------------------------------------------
+
+    def measured_sync_period(self):
+        """The median of the last SYNC intervals, module time; None before any."""
+        return sorted(self._intervals)[len(self._intervals) // 2] if self._intervals else None
+
+    def _take_sync(self, now):
+        """A SYNC at ``now``: on time or not against 0x60C2."""
+        last = self._last_sync
+        self._last_sync = now
+        if last is None:
+            return
+        interval = now - last
+        on_time = abs(interval - self.period) <= SYNC_TOLERANCE * self.period
+        window = self._on_time
+        if len(window) == SYNC_WINDOW:
+            self._on_time_count -= window[0]
+        window.append(on_time)
+        self._intervals.append(interval)
+        self._on_time_count += on_time
+        # locks on with most of the window on time; lets go only when none of it is (a wrong
+        # period, not a late SYNC and the burst after it)
+        if self.sm.synchronised:
+            self.sm.synchronised = self._on_time_count > 0 or len(window) < SYNC_WINDOW
+        else:
+            self.sm.synchronised = self._on_time_count > SYNC_WINDOW // 2
+
+    def _may_enter(self, state):
+        """CSP enables only synchronised: until a window of SYNCs is in, the transition
+        waits; with most of them off 0x60C2's period, it is refused and said once by EMCY
+        0x6320, the measured period (us) in its data (the master may fix either and try
+        again)."""
+        if state != "OPERATION ENABLED" or self.mode != MODE_CSP or self.sm.synchronised:
+            self.sm.warning = False
+            return True
+        if len(self._on_time) == SYNC_WINDOW:  # judged over a whole window: not the period
+            measured = self.measured_sync_period()
+            self.sm.warning = True
+            if not self.refused_csp:
+                self.refused_csp = True
+                self.node.emcy.send(EMCY_PARAMETER, ERROR_REGISTER[EMCY_PARAMETER],
+                                    round(measured * 1e6).to_bytes(4, "little") + b"\0")
+        return False
 
     def reset_communication(self):
         """NMT reset: communication objects back to the EDS, then boot-up and PRE-OPERATIONAL."""
         for index in [i for i in self.node.data_store if i < 0x2000]:
             del self.node.data_store[index]
         self._layout = None
+        self._last_sync = None
+        self._intervals.clear()
+        self._on_time.clear()
+        self._on_time_count = 0
+        self.sm.synchronised = False
         self.node.nmt.send_command(0x82)   # INITIALISING: the boot-up message
         self.node.nmt.send_command(0x80)   # PRE-OPERATIONAL: heartbeat from 0x1017
         if self.sm.state == "NOT READY TO SWITCH ON":
@@ -176,14 +246,31 @@ class SimulatedDrive:
         if self.operational and not self.dropped():
             self.latched = data
 
-    def on_sync(self):
-        if not self.operational or self.dropped():
+    def on_sync(self, at=None):
+        """A SYNC, at module time ``at`` (default: now): timed in PRE-OPERATIONAL and
+        OPERATIONAL (CiA 301: SYNC works in both), answered and applied (the PDOs) only in
+        OPERATIONAL."""
+        f = self.faults
+        if f.sync_deaf_at is not None and self.now >= f.sync_deaf_at:
             return
+        state = self.node.nmt.state
+        if state not in ("OPERATIONAL", "PRE-OPERATIONAL") or self.dropped():
+            return
+        self._take_sync(self.now if at is None else at)
+        if self.sm.synchronised:
+            self.refused_csp = False
+        if state != "OPERATIONAL":
+            return
+        k = self.syncs
+        self.syncs = k + 1
         rx_on, tx_on = self.layout()
         if tx_on and self.may_send(self.tpdo_cob):
             self._tpdo_msg.data = self._tx.pack(*[get() for get in self._tx_values])
             self._bus.send(self._tpdo_msg)
         if rx_on and self.latched is not None:
+            if self.latched is self._applied_rpdo:  # no RPDO came in this window
+                self.reused_at.append(k)
+            self._applied_rpdo = self.latched
             values = self._rx.unpack(self.latched)
             at = self._rx_at
             before = self.sm.state
@@ -240,7 +327,22 @@ class SimulatedDrive:
             self._run(steps_before)
             self.fault(f.emcy_code)
             steps -= steps_before
+        lost = self._sync_lost_at()
+        if lost is not None and self.now + steps * h >= lost:
+            steps_before = max(0, int(round((lost - self.now) / h)))
+            self._run(steps_before)
+            self.fault(EMCY_SYNC_LOST)
+            self.sm.synchronised = False
+            steps -= steps_before
         self._run(steps)
+
+    def _sync_lost_at(self):
+        """Module time of the SYNC loss alarm, if one is armed: powered, in NMT
+        OPERATIONAL, a timeout set, a SYNC seen."""
+        if self.sync_loss_timeout <= 0 or self._last_sync is None or self.sm.state not in POWERED or \
+                not self.operational:
+            return None
+        return self._last_sync + self.sync_loss_timeout
 
     def _run(self, steps):
         h = self.h
@@ -290,6 +392,7 @@ class SimulatedDrive:
             self._ref_rate = rate
         # bit 10 in QUICK STOP ACTIVE: the ramp is over and the shaft moves less than a count a cycle
         self.sm.target_reached = quick_stop and rate == 0.0 and abs(omega) * period <= self.rad_per_count
-        self.sm.following_error = fe_time > 0
+        # bit 13: out of the window for longer than 0x6066 (the fault reaction follows at once)
+        self.sm.following_error = fe_time > fe_timeout
         if fe_time > fe_timeout:
             self.fault(EMCY_FOLLOWING_ERROR)  # the rest of the period passes braked

@@ -8,6 +8,9 @@ One fault a spec, ``KIND=VALUE``::
     silent-heartbeat=3@0.2    drive 3 stops only its heartbeat at 0.2 s
     emcy=2@0.3:overcurrent    drive 2 faults at 0.3 s with EMCY 0x2310 (or following-error: 0x8611)
     refuse=4:OPERATION ENABLED  drive 4 never enters that CiA 402 state
+    sync-deaf=5@0.3           drive 5 hears no SYNC from 0.3 s (no TPDO, then its SYNC loss alarm)
+    interpolation=2:0.002     drive 2 keeps its 0x60C2 interpolation period at 2 ms, whatever is written
+    boot=3:0.4                drive 3 sends its boot-up 0.4 s (wall clock) after each NMT reset
     send-errors=0.2:3         the master's bus fails 3 sends from 0.2 s (usrt-run --sim only)
 """
 
@@ -30,6 +33,9 @@ class DriveFaults:
     emcy_at: Optional[float] = None        # s: faults and sends an EMCY
     emcy_code: int = 0x2310
     refuse: tuple = ()                     # CiA 402 states it will not enter
+    sync_deaf_at: Optional[float] = None   # s: hears no SYNC from then on
+    interpolation_s: Optional[float] = None  # its 0x60C2 stays this, whatever is written
+    boot_delay_s: float = 0.0              # s of wall clock from an NMT reset to the boot-up
 
 
 @dataclass
@@ -77,6 +83,18 @@ class FaultPlan:
                     raise ValueError(f"{state!r} is not a CiA 402 state ({', '.join(STATES)})")
                 d = self.drive(_node(node))
                 d.refuse = d.refuse + (state,)
+            elif kind == "sync-deaf":
+                node, at = _node_at(value)
+                self.drive(node).sync_deaf_at = at
+            elif kind in ("interpolation", "boot"):
+                node, _, seconds = value.partition(":")
+                d = self.drive(_node(node))
+                if kind == "interpolation":
+                    d.interpolation_s = _time(seconds)
+                    if not 1e-6 <= d.interpolation_s <= 0.255:
+                        raise ValueError("the interpolation period must be in 1 us .. 255 ms")
+                else:
+                    d.boot_delay_s = _time(seconds)
             elif kind == "send-errors":
                 at, _, count = value.partition(":")
                 self.master_send_errors_at, self.master_send_errors = _time(at), int(count or 1)

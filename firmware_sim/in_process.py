@@ -64,6 +64,11 @@ class InProcessModule:
     def serving(self):
         return self.module.serving()
 
+    def start(self, realtime):
+        """Wall-clock cycles: the drives time the SYNC by the bus, as real ones do."""
+        if realtime:
+            self.module.time_by_bus()
+
     def poll(self, timeout=0.0):
         self._stepped.poll(timeout)
 

@@ -41,6 +41,8 @@ class SimulatedModule:
             d.drop_fraction, d.drop_from = self.faults.drop_fraction, self.faults.drop_from
             self.drives[node] = d
         self._rpdo = {}
+        self._booting = {}  # node -> time.monotonic() its boot-up is due (a boot delay)
+        self._bus_epoch = None  # standalone: a frame's timestamp less this is its module time
         for d in self.drives.values():
             d.reset_communication()
 
@@ -48,28 +50,40 @@ class SimulatedModule:
         drive = self.drives.get(can_id & 0x7F)
         return drive.may_send(can_id) if drive is not None else True
 
-    def _stopped(self, node):
+    def _no_sdo(self, node):
+        """NMT STOPPED (CiA 301: only NMT and the heartbeat) or still booting."""
         d = self.drives.get(node)
-        return d is not None and d.node.nmt.state == "STOPPED"
+        return d is not None and d.node.nmt.state in ("STOPPED", "INITIALISING")
 
     def _after_nmt(self):
         self._rpdo = {}
-        for d in self.drives.values():
+        for node, d in self.drives.items():
             if d.node.nmt.state == "INITIALISING":
-                d.reset_communication()
+                if d.faults.boot_delay_s > 0:  # boots later, on the wall clock (poll() sees to it)
+                    self._booting[node] = time.monotonic() + d.faults.boot_delay_s
+                else:
+                    d.reset_communication()
             if d.operational:
                 d.layout()
                 self._rpdo[d.rpdo_cob] = d
 
+    def _boot_due(self):
+        now = time.monotonic()
+        for node, due in list(self._booting.items()):
+            if now >= due:
+                del self._booting[node]
+                self.drives[node].reset_communication()
+
     def handle(self, msg):
         cid = msg.arbitration_id
         if cid == SYNC_COB:
+            at = self.now if self._bus_epoch is None else msg.timestamp - self._bus_epoch
             for d in self.drives.values():
-                d.on_sync()
+                d.on_sync(at)
         elif cid in self._rpdo:
             self._rpdo[cid].on_rpdo(msg.data)
-        elif SDO_REQUEST < cid <= SDO_REQUEST + 0x7F and self._stopped(cid - SDO_REQUEST):
-            pass  # NMT STOPPED: no SDO (CiA 301), only NMT and the heartbeat
+        elif SDO_REQUEST < cid <= SDO_REQUEST + 0x7F and self._no_sdo(cid - SDO_REQUEST):
+            pass
         elif not (msg.is_error_frame or msg.is_remote_frame):
             self.network.notify(cid, msg.data, msg.timestamp)
             if cid == 0:
@@ -77,6 +91,8 @@ class SimulatedModule:
 
     def poll(self, timeout=0.0):
         """Handle every frame waiting on the bus (the first waits up to ``timeout`` s)."""
+        if self._booting:
+            self._boot_due()
         msg = self.bus.recv(timeout)
         while msg is not None:
             self.handle(msg)
@@ -111,11 +127,18 @@ class SimulatedModule:
         (a threading.Event) is set."""
         stop = stop or threading.Event()
         last = clock()
+        self.time_by_bus()
         while not stop.is_set():
             self.poll(0.0005)
             now = clock()
             self.advance(now - last)
             last = now
+
+    def time_by_bus(self):
+        """From now on the drives time each SYNC by its arrival on the bus (its timestamp),
+        not by the module time at which a poll got to it: for a module on the wall clock,
+        standalone or stepped by the real-time runner."""
+        self._bus_epoch = time.time() - self.now
 
     def states(self):
         return {node: d.sm.state for node, d in self.drives.items()}

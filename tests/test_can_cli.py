@@ -80,6 +80,65 @@ def test_bad_can_options(args, message, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_a_realtime_run_reports_its_timing_and_draws_it(tmp_path):
+    """summary.json's can.timing, against the run's own log and bus: one SYNC source, the
+    missed windows per motor, the SYNC period measured, the histograms summing to the
+    cycles; --plot adds can_timing.png."""
+    from usrt.cli import main
+
+    # a missed window at the sweep's speed is several hundred counts: room for the busy test machine's
+    (tmp_path / "m.toml").write_text("[defaults]\nfollowing_error_limit = 5000\n")
+    assert main(["--trajectory", SWEEP, "--module", str(tmp_path / "m.toml"), "--can", "--sim", "--realtime", "--plot",
+                 "--out", str(tmp_path), "--quiet"]) == 0
+    can = json.loads((tmp_path / "summary.json").read_text())["can"]
+    t = can["timing"]
+    assert t["sync_source"] == "python-can thread (bus.send_periodic)" and t["cycles"] == can["cycles"]
+    assert set(t["missed_windows"]) == {f"m{i}" for i in range(1, 7)}
+    assert t["missed_windows_percent"]["m1"] == pytest.approx(100 * t["missed_windows"]["m1"] / (t["syncs"] - 1))
+    assert t["sync_period_us"] == pytest.approx(4000, rel=0.01)
+    assert sum(t["histogram"]["work"]["counts"]) == t["cycles"]
+    assert sum(t["histogram"]["sync_interval"]["counts"]) == t["syncs"] - 1
+    assert t["work_us"]["p50"] <= t["work_us"]["p99"] <= t["work_us"]["max"]
+    assert (tmp_path / "can_timing.png").stat().st_size > 10_000
+
+
+def test_a_lockstep_run_reports_no_missed_window(tmp_path):
+    from usrt.cli import main
+
+    assert main(["--trajectory", SWEEP, "--can", "--sim", "--out", str(tmp_path), "--quiet"]) == 0
+    t = json.loads((tmp_path / "summary.json").read_text())["can"]["timing"]
+    assert t["sync_source"] == "the controller, after its RPDOs (lockstep)"
+    assert set(t["missed_windows"].values()) == {0} and t["sync_jitter_us"]["max"] == pytest.approx(0, abs=1e-6)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--sim", "--rt-priority", "10"], "--rt-priority and --rt-cpus act on the real-time cycles: with --sim, add "
+                                       "--realtime"),
+    (["--sim", "--realtime", "--rt-priority", "0"], "--rt-priority 0: SCHED_FIFO priorities are 1..99"),
+    (["--sim", "--realtime", "--rt-cpus", "4096"], "--rt-cpus 4096: CPU 4096 is not one this process may run on"),
+    (["--sim", "--realtime", "--rt-cpus", "one"], "--rt-cpus 'one': expected CPU numbers"),
+])
+def test_bad_realtime_options_are_refused_before_anything_is_sent(args, message, tmp_path, capsys):
+    from usrt.cli import main
+
+    assert main(["--trajectory", SWEEP, "--can", *args, "--out", str(tmp_path / "out")]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_sched_fifo_not_permitted_is_refused(tmp_path, capsys, monkeypatch):
+    from usrt.cli import main
+
+    def refuse(*args):
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)
+    assert main(["--trajectory", SWEEP, "--can", "--sim", "--realtime", "--rt-priority", "20", "--out",
+                 str(tmp_path / "out")]) == 2
+    assert "--rt-priority 20: this process may not use SCHED_FIFO (it needs CAP_SYS_NICE" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.skipif(VCAN0, reason="vcan0 exists here: the socketcan path is exercised by the HIL bring-up")
 def test_socketcan_without_vcan0_says_how_to_make_it(tmp_path):
     p = run("--can", "--sim", "-i", "socketcan", "-c", "vcan0", "--out", str(tmp_path / "out"))
@@ -249,7 +308,7 @@ def test_a_feed_forward_at_the_limit_is_counted_or_refused(tmp_path, capsys):
 def stream_in_the_background(tmp_path):
     """usrt-run --can --sim --realtime on the sweep (a quick approach), once it is streaming:
     (process, output folder); the partial log on disk says when."""
-    (tmp_path / "m.toml").write_text("[can]\napproach_speed = 1.0\n")
+    (tmp_path / "m.toml").write_text("[can]\napproach_speed = 0.3\n")
     out = tmp_path / "out"
     p = subprocess.Popen([sys.executable, "-m", "usrt", "--trajectory", SWEEP, "--module", str(tmp_path / "m.toml"),
                           "--can", "--sim", "--realtime", "--out", str(out)],
@@ -347,7 +406,7 @@ def test_sigint_against_drives_in_another_process_as_the_bus_saw_it(tmp_path):
     drives = subprocess.Popen([sys.executable, "-m", "firmware_sim.cli", "-i", "socketcan", "-c", "vcan0"],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        (tmp_path / "m.toml").write_text("[can]\napproach_speed = 1.0\n")
+        (tmp_path / "m.toml").write_text("[can]\napproach_speed = 0.3\n")
         out = tmp_path / "out"
         p = subprocess.Popen([sys.executable, "-m", "usrt", "--trajectory", SWEEP, "--module", str(tmp_path / "m.toml"),
                               "--can", "-i", "socketcan", "-c", "vcan0", "--out", str(out)],

@@ -182,6 +182,9 @@ def test_torque_profile_interpolates():
     ("emcy=2@0.1:meltdown", "is not one of"),
     ("refuse=2:ASLEEP", "is not a CiA 402 state"),
     ("jam=1", "unknown fault kind"),
+    ("interpolation=2:1", "the interpolation period must be in 1 us .. 255 ms"),
+    ("sync-deaf=3", "expected NODE@TIME"),
+    ("boot=3:-1", "must be >= 0 s"),
     ("drop", "expected KIND=VALUE"),
 ])
 def test_bad_fault_specs_are_named(spec, message):
@@ -193,3 +196,95 @@ def test_bad_fault_specs_are_named(spec, message):
 def test_encoder_resolution_is_the_drives(module):
     d = module.drives[1]
     assert d.node.sdo[0x608F][1].raw == MotorModel().counts_per_rev
+
+
+@pytest.fixture
+def drive_and_ear():
+    """One drive in NMT OPERATIONAL, CSP, 0x60C2 = 4 ms, SWITCHED ON; and a listener."""
+    a = can.Bus(interface="virtual", channel="usrt-fw-sync")
+    b = can.Bus(interface="virtual", channel="usrt-fw-sync")
+    sim = SimulatedModule(a, [1])
+    d = sim.drives[1]
+    d.node.nmt.send_command(0x01)
+    d.node.sdo[0x6060].raw = cia402.MODE_CSP
+    d.node.sdo[0x60C2][1].raw, d.node.sdo[0x60C2][2].raw = 4, -3
+    d.sm.state = "SWITCHED ON"
+    while b.recv(0) is not None:
+        pass
+    yield d, b
+    sim.shutdown()
+    a.shutdown()
+    b.shutdown()
+
+
+def syncs(d, period, n):
+    for _ in range(n):
+        d.now += period
+        d.on_sync(d.now)
+
+
+def emcys(ear):
+    frames = []
+    while (m := ear.recv(0)) is not None:
+        if m.arbitration_id == 0x81:
+            frames.append(bytes(m.data))
+    return frames
+
+
+def test_csp_enables_only_synchronised_to_its_interpolation_period(drive_and_ear):
+    """SYNC every 2 ms against a 0x60C2 of 4 ms: Enable Operation is held back until a
+    window of SYNCs is in, then refused with EMCY 0x6320 (the measured period, us, in its
+    data) and the warning bit; SYNC at 4 ms: bit 8, and the drive enables, bit 12 set."""
+    d, ear = drive_and_ear
+    syncs(d, 0.002, 3)
+    d.node.sdo[0x6040].raw = cia402.CW_ENABLE_OPERATION
+    assert d.sm.state == "SWITCHED ON" and emcys(ear) == []  # too few SYNCs to judge: it waits
+    syncs(d, 0.002, 6)
+    d.node.sdo[0x6040].raw = cia402.CW_ENABLE_OPERATION
+    sw = d.sm.statusword()
+    assert d.sm.state == "SWITCHED ON" and sw & cia402.SW_WARNING and not sw & cia402.SW_SYNCHRONISED
+    (frame,) = emcys(ear)
+    assert int.from_bytes(frame[:2], "little") == 0x6320 and int.from_bytes(frame[3:7], "little") == 2000
+    d.node.sdo[0x6040].raw = cia402.CW_ENABLE_OPERATION
+    assert emcys(ear) == []  # said once
+    syncs(d, 0.004, 5)  # five of the last eight on time: synchronised
+    sw = d.sm.statusword()
+    assert sw & cia402.SW_SYNCHRONISED and not sw & cia402.SW_FOLLOWS_TARGET  # not enabled yet
+    d.node.sdo[0x6040].raw = cia402.CW_ENABLE_OPERATION
+    sw = d.sm.statusword()
+    assert d.sm.state == "OPERATION ENABLED" and sw & cia402.SW_FOLLOWS_TARGET and not sw & cia402.SW_WARNING
+
+
+def test_a_late_sync_and_its_burst_keep_the_drive_synchronised(drive_and_ear):
+    d, _ = drive_and_ear
+    syncs(d, 0.004, 9)
+    d.node.sdo[0x6040].raw = cia402.CW_ENABLE_OPERATION
+    for late, early in ((0.0095, 0.0005), (0.011, 0.001)):  # python-can's thread after a stall
+        syncs(d, late, 1)
+        syncs(d, early, 1)
+        syncs(d, 0.004, 2)
+    assert d.sm.statusword() & cia402.SW_FOLLOWS_TARGET
+    syncs(d, 0.002, 8)  # every interval off: the period has changed
+    assert not d.sm.statusword() & (cia402.SW_SYNCHRONISED | cia402.SW_FOLLOWS_TARGET)
+
+
+def test_the_sync_loss_alarm_faults_the_drive_after_its_timeout(drive_and_ear):
+    d, ear = drive_and_ear
+    d.node.sdo[cia402.SYNC_LOSS_TIMEOUT].raw = 20  # ms
+    syncs(d, 0.004, 9)
+    d.node.sdo[0x6040].raw = cia402.CW_ENABLE_OPERATION
+    last = d.now
+    d.advance(0.019)
+    assert d.sm.state == "OPERATION ENABLED"
+    d.advance(0.002)
+    assert d.sm.state == "FAULT" and not d.energised and d.error_code == 0x8700
+    assert abs(d.now - (last + 0.021)) < 1e-9
+    (frame,) = emcys(ear)
+    assert int.from_bytes(frame[:2], "little") == 0x8700
+
+
+def test_outside_csp_bit_12_stays_clear(drive_and_ear):
+    d, _ = drive_and_ear
+    d.node.sdo[0x6060].raw = 1  # profile position: the drive does not gate it on the SYNC
+    d.node.sdo[0x6040].raw = cia402.CW_ENABLE_OPERATION
+    assert d.sm.state == "OPERATION ENABLED" and not d.sm.statusword() & cia402.SW_FOLLOWS_TARGET

@@ -107,6 +107,11 @@ def build_parser():
                    help="--plant: axial stiffness of each cable (default 2e4)")
     g.add_argument("--cable-damping", type=float, default=50.0, metavar="N s/m",
                    help="--plant: axial damping of each cable (default 50)")
+    g.add_argument("--rt-priority", type=int, metavar="N",
+                   help="real-time runs: the cycles at SCHED_FIFO priority N (refused, exit 2, when this process may "
+                   "not have it)")
+    g.add_argument("--rt-cpus", metavar="LIST",
+                   help="real-time runs: the cycles (and the SYNC producer's thread) on these CPUs, e.g. 1 or 0,1")
     g.add_argument("--refuse-saturation", action="store_true",
                    help="refuse a torque feed-forward at a motor's torque limit, and quick-stop when a drive reports "
                    "its torque at the limit while streaming (the module file's [can] refuse_torque_saturation)")
@@ -312,19 +317,19 @@ def main(argv=None):
         "pair_switches": switches,
         "runtime_s": runtime,
     }
-    can_failure = plant = None
+    can_failure = plant = can_figure = None
     # from the CAN run's first frame to the summary, SIGINT and SIGTERM quick-stop the module
     signals = StopOnSignals(stream[0].controller, redeliver=False) if stream is not None else contextlib.nullcontext()
     with signals:
         if stream is not None:
-            summary["can"], can_failure = _run_can(args, stream, out)
+            summary["can"], can_failure, can_figure = _run_can(args, stream, out)
             plant = stream[0].plant
             if plant is not None:
                 summary["can"]["plant"] = _plant_summary(stream[0], plant, tail, traj, q, T)
         write_json(os.path.join(out, "summary.json"), summary)
     if stream is not None and signals.received:
         return _interrupted(signals.received, can_failure, out, len(stream[0].controller.log) > 0, plant is not None)
-    figures = []
+    figures = [can_figure] if can_figure is not None else []
     if args.plot or args.animate:
         from usrt import plots
 
@@ -380,6 +385,15 @@ def _prepare_can(args, module, tail, traj, ok, delta, T, pair_codes):
 
     if not args.sim and (args.sim_fault or args.seed or args.plant):
         raise InputError("--sim-fault, --seed and --plant act on the simulated module: add --sim")
+    cpus = None
+    if args.rt_cpus is not None:
+        try:
+            cpus = [int(c) for c in args.rt_cpus.split(",")]
+        except ValueError:
+            raise InputError(f"--rt-cpus {args.rt_cpus!r}: expected CPU numbers, like 1 or 0,1") from None
+    if (args.rt_priority is not None or cpus is not None) and args.sim and not args.realtime:
+        raise InputError("--rt-priority and --rt-cpus act on the real-time cycles: with --sim, add --realtime")
+    rt = dict(rt_priority=args.rt_priority, rt_cpus=cpus)
     for name in ("cable_stiffness", "cable_damping"):
         v = getattr(args, name)
         if not (np.isfinite(v) and (v > 0 if name == "cable_stiffness" else v >= 0)):
@@ -396,9 +410,10 @@ def _prepare_can(args, module, tail, traj, ok, delta, T, pair_codes):
     setpoints = module.setpoints(t, d, tt, pp)
     config = bus_config(module.can, args)  # its bitrate: the bus's, the bus-load check's and the summary's
     if not args.sim:
-        return StreamRun(module, setpoints, config), config
+        return StreamRun(module, setpoints, config, **rt), config
     plant = dict(tail=tail, stiffness=args.cable_stiffness, damping=args.cable_damping) if args.plant else None
-    return StreamRun(module, setpoints, config, sim=True, faults=args.sim_fault, seed=args.seed, plant=plant), config
+    return StreamRun(module, setpoints, config, sim=True, faults=args.sim_fault, seed=args.seed, plant=plant, **rt), \
+        config
 
 
 def _plant_summary(stream, plant, tail, traj, q, T):
@@ -425,10 +440,12 @@ def _plant_summary(stream, plant, tail, traj, q, T):
 
 
 def _run_can(args, prepared, out):
-    """Stream; returns the summary's ``can`` section and the failure (None if none)."""
+    """Stream; returns the summary's ``can`` section, the failure (None if none) and, with
+    --plot, can_timing.png's path."""
     stream, config = prepared
     realtime = args.realtime or not args.sim
     c = stream.controller
+    timing_figure = None
     section = {"interface": config.get("interface"), "channel": config.get("channel"), "bitrate": c.load.bitrate,
                "rate_hz": 1 / c.period, "mode": "real time" if realtime else "lockstep",
                "bus_load_percent": 100 * c.load.fraction, "simulated_module": bool(args.sim)}
@@ -438,10 +455,13 @@ def _run_can(args, prepared, out):
                             plant_path=os.path.join(out, "plant.csv"))
         failure = report.fault
         errors = [d.max_following_error for d in c.drives if d.max_following_error is not None]
-        section.update(cycles=report.cycles, wall_s=report.wall_s, max_following_error_counts=max(errors, default=0))
-        if realtime:
-            section.update(late_cycles=report.late_cycles, skipped_slots=report.skipped_slots,
-                           jitter_ms={f"p{k}": 1e3 * v for k, v in report.jitter_percentiles().items()})
+        section.update(cycles=report.cycles, wall_s=report.wall_s, max_following_error_counts=max(errors, default=0),
+                       timing=report.timing.summary(c))
+        if args.plot:
+            from usrt import plots
+
+            timing_figure = plots.can_timing(os.path.join(out, "can_timing.png"), report.timing.series(c),
+                                             f"CAN timing: {1 / c.period:g} Hz, {section['mode']}")
     except ControlError as e:
         failure = e
         section.update(cycles=c.cycle, max_following_error_counts=None)
@@ -451,12 +471,19 @@ def _run_can(args, prepared, out):
                                         refused=c.settings.refuse_torque_saturation)
     section["drive_states"] = {d.motor.name: d.state_name for d in c.drives}
     section["not_confirmed_disabled"] = dict(c.not_disabled)  # by neither TPDO nor SDO: with the state last known
+    section["boot_s"] = {str(node): t for node, t in sorted(c.boot_s.items())}
+    section["sync_loss_monitored"] = {str(node): on for node, on in sorted(c.sync_loss_monitored.items())}
+    from usrt.control.controller import emcy_description
+
+    section["emcy"] = [{"cycle": cycle, "node": d.motor.node_id, "motor": d.motor.name, "code": f"0x{code:04X}",
+                        "description": emcy_description(code), "error_register": f"0x{register:02X}",
+                        "data": data.hex()} for cycle, d, code, register, data in c.emcy_log]
     if failure is not None:
         section["fault"] = {"message": str(failure), "node": getattr(failure, "node", None),
                             "reason": getattr(failure, "reason", str(failure)), "cycle": getattr(failure, "cycle", None)}
         if getattr(failure, "signal", None) is not None:
             section["fault"]["signal"] = signal.Signals(failure.signal).name
-    return section, failure
+    return section, failure, timing_figure
 
 
 def _saturation_text(saturation):

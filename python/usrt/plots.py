@@ -164,3 +164,43 @@ def plan_and_plant(path, t, q, T, t_plant, q_plant, T_plant, params, title):
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def can_timing(path, series, title):
+    """A CAN run's timing (:meth:`usrt.control.cycle_timing.CycleTiming.series`): the
+    SYNC intervals over the run, the cycles' work and wake-up latency against the time
+    a cycle has, and the RPDO windows each motor missed."""
+    plt = _pyplot()
+    period_us = 1e6 * series["period"]
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    ax = axes[0]
+    intervals = 1e6 * np.asarray(series["sync_intervals"])
+    ax.plot(np.arange(1, len(intervals) + 1), intervals, lw=0.8)
+    ax.axhline(period_us, color="k", lw=0.8, ls="--", label=f"period {period_us:g} us")
+    ax.set_title(f"SYNC intervals ({series['source']})", fontsize=9)
+    ax.set_xlabel("SYNC")
+    ax.set_ylabel("us")
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    work, late = 1e6 * np.asarray(series["work"]), 1e6 * np.asarray(series["late"])
+    budget = period_us - 1e6 * series["offset"]
+    top = max(budget, float(work.max()) if len(work) else 0.0, float(late.max()) if len(late) else 0.0)
+    bins = np.linspace(0.0, top * 1.02 or 1.0, 60)
+    ax.hist(work, bins=bins, alpha=0.7, label="work per cycle")
+    if series["offset"] > 0:
+        ax.hist(late, bins=bins, alpha=0.6, label="wake-up latency")
+        ax.axvline(budget, color="k", lw=0.8, ls="--", label=f"time a cycle has ({budget:.0f} us)")
+    ax.set_yscale("log")
+    ax.set_title("cycles", fontsize=9)
+    ax.set_xlabel("us")
+    ax.legend(fontsize=8)
+    ax = axes[2]
+    names = list(series["missed"])
+    ax.bar(names, [series["missed"][m] for m in names])
+    ax.set_title(f"missed RPDO windows of {series['syncs']} SYNCs", fontsize=9)
+    ax.set_ylabel("windows")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -7,7 +7,7 @@ import pytest
 
 from firmware_sim.drive import MotorModel
 from usrt.control import ActuationModule, Phase
-from usrt.control.cia402 import STATES
+from usrt.control.cia402 import STATES, SW_SYNCHRONISED
 from usrt.errors import BringUpError
 
 from hil_rig import faults, needs_vcan0
@@ -40,8 +40,10 @@ def check_enabled(run):
         assert rpdo == [3, 0x60400010, 0x607A0020, 0x60B20010]
         assert tpdo == [3, 0x60410010, 0x60640020, 0x60770010]
         assert drive.node.sdo[0x1400][2].raw == 1 and drive.node.sdo[0x1800][2].raw == 1  # synchronous
-    # three transitions, each seen in the TPDO two cycles after its controlword went out
-    assert len(c.log) <= 7
+    # three transitions, each seen in the TPDO two cycles after its controlword went out; the last
+    # waits until the drive is synchronised (most of its first SYNC intervals on time: five)
+    assert len(c.log) == 8
+    assert all(drive.node.sdo[0x6041].raw & SW_SYNCHRONISED for drive in run.sim.drives.values())
     return c
 
 

@@ -129,13 +129,15 @@ class CanSettings:
     heartbeat_ms: int = 100               # producer heartbeat time set on every drive
     heartbeat_loss_periods: int = 3       # heartbeat older than this many periods: drive lost
     tpdo_timeout_cycles: int = 3          # TPDO older than this many cycles: stale
+    sync_loss_ms: int = 100               # no SYNC for this long: the master stops, the drives alarm (0x8700)
     enable_timeout_s: float = 0.5         # time allowed to reach OPERATION ENABLED
+    boot_timeout_s: float = 1.0           # time allowed from the NMT reset to every boot-up
     approach_speed: float = 0.05          # move to the first setpoint at this fraction of the speed limit
     quick_stop_deceleration: float = 2000.0  # rad/s^2 at the motor, the drives' 0x6085
     refuse_torque_saturation: bool = False  # refuse a feed-forward at the torque limit, stop on a drive at it
 
     def validate(self):
-        for name in ("rate_hz", "enable_timeout_s", "quick_stop_deceleration"):
+        for name in ("rate_hz", "enable_timeout_s", "boot_timeout_s", "quick_stop_deceleration"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"[can] {name} must be a finite number > 0, got {v!r}")
@@ -143,7 +145,7 @@ class CanSettings:
             raise InputError(f"[can] bus_load_limit must be a fraction in (0, 1], got {self.bus_load_limit!r}")
         if not (isinstance(self.approach_speed, (int, float)) and 0 < self.approach_speed <= 1):
             raise InputError(f"[can] approach_speed must be a fraction in (0, 1], got {self.approach_speed!r}")
-        for name in ("bitrate", "heartbeat_ms", "heartbeat_loss_periods", "tpdo_timeout_cycles"):
+        for name in ("bitrate", "heartbeat_ms", "heartbeat_loss_periods", "tpdo_timeout_cycles", "sync_loss_ms"):
             v = getattr(self, name)
             if not (isinstance(v, int) and v > 0) and not (name == "bitrate" and v is None):
                 raise InputError(f"[can] {name} must be a positive integer, got {v!r}")
@@ -152,6 +154,9 @@ class CanSettings:
                              f"{self.refuse_torque_saturation!r}")
         if self.heartbeat_ms > 0xFFFF:
             raise InputError(f"[can] heartbeat_ms must fit the drive's 16-bit 0x1017, got {self.heartbeat_ms}")
+        if self.sync_loss_ms > 0xFFFF or self.sync_loss_ms * 1e-3 <= 2.0 / self.rate_hz:
+            raise InputError(f"[can] sync_loss_ms must be more than two SYNC periods ({2e3 / self.rate_hz:g} ms) and "
+                             f"fit the drive's 16-bit object, got {self.sync_loss_ms}")
         return self
 
 

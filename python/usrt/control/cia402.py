@@ -39,6 +39,25 @@ SW_FOLLOWING_ERROR = 1 << 13
 #: bit 10, target reached: reserved in CSP's own table; by the general definition it is set
 #: once a quick stop (or halt) has brought the drive to rest
 SW_TARGET_REACHED = 1 << 10
+#: bit 12 in CSP: 1 = the target position is the position loop's input (the drive follows
+#: the command value), 0 = target position ignored
+SW_FOLLOWS_TARGET = 1 << 12
+#: bit 8 is manufacturer-specific; the project's drive: synchronised to the SYNC (the period
+#: it measures is its 0x60C2)
+SW_SYNCHRONISED = 1 << 8
+SW_WARNING = 1 << 7
+
+#: 0x2100 of the project's drive (manufacturer-specific): SYNC loss timeout, ms (0: off)
+SYNC_LOSS_TIMEOUT = 0x2100
+
+#: EMCY error codes the drives send (CiA 301, CiA 402), as the controller names them
+EMCY_CODES = {
+    0x2310: "continuous over-current",
+    0x6320: "parameter error: the interpolation period 0x60C2 is not the SYNC period the drive measures",
+    0x8130: "heartbeat or life guard error",
+    0x8611: "following error",
+    0x8700: "sync controller: SYNC lost for longer than the drive's SYNC loss timeout",
+}
 
 #: CiA 402 operation mode: cyclic synchronous position
 MODE_CSP = 8
@@ -128,3 +147,16 @@ def controlword_towards_enabled(state, previous_controlword):
     if state == "FAULT":
         return CW_DISABLE_VOLTAGE if previous_controlword & CW_FAULT_RESET else CW_FAULT_RESET
     return _TOWARDS_ENABLED[state]
+
+
+def interpolation_period(period):
+    """0x60C2 (value, index): period = value * 10^index s, value <= 255, exact if possible."""
+    for index in (-3, -4, -5, -6):
+        value = period * 10.0 ** -index
+        if value <= 255 and abs(value - round(value)) < 1e-6:
+            return round(value), index
+    for index in (-3, -4, -5, -6)[::-1]:
+        value = period * 10.0 ** -index
+        if value <= 255:
+            return round(value), index
+    return 255, -3

@@ -40,6 +40,7 @@ position against the target sent two cycles before.
 import enum
 import math
 import time
+from array import array
 from collections import deque
 from functools import partial
 
@@ -51,6 +52,7 @@ from usrt.control import cia402
 from usrt.control.bus_load import DEFAULT_BITRATE, bus_load, check_bus_load
 from usrt.control.cycle_log import CycleLog
 from usrt.control.drive import RPDO_MAP, STANDSTILL_COUNTS, TPDO_MAP, Drive
+from usrt.control.sync import SYNC_COB
 from usrt.errors import BringUpError, DriveFault, InputError, Interrupted
 
 QUICK_STOP_CYCLES = 50  # the longest the quick stop is repeated for a drive that does not confirm it
@@ -84,17 +86,10 @@ class Phase(enum.Enum):
 OVER = (Phase.DONE, Phase.STOPPED)
 
 
-def interpolation_period(period):
-    """0x60C2 (value, index): period = value * 10^index s, value <= 255, exact if possible."""
-    for index in (-3, -4, -5, -6):
-        value = period * 10.0 ** -index
-        if value <= 255 and abs(value - round(value)) < 1e-6:
-            return round(value), index
-    for index in (-3, -4, -5, -6)[::-1]:
-        value = period * 10.0 ** -index
-        if value <= 255:
-            return round(value), index
-    return 255, -3
+def emcy_description(code, known=None):
+    """What an EMCY code means: the profile's name for it (:data:`cia402.EMCY_CODES`),
+    else canopen's, else its class."""
+    return cia402.EMCY_CODES.get(code) or known or "no description"
 
 
 class Controller:
@@ -136,14 +131,23 @@ class Controller:
         self._sent = deque(maxlen=2)         # (cycle, targets) of the last two cycles
         self.torque_sent = (0,) * len(self.drives)
         self._emcy = []
+        self.emcy_log = []                   # every EMCY: (cycle, Drive, code, register, data)
+        self.boot_s = {}                     # node id -> s from the NMT reset to its boot-up
+        self.sync_loss_monitored = {}        # node id -> whether it has the SYNC loss timeout (0x2100)
         self.log = CycleLog(self.motors, keep=keep_log)
         self.fault = None
         self._stop_request = None            # (reason, signal number or None), from request_stop()
         self.phase = Phase.ENABLE
         self.phase_start = 0
         self.stream_start_cycle = None
-        self._sync = can.Message(arbitration_id=0x80, data=b"", is_extended_id=False)
-        self.sync_time = None                # controller time the last SYNC went out
+        self._sync = can.Message(arbitration_id=SYNC_COB, data=b"", is_extended_id=False)
+        self.sync = None                     # None: the controller sends the SYNC (lockstep); else a PeriodicSync
+        self.syncs = 0                       # SYNCs gone out
+        self.sync_times = array("d")         # when each went out: controller time (lockstep), else time.time()
+        self.window_misses = array("B")      # per SYNC: drives whose RPDO missed its window (periodic SYNC)
+        self._applied = [None] * 4           # ring by SYNC index: (index, the target each drive had at it)
+        self._sync_watch = None              # time.time() of the last SYNC seen, or of the producer's start
+        self.tpdo_latency = 0.0              # s a drive may take to answer a periodic SYNC (the runner's offset)
         self.stop_send_errors = 0            # sends that failed while quick-stopping
         # the longest wait for rest, settling or quick-stopped: the quick stop's time from the speed limit
         stop_s = max(m.velocity_limit for m in self.motors) / self.settings.quick_stop_deceleration
@@ -191,30 +195,36 @@ class Controller:
 
     # ----- bring-up (blocking) -----------------------------------------------------------
 
-    def bring_up(self, timeout=1.0):
-        """NMT reset, boot-up, SDO configuration and NMT start of every drive.
+    def bring_up(self, timeout=None):
+        """NMT reset, boot-up (within ``timeout`` s, default ``[can] boot_timeout_s``; how
+        long each node took is in ``boot_s``), SDO configuration and NMT start of every
+        drive.
 
         A bring-up that does not finish -- interrupted by :meth:`request_stop`, a drive
-        that fails, an exception -- sends every CiA 402 drive the quick stop by SDO and
-        NMT PRE-OPERATIONAL before it raises.
+        that fails, an exception -- stops and disables every CiA 402 drive by SDO and puts
+        every node in NMT PRE-OPERATIONAL before it raises.
 
         :raises BringUpError: naming the node that did not boot, answer or match.
         :raises Interrupted: after :meth:`request_stop` (also when it came during an SDO
             transfer that then failed).
         """
         self._interrupt_bring_up(sent=False)  # before the first frame: nothing to undo
+        timeout = self.settings.boot_timeout_s if timeout is None else timeout
         notifier = can.Notifier(self.bus, self.network.listeners, 0.01)
         booted = set()
         expected = {m.node_id for m in self.motors}
+        reset_at = None
 
         def on_bootup(node, can_id, data, timestamp):
-            if len(data) and data[0] == 0:
+            if len(data) and data[0] == 0 and node not in booted:
                 booted.add(node)
+                self.boot_s[node] = time.monotonic() - reset_at
 
         hooks = [(0x700 + n, partial(on_bootup, n)) for n in expected]
         try:
             for cob, hook in hooks:
                 self.network.subscribe(cob, hook)
+            reset_at = time.monotonic()
             self.network.nmt.send_command(0x82)  # reset communication, every node
             silent = ()  # nodes that did not boot in the time allowed: none will answer an SDO
             try:
@@ -226,7 +236,8 @@ class Controller:
                 silent = set(missing)
                 if missing:
                     raise BringUpError(f"no boot-up from node{'s' if len(missing) > 1 else ''} "
-                                       f"{', '.join(map(str, missing))} within {timeout:g} s", missing[0])
+                                       f"{', '.join(map(str, missing))} within {timeout:g} s ([can] boot_timeout_s)",
+                                       missing[0])
                 for i, d in enumerate(self.drives):
                     self._configure(i, d)
                 self._interrupt_bring_up()
@@ -333,7 +344,7 @@ class Controller:
                                f"revolution, the module file says {m.counts_per_rev}", m.node_id)
         s = self.settings
         counts_per_rad = m.counts_per_rev / (2 * math.pi)
-        value, index = interpolation_period(self.period)
+        value, index = cia402.interpolation_period(self.period)
         sdo("modes of operation", 0x6060, value=cia402.MODE_CSP)
         sdo("motor rated torque", 0x6076, value=round(1000 * m.rated_torque))
         sdo("max torque", 0x6072, value=d.max_torque_per_mille)
@@ -344,7 +355,15 @@ class Controller:
         sdo("interpolation time period", 0x60C2, 1, value)
         sdo("interpolation time index", 0x60C2, 2, index)
         sdo("communication cycle period", 0x1006, value=round(self.period * 1e6))
+        held = sdo("interpolation time period", 0x60C2, 1), sdo("interpolation time index", 0x60C2, 2)
+        if held != (value, index):
+            raise BringUpError(f"node {m.node_id} ({m.name}): it holds an interpolation period 0x60C2 of "
+                               f"{held[0] * 10.0 ** held[1] * 1e3:g} ms after {value * 10.0 ** index * 1e3:g} ms was "
+                               f"written; the SYNC period is {self.period * 1e3:g} ms and CSP needs them equal",
+                               m.node_id)
         sdo("producer heartbeat time", 0x1017, value=s.heartbeat_ms)
+        d.project_drive = self._optional_sdo(node, cia402.SYNC_LOSS_TIMEOUT, s.sync_loss_ms, m)
+        self.sync_loss_monitored[m.node_id] = d.project_drive
         try:
             for pdos, variables in ((node.rpdo, RPDO_MAP), (node.tpdo, TPDO_MAP)):
                 pdos.read(from_od=True)
@@ -366,10 +385,27 @@ class Controller:
         d.statusword = sdo("statusword", 0x6041)
         d.state = cia402.code_of(d.statusword)
 
+    def _optional_sdo(self, node, index, value, m):
+        """Write a manufacturer-specific object the drive may not have: False when it has
+        not (SDO abort 0x06020000, "object does not exist")."""
+        self._interrupt_bring_up()
+        try:
+            node.sdo[index].raw = value
+            return True
+        except canopen.SdoAbortedError as e:
+            if e.code == 0x06020000:
+                return False
+            raise BringUpError(f"node {m.node_id} ({m.name}): SDO write of {value} to 0x{index:04X} failed: {e}",
+                               m.node_id) from None
+        except canopen.SdoCommunicationError as e:
+            raise BringUpError(f"node {m.node_id} ({m.name}): SDO write of {value} to 0x{index:04X} failed: {e}",
+                               m.node_id) from None
+
     def _on_heartbeat(self, d, can_id, data, timestamp):
         d.take_heartbeat(self.clock(), data)
 
     def _on_emcy(self, d, entry):
+        self.emcy_log.append((self.cycle, d, entry.code, entry.register, bytes(entry.data)))
         if entry.code & 0xFF00:
             self._emcy.append((d, entry))
 
@@ -380,7 +416,10 @@ class Controller:
         if self.phase in OVER:
             return False
         now = self.clock()
-        self._receive()
+        if self.sync is None:
+            self._receive()
+        else:
+            self._receive_periodic()
         if self.fault is None:
             self._check(now)
             if self.fault is None and self._stop_request is not None:
@@ -401,6 +440,7 @@ class Controller:
         return self.phase not in OVER
 
     def _receive(self):
+        """Lockstep: every frame waiting; a TPDO answers the SYNC the last cycle sent."""
         recv, by_tpdo = self.bus.recv, self._by_tpdo
         answered = self.cycle - 1
         # the target each drive's reference had reached when it sampled: sent the cycle before that SYNC
@@ -416,6 +456,76 @@ class Controller:
             i, d = at
             d.take_tpdo(msg.data, answered, None if before is None else before[i])
 
+    def _receive_periodic(self):
+        """A periodic SYNC: every frame waiting, the SYNCs among them (or as the producer
+        reports them) taken in time order; a TPDO answers the last SYNC before it."""
+        recv, by_tpdo = self.bus.recv, self._by_tpdo
+        reported, p = self.sync.take(), 0
+        while True:
+            msg = recv(0.0)
+            if msg is None:
+                break
+            cob = msg.arbitration_id
+            at = by_tpdo.get(cob)
+            if at is None:
+                if cob == SYNC_COB:
+                    self._on_sync(msg.timestamp)
+                else:
+                    self.network.notify(cob, msg.data, msg.timestamp)
+                continue
+            while p < len(reported) and reported[p] <= msg.timestamp:
+                self._on_sync(reported[p])
+                p += 1
+            i, d = at
+            answered = self.syncs - 1
+            applied = self._applied[(answered - 1) % 4]
+            before = applied[1][i] if applied is not None and applied[0] == answered - 1 else None
+            d.take_tpdo(msg.data, answered, before)
+        for t in reported[p:]:
+            self._on_sync(t)
+
+    def _on_sync(self, t):
+        """A periodic SYNC went out at ``t`` (time.time()). Each drive takes the last RPDO
+        that reached it before: one sent since the SYNC before met its window; none since
+        is a missed window, the drive reusing its last target. Counted from the send
+        times against the SYNC's -- an RPDO sent as the SYNC goes out counts as missed."""
+        j, previous = self.syncs, self._sync_watch if self.syncs else None
+        targets, missed = [], 0
+        for d in self.drives:
+            if d.sent_t is not None and d.sent_t <= t:
+                at, target = d.sent_t, d.sent_target
+            elif d.earlier_sent_t is not None and d.earlier_sent_t <= t:
+                at, target = d.earlier_sent_t, d.earlier_sent_target
+            else:
+                at = target = None  # nothing sent before it: no window to miss yet
+            if at is not None and previous is not None and at <= previous:
+                d.missed_at.append(j)
+                missed += 1
+            targets.append(target)
+        self._applied[j % 4] = (j, targets)
+        self.window_misses.append(min(missed, 255))
+        self.sync_times.append(t)
+        self.syncs = j + 1
+        self._sync_watch = t
+
+    def _last_answerable(self):
+        """With a periodic SYNC: the index of the last SYNC the drives have had time to
+        answer (``tpdo_latency`` s ago) -- a burst of SYNCs after a stall of the producer
+        comes faster than the TPDOs answering it."""
+        times, k = self.sync_times, self.syncs - 1
+        recent = time.time() - self.tpdo_latency
+        while k >= 0 and times[k] > recent:
+            k -= 1
+        return k
+
+    def use_sync(self, producer):
+        """From the next cycle on the SYNC comes from ``producer`` (a
+        :class:`~usrt.control.sync.PeriodicSync`, started by then or within a period):
+        the controller no longer sends it, and accounts each drive's RPDO windows
+        against it."""
+        self.sync = producer
+        self._sync_watch = time.time()
+
     def _enter(self, phase):
         self.phase, self.phase_start = phase, self.cycle
 
@@ -427,11 +537,17 @@ class Controller:
     def _check(self, now):
         if self._emcy:
             d, e = self._emcy[0]
-            return self._stop(now, f"EMCY 0x{e.code:04X} ({e.get_desc() or 'no description'}), "
+            return self._stop(now, f"EMCY 0x{e.code:04X} ({emcy_description(e.code, e.get_desc())}), "
                                    f"error register 0x{e.register:02X}", d)
         s = self.settings
+        if self.sync is not None:
+            quiet = time.time() - self._sync_watch
+            if quiet > s.sync_loss_ms * 1e-3:
+                return self._stop(now, f"SYNC lost: none seen for {1e3 * quiet:.1f} ms ({self.sync.kind}; "
+                                       f"[can] sync_loss_ms = {s.sync_loss_ms})")
         lost = s.heartbeat_loss_periods * s.heartbeat_ms * 1e-3
         phase = self.phase
+        fresh = self.syncs - 1 if self.sync is None else self._last_answerable()
         for d in self.drives:
             age = now - d.heartbeat_t
             if age > lost:
@@ -440,7 +556,7 @@ class Controller:
             if d.left_operational():
                 name = canopen.nmt.NMT_STATES.get(d.nmt_state, d.nmt_state)
                 return self._stop(now, f"left NMT OPERATIONAL (heartbeat reports {name})", d)
-            stale = self.cycle - 1 - d.tpdo_cycle
+            stale = fresh - d.tpdo_cycle
             if stale >= s.tpdo_timeout_cycles:
                 return self._stop(now, f"stale TPDO: none for {stale} cycles", d)
             if phase is not Phase.ENABLE:  # the enable sequence resets a FAULT, and waits out the rest
@@ -452,6 +568,12 @@ class Controller:
                 error, limit = d.following_error, d.motor.following_error_limit
                 if error is not None and abs(error) > limit:
                     return self._stop(now, f"following error {error} counts, beyond the limit {limit:g}", d)
+                sw = d.statusword
+                if sw & cia402.SW_FOLLOWING_ERROR:
+                    return self._stop(now, f"the drive reports a following error (statusword 0x{sw:04X}, bit 13)", d)
+                if d.state == ENABLED and not sw & cia402.SW_FOLLOWS_TARGET:
+                    return self._stop(now, f"the drive ignores the target position (statusword 0x{sw:04X}: bit 12 "
+                                           f"clear in OPERATION ENABLED)", d)
             if phase is Phase.STREAM and s.refuse_torque_saturation and d.torque_at_limit():
                 m = d.motor
                 return self._stop(now, f"torque actual {d.torque_actual * m.rated_torque * 1e-3:.4g} N m at its "
@@ -468,9 +590,8 @@ class Controller:
                     continue
                 if k * self.period > self.settings.enable_timeout_s:
                     d = next(d for d in self.drives if d.state != ENABLED)
-                    state = d.state_name if d.state >= 0 else "an unknown state"
                     self._stop(now, f"did not reach OPERATION ENABLED within {self.settings.enable_timeout_s:g} s: "
-                                    f"stays in {state}", d)
+                                    f"stays in {d.described_state()}", d)
                 return
             if phase is Phase.APPROACH and k >= self._approach_cycles:
                 self._enter(Phase.STREAM)
@@ -492,12 +613,12 @@ class Controller:
     def _all_at_rest(self):
         """Every drive, in the TPDO answering the last SYNC: not powered, or reporting the
         end of its quick stop (bit 10), or still over the last few TPDOs."""
-        fresh = self.cycle - 1
+        fresh = self.syncs - 1
         return all(d.tpdo_cycle == fresh and d.at_rest() for d in self.drives)
 
     def _enter_disable(self):
         self._enter(Phase.DISABLE)
-        self._disable_from = self.cycle
+        self._disable_from = self.syncs  # the SYNC its first Disable Voltage is for
 
     def _conclude_phase(self):
         """Disable ends once every drive has confirmed it in a TPDO (or after its longest
@@ -576,14 +697,31 @@ class Controller:
         self._sent.append((self.cycle, target))
         self.torque_sent = torque
         bus = self.bus
-        for d, cw, position, tq in zip(self.drives, controlword, target, torque):
-            self._sending = d
-            # one Message a drive, refilled: the bus copies or transmits it within send()
-            d.rpdo_msg.data = d.rpdo_data(cw, position, tq)
-            bus.send(d.rpdo_msg)
+        if self.sync is None:
+            for d, cw, position, tq in zip(self.drives, controlword, target, torque):
+                self._sending = d
+                # one Message a drive, refilled: the bus copies or transmits it within send()
+                d.rpdo_msg.data = d.rpdo_data(cw, position, tq)
+                bus.send(d.rpdo_msg)
+            self._sending = None
+            bus.send(self._sync)
+            self.sync_times.append(self.clock())
+            self.syncs += 1
+            return
+        sent = []
+        with self.sync.lock:  # no SYNC goes out between these sends and their stamp
+            try:
+                for d, cw, position, tq in zip(self.drives, controlword, target, torque):
+                    self._sending = d
+                    d.rpdo_msg.data = d.rpdo_data(cw, position, tq)
+                    bus.send(d.rpdo_msg)
+                    sent.append((d, position))
+            finally:
+                stamp = time.time()
+                for d, position in sent:
+                    d.earlier_sent_t, d.earlier_sent_target = d.sent_t, d.sent_target
+                    d.sent_t, d.sent_target = stamp, position
         self._sending = None
-        bus.send(self._sync)
-        self.sync_time = self.clock()
 
     @property
     def last_sent(self):

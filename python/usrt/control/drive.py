@@ -3,7 +3,7 @@ at bring-up, what the drive last reported, and its figures over the stream. The
 controller keeps one a drive, in the order of the module's motors."""
 
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any, List, Optional
 
 import can
 
@@ -36,8 +36,16 @@ class Drive:
     heartbeat_t: float = 0.0                # controller time of the latest heartbeat, s
     nmt_state: Optional[int] = None         # as the latest heartbeat reported it
     nmt_operational: bool = False           # a heartbeat has reported OPERATIONAL
+    project_drive: bool = False             # has the project's manufacturer-specific objects (0x2100, bit 8)
     # as the controller last sent it
     controlword: int = 0
+    # with a periodic SYNC: when (time.time()) the last two RPDOs were sent, their targets, and
+    # the SYNCs at which the drive had no new RPDO (it reused its last target)
+    sent_t: Optional[float] = None
+    sent_target: Optional[int] = None
+    earlier_sent_t: Optional[float] = None
+    earlier_sent_target: Optional[int] = None
+    missed_at: List[int] = field(default_factory=list)  # the SYNCs (by index) whose window it missed
     # over the stream
     max_following_error: Optional[int] = None  # |counts|
     torque_saturated: int = 0               # cycles in which the reported torque was at the limit
@@ -50,8 +58,23 @@ class Drive:
     _tx_at: Any = field(default=None, repr=False)
 
     @property
+    def missed_windows(self):
+        return len(self.missed_at)
+
+    @property
     def state_name(self):
         return cia402.name_of(self.state)
+
+    def described_state(self):
+        """The state as last reported, with its statusword and what it says beside the
+        state: a warning; for the project's drive, not synchronised to the SYNC (bit 8)."""
+        if self.statusword is None:
+            return "an unknown state (no statusword yet)"
+        sw = self.statusword
+        notes = [note for bit, note in ((cia402.SW_WARNING, "warning"),) if sw & bit]
+        if self.project_drive and not sw & cia402.SW_SYNCHRONISED:
+            notes.append("not synchronised to the SYNC")
+        return f"{self.state_name} (statusword 0x{sw:04X}{': ' + ', '.join(notes) if notes else ''})"
 
     def compile_pdos(self):
         """The frame layouts of the mapped RPDO and TPDO, as the cycle packs them.

@@ -15,7 +15,10 @@ opens its own bus on that channel) and plugin options such as injected faults --
     the bus the controller is to send on: ``bus`` itself, or a wrapper that injects
     faults into the master's sends (``clock()``: controller time);
 ``serving()``
-    a context manager that answers the bring-up's SDO transfers while it lasts;
+    a context manager that answers the bring-up's SDO transfers (and the end of run's)
+    while it lasts;
+``start(realtime)``
+    once before the cycles; ``realtime``: they run on the wall clock (else lockstep);
 ``poll()``, ``advance(dt)``
     one cycle of the module after each of the controller's: read the bus, run dt s;
 ``on_cycle(controller)``

@@ -15,14 +15,17 @@ from usrt.control.can_bus import open_bus
 from usrt.control.controller import Controller
 from usrt.control.interrupts import StopOnSignals
 from usrt.control.runners import run_lockstep, run_realtime
+from usrt.control.scheduling import check_realtime
 
 
 class StreamRun:
     """:raises InputError: (from the constructor) for a bus that cannot be opened, a bus
-    load above the limit, setpoints that do not fit the PDOs, or simulator options the
-    simulated module refuses; nothing has been sent."""
+    load above the limit, setpoints that do not fit the PDOs, simulator options the
+    simulated module refuses, or a SCHED_FIFO priority or CPU affinity this process may
+    not have; nothing has been sent."""
 
-    def __init__(self, module, setpoints, config, sim=False, keep_log=False, **sim_options):
+    def __init__(self, module, setpoints, config, sim=False, keep_log=False, rt_priority=None, rt_cpus=None,
+                 **sim_options):
         """``config``: python-can's, as :func:`usrt.control.can_bus.bus_config` makes it (its
         ``bitrate`` is the bus-load check's); ``sim``: True for the simulated module
         installed (or its entry point's name), started in this process with
@@ -30,10 +33,13 @@ class StreamRun:
         with ``seed``), ``loads`` (cable loads by node id; default the planned
         tensions), ``motor_model``, ``plant`` (TailPlant arguments: the tail itself
         behind the drives); ``keep_log``: keep every cycle in memory too
-        (``controller.log.cycles``)."""
+        (``controller.log.cycles``); ``rt_priority``, ``rt_cpus``: SCHED_FIFO priority
+        and CPU affinity of a real-time run's cycles."""
         if sim_options and not sim:
             raise TypeError(f"{', '.join(sim_options)}: options of the simulated module, given without sim")
-        self.module, self.setpoints = module, setpoints
+        self.module, self.setpoints, self.config = module, setpoints, config
+        check_realtime(rt_priority, rt_cpus)
+        self.rt_priority, self.rt_cpus = rt_priority, rt_cpus
         self.bus = open_bus(config)
         self.sim = None
         self.brought_up = False
@@ -90,9 +96,14 @@ class StreamRun:
                     c.log.open(log_path)
                 if not self.brought_up:
                     self.bring_up()
-                runner = run_realtime if realtime else run_lockstep
+                if sim is not None:
+                    sim.start(realtime)
                 try:
-                    report = runner(c, sim, on_cycle=after_cycle)
+                    if realtime:
+                        report = run_realtime(c, sim, after_cycle, priority=self.rt_priority, cpus=self.rt_cpus,
+                                              wired=self.config.get("interface") != "virtual")
+                    else:
+                        report = run_lockstep(c, sim, after_cycle)
                 finally:
                     self.finish()
                 report.fault = c.fault  # a drive that did not confirm it is disabled fails the run
