@@ -40,6 +40,13 @@ def test_parameter_defaults_are_the_spec():
         ("tie_off", [4, 2], "tie_off[1]"),
         ("p1", [0.0, 0.0], "p1"),
         ("l_j2j", "long", "l_j2j"),
+        # booleans and strings are not numbers, even where NumPy would convert them
+        ("g", True, "Parameters.g: expected real numbers, got True"),
+        ("g", "9.81", "Parameters.g: expected real numbers, got '9.81'"),
+        ("k_ex", [1, 2, 3, 4, 5, "6"], "Parameters.k_ex: expected real numbers"),
+        ("k_ex", [1.0] * 5 + [True], "Parameters.k_ex: expected real numbers"),
+        ("k_cp", np.ones(6, dtype=complex), "Parameters.k_cp: expected real numbers"),
+        ("tie_off", [True, 6], "Parameters.tie_off: expected real numbers"),
     ],
 )
 def test_bad_parameter_is_refused_naming_the_field(field, value, words):
@@ -55,6 +62,10 @@ def test_bad_parameter_is_refused_naming_the_field(field, value, words):
 def test_parameter_keywords_and_suggestions():
     p = usrt.Parameters(g=0.0, k_ex=[0.0] * 6)
     assert p.g == 0.0
+    for bad in ({"g": True}, {"k_ex": [1, 2, 3, 4, 5, "6"]}):
+        with pytest.raises(ValueError, match="expected real numbers"):
+            usrt.Parameters(**bad)
+    assert usrt.Parameters(k_ex=np.arange(6), g=np.float32(9.5)).g == 9.5  # integers and NumPy scalars are numbers
     with pytest.raises(ValueError, match="did you mean 'k_ex'"):
         usrt.Parameters(k_exx=[0.0] * 6)
     q = p.copy()
@@ -104,7 +115,12 @@ def test_inputs_accept_sequences_and_non_contiguous_arrays(tail):
         (lambda t: t.solve_static(np.zeros((3, 2)), q0=np.zeros(3)), "q0:"),
         (lambda t: t.solve_static(np.zeros((3, 2)), pairs=[12, 45]), "pairs: 45"),
         (lambda t: t.static_trajectory(np.zeros((5, 3))), r"delta_des_seq: expected shape \(steps, 3, 2\)"),
-        (lambda t: t.kinematics("abc"), "q: expected an array of numbers"),
+        (lambda t: t.kinematics("abc"), "q: expected real numbers, got 'abc'"),
+        # NumPy would turn these into numbers: strings, complex values, booleans
+        (lambda t: t.cable_displacements(["0"] * 12), "q: expected real numbers"),
+        (lambda t: t.cable_displacements(np.zeros(12, dtype=complex)), "q: expected real numbers"),
+        (lambda t: t.cable_displacements([True] + [0.0] * 11), "q: expected real numbers"),
+        (lambda t: t.solve_static(np.zeros((3, 2), dtype=bool)), "delta_des: expected real numbers"),
     ],
 )
 def test_bad_arrays_raise_value_error_naming_the_argument(tail, call, words):

@@ -15,7 +15,35 @@ std::string shape_of(const py::array& a) {
 }
 
 namespace {
+// a bool, a string or a complex number anywhere in a nested sequence (NumPy would make
+// [True, 2.0] a float array and ["0"] numbers)
+bool holds_non_real(const py::handle& obj, int depth = 0) {
+  if (py::isinstance<py::bool_>(obj) || py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj) ||
+      PyComplex_Check(obj.ptr()))
+    return true;
+  if (depth < 3 && (py::isinstance<py::list>(obj) || py::isinstance<py::tuple>(obj)))
+    for (const py::handle item : obj)
+      if (holds_non_real(item, depth + 1)) return true;
+  return false;
+}
+}  // namespace
+
+void require_real(const py::handle& obj, const std::string& name) {
+  bool bad = holds_non_real(obj);
+  if (!bad && !py::isinstance<py::list>(obj) && !py::isinstance<py::tuple>(obj)) {
+    // arrays and array-likes by their dtype: floats and integers only
+    const py::array a = py::isinstance<py::array>(obj) ? py::reinterpret_borrow<py::array>(obj)
+                                                       : py::array(py::module_::import("numpy").attr("asarray")(obj));
+    const char kind = a.dtype().kind();
+    bad = kind != 'f' && kind != 'i' && kind != 'u';
+  }
+  if (bad)
+    throw py::value_error(name + ": expected real numbers, got " + py::repr(obj).cast<std::string>().substr(0, 80));
+}
+
+namespace {
 CArray as_array(const py::handle& obj, const char* name) {
+  require_real(obj, name);
   CArray a = CArray::ensure(obj);  // converts lists and other dtypes; null on failure
   if (!a) throw py::value_error(std::string(name) + ": expected an array of numbers");
   return a;

@@ -15,6 +15,10 @@ using CArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
 std::string shape_of(const py::array& a);
 
+// Refuses booleans, strings and complex numbers (and arrays of them), which NumPy would
+// convert; ValueError "<name>: expected real numbers, got ...".
+void require_real(const py::handle& obj, const std::string& name);
+
 // 1-D array of n finite values.
 Eigen::VectorXd vector(const py::handle& obj, const char* name, Eigen::Index n);
 // 2-D array (rows, cols) of finite values.

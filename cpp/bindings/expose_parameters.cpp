@@ -25,6 +25,7 @@ struct Field {
 };
 
 CArray numbers(const py::handle& v, const char* name, int ndim) {
+  py_convert::require_real(v, std::string("Parameters.") + name);
   CArray a = CArray::ensure(v);
   if (!a || a.ndim() != ndim)
     throw py::value_error(std::string("Parameters.") + name + ": expected " +
@@ -99,6 +100,7 @@ const std::vector<Field>& fields() {
       {"tie_off", "disk (1-based) at which each segment's three cables end",
        [](const Parameters& p) { return py::object(py::cast(p.tie_off)); },
        [](Parameters& p, const py::handle& v) {
+         py_convert::require_real(v, "Parameters.tie_off");
          try {
            p.tie_off = v.cast<std::vector<int>>();
          } catch (const py::cast_error&) {
