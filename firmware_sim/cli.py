@@ -10,10 +10,12 @@ cannot be opened.
 """
 
 import argparse
+import math
 import signal
 import sys
 import threading
 
+import usrt
 from firmware_sim.drive import MotorModel
 from firmware_sim.faults import FaultPlan
 from firmware_sim.loads import ConstantLoad, SpringLoad
@@ -26,6 +28,7 @@ from usrt.errors import InputError
 def build_parser():
     p = argparse.ArgumentParser(prog="usrt-firmware-sim", description=__doc__.split("\n\n")[0].replace("``", ""),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"usrt-firmware-sim (usrt) {usrt.__version__}")
     p.add_argument("--module", metavar="FILE.toml",
                    help="actuation module file: node ids and encoder resolution of the drives (default: nodes 1..6)")
     p.add_argument("--load", default="constant:0", metavar="KIND:VALUE",
@@ -55,6 +58,8 @@ def parse_load(text):
 def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
+        if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+            raise InputError(f"--duration {args.duration:g}: must be a finite time > 0 (s)")
         module = ActuationModule.from_toml(args.module) if args.module else ActuationModule().validate()
         load = parse_load(args.load)
         faults = FaultPlan(seed=args.seed)

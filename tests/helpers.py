@@ -24,3 +24,17 @@ def sweep_q(steps=501, amplitude_deg=15.0, t_end=0.5):
     q = np.zeros((steps, 12))
     q[:, 6:] = (np.radians(amplitude_deg) * np.cos(np.pi * t / t_end))[:, None]
     return t, q
+
+
+def csv_rows(path):
+    """The rows of a usrt CSV file as dicts, its leading # lines (run id, units) skipped."""
+    import csv
+
+    with open(path, newline="") as f:
+        return list(csv.DictReader(line for line in f if not line.startswith("#")))
+
+
+def csv_comments(path):
+    """The # lines of a usrt CSV file, without the #."""
+    with open(path, newline="") as f:
+        return [line[1:].strip() for line in f if line.startswith("#")]

@@ -202,3 +202,34 @@ def test_resample_to_the_cycle_rate():
     assert len(tc) == 126 and tc[-1] == pytest.approx(0.5) and np.allclose(np.diff(tc), 0.004)
     assert np.allclose(dc[:, 2, 1], 0.01 * tc) and np.allclose(Tc[:, 0, 0], 3.0 + tc)
     assert (pc[tc < 0.3 - 1e-9, 1] == 23).all() and (pc[tc >= 0.3 - 1e-9, 1] == 13).all()
+
+
+@pytest.mark.parametrize("change, words", [
+    (lambda t, d, T, p: (t, d[:, :2], T, p), r"delta: expected shape \(11, 3, 2\) for 11 samples, got \(11, 2, 2\)"),
+    (lambda t, d, T, p: (t, d, T[:-1], p), r"T: expected shape \(11, 3, 2\)"),
+    (lambda t, d, T, p: (t, d, T, p[:, :1]), r"pairs: expected shape \(11, 2\)"),
+    (lambda t, d, T, p: (t[::-1], d, T, p), "t: expected increasing finite times"),
+])
+def test_resample_refuses_arrays_that_do_not_fit(change, words):
+    module = ActuationModule().validate()
+    t = np.linspace(0, 0.1, 11)
+    args = change(t, np.zeros((11, 3, 2)), np.zeros((11, 3, 2)), np.full((11, 2), 12))
+    with pytest.raises(ValueError, match=words):
+        module.resample(*args)
+
+
+def test_a_stream_run_validates_its_module():
+    """An ActuationModule() straight from its constructor has no node ids yet (0):
+    StreamRun gives them (1..6), as validate() does, instead of addressing node 0."""
+    from usrt.control.streaming import StreamRun
+
+    module = ActuationModule()
+    t = np.linspace(0, 0.1, 11)
+    sp = module.setpoints(*ActuationModule().validate().resample(t, np.zeros((11, 3, 2)), np.zeros((11, 3, 2)),
+                                                                 np.full((11, 2), 12)))
+    run = StreamRun(module, sp, {"interface": "virtual", "channel": "validate-test", "bitrate": 1_000_000}, sim=True)
+    try:
+        assert [m.node_id for m in module.motors] == [1, 2, 3, 4, 5, 6]
+        assert run.run().fault is None
+    finally:
+        run.close()

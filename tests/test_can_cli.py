@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from helpers import EXAMPLES
+from helpers import EXAMPLES, csv_rows
 
 SWEEP = os.path.join(EXAMPLES, "sweep.csv")
 VCAN0 = os.path.exists("/sys/class/net/vcan0")
@@ -39,8 +39,7 @@ def test_streams_the_sweep_to_the_simulated_module(tmp_path):
     assert len(streamed) == 6 * 126  # 0.5 s at 250 Hz, both ends
     assert {r["state"] for r in streamed} == {"OPERATION ENABLED"}
     # the streamed targets are the setpoints, resampled: the first equals setpoints.csv's first
-    with open(tmp_path / "setpoints.csv") as f:
-        first = next(csv.DictReader(f))
+    first = csv_rows(tmp_path / "setpoints.csv")[0]
     assert int(streamed[0]["commanded_counts"]) == int(first["m1_counts"])
 
 
@@ -66,15 +65,19 @@ def test_no_module_on_the_bus_is_named(tmp_path):
     p = run("--can", "--out", str(tmp_path), "--quiet")  # virtual bus, nobody there
     assert p.returncode == 1
     assert "no boot-up from nodes 1, 2, 3, 4, 5, 6" in p.stderr
+    # no cycle ran, so there is no log, and the summary claims none
+    assert not (tmp_path / "can_log.csv").exists()
+    assert json.loads((tmp_path / "summary.json").read_text())["files"] == ["setpoints.csv", "solution.csv",
+                                                                            "summary.json"]
 
 
 @pytest.mark.parametrize("args, message", [
     (["--sim-fault", "drop=2"], "the fraction must be in"),
-    (["--sim-fault", "silent=3@1"], "add --sim"),  # without --sim
-    (["--rate", "-5"], "rate_hz must be a finite number > 0"),
+    (["--sim-fault", "silent=3@1"], "--sim-fault: only with --can --sim"),  # without --sim
+    (["--rate", "-5"], "--rate -5.0: must be a finite number > 0"),
 ])
 def test_bad_can_options(args, message, tmp_path):
-    extra = [] if "add --sim" in message else ["--sim"]
+    extra = [] if "only with" in message else ["--sim"]
     p = run("--can", *extra, *args, "--out", str(tmp_path / "out"))
     assert p.returncode == 2 and message in p.stderr
     assert not (tmp_path / "out").exists()
@@ -98,9 +101,10 @@ def test_firmware_sim_runs_standalone_for_a_while():
     (["--load", "spring:-1"], "expected constant:TORQUE or spring:STIFFNESS"),
     (["--fault", "send-errors=1"], "acts on the master's bus"),
     (["--fault", "emcy=1@x"], "could not convert"),
+    (["--duration", "-1"], "--duration -1: must be a finite time > 0"),
 ])
 def test_firmware_sim_bad_options(args, message):
-    p = firmware_sim(*args, "--duration", "0.1")
+    p = firmware_sim(*args, *([] if "--duration" in args else ["--duration", "0.1"]))
     assert p.returncode == 2 and message in p.stderr
 
 
@@ -119,7 +123,7 @@ def test_the_closed_loop_through_the_plant(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--can", "--plant"], "add --sim"),
+    (["--can", "--plant"], "--plant: only with --can --sim"),
     (["--can", "--sim", "--plant", "--cable-stiffness", "0"], "--cable-stiffness 0.0: must be a finite number > 0"),
     (["--can", "--sim", "--plant", "--cable-damping", "-1"], "--cable-damping -1.0: must be a finite number >= 0"),
 ])
@@ -223,9 +227,8 @@ def test_a_feed_forward_at_the_limit_is_counted_or_refused(tmp_path, capsys):
     traj = tmp_path / "hold.csv"
     traj.write_text("t," + ",".join(f"d{j}_{k}" for k in (1, 2) for j in (1, 2, 3)) + "\n"
                     + "".join(f"{0.01 * s:.2f},0,0,0,0,0,0\n" for s in range(11)))
-    assert main(["--trajectory", str(traj), "--out", str(tmp_path / "plan"), "--quiet"]) == 0
-    with open(tmp_path / "plan" / "setpoints.csv") as f:
-        first = next(csv.DictReader(f))
+    assert main(["--trajectory", str(traj), "--out", str(tmp_path / "plan"), "--quiet", "--digits", "17"]) == 0
+    first = csv_rows(tmp_path / "plan" / "setpoints.csv")[0]
     torque = {m: abs(float(first[f"{m}_torque"])) for m in (f"m{i}" for i in range(1, 7))}
     limit = max(torque.values())
     # the drive's 0x6072 and the offsets are per mille of the rated torque: at the limit is 1000 of it
@@ -256,13 +259,19 @@ def stream_in_the_background(tmp_path):
     return p, out
 
 
+def staged_log(out):
+    """The log a run streams: in its staging folder beside ``out`` until the run ends."""
+    found = list(out.parent.glob(f".{out.name}.usrt-*/can_log.partial.csv"))
+    return found[0] if found else None
+
+
 def wait_for_phase(p, out, phase, timeout=30.0):
     import time
 
-    partial = out / "can_log.partial.csv"
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        if partial.exists() and f",{phase}," in partial.read_text():
+        partial = staged_log(out)
+        if partial is not None and f",{phase}," in partial.read_text():
             return
         if p.poll() is not None:
             raise AssertionError(f"usrt-run ended before the {phase} phase: {p.communicate()}")
@@ -293,7 +302,7 @@ def test_a_signal_while_streaming_quick_stops_every_drive(signals, code, tmp_pat
     assert set(summary["drive_states"].values()) == {"QUICK STOP ACTIVE"}
     with open(out / "can_log.csv") as f:
         rows = list(csv.DictReader(f))
-    assert not (out / "can_log.partial.csv").exists()
+    assert not (out / "can_log.partial.csv").exists() and staged_log(out) is None
     last = {r["motor"]: r for r in rows}  # each node's last row: what it was last sent and last said
     assert {r["controlword"] for r in last.values()} == {"0x0002"}
     assert {r["state"] for r in last.values()} == {"QUICK STOP ACTIVE"}
@@ -305,15 +314,16 @@ def test_a_signal_while_streaming_quick_stops_every_drive(signals, code, tmp_pat
 
 def test_a_killed_run_keeps_its_log_up_to_the_last_cycle(tmp_path):
     """SIGKILL cannot be caught: what the log streamed is on disk, whole cycles, as a
-    partial log (can_log.csv appears only for a run that ended)."""
+    partial log in the run's staging folder (the output folder appears only for a run
+    that ended)."""
     import signal
 
     p, out = stream_in_the_background(tmp_path)
     p.send_signal(signal.SIGKILL)
     p.communicate(timeout=30)
     assert p.returncode == -signal.SIGKILL
-    assert not (out / "can_log.csv").exists()
-    with open(out / "can_log.partial.csv") as f:
+    assert not out.exists()
+    with open(staged_log(out)) as f:
         rows = list(csv.DictReader(f))
     cycles = [int(r["cycle"]) for r in rows]
     assert cycles == [k for k in range(cycles[-1] + 1) for _ in range(6)]  # every cycle, every motor, in order
@@ -357,3 +367,71 @@ def test_sigint_against_drives_in_another_process_as_the_bus_saw_it(tmp_path):
         listener.shutdown()
     assert last == {n: 0x02 for n in range(1, 7)}
     assert all(f"drive {n}: QUICK STOP ACTIVE" in states for n in range(1, 7)), states
+
+
+def test_the_max_following_error_counts_the_faulting_sample(tmp_path, capsys):
+    """A following-error window the sweep overruns: the summary's largest following error
+    is the one that tripped the fault (the log's row of the stopping cycle), not the
+    largest before it."""
+    (tmp_path / "m.toml").write_text("[defaults]\nfollowing_error_limit = 40\n")
+    assert in_process("--can", "--sim", "--module", str(tmp_path / "m.toml"), "--out", str(tmp_path / "o"),
+                      "--quiet") == 1
+    c = json.loads((tmp_path / "o" / "summary.json").read_text())["can"]
+    with open(tmp_path / "o" / "can_log.csv") as f:
+        rows = list(csv.DictReader(f))
+    at_fault = [abs(int(r["following_error_counts"])) for r in rows
+                if int(r["cycle"]) == c["fault"]["cycle"] and r["following_error_counts"]]
+    streamed = [abs(int(r["following_error_counts"])) for r in rows
+                if r["phase"] == "stream" and r["following_error_counts"]]
+    assert max(at_fault) > 40 and max(at_fault) > max(streamed, default=0)
+    assert c["max_following_error_counts"] == max(at_fault)
+    assert "following error" in c["fault"]["reason"]
+    capsys.readouterr()
+
+
+def test_a_kinematic_plan_through_the_plant_has_no_tension_error(tmp_path, capsys):
+    """The kinematic model plans no tensions: no tension error against zero; and on a
+    trajectory that starts at 0.2 s, plant.csv's t_trajectory is on that axis."""
+    rows = [r for r in csv_rows(SWEEP)]
+    shifted = tmp_path / "late.csv"
+    header = list(rows[0])
+    shifted.write_text(",".join(header) + "\n" + "".join(
+        ",".join([repr(float(r["t"]) + 0.2)] + [r[h] for h in header[1:]]) + "\n" for r in rows[::4]))
+    out = tmp_path / "o"
+    assert main_in_process("--trajectory", str(shifted), "--model", "kinematic", "--can", "--sim", "--plant",
+                           "--out", str(out), "--quiet") == 0
+    plant = json.loads((out / "summary.json").read_text())["can"]["plant"]
+    assert plant["max_tension_error_N"] is None and "no tensions" in plant["tension_error"]
+    with open(out / "plant.csv") as f:
+        t_traj = [float(r["t_trajectory"]) for r in csv.DictReader(f) if r["t_trajectory"]]
+    streamed = [x for x in t_traj if 0.2 - 1e-9 <= x <= 0.7 + 1e-9]
+    assert len(streamed) == 126 and abs(streamed[0] - 0.2) < 1e-6  # 0.5 s at 250 Hz from the start at 0.2 s
+    capsys.readouterr()
+
+
+def test_a_fault_after_the_end_of_the_run_is_reported(tmp_path, capsys):
+    assert in_process("--can", "--sim", "--sim-fault", "emcy=2@99", "--out", str(tmp_path / "o"), "--quiet") == 0
+    err = capsys.readouterr().err
+    assert "usrt-run: warning: --sim-fault emcy=2@99 never happened: the run ended at" in err
+    assert "emcy=2@99" in json.loads((tmp_path / "o" / "summary.json").read_text())["can"]["faults_not_reached"]
+
+
+def test_a_solution_streams_from_python(tmp_path):
+    """Solution.stream: the same run as usrt-run --can --sim, from the API."""
+    import usrt
+
+    sol = usrt.run(SWEEP)
+    stream = sol.stream({"interface": "virtual", "channel": "api-test", "bitrate": 1_000_000}, sim=True)
+    try:
+        section, failure = stream.run(str(tmp_path))
+    finally:
+        stream.close()
+    assert failure is None and section["cycles"] > 126 and section["mode"] == "lockstep"
+    with open(tmp_path / "can_log.csv") as f:
+        assert sum(r["phase"] == "stream" for r in csv.DictReader(f)) == 6 * 126
+
+
+def main_in_process(*args):
+    from usrt.cli import main
+
+    return main(list(args))

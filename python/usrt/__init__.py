@@ -1,6 +1,8 @@
 """usrt: engine and control stack for the Universal-Spatial Robotic Tail.
 
-The C++ engine lives in :mod:`usrt._core`; this package re-exports it.
+The C++ engine lives in :mod:`usrt._core`; this package re-exports it, with
+:class:`usrt.Tail` its Python face (errors, pickling), and adds :func:`usrt.run`, which
+solves a trajectory into a :class:`usrt.Solution`.
 """
 
 from usrt._core import (
@@ -12,11 +14,14 @@ from usrt._core import (
     StaticOptions,
     StaticResult,
     StaticTrajectory,
-    Tail,
     Trajectory,
     __version__,
 )
+from usrt import pickling as _pickling  # noqa: F401 (registers Parameters with copyreg)
 from usrt import springs
+from usrt.tail import Tail
+from usrt.solution import Solution
+from usrt.run_trajectory import run
 from usrt.errors import (BringUpError, ControlError, DriveFault, InputError, Interrupted, SimulationError, SolverError,
                          UsrtError)
 
@@ -34,11 +39,13 @@ __all__ = [
     "UsrtError",
     "SimulationOptions",
     "SimulationResult",
+    "Solution",
     "StaticOptions",
     "StaticResult",
     "StaticTrajectory",
     "Tail",
     "Trajectory",
+    "run",
     "springs",
     "__version__",
 ]

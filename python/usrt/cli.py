@@ -1,72 +1,92 @@
-"""``usrt-run``: solve a trajectory file with the kinematic, static or dynamic model and
-write ``solution.csv``, ``setpoints.csv`` and ``summary.json`` into the output directory;
-with ``--can``, stream the setpoints to the actuation module and write ``can_log.csv``.
+"""``usrt-run``: solve a trajectory file with the kinematic, static or dynamic model
+(:func:`usrt.run`) and write the run -- ``solution.csv``, ``setpoints.csv`` when every
+sample solved, ``summary.json``, figures on request -- into the output folder, which
+then holds that run alone; with ``--can``, stream the setpoints to the actuation module
+and write ``can_log.csv`` there too.
 
-Exit status: 0 on success, 2 for malformed input (nothing is written), 1 when the
-solver failed on some step (the files are written, failed rows marked in ``status``) or
-the CAN run failed (a drive did not come up, or the controller quick-stopped), 128 + the
-signal's number (130, 143) when SIGINT or SIGTERM stopped a CAN run: every drive was
-quick-stopped, ``can_log.csv`` and ``summary.json`` are written, one line says so.
+Exit status: 0 on success, 2 for malformed input or options (nothing is written), 1 when
+the solver failed on some sample (the files are written, failed rows marked in
+``status``) or the CAN run failed (a drive did not come up, or the controller
+quick-stopped), 128 + the signal's number (130, 143) when SIGINT or SIGTERM stopped a
+CAN run: every drive was quick-stopped, ``can_log.csv`` and ``summary.json`` are
+written, one line says so; the same 130/143 when either signal stopped any other run
+(nothing is written: the output folder is as it was); 141 when standard output was
+closed (``| head``).
 """
 
 import argparse
 import contextlib
 import os
+import shlex
 import signal
 import sys
+import tempfile
 import time
 
 import numpy as np
 
-from usrt import _core, springs
-from usrt.atomic_files import write_csv, write_json
-from usrt.control import ActuationModule
+from usrt import __version__
+from usrt.atomic_files import check_output_folder, staged_folder
 from usrt.control.can_bus import add_bus_arguments, bus_config
 from usrt.control.interrupts import StopOnSignals
-from usrt.errors import ControlError, InputError, Interrupted, SimulationError
-from usrt.parameter_file import load_parameters
-from usrt.trajectory_file import cable_columns, first_row_beyond_stops, joint_columns, read_trajectory
+from usrt.csv_table import DEFAULT_DIGITS
+from usrt.errors import InputError, Interrupted
+from usrt.run_trajectory import ANGLE_ERROR_WARNING, SPRING_CHOICES, actuation_module, parameters, run
+from usrt.solution import MODELS
+from usrt.trajectory_file import read_trajectory
 
-MODELS = ("kinematic", "static", "dynamic")
-SPRING_CHOICES = ("zero", "vertical", "horizontal", "vertical-unconstrained", "horizontal-unconstrained", "paper")
+PROG = "usrt-run"
+DEFAULT_STIFFNESS, DEFAULT_DAMPING = 2.0e4, 50.0  # --plant's cables: N/m, N s/m
+DEFAULT_FPS, MAX_FPS = 20.0, 50.0  # GIF delays are hundredths of a second; viewers slow those under 20 ms
+EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE
 
 
 class Progress:
-    """A bar on stderr once a run has taken a second; silent when stderr is not a terminal."""
+    """A bar on stderr once a run has taken a second, over reading, solving and writing;
+    silent when stderr is not a terminal."""
 
-    def __init__(self, total, enabled):
-        self.total, self.enabled, self.start, self.shown = total, enabled and sys.stderr.isatty(), time.time(), False
+    PHASES = {"read": "reading", "solve": "solving", "write": "writing"}
 
-    def update(self, done):
+    def __init__(self, enabled):
+        self.enabled, self.start, self.shown = enabled and sys.stderr.isatty(), time.time(), False
+
+    def update(self, phase, done, total):
         if not self.enabled or time.time() - self.start < 1.0:
             return
         self.shown = True
         width = 40
-        filled = int(width * done / max(self.total, 1))
-        sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{self.total}")
+        filled = int(width * done / max(total, 1))
+        sys.stderr.write(f"\r{self.PHASES.get(phase, phase):>8} [{'#' * filled}{'.' * (width - filled)}] "
+                         f"{done}/{total}   ")
         sys.stderr.flush()
 
     def close(self):
         if self.shown:
             sys.stderr.write("\n")
+            self.shown = False
+
+
+def version_text(prog):
+    return f"{prog} (usrt) {__version__}"
 
 
 def build_parser():
     p = argparse.ArgumentParser(
-        prog="usrt-run",
+        prog=PROG,
         description="Solve a USRT trajectory: joint angles or cable displacements in, shapes, "
         "cable tensions and displacements out.",
     )
+    p.add_argument("--version", action="version", version=version_text(PROG))
     p.add_argument("--trajectory", required=True, metavar="FILE",
                    help="CSV with t (s) and phi1..phi6, theta1..theta6 (rad; *_deg in degrees) "
-                   "or d1_1..d3_2 (m)")
+                   "or d1_1..d3_2 (m); - reads standard input")
     p.add_argument("--model", choices=MODELS, default="static",
                    help="kinematic: map q_des to cable displacements; static: solve shape and tensions "
                    "(default); dynamic: integrate the dynamic model (IDA) from the static start")
-    p.add_argument("--rtol", type=float, default=1e-6, help="dynamic model: relative tolerance (default 1e-6)")
-    p.add_argument("--atol", type=float, default=1e-8, help="dynamic model: absolute tolerance (default 1e-8)")
+    p.add_argument("--rtol", type=float, help="dynamic model: relative tolerance (default 1e-6)")
+    p.add_argument("--atol", type=float, help="dynamic model: absolute tolerance (default 1e-8)")
     p.add_argument("--out", metavar="DIR",
-                   help="output directory (default ./usrt-out/<trajectory name>/)")
+                   help="output folder (default ./usrt-out/<trajectory name>/), replaced whole by each run")
     p.add_argument("--params", metavar="FILE.toml", help="override any usrt.Parameters field")
     p.add_argument("--springs", choices=SPRING_CHOICES,
                    help="extension springs k_ex: zero actuation, the vertical or horizontal actuation-minimising "
@@ -75,11 +95,17 @@ def build_parser():
                    help="actuation module: motor-to-cable map, spool radius (m), gear ratio, encoder counts per "
                    "revolution, torque constant (N m/A), position (counts), speed (rad/s) and torque (N m) limits, "
                    "slack_margin (m); default: six motors m1..m6 on cables 1..3 of segments 1, 2")
+    p.add_argument("--digits", type=int, default=DEFAULT_DIGITS,
+                   help=f"significant digits of the numbers in the CSV files (default {DEFAULT_DIGITS}; 17 "
+                   "round-trips exactly)")
     p.add_argument("--plot", action="store_true",
                    help="write joint_angles.png, tensions.png, displacements.png and snapshots.png")
     p.add_argument("--snapshots", metavar="T1,T2,...",
-                   help="times (s) of the 3-D views in snapshots.png (default: start, middle, end)")
-    p.add_argument("--animate", metavar="OUT.gif", help="write an animation of the tail")
+                   help="with --plot: times (s) of the views in snapshots.png (default: start, middle, end)")
+    p.add_argument("--animate", metavar="OUT.gif", help="write an animation of the tail (GIF)")
+    p.add_argument("--fps", type=float,
+                   help=f"with --animate: frames per second of trajectory time, played in real time "
+                   f"(default {DEFAULT_FPS:g}, at most {MAX_FPS:g})")
     p.add_argument("--quiet", action="store_true", help="no summary on stdout, no progress bar")
     g = p.add_argument_group("CAN (CANopen CiA 402, cyclic synchronous position)")
     g.add_argument("--can", action="store_true",
@@ -90,20 +116,20 @@ def build_parser():
                    "loading its motor with the planned tension")
     g.add_argument("--rate", type=float, metavar="HZ", help="cycle (SYNC) rate, default the module file's or 250")
     g.add_argument("--realtime", action="store_true",
-                   help="pace the cycles by the wall clock (always so without --sim; with --sim the default is "
-                   "lockstep: as fast as possible and deterministic)")
+                   help="with --sim: pace the cycles by the wall clock (always so without --sim; with --sim the "
+                   "default is lockstep: as fast as possible and deterministic)")
     g.add_argument("--sim-fault", action="append", default=[], metavar="SPEC",
                    help="inject a fault into the simulated module (repeatable): drop=FRACTION, silent=NODE@T, "
                    "silent-heartbeat=NODE@T, emcy=NODE@T[:overcurrent|following-error], refuse=NODE:STATE, "
-                   "send-errors=T[:COUNT] (the master's bus); T in s")
-    g.add_argument("--seed", type=int, default=0, help="seed of the simulated frame drops (default 0)")
+                   "send-errors=T[:COUNT] (the master's bus); T in s of module time")
+    g.add_argument("--seed", type=int, help="seed of the simulated frame drops (default 0)")
     g.add_argument("--plant", action="store_true",
                    help="with --sim: the tail itself behind the drives, on elastic cables (closed loop); writes "
                    "plant.csv (achieved joint angles and tensions) and, with --plot, plant_vs_plan.png")
-    g.add_argument("--cable-stiffness", type=float, default=2.0e4, metavar="N/m",
-                   help="--plant: axial stiffness of each cable (default 2e4)")
-    g.add_argument("--cable-damping", type=float, default=50.0, metavar="N s/m",
-                   help="--plant: axial damping of each cable (default 50)")
+    g.add_argument("--cable-stiffness", type=float, metavar="N/m",
+                   help=f"--plant: axial stiffness of each cable (default {DEFAULT_STIFFNESS:g})")
+    g.add_argument("--cable-damping", type=float, metavar="N s/m",
+                   help=f"--plant: axial damping of each cable (default {DEFAULT_DAMPING:g})")
     g.add_argument("--refuse-saturation", action="store_true",
                    help="refuse a torque feed-forward at a motor's torque limit, and quick-stop when a drive reports "
                    "its torque at the limit while streaming (the module file's [can] refuse_torque_saturation)")
@@ -112,347 +138,216 @@ def build_parser():
 
 
 def fail(message):
-    print(f"usrt-run: error: {message}", file=sys.stderr)
+    print(f"{PROG}: error: {message}", file=sys.stderr)
     return 2
 
 
-def _kinematic(tail, traj):
-    delta = np.array([tail.cable_displacements(q) for q in traj.q_des])
-    steps = len(traj.t)
-    nan_T = np.full((steps, 3, tail.n_segments), np.nan)
-    return traj.q_des, nan_T, delta, np.full((steps, tail.n_segments), -1), ["kinematic"] * steps, {}
+# --- the options ------------------------------------------------------------------------
+
+BUS_OPTIONS = {"interface": "-i/--interface", "channel": "-c/--channel", "bitrate": "-b/--bitrate", "fd": "--fd",
+               "data_bitrate": "--data-bitrate", "timing": "--timing", "bus_kwargs": "--bus-kwargs"}
 
 
-def _static(tail, traj, progress):
-    delta_des = traj.delta_des if traj.kind == "delta" else np.array([tail.cable_displacements(q) for q in traj.q_des])
-    pairs = traj.pairs()
-    if pairs is None:
-        # in chunks, each continuing from the last converged step, for the progress bar
-        parts, warm = [], {}
-        for start in range(0, len(traj.t), 250):
-            sol = tail.static_trajectory(delta_des[start:start + 250], **warm)
-            parts.append(sol)
-            ok = np.nonzero(sol.converged)[0]
-            if ok.size:
-                s = ok[-1]
-                warm = {"q0": sol.q[s], "T0": sol.T[s], "pairs": list(sol.pairs[s])}
-            progress.update(start + len(sol))
-        q = np.concatenate([p.q for p in parts])
-        T = np.concatenate([p.T for p in parts])
-        pair_codes = np.concatenate([p.pairs for p in parts])
-        status = [x for p in parts for x in p.status]
-        iterations = np.concatenate([p.iterations for p in parts])
-    else:
-        # two cables per segment prescribed: those are tensioned throughout
-        steps = len(traj.t)
-        q = np.full((steps, tail.nq), np.nan)
-        T = np.full((steps, 3, tail.n_segments), np.nan)
-        pair_codes = np.full((steps, tail.n_segments), -1)
-        status, iterations = [], np.zeros(steps, int)
-        q0 = T0 = None
-        for s in range(steps):
-            r = tail.solve_static(delta_des[s], q0=q0, T0=T0, pairs=pairs)
-            iterations[s] = r.iterations
-            if r.converged and not r.physical:
-                status.append("negative_tension")
-            else:
-                status.append(r.status)
-            if r.converged:
-                q[s], T[s], pair_codes[s] = r.q, r.T, r.pairs
-                q0, T0 = r.q, r.T
-    delta = np.array([tail.cable_displacements(x) if np.isfinite(x).all() else np.full((3, tail.n_segments), np.nan)
-                      for x in q])
-    stats = {"newton_iterations_total": int(np.sum(iterations)),
-             "newton_iterations_max": int(np.max(iterations))}
-    return q, T, delta, pair_codes, list(status), stats
+def check_options(args):
+    """Refuse options that would be silently ignored, and values out of range.
 
+    :raises InputError: naming the option."""
+    def given(*names):  # (0.0 == False: compare by identity)
+        return [n for n in names if not any(getattr(args, n, None) is v for v in (None, False)) and
+                getattr(args, n) != []]
 
-def _dynamic(tail, traj, rtol, atol, progress):
-    if traj.kind == "delta" and not traj.prescribed.all():
-        raise InputError(f"{os.path.basename(traj.path)}: the dynamic model needs joint angles or all six cable columns")
-    trajectory = _core.Trajectory(traj.t, q_des=traj.q_des) if traj.kind == "q" else \
-        _core.Trajectory(traj.t, delta_des=traj.delta_des)
-    options = _core.SimulationOptions(rtol=rtol, atol=atol)
-    steps = len(traj.t)
-    try:
-        res, failure = tail.simulate(trajectory, traj.t, options=options,
-                                     progress=lambda done, total: progress.update(done)), None
-    except SimulationError as e:
-        res, failure = e.partial, e
-    n = len(res)
-    q = np.full((steps, tail.nq), np.nan)
-    T = np.full((steps, 3, tail.n_segments), np.nan)
-    delta = np.full_like(T, np.nan)
-    pairs = np.full((steps, tail.n_segments), -1)
-    q[:n], T[:n], delta[:n], pairs[:n] = res.q, res.T, res.delta, res.pairs
-    status = ["dynamic"] * n + ["not_reached"] * (steps - n)
-    stats = dict(res.stats, switch_events=res.events)
-    if failure is not None:
-        stats["failure"] = {"t": failure.t, "flag": failure.flag, "message": str(failure)}
-    return q, T, delta, pairs, status, stats
-
-
-def _fmt(v):
-    return "" if not np.isfinite(v) else repr(float(v))
-
-
-def main(argv=None):
-    args = build_parser().parse_args(argv)
-    started = time.perf_counter()
-    try:
-        params = load_parameters(args.params) if args.params else _core.Parameters()
-        if args.springs and args.springs != "paper":
-            method, _, free = args.springs.partition("-")
-            params.k_ex = springs.design(params, method, constrained=not free).k
-        elif args.springs == "paper":
-            params.k_ex = _core.Parameters().k_ex
-        tail = _core.Tail(params)
-        module = ActuationModule.from_toml(args.module, params.n_segments) if args.module else \
-            ActuationModule().validate(params.n_segments)
-        traj = read_trajectory(args.trajectory, params.n_links, params.n_segments)
-        instants = None
-        if args.snapshots:
-            try:
-                instants = [float(x) for x in args.snapshots.split(",")]
-            except ValueError:
-                raise InputError(f"--snapshots {args.snapshots!r}: expected times in s, like 0,0.25,0.5") from None
-            outside = [x for x in instants if not traj.t[0] <= x <= traj.t[-1]]
-            if outside:
-                raise InputError(f"--snapshots: {outside[0]} s is outside the trajectory "
-                                 f"[{traj.t[0]}, {traj.t[-1]}] s")
-    except (InputError, ValueError) as e:
-        return fail(str(e))
-    if traj.kind == "q":
-        over = first_row_beyond_stops(traj, params.beta_lim)
-        if over is not None:
-            s, joint, beta = over
-            return fail(f"{os.path.basename(traj.path)}:{traj.lines[s]}: joint {joint} bends "
-                        f"{np.degrees(beta):.3f} deg, beyond the stop at {np.degrees(params.beta_lim):.3f} deg")
-    if args.model == "kinematic" and traj.kind != "q":
-        return fail("--model kinematic needs joint-angle columns (phi1.., theta1..)")
-
-    try:
-        if args.model == "kinematic":
-            q, T, delta, pair_codes, status, stats = _kinematic(tail, traj)
-        elif args.model == "static":
-            progress = Progress(len(traj.t), not args.quiet)
-            q, T, delta, pair_codes, status, stats = _static(tail, traj, progress)
-            progress.close()
-        else:
-            progress = Progress(len(traj.t), not args.quiet)
-            q, T, delta, pair_codes, status, stats = _dynamic(tail, traj, args.rtol, args.atol, progress)
-            progress.close()
-    except (InputError, ValueError) as e:
-        return fail(str(e))
-    # setpoints for the motors; a sample beyond a limit stops the run before anything is written
-    solved = [s for s, st in enumerate(status) if st in ("converged", "kinematic", "dynamic")]
-    setpoints = None
-    try:
-        ok = np.array(solved, int)
-        if len(ok):
-            tension = np.where(np.isfinite(T[ok]), T[ok], 0.0)  # the kinematic model has none
-            setpoints = module.setpoints(traj.t[ok], delta[ok], tension, pair_codes[ok],
-                                         lines=[traj.lines[s] for s in ok])
-    except InputError as e:
-        return fail(f"{os.path.basename(traj.path)}: {e}")
-    stream = None
-    if args.can:
-        try:
-            stream = _prepare_can(args, module, tail, traj, ok, delta, T, pair_codes)
-        except InputError as e:
-            return fail(str(e))
-    runtime = time.perf_counter() - started
-
-    out = args.out or os.path.join("usrt-out", traj.name)
-    os.makedirs(out, exist_ok=True)
-    if setpoints is not None:
-        write_csv(os.path.join(out, "setpoints.csv"), setpoints.header(), list(setpoints.rows()))
-    S = tail.n_segments
-    tension_cols = [f"T{j}_{k}" for k in range(1, S + 1) for j in range(1, 4)]
-    header = ["t"] + joint_columns(params.n_links) + tension_cols + cable_columns(S) + \
-        [f"pair_{k}" for k in range(1, S + 1)] + ["status"]
-    rows = []
-    for s in range(len(traj.t)):
-        flat_T = T[s].T.ravel()  # [segment][cable]
-        flat_d = delta[s].T.ravel()
-        rows.append([_fmt(traj.t[s])] + [_fmt(v) for v in q[s]] + [_fmt(v) for v in flat_T] +
-                    [_fmt(v) for v in flat_d] + [str(c) if c >= 0 else "" for c in pair_codes[s]] + [status[s]])
-    write_csv(os.path.join(out, "solution.csv"), header, rows)
-
-    failed = [s for s, st in enumerate(status) if st not in ("converged", "kinematic", "dynamic")]
-    switches = []
-    if "switch_events" in stats:  # the dynamic model's own event times
-        switches = [{"t": e["t"], "segment": e["segment"], "from": e["from"], "to": e["to"]}
-                    for e in stats.pop("switch_events")]
-    else:
-        for k in range(S):
-            for s in range(1, len(traj.t)):
-                a, b = pair_codes[s - 1, k], pair_codes[s, k]
-                if a >= 0 and b >= 0 and a != b:
-                    switches.append({"t": float(traj.t[s]), "segment": k + 1, "from": int(a), "to": int(b)})
-        switches.sort(key=lambda w: w["t"])
-    with np.errstate(all="ignore"):
-        peak = {f"T{j + 1}_{k + 1}": (float(np.nanmax(T[:, j, k])) if np.isfinite(T[:, j, k]).any() else None)
-                for k in range(S) for j in range(3)}
-    summary = {
-        "trajectory": os.path.abspath(traj.path),
-        "model": args.model,
-        "samples": len(traj.t),
-        "failed_samples": len(failed),
-        "first_failed_line": traj.lines[failed[0]] if failed else None,
-        "solver": stats,
-        "peak_tension_N": peak,
-        "pair_switches": switches,
-        "runtime_s": runtime,
-    }
-    can_failure = plant = None
-    # from the CAN run's first frame to the summary, SIGINT and SIGTERM quick-stop the module
-    signals = StopOnSignals(stream[0].controller, redeliver=False) if stream is not None else contextlib.nullcontext()
-    with signals:
-        if stream is not None:
-            summary["can"], can_failure = _run_can(args, stream, out)
-            plant = stream[0].plant
-            if plant is not None:
-                summary["can"]["plant"] = _plant_summary(stream[0], plant, tail, traj, q, T)
-        write_json(os.path.join(out, "summary.json"), summary)
-    if stream is not None and signals.received:
-        return _interrupted(signals.received, can_failure, out, len(stream[0].controller.log) > 0, plant is not None)
-    figures = []
-    if args.plot or args.animate:
-        from usrt import plots
-
-        title = f"{traj.name} ({args.model} model)"
-        if args.plot:
-            figures += plots.time_histories(os.path.join(out, ""), traj.t, q, T, delta, params, title)
-            mid = traj.t[0] + 0.5 * (traj.t[-1] - traj.t[0])
-            figures.append(plots.snapshots(os.path.join(out, "snapshots.png"), tail, traj.t, np.nan_to_num(q),
-                                           instants or [traj.t[0], mid, traj.t[-1]], title))
-        if args.animate:
-            figures.append(plots.animation(args.animate, tail, traj.t, np.nan_to_num(q), title))
-        if args.plot and plant is not None and stream[0].stream_reached() is not None:
-            achieved_t = np.array(plant.t) - stream[0].stream_reached() + traj.t[0]
-            figures.append(plots.plan_and_plant(os.path.join(out, "plant_vs_plan.png"), traj.t, q, T, achieved_t,
-                                                np.array(plant.q), np.array(plant.T), params,
-                                                f"{traj.name}: planned ({args.model} model) and achieved (plant)"))
-
-    if not args.quiet:
-        text = (f"{traj.name}: {len(traj.t)} samples over {traj.t[-1] - traj.t[0]:.3f} s, {args.model} model, "
-                f"solved in {runtime:.3f} s.")
-        if args.model != "kinematic":
-            tmax = max((v for v in peak.values() if v is not None), default=float("nan"))
-            text += (f" Peak cable tension {tmax:.2f} N; {len(switches)} tensioned-pair switch"
-                     f"{'es' if len(switches) != 1 else ''}"
-                     + (": " + ", ".join(f"segment {w['segment']} {w['from']}->{w['to']} at t = {w['t']:.3f} s"
-                                         for w in switches) if switches else "") + ".")
-        if stream is not None:
-            c = summary["can"]
-            text += (f" CAN: {c['cycles']} cycles at {c['rate_hz']:g} Hz ({c['mode']}, bus load "
-                     f"{c['bus_load_percent']:.1f} % of {c['bitrate'] / 1e3:g} kbit/s)"
-                     + (f", max following error {c['max_following_error_counts']} counts"
-                        if c["max_following_error_counts"] is not None else "")
-                     + _saturation_text(c["torque_saturation"])
-                     + (f"; stopped: {c['fault']['message']}" if c.get("fault") else "") + ".")
-        text += f" Wrote {os.path.join(out, 'solution.csv')}, setpoints.csv" + \
-            (", can_log.csv" if stream is not None else "") + (", plant.csv" if plant is not None else "") + \
-            " and summary.json" + \
-            (f" and {len(figures)} figure{'s' if len(figures) != 1 else ''}" if figures else "") + "."
-        print(text)
-    if failed:
-        print(f"usrt-run: {len(failed)} of {len(traj.t)} samples did not solve; first at "
-              f"{os.path.basename(traj.path)}:{traj.lines[failed[0]]} ({status[failed[0]]})", file=sys.stderr)
-    if can_failure is not None:
-        print(f"usrt-run: CAN: {can_failure}", file=sys.stderr)
-    return 1 if failed or can_failure is not None else 0
-
-
-def _prepare_can(args, module, tail, traj, ok, delta, T, pair_codes):
-    """The cycle-rate setpoints, the bus and the Controller: every check that can refuse
-    the run (limits, bus load, the bus itself) happens here, before anything is written."""
-    from firmware_sim import FaultPlan
-    from usrt.control.streaming import StreamRun
-
-    if not args.sim and (args.sim_fault or args.seed or args.plant):
-        raise InputError("--sim-fault, --seed and --plant act on the simulated module: add --sim")
-    for name in ("cable_stiffness", "cable_damping"):
+    needs = [
+        (given("sim", "rate", "refuse_saturation") + [n for n in BUS_OPTIONS if n in args], "--can", args.can),
+        (given("realtime", "sim_fault", "seed", "plant"), "--can --sim", args.can and args.sim),
+        (given("cable_stiffness", "cable_damping"), "--can --sim --plant", args.can and args.sim and args.plant),
+        (given("snapshots"), "--plot", args.plot),
+        (given("fps"), "--animate", args.animate),
+    ]
+    for names, what, present in needs:
+        if names and not present:
+            shown = ", ".join(BUS_OPTIONS.get(n, "--" + n.replace("_", "-")) for n in names)
+            raise InputError(f"{shown}: only with {what}, and it is missing")
+    if args.model != "dynamic" and given("rtol", "atol"):
+        shown = " and ".join("--" + n for n in given("rtol", "atol"))
+        raise InputError(f"{shown}: tolerances of the dynamic model; the {args.model} model has none")
+    for name, low in (("rtol", 0.0), ("atol", 0.0), ("cable_stiffness", 0.0), ("rate", 0.0), ("fps", 0.0)):
         v = getattr(args, name)
-        if not (np.isfinite(v) and (v > 0 if name == "cable_stiffness" else v >= 0)):
-            raise InputError(f"--{name.replace('_', '-')} {v}: must be a finite number "
-                             f"{'> 0' if name == 'cable_stiffness' else '>= 0'}")
-    if len(ok) != len(traj.t):
-        raise InputError("--can needs every sample solved; fix the failing samples first")
-    if args.rate is not None:
-        module.can.rate_hz = args.rate
-        module.can.validate()
-    module.can.refuse_torque_saturation |= args.refuse_saturation
-    tension = np.where(np.isfinite(T), T, 0.0)
-    t, d, tt, pp = module.resample(traj.t, delta, tension, pair_codes)
-    setpoints = module.setpoints(t, d, tt, pp)
-    faults = FaultPlan(seed=args.seed)
-    for spec in args.sim_fault:
-        faults.add(spec)
-    config = bus_config(module.can, args)  # its bitrate: the bus's, the bus-load check's and the summary's
-    plant = dict(tail=tail, stiffness=args.cable_stiffness, damping=args.cable_damping) if args.plant else None
-    return StreamRun(module, setpoints, config, sim=args.sim, faults=faults, plant=plant), config
+        if v is not None and not (np.isfinite(v) and v > low):
+            raise InputError(f"--{name.replace('_', '-')} {v}: must be a finite number > 0")
+    if args.cable_damping is not None and not (np.isfinite(args.cable_damping) and args.cable_damping >= 0):
+        raise InputError(f"--cable-damping {args.cable_damping}: must be a finite number >= 0")
+    if args.fps is not None and args.fps > MAX_FPS:
+        raise InputError(f"--fps {args.fps:g}: at most {MAX_FPS:g} (a GIF's frame delays are hundredths of a "
+                         "second, and viewers slow frames shorter than 20 ms)")
+    if not 1 <= args.digits <= 17:
+        raise InputError(f"--digits {args.digits}: expected 1..17")
 
 
-def _plant_summary(stream, plant, tail, traj, q, T):
-    """Achieved against planned over the streamed window: joint angles, tensions, tail tip."""
-    section = {"cable_stiffness_N_per_m": plant.plant.stiffness, "cable_damping_N_s_per_m": plant.plant.damping,
-               "ida": plant.plant.stats}
-    reached = stream.stream_reached()
-    if reached is None:
-        return section
-    t = np.array(plant.t) - reached + traj.t[0]
-    inside = (t >= traj.t[0] - 1e-9) & (t <= traj.t[-1] + 1e-9)
-    if not inside.any():
-        return section
-    achieved_q = np.array(plant.q)[inside]
-    planned_q = np.array([np.interp(t[inside], traj.t, q[:, i]) for i in range(q.shape[1])]).T
-    achieved_T = np.array(plant.T)[inside].reshape(len(achieved_q), -1)
-    planned_T = np.array([np.interp(t[inside], traj.t, col) for col in np.nan_to_num(T).reshape(len(T), -1).T]).T
-    tip = lambda x: tail.kinematics(x)["disks"][-1]
-    tip_error = [np.linalg.norm(tip(a) - tip(b)) for a, b in zip(achieved_q, planned_q)]
-    section.update(max_joint_angle_error_rad=float(np.abs(achieved_q - planned_q).max()),
-                   max_tension_error_N=float(np.abs(achieved_T - planned_T).max()),
-                   max_tip_error_m=float(max(tip_error)), rms_tip_error_m=float(np.sqrt(np.mean(np.square(tip_error)))))
-    return section
+def check_animation_path(path, out):
+    """Where the GIF goes (None without --animate): inside the output folder it is staged
+    with the run. :raises InputError: before anything is computed."""
+    if path is None:
+        return None
+    full = os.path.abspath(path)
+    if os.path.isdir(full):
+        raise InputError(f"--animate {path}: is a folder; name a .gif file")
+    if not full.lower().endswith(".gif"):
+        raise InputError(f"--animate {path}: only GIF animations are written (name it .gif)")
+    folder = os.path.dirname(full)
+    if folder == os.path.abspath(out):
+        return full
+    if not os.path.isdir(folder):
+        raise InputError(f"--animate {path}: the folder {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise InputError(f"--animate {path}: cannot write in {folder}")
+    return full
 
 
-def _run_can(args, prepared, out):
-    """Stream; returns the summary's ``can`` section and the failure (None if none)."""
-    stream, config = prepared
-    realtime = args.realtime or not args.sim
-    c = stream.controller
-    section = {"interface": config.get("interface"), "channel": config.get("channel"), "bitrate": c.load.bitrate,
-               "rate_hz": 1 / c.period, "mode": "real time" if realtime else "lockstep",
-               "bus_load_percent": 100 * c.load.fraction, "simulated_module": bool(args.sim)}
-    failure = None
+def snapshot_times(text, t):
+    if text is None:
+        return None
     try:
-        report = stream.run(realtime=realtime, log_path=os.path.join(out, "can_log.csv"),
-                            plant_path=os.path.join(out, "plant.csv"))
-        failure = report.fault
-        errors = [e for e in c.max_following_error if e is not None]
-        section.update(cycles=report.cycles, wall_s=report.wall_s, max_following_error_counts=max(errors, default=0))
-        if realtime:
-            section.update(late_cycles=report.late_cycles, skipped_slots=report.skipped_slots,
-                           jitter_ms={f"p{k}": 1e3 * v for k, v in report.jitter_percentiles().items()})
-    except ControlError as e:
-        failure = e
-        section.update(cycles=c.cycle, max_following_error_counts=None)
-    finally:
-        stream.close()
-    section["torque_saturation"] = dict(c.saturation(), streamed_samples=len(c.positions),
-                                        refused=c.settings.refuse_torque_saturation)
-    section["drive_states"] = {m.name: c.state_name(i) for i, m in enumerate(c.motors)}
-    if failure is not None:
-        section["fault"] = {"message": str(failure), "node": getattr(failure, "node", None),
-                            "reason": getattr(failure, "reason", str(failure)), "cycle": getattr(failure, "cycle", None)}
-        if getattr(failure, "signal", None) is not None:
-            section["fault"]["signal"] = signal.Signals(failure.signal).name
-    return section, failure
+        instants = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise InputError(f"--snapshots {text!r}: expected times in s, like 0,0.25,0.5") from None
+    outside = [x for x in instants if not t[0] <= x <= t[-1]]
+    if outside:
+        raise InputError(f"--snapshots: {outside[0]} s is outside the trajectory [{t[0]}, {t[-1]}] s")
+    return instants
 
 
-def _saturation_text(saturation):
+def prepare_stream(args, solution):
+    """The prepared CAN run (every refusal happens here, before anything is written)."""
+    from usrt.solution_stream import SolutionStream
+
+    config = bus_config(solution.module.can, args)  # its bitrate: the bus's, the bus-load check's and the summary's
+    plant = None
+    if args.plant:
+        plant = {"stiffness": args.cable_stiffness if args.cable_stiffness is not None else DEFAULT_STIFFNESS,
+                 "damping": args.cable_damping if args.cable_damping is not None else DEFAULT_DAMPING}
+    return SolutionStream(solution, config, sim=args.sim, faults=args.sim_fault, seed=args.seed or 0, plant=plant,
+                          rate=args.rate, refuse_saturation=args.refuse_saturation)
+
+
+# --- the run ----------------------------------------------------------------------------
+
+def solve(args, progress):
+    """(solution, output folder, GIF path, snapshot times, prepared stream or None).
+
+    :raises InputError: for anything refused; nothing has been written."""
+    check_options(args)
+    params = parameters(args.params, args.springs)
+    module = actuation_module(args.module, params.n_segments)
+    out = args.out or os.path.join("usrt-out", "stdin" if args.trajectory == "-" else
+                                   os.path.splitext(os.path.basename(args.trajectory))[0])
+    check_output_folder(out)
+    gif = check_animation_path(args.animate, out)
+    progress.update("read", 0, 1)
+    traj = read_trajectory(args.trajectory, params.n_links, params.n_segments)
+    instants = snapshot_times(args.snapshots, traj.t)
+    solution = run(traj, model=args.model, params=params, module=module, rtol=args.rtol, atol=args.atol,
+                   progress=progress.update)
+    solution.summary.update(springs=args.springs,
+                            params_file=os.path.abspath(args.params) if args.params else None)
+    solution.summary["module"]["file"] = os.path.abspath(args.module) if args.module else None
+    try:
+        solution.setpoints()  # a sample beyond a motor limit stops the run before anything is written
+    except InputError as e:
+        raise InputError(f"{traj.label}: {e}") from None
+    stream = prepare_stream(args, solution) if args.can else None
+    return solution, out, gif, instants, stream
+
+
+def write_run(args, solution, out, gif, instants, stream, progress):
+    """Write the run into ``out`` (staged, then in place); with a stream, stream it first.
+    Returns (figures written, the CAN failure, the signals received)."""
+    figures, can_failure = [], None
+    # from the CAN run's first frame to the folder in place, SIGINT and SIGTERM quick-stop the module
+    signals = StopOnSignals(stream.controller, redeliver=False) if stream is not None else contextlib.nullcontext()
+    with signals:
+        with staged_folder(out) as stage:
+            solution.write_into(stage, args.digits, progress=lambda done, total: progress.update("write", done, total))
+            extra = {}
+            if stream is not None:
+                extra["can"], can_failure = stream.run(stage, realtime=args.realtime or not args.sim)
+                if stream.plant is not None:
+                    extra["can"]["plant"] = stream.plant_summary()
+            interrupted = stream is not None and signals.received
+            if not interrupted:
+                figures = write_figures(args, solution, stage, out, gif, instants, stream)
+            solution.write_summary(stage, extra)
+    return figures, can_failure, signals.received if stream is not None else []
+
+
+def write_figures(args, solution, stage, out, gif, instants, stream):
+    from usrt import plots
+
+    figures = []
+    title = f"{solution.summary['name']} ({solution.model} model)"
+    if args.plot:
+        figures += solution.write_figures(stage, instants)
+        window = stream.plant_window() if stream is not None and stream.plant is not None else None
+        if window is not None:
+            figures.append(plots.plan_and_plant(os.path.join(stage, "plant_vs_plan.png"), solution, *window,
+                                                f"{solution.summary['name']}: planned ({solution.model} model) "
+                                                f"and achieved (plant)"))
+    if gif is not None:
+        inside = os.path.dirname(gif) == os.path.abspath(out)
+        target = os.path.join(stage, os.path.basename(gif)) if inside else gif
+        # rendered under a temporary name (ending .gif, as the writer wants) and renamed when whole
+        fd, rendering = tempfile.mkstemp(prefix="." + os.path.basename(target) + ".", suffix=".gif",
+                                         dir=os.path.dirname(target))
+        os.close(fd)
+        try:
+            plots.animation(rendering, solution, title, fps=args.fps or DEFAULT_FPS)
+            os.chmod(rendering, 0o666 & ~_umask())
+            os.replace(rendering, target)
+        finally:
+            if os.path.exists(rendering):
+                os.unlink(rendering)
+        figures.append(gif)
+    return figures
+
+
+# --- reporting --------------------------------------------------------------------------
+
+def _umask():
+    umask = os.umask(0)
+    os.umask(umask)
+    return umask
+
+
+def summary_text(solution, out, can, files, figures):
+    s = solution.summary
+    t = solution.t
+    text = (f"{s['name']}: {len(t)} samples over {t[-1] - t[0]:.3f} s, {solution.model} model, "
+            f"solved in {s['runtime_s']:.3f} s.")
+    if solution.model != "kinematic":
+        peaks = [v for v in s["peak_tension_N"].values() if v is not None]
+        switches = s["pair_switches"]
+        if peaks:
+            text += f" Peak cable tension {max(peaks):.2f} N;"
+        else:
+            text += " No sample solved, so no tensions;"
+        text += (f" {len(switches)} tensioned-pair switch{'es' if len(switches) != 1 else ''}"
+                 + (": " + ", ".join(f"segment {w['segment']} {w['from']}->{w['to']} at t = {w['t']:.3f} s"
+                                     for w in switches) if switches else "") + ".")
+    if can is not None:
+        text += (f" CAN: {can['cycles']} cycles at {can['rate_hz']:g} Hz ({can['mode']}, bus load "
+                 f"{can['bus_load_percent']:.1f} % of {can['bitrate'] / 1e3:g} kbit/s)"
+                 + (f", max following error {can['max_following_error_counts']} counts"
+                    if can["max_following_error_counts"] is not None else "")
+                 + saturation_text(can["torque_saturation"])
+                 + (f"; stopped: {can['fault']['message']}" if can.get("fault") else "") + ".")
+    order = ["solution.csv", "setpoints.csv", "can_log.csv", "plant.csv"]
+    shown = sorted((f for f in files if f != "summary.json" and not f.endswith((".png", ".gif"))),
+                   key=lambda f: (order.index(f) if f in order else len(order), f))
+    text += f" Wrote {os.path.join(out, shown[0]) if shown else out}" + "".join(f", {f}" for f in shown[1:]) + \
+        " and summary.json" + (f" and {len(figures)} figure{'s' if len(figures) != 1 else ''}" if figures else "") + "."
+    return text
+
+
+def saturation_text(saturation):
     """The stdout clause on torque saturation; empty when no sample saturated."""
     parts = []
     for key, what in (("feed_forward", "torque feed-forward"), ("torque_actual", "drive torque")):
@@ -464,8 +359,32 @@ def _saturation_text(saturation):
     return "".join(f"; {p}" for p in parts)
 
 
-def _interrupted(received, failure, out, logged, plant):
-    """The one line of a CAN run stopped by a signal; the exit status 128 + its number."""
+def notes(solution):
+    """stderr lines on what the run did not do as asked."""
+    lines = []
+    s = solution.summary
+    failed = solution.failed
+    label = os.path.basename(s["trajectory"]) if s["trajectory"] != "-" else "<stdin>"
+    if len(failed):
+        lines.append(f"{PROG}: {len(failed)} of {len(solution)} samples did not solve; first at "
+                     f"{label}:{solution.lines[failed[0]]} ({solution.status[failed[0]]})")
+        failure = s["solver"].get("failure")
+        if failure:
+            lines.append(f"{PROG}: the dynamic model stopped: {failure['message']}")
+        lines.append(f"{PROG}: setpoints.csv not written: the motors are only sent a trajectory solved throughout")
+    error = s.get("angle_error_rad")
+    if error and error["max"] > ANGLE_ERROR_WARNING:
+        lines.append(f"{PROG}: warning: the solved shape is up to {error['max']:.4g} rad "
+                     f"({np.degrees(error['max']):.3g} deg) from the commanded joint angles ({label}:{error['line']}, "
+                     f"t = {error['t']:.4g} s): the cables cannot hold that shape against the tail's loads; "
+                     f"angle_error in solution.csv has it per sample")
+    for spec, why in s.get("can", {}).get("faults_not_reached", {}).items():
+        lines.append(f"{PROG}: warning: --sim-fault {spec} never happened: {why}")
+    return lines
+
+
+def interrupted_line(received, failure, out, files):
+    """The one line of a CAN run stopped by a signal."""
     first = received[0]
     if isinstance(failure, Interrupted):
         what = str(failure)
@@ -473,10 +392,74 @@ def _interrupted(received, failure, out, logged, plant):
         what = f"{signal.Signals(first).name} after the run had " + \
             (f"stopped ({failure})" if failure is not None else "ended (the drives disabled)")
     more = f" ({len(received)} signals)" if len(received) > 1 else ""
-    files = (["can_log.csv"] if logged else []) + (["plant.csv"] if plant else []) + ["summary.json"]
-    print(f"usrt-run: CAN: {what}{more}; wrote " + ", ".join(files[:-1]) + (" and " if len(files) > 1 else "")
-          + files[-1] + f" in {out}", file=sys.stderr)
-    return 128 + first
+    shown = [f for f in ("can_log.csv", "plant.csv") if f in files] + ["summary.json"]
+    return (f"{PROG}: CAN: {what}{more}; wrote " + ", ".join(shown[:-1]) + (" and " if len(shown) > 1 else "")
+            + shown[-1] + f" in {out}")
+
+
+class _Terminated(BaseException):
+    """SIGTERM outside a CAN run: unwinds like Ctrl-C, so that no staging folder is left."""
+
+
+def _terminate(signum, frame):
+    raise _Terminated()
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
+    try:
+        return _main(args, argv)
+    except (KeyboardInterrupt, _Terminated) as e:
+        signum = signal.SIGINT if isinstance(e, KeyboardInterrupt) else signal.SIGTERM
+        print(f"{PROG}: {signal.Signals(signum).name}: stopped; the output folder is as it was", file=sys.stderr)
+        return 128 + signum
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main_thread():
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def _main(args, argv):
+    progress = Progress(not args.quiet)
+    try:
+        try:
+            solution, out, gif, instants, stream = solve(args, progress)
+        except InputError as e:
+            progress.close()
+            return fail(str(e))
+        solution.summary["command_line"] = shlex.join([PROG] + list(sys.argv[1:] if argv is None else argv))
+        try:
+            figures, can_failure, received = write_run(args, solution, out, gif, instants, stream, progress)
+        except InputError as e:
+            progress.close()
+            return fail(str(e))
+        finally:
+            if stream is not None:
+                stream.close()
+        progress.close()
+        files = solution.summary["files"]
+        if received:
+            print(interrupted_line(received, can_failure, out, files), file=sys.stderr)
+            return 128 + received[0]
+        if not args.quiet:
+            print(summary_text(solution, out, solution.summary.get("can"), files, figures))
+        for line in notes(solution):
+            print(line, file=sys.stderr)
+        if can_failure is not None:
+            print(f"{PROG}: CAN: {can_failure}", file=sys.stderr)
+        sys.stdout.flush()  # a closed pipe shows here, not at the interpreter's exit
+        return 1 if len(solution.failed) or can_failure is not None else 0
+    except BrokenPipeError:
+        # stdout closed by the reader (| head): nothing more to say, and nobody to say it to
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":

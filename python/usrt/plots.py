@@ -1,7 +1,15 @@
-"""Figures of a solved trajectory (matplotlib, drawn off-screen): joint angles, cable
-tensions and displacements per segment, and a 3-D view of the tail."""
+"""Figures of a solved trajectory (matplotlib, drawn off-screen): joint angles (solved and
+commanded), cable tensions and displacements per segment, the tail in 3-D with top and
+side views, an animation, and the closed loop's planned against achieved.
+
+A sample that did not solve is drawn as nothing (a gap, never a line to zero) and the
+span of every failed sample is shaded red in the time plots; a pose that did not solve
+says so in place of the tail. A plot with nothing to show says why.
+"""
 
 import numpy as np
+
+FAILED_COLOUR = "#d62728"
 
 
 def _pyplot():
@@ -18,124 +26,256 @@ def _segments(n_links, tie_off):
     return [list(range(ends[s] + 1, ends[s + 1] + 1)) for s in range(len(tie_off))]
 
 
-def time_histories(path_prefix, t, q, T, delta, params, title):
-    """Writes <prefix>joint_angles.png, <prefix>tensions.png, <prefix>displacements.png."""
+def _failed_spans(t, solved):
+    """(start, end) time spans of runs of unsolved samples, each widened to the
+    neighbouring samples so that a single failure is visible."""
+    spans, s, n = [], 0, len(t)
+    while s < n:
+        if solved[s]:
+            s += 1
+            continue
+        e = s
+        while e < n and not solved[e]:
+            e += 1
+        spans.append((t[max(s - 1, 0)], t[min(e, n - 1)]))
+        s = e
+    return spans
+
+
+def _mark_failures(ax, solution, label=True):
+    spans = _failed_spans(solution.t, solution.solved)
+    for i, (a, b) in enumerate(spans):
+        ax.axvspan(a, b, color=FAILED_COLOUR, alpha=0.15, lw=0, label="not solved" if label and i == 0 else None)
+    return bool(spans)
+
+
+def _empty(ax, why):
+    ax.text(0.5, 0.5, why, transform=ax.transAxes, ha="center", va="center", fontsize=9, color="0.3", wrap=True)
+
+
+def _draw_series(ax, t, y, **kw):
+    # one sample: a marker, since a line needs two
+    ax.plot(t, y, marker="o" if len(t) == 1 else None, **kw)
+
+
+def _failure_note(fig, solution):
+    failed = len(solution.failed)
+    if failed:
+        fig.text(0.01, 0.005, f"{failed} of {len(solution)} samples did not solve (shaded; first at "
+                 f"t = {solution.t[solution.failed[0]]:.4g} s, {solution.status[solution.failed[0]]})",
+                 fontsize=8, color=FAILED_COLOUR, ha="left", va="bottom")
+
+
+def time_histories(path_prefix, solution, title):
+    """Writes <prefix>joint_angles.png (commanded angles dashed, when the input was joint
+    angles), <prefix>tensions.png, <prefix>displacements.png; returns their paths."""
     plt = _pyplot()
+    params = solution.params
     n, segs = params.n_links, _segments(params.n_links, params.tie_off)
+    t, q = solution.t, solution.q
     written = []
 
     fig, axes = plt.subplots(2, len(segs), figsize=(5 * len(segs), 6), squeeze=False, sharex=True)
     for s, joints in enumerate(segs):
         for row, (name, offset) in enumerate((("pitch phi", 0), ("yaw theta", n))):
             ax = axes[row, s]
-            for j in joints:
-                ax.plot(t, np.degrees(q[:, offset + j - 1]), label=f"joint {j}")
-            ax.set_title(f"segment {s + 1}: {name}", fontsize=10)
+            for c, j in enumerate(joints):
+                _draw_series(ax, t, np.degrees(q[:, offset + j - 1]), color=f"C{c}", label=f"joint {j}")
+                if solution.q_des is not None and solution.model != "kinematic":
+                    ax.plot(t, np.degrees(solution.q_des[:, offset + j - 1]), "--", color=f"C{c}", lw=0.9)
+            _mark_failures(ax, solution)
+            commanded = " (dashed: commanded)" if solution.q_des is not None and solution.model != "kinematic" else ""
+            ax.set_title(f"segment {s + 1}: {name}{commanded}", fontsize=10)
             ax.set_ylabel("deg")
             ax.legend(fontsize=7)
         axes[1, s].set_xlabel("t, s")
     fig.suptitle(title)
-    fig.tight_layout()
+    _failure_note(fig, solution)
+    fig.tight_layout(rect=(0, 0.02, 1, 1))
     written.append(path_prefix + "joint_angles.png")
     fig.savefig(written[-1], dpi=110)
     plt.close(fig)
 
-    for name, data, unit, scale in (("tensions", T, "N", 1.0), ("displacements", delta, "mm", 1e3)):
+    for name, data, unit, scale in (("tensions", solution.T, "N", 1.0), ("displacements", solution.delta, "mm", 1e3)):
         fig, axes = plt.subplots(1, len(segs), figsize=(5 * len(segs), 3.4), squeeze=False)
         for s in range(len(segs)):
             ax = axes[0, s]
-            for j in range(3):
-                ax.plot(t, scale * data[:, j, s], label=f"cable {j + 1}")
+            if name == "tensions" and solution.model == "kinematic":
+                _empty(ax, "kinematic model: geometry only, no tensions\n(solve with --model static or dynamic)")
+            elif not np.isfinite(data[:, :, s]).any():
+                _empty(ax, "no sample solved")
+            else:
+                for j in range(3):
+                    _draw_series(ax, t, scale * data[:, j, s], label=f"cable {j + 1}")
+                ax.legend(fontsize=7)
+            _mark_failures(ax, solution, label=False)
             ax.set_title(f"segment {s + 1}: cable {name}", fontsize=10)
             ax.set_xlabel("t, s")
             ax.set_ylabel(unit)
-            ax.legend(fontsize=7)
         fig.suptitle(title)
-        fig.tight_layout()
+        _failure_note(fig, solution)
+        fig.tight_layout(rect=(0, 0.03, 1, 1))
         written.append(path_prefix + f"{name}.png")
         fig.savefig(written[-1], dpi=110)
         plt.close(fig)
     return written
 
 
-def _draw_tail(ax, tail, q, params):
-    k = tail.kinematics(q)
-    # plot axes: z (along the tail) to the right, y into the page, x (up) up
-    def xyz(p):
-        p = np.atleast_2d(p)
-        return p[:, 2], p[:, 1], p[:, 0]
+# plot axes: the tail's z (along it) to the right, y into the page, x (up) up
+def _xyz(p):
+    p = np.atleast_2d(p)
+    return p[:, 2], p[:, 1], p[:, 0]
 
-    chain = np.vstack([k["disks"][0], k["joints"], k["disks"][-1]])
-    ax.plot(*xyz(chain), color="0.2", lw=2.5)
+
+def _tail_lines(tail, q):
+    """The polylines of one pose: (points (m, 3), colour, width, style)."""
+    params = tail.params
+    k = tail.kinematics(q)
+    lines = [(np.vstack([k["disks"][0], k["joints"], k["disks"][-1]]), "0.2", 2.5, "-")]
     ring = np.linspace(0, 2 * np.pi, 40)
     radius = 1.3 * params.r_hl
     for i, (c, R) in enumerate(zip(k["disks"], k["rotations"])):
         circle = c + radius * (np.outer(np.cos(ring), R[:, 0]) + np.outer(np.sin(ring), R[:, 1]))
-        ax.plot(*xyz(circle), color="C0" if i else "0.4", lw=1)
+        lines.append((circle, "C0" if i else "0.4", 1.0, "-"))
     for a, b in zip(k["spring_lower"], k["spring_upper"]):
-        ax.plot(*xyz(np.vstack([a, b])), color="C2", lw=1.5)
+        lines.append((np.vstack([a, b]), "C2", 1.5, "-"))
     colours = ["C3", "C1", "C4"]
     for s, end in enumerate(params.tie_off):
         for j in range(3):
-            path = k["holes"][: end + 1, j]
-            ax.plot(*xyz(path), color=colours[j], lw=0.8 if s == 0 else 1.4, ls="-" if s else ":")
+            lines.append((k["holes"][: end + 1, j], colours[j], 0.8 if s == 0 else 1.4, "-" if s else ":"))
+    return lines
 
 
-def snapshots(path, tail, t, q, instants, title):
-    """3-D views of the tail at the samples nearest to ``instants`` (s)."""
+def _extent(tail, qs):
+    """A cube (centre, half width) holding every pose of qs, in plot coordinates."""
+    pts = [np.vstack([p for p, *_ in _tail_lines(tail, q)]) for q in qs]
+    if not pts:
+        reach = tail.params.l_j2j * tail.params.n_links
+        return np.array([reach / 2, 0.0, 0.0]), reach / 2
+    allp = np.vstack(pts)
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    centre = np.array(_xyz((lo + hi) / 2)).ravel()
+    return centre, 0.55 * float(np.max(hi - lo))
+
+
+def _draw_3d(ax, lines, centre, half):
+    for pts, colour, width, style in lines:
+        ax.plot(*_xyz(pts), color=colour, lw=width, ls=style)
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("z, m")
+    ax.set_ylabel("y, m")
+    ax.set_zlabel("x (up), m")
+    ax.view_init(elev=20, azim=-60)
+
+
+def _draw_view(ax, lines, centre, half, view):
+    """Orthographic: "top" looks down -x (z right, y up), "side" along y (z right, x up)."""
+    a, b = (0, 1) if view == "top" else (0, 2)
+    for pts, colour, width, style in lines:
+        xyz = _xyz(pts)
+        ax.plot(xyz[a], xyz[b], color=colour, lw=width, ls=style)
+    ax.set_xlim(centre[a] - half, centre[a] + half)
+    ax.set_ylim(centre[b] - half, centre[b] + half)
+    ax.set_aspect("equal")
+    ax.set_xlabel("z, m", fontsize=8)
+    ax.set_ylabel("y, m" if view == "top" else "x (up), m", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.set_title(view + " view", fontsize=8)
+
+
+LEGEND = "links grey, disks blue, springs green, cables 1 red, 2 orange, 3 purple"
+
+
+def snapshots(path, solution, instants, title):
+    """The tail at the samples nearest to ``instants`` (s): per instant a 3-D view, and
+    under it the top and side views, all on one scale that holds every pose drawn."""
+    from usrt import _core
+
     plt = _pyplot()
-    params = tail.params
+    tail = _core.Tail(solution.params)
+    t, q = solution.t, solution.q
     idx = [int(np.argmin(np.abs(t - x))) for x in instants]
-    fig = plt.figure(figsize=(4.2 * len(idx), 4.4))
-    reach = params.l_j2j * params.n_links
+    ok = [s for s in idx if np.isfinite(q[s]).all()]
+    centre, half = _extent(tail, [q[s] for s in ok])
+    fig = plt.figure(figsize=(4.2 * len(idx), 7.6))
+    grid = fig.add_gridspec(2, 2 * len(idx), height_ratios=(1.5, 1))
     for p, s in enumerate(idx):
-        ax = fig.add_subplot(1, len(idx), p + 1, projection="3d")
-        _draw_tail(ax, tail, q[s], params)
-        ax.set_xlim(0, reach)
-        ax.set_ylim(-reach / 2, reach / 2)
-        ax.set_zlim(-reach / 2, reach / 2)
-        ax.set_xlabel("z, m")
-        ax.set_ylabel("y, m")
-        ax.set_zlabel("x (up), m")
+        ax = fig.add_subplot(grid[0, 2 * p:2 * p + 2], projection="3d")
+        tops = [fig.add_subplot(grid[1, 2 * p + c]) for c in (0, 1)]
         ax.set_title(f"t = {t[s]:.3f} s", fontsize=10)
-        ax.view_init(elev=20, azim=-60)
-    fig.suptitle(title + " (links grey, disks blue, springs green, cables 1 red, 2 orange, 3 purple)", fontsize=9)
-    fig.tight_layout()
+        if s in ok:
+            lines = _tail_lines(tail, q[s])
+            _draw_3d(ax, lines, centre, half)
+            for view, a in zip(("top", "side"), tops):
+                _draw_view(a, lines, centre, half, view)
+        else:
+            ax.text2D(0.5, 0.5, f"not solved at t = {t[s]:.4g} s\n({solution.status[s]})", transform=ax.transAxes,
+                      ha="center", color=FAILED_COLOUR)
+            for a in tops:
+                a.axis("off")
+    fig.suptitle(title + f" ({LEGEND})", fontsize=9)
+    _failure_note(fig, solution)
+    fig.tight_layout(rect=(0, 0.02, 1, 0.97))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
-def animation(path, tail, t, q, title, frames=60):
-    """A GIF of the tail along the trajectory."""
-    plt = _pyplot()
+def frame_samples(t, fps):
+    """The sample shown in each frame of a real-time animation at ``fps``: the last
+    sample at or before each frame's time (the first frame at t[0], one past the end)."""
+    frames = max(1, int(np.floor((t[-1] - t[0]) * fps + 1e-9)) + 1)
+    times = t[0] + np.arange(frames) / fps
+    return np.clip(np.searchsorted(t, times + 1e-12, side="right") - 1, 0, len(t) - 1)
+
+
+def animation(path, solution, title, fps=20.0):
+    """A GIF of the tail along the trajectory in real time (``fps`` frames per second of
+    trajectory time), 3-D beside the top and side views."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
-    params = tail.params
-    reach = params.l_j2j * params.n_links
-    idx = np.unique(np.linspace(0, len(t) - 1, min(frames, len(t))).astype(int))
-    fig = plt.figure(figsize=(5, 5))
-    ax = fig.add_subplot(projection="3d")
+    from usrt import _core
+
+    plt = _pyplot()
+    tail = _core.Tail(solution.params)
+    t, q = solution.t, solution.q
+    idx = frame_samples(t, fps)
+    ok = [s for s in np.unique(idx) if np.isfinite(q[s]).all()]
+    centre, half = _extent(tail, [q[s] for s in ok[:: max(1, len(ok) // 50)]] + [q[s] for s in ok[-1:]])
+    fig = plt.figure(figsize=(9, 4.6))
+    ax = fig.add_subplot(1, 3, (1, 2), projection="3d")
+    top, side = fig.add_subplot(2, 3, 3), fig.add_subplot(2, 3, 6)
 
     def draw(f):
-        ax.cla()
-        _draw_tail(ax, tail, q[idx[f]], params)
-        ax.set_xlim(0, reach)
-        ax.set_ylim(-reach / 2, reach / 2)
-        ax.set_zlim(-reach / 2, reach / 2)
-        ax.set_title(f"{title}: t = {t[idx[f]]:.3f} s", fontsize=9)
-        ax.view_init(elev=20, azim=-60)
+        s = idx[f]
+        for a in (ax, top, side):
+            a.cla()
+        if np.isfinite(q[s]).all():
+            lines = _tail_lines(tail, q[s])
+            _draw_3d(ax, lines, centre, half)
+            _draw_view(top, lines, centre, half, "top")
+            _draw_view(side, lines, centre, half, "side")
+        else:
+            ax.text2D(0.5, 0.5, f"not solved ({solution.status[s]})", transform=ax.transAxes, ha="center",
+                      color=FAILED_COLOUR)
+        ax.set_title(f"t = {t[s]:.3f} s", fontsize=9)
+        fig.suptitle(f"{title}: {LEGEND}", fontsize=8)
 
     anim = FuncAnimation(fig, draw, frames=len(idx))
-    anim.save(path, writer=PillowWriter(fps=15))
+    anim.save(path, writer=PillowWriter(fps=fps))
     plt.close(fig)
     return path
 
 
-def plan_and_plant(path, t, q, T, t_plant, q_plant, T_plant, params, title):
+def plan_and_plant(path, solution, t_plant, q_plant, T_plant, title):
     """Planned (dashed) and achieved (solid) pitch and yaw angles per joint and tensions
     per cable, on the trajectory's time axis."""
     plt = _pyplot()
+    params = solution.params
+    t, q, T = solution.t, solution.q, solution.T
     n, S = params.n_links, len(params.tie_off)
     fig, axes = plt.subplots(3, S, figsize=(5.5 * S, 8.5), squeeze=False, sharex=True)
     segs = _segments(n, params.tie_off)
@@ -153,9 +293,11 @@ def plan_and_plant(path, t, q, T, t_plant, q_plant, T_plant, params, title):
             ax.legend(fontsize=7)
         ax = axes[2, s]
         for j in range(3):
-            ax.plot(t, T[:, j, s], "--", color=f"C{j}", lw=1)
+            if solution.model != "kinematic":
+                ax.plot(t, T[:, j, s], "--", color=f"C{j}", lw=1)
             ax.plot(t_plant[inside], T_plant[inside, j, s], color=f"C{j}", lw=1.2, label=f"cable {j + 1}")
-        ax.set_title(f"segment {s + 1}: tensions (dashed: planned)", fontsize=10)
+        planned = "dashed: planned" if solution.model != "kinematic" else "the kinematic plan has no tensions"
+        ax.set_title(f"segment {s + 1}: tensions ({planned})", fontsize=10)
         ax.set_ylabel("N")
         ax.set_xlabel("t, s")
         ax.legend(fontsize=7)

@@ -1,16 +1,20 @@
 """``usrt-springs``: choose the extension springs of a tail (MODEL.md section 6) and
 print them as a table like the paper's Table 2, or as JSON.
 
-Exit status: 0 on success, 2 for bad input, 1 when an optimisation failed.
+Exit status: 0 on success, 2 for bad input (nothing is written), 1 when an
+optimisation failed, gave stiffnesses that are not finite, or a design fails its spring
+checks (the table says which), 141 when standard output was closed (``| head``).
 """
 
 import argparse
 import json
+import os
+import signal
 import sys
 
 import numpy as np
 
-from usrt import _core
+from usrt import __version__, _core
 from usrt.errors import InputError
 from usrt.parameter_file import load_parameters
 from usrt.springs import METHODS, RULES, SpringDesignError, design
@@ -22,10 +26,11 @@ def build_parser():
         description="Choose extension-spring stiffnesses k_ex (N/m) for a USRT: zero actuation, or "
         "minimal cable tension over a vertical (pitch) or horizontal (yaw) sweep to the stops.",
     )
+    p.add_argument("--version", action="version", version=f"usrt-springs (usrt) {__version__}")
     p.add_argument("--method", choices=METHODS + ("all",), default="all", help="default: all")
     c = p.add_mutually_exclusive_group()
     c.add_argument("--constrained", dest="constraint", action="store_const", const="constrained",
-                   help="only the optimisations with k >= 0")
+                   help="only the optimisations with k >= 0 (vertical, horizontal)")
     c.add_argument("--unconstrained", dest="constraint", action="store_const", const="unconstrained",
                    help="only the optimisations without bounds (k < 0: the spring belongs below the joint)")
     p.add_argument("--params", metavar="FILE.toml", help="override any usrt.Parameters field")
@@ -53,6 +58,9 @@ def parse_weights(specs, n_segments):
             raise InputError(f"--weights {spec!r}: expected numbers like 1,0.5 or 2:1,0.5") from None
         if len(v) not in (2, 4) or any(not np.isfinite(x) or x < 0 for x in v):
             raise InputError(f"--weights {spec!r}: expected 2 or 4 finite weights >= 0")
+        if not any(x > 0 for x in v):
+            raise InputError(f"--weights {spec!r}: every weight is 0, so every stiffness would be optimal; "
+                             f"give at least one weight > 0")
         for s in rows:
             if not 0 <= s < n_segments:
                 raise InputError(f"--weights {spec!r}: segment {s + 1} is not in 1..{n_segments}")
@@ -80,19 +88,26 @@ def label(d):
     return f"{d.method} ({'k>=0' if d.constrained else 'free'})"
 
 
-def table(designs, n_links):
+def _term(weight, value):
+    return f"{value:.3f}" if weight == 1 else f"{weight:g}*{value:.3f}"
+
+
+def table(designs, n_links, weights=None):
+    """The text report; ``weights`` (n_segments, 2 cables, 2) as the designs used them
+    (default 1), so that each objective line is the weighted sum it prints."""
     cols = [label(d) for d in designs]
     width = max(14, *(len(c) + 2 for c in cols))
     lines = ["extension-spring stiffness k_ex, N/m", "joint" + "".join(c.rjust(width) for c in cols)]
     for i in range(n_links):
         lines.append(f"{i + 1:>5}" + "".join(f"{d.k[i]:{width}.1f}" for d in designs))
     lines.append("")
-    lines.append("objective per segment (magnitude + difference terms, N)")
+    lines.append("objective per segment (weighted magnitude + difference terms, N)")
     for d in designs:
         parts = []
         for s in d.segments:
-            terms = " + ".join(f"{s.magnitude[c]:.3f}+{s.difference[c]:.3f}" + (f" [{c}]" if c != "T" else "")
-                               for c in s.magnitude)
+            w = np.ones((2, 2)) if weights is None else weights[s.segment - 1]
+            terms = " + ".join(f"{_term(w[x, 0], s.magnitude[c])} + {_term(w[x, 1], s.difference[c])}"
+                               + (f" [{c}]" if c != "T" else "") for x, c in enumerate(s.magnitude))
             parts.append(f"segment {s.segment}: {s.objective:.3f} = {terms}")
         lines.append(f"  {label(d)} ({d.sweep} sweep): " + "; ".join(parts))
     failing = [(d, c) for d in designs for c in d.checks if not c.passes]
@@ -142,34 +157,81 @@ def plot(designs, path):
     plt.close(fig)
 
 
+def check_plot_path(path):
+    """:raises InputError: for a figure file that could not be written."""
+    if path is None:
+        return
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    ext = os.path.splitext(path)[1].lstrip(".").lower()
+    formats = FigureCanvasBase.get_supported_filetypes()
+    if ext not in formats:
+        raise InputError(f"--plot {path}: unknown figure format {'.' + ext if ext else '(no extension)'}; "
+                         f"use one of {', '.join('.' + f for f in sorted(formats))}")
+    folder = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise InputError(f"--plot {path}: is a folder; name a file")
+    if not os.path.isdir(folder):
+        raise InputError(f"--plot {path}: the folder {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise InputError(f"--plot {path}: cannot write in {folder}")
+
+
 def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
+        code = _main(args)
+        sys.stdout.flush()  # a closed pipe shows here, not at the interpreter's exit
+        return code
+    except BrokenPipeError:
+        # stdout closed by the reader (| head): nothing more to say, and nobody to say it to
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
+
+
+def _main(args):
+    try:
+        if args.method == "zero" and args.constraint is not None:
+            raise InputError(f"--{args.constraint}: the zero method solves in closed form, with no bounds to "
+                             "apply or lift")
         params = load_parameters(args.params) if args.params else _core.Parameters()
         weights = parse_weights(args.weights, params.n_segments)
         if args.allowed_extension is not None and not args.allowed_extension > 0:
             raise InputError("--allowed-extension: expected a length > 0 (m)")
+        check_plot_path(args.plot)
     except (InputError, ValueError) as e:
         print(f"usrt-springs: error: {e}", file=sys.stderr)
         return 2
     designs = []
     for method, constrained in runs(args.method, args.constraint):
         w = weights[:, :1] if method == "vertical" else weights
+        name = f"{method} ({'k>=0' if constrained else 'free'})" if method != "zero" else method
         try:
-            designs.append(design(params, method, constrained, w, args.points, args.rule, args.allowed_extension))
+            d = design(params, method, constrained, w, args.points, args.rule, args.allowed_extension)
         except SpringDesignError as e:
-            print(f"usrt-springs: {method} ({'k>=0' if constrained else 'free'}): {e}", file=sys.stderr)
+            print(f"usrt-springs: {name}: {e}", file=sys.stderr)
             return 1
         except ValueError as e:
             print(f"usrt-springs: error: {e}", file=sys.stderr)
             return 2
+        if not np.isfinite(d.k).all():
+            bad = [i + 1 for i in np.nonzero(~np.isfinite(d.k))[0]]
+            print(f"usrt-springs: {name}: no finite stiffness for joints {', '.join(map(str, bad))} with these "
+                  f"parameters (g = {params.g:g} m/s^2: without gravity or spring pretension there is no load for "
+                  f"the springs to carry)", file=sys.stderr)
+            return 1
+        designs.append(d)
     if args.plot:
         plot(designs, args.plot)
     if args.json:
         print(json.dumps({"n_links": params.n_links, "quadrature": {"points": args.points, "rule": args.rule},
                           "designs": [d.as_dict() for d in designs]}, indent=2))
     else:
-        print(table(designs, params.n_links))
+        print(table(designs, params.n_links, weights))
+    failing = [d for d in designs if not all(c.passes for c in d.checks)]
+    if failing:
+        print(f"usrt-springs: spring checks failed for {', '.join(label(d) for d in failing)}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -37,6 +37,15 @@ def smoothstep(x):
     return x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
 
 
+def _real(v):
+    """A number, and not a boolean (True is an int to Python, not to a module file)."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _integer(v):
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
 class SetpointLimitError(InputError):
     """A setpoint exceeds a motor limit; the message names the sample and the motor."""
 
@@ -69,20 +78,22 @@ class Motor:
 
     def validate(self, n_segments):
         where = f"motor {self.name!r}"
-        if not 1 <= self.segment <= n_segments:
+        if not isinstance(self.name, str) or not self.name:
+            raise InputError(f"{where}: name must be a non-empty string")
+        if not _integer(self.segment) or not 1 <= self.segment <= n_segments:
             raise InputError(f"{where}: segment {self.segment} is not in 1..{n_segments}")
-        if self.cable not in (1, 2, 3):
+        if not _integer(self.cable) or self.cable not in (1, 2, 3):
             raise InputError(f"{where}: cable {self.cable} is not 1, 2 or 3")
-        if self.direction not in (1, -1):
+        if isinstance(self.direction, bool) or self.direction not in (1, -1):
             raise InputError(f"{where}: direction must be 1 or -1, got {self.direction}")
         for name in ("spool_radius", "gear_ratio", "torque_constant", "position_limit", "velocity_limit",
                      "acceleration_limit", "torque_limit", "rated_torque", "following_error_limit"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if not (_real(v) and math.isfinite(v) and v > 0):
                 raise InputError(f"{where}: {name} must be a finite number > 0, got {v!r}")
-        if not (isinstance(self.counts_per_rev, int) and self.counts_per_rev > 0):
+        if not (_integer(self.counts_per_rev) and self.counts_per_rev > 0):
             raise InputError(f"{where}: counts_per_rev must be a positive integer, got {self.counts_per_rev!r}")
-        if not (isinstance(self.node_id, int) and 1 <= self.node_id <= 127):
+        if not (_integer(self.node_id) and 1 <= self.node_id <= 127):
             raise InputError(f"{where}: node_id must be a CANopen node id 1..127, got {self.node_id!r}")
 
     def counts_per_metre(self):
@@ -137,15 +148,15 @@ class CanSettings:
     def validate(self):
         for name in ("rate_hz", "enable_timeout_s", "quick_stop_deceleration"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if not (_real(v) and math.isfinite(v) and v > 0):
                 raise InputError(f"[can] {name} must be a finite number > 0, got {v!r}")
-        if not (isinstance(self.bus_load_limit, (int, float)) and 0 < self.bus_load_limit <= 1):
+        if not (_real(self.bus_load_limit) and 0 < self.bus_load_limit <= 1):
             raise InputError(f"[can] bus_load_limit must be a fraction in (0, 1], got {self.bus_load_limit!r}")
-        if not (isinstance(self.approach_speed, (int, float)) and 0 < self.approach_speed <= 1):
+        if not (_real(self.approach_speed) and 0 < self.approach_speed <= 1):
             raise InputError(f"[can] approach_speed must be a fraction in (0, 1], got {self.approach_speed!r}")
         for name in ("bitrate", "heartbeat_ms", "heartbeat_loss_periods", "tpdo_timeout_cycles"):
             v = getattr(self, name)
-            if not (isinstance(v, int) and v > 0) and not (name == "bitrate" and v is None):
+            if not (_integer(v) and v > 0) and not (name == "bitrate" and v is None):
                 raise InputError(f"[can] {name} must be a positive integer, got {v!r}")
         if not isinstance(self.refuse_torque_saturation, bool):
             raise InputError(f"[can] refuse_torque_saturation must be true or false, got "
@@ -158,6 +169,21 @@ class CanSettings:
 CAN_FIELDS = [f.name for f in fields(CanSettings)]
 
 
+def _checked_trajectory(t, delta, T, pairs, n_segments):
+    """The arrays of a solved trajectory as :meth:`ActuationModule.resample` takes them.
+
+    :raises ValueError: naming the argument whose shape does not fit ``t``."""
+    t = np.asarray(t, float)
+    if t.ndim != 1 or len(t) < 1 or not np.isfinite(t).all() or (np.diff(t) <= 0).any():
+        raise ValueError(f"t: expected increasing finite times (samples,), got shape {t.shape}")
+    delta, T, pairs = np.asarray(delta, float), np.asarray(T, float), np.asarray(pairs)
+    for name, a, shape in (("delta", delta, (len(t), 3, n_segments)), ("T", T, (len(t), 3, n_segments)),
+                           ("pairs", pairs, (len(t), n_segments))):
+        if a.shape != shape:
+            raise ValueError(f"{name}: expected shape {shape} for {len(t)} samples, got {a.shape}")
+    return t, delta, T, pairs
+
+
 @dataclass
 class ActuationModule:
     motors: List[Motor] = field(default_factory=lambda: [
@@ -167,16 +193,19 @@ class ActuationModule:
     can: CanSettings = field(default_factory=CanSettings)
 
     def validate(self, n_segments=2):
-        if not (math.isfinite(self.slack_margin) and self.slack_margin >= 0):
+        if not (_real(self.slack_margin) and math.isfinite(self.slack_margin) and self.slack_margin >= 0):
             raise InputError(f"slack_margin must be a finite length >= 0 (m), got {self.slack_margin!r}")
-        if not (math.isfinite(self.slack_ramp) and self.slack_ramp > 0):
+        if not (_real(self.slack_ramp) and math.isfinite(self.slack_ramp) and self.slack_ramp > 0):
             raise InputError(f"slack_ramp must be a finite time > 0 (s), got {self.slack_ramp!r}")
         self.can.validate()
-        seen, nodes = {}, {}
+        seen, nodes, names = {}, {}, set()
         for place, m in enumerate(self.motors, 1):
             if m.node_id == 0:
                 m.node_id = place
             m.validate(n_segments)
+            if m.name in names:
+                raise InputError(f"two motors are named {m.name!r}: each names its columns in setpoints.csv")
+            names.add(m.name)
             if m.node_id in nodes:
                 raise InputError(f"motors {nodes[m.node_id]!r} and {m.name!r} both have node_id {m.node_id}")
             nodes[m.node_id] = m.name
@@ -260,7 +289,8 @@ class ActuationModule:
         t[-1]: displacements and tensions linearly interpolated, taut sets held from the
         last sample at or before each cycle. Returns (t, delta, T, pairs) for
         :meth:`setpoints`."""
-        t = np.asarray(t, float)
+        t, delta, T, pairs = _checked_trajectory(t, delta, T, pairs, len(self.motors) and
+                                                 max(m.segment for m in self.motors))
         period = 1.0 / (rate_hz or self.can.rate_hz)
         cycles = np.arange(int(np.floor((t[-1] - t[0]) / period + 1e-9)) + 1) * period + t[0]
         flat = lambda a: np.asarray(a, float).reshape(len(t), -1)

@@ -33,6 +33,8 @@ class StreamRun:
         firmware_sim.TailPlant arguments (``tail`` and any of stiffness, damping, rtol,
         atol) to load the drives with the tail itself instead; ``keep_log``: keep every
         cycle in memory too (``controller.log.cycles``)."""
+        # an unvalidated module has no node ids yet (0: its place in the list)
+        module.validate(max((m.segment for m in module.motors), default=1))
         self.module, self.setpoints = module, setpoints
         self.bus = open_bus(config)
         self.sim_bus = self.sim = self.plant = None

@@ -1,0 +1,279 @@
+""":func:`run`: solve a trajectory with the kinematic, static or dynamic model into a
+:class:`usrt.Solution` -- what ``usrt-run`` does before it writes anything.
+
+Every check that can refuse a trajectory (its file, joint angles beyond the stops,
+displacements beyond what any cable can move, options that do not apply to the model,
+motor limits) raises :class:`usrt.InputError` before the first solve ends, or right
+after it for the motor limits; a numerical failure is reported per sample in
+``Solution.status`` and in the summary, never raised.
+"""
+
+import math
+import os
+import secrets
+import time
+
+import numpy as np
+
+from usrt import _core, springs as spring_design, taut_sets
+from usrt.tail import Tail
+from usrt.control import ActuationModule
+from usrt.errors import InputError, SimulationError
+from usrt.parameter_file import load_parameters
+from usrt.reachable import displacement_bounds, first_displacement_beyond, first_row_beyond_stops
+from usrt.solution import MODELS, SOLVED, Solution
+from usrt.trajectory_file import TrajectoryFile, read_trajectory
+
+SPRING_CHOICES = ("zero", "vertical", "horizontal", "vertical-unconstrained", "horizontal-unconstrained", "paper")
+DEFAULT_RTOL, DEFAULT_ATOL = 1e-6, 1e-8
+# the solved shape further than this from the commanded joint angles draws a warning
+ANGLE_ERROR_WARNING = 1e-3  # rad
+_CHUNK = 250  # static samples a chunk: the progress bar's step
+
+
+def _tolerance(name, value, default):
+    if value is None:
+        return default
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+        raise InputError(f"{name} {value!r}: must be a finite number > 0")
+    return float(value)
+
+
+def parameters(params=None, springs=None):
+    """The run's Parameters: ``params`` (Parameters, a TOML file or None for the spec's),
+    with the extension springs of ``springs`` (one of SPRING_CHOICES) if given."""
+    if params is None:
+        p = _core.Parameters()
+    elif isinstance(params, _core.Parameters):
+        p = params.copy()
+    else:
+        p = load_parameters(os.fspath(params))
+    if springs is None:
+        return p
+    if springs not in SPRING_CHOICES:
+        raise InputError(f"springs {springs!r}: expected one of {', '.join(SPRING_CHOICES)}")
+    if springs == "paper":
+        p.k_ex = _core.Parameters().k_ex
+    else:
+        method, _, free = springs.partition("-")
+        p.k_ex = spring_design.design(p, method, constrained=not free).k
+    return p
+
+
+def actuation_module(module, n_segments):
+    """``module``: an ActuationModule, a TOML file, or None for the default six motors."""
+    if module is None:
+        return ActuationModule().validate(n_segments)
+    if isinstance(module, ActuationModule):
+        return module.validate(n_segments)
+    return ActuationModule.from_toml(os.fspath(module), n_segments)
+
+
+def _check_reachable(tail, traj):
+    p = tail.params
+    if traj.kind == "q":
+        over = first_row_beyond_stops(traj.q_des, p.beta_lim)
+        if over is not None:
+            s, joint, beta = over
+            raise InputError(f"{traj.label}:{traj.lines[s]}: joint {joint} bends {np.degrees(beta):.3f} deg, beyond "
+                             f"the stop at {np.degrees(p.beta_lim):.3f} deg")
+        return
+    bounds = displacement_bounds(tail)
+    over = first_displacement_beyond(traj.delta_des, traj.prescribed, bounds)
+    if over is not None:
+        s, j, k, value, bound = over
+        raise InputError(f"{traj.label}:{traj.lines[s]}: d{j}_{k} = {value:g} m is beyond the {bound:.4f} m cable "
+                         f"{j} of segment {k} can move with every joint within its stops; cable displacements are "
+                         f"in metres (were these millimetres?)")
+
+
+def run(trajectory, model="static", params=None, springs=None, module=None, rtol=None, atol=None, progress=None):
+    """Solve ``trajectory`` -- a trajectory file (``"-"``: standard input) or a
+    :class:`usrt.trajectory_file.TrajectoryFile` -- with ``model`` (kinematic, static or
+    dynamic). ``params``: Parameters, a parameter TOML file or None; ``springs``: one of
+    SPRING_CHOICES, replacing k_ex; ``module``: an ActuationModule, a module TOML file or
+    None (its setpoints: :meth:`Solution.setpoints`); ``rtol``, ``atol``: the dynamic
+    model's tolerances; ``progress(phase, done, total)`` is called as the reading,
+    solving ("solve") and writing go.
+
+    :raises InputError: a malformed file or option, a trajectory out of reach.
+    """
+    started = time.perf_counter()
+    if model not in MODELS:
+        raise InputError(f"model {model!r}: expected one of {', '.join(MODELS)}")
+    if model != "dynamic":
+        given = [name for name, v in (("rtol", rtol), ("atol", atol)) if v is not None]
+        if given:
+            raise InputError(f"{' and '.join(given)}: tolerances of the dynamic model; the {model} model has none")
+    rtol = _tolerance("rtol", rtol, DEFAULT_RTOL)
+    atol = _tolerance("atol", atol, DEFAULT_ATOL)
+    p = parameters(params, springs)
+    tail = Tail(p)
+    module = actuation_module(module, p.n_segments)
+    report = progress or (lambda phase, done, total: None)
+    if isinstance(trajectory, TrajectoryFile):
+        traj = trajectory
+    else:
+        report("read", 0, 1)
+        traj = read_trajectory(trajectory, p.n_links, p.n_segments)
+        report("read", 1, 1)
+    if model == "kinematic" and traj.kind != "q":
+        raise InputError("the kinematic model needs joint-angle columns (phi1.., theta1..)")
+    if model == "dynamic" and traj.kind == "delta" and not traj.prescribed.all():
+        raise InputError(f"{traj.label}: the dynamic model needs joint angles or all six cable columns")
+    _check_reachable(tail, traj)
+
+    solve = {"kinematic": _kinematic, "static": _static, "dynamic": _dynamic}[model]
+    arrays, stats = solve(tail, traj, rtol, atol, lambda done: report("solve", done, len(traj.t)))
+    solution = Solution(model, traj.t, params=p, module=module, lines=traj.lines, source=traj.path,
+                        q_des=traj.q_des, delta_des=traj.delta_des, **arrays)
+    _derived(tail, solution)
+    solution.summary = _summary(solution, traj, stats, p, springs, module, module_file(module),
+                                time.perf_counter() - started)
+    return solution
+
+
+def new_run_id():
+    """When (UTC) and a random tag: what ties the files of one run together."""
+    return time.strftime("%Y%m%dT%H%M%SZ", time.gmtime()) + "-" + secrets.token_hex(3)
+
+
+def module_file(module):
+    return None if module is None or isinstance(module, ActuationModule) else os.path.abspath(os.fspath(module))
+
+
+def _cable_displacements(tail, q):
+    """(steps, 3, n_segments) of q (steps, nq); NaN rows stay NaN."""
+    out = np.full((len(q), 3, tail.n_segments), np.nan)
+    for s in np.nonzero(np.isfinite(q).all(axis=1))[0]:
+        out[s] = tail.cable_displacements(q[s])
+    return out
+
+
+def _kinematic(tail, traj, rtol, atol, progress):
+    steps = len(traj.t)
+    delta = _cable_displacements(tail, traj.q_des)
+    progress(steps)
+    # no tensions, so no taut sets: the setpoints pay every cable out by the slack margin
+    return dict(q=traj.q_des.copy(), T=np.full((steps, 3, tail.n_segments), np.nan), delta=delta, taut=None,
+                status=np.full(steps, "kinematic", dtype=object)), {}
+
+
+def _static(tail, traj, rtol, atol, progress):
+    delta_des = traj.delta_des if traj.kind == "delta" else _cable_displacements(tail, traj.q_des)
+    steps = len(traj.t)
+    pairs = traj.pairs()
+    if pairs is None:
+        # in chunks, each continuing from the last converged step, for the progress bar
+        q = np.full((steps, tail.nq), np.nan)
+        T = np.full((steps, 3, tail.n_segments), np.nan)
+        codes = np.full((steps, tail.n_segments), -1)
+        status = np.empty(steps, dtype=object)
+        iterations = np.zeros(steps, int)
+        warm = {}
+        for start in range(0, steps, _CHUNK):
+            part = slice(start, min(start + _CHUNK, steps))
+            sol = tail.static_trajectory(delta_des[part], **warm)
+            q[part], T[part], codes[part] = sol.q, sol.T, sol.pairs
+            status[part], iterations[part] = sol.status, sol.iterations
+            ok = np.nonzero(sol.converged)[0]
+            if ok.size:
+                s = ok[-1]
+                warm = {"q0": sol.q[s], "T0": sol.T[s], "pairs": list(sol.pairs[s])}
+            progress(part.stop)
+    else:
+        # two cables per segment prescribed: those are tensioned throughout
+        q = np.full((steps, tail.nq), np.nan)
+        T = np.full((steps, 3, tail.n_segments), np.nan)
+        codes = np.full((steps, tail.n_segments), -1)
+        status, iterations = np.empty(steps, dtype=object), np.zeros(steps, int)
+        q0 = T0 = None
+        for s in range(steps):
+            r = tail.solve_static(delta_des[s], q0=q0, T0=T0, pairs=pairs)
+            iterations[s] = r.iterations
+            status[s] = "negative_tension" if r.converged and not r.physical else r.status
+            if r.converged:
+                q[s], T[s], codes[s] = r.q, r.T, r.pairs
+                q0, T0 = r.q, r.T
+            if s % _CHUNK == _CHUNK - 1 or s == steps - 1:
+                progress(s + 1)
+    ok = np.isin(status, SOLVED)
+    q[~ok], T[~ok] = np.nan, np.nan  # an unconverged sample has no shape
+    delta = _cable_displacements(tail, q)
+    stats = {"newton_iterations_total": int(np.sum(iterations)), "newton_iterations_max": int(np.max(iterations))}
+    return dict(q=q, T=T, delta=delta, taut=taut_sets.from_engine(codes), status=status), stats
+
+
+def _dynamic(tail, traj, rtol, atol, progress):
+    trajectory = _core.Trajectory(traj.t, q_des=traj.q_des) if traj.kind == "q" else \
+        _core.Trajectory(traj.t, delta_des=traj.delta_des)
+    options = _core.SimulationOptions(rtol=rtol, atol=atol)
+    steps = len(traj.t)
+    failure = None
+    try:
+        res = tail.simulate(trajectory, traj.t, options=options, progress=lambda done, total: progress(done))
+    except SimulationError as e:
+        res, failure = e.partial, e
+    n = 0 if res is None else len(res)
+    q = np.full((steps, tail.nq), np.nan)
+    v = np.full_like(q, np.nan)
+    T = np.full((steps, 3, tail.n_segments), np.nan)
+    delta = np.full_like(T, np.nan)
+    codes = np.full((steps, tail.n_segments), -1)
+    if n:
+        q[:n], v[:n], T[:n], delta[:n], codes[:n] = res.q, res.v, res.T, res.delta, res.pairs
+    status = np.array(["dynamic"] * n + ["not_reached"] * (steps - n), dtype=object)
+    stats = dict(res.stats) if n else {}
+    stats["switch_events"] = [{"t": e["t"], "segment": e["segment"], "from": taut_sets.code_text(e["from"]),
+                               "to": taut_sets.code_text(e["to"])} for e in (res.events if n else [])]
+    if failure is not None:
+        stats["failure"] = {"t": failure.t, "flag": failure.flag, "message": str(failure)}
+    return dict(q=q, v=v, T=T, delta=delta, taut=taut_sets.from_engine(codes), status=status), stats
+
+
+def _derived(tail, solution):
+    """Tip positions, and the angle error against commanded joint angles."""
+    ok = np.nonzero(np.isfinite(solution.q).all(axis=1))[0]
+    for s in ok:
+        solution.tip[s] = tail.kinematics(solution.q[s])["disks"][-1]
+    if solution.q_des is not None and solution.model != "kinematic":
+        with np.errstate(invalid="ignore"):
+            solution.angle_error = np.abs(solution.q - solution.q_des).max(axis=1)
+
+
+def _summary(solution, traj, stats, params, springs, module, module_path, runtime):
+    from usrt import __version__
+
+    S = params.n_segments
+    failed = solution.failed
+    switches = stats.pop("switch_events", None)
+    if switches is None:
+        switches = solution.pair_switches()
+    with np.errstate(all="ignore"):
+        peak = {f"T{j + 1}_{k + 1}": (float(np.nanmax(solution.T[:, j, k])) if np.isfinite(solution.T[:, j, k]).any()
+                                      else None) for k in range(S) for j in range(3)}
+    summary = {
+        "run_id": new_run_id(),
+        "usrt_version": __version__,
+        "trajectory": "-" if traj.path == "-" else os.path.abspath(traj.path),
+        "name": traj.name,
+        "model": solution.model,
+        "samples": len(solution),
+        "failed_samples": int(len(failed)),
+        "first_failed_line": int(traj.lines[failed[0]]) if len(failed) else None,
+        "solver": stats,
+        "peak_tension_N": peak,
+        "pair_switches": switches,
+        "runtime_s": runtime,
+        "springs": springs,
+        "parameters": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in params.to_dict().items()},
+        "module": {"file": module_path, "motors": [m.name for m in module.motors],
+                   "slack_margin_m": module.slack_margin, "slack_ramp_s": module.slack_ramp,
+                   "rate_hz": module.can.rate_hz, "bitrate": module.can.bitrate},
+    }
+    if np.isfinite(solution.angle_error).any():
+        s = int(np.nanargmax(solution.angle_error))
+        summary["angle_error_rad"] = {"max": float(solution.angle_error[s]), "line": int(traj.lines[s]),
+                                      "t": float(solution.t[s]),
+                                      "rms": float(np.sqrt(np.nanmean(np.square(solution.angle_error))))}
+    return summary

@@ -1,0 +1,239 @@
+"""A solved trajectory: what :func:`usrt.run` returns, ``usrt-run`` writes and
+:meth:`Solution.read` reads back.
+
+Per sample: the shape ``q`` (rad), the cable tensions ``T`` (N) and displacements
+``delta`` (m) as ``(samples, 3, n_segments)`` arrays [cable j, segment k], the taut sets
+(:mod:`usrt.taut_sets`), the status, the tail tip's position (m), for the dynamic model
+the joint velocities ``v`` (rad/s), and against what was commanded the angle error
+(rad). The ``summary`` dict is what ``summary.json`` holds.
+
+The files of an output folder (``solution.csv``, ``setpoints.csv``, ``summary.json``,
+the figures) carry the run's id and are written into a staging folder that replaces
+the output folder when complete (:func:`usrt.atomic_files.staged_folder`): a folder is
+always one whole run.
+"""
+
+import json
+import os
+
+import numpy as np
+
+from usrt import taut_sets
+from usrt.atomic_files import atomic_open, staged_folder, write_json
+from usrt.csv_table import DEFAULT_DIGITS, numbers, read_table, write_table
+from usrt.trajectory_file import cable_columns, joint_columns
+
+SOLVED = ("converged", "kinematic", "dynamic")
+MODELS = ("kinematic", "static", "dynamic")
+
+SOLUTION_CSV, SETPOINTS_CSV, SUMMARY_JSON = "solution.csv", "setpoints.csv", "summary.json"
+
+
+def solution_units(n_links, n_segments, dynamic):
+    """(column, unit, meaning) of every solution.csv column, in file order."""
+    joints = joint_columns(n_links)
+    rows = [("t", "s", "time")]
+    rows += [(c, "rad", "joint angle (pitch phi, yaw theta)") for c in joints]
+    if dynamic:
+        rows += [("d" + c, "rad/s", "joint velocity (dynamic model)") for c in joints]
+    rows += [(f"T{j}_{k}", "N", f"tension of cable j of segment k") for k in range(1, n_segments + 1)
+             for j in range(1, 4)]
+    rows += [(c, "m", "cable displacement (positive: paid out)") for c in cable_columns(n_segments)]
+    rows += [(f"tip_{x}", "m", "tail tip (last disk centre), base frame") for x in "xyz"]
+    rows += [("angle_error", "rad", "largest |solved - commanded| joint angle (joint-angle input)")]
+    rows += [(f"pair_{k}", "cables", "taut cables of segment k (12: cables 1 and 2; 0: none; empty: unsolved)")
+             for k in range(1, n_segments + 1)]
+    rows += [("status", "-", "converged, kinematic, dynamic, or why the sample did not solve")]
+    return rows
+
+
+class Solution:
+    """One solved trajectory (see the module's documentation for the arrays)."""
+
+    def __init__(self, model, t, q, T, delta, taut, status, *, params, tip=None, v=None, q_des=None,
+                 delta_des=None, angle_error=None, module=None, lines=None, source=None, summary=None):
+        if model not in MODELS:
+            raise ValueError(f"model {model!r}: expected one of {', '.join(MODELS)}")
+        self.model, self.params, self.module = model, params, module
+        self.t = np.asarray(t, float)
+        self.q = np.asarray(q, float)
+        self.T = np.asarray(T, float)
+        self.delta = np.asarray(delta, float)
+        # None: the model has no taut sets (kinematic): no cable is known taut
+        self.has_taut = taut is not None
+        self.taut = np.asarray(taut, bool) if taut is not None else \
+            np.zeros((len(self.t), self.T.shape[2], taut_sets.CABLES), dtype=bool)
+        self.status = np.asarray(status, dtype=object)
+        self.v = None if v is None else np.asarray(v, float)
+        self.tip = np.full((len(self.t), 3), np.nan) if tip is None else np.asarray(tip, float)
+        self.q_des = None if q_des is None else np.asarray(q_des, float)
+        self.delta_des = None if delta_des is None else np.asarray(delta_des, float)
+        self.angle_error = np.full(len(self.t), np.nan) if angle_error is None else np.asarray(angle_error, float)
+        self.lines = np.arange(len(self.t)) if lines is None else np.asarray(lines)
+        self.source = source
+        self.summary = {} if summary is None else summary
+        self._setpoints = None
+
+    def __len__(self):
+        return len(self.t)
+
+    def __repr__(self):
+        span = f"{self.t[0]:g}..{self.t[-1]:g} s" if len(self.t) else "empty"
+        return (f"usrt.Solution({self.model} model, {len(self)} samples over {span}, "
+                f"{int((~self.solved).sum())} unsolved)")
+
+    @property
+    def solved(self):
+        """(samples,) bool: the samples that solved."""
+        return np.isin(self.status, SOLVED)
+
+    @property
+    def failed(self):
+        """Indices of the samples that did not solve."""
+        return np.nonzero(~self.solved)[0]
+
+    @property
+    def pairs(self):
+        """The taut sets as the engine's codes (samples, n_segments), -1 where unsolved."""
+        codes = taut_sets.to_engine(self.taut)
+        codes[~self.solved | (not self.has_taut)] = -1
+        return codes
+
+    def pair_switches(self):
+        """Changes of a segment's taut set between consecutive solved samples."""
+        return taut_sets.switches(self.t, self.taut, self.solved) if self.has_taut else []
+
+    # --- the motors' setpoints --------------------------------------------------------
+
+    def setpoints(self):
+        """The actuation module's setpoints at the samples (:class:`usrt.control.Setpoints`),
+        None unless every sample solved (a motor is never sent a trajectory with holes).
+
+        :raises SetpointLimitError: a setpoint beyond a motor limit, naming the line."""
+        if self._setpoints is None and self.module is not None and len(self) and self.solved.all():
+            tension = np.where(np.isfinite(self.T), self.T, 0.0)  # the kinematic model has none
+            self._setpoints = self.module.setpoints(self.t, self.delta, tension, self.pairs, lines=list(self.lines))
+        return self._setpoints
+
+    def stream(self, config, **options):
+        """A prepared CAN run of this solution (:class:`usrt.solution_stream.SolutionStream`:
+        ``config`` is python-can's bus configuration, ``options`` sim, faults, seed,
+        plant, rate, refuse_saturation); ``.run(folder)`` streams it, ``.close()`` ends it.
+
+        :raises InputError: the run is refused; nothing was sent."""
+        from usrt.solution_stream import SolutionStream
+
+        return SolutionStream(self, config, **options)
+
+    # --- files ------------------------------------------------------------------------
+
+    def columns(self):
+        """(header, units, columns) of solution.csv."""
+        S = self.T.shape[2]
+        units = solution_units(self.params.n_links, S, self.v is not None)
+        cols = [self.t] + list(self.q.T)
+        if self.v is not None:
+            cols += list(self.v.T)
+        cols += [self.T[:, j, k] for k in range(S) for j in range(3)]
+        cols += [self.delta[:, j, k] for k in range(S) for j in range(3)]
+        cols += list(self.tip.T) + [self.angle_error]
+        text = taut_sets.to_text(self.taut, self.solved & self.has_taut)
+        cols += [text[:, k] for k in range(S)] + [self.status]
+        return [u[0] for u in units], [u[1] for u in units], cols
+
+    def _comment(self):
+        run = self.summary.get("run_id")
+        source = self.summary.get("trajectory")
+        return [f"usrt {self.summary.get('usrt_version', '')} run {run}: {self.model} model"
+                + (f", {os.path.basename(source)}" if source else "")] if run else []
+
+    def write_solution_csv(self, path, digits=DEFAULT_DIGITS, progress=None):
+        header, units, cols = self.columns()
+        with atomic_open(path) as f:
+            write_table(f, header, units, cols, digits, comments=self._comment(), progress=progress)
+        return path
+
+    def write_setpoints_csv(self, path, digits=DEFAULT_DIGITS):
+        """None (nothing written) unless every sample solved."""
+        sp = self.setpoints()
+        if sp is None:
+            return None
+        header, units, cols = sp.header()[:1], ["s"], [sp.t]
+        for i, m in enumerate(sp.motors):
+            header += [f"{m.name}_counts", f"{m.name}_velocity", f"{m.name}_torque"]
+            units += ["counts", "rad/s", "N m"]
+            cols += [sp.position[:, i].astype(float), sp.velocity[:, i], sp.torque[:, i]]
+        with atomic_open(path) as f:
+            write_table(f, header, units, cols, digits, comments=self._comment(),
+                        integer=[h for h in header if h.endswith("_counts")])
+        return path
+
+    def write_into(self, folder, digits=DEFAULT_DIGITS, progress=None):
+        """solution.csv and, when every sample solved, setpoints.csv into ``folder``;
+        the paths written. ``progress(done, total)`` follows solution.csv's rows."""
+        written = [self.write_solution_csv(os.path.join(folder, SOLUTION_CSV), digits, progress)]
+        sp = self.write_setpoints_csv(os.path.join(folder, SETPOINTS_CSV), digits)
+        return written + ([sp] if sp else [])
+
+    def write_summary(self, folder, extra=None):
+        """summary.json into ``folder``, listing the files there (itself included)."""
+        summary = dict(self.summary, **(extra or {}))
+        names = sorted(n for n in os.listdir(folder) if not n.startswith("."))
+        summary["files"] = sorted(set(names) | {SUMMARY_JSON})
+        self.summary = summary
+        path = os.path.join(folder, SUMMARY_JSON)
+        write_json(path, summary)
+        return path
+
+    def write_figures(self, folder, snapshots=None):
+        """joint_angles.png, tensions.png, displacements.png, snapshots.png; their paths."""
+        from usrt import plots
+
+        title = f"{self.summary.get('name', 'trajectory')} ({self.model} model)"
+        written = plots.time_histories(os.path.join(folder, ""), self, title)
+        written.append(plots.snapshots(os.path.join(folder, "snapshots.png"), self,
+                                       snapshots if snapshots is not None else default_instants(self.t), title))
+        return written
+
+    def write(self, folder, plot=False, snapshots=None, digits=DEFAULT_DIGITS):
+        """Write the run into ``folder`` (made if missing; a previous run there is
+        replaced whole, once the new one is complete): solution.csv, setpoints.csv when
+        every sample solved, the figures with ``plot``, summary.json. Returns the paths.
+
+        :raises InputError: ``folder`` cannot be an output folder (a file, not writable,
+            another program's folder); nothing is written."""
+        with staged_folder(folder) as stage:
+            self.write_into(stage, digits)
+            if plot:
+                self.write_figures(stage, snapshots)
+            self.write_summary(stage)
+        return [os.path.join(folder, n) for n in self.summary["files"]]
+
+    @classmethod
+    def read(cls, folder):
+        """The Solution a usrt-run output folder holds (solution.csv and summary.json),
+        with the parameters of the run. The module and the setpoints are not read back."""
+        from usrt import _core
+
+        with open(os.path.join(folder, SUMMARY_JSON), encoding="utf-8") as f:
+            summary = json.load(f)
+        params = _core.Parameters(**{k: v for k, v in summary["parameters"].items()})
+        _, _, header, cells = read_table(os.path.join(folder, SOLUTION_CSV))
+        n, S = params.n_links, params.n_segments
+        joints = joint_columns(n)
+        get = lambda name: numbers(cells[name])
+        q = np.stack([get(c) for c in joints], axis=1)
+        v = np.stack([get("d" + c) for c in joints], axis=1) if "d" + joints[0] in cells else None
+        T = np.stack([np.stack([get(f"T{j}_{k}") for j in (1, 2, 3)]) for k in range(1, S + 1)], axis=-1)
+        delta = np.stack([np.stack([get(f"d{j}_{k}") for j in (1, 2, 3)]) for k in range(1, S + 1)], axis=-1)
+        taut_text = np.stack([cells[f"pair_{k}"] for k in range(1, S + 1)], axis=1)
+        taut = taut_sets.from_text(taut_text) if summary["model"] != "kinematic" else None
+        tip = np.stack([get(f"tip_{x}") for x in "xyz"], axis=1)
+        return cls(summary["model"], get("t"), q, np.moveaxis(T, 0, 1), np.moveaxis(delta, 0, 1), taut,
+                   cells["status"], params=params, tip=tip, v=v, angle_error=get("angle_error"),
+                   source=summary.get("trajectory"), summary=summary)
+
+
+def default_instants(t):
+    """Start, middle and end of the trajectory."""
+    return [float(t[0]), float(t[0] + 0.5 * (t[-1] - t[0])), float(t[-1])]

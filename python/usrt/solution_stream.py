@@ -1,0 +1,192 @@
+"""Playing a Solution on the actuation module over CAN (``usrt-run --can``,
+:meth:`usrt.Solution.stream`): the cycle-rate setpoints, the bus, the controller and,
+optionally, the simulated module (:class:`usrt.control.streaming.StreamRun`), then the
+run and the summary's ``can`` section.
+
+Every check that can refuse the run -- motor limits, the bus load at the one bitrate the
+bus opens at, the bus itself, the simulator's options -- happens when the stream is
+prepared, before anything is sent or written. SIGINT and SIGTERM are StreamRun's
+business while it runs (every drive quick-stopped); ``usrt-run`` holds them a layer
+further out, to write its summary and exit with 128 + the signal's number.
+"""
+
+import csv
+import os
+import signal
+
+import numpy as np
+
+from usrt.atomic_files import write_csv
+from usrt.errors import ControlError, InputError
+
+CAN_LOG_CSV, PLANT_CSV = "can_log.csv", "plant.csv"
+
+
+class SolutionStream:
+    """A prepared CAN run of ``solution`` (every sample solved).
+
+    ``config``: python-can's bus configuration (:func:`usrt.control.can_bus.bus_config`;
+    its bitrate is the bus-load check's); ``sim``: run the simulated module in-process
+    with ``faults`` (fault specs), ``seed`` and, with ``plant`` (a dict of ``stiffness``,
+    ``damping``), the tail itself behind the drives; ``rate``: the cycle rate (default
+    the module's); ``refuse_saturation``: refuse a torque feed-forward at a limit and
+    quick-stop on a drive at it.
+
+    :raises InputError: nothing was sent."""
+
+    def __init__(self, solution, config, sim=False, faults=(), seed=0, plant=None, rate=None,
+                 refuse_saturation=False):
+        from firmware_sim import FaultPlan
+        from usrt.control.streaming import StreamRun
+
+        module = solution.module
+        if not solution.solved.all():
+            raise InputError("--can needs every sample solved; fix the failing samples first")
+        if rate is not None:
+            module.can.rate_hz = rate
+            module.can.validate()
+        module.can.refuse_torque_saturation |= refuse_saturation
+        tension = np.where(np.isfinite(solution.T), solution.T, 0.0)
+        t, d, tt, pp = module.resample(solution.t, solution.delta, tension, solution.pairs)
+        setpoints = module.setpoints(t, d, tt, pp)
+        plan = FaultPlan(seed=seed)
+        nodes = {m.node_id for m in module.motors}
+        for spec in faults:
+            plan.add(spec)
+        for node in sorted(set(plan.drives) - nodes):
+            raise InputError(f"--sim-fault: node {node} is not a drive of the module (nodes "
+                             f"{', '.join(map(str, sorted(nodes)))})")
+        self.solution, self.config, self.sim, self.faults = solution, config, sim, list(faults)
+        self.fault_times = {spec: at for spec, at in ((s, _fault_time(plan, s)) for s in faults) if at is not None}
+        tail_plant = None
+        if plant is not None:
+            from usrt import _core
+
+            tail_plant = dict(tail=_core.Tail(solution.params), stiffness=plant["stiffness"],
+                              damping=plant["damping"])
+        self.run_ = StreamRun(module, setpoints, config, sim=sim, faults=plan, plant=tail_plant)
+        self._closed = False
+
+    @property
+    def controller(self):
+        return self.run_.controller
+
+    @property
+    def plant(self):
+        return self.run_.plant
+
+    def run(self, folder, realtime=False):
+        """Stream; ``can_log.csv`` (and with a plant ``plant.csv``) into ``folder``.
+        Returns the summary's ``can`` section and the failure (None if none)."""
+        stream, config = self.run_, self.config
+        c = stream.controller
+        section = {"interface": config.get("interface"), "channel": config.get("channel"), "bitrate": c.load.bitrate,
+                   "rate_hz": 1 / c.period, "mode": "real time" if realtime else "lockstep",
+                   "bus_load_percent": 100 * c.load.fraction, "simulated_module": bool(self.sim)}
+        failure = None
+        log_path = os.path.join(folder, CAN_LOG_CSV)
+        try:
+            report = stream.run(realtime=realtime, log_path=log_path)
+            failure = report.fault
+            section.update(cycles=report.cycles, wall_s=report.wall_s)
+            if realtime:
+                section.update(late_cycles=report.late_cycles, skipped_slots=report.skipped_slots,
+                               jitter_ms={f"p{k}": 1e3 * v for k, v in report.jitter_percentiles().items()})
+        except ControlError as e:
+            failure = e
+            section.update(cycles=c.cycle)
+        finally:
+            try:
+                if self.plant is not None:
+                    reached = stream.stream_reached()
+                    # t_trajectory: on the trajectory's own axis, which need not start at 0
+                    offset = None if reached is None else reached - float(self.solution.t[0])
+                    write_csv(os.path.join(folder, PLANT_CSV), self.plant.header(), self.plant.rows(offset))
+            finally:
+                self.close()
+        section["max_following_error_counts"] = _max_following_error(log_path, failure)
+        section["torque_saturation"] = dict(c.saturation(), streamed_samples=len(c.positions),
+                                            refused=c.settings.refuse_torque_saturation)
+        section["drive_states"] = {m.name: c.state_name(i) for i, m in enumerate(c.motors)}
+        if failure is not None:
+            section["fault"] = {"message": str(failure), "node": getattr(failure, "node", None),
+                                "reason": getattr(failure, "reason", str(failure)),
+                                "cycle": getattr(failure, "cycle", None)}
+            if getattr(failure, "signal", None) is not None:
+                section["fault"]["signal"] = signal.Signals(failure.signal).name
+        end = c.cycle * c.period
+        missed = {spec: at for spec, at in self.fault_times.items() if at > end}
+        if missed:
+            section["faults_not_reached"] = {spec: f"the run ended at {end:.3f} s of module time" for spec in missed}
+        return section, failure
+
+    def plant_summary(self):
+        """Achieved against planned over the streamed window: joint angles, tensions (not
+        for a kinematic plan: it has none), tail tip."""
+        stream, plant, solution = self.run_, self.plant, self.solution
+        section = {"cable_stiffness_N_per_m": plant.plant.stiffness, "cable_damping_N_s_per_m": plant.plant.damping,
+                   "ida": plant.plant.stats}
+        reached = stream.stream_reached()
+        if reached is None:
+            return section
+        tr = solution.t
+        t = np.array(plant.t) - reached + tr[0]
+        inside = (t >= tr[0] - 1e-9) & (t <= tr[-1] + 1e-9)
+        if not inside.any():
+            return section
+        q = solution.q
+        achieved_q = np.array(plant.q)[inside]
+        planned_q = np.array([np.interp(t[inside], tr, q[:, i]) for i in range(q.shape[1])]).T
+        tip = lambda x: plant.tail.kinematics(x)["disks"][-1]
+        tip_error = [np.linalg.norm(tip(a) - tip(b)) for a, b in zip(achieved_q, planned_q)]
+        section.update(max_joint_angle_error_rad=float(np.abs(achieved_q - planned_q).max()),
+                       max_tip_error_m=float(max(tip_error)),
+                       rms_tip_error_m=float(np.sqrt(np.mean(np.square(tip_error)))))
+        if solution.model == "kinematic":
+            section["max_tension_error_N"] = None
+            section["tension_error"] = "the kinematic model plans no tensions"
+        else:
+            T = solution.T
+            achieved_T = np.array(plant.T)[inside].reshape(len(achieved_q), -1)
+            planned_T = np.array([np.interp(t[inside], tr, col) for col in T.reshape(len(T), -1).T]).T
+            section["max_tension_error_N"] = float(np.abs(achieved_T - planned_T).max())
+        return section
+
+    def plant_window(self):
+        """(t on the trajectory's axis, q, T) of the plant, None before the stream."""
+        reached = self.run_.stream_reached()
+        if self.plant is None or reached is None:
+            return None
+        t = np.array(self.plant.t) - reached + float(self.solution.t[0])
+        return t, np.array(self.plant.q), np.array(self.plant.T)
+
+    def close(self):
+        """Shut the buses and the simulated module down; safe to call more than once."""
+        if not self._closed:
+            self._closed = True
+            self.run_.close()
+
+
+def _fault_time(plan, spec):
+    """The module time a drive fault spec names, None for the others."""
+    kind, _, value = spec.partition("=")
+    if kind in ("silent", "silent-heartbeat", "emcy"):
+        return float(value.partition(":")[0].partition("@")[2])
+    return None
+
+
+def _max_following_error(log_path, failure):
+    """The largest |following error| of the streamed cycles and of the cycle that
+    detected a fault (whose sample the controller's own figure leaves out), from the
+    log; None when nothing was streamed."""
+    if not os.path.exists(log_path):
+        return None
+    cycle = getattr(failure, "cycle", None)
+    largest = None
+    with open(log_path, newline="") as f:
+        for r in csv.DictReader(f):
+            if r["following_error_counts"] and (r["phase"] == "stream" or (cycle is not None and
+                                                                            int(r["cycle"]) == cycle)):
+                e = abs(int(r["following_error_counts"]))
+                largest = e if largest is None or e > largest else largest
+    return largest

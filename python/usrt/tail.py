@@ -1,0 +1,49 @@
+"""``usrt.Tail``: the engine's tail (:class:`usrt._core.Tail`) with the Python side of
+its contract -- every failure of a dynamic run raised as :class:`usrt.SimulationError`,
+including those of its start (no consistent initial state, a singular initial block
+system), which the engine raises as a bare RuntimeError -- and pickling (its
+parameters and static options), so that tails travel to worker processes."""
+
+from usrt import _core
+from usrt.errors import SimulationError
+
+
+def _simulation_error(e, t):
+    return SimulationError(f"{e} (at the start, t = {t:g} s: nothing was integrated)", t=t, flag="initial_state",
+                           partial=None)
+
+
+class Tail(_core.Tail):
+    __doc__ = _core.Tail.__doc__
+
+    def simulate(self, trajectory, t_out, q0=None, v0=None, options=None, progress=None):
+        try:
+            return super().simulate(trajectory, t_out, q0=q0, v0=v0, options=options, progress=progress)
+        except SimulationError:
+            raise
+        except RuntimeError as e:
+            raise _simulation_error(e, trajectory.t_begin) from None
+
+    simulate.__doc__ = _core.Tail.simulate.__doc__
+
+    def simulate_passive(self, q0, v0, t_end, t_out=None, options=None):
+        try:
+            return super().simulate_passive(q0, v0, t_end, t_out=t_out, options=options)
+        except SimulationError:
+            raise
+        except RuntimeError as e:
+            raise _simulation_error(e, 0.0) from None
+
+    simulate_passive.__doc__ = _core.Tail.simulate_passive.__doc__
+
+    def __reduce__(self):
+        o = self.static_options
+        options = {name: getattr(o, name) for name in ("tolerance", "max_iterations", "tension_tolerance",
+                                                       "max_step", "slack_tolerance")}
+        return _rebuild_tail, (self.params, options)
+
+
+def _rebuild_tail(params, options):
+    tail = Tail(params)
+    tail.static_options = _core.StaticOptions(**options)
+    return tail
