@@ -412,8 +412,10 @@ def test_a_kinematic_plan_through_the_plant_has_no_tension_error(tmp_path, capsy
 def test_a_fault_after_the_end_of_the_run_is_reported(tmp_path, capsys):
     assert in_process("--can", "--sim", "--sim-fault", "emcy=2@99", "--out", str(tmp_path / "o"), "--quiet") == 0
     err = capsys.readouterr().err
-    assert "usrt-run: warning: --sim-fault emcy=2@99 never happened: the run ended at" in err
-    assert "emcy=2@99" in json.loads((tmp_path / "o" / "summary.json").read_text())["can"]["faults_not_reached"]
+    assert "usrt-run: warning: --sim-fault: drive 2's EMCY 0x2310 never happened: due at 99 s, but the run ended at" \
+        in err
+    missed = json.loads((tmp_path / "o" / "summary.json").read_text())["can"]["faults_not_reached"]
+    assert list(missed) == ["drive 2's EMCY 0x2310"]
 
 
 def test_a_solution_streams_from_python(tmp_path):

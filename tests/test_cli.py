@@ -424,3 +424,36 @@ def test_a_failed_dynamic_run_says_why_and_no_nan(tmp_path, capsys):
     assert "usrt-run: the dynamic model stopped: simulate: the static start did not solve" in err
     assert "nan" not in stdout and "No sample solved, so no tensions" in stdout
     assert not (out / "setpoints.csv").exists()
+
+
+class _Terminal:
+    def __init__(self, tty):
+        self.tty, self.text = tty, ""
+
+    def isatty(self):
+        return self.tty
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+@pytest.mark.parametrize("tty, enabled, elapsed, shown", [
+    (True, True, 2.0, True),    # a long run on a terminal
+    (True, True, 0.1, False),   # short runs stay quiet
+    (False, True, 2.0, False),  # not a terminal
+    (True, False, 2.0, False),  # --quiet
+])
+def test_progress_bar(monkeypatch, tty, enabled, elapsed, shown):
+    from usrt import cli
+
+    term = _Terminal(tty)
+    monkeypatch.setattr(cli.sys, "stderr", term)
+    bar = cli.Progress(enabled)
+    bar.start -= elapsed
+    bar.update("solve", 50, 100)
+    bar.update("write", 10, 20)
+    bar.close()
+    assert ("solving" in term.text and "50/100" in term.text and "writing" in term.text) == shown

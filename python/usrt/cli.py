@@ -374,12 +374,13 @@ def notes(solution):
         lines.append(f"{PROG}: setpoints.csv not written: the motors are only sent a trajectory solved throughout")
     error = s.get("angle_error_rad")
     if error and error["max"] > ANGLE_ERROR_WARNING:
+        why = ("the cables' displacements for those angles hold another shape against the tail's loads"
+               if solution.model == "static" else "the dynamic model's tracking error")
         lines.append(f"{PROG}: warning: the solved shape is up to {error['max']:.4g} rad "
                      f"({np.degrees(error['max']):.3g} deg) from the commanded joint angles ({label}:{error['line']}, "
-                     f"t = {error['t']:.4g} s): the cables cannot hold that shape against the tail's loads; "
-                     f"angle_error in solution.csv has it per sample")
-    for spec, why in s.get("can", {}).get("faults_not_reached", {}).items():
-        lines.append(f"{PROG}: warning: --sim-fault {spec} never happened: {why}")
+                     f"t = {error['t']:.4g} s): {why}; angle_error in solution.csv has it per sample")
+    for what, why in s.get("can", {}).get("faults_not_reached", {}).items():
+        lines.append(f"{PROG}: warning: --sim-fault: {what} never happened: {why}")
     return lines
 
 

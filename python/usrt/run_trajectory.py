@@ -17,7 +17,6 @@ import numpy as np
 
 from usrt import _core, springs as spring_design, taut_sets
 from usrt.tail import Tail
-from usrt.control import ActuationModule
 from usrt.errors import InputError, SimulationError
 from usrt.parameter_file import load_parameters
 from usrt.reachable import displacement_bounds, first_displacement_beyond, first_row_beyond_stops
@@ -62,6 +61,8 @@ def parameters(params=None, springs=None):
 
 def actuation_module(module, n_segments):
     """``module``: an ActuationModule, a TOML file, or None for the default six motors."""
+    from usrt.control import ActuationModule  # (the control layer loads python-can: only when run)
+
     if module is None:
         return ActuationModule().validate(n_segments)
     if isinstance(module, ActuationModule):
@@ -109,6 +110,7 @@ def run(trajectory, model="static", params=None, springs=None, module=None, rtol
     atol = _tolerance("atol", atol, DEFAULT_ATOL)
     p = parameters(params, springs)
     tail = Tail(p)
+    module_path = module_file(module)
     module = actuation_module(module, p.n_segments)
     report = progress or (lambda phase, done, total: None)
     if isinstance(trajectory, TrajectoryFile):
@@ -128,7 +130,7 @@ def run(trajectory, model="static", params=None, springs=None, module=None, rtol
     solution = Solution(model, traj.t, params=p, module=module, lines=traj.lines, source=traj.path,
                         q_des=traj.q_des, delta_des=traj.delta_des, **arrays)
     _derived(tail, solution)
-    solution.summary = _summary(solution, traj, stats, p, springs, module, module_file(module),
+    solution.summary = _summary(solution, traj, stats, p, springs, module, module_path,
                                 time.perf_counter() - started)
     return solution
 
@@ -139,7 +141,7 @@ def new_run_id():
 
 
 def module_file(module):
-    return None if module is None or isinstance(module, ActuationModule) else os.path.abspath(os.fspath(module))
+    return os.path.abspath(os.fspath(module)) if isinstance(module, (str, os.PathLike)) else None
 
 
 def _cable_displacements(tail, q):

@@ -56,8 +56,8 @@ class SolutionStream:
         for node in sorted(set(plan.drives) - nodes):
             raise InputError(f"--sim-fault: node {node} is not a drive of the module (nodes "
                              f"{', '.join(map(str, sorted(nodes)))})")
-        self.solution, self.config, self.sim, self.faults = solution, config, sim, list(faults)
-        self.fault_times = {spec: at for spec, at in ((s, _fault_time(plan, s)) for s in faults) if at is not None}
+        self.solution, self.config, self.sim = solution, config, sim
+        self.fault_times = _fault_times(plan)
         tail_plant = None
         if plant is not None:
             from usrt import _core
@@ -115,9 +115,10 @@ class SolutionStream:
             if getattr(failure, "signal", None) is not None:
                 section["fault"]["signal"] = signal.Signals(failure.signal).name
         end = c.cycle * c.period
-        missed = {spec: at for spec, at in self.fault_times.items() if at > end}
+        missed = {what: at for what, at in self.fault_times.items() if at > end}
         if missed:
-            section["faults_not_reached"] = {spec: f"the run ended at {end:.3f} s of module time" for spec in missed}
+            section["faults_not_reached"] = {what: f"due at {at:g} s, but the run ended at {end:.3f} s of module time"
+                                             for what, at in missed.items()}
         return section, failure
 
     def plant_summary(self):
@@ -167,12 +168,19 @@ class SolutionStream:
             self.run_.close()
 
 
-def _fault_time(plan, spec):
-    """The module time a drive fault spec names, None for the others."""
-    kind, _, value = spec.partition("=")
-    if kind in ("silent", "silent-heartbeat", "emcy"):
-        return float(value.partition(":")[0].partition("@")[2])
-    return None
+def _fault_times(plan):
+    """What each timed fault of the plan does, with its module time (s)."""
+    times = {}
+    for node, d in sorted(plan.drives.items()):
+        if d.silent_at is not None:
+            times[f"drive {node} going silent" + (" (heartbeat)" if d.heartbeat_only else "")] = d.silent_at
+        if d.emcy_at is not None:
+            times[f"drive {node}'s EMCY 0x{d.emcy_code:04X}"] = d.emcy_at
+    if plan.drop_fraction and plan.drop_from:
+        times["the frame drops"] = plan.drop_from
+    if plan.master_send_errors_at is not None:
+        times["the master's send errors"] = plan.master_send_errors_at
+    return times
 
 
 def _max_following_error(log_path, failure):
