@@ -1,4 +1,5 @@
-"""usrt-run --can and usrt-firmware-sim from the command line."""
+"""usrt-run --can and usrt-firmware-sim from the command line (in-process, except where
+the process itself -- its signals, another process on the bus -- is what is tested)."""
 
 import csv
 import json
@@ -16,7 +17,17 @@ VCAN0 = os.path.exists("/sys/class/net/vcan0")
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "usrt", "--trajectory", SWEEP, *args], capture_output=True, text=True)
+    """usrt-run on the sweep in this process: (returncode, stdout, stderr) as a subprocess's."""
+    import contextlib
+    import io
+    import types
+
+    from usrt.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(["--trajectory", SWEEP, *args])
+    return types.SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
 
 
 def firmware_sim(*args):
@@ -103,9 +114,11 @@ def test_firmware_sim_runs_standalone_for_a_while():
     (["--fault", "emcy=1@x"], "could not convert"),
     (["--duration", "-1"], "--duration -1: must be a finite time > 0"),
 ])
-def test_firmware_sim_bad_options(args, message):
-    p = firmware_sim(*args, *([] if "--duration" in args else ["--duration", "0.1"]))
-    assert p.returncode == 2 and message in p.stderr
+def test_firmware_sim_bad_options(args, message, capsys):
+    from firmware_sim.cli import main
+
+    assert main([*args, *([] if "--duration" in args else ["--duration", "0.1"])]) == 2
+    assert message in capsys.readouterr().err
 
 
 def test_the_closed_loop_through_the_plant(tmp_path):

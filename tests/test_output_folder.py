@@ -80,12 +80,14 @@ def test_a_run_stopped_while_writing_leaves_the_previous_one(tmp_path, capsys, m
 def test_a_later_run_replaces_the_folder_either_way(tmp_path, capsys, monkeypatch, exchange):
     """One exchange of the two folders where the kernel has it, else two renames."""
     out = tmp_path / "out"
-    assert usrt_run(capsys, "--trajectory", SWEEP, "--out", str(out), "--plot")[0] == 0
+    assert usrt_run(capsys, "--trajectory", SWEEP, "--out", str(out))[0] == 0
+    first = json.loads((out / "summary.json").read_text())["run_id"]
     if not exchange:
         monkeypatch.setattr(atomic_files, "_exchange", lambda a, b: False)
-    assert usrt_run(capsys, "--trajectory", SWEEP, "--out", str(out), "--model", "kinematic")[0] == 0
-    assert json.loads((out / "summary.json").read_text())["model"] == "kinematic"
-    assert not (out / "snapshots.png").exists()
+    code, _, err = usrt_run(capsys, "--trajectory", failing_trajectory(tmp_path / "bad.csv"), "--out", str(out))
+    assert code == 1, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["run_id"] != first and sorted(os.listdir(out)) == ["solution.csv", "summary.json"]
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
