@@ -320,7 +320,8 @@ def _umask():
 def summary_text(solution, out, can, files, figures):
     s = solution.summary
     t = solution.t
-    text = (f"{s['name']}: {len(t)} samples over {t[-1] - t[0]:.3f} s, {solution.model} model, "
+    text = (f"{s['name']}: {len(t)} sample{'s' if len(t) != 1 else ''} over {t[-1] - t[0]:.3f} s, "
+            f"{solution.model} model, "
             f"solved in {s['runtime_s']:.3f} s.")
     if solution.model != "kinematic":
         peaks = [v for v in s["peak_tension_N"].values() if v is not None]

@@ -116,13 +116,6 @@ class Setpoints:
             cols += [f"{m.name}_counts", f"{m.name}_velocity", f"{m.name}_torque"]
         return cols
 
-    def rows(self):
-        for s in range(len(self.t)):
-            row = [repr(float(self.t[s]))]
-            for i in range(len(self.motors)):
-                row += [str(int(self.position[s, i])), repr(float(self.velocity[s, i])), repr(float(self.torque[s, i]))]
-            yield row
-
 
 MOTOR_FIELDS = [f.name for f in fields(Motor)]
 
