@@ -435,14 +435,14 @@ def _main(args, argv):
         except InputError as e:
             progress.close()
             return fail(str(e))
-        solution.summary["command_line"] = shlex.join([PROG] + list(sys.argv[1:] if argv is None else argv))
         try:
+            solution.summary["command_line"] = shlex.join([PROG] + list(sys.argv[1:] if argv is None else argv))
             figures, can_failure, received = write_run(args, solution, out, gif, instants, stream, progress)
         except InputError as e:
             progress.close()
             return fail(str(e))
         finally:
-            if stream is not None:
+            if stream is not None:  # (however the run ended: the buses and the simulated module shut)
                 stream.close()
         progress.close()
         files = solution.summary["files"]

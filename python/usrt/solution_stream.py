@@ -64,21 +64,21 @@ class SolutionStream:
 
             tail_plant = dict(tail=_core.Tail(solution.params), stiffness=plant["stiffness"],
                               damping=plant["damping"])
-        self.run_ = StreamRun(module, setpoints, config, sim=sim, faults=plan, plant=tail_plant)
+        self.stream_run = StreamRun(module, setpoints, config, sim=sim, faults=plan, plant=tail_plant)
         self._closed = False
 
     @property
     def controller(self):
-        return self.run_.controller
+        return self.stream_run.controller
 
     @property
     def plant(self):
-        return self.run_.plant
+        return self.stream_run.plant
 
     def run(self, folder, realtime=False):
         """Stream; ``can_log.csv`` (and with a plant ``plant.csv``) into ``folder``.
         Returns the summary's ``can`` section and the failure (None if none)."""
-        stream, config = self.run_, self.config
+        stream, config = self.stream_run, self.config
         c = stream.controller
         section = {"interface": config.get("interface"), "channel": config.get("channel"), "bitrate": c.load.bitrate,
                    "rate_hz": 1 / c.period, "mode": "real time" if realtime else "lockstep",
@@ -124,7 +124,7 @@ class SolutionStream:
     def plant_summary(self):
         """Achieved against planned over the streamed window: joint angles, tensions (not
         for a kinematic plan: it has none), tail tip."""
-        stream, plant, solution = self.run_, self.plant, self.solution
+        stream, plant, solution = self.stream_run, self.plant, self.solution
         section = {"cable_stiffness_N_per_m": plant.plant.stiffness, "cable_damping_N_s_per_m": plant.plant.damping,
                    "ida": plant.plant.stats}
         reached = stream.stream_reached()
@@ -155,7 +155,7 @@ class SolutionStream:
 
     def plant_window(self):
         """(t on the trajectory's axis, q, T) of the plant, None before the stream."""
-        reached = self.run_.stream_reached()
+        reached = self.stream_run.stream_reached()
         if self.plant is None or reached is None:
             return None
         t = np.array(self.plant.t) - reached + float(self.solution.t[0])
@@ -165,7 +165,7 @@ class SolutionStream:
         """Shut the buses and the simulated module down; safe to call more than once."""
         if not self._closed:
             self._closed = True
-            self.run_.close()
+            self.stream_run.close()
 
 
 def _fault_times(plan):
