@@ -351,7 +351,7 @@ def test_every_command_has_a_version(command, capsys):
     (["--rtol", "-1"], "--rtol: tolerances of the dynamic model"),
     (["--atol", "nan", "--model", "kinematic"], "--atol: tolerances of the dynamic model; the kinematic model"),
     (["--rtol", "nan", "--model", "dynamic"], "--rtol nan: must be a finite number > 0"),
-    (["--snapshots", "0.1"], "--snapshots: only with --plot"),
+    (["--snapshots", "0.1"], "--snapshots: only with --plot or --export-mjcf"),
     (["--fps", "10"], "--fps: only with --animate"),
     (["--animate", "x.gif", "--fps", "100"], "--fps 100: at most 50"),
     (["--digits", "0"], "--digits 0: expected 1..17"),

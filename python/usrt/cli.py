@@ -107,6 +107,9 @@ def build_parser():
                    help=f"with --animate: frames per second of trajectory time, played in real time "
                    f"(default {DEFAULT_FPS:g}, at most {MAX_FPS:g})")
     p.add_argument("--quiet", action="store_true", help="no summary on stdout, no progress bar")
+    p.add_argument("--export-mjcf", action="store_true",
+                   help="write tail.xml: the tail as a MuJoCo model (usrt-export's) with a keyframe per --snapshots "
+                   "time (default: start, middle, end) holding the solved shape")
     g = p.add_argument_group("CAN (CANopen CiA 402, cyclic synchronous position)")
     g.add_argument("--can", action="store_true",
                    help="stream the setpoints, resampled to the cycle rate, to the actuation module and write "
@@ -160,7 +163,7 @@ def check_options(args):
         (given("sim", "rate", "refuse_saturation") + [n for n in BUS_OPTIONS if n in args], "--can", args.can),
         (given("realtime", "sim_fault", "seed", "plant"), "--can --sim", args.can and args.sim),
         (given("cable_stiffness", "cable_damping"), "--can --sim --plant", args.can and args.sim and args.plant),
-        (given("snapshots"), "--plot", args.plot),
+        (given("snapshots"), "--plot or --export-mjcf", args.plot or args.export_mjcf),
         (given("fps"), "--animate", args.animate),
     ]
     for names, what, present in needs:
@@ -267,6 +270,11 @@ def write_run(args, solution, out, gif, instants, stream, progress):
     with signals:
         with staged_folder(out) as stage:
             solution.write_into(stage, args.digits, progress=lambda done, total: progress.update("write", done, total))
+            if args.export_mjcf:
+                from usrt.export.solution_model import write_solution_model
+
+                write_solution_model(os.path.join(stage, "tail.xml"), solution.params, solution.module, solution.t,
+                                     solution.q, solution.delta, solution.T, solution.pairs, instants)
             extra = {}
             if stream is not None:
                 extra["can"], can_failure = stream.run(stage, realtime=args.realtime or not args.sim)
