@@ -115,8 +115,8 @@ def build_parser():
                    help="stream the setpoints, resampled to the cycle rate, to the actuation module and write "
                    "can_log.csv (per cycle and motor: commanded, actual, following error, state)")
     g.add_argument("--sim", action="store_true",
-                   help="with --can: run the simulated module (firmware_sim) in-process on the same bus, each cable "
-                   "loading its motor with the planned tension")
+                   help="with --can: run the simulated module (the usrt.simulated_modules entry point: firmware_sim) "
+                   "in-process on the same bus, each cable loading its motor with the planned tension")
     g.add_argument("--rate", type=float, metavar="HZ", help="cycle (SYNC) rate, default the module file's or 250")
     g.add_argument("--realtime", action="store_true",
                    help="with --sim: pace the cycles by the wall clock (always so without --sim; with --sim the "

@@ -36,7 +36,6 @@ class SolutionStream:
 
     def __init__(self, solution, config, sim=False, faults=(), seed=0, plant=None, rate=None,
                  refuse_saturation=False):
-        from firmware_sim import FaultPlan
         from usrt.control.streaming import StreamRun
 
         module = solution.module
@@ -49,23 +48,21 @@ class SolutionStream:
         tension = np.where(np.isfinite(solution.T), solution.T, 0.0)
         t, d, tt, pp = module.resample(solution.t, solution.delta, tension, solution.pairs)
         setpoints = module.setpoints(t, d, tt, pp)
-        plan = FaultPlan(seed=seed)
-        nodes = {m.node_id for m in module.motors}
-        for spec in faults:
-            plan.add(spec)
-        for node in sorted(set(plan.drives) - nodes):
-            raise InputError(f"--sim-fault: node {node} is not a drive of the module (nodes "
-                             f"{', '.join(map(str, sorted(nodes)))})")
         self.solution, self.config, self.sim = solution, config, sim
-        self.fault_times = _fault_times(plan)
-        tail_plant = None
-        if plant is not None:
-            from usrt import _core
+        self._closed = True
+        if not sim:
+            self.stream_run = StreamRun(module, setpoints, config)
+        else:
+            tail_plant = None
+            if plant is not None:
+                from usrt.tail import Tail
 
-            tail_plant = dict(tail=_core.Tail(solution.params), stiffness=plant["stiffness"],
-                              damping=plant["damping"])
-        self.stream_run = StreamRun(module, setpoints, config, sim=sim, faults=plan, plant=tail_plant)
+                tail_plant = dict(tail=Tail(solution.params), stiffness=plant["stiffness"], damping=plant["damping"])
+            self.stream_run = StreamRun(module, setpoints, config, sim=True, faults=list(faults), seed=seed,
+                                        plant=tail_plant)
         self._closed = False
+        # the simulated module's fault plan, where it has one (firmware_sim's): its timed faults
+        self.fault_times = _fault_times(getattr(self.stream_run.sim, "faults", None))
 
     @property
     def controller(self):
@@ -107,7 +104,7 @@ class SolutionStream:
         section["max_following_error_counts"] = _max_following_error(log_path, failure)
         section["torque_saturation"] = dict(c.saturation(), streamed_samples=len(c.positions),
                                             refused=c.settings.refuse_torque_saturation)
-        section["drive_states"] = {m.name: c.state_name(i) for i, m in enumerate(c.motors)}
+        section["drive_states"] = {d.motor.name: d.state_name for d in c.drives}
         if failure is not None:
             section["fault"] = {"message": str(failure), "node": getattr(failure, "node", None),
                                 "reason": getattr(failure, "reason", str(failure)),
@@ -169,8 +166,11 @@ class SolutionStream:
 
 
 def _fault_times(plan):
-    """What each timed fault of the plan does, with its module time (s)."""
+    """What each timed fault of a firmware_sim FaultPlan does, with its module time (s);
+    nothing for a simulated module without one."""
     times = {}
+    if plan is None or not hasattr(plan, "drives"):
+        return times
     for node, d in sorted(plan.drives.items()):
         if d.silent_at is not None:
             times[f"drive {node} going silent" + (" (heartbeat)" if d.heartbeat_only else "")] = d.silent_at
