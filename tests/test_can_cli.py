@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from helpers import EXAMPLES, csv_rows
+from helpers import EXAMPLES, csv_comments, csv_rows
 
 SWEEP = os.path.join(EXAMPLES, "sweep.csv")
 VCAN0 = os.path.exists("/sys/class/net/vcan0")
@@ -127,9 +127,11 @@ def test_the_closed_loop_through_the_plant(tmp_path):
     plant = json.loads((tmp_path / "summary.json").read_text())["can"]["plant"]
     assert plant["cable_stiffness_N_per_m"] == 2e4 and plant["max_tip_error_m"] > 0
     assert plant["max_joint_angle_error_rad"] < 0.3
-    with open(tmp_path / "plant.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = csv_rows(tmp_path / "plant.csv")
     assert list(rows[0])[:3] == ["t", "t_trajectory", "phi1"] and "T3_2" in rows[0]
+    run_line, units = csv_comments(tmp_path / "plant.csv")
+    assert json.loads((tmp_path / "summary.json").read_text())["run_id"] in run_line
+    assert units == "units: s,s," + ",".join(["rad"] * 12 + ["N"] * 6)
     streamed = [r for r in rows if 0 <= float(r["t_trajectory"]) <= 0.5]
     assert len(streamed) == 126
     assert (tmp_path / "plant_vs_plan.png").stat().st_size > 10_000
@@ -415,8 +417,7 @@ def test_a_kinematic_plan_through_the_plant_has_no_tension_error(tmp_path, capsy
                            "--out", str(out), "--quiet") == 0
     plant = json.loads((out / "summary.json").read_text())["can"]["plant"]
     assert plant["max_tension_error_N"] is None and "no tensions" in plant["tension_error"]
-    with open(out / "plant.csv") as f:
-        t_traj = [float(r["t_trajectory"]) for r in csv.DictReader(f) if r["t_trajectory"]]
+    t_traj = [float(r["t_trajectory"]) for r in csv_rows(out / "plant.csv") if r["t_trajectory"]]
     streamed = [x for x in t_traj if 0.2 - 1e-9 <= x <= 0.7 + 1e-9]
     assert len(streamed) == 126 and abs(streamed[0] - 0.2) < 1e-6  # 0.5 s at 250 Hz from the start at 0.2 s
     capsys.readouterr()

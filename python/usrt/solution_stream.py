@@ -16,7 +16,7 @@ import signal
 
 import numpy as np
 
-from usrt.atomic_files import write_csv
+from usrt.atomic_files import atomic_open
 from usrt.errors import ControlError, InputError
 
 CAN_LOG_CSV, PLANT_CSV = "can_log.csv", "plant.csv"
@@ -98,7 +98,7 @@ class SolutionStream:
                     reached = stream.stream_reached()
                     # t_trajectory: on the trajectory's own axis, which need not start at 0
                     offset = None if reached is None else reached - float(self.solution.t[0])
-                    write_csv(os.path.join(folder, PLANT_CSV), self.plant.header(), self.plant.rows(offset))
+                    self._write_plant_csv(os.path.join(folder, PLANT_CSV), offset)
             finally:
                 self.close()
         section["max_following_error_counts"] = _max_following_error(log_path, failure)
@@ -117,6 +117,18 @@ class SolutionStream:
             section["faults_not_reached"] = {what: f"due at {at:g} s, but the run ended at {end:.3f} s of module time"
                                              for what, at in missed.items()}
         return section, failure
+
+    def _write_plant_csv(self, path, offset):
+        """plant.csv: the run and units rows (as solution.csv's), then the plant's rows."""
+        header = self.plant.header()
+        units = ["s", "s"] + ["rad" if h.startswith(("phi", "theta")) else "N" for h in header[2:]]
+        run = self.solution.summary.get("run_id")
+        with atomic_open(path) as f:
+            f.write(f"# usrt {self.solution.summary.get('usrt_version', '')} run {run}: the plant behind the drives\n"
+                    f"# units: {','.join(units)}\n")
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(header)
+            w.writerows(self.plant.rows(offset))
 
     def plant_summary(self):
         """Achieved against planned over the streamed window: joint angles, tensions (not

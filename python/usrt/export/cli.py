@@ -23,6 +23,7 @@ def build_parser():
         "sites at the holes, anchors, disks and tip, the cables and extension springs as spatial tendons, "
         "the drives as pull-only position servos on the cables.",
     )
+    p.add_argument("--version", action="version", version=f"usrt-export (usrt) {_core.__version__}")
     p.add_argument("--mjcf", required=True, metavar="OUT.xml", help="the model file to write")
     p.add_argument("--params", metavar="FILE.toml", help="override any usrt.Parameters field")
     p.add_argument("--prefix", default="tail_", help="start of every element name (default tail_)")
