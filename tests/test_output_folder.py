@@ -136,3 +136,14 @@ def test_an_animation_inside_the_output_folder_is_part_of_the_run(tmp_path, caps
                             "--fps", "4")
     assert code == 0, err
     assert "tail.gif" in json.loads((out / "summary.json").read_text())["files"]
+
+
+def test_a_link_to_the_output_folder_stays_a_link(tmp_path, capsys):
+    real = tmp_path / "real"
+    link = tmp_path / "link"
+    assert usrt_run(capsys, "--trajectory", SWEEP, "--out", str(real), "--model", "kinematic")[0] == 0
+    link.symlink_to(real)
+    (real / ".solution.csv.x1y2.tmp").write_text("left by a killed run")
+    assert usrt_run(capsys, "--trajectory", SWEEP, "--out", str(link))[0] == 0
+    assert link.is_symlink() and json.loads((real / "summary.json").read_text())["model"] == "static"
+    assert not (real / ".solution.csv.x1y2.tmp").exists()

@@ -56,7 +56,8 @@ OUTPUT_SUFFIXES = (".png", ".gif")
 
 
 def _is_output_file(name):
-    return name in OUTPUT_NAMES or name.endswith(OUTPUT_SUFFIXES)
+    # (a hidden .tmp: what atomic_open leaves when the process is killed mid-file)
+    return name in OUTPUT_NAMES or name.endswith(OUTPUT_SUFFIXES) or (name.startswith(".") and name.endswith(".tmp"))
 
 
 def check_output_folder(path, option="--out"):
@@ -67,7 +68,7 @@ def check_output_folder(path, option="--out"):
     :raises InputError: naming the folder and why."""
     from usrt.errors import InputError
 
-    path = os.path.abspath(path)
+    path = os.path.realpath(path)  # a link to a folder: the folder is replaced, the link kept
     where = f"{option} {path}"
     if os.path.exists(path) and not os.path.isdir(path):
         raise InputError(f"{where}: is a file, not a folder")
@@ -121,7 +122,7 @@ def staged_folder(path):
     from usrt.errors import InputError
 
     check_output_folder(path)
-    path = os.path.abspath(path)
+    path = os.path.realpath(path)
     parent = os.path.dirname(path)
     try:
         os.makedirs(parent, exist_ok=True)
