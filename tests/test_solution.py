@@ -145,3 +145,9 @@ def test_a_trajectory_file_can_be_read_once_and_run_with_several_models():
     static, kinematic = usrt.run(traj), usrt.run(traj, model="kinematic")
     np.testing.assert_allclose(kinematic.q, traj.q_des)
     assert static.summary["angle_error_rad"]["max"] > 0 and "angle_error_rad" not in kinematic.summary
+
+
+def test_a_folder_without_the_run_s_parameters_is_named(tmp_path):
+    (tmp_path / "summary.json").write_text('{"model": "static", "samples": 1}')
+    with pytest.raises(ValueError, match="summary.json has no parameters"):
+        usrt.Solution.read(tmp_path)

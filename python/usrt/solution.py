@@ -217,7 +217,10 @@ class Solution:
 
         with open(os.path.join(folder, SUMMARY_JSON), encoding="utf-8") as f:
             summary = json.load(f)
-        params = _core.Parameters(**{k: v for k, v in summary["parameters"].items()})
+        if "parameters" not in summary or "model" not in summary:
+            raise ValueError(f"{folder}: summary.json has no parameters: not the output of a usrt-run that "
+                             f"records them (usrt {summary.get('usrt_version', 'before 0.1.0')})")
+        params = _core.Parameters(**summary["parameters"])
         _, _, header, cells = read_table(os.path.join(folder, SOLUTION_CSV))
         n, S = params.n_links, params.n_segments
         joints = joint_columns(n)
