@@ -97,7 +97,7 @@ def test_the_progress_covers_reading_solving_and_the_dynamic_model():
     seen = []
     usrt.run(SWEEP, model="dynamic", progress=lambda phase, done, total: seen.append((phase, done, total)))
     phases = [p for p, _, _ in seen]
-    assert phases[0] == "read" and "solve" in phases
+    assert phases[0] == "read" and seen[0][1:] == (501, 501) and "solve" in phases
     solve = [(d, n) for p, d, n in seen if p == "solve"]
     assert solve[-1] == (501, 501) and len(solve) > 100  # per output time, as the integrator goes
     assert all(b[0] >= a[0] for a, b in zip(solve, solve[1:]))

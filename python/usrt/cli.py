@@ -245,8 +245,8 @@ def solve(args, progress):
                                    os.path.splitext(os.path.basename(args.trajectory))[0])
     check_output_folder(out)
     gif = check_animation_path(args.animate, out)
-    progress.update("read", 0, 1)
-    traj = read_trajectory(args.trajectory, params.n_links, params.n_segments)
+    traj = read_trajectory(args.trajectory, params.n_links, params.n_segments,
+                           progress=lambda done, total: progress.update("read", done, total))
     instants = snapshot_times(args.snapshots, traj.t)
     solution = run(traj, model=args.model, params=params, module=module, rtol=args.rtol, atol=args.atol,
                    progress=progress.update)

@@ -116,9 +116,8 @@ def run(trajectory, model="static", params=None, springs=None, module=None, rtol
     if isinstance(trajectory, TrajectoryFile):
         traj = trajectory
     else:
-        report("read", 0, 1)
-        traj = read_trajectory(trajectory, p.n_links, p.n_segments)
-        report("read", 1, 1)
+        traj = read_trajectory(trajectory, p.n_links, p.n_segments,
+                               progress=lambda done, total: report("read", done, total))
     if model == "kinematic" and traj.kind != "q":
         raise InputError("the kinematic model needs joint-angle columns (phi1.., theta1..)")
     if model == "dynamic" and traj.kind == "delta" and not traj.prescribed.all():

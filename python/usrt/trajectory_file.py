@@ -146,6 +146,15 @@ def _check_header(header, header_line, label, n_links, n_segments):
     return bool(has_joint)
 
 
+def _counted(lines, total, progress, every=20_000):
+    for i, line in enumerate(lines, start=1):
+        if progress is not None and i % every == 0:
+            progress(i, total)
+        yield line
+    if progress is not None:
+        progress(total, total)
+
+
 def _first_bad_cell(f, header, lines, label):
     """Raise for the first row or cell NumPy refused (read cell by cell)."""
     wanted = set(int(n) for n in lines)
@@ -166,8 +175,9 @@ def _first_bad_cell(f, header, lines, label):
     raise TrajectoryError(f"{label}: the numbers could not be read")
 
 
-def read_trajectory(path, n_links=6, n_segments=2):
-    """Read and validate a trajectory file (``"-"``: standard input).
+def read_trajectory(path, n_links=6, n_segments=2, progress=None):
+    """Read and validate a trajectory file (``"-"``: standard input); ``progress(done,
+    total)`` is called as the samples are parsed.
 
     :raises TrajectoryError: naming the file, line, column and value of the first problem.
     """
@@ -179,8 +189,8 @@ def read_trajectory(path, n_links=6, n_segments=2):
         if not len(lines):
             raise TrajectoryError(f"{label}: header but no samples")
         f.seek(0)
-        body = (line for n, line in enumerate(f, start=1) if n > header_line and line.strip()
-                and not line.lstrip().startswith("#"))
+        body = _counted((line for n, line in enumerate(f, start=1) if n > header_line and line.strip()
+                         and not line.lstrip().startswith("#")), len(lines), progress)
         try:
             values = np.loadtxt(body, delimiter=",", ndmin=2, dtype=float)
             if values.shape != (len(lines), len(header)):
