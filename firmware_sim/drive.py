@@ -27,7 +27,7 @@ import canopen
 from firmware_sim.cia402_drive import Cia402StateMachine
 from firmware_sim.faults import DriveFaults
 from firmware_sim.loads import ConstantLoad
-from usrt.control.cia402 import (CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED, STATUSWORD,
+from usrt.control.cia402 import (AXIS_OFFSET, CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED, STATUSWORD,
                                  SYNC_LOSS_TIMEOUT, TARGET_POSITION, TORQUE_ACTUAL, TORQUE_OFFSET,
                                  interpolation_period)
 from usrt.control.motor_model import MotorModel
@@ -43,14 +43,22 @@ SYNC_TOLERANCE = 0.10     # of 0x60C2: an interval within it is on time; most of
 
 
 class SimulatedDrive:
-    def __init__(self, node_id, network, motor=None, load=None, faults=None, rng=None, eds=EDS):
+    """One axis. ``node``: the canopen LocalNode it is an axis of (shared by the axes of a
+    multi-axis drive, :func:`usrt.control.cia402.object_dictionary`); without it the drive
+    is a node of its own, made from ``eds`` and added to ``network``. The axis's profile
+    objects sit at +0x800 (axis - 1), its RPDO and TPDO are number ``axis``."""
+
+    def __init__(self, node_id, network, motor=None, load=None, faults=None, rng=None, eds=EDS, axis=1, node=None):
         self.motor = motor or MotorModel()
         self.load = load or ConstantLoad()
         self.faults = faults or DriveFaults()
         self.rng, self.drop_fraction, self.drop_from = rng, 0.0, 0.0
-        self.node = canopen.LocalNode(node_id, canopen.import_od(eds, node_id))
-        network.add_node(self.node)
-        self.id = node_id
+        if node is None:
+            node = canopen.LocalNode(node_id, canopen.import_od(eds, node_id))
+            network.add_node(node)
+        self.node = node
+        self.id, self.axis = node_id, axis
+        self.base = AXIS_OFFSET * (axis - 1)
         self.sm = Cia402StateMachine(self.faults.refuse, gate=self._may_enter)
         self._last_sync = None    # module time of the last SYNC
         self._intervals = deque(maxlen=SYNC_WINDOW)
@@ -81,11 +89,18 @@ class SimulatedDrive:
         self.node.add_read_callback(self._on_read)
         self.node.add_write_callback(self._on_write)
         self._load_settings()
-        self.node.sdo[0x608F][1].raw = m.counts_per_rev
+        self.node.sdo[self.base + 0x608F][1].raw = m.counts_per_rev
 
     # ----- object dictionary -------------------------------------------------------------
 
+    def _own(self, index):
+        """The axis-1 index of one of this axis's profile objects, None for any other."""
+        local = index - self.base
+        return local if 0x6000 <= local < 0x6000 + AXIS_OFFSET and index >= 0x6000 else None
+
     def _setting(self, index, sub=None):
+        if index >= 0x6000:
+            index += self.base
         return (self.node.sdo[index] if sub is None else self.node.sdo[index][sub]).raw
 
     def _load_settings(self):
@@ -102,20 +117,25 @@ class SimulatedDrive:
         self._tau_max = min(self.motor.peak_torque, self.max_torque)
 
     def _on_write(self, index, subindex, od, data):
+        local = self._own(index)
         if 0x1400 <= index <= 0x1BFF:
             self._layout = None
-        elif (index, subindex) == CONTROLWORD:  # by SDO it acts at once, as one in an RPDO does at its SYNC
+        elif (local, subindex) == CONTROLWORD:  # by SDO it acts at once, as one in an RPDO does at its SYNC
             before = self.sm.state
             self.sm.command(int.from_bytes(data, "little"))
             self._apply(before, self._ref_to)
-        elif index >= 0x6000 or index == SYNC_LOSS_TIMEOUT:
+        elif local is not None or index == SYNC_LOSS_TIMEOUT:
             self.node.data_store.setdefault(index, {})[subindex] = bytes(data)
             self._load_settings()
 
     def _on_read(self, index, subindex, od):
+        if index == 0x1001:
+            return ERROR_REGISTER.get(self.error_code, 0) if self.error_code or self.axis == 1 else None
+        index = self._own(index)
+        if index is None:
+            return None
         live = {0x6041: self.sm.statusword, 0x6064: self.position_counts, 0x6077: self.torque_per_mille,
                 0x6061: lambda: self.mode, 0x603F: lambda: self.error_code,
-                0x1001: lambda: ERROR_REGISTER.get(self.error_code, 0),
                 0x60F4: lambda: round((self._reference() - self.theta) / self.rad_per_count)}
         fixed = self.faults.interpolation_s
         if index == 0x60C2 and subindex in (1, 2) and fixed is not None:
@@ -167,26 +187,35 @@ class SimulatedDrive:
         return False
 
     def reset_communication(self):
-        """NMT reset: communication objects back to the EDS, then boot-up and PRE-OPERATIONAL."""
+        """NMT reset of the drive's node: communication objects back to the EDS, then
+        boot-up and PRE-OPERATIONAL (the node's; its other axes reset with
+        :meth:`reset_axis`)."""
         for index in [i for i in self.node.data_store if i < 0x2000]:
             del self.node.data_store[index]
+        self.reset_axis()
+        self.node.nmt.send_command(0x82)   # INITIALISING: the boot-up message
+        self.node.nmt.send_command(0x80)   # PRE-OPERATIONAL: heartbeat from 0x1017
+
+    def reset_axis(self):
+        """The axis's side of its node's NMT reset: PDO layout and SYNC timing forgotten;
+        the first boot ends NOT READY TO SWITCH ON."""
         self._layout = None
         self._last_sync = None
         self._intervals.clear()
         self._on_time.clear()
         self._on_time_count = 0
         self.sm.synchronised = False
-        self.node.nmt.send_command(0x82)   # INITIALISING: the boot-up message
-        self.node.nmt.send_command(0x80)   # PRE-OPERATIONAL: heartbeat from 0x1017
         if self.sm.state == "NOT READY TO SWITCH ON":
             self.sm.boot()
 
     def _compile_layout(self):
         self.node.rpdo.read()
         self.node.tpdo.read()
-        rpdo, tpdo = self.node.rpdo[1], self.node.tpdo[1]
+        rpdo, tpdo = self.node.rpdo[self.axis], self.node.tpdo[self.axis]
         self._rx, rx_keys = pdo_struct(rpdo)
         self._tx, tx_keys = pdo_struct(tpdo)
+        rx_keys = [(self._own(i), sub) for i, sub in rx_keys]   # as axis 1's, for this axis's objects
+        tx_keys = [(self._own(i), sub) for i, sub in tx_keys]
         self._rx_at = {key: rx_keys.index(key) if key in rx_keys else None
                        for key in (CONTROLWORD, TARGET_POSITION, TORQUE_OFFSET)}
         live = {STATUSWORD: self.sm.statusword, POSITION_ACTUAL: self.position_counts,

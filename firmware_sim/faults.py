@@ -50,9 +50,9 @@ class FaultPlan:
     def drive(self, node_id):
         return self.drives.setdefault(node_id, DriveFaults())
 
-    def rng(self, node_id):
-        """The drop decisions of one drive, the same on every run with the same seed."""
-        return random.Random(self.seed * 1000 + node_id)
+    def rng(self, node_id, axis=1):
+        """The drop decisions of one drive (axis), the same on every run with the same seed."""
+        return random.Random(self.seed * 1000 + node_id + 200 * (axis - 1))
 
     def add(self, spec):
         """Add one fault in its text form; :raises InputError: naming the spec."""

@@ -13,6 +13,7 @@ from firmware_sim.loads import TorqueProfile
 from firmware_sim.module import SimulatedModule
 from firmware_sim.tail_plant import TailPlant
 from usrt.control.can_bus import open_bus
+from usrt.errors import InputError
 
 
 class InProcessModule:
@@ -31,15 +32,22 @@ class InProcessModule:
             self.faults = FaultPlan(seed=seed)
             for spec in faults:
                 self.faults.add(spec)
-        t = setpoints.t - setpoints.t[0]
-        self.loads = loads if loads is not None else {
-            m.node_id: TorqueProfile(t, -setpoints.torque[:, i], t_offset=float("inf"))
-            for i, m in enumerate(module.motors)}
+        nodes = sorted({m.node_id for m in module.motors})
+        for node in sorted(set(self.faults.drives) - set(nodes)):
+            raise InputError(f"--sim-fault: node {node} is not a drive of the module (nodes "
+                             f"{', '.join(map(str, nodes))})")
+        axes = {n: max(m.axis for m in module.motors if m.node_id == n) for n in nodes}
         self.bus = open_bus(config)
         self.module = self.plant = None
         try:
-            self.module = SimulatedModule(self.bus, [m.node_id for m in module.motors], motor=motor_model,
-                                          loads=self.loads, faults=self.faults)
+            self.module = SimulatedModule(self.bus, nodes, motor=motor_model, loads=loads, faults=self.faults,
+                                          axes=axes)
+            t = setpoints.t - setpoints.t[0]
+            self.loads = loads if loads is not None else {
+                self.module.key(m.node_id, m.axis): TorqueProfile(t, -setpoints.torque[:, i], t_offset=float("inf"))
+                for i, m in enumerate(module.motors)}
+            for key, load in self.loads.items():
+                self.module.drives[key].load = load
             if plant is not None:
                 self.plant = TailPlant(self.module, module, **plant)
                 self.loads = {}  # the plant's tensions load the drives
@@ -51,6 +59,9 @@ class InProcessModule:
     @property
     def drives(self):
         return self.module.drives
+
+    def drive(self, node, axis=1):
+        return self.module.drive(node, axis)
 
     def states(self):
         """The CiA 402 state of each drive, by node id."""

@@ -24,3 +24,34 @@ def sweep_q(steps=501, amplitude_deg=15.0, t_end=0.5):
     q = np.zeros((steps, 12))
     q[:, 6:] = (np.radians(amplitude_deg) * np.cos(np.pi * t / t_end))[:, None]
     return t, q
+
+
+def csv_rows(path):
+    """The rows of a usrt CSV file as dicts, its leading # lines (run id, units) skipped."""
+    import csv
+
+    with open(path, newline="") as f:
+        return list(csv.DictReader(line for line in f if not line.startswith("#")))
+
+
+def csv_comments(path):
+    """The # lines of a usrt CSV file, without the #."""
+    with open(path, newline="") as f:
+        return [line[1:].strip() for line in f if line.startswith("#")]
+
+
+def realtime_priority():
+    """SCHED_FIFO priority 1 for the tests' real-time CAN runs where this process may have
+    it, else None: a real-time run is meant to run so, and the suite shares its machine."""
+    from usrt.control.scheduling import check_realtime
+    from usrt.errors import InputError
+
+    try:
+        check_realtime(1)
+        return 1
+    except InputError:
+        return None
+
+
+RT_PRIORITY = realtime_priority()
+RT_ARGS = ["--rt-priority", str(RT_PRIORITY)] if RT_PRIORITY is not None else []

@@ -182,11 +182,22 @@ def test_can_table_and_node_ids(tmp_path):
                         ("[can]\nheartbeat_ms = 70000\n", "16-bit 0x1017"),
                         ("[defaults]\nnode_id = 3\n", "unknown key 'node_id' in \\[defaults\\]"),
                         ("".join(f"[[motor]]\nsegment = {1 + i // 3}\ncable = {1 + i % 3}\nnode_id = 4\n"
-                                 for i in range(6)), "both have node_id 4"),
-                        ("[[motor]]\nsegment = 1\ncable = 1\nnode_id = 128\n", "node_id must be a CANopen node id")]:
+                                 for i in range(6)), "motors 'm1' and 'm2' are both axis 1 of node 4"),
+                        ("[[motor]]\nsegment = 1\ncable = 1\nnode_id = 128\n", "node_id must be a CANopen node id"),
+                        ("[[motor]]\nsegment = 1\ncable = 1\naxis = 5\n", "axis must be 1..4"),
+                        ("[defaults]\naxis = 2\n", "unknown key 'axis' in \\[defaults\\]")]:
         f.write_text(text)
         with pytest.raises(InputError, match=words):
             ActuationModule.from_toml(str(f))
+
+
+def test_three_dual_axis_drives(tmp_path):
+    """node_id plus axis: six motors on three nodes, the axes of one node its two."""
+    f = tmp_path / "module.toml"
+    f.write_text("".join(f"[[motor]]\nsegment = {1 + i // 3}\ncable = {1 + i % 3}\nnode_id = {1 + i // 2}\n"
+                         f"axis = {1 + i % 2}\n" for i in range(6)))
+    m = ActuationModule.from_toml(str(f))
+    assert [(x.node_id, x.axis) for x in m.motors] == [(1, 1), (1, 2), (2, 1), (2, 2), (3, 1), (3, 2)]
 
 
 def test_resample_to_the_cycle_rate():
@@ -202,3 +213,34 @@ def test_resample_to_the_cycle_rate():
     assert len(tc) == 126 and tc[-1] == pytest.approx(0.5) and np.allclose(np.diff(tc), 0.004)
     assert np.allclose(dc[:, 2, 1], 0.01 * tc) and np.allclose(Tc[:, 0, 0], 3.0 + tc)
     assert (pc[tc < 0.3 - 1e-9, 1] == 23).all() and (pc[tc >= 0.3 - 1e-9, 1] == 13).all()
+
+
+@pytest.mark.parametrize("change, words", [
+    (lambda t, d, T, p: (t, d[:, :2], T, p), r"delta: expected shape \(11, 3, 2\) for 11 samples, got \(11, 2, 2\)"),
+    (lambda t, d, T, p: (t, d, T[:-1], p), r"T: expected shape \(11, 3, 2\)"),
+    (lambda t, d, T, p: (t, d, T, p[:, :1]), r"pairs: expected shape \(11, 2\)"),
+    (lambda t, d, T, p: (t[::-1], d, T, p), "t: expected increasing finite times"),
+])
+def test_resample_refuses_arrays_that_do_not_fit(change, words):
+    module = ActuationModule().validate()
+    t = np.linspace(0, 0.1, 11)
+    args = change(t, np.zeros((11, 3, 2)), np.zeros((11, 3, 2)), np.full((11, 2), 12))
+    with pytest.raises(ValueError, match=words):
+        module.resample(*args)
+
+
+def test_a_stream_run_validates_its_module():
+    """An ActuationModule() straight from its constructor has no node ids yet (0):
+    StreamRun gives them (1..6), as validate() does, instead of addressing node 0."""
+    from usrt.control.streaming import StreamRun
+
+    module = ActuationModule()
+    t = np.linspace(0, 0.1, 11)
+    sp = module.setpoints(*ActuationModule().validate().resample(t, np.zeros((11, 3, 2)), np.zeros((11, 3, 2)),
+                                                                 np.full((11, 2), 12)))
+    run = StreamRun(module, sp, {"interface": "virtual", "channel": "validate-test", "bitrate": 1_000_000}, sim=True)
+    try:
+        assert [m.node_id for m in module.motors] == [1, 2, 3, 4, 5, 6]
+        assert run.run().fault is None
+    finally:
+        run.close()

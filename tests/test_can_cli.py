@@ -1,4 +1,5 @@
-"""usrt-run --can and usrt-firmware-sim from the command line."""
+"""usrt-run --can and usrt-firmware-sim from the command line (in-process, except where
+the process itself -- its signals, another process on the bus -- is what is tested)."""
 
 import csv
 import json
@@ -9,14 +10,24 @@ import sys
 
 import pytest
 
-from helpers import EXAMPLES
+from helpers import EXAMPLES, RT_ARGS, csv_comments, csv_rows
 
 SWEEP = os.path.join(EXAMPLES, "sweep.csv")
 VCAN0 = os.path.exists("/sys/class/net/vcan0")
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "usrt", "--trajectory", SWEEP, *args], capture_output=True, text=True)
+    """usrt-run on the sweep in this process: (returncode, stdout, stderr) as a subprocess's."""
+    import contextlib
+    import io
+    import types
+
+    from usrt.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(["--trajectory", SWEEP, *args])
+    return types.SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
 
 
 def firmware_sim(*args):
@@ -39,8 +50,7 @@ def test_streams_the_sweep_to_the_simulated_module(tmp_path):
     assert len(streamed) == 6 * 126  # 0.5 s at 250 Hz, both ends
     assert {r["state"] for r in streamed} == {"OPERATION ENABLED"}
     # the streamed targets are the setpoints, resampled: the first equals setpoints.csv's first
-    with open(tmp_path / "setpoints.csv") as f:
-        first = next(csv.DictReader(f))
+    first = csv_rows(tmp_path / "setpoints.csv")[0]
     assert int(streamed[0]["commanded_counts"]) == int(first["m1_counts"])
 
 
@@ -66,15 +76,19 @@ def test_no_module_on_the_bus_is_named(tmp_path):
     p = run("--can", "--out", str(tmp_path), "--quiet")  # virtual bus, nobody there
     assert p.returncode == 1
     assert "no boot-up from nodes 1, 2, 3, 4, 5, 6" in p.stderr
+    # no cycle ran, so there is no log, and the summary claims none
+    assert not (tmp_path / "can_log.csv").exists()
+    assert json.loads((tmp_path / "summary.json").read_text())["files"] == ["setpoints.csv", "solution.csv",
+                                                                            "summary.json"]
 
 
 @pytest.mark.parametrize("args, message", [
     (["--sim-fault", "drop=2"], "the fraction must be in"),
-    (["--sim-fault", "silent=3@1"], "add --sim"),  # without --sim
-    (["--rate", "-5"], "rate_hz must be a finite number > 0"),
+    (["--sim-fault", "silent=3@1"], "--sim-fault: only with --can --sim"),  # without --sim
+    (["--rate", "-5"], "--rate -5.0: must be a finite number > 0"),
 ])
 def test_bad_can_options(args, message, tmp_path):
-    extra = [] if "add --sim" in message else ["--sim"]
+    extra = [] if "only with" in message else ["--sim"]
     p = run("--can", *extra, *args, "--out", str(tmp_path / "out"))
     assert p.returncode == 2 and message in p.stderr
     assert not (tmp_path / "out").exists()
@@ -88,9 +102,10 @@ def test_a_realtime_run_reports_its_timing_and_draws_it(tmp_path):
 
     # a missed window at the sweep's speed is several hundred counts: room for the busy test machine's
     (tmp_path / "m.toml").write_text("[defaults]\nfollowing_error_limit = 5000\n")
-    assert main(["--trajectory", SWEEP, "--module", str(tmp_path / "m.toml"), "--can", "--sim", "--realtime", "--plot",
-                 "--out", str(tmp_path), "--quiet"]) == 0
-    can = json.loads((tmp_path / "summary.json").read_text())["can"]
+    out = tmp_path / "out"
+    assert main(["--trajectory", SWEEP, "--module", str(tmp_path / "m.toml"), "--can", "--sim", "--realtime", *RT_ARGS,
+                 "--plot", "--out", str(out), "--quiet"]) == 0
+    can = json.loads((out / "summary.json").read_text())["can"]
     t = can["timing"]
     assert t["sync_source"] == "python-can thread (bus.send_periodic)" and t["cycles"] == can["cycles"]
     assert set(t["missed_windows"]) == {f"m{i}" for i in range(1, 7)}
@@ -99,7 +114,7 @@ def test_a_realtime_run_reports_its_timing_and_draws_it(tmp_path):
     assert sum(t["histogram"]["work"]["counts"]) == t["cycles"]
     assert sum(t["histogram"]["sync_interval"]["counts"]) == t["syncs"] - 1
     assert t["work_us"]["p50"] <= t["work_us"]["p99"] <= t["work_us"]["max"]
-    assert (tmp_path / "can_timing.png").stat().st_size > 10_000
+    assert (out / "can_timing.png").stat().st_size > 10_000
 
 
 def test_a_lockstep_run_reports_no_missed_window(tmp_path):
@@ -157,10 +172,13 @@ def test_firmware_sim_runs_standalone_for_a_while():
     (["--load", "spring:-1"], "expected constant:TORQUE or spring:STIFFNESS"),
     (["--fault", "send-errors=1"], "acts on the master's bus"),
     (["--fault", "emcy=1@x"], "could not convert"),
+    (["--duration", "-1"], "--duration -1: must be a finite time > 0"),
 ])
-def test_firmware_sim_bad_options(args, message):
-    p = firmware_sim(*args, "--duration", "0.1")
-    assert p.returncode == 2 and message in p.stderr
+def test_firmware_sim_bad_options(args, message, capsys):
+    from firmware_sim.cli import main
+
+    assert main([*args, *([] if "--duration" in args else ["--duration", "0.1"])]) == 2
+    assert message in capsys.readouterr().err
 
 
 def test_the_closed_loop_through_the_plant(tmp_path):
@@ -169,16 +187,18 @@ def test_the_closed_loop_through_the_plant(tmp_path):
     plant = json.loads((tmp_path / "summary.json").read_text())["can"]["plant"]
     assert plant["cable_stiffness_N_per_m"] == 2e4 and plant["max_tip_error_m"] > 0
     assert plant["max_joint_angle_error_rad"] < 0.3
-    with open(tmp_path / "plant.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = csv_rows(tmp_path / "plant.csv")
     assert list(rows[0])[:3] == ["t", "t_trajectory", "phi1"] and "T3_2" in rows[0]
+    run_line, units = csv_comments(tmp_path / "plant.csv")
+    assert json.loads((tmp_path / "summary.json").read_text())["run_id"] in run_line
+    assert units == "units: s,s," + ",".join(["rad"] * 12 + ["N"] * 6)
     streamed = [r for r in rows if 0 <= float(r["t_trajectory"]) <= 0.5]
     assert len(streamed) == 126
     assert (tmp_path / "plant_vs_plan.png").stat().st_size > 10_000
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--can", "--plant"], "add --sim"),
+    (["--can", "--plant"], "--plant: only with --can --sim"),
     (["--can", "--sim", "--plant", "--cable-stiffness", "0"], "--cable-stiffness 0.0: must be a finite number > 0"),
     (["--can", "--sim", "--plant", "--cable-damping", "-1"], "--cable-damping -1.0: must be a finite number >= 0"),
 ])
@@ -284,9 +304,8 @@ def test_a_feed_forward_at_the_limit_is_counted_or_refused(tmp_path, capsys):
     traj = tmp_path / "hold.csv"
     traj.write_text("t," + ",".join(f"d{j}_{k}" for k in (1, 2) for j in (1, 2, 3)) + "\n"
                     + "".join(f"{0.01 * s:.2f},0,0,0,0,0,0\n" for s in range(11)))
-    assert main(["--trajectory", str(traj), "--out", str(tmp_path / "plan"), "--quiet"]) == 0
-    with open(tmp_path / "plan" / "setpoints.csv") as f:
-        first = next(csv.DictReader(f))
+    assert main(["--trajectory", str(traj), "--out", str(tmp_path / "plan"), "--quiet", "--digits", "17"]) == 0
+    first = csv_rows(tmp_path / "plan" / "setpoints.csv")[0]
     torque = {m: abs(float(first[f"{m}_torque"])) for m in (f"m{i}" for i in range(1, 7))}
     limit = max(torque.values())
     # the drive's 0x6072 and the offsets are per mille of the rated torque: at the limit is 1000 of it
@@ -311,19 +330,25 @@ def stream_in_the_background(tmp_path):
     (tmp_path / "m.toml").write_text("[can]\napproach_speed = 0.3\n")
     out = tmp_path / "out"
     p = subprocess.Popen([sys.executable, "-m", "usrt", "--trajectory", SWEEP, "--module", str(tmp_path / "m.toml"),
-                          "--can", "--sim", "--realtime", "--out", str(out)],
+                          "--can", "--sim", "--realtime", *RT_ARGS, "--out", str(out)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     wait_for_phase(p, out, "stream")
     return p, out
 
 
+def staged_log(out):
+    """The log a run streams: in its staging folder beside ``out`` until the run ends."""
+    found = list(out.parent.glob(f".{out.name}.usrt-*/can_log.partial.csv"))
+    return found[0] if found else None
+
+
 def wait_for_phase(p, out, phase, timeout=30.0):
     import time
 
-    partial = out / "can_log.partial.csv"
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        if partial.exists() and f",{phase}," in partial.read_text():
+        partial = staged_log(out)
+        if partial is not None and f",{phase}," in partial.read_text():
             return
         if p.poll() is not None:
             raise AssertionError(f"usrt-run ended before the {phase} phase: {p.communicate()}")
@@ -355,7 +380,7 @@ def test_a_signal_while_streaming_stops_and_disables_every_drive(signals, code, 
     assert set(summary["drive_states"].values()) == {"SWITCH ON DISABLED"}
     with open(out / "can_log.csv") as f:
         rows = list(csv.DictReader(f))
-    assert not (out / "can_log.partial.csv").exists()
+    assert not (out / "can_log.partial.csv").exists() and staged_log(out) is None
     last = {r["motor"]: r for r in rows}  # each node's last row: what it was last sent and last said
     assert {r["controlword"] for r in last.values()} == {"0x0000"}
     assert {r["state"] for r in last.values()} == {"SWITCH ON DISABLED"}
@@ -370,15 +395,16 @@ def test_a_signal_while_streaming_stops_and_disables_every_drive(signals, code, 
 
 def test_a_killed_run_keeps_its_log_up_to_the_last_cycle(tmp_path):
     """SIGKILL cannot be caught: what the log streamed is on disk, whole cycles, as a
-    partial log (can_log.csv appears only for a run that ended)."""
+    partial log in the run's staging folder (the output folder appears only for a run
+    that ended)."""
     import signal
 
     p, out = stream_in_the_background(tmp_path)
     p.send_signal(signal.SIGKILL)
     p.communicate(timeout=30)
     assert p.returncode == -signal.SIGKILL
-    assert not (out / "can_log.csv").exists()
-    with open(out / "can_log.partial.csv") as f:
+    assert not out.exists()
+    with open(staged_log(out)) as f:
         rows = list(csv.DictReader(f))
     cycles = [int(r["cycle"]) for r in rows]
     assert cycles == [k for k in range(cycles[-1] + 1) for _ in range(6)]  # every cycle, every motor, in order
@@ -422,3 +448,72 @@ def test_sigint_against_drives_in_another_process_as_the_bus_saw_it(tmp_path):
         listener.shutdown()
     assert last == {n: 0x00 for n in range(1, 7)}
     assert all(f"drive {n}: SWITCH ON DISABLED" in states for n in range(1, 7)), states
+
+
+def test_the_max_following_error_counts_the_faulting_sample(tmp_path, capsys):
+    """A following-error window the sweep overruns: the summary's largest following error
+    is the one that tripped the fault (the log's row of the stopping cycle), not the
+    largest before it."""
+    (tmp_path / "m.toml").write_text("[defaults]\nfollowing_error_limit = 40\n")
+    assert in_process("--can", "--sim", "--module", str(tmp_path / "m.toml"), "--out", str(tmp_path / "o"),
+                      "--quiet") == 1
+    c = json.loads((tmp_path / "o" / "summary.json").read_text())["can"]
+    with open(tmp_path / "o" / "can_log.csv") as f:
+        rows = list(csv.DictReader(f))
+    at_fault = [abs(int(r["following_error_counts"])) for r in rows
+                if int(r["cycle"]) == c["fault"]["cycle"] and r["following_error_counts"]]
+    streamed = [abs(int(r["following_error_counts"])) for r in rows
+                if r["phase"] == "stream" and r["following_error_counts"]]
+    assert max(at_fault) > 40 and max(at_fault) > max(streamed, default=0)
+    assert c["max_following_error_counts"] == max(at_fault)
+    assert "following error" in c["fault"]["reason"]
+    capsys.readouterr()
+
+
+def test_a_kinematic_plan_through_the_plant_has_no_tension_error(tmp_path, capsys):
+    """The kinematic model plans no tensions: no tension error against zero; and on a
+    trajectory that starts at 0.2 s, plant.csv's t_trajectory is on that axis."""
+    rows = [r for r in csv_rows(SWEEP)]
+    shifted = tmp_path / "late.csv"
+    header = list(rows[0])
+    shifted.write_text(",".join(header) + "\n" + "".join(
+        ",".join([repr(float(r["t"]) + 0.2)] + [r[h] for h in header[1:]]) + "\n" for r in rows[::4]))
+    out = tmp_path / "o"
+    assert main_in_process("--trajectory", str(shifted), "--model", "kinematic", "--can", "--sim", "--plant",
+                           "--out", str(out), "--quiet") == 0
+    plant = json.loads((out / "summary.json").read_text())["can"]["plant"]
+    assert plant["max_tension_error_N"] is None and "no tensions" in plant["tension_error"]
+    t_traj = [float(r["t_trajectory"]) for r in csv_rows(out / "plant.csv") if r["t_trajectory"]]
+    streamed = [x for x in t_traj if 0.2 - 1e-9 <= x <= 0.7 + 1e-9]
+    assert len(streamed) == 126 and abs(streamed[0] - 0.2) < 1e-6  # 0.5 s at 250 Hz from the start at 0.2 s
+    capsys.readouterr()
+
+
+def test_a_fault_after_the_end_of_the_run_is_reported(tmp_path, capsys):
+    assert in_process("--can", "--sim", "--sim-fault", "emcy=2@99", "--out", str(tmp_path / "o"), "--quiet") == 0
+    err = capsys.readouterr().err
+    assert "usrt-run: warning: --sim-fault: drive 2's EMCY 0x2310 never happened: due at 99 s, but the run ended at" \
+        in err
+    missed = json.loads((tmp_path / "o" / "summary.json").read_text())["can"]["faults_not_reached"]
+    assert list(missed) == ["drive 2's EMCY 0x2310"]
+
+
+def test_a_solution_streams_from_python(tmp_path):
+    """Solution.stream: the same run as usrt-run --can --sim, from the API."""
+    import usrt
+
+    sol = usrt.run(SWEEP)
+    stream = sol.stream({"interface": "virtual", "channel": "api-test", "bitrate": 1_000_000}, sim=True)
+    try:
+        section, failure = stream.run(str(tmp_path))
+    finally:
+        stream.close()
+    assert failure is None and section["cycles"] > 126 and section["mode"] == "lockstep"
+    with open(tmp_path / "can_log.csv") as f:
+        assert sum(r["phase"] == "stream" for r in csv.DictReader(f)) == 6 * 126
+
+
+def main_in_process(*args):
+    from usrt.cli import main
+
+    return main(list(args))

@@ -185,11 +185,11 @@ def test_readme_mjcf_attach_recipe(tmp_path, tail, monkeypatch):
 def test_usrt_run_export_mjcf_keyframes_hold_the_solved_shapes(tmp_path, tail):
     out = tmp_path / "sweep"
     argv = ["--trajectory", os.path.join(EXAMPLES, "sweep.csv"), "--out", str(out), "--snapshots", "0,0.25,0.5",
-            "--export-mjcf", "--quiet"]
+            "--export-mjcf", "--quiet", "--digits", "17"]  # the CSV at full precision: compared exactly below
     assert usrt_run(argv) == 0
     model = mujoco.MjModel.from_xml_path(str(out / "tail.xml"))
     assert [model.key(i).name for i in range(model.nkey)] == ["t=0s", "t=0.25s", "t=0.5s"]
-    rows = np.genfromtxt(out / "solution.csv", delimiter=",", names=True)
+    rows = np.genfromtxt(out / "solution.csv", delimiter=",", names=True, skip_header=2)  # (the run and units rows)
     params = usrt.Parameters()
     data = mujoco.MjData(model)
     coords = TailCoordinates(model, 6)

@@ -8,7 +8,7 @@ import pytest
 
 import usrt
 from firmware_sim import FaultPlan
-from usrt.control.cia402 import CONTROLWORD, DE_ENERGISED
+from usrt.control.cia402 import AXIS_OFFSET, CONTROLWORD, DE_ENERGISED
 
 from helpers import sweep_q
 
@@ -55,8 +55,8 @@ def log_is_complete(controller):
 
 class BusEar:
     """A node on the run's channel that only listens, for what the bus carried last: per
-    node the last controlword it was sent (in its RPDO, or written by SDO), and the last
-    NMT command."""
+    drive, (node, axis), the last controlword it was sent (in its RPDO -- RPDO k for axis
+    k, the controlword first -- or written by SDO), and the last NMT command."""
 
     def __init__(self, channel):
         self.bus = can.Bus(interface="virtual", channel=channel)
@@ -68,10 +68,13 @@ class BusEar:
             cob, data = m.arbitration_id, bytes(m.data)
             if cob == 0:
                 self.nmt = data
-            elif 0x201 <= cob <= 0x27F:  # RPDO1: the controlword first (the controller's mapping)
-                self.controlword[cob - 0x200] = int.from_bytes(data[:2], "little")
-            elif 0x601 <= cob <= 0x67F and data[0] & 0xE3 == 0x23 and (data[2] << 8 | data[1], data[3]) == CONTROLWORD:
-                self.controlword[cob - 0x600] = int.from_bytes(data[4:6], "little")  # an expedited SDO download
+            elif 0x200 <= cob < 0x600 and cob & 0x7F and cob & 0x80 == 0:  # RPDO 1..4
+                self.controlword[cob & 0x7F, (cob >> 8) - 1] = int.from_bytes(data[:2], "little")
+            elif 0x601 <= cob <= 0x67F and data[0] & 0xE3 == 0x23 and data[3] == CONTROLWORD[1]:
+                index = data[2] << 8 | data[1]  # an expedited SDO download to an axis's controlword
+                if index >= CONTROLWORD[0] and (index - CONTROLWORD[0]) % AXIS_OFFSET == 0:
+                    self.controlword[cob - 0x600, 1 + (index - CONTROLWORD[0]) // AXIS_OFFSET] = \
+                        int.from_bytes(data[4:6], "little")
         return self
 
     def close(self):
@@ -87,6 +90,6 @@ def assert_left_de_energised(run, nodes=None):
         assert d.tau == 0.0 and d.omega == 0.0
         assert d.node.nmt.state == "PRE-OPERATIONAL"
     ear = run.ear.hear()
-    nodes = sorted(run.sim.drives) if nodes is None else nodes
-    assert {n: ear.controlword.get(n) for n in nodes} == {n: 0x0000 for n in nodes}
+    drives = [(d.id, d.axis) for d in run.sim.drives.values() if nodes is None or d.id in nodes]
+    assert {k: ear.controlword.get(k) for k in drives} == {k: 0x0000 for k in drives}
     assert ear.nmt == NMT_PRE_OPERATIONAL

@@ -65,9 +65,8 @@ def test_sequencer_follows_cia402_path(make_run):
 
 def test_a_missing_drive_is_named(make_run):
     module = ActuationModule().validate()
-    module.motors[3].node_id = 42  # the module answers on 1..6 only
-    run = make_run(module=module)
-    run.sim.drives.pop(42, None)
+    module.motors[3].node_id = 42
+    run = make_run(module=module, faults=faults("silent=42@0"))  # node 42 says nothing, not even its boot-up
     with pytest.raises(BringUpError, match="no boot-up from node 42") as e:
         run.bring_up()
     assert e.value.node == 42

@@ -187,10 +187,10 @@ def test_an_interrupted_bring_up_leaves_no_drive_energised(make_run):
     second = Controller(run.module, run.bus, run.setpoints)
     configure = second._configure
 
-    def interrupted_at_the_third_drive(i, drive):
+    def interrupted_at_the_third_drive(i, drive, first_of_node):
         if i == 2:
             os.kill(os.getpid(), signal.SIGINT)
-        configure(i, drive)
+        configure(i, drive, first_of_node)
 
     second._configure = interrupted_at_the_third_drive
     with StopOnSignals(second, redeliver=False) as held, run.sim.serving():

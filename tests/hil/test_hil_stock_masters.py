@@ -19,6 +19,7 @@ from usrt.control import ActuationModule, Phase
 from usrt.control.cia402 import EDS
 from usrt.control.streaming import StreamRun
 
+from helpers import RT_PRIORITY
 from hil_rig import smooth_move
 
 
@@ -218,37 +219,36 @@ class Responder:
 
 
 def test_the_controller_streams_to_a_cia402_drive_it_did_not_write():
-    """One motor on the responder, in real time (its heartbeat is canopen's, on the wall
-    clock)."""
+    """Six responders for the six motors, in real time (their heartbeats are canopen's, on
+    the wall clock)."""
     channel = f"usrt-test-{os.getpid()}-responder"
     device = can.Bus(interface="virtual", channel=channel)
     network = canopen.Network(device)
-    responder = Responder(network, 1)
+    responders = [Responder(network, n) for n in range(1, 7)]
     notifier = can.Notifier(device, network.listeners, 0.005)
     module = ActuationModule().validate()
-    module.motors = module.motors[:1]
-    module.can.tpdo_timeout_cycles = 10
+    module.can.tpdo_timeout_cycles = 50  # the responders' thread is not real-time: room for the busy test machine
     sp = smooth_move(module, seconds=0.3)
-    run = StreamRun(module, sp, {"interface": "virtual", "channel": channel}, keep_log=True)
+    run = StreamRun(module, sp, {"interface": "virtual", "channel": channel}, keep_log=True, rt_priority=RT_PRIORITY)
     try:
         report = run.run(realtime=True)
     finally:
         run.close()
         notifier.stop()
-        responder.node.nmt.stop_heartbeat()
+        for r in responders:
+            r.node.nmt.stop_heartbeat()
         device.shutdown()
     c = run.controller
     assert report.fault is None and c.phase is Phase.DONE, report.fault
-    assert c.sync_loss_monitored == {1: False}  # it has no 0x2100: the controller did without
-    assert responder.mapping(0x1600) == [(0x6040, 0, 2), (0x607A, 0, 4), (0x60B2, 0, 2)]
+    assert c.sync_loss_monitored == {n: False for n in range(1, 7)}  # no 0x2100: the controller did without
+    assert {tuple(r.mapping(0x1600)) for r in responders} == {((0x6040, 0, 2), (0x607A, 0, 4), (0x60B2, 0, 2))}
     rows = [cycle for cycle in c.log.cycles if cycle[2] == "stream"]
     assert len(rows) == len(sp.t)
-    errors = np.array([r[5][0] for r in rows], dtype=float)
+    errors = np.array([r[5] for r in rows], dtype=float)
     # the ideal drive is exactly where its last target put it; a TPDO the busy machine delayed past
     # the next SYNC is read as that SYNC's and is off by one cycle's motion at most
-    step = np.abs(np.diff(sp.position[:, 0])).max()
+    step = np.abs(np.diff(sp.position, axis=0)).max()
     assert np.mean(errors == 0) > 0.9 and np.abs(errors).max() <= step
-    # what the drive applied is what was streamed, in order
-    streamed = set(int(p) for p in sp.position[:, 0])
-    assert streamed <= {target for _, target in responder.applied}
-    assert responder.state == "SWITCH ON DISABLED" and responder.node.nmt.state == "PRE-OPERATIONAL"
+    for i, r in enumerate(responders):  # what each drive applied is what was streamed to it
+        assert set(int(p) for p in sp.position[:, i]) <= {target for _, target in r.applied}
+        assert r.state == "SWITCH ON DISABLED" and r.node.nmt.state == "PRE-OPERATIONAL"

@@ -7,6 +7,7 @@ import pytest
 from firmware_sim import ConstantLoad
 from usrt.control import ActuationModule, Phase
 
+from helpers import RT_PRIORITY
 from hil_rig import assert_left_de_energised, log_is_complete, solved_sweep, smooth_move
 
 # Stated bound on the sweep: 150 counts = 0.23 mm of cable at the default spool and gear
@@ -86,7 +87,7 @@ def test_realtime_runner_keeps_the_cycle(make_run):
     SYNC but for the slots it skipped; its timing is reported (the figures are the
     benchmark's, not asserted here)."""
     module = ActuationModule().validate()
-    run = make_run(setpoints=smooth_move(module, seconds=0.2), module=module)
+    run = make_run(setpoints=smooth_move(module, seconds=0.2), module=module, rt_priority=RT_PRIORITY)
     report = run.run(realtime=True)
     c = run.controller
     assert report.fault is None and c.phase is Phase.DONE
@@ -118,7 +119,7 @@ def test_a_module_served_on_the_wall_clock(channel_pair):
     try:
         c = Controller(module, master, smooth_move(module, seconds=0.3), keep_log=True)
         c.bring_up()
-        report = run_realtime(c)
+        report = run_realtime(c, priority=RT_PRIORITY)
         c.finish()
     finally:
         stop.set()

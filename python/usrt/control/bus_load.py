@@ -6,8 +6,9 @@ one bit per four after the first of the 34 + 8n bits from start-of-frame to the 
 the CRC, so the worst case is 47 + 8n + floor((34 + 8n - 1) / 4) bits: 135 for 8 bytes,
 55 for an empty SYNC.
 
-Per cycle: one RPDO and one TPDO per drive (8 bytes each) and one SYNC; the heartbeats
-(1 byte per drive per heartbeat period) are added as their average share.
+Per cycle: one RPDO and one TPDO per axis (8 bytes each) and one SYNC; the heartbeats
+(1 byte per node per heartbeat period: a multi-axis drive is one node) are added as
+their average share.
 """
 
 import math
@@ -30,12 +31,13 @@ def frame_bits(data_bytes):
 
 @dataclass
 class BusLoad:
-    drives: int
+    drives: int             # axes: one RPDO and one TPDO each
     rate_hz: float
     bitrate: int
     heartbeat_ms: int
     bits_per_cycle: float   # PDOs and SYNC, plus the heartbeats' share of a cycle
     bits_per_second: float
+    nodes: int = 0          # heartbeats: one a node
 
     @property
     def fraction(self):
@@ -44,19 +46,23 @@ class BusLoad:
     def max_rate_hz(self, limit):
         """The highest cycle rate under ``limit`` at this bitrate."""
         per_cycle = self.drives * 2 * frame_bits(PDO_BYTES) + frame_bits(SYNC_BYTES)
-        heartbeat = self.drives * frame_bits(HEARTBEAT_BYTES) * 1000.0 / self.heartbeat_ms if self.heartbeat_ms else 0
+        heartbeat = self.nodes * frame_bits(HEARTBEAT_BYTES) * 1000.0 / self.heartbeat_ms if self.heartbeat_ms else 0
         return max(0.0, (limit * self.bitrate - heartbeat) / per_cycle)
 
     def __str__(self):
-        return (f"{self.drives} drives at {self.rate_hz:g} Hz on {self.bitrate / 1e3:g} kbit/s: "
+        drives = f"{self.drives} drives" if self.nodes == self.drives else f"{self.drives} axes on {self.nodes} drives"
+        return (f"{drives} at {self.rate_hz:g} Hz on {self.bitrate / 1e3:g} kbit/s: "
                 f"{self.bits_per_cycle:.0f} bits a cycle, {100 * self.fraction:.1f} % bus load (worst-case stuffing)")
 
 
-def bus_load(drives, rate_hz, bitrate, heartbeat_ms=100):
+def bus_load(drives, rate_hz, bitrate, heartbeat_ms=100, nodes=None):
+    """``drives``: axes (a PDO pair each); ``nodes``: CANopen nodes (a heartbeat each;
+    default one an axis)."""
+    nodes = drives if nodes is None else nodes
     per_cycle = drives * 2 * frame_bits(PDO_BYTES) + frame_bits(SYNC_BYTES)
     if heartbeat_ms:
-        per_cycle += drives * frame_bits(HEARTBEAT_BYTES) * (1000.0 / heartbeat_ms) / rate_hz
-    return BusLoad(drives, rate_hz, bitrate, heartbeat_ms, per_cycle, per_cycle * rate_hz)
+        per_cycle += nodes * frame_bits(HEARTBEAT_BYTES) * (1000.0 / heartbeat_ms) / rate_hz
+    return BusLoad(drives, rate_hz, bitrate, heartbeat_ms, per_cycle, per_cycle * rate_hz, nodes)
 
 
 def check_bus_load(load, limit):

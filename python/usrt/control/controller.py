@@ -51,7 +51,7 @@ import numpy as np
 from usrt.control import cia402
 from usrt.control.bus_load import DEFAULT_BITRATE, bus_load, check_bus_load
 from usrt.control.cycle_log import CycleLog
-from usrt.control.drive import RPDO_MAP, STANDSTILL_COUNTS, TPDO_MAP, Drive
+from usrt.control.drive import STANDSTILL_COUNTS, Drive
 from usrt.control.sync import SYNC_COB
 from usrt.errors import BringUpError, DriveFault, InputError, Interrupted
 
@@ -111,9 +111,10 @@ class Controller:
         self.module, self.bus, self.settings = module, bus, module.can
         self.motors = module.motors
         self.period = 1.0 / self.settings.rate_hz
+        nodes = sorted({m.node_id for m in self.motors})
         self.load = check_bus_load(bus_load(len(self.motors), self.settings.rate_hz,
                                             bitrate or self.settings.bitrate or DEFAULT_BITRATE,
-                                            self.settings.heartbeat_ms), self.settings.bus_load_limit)
+                                            self.settings.heartbeat_ms, len(nodes)), self.settings.bus_load_limit)
         self._check_setpoints(setpoints)
         self.setpoints = setpoints
         self.positions = [tuple(int(v) for v in row) for row in setpoints.position]
@@ -123,10 +124,13 @@ class Controller:
         self.cycle = 0
         self.clock = clock or (lambda: self.cycle * self.period)
         self.network = canopen.Network(bus)
-        eds = eds or cia402.EDS
+        # one node a drive; its axes (CiA 301 logical devices) share it
+        axes = {n: max(m.axis for m in self.motors if m.node_id == n) for n in nodes}
+        remote = {n: self.network.add_node(n, eds or cia402.object_dictionary(n, axes[n])) for n in nodes}
         # the drives' 0x6072, per mille of the rated torque: the torque they saturate at
-        self.drives = [Drive(m, self.network.add_node(m.node_id, eds),
-                             min(0xFFFF, round(1000 * m.torque_limit / m.rated_torque))) for m in self.motors]
+        self.drives = [Drive(m, remote[m.node_id], min(0xFFFF, round(1000 * m.torque_limit / m.rated_torque)))
+                       for m in self.motors]
+        self._axes = axes
         self._check_feed_forward(setpoints, per_mille)
         self._sent = deque(maxlen=2)         # (cycle, targets) of the last two cycles
         self.torque_sent = (0,) * len(self.drives)
@@ -238,8 +242,10 @@ class Controller:
                     raise BringUpError(f"no boot-up from node{'s' if len(missing) > 1 else ''} "
                                        f"{', '.join(map(str, missing))} within {timeout:g} s ([can] boot_timeout_s)",
                                        missing[0])
+                configured = set()
                 for i, d in enumerate(self.drives):
-                    self._configure(i, d)
+                    self._configure(i, d, d.motor.node_id not in configured)
+                    configured.add(d.motor.node_id)
                 self._interrupt_bring_up()
                 self.network.nmt.send_command(0x01)  # start every node
             except BaseException as e:
@@ -257,7 +263,8 @@ class Controller:
             notifier.stop()
         for d in self.drives:
             self.network.subscribe(0x700 + d.motor.node_id, partial(self._on_heartbeat, d))
-            d.node.emcy.add_callback(partial(self._on_emcy, d))
+            if d.axis == min(e.axis for e in self.drives if e.node is d.node):
+                d.node.emcy.add_callback(partial(self._on_emcy, d))  # one EMCY producer a node
         return self
 
     def _interrupt_bring_up(self, sent=True):
@@ -290,6 +297,7 @@ class Controller:
         """One SDO transfer outside the cycle, with a short timeout: the value read (or
         written), None if it failed."""
         sdo = d.node.sdo
+        index = d.index(index)
         timeout, sdo.RESPONSE_TIMEOUT = sdo.RESPONSE_TIMEOUT, SECURE_SDO_TIMEOUT
         try:
             if value is None:
@@ -319,11 +327,14 @@ class Controller:
             if waiting:
                 time.sleep(SDO_POLL_S)
 
-    def _configure(self, i, d):
+    def _configure(self, i, d, first_of_node):
+        """One axis: the node's own objects with its first axis; the profile's objects at
+        the axis's place (:meth:`Drive.index`); its RPDO and TPDO (number = axis)."""
         m, node = d.motor, d.node
 
         def sdo(what, index, sub=None, value=None):
             self._interrupt_bring_up()
+            index = d.index(index)
             var = node.sdo[index] if sub is None else node.sdo[index][sub]
             try:
                 if value is None:
@@ -334,10 +345,16 @@ class Controller:
                 raise BringUpError(f"node {m.node_id} ({m.name}): SDO {verb} to 0x{index:04X} {what} failed: {e}",
                                    m.node_id) from None
 
-        device = sdo("device type", 0x1000)
-        if device & 0xFFFF != cia402.DEVICE_PROFILE:
-            raise BringUpError(f"node {m.node_id} ({m.name}) is not a CiA 402 drive (device type 0x{device:08X})",
-                               m.node_id)
+        if first_of_node:
+            device = sdo("device type", 0x1000)
+            if device & 0xFFFF != cia402.DEVICE_PROFILE:
+                raise BringUpError(f"node {m.node_id} ({m.name}) is not a CiA 402 drive (device type 0x{device:08X})",
+                                   m.node_id)
+        if self._axes[m.node_id] > 1:
+            device = sdo(f"device type of axis {d.axis}", 0x67FF)
+            if device & 0xFFFF != cia402.DEVICE_PROFILE:
+                raise BringUpError(f"node {m.node_id} ({m.name}): its axis {d.axis} is not a CiA 402 drive (device "
+                                   f"type 0x{device:08X} at 0x{d.index(0x67FF):04X})", m.node_id)
         increments, revolutions = sdo("encoder increments", 0x608F, 1), sdo("motor revolutions", 0x608F, 2)
         if increments != m.counts_per_rev * revolutions:
             raise BringUpError(f"node {m.node_id} ({m.name}): its encoder has {increments}/{revolutions} counts per "
@@ -354,26 +371,28 @@ class Controller:
         sdo("quick stop deceleration", 0x6085, value=round(s.quick_stop_deceleration * counts_per_rad))
         sdo("interpolation time period", 0x60C2, 1, value)
         sdo("interpolation time index", 0x60C2, 2, index)
-        sdo("communication cycle period", 0x1006, value=round(self.period * 1e6))
+        if first_of_node:
+            sdo("communication cycle period", 0x1006, value=round(self.period * 1e6))
         held = sdo("interpolation time period", 0x60C2, 1), sdo("interpolation time index", 0x60C2, 2)
         if held != (value, index):
             raise BringUpError(f"node {m.node_id} ({m.name}): it holds an interpolation period 0x60C2 of "
                                f"{held[0] * 10.0 ** held[1] * 1e3:g} ms after {value * 10.0 ** index * 1e3:g} ms was "
                                f"written; the SYNC period is {self.period * 1e3:g} ms and CSP needs them equal",
                                m.node_id)
-        sdo("producer heartbeat time", 0x1017, value=s.heartbeat_ms)
-        d.project_drive = self._optional_sdo(node, cia402.SYNC_LOSS_TIMEOUT, s.sync_loss_ms, m)
-        self.sync_loss_monitored[m.node_id] = d.project_drive
+        if first_of_node:
+            sdo("producer heartbeat time", 0x1017, value=s.heartbeat_ms)
+            self.sync_loss_monitored[m.node_id] = self._optional_sdo(node, cia402.SYNC_LOSS_TIMEOUT, s.sync_loss_ms,
+                                                                     m)
+        d.project_drive = self.sync_loss_monitored[m.node_id]
         try:
-            for pdos, variables in ((node.rpdo, RPDO_MAP), (node.tpdo, TPDO_MAP)):
-                pdos.read(from_od=True)
-                pdo = pdos[1]
+            for pdo, variables in ((node.rpdo[d.axis], d.rpdo_map()), (node.tpdo[d.axis], d.tpdo_map())):
+                pdo.read(from_od=True)
                 pdo.clear()
                 for index, sub in variables:
                     pdo.add_variable(index, sub)
                 pdo.trans_type = 1   # synchronous, every SYNC
                 pdo.enabled = True
-                pdos.save()
+                pdo.save()
         except (canopen.SdoCommunicationError, canopen.SdoAbortedError) as e:
             raise BringUpError(f"node {m.node_id} ({m.name}): PDO mapping failed: {e}", m.node_id) from None
         try:

@@ -37,6 +37,7 @@ class CycleTiming:
 
     def __init__(self, period, source, offset=0.0, capacity=4096):
         self.period, self.source, self.offset = period, source, offset
+        self.sync_caught_up = 0       # SYNCs the producer's thread would have sent in a burst after a stall
         self.count = 0
         self.skipped_slots = 0        # SYNC periods in which no cycle ran at all (the loop was that late)
         self.late = np.empty(capacity)                    # s, woke after the deadline
@@ -69,7 +70,8 @@ class CycleTiming:
                 "missed": {d.motor.name: d.missed_windows for d in controller.drives}}
 
     def summary(self, controller):
-        """The ``can.timing`` section: SYNC period and jitter (|interval - period|), the
+        """The ``can.timing`` section: SYNC period (the median interval) and jitter
+        (|interval - period|), the
         windows missed per motor (and their share of the SYNCs after the first RPDO),
         slots skipped, the loop's wake-up latency and its work per cycle (p50/p99/max),
         the median of each part, and histograms of the SYNC intervals and the work."""
@@ -84,11 +86,13 @@ class CycleTiming:
             "sync_source": self.source,
             "rt_priority": self.priority, "cpus": self.cpus,
             "cycles": n, "syncs": syncs,
-            "sync_period_us": float(1e6 * intervals.mean()) if len(intervals) else None,
+            # the median: a stall of the producer is one long interval, not a longer period
+            "sync_period_us": float(1e6 * np.median(intervals)) if len(intervals) else None,
             "sync_jitter_us": _percentiles_us(jitter),
             "missed_windows": missed,
             "missed_windows_percent": {name: 100.0 * k / windows for name, k in missed.items()},
             "skipped_slots": self.skipped_slots,
+            "sync_bursts_left_out": self.sync_caught_up,
             "cycle_offset_us": 1e6 * self.offset,
             "wake_latency_us": _percentiles_us(self.late[:n]),
             "work_us": _percentiles_us(work),

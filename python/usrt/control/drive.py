@@ -1,6 +1,8 @@
-"""The master's record of one drive: its motor and CANopen node, the PDO layouts compiled
-at bring-up, what the drive last reported, and its figures over the stream. The
-controller keeps one a drive, in the order of the module's motors."""
+"""The master's record of one drive -- one axis: its motor, CANopen node and axis, the PDO
+layouts compiled at bring-up, what the drive last reported, and its figures over the
+stream. The controller keeps one a motor, in the order of the module's motors; the two
+axes of a dual-axis drive share its node (their objects 0x800 apart, their PDOs numbered
+by axis)."""
 
 from dataclasses import dataclass, field
 from typing import Any, List, Optional
@@ -10,7 +12,7 @@ import can
 from usrt.control import cia402
 from usrt.control.pdo_layout import pdo_struct
 
-RPDO_MAP = (cia402.CONTROLWORD, cia402.TARGET_POSITION, cia402.TORQUE_OFFSET)
+RPDO_MAP = (cia402.CONTROLWORD, cia402.TARGET_POSITION, cia402.TORQUE_OFFSET)  # axis 1's
 TPDO_MAP = (cia402.STATUSWORD, cia402.POSITION_ACTUAL, cia402.TORQUE_ACTUAL)
 NMT_OPERATIONAL = 5
 STANDSTILL_COUNTS = 2  # the most a drive at rest moves between two TPDOs (encoder and loop jitter)
@@ -76,20 +78,36 @@ class Drive:
             notes.append("not synchronised to the SYNC")
         return f"{self.state_name} (statusword 0x{sw:04X}{': ' + ', '.join(notes) if notes else ''})"
 
+    @property
+    def axis(self):
+        return self.motor.axis
+
+    def index(self, index):
+        """A profile object's index for this drive's axis (0x6041 -> 0x6841 on axis 2)."""
+        return cia402.axis_index(index, self.motor.axis) if 0x6000 <= index < 0x6800 else index
+
+    def rpdo_map(self):
+        return tuple((self.index(i), s) for i, s in RPDO_MAP)
+
+    def tpdo_map(self):
+        return tuple((self.index(i), s) for i, s in TPDO_MAP)
+
     def compile_pdos(self):
-        """The frame layouts of the mapped RPDO and TPDO, as the cycle packs them.
+        """The frame layouts of the axis's RPDO and TPDO (number = axis), as the cycle packs
+        them.
 
         :raises ValueError: for a PDO longer than a frame or not byte-aligned."""
-        rx, rx_keys = pdo_struct(self.node.rpdo[1])
-        tx, tx_keys = pdo_struct(self.node.tpdo[1])
+        rpdo, tpdo = self.node.rpdo[self.axis], self.node.tpdo[self.axis]
+        rx, rx_keys = pdo_struct(rpdo)
+        tx, tx_keys = pdo_struct(tpdo)
         if rx.size > 8 or tx.size > 8:
             raise ValueError("a PDO is longer than a CAN frame")
-        order = [RPDO_MAP.index(k) for k in rx_keys]
-        self._rx, self._rx_order = rx, None if order == list(range(len(RPDO_MAP))) else order
-        self._tx, self._tx_at = tx, [tx_keys.index(k) for k in TPDO_MAP]
-        self.rpdo_msg = can.Message(arbitration_id=self.node.rpdo[1].cob_id, data=bytes(rx.size),
-                                    is_extended_id=False)
-        self.tpdo_cob = self.node.tpdo[1].cob_id
+        rx_map, tx_map = self.rpdo_map(), self.tpdo_map()
+        order = [rx_map.index(k) for k in rx_keys]
+        self._rx, self._rx_order = rx, None if order == list(range(len(rx_map))) else order
+        self._tx, self._tx_at = tx, [tx_keys.index(k) for k in tx_map]
+        self.rpdo_msg = can.Message(arbitration_id=rpdo.cob_id, data=bytes(rx.size), is_extended_id=False)
+        self.tpdo_cob = tpdo.cob_id
 
     def rpdo_data(self, controlword, target, torque):
         """The RPDO's bytes for a controlword, target position (counts) and torque offset."""

@@ -166,4 +166,5 @@ def _run_realtime(controller, module, on_cycle, sync, priority, cpus, offset):
         return running
 
     _cycles(controller, cycle)
+    timing.sync_caught_up = getattr(sync, "caught_up", 0)
     return RunReport(controller.cycle, controller.fault, clock() - t0, timing)

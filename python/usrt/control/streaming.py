@@ -37,6 +37,8 @@ class StreamRun:
         and CPU affinity of a real-time run's cycles."""
         if sim_options and not sim:
             raise TypeError(f"{', '.join(sim_options)}: options of the simulated module, given without sim")
+        # an unvalidated module has no node ids yet (0: its place in the list)
+        module.validate(max((m.segment for m in module.motors), default=1))
         self.module, self.setpoints, self.config = module, setpoints, config
         check_realtime(rt_priority, rt_cpus)
         self.rt_priority, self.rt_cpus = rt_priority, rt_cpus

@@ -41,6 +41,7 @@ class PeriodicSync:
         self.lock = threading.Lock()  # a SYNC and a cycle's RPDOs go out one after the other, stamped
         self._sent = threading.Condition(self.lock)
         self.count = 0                # SYNCs the thread has sent (the kernel's are not counted here)
+        self.caught_up = 0            # SYNCs python-can's thread made up after a stall, left out
         self.last_monotonic = None    # time.monotonic() of the last of them
         self._times = deque()
         self.task = None
@@ -63,8 +64,14 @@ class PeriodicSync:
         return started
 
     def send(self, message, timeout=None):
-        """One SYNC, from python-can's thread: sent and stamped under :attr:`lock`."""
+        """One SYNC, from python-can's thread: sent and stamped under :attr:`lock` -- unless
+        it comes less than half a period after the last one: python-can's thread makes up
+        the SYNCs a stall cost it in a burst, which drives take for a wrong SYNC period;
+        those are left out (``caught_up``), the stall shows as one long interval."""
         with self._sent:
+            if self.last_monotonic is not None and time.monotonic() - self.last_monotonic < 0.5 * self.period:
+                self.caught_up += 1
+                return
             self.bus.send(message, timeout)
             self._times.append(time.time())
             self.last_monotonic = time.monotonic()

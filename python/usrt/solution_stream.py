@@ -1,0 +1,225 @@
+"""Playing a Solution on the actuation module over CAN (``usrt-run --can``,
+:meth:`usrt.Solution.stream`): the cycle-rate setpoints, the bus, the controller and,
+optionally, the simulated module (:class:`usrt.control.streaming.StreamRun`), then the
+run and the summary's ``can`` section.
+
+Every check that can refuse the run -- motor limits, the bus load at the one bitrate the
+bus opens at, the bus itself, the simulator's options -- happens when the stream is
+prepared, before anything is sent or written. SIGINT and SIGTERM are StreamRun's
+business while it runs (every drive quick-stopped); ``usrt-run`` holds them a layer
+further out, to write its summary and exit with 128 + the signal's number.
+"""
+
+import csv
+import os
+import signal
+
+import numpy as np
+
+from usrt.atomic_files import atomic_open
+from usrt.errors import ControlError, InputError
+
+CAN_LOG_CSV, PLANT_CSV = "can_log.csv", "plant.csv"
+
+
+class SolutionStream:
+    """A prepared CAN run of ``solution`` (every sample solved).
+
+    ``config``: python-can's bus configuration (:func:`usrt.control.can_bus.bus_config`;
+    its bitrate is the bus-load check's); ``sim``: run the simulated module in-process
+    with ``faults`` (fault specs), ``seed`` and, with ``plant`` (a dict of ``stiffness``,
+    ``damping``), the tail itself behind the drives; ``rate``: the cycle rate (default
+    the module's); ``refuse_saturation``: refuse a torque feed-forward at a limit and
+    quick-stop on a drive at it; ``rt_priority``, ``rt_cpus``: SCHED_FIFO priority and CPU
+    affinity of a real-time run's cycles.
+
+    :raises InputError: nothing was sent."""
+
+    def __init__(self, solution, config, sim=False, faults=(), seed=0, plant=None, rate=None,
+                 refuse_saturation=False, rt_priority=None, rt_cpus=None):
+        from usrt.control.streaming import StreamRun
+
+        module = solution.module
+        if not solution.solved.all():
+            raise InputError("--can needs every sample solved; fix the failing samples first")
+        if rate is not None:
+            module.can.rate_hz = rate
+            module.can.validate()
+        module.can.refuse_torque_saturation |= refuse_saturation
+        tension = np.where(np.isfinite(solution.T), solution.T, 0.0)
+        t, d, tt, pp = module.resample(solution.t, solution.delta, tension, solution.pairs)
+        setpoints = module.setpoints(t, d, tt, pp)
+        self.solution, self.config, self.sim = solution, config, sim
+        self._closed = True
+        self._timing = None
+        rt = dict(rt_priority=rt_priority, rt_cpus=rt_cpus)
+        if not sim:
+            self.stream_run = StreamRun(module, setpoints, config, **rt)
+        else:
+            tail_plant = None
+            if plant is not None:
+                from usrt.tail import Tail
+
+                tail_plant = dict(tail=Tail(solution.params), stiffness=plant["stiffness"], damping=plant["damping"])
+            self.stream_run = StreamRun(module, setpoints, config, sim=True, faults=list(faults), seed=seed,
+                                        plant=tail_plant, **rt)
+        self._closed = False
+        # the simulated module's fault plan, where it has one (firmware_sim's): its timed faults
+        self.fault_times = _fault_times(getattr(self.stream_run.sim, "faults", None))
+
+    @property
+    def controller(self):
+        return self.stream_run.controller
+
+    @property
+    def plant(self):
+        return self.stream_run.plant
+
+    def run(self, folder, realtime=False):
+        """Stream; ``can_log.csv`` (and with a plant ``plant.csv``) into ``folder``.
+        Returns the summary's ``can`` section and the failure (None if none)."""
+        from usrt.control.controller import emcy_description
+
+        stream, config = self.stream_run, self.config
+        c = stream.controller
+        section = {"interface": config.get("interface"), "channel": config.get("channel"), "bitrate": c.load.bitrate,
+                   "rate_hz": 1 / c.period, "mode": "real time" if realtime else "lockstep",
+                   "bus_load_percent": 100 * c.load.fraction, "simulated_module": bool(self.sim)}
+        failure = None
+        log_path = os.path.join(folder, CAN_LOG_CSV)
+        try:
+            report = stream.run(realtime=realtime, log_path=log_path)
+            failure = report.fault
+            section.update(cycles=report.cycles, wall_s=report.wall_s, timing=report.timing.summary(c))
+            self._timing = report.timing.series(c)
+        except ControlError as e:
+            failure = e
+            section.update(cycles=c.cycle)
+        finally:
+            try:
+                if self.plant is not None:
+                    reached = stream.stream_reached()
+                    # t_trajectory: on the trajectory's own axis, which need not start at 0
+                    offset = None if reached is None else reached - float(self.solution.t[0])
+                    self._write_plant_csv(os.path.join(folder, PLANT_CSV), offset)
+            finally:
+                self.close()
+        section["max_following_error_counts"] = _max_following_error(log_path, failure)
+        section["torque_saturation"] = dict(c.saturation(), streamed_samples=len(c.positions),
+                                            refused=c.settings.refuse_torque_saturation)
+        section["drive_states"] = {d.motor.name: d.state_name for d in c.drives}
+        section["not_confirmed_disabled"] = dict(c.not_disabled)  # by neither TPDO nor SDO: the state last known
+        section["boot_s"] = {str(node): t for node, t in sorted(c.boot_s.items())}
+        section["sync_loss_monitored"] = {str(node): on for node, on in sorted(c.sync_loss_monitored.items())}
+        section["emcy"] = [{"cycle": cycle, "node": d.motor.node_id, "motor": d.motor.name, "code": f"0x{code:04X}",
+                            "description": emcy_description(code), "error_register": f"0x{register:02X}",
+                            "data": data.hex()} for cycle, d, code, register, data in c.emcy_log]
+        if failure is not None:
+            section["fault"] = {"message": str(failure), "node": getattr(failure, "node", None),
+                                "reason": getattr(failure, "reason", str(failure)),
+                                "cycle": getattr(failure, "cycle", None)}
+            if getattr(failure, "signal", None) is not None:
+                section["fault"]["signal"] = signal.Signals(failure.signal).name
+        end = c.cycle * c.period
+        missed = {what: at for what, at in self.fault_times.items() if at > end}
+        if missed:
+            section["faults_not_reached"] = {what: f"due at {at:g} s, but the run ended at {end:.3f} s of module time"
+                                             for what, at in missed.items()}
+        return section, failure
+
+    def timing_series(self):
+        """The run's timing as :func:`usrt.plots.can_timing` draws it; None before a run."""
+        return self._timing
+
+    def _write_plant_csv(self, path, offset):
+        """plant.csv: the run and units rows (as solution.csv's), then the plant's rows."""
+        header = self.plant.header()
+        units = ["s", "s"] + ["rad" if h.startswith(("phi", "theta")) else "N" for h in header[2:]]
+        run = self.solution.summary.get("run_id")
+        with atomic_open(path) as f:
+            f.write(f"# usrt {self.solution.summary.get('usrt_version', '')} run {run}: the plant behind the drives\n"
+                    f"# units: {','.join(units)}\n")
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(header)
+            w.writerows(self.plant.rows(offset))
+
+    def plant_summary(self):
+        """Achieved against planned over the streamed window: joint angles, tensions (not
+        for a kinematic plan: it has none), tail tip."""
+        stream, plant, solution = self.stream_run, self.plant, self.solution
+        section = {"cable_stiffness_N_per_m": plant.plant.stiffness, "cable_damping_N_s_per_m": plant.plant.damping,
+                   "ida": plant.plant.stats}
+        reached = stream.stream_reached()
+        if reached is None:
+            return section
+        tr = solution.t
+        t = np.array(plant.t) - reached + tr[0]
+        inside = (t >= tr[0] - 1e-9) & (t <= tr[-1] + 1e-9)
+        if not inside.any():
+            return section
+        q = solution.q
+        achieved_q = np.array(plant.q)[inside]
+        planned_q = np.array([np.interp(t[inside], tr, q[:, i]) for i in range(q.shape[1])]).T
+        tip = lambda x: plant.tail.kinematics(x)["disks"][-1]
+        tip_error = [np.linalg.norm(tip(a) - tip(b)) for a, b in zip(achieved_q, planned_q)]
+        section.update(max_joint_angle_error_rad=float(np.abs(achieved_q - planned_q).max()),
+                       max_tip_error_m=float(max(tip_error)),
+                       rms_tip_error_m=float(np.sqrt(np.mean(np.square(tip_error)))))
+        if solution.model == "kinematic":
+            section["max_tension_error_N"] = None
+            section["tension_error"] = "the kinematic model plans no tensions"
+        else:
+            T = solution.T
+            achieved_T = np.array(plant.T)[inside].reshape(len(achieved_q), -1)
+            planned_T = np.array([np.interp(t[inside], tr, col) for col in T.reshape(len(T), -1).T]).T
+            section["max_tension_error_N"] = float(np.abs(achieved_T - planned_T).max())
+        return section
+
+    def plant_window(self):
+        """(t on the trajectory's axis, q, T) of the plant, None before the stream."""
+        reached = self.stream_run.stream_reached()
+        if self.plant is None or reached is None:
+            return None
+        t = np.array(self.plant.t) - reached + float(self.solution.t[0])
+        return t, np.array(self.plant.q), np.array(self.plant.T)
+
+    def close(self):
+        """Shut the buses and the simulated module down; safe to call more than once."""
+        if not self._closed:
+            self._closed = True
+            self.stream_run.close()
+
+
+def _fault_times(plan):
+    """What each timed fault of a firmware_sim FaultPlan does, with its module time (s);
+    nothing for a simulated module without one."""
+    times = {}
+    if plan is None or not hasattr(plan, "drives"):
+        return times
+    for node, d in sorted(plan.drives.items()):
+        if d.silent_at is not None:
+            times[f"drive {node} going silent" + (" (heartbeat)" if d.heartbeat_only else "")] = d.silent_at
+        if d.emcy_at is not None:
+            times[f"drive {node}'s EMCY 0x{d.emcy_code:04X}"] = d.emcy_at
+    if plan.drop_fraction and plan.drop_from:
+        times["the frame drops"] = plan.drop_from
+    if plan.master_send_errors_at is not None:
+        times["the master's send errors"] = plan.master_send_errors_at
+    return times
+
+
+def _max_following_error(log_path, failure):
+    """The largest |following error| of the streamed cycles and of the cycle that
+    detected a fault (whose sample the controller's own figure leaves out), from the
+    log; None when nothing was streamed."""
+    if not os.path.exists(log_path):
+        return None
+    cycle = getattr(failure, "cycle", None)
+    largest = None
+    with open(log_path, newline="") as f:
+        for r in csv.DictReader(f):
+            if r["following_error_counts"] and (r["phase"] == "stream" or (cycle is not None and
+                                                                            int(r["cycle"]) == cycle)):
+                e = abs(int(r["following_error_counts"]))
+                largest = e if largest is None or e > largest else largest
+    return largest
