@@ -138,6 +138,10 @@ def build_parser():
                    "not have it)")
     g.add_argument("--rt-cpus", metavar="LIST",
                    help="real-time runs: the cycles (and the SYNC producer's thread) on these CPUs, e.g. 1 or 0,1")
+    g.add_argument("--can-trace", metavar="FILE",
+                   help="record every CAN frame into FILE with python-can's Logger, the format by its extension "
+                   "(.blf, .asc, .log candump, .csv); a bare name goes into the output folder; usrt-can-replay "
+                   "plays it back")
     g.add_argument("--refuse-saturation", action="store_true",
                    help="refuse a torque feed-forward at a motor's torque limit, and quick-stop when a drive reports "
                    "its torque at the limit while streaming (the module file's [can] refuse_torque_saturation)")
@@ -165,8 +169,8 @@ def check_options(args):
                 getattr(args, n) != []]
 
     needs = [
-        (given("sim", "rate", "refuse_saturation", "rt_priority", "rt_cpus") + [n for n in BUS_OPTIONS if n in args],
-         "--can", args.can),
+        (given("sim", "rate", "refuse_saturation", "rt_priority", "rt_cpus", "can_trace") +
+         [n for n in BUS_OPTIONS if n in args], "--can", args.can),
         (given("realtime", "sim_fault", "seed", "plant"), "--can --sim", args.can and args.sim),
         (given("cable_stiffness", "cable_damping"), "--can --sim --plant", args.can and args.sim and args.plant),
         (given("snapshots"), "--plot or --export-mjcf", args.plot or args.export_mjcf),
@@ -192,6 +196,22 @@ def check_options(args):
         raise InputError(f"--digits {args.digits}: expected 1..17")
     if given("rt_priority", "rt_cpus") and args.sim and not args.realtime:
         raise InputError("--rt-priority and --rt-cpus act on the real-time cycles: with --sim, add --realtime")
+
+
+def check_trace_path(path):
+    """--can-trace: an extension python-can writes, a folder that exists (a bare name is
+    the output folder's). :raises InputError: before anything is computed."""
+    if path is None:
+        return None
+    from usrt.control.can_trace import TRACE_FORMATS
+
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in TRACE_FORMATS:
+        raise InputError(f"--can-trace {path}: the extension says the format: one of {', '.join(TRACE_FORMATS)}")
+    folder = os.path.dirname(os.path.abspath(path))
+    if os.path.dirname(path) and not os.path.isdir(folder):
+        raise InputError(f"--can-trace {path}: the folder {folder} does not exist")
+    return path
 
 
 def rt_cpus(text):
@@ -248,7 +268,7 @@ def prepare_stream(args, solution):
                  "damping": args.cable_damping if args.cable_damping is not None else DEFAULT_DAMPING}
     return SolutionStream(solution, config, sim=args.sim, faults=args.sim_fault, seed=args.seed or 0, plant=plant,
                           rate=args.rate, refuse_saturation=args.refuse_saturation, rt_priority=args.rt_priority,
-                          rt_cpus=rt_cpus(args.rt_cpus))
+                          rt_cpus=rt_cpus(args.rt_cpus), can_trace=check_trace_path(args.can_trace))
 
 
 # --- the run ----------------------------------------------------------------------------

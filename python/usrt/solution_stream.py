@@ -22,6 +22,22 @@ from usrt.errors import ControlError, InputError
 CAN_LOG_CSV, PLANT_CSV = "can_log.csv", "plant.csv"
 
 
+def cycle_setpoints(solution, rate=None):
+    """The setpoints of ``solution`` at the cycle rate (``rate``, default its module's),
+    as the CAN run streams them.
+
+    :raises InputError: for a solution with unsolved samples, a rate refused, a setpoint
+        beyond a motor's limit."""
+    module = solution.module
+    if not solution.solved.all():
+        raise InputError("--can needs every sample solved; fix the failing samples first")
+    if rate is not None:
+        module.can.rate_hz = rate
+        module.can.validate()
+    tension = np.where(np.isfinite(solution.T), solution.T, 0.0)
+    return module.setpoints(*module.resample(solution.t, solution.delta, tension, solution.pairs))
+
+
 class SolutionStream:
     """A prepared CAN run of ``solution`` (every sample solved).
 
@@ -31,28 +47,23 @@ class SolutionStream:
     ``damping``), the tail itself behind the drives; ``rate``: the cycle rate (default
     the module's); ``refuse_saturation``: refuse a torque feed-forward at a limit and
     quick-stop on a drive at it; ``rt_priority``, ``rt_cpus``: SCHED_FIFO priority and CPU
-    affinity of a real-time run's cycles.
+    affinity of a real-time run's cycles; ``can_trace``: record every frame into this
+    trace file (a bare name: in the run's folder).
 
     :raises InputError: nothing was sent."""
 
     def __init__(self, solution, config, sim=False, faults=(), seed=0, plant=None, rate=None,
-                 refuse_saturation=False, rt_priority=None, rt_cpus=None):
+                 refuse_saturation=False, rt_priority=None, rt_cpus=None, can_trace=None):
         from usrt.control.streaming import StreamRun
 
         module = solution.module
-        if not solution.solved.all():
-            raise InputError("--can needs every sample solved; fix the failing samples first")
-        if rate is not None:
-            module.can.rate_hz = rate
-            module.can.validate()
         module.can.refuse_torque_saturation |= refuse_saturation
-        tension = np.where(np.isfinite(solution.T), solution.T, 0.0)
-        t, d, tt, pp = module.resample(solution.t, solution.delta, tension, solution.pairs)
-        setpoints = module.setpoints(t, d, tt, pp)
+        setpoints = cycle_setpoints(solution, rate)
         self.solution, self.config, self.sim = solution, config, sim
         self._closed = True
         self._timing = None
-        rt = dict(rt_priority=rt_priority, rt_cpus=rt_cpus)
+        rt = dict(rt_priority=rt_priority, rt_cpus=rt_cpus, tracing=can_trace is not None)
+        self.can_trace = can_trace
         if not sim:
             self.stream_run = StreamRun(module, setpoints, config, **rt)
         else:
@@ -88,7 +99,12 @@ class SolutionStream:
         failure = None
         log_path = os.path.join(folder, CAN_LOG_CSV)
         try:
-            report = stream.run(realtime=realtime, log_path=log_path)
+            trace = self.can_trace
+            if trace is not None and not os.path.dirname(trace):
+                trace = os.path.join(folder, trace)
+            report = stream.run(realtime=realtime, log_path=log_path, trace_path=trace)
+            if trace is not None:
+                section["trace"] = {"file": self.can_trace, "frames": stream.tracer.frames}
             failure = report.fault
             section.update(cycles=report.cycles, wall_s=report.wall_s, timing=report.timing.summary(c))
             self._timing = report.timing.series(c)

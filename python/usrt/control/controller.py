@@ -123,6 +123,7 @@ class Controller:
         self.torque_per_mille = [tuple(int(v) for v in row) for row in per_mille]
         self.cycle = 0
         self.clock = clock or (lambda: self.cycle * self.period)
+        self.wall = time.time  # the clock of the frames' timestamps (a replay's is the trace's)
         self.network = canopen.Network(bus)
         # one node a drive; its axes (CiA 301 logical devices) share it
         axes = {n: max(m.axis for m in self.motors if m.node_id == n) for n in nodes}
@@ -476,31 +477,34 @@ class Controller:
             d.take_tpdo(msg.data, answered, None if before is None else before[i])
 
     def _receive_periodic(self):
-        """A periodic SYNC: every frame waiting, the SYNCs among them (or as the producer
-        reports them) taken in time order; a TPDO answers the last SYNC before it."""
+        """A periodic SYNC: every frame waiting; the SYNCs, read among them (the kernel's)
+        or as the producer reports them (python-can's thread), taken in time order, and a
+        TPDO answers the last SYNC before its timestamp."""
         recv, by_tpdo = self.bus.recv, self._by_tpdo
-        reported, p = self.sync.take(), 0
+        syncs, tpdos = self.sync.take(), []
         while True:
             msg = recv(0.0)
             if msg is None:
                 break
             cob = msg.arbitration_id
             at = by_tpdo.get(cob)
-            if at is None:
-                if cob == SYNC_COB:
-                    self._on_sync(msg.timestamp)
-                else:
-                    self.network.notify(cob, msg.data, msg.timestamp)
-                continue
-            while p < len(reported) and reported[p] <= msg.timestamp:
-                self._on_sync(reported[p])
+            if at is not None:
+                tpdos.append((msg, at))
+            elif cob == SYNC_COB:
+                syncs.append(msg.timestamp)
+            else:
+                self.network.notify(cob, msg.data, msg.timestamp)
+        syncs.sort()
+        p = 0
+        for msg, (i, d) in tpdos:
+            while p < len(syncs) and syncs[p] <= msg.timestamp:
+                self._on_sync(syncs[p])
                 p += 1
-            i, d = at
             answered = self.syncs - 1
             applied = self._applied[(answered - 1) % 4]
             before = applied[1][i] if applied is not None and applied[0] == answered - 1 else None
             d.take_tpdo(msg.data, answered, before)
-        for t in reported[p:]:
+        for t in syncs[p:]:
             self._on_sync(t)
 
     def _on_sync(self, t):
@@ -532,7 +536,7 @@ class Controller:
         answer (``tpdo_latency`` s ago) -- a burst of SYNCs after a stall of the producer
         comes faster than the TPDOs answering it."""
         times, k = self.sync_times, self.syncs - 1
-        recent = time.time() - self.tpdo_latency
+        recent = self.wall() - self.tpdo_latency
         while k >= 0 and times[k] > recent:
             k -= 1
         return k
@@ -543,7 +547,7 @@ class Controller:
         the controller no longer sends it, and accounts each drive's RPDO windows
         against it."""
         self.sync = producer
-        self._sync_watch = time.time()
+        self._sync_watch = self.wall()
 
     def _enter(self, phase):
         self.phase, self.phase_start = phase, self.cycle
@@ -560,7 +564,7 @@ class Controller:
                                    f"error register 0x{e.register:02X}", d)
         s = self.settings
         if self.sync is not None:
-            quiet = time.time() - self._sync_watch
+            quiet = self.wall() - self._sync_watch
             if quiet > s.sync_loss_ms * 1e-3:
                 return self._stop(now, f"SYNC lost: none seen for {1e3 * quiet:.1f} ms ({self.sync.kind}; "
                                        f"[can] sync_loss_ms = {s.sync_loss_ms})")
@@ -736,7 +740,7 @@ class Controller:
                     bus.send(d.rpdo_msg)
                     sent.append((d, position))
             finally:
-                stamp = time.time()
+                stamp = self.wall()
                 for d, position in sent:
                     d.earlier_sent_t, d.earlier_sent_target = d.sent_t, d.sent_target
                     d.sent_t, d.sent_target = stamp, position

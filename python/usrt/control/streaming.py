@@ -12,6 +12,7 @@ an outer :class:`~usrt.control.interrupts.StopOnSignals` holds them longer, as
 from usrt.atomic_files import write_csv
 from usrt.control import simulated_modules
 from usrt.control.can_bus import open_bus
+from usrt.control.can_trace import TracingBus
 from usrt.control.controller import Controller
 from usrt.control.interrupts import StopOnSignals
 from usrt.control.runners import run_lockstep, run_realtime
@@ -25,7 +26,7 @@ class StreamRun:
     not have; nothing has been sent."""
 
     def __init__(self, module, setpoints, config, sim=False, keep_log=False, rt_priority=None, rt_cpus=None,
-                 **sim_options):
+                 tracing=False, **sim_options):
         """``config``: python-can's, as :func:`usrt.control.can_bus.bus_config` makes it (its
         ``bitrate`` is the bus-load check's); ``sim``: True for the simulated module
         installed (or its entry point's name), started in this process with
@@ -34,7 +35,8 @@ class StreamRun:
         tensions), ``motor_model``, ``plant`` (TailPlant arguments: the tail itself
         behind the drives); ``keep_log``: keep every cycle in memory too
         (``controller.log.cycles``); ``rt_priority``, ``rt_cpus``: SCHED_FIFO priority
-        and CPU affinity of a real-time run's cycles."""
+        and CPU affinity of a real-time run's cycles; ``tracing``: the master's bus can
+        record a trace (:meth:`run`'s ``trace_path``)."""
         if sim_options and not sim:
             raise TypeError(f"{', '.join(sim_options)}: options of the simulated module, given without sim")
         # an unvalidated module has no node ids yet (0: its place in the list)
@@ -45,8 +47,11 @@ class StreamRun:
         self.bus = open_bus(config)
         self.sim = None
         self.brought_up = False
+        self.tracer = None
         try:
-            bus = self.bus
+            if tracing:
+                self.tracer = TracingBus(self.bus)
+            bus = self.tracer or self.bus
             if sim:
                 factory = simulated_modules.load(None if sim is True else sim)
                 self.sim = factory(module, setpoints, config, **sim_options)
@@ -73,10 +78,12 @@ class StreamRun:
         self.brought_up = True
         return self
 
-    def run(self, realtime=False, log_path=None, plant_path=None, settle_s=1.0, on_cycle=None):
+    def run(self, realtime=False, log_path=None, plant_path=None, settle_s=1.0, on_cycle=None, trace_path=None):
         """Bring up (unless done), run the cycles, stream the log into ``log_path`` (see
         :mod:`usrt.control.cycle_log`) and write, with a plant, ``plant_path``, on every
-        way out; then every drive is confirmed de-energised (:meth:`finish`). After a
+        way out, and with ``trace_path`` (``tracing`` given) every frame from the
+        bring-up on into that trace (:mod:`usrt.control.can_trace`); then every drive is
+        confirmed de-energised (:meth:`finish`). After a
         quick stop the plant goes on for ``settle_s`` with the drives braked, to show
         where the tail comes to rest. ``on_cycle(controller)`` is called
         after each cycle.
@@ -96,6 +103,10 @@ class StreamRun:
             try:
                 if log_path is not None:
                     c.log.open(log_path)
+                if trace_path is not None:
+                    if self.tracer is None:
+                        raise TypeError("trace_path: the StreamRun was made without tracing")
+                    self.tracer.start(trace_path)
                 if not self.brought_up:
                     self.bring_up()
                 if sim is not None:
@@ -114,6 +125,8 @@ class StreamRun:
                 return report
             finally:
                 c.log.close()
+                if self.tracer is not None:
+                    self.tracer.stop()
                 if plant_path is not None and self.plant is not None:
                     write_csv(plant_path, self.plant.header(), self.plant.rows(self.stream_reached()))
 

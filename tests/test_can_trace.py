@@ -1,0 +1,89 @@
+"""--can-trace records every frame of a CAN run in a standard trace file (python-can's
+Logger, the format by the extension); usrt-can-replay plays it back into the controller
+with the run's setpoints: the same can_log.csv, byte for byte from a lockstep run, every
+column but the times from a real-time one; a controller that parts ways with the trace
+is stopped at the first frame that differs, named."""
+
+import csv
+import json
+
+import can
+import pytest
+
+from helpers import EXAMPLES, RT_ARGS
+
+SWEEP = f"{EXAMPLES}/sweep.csv"
+
+
+def record(tmp_path, name, *extra):
+    from usrt.cli import main
+
+    out = tmp_path / "run"
+    assert main(["--trajectory", SWEEP, "--can", "--sim", "--can-trace", name, "--out", str(out), "--quiet",
+                 *extra]) == 0
+    return out
+
+
+def replay(tmp_path, trace, *extra):
+    from usrt.replay_cli import main
+
+    out = tmp_path / "replay"
+    return main([str(trace), "--trajectory", SWEEP, "--out", str(out), *extra]), out
+
+
+@pytest.mark.parametrize("name", ["trace.blf", "trace.csv"])
+def test_a_lockstep_trace_replays_to_the_same_log(tmp_path, name, capsys):
+    run = record(tmp_path, name)
+    summary = json.loads((run / "summary.json").read_text())["can"]
+    frames = list(can.LogReader(str(run / name)))
+    assert summary["trace"] == {"file": name, "frames": len(frames)}
+    # every frame both ways: per cycle six RPDOs and a SYNC out, six TPDOs in
+    ids = [m.arbitration_id for m in frames]
+    assert ids.count(0x80) == summary["cycles"] and ids.count(0x201) == ids.count(0x181) + 1 >= summary["cycles"]
+    code, out = replay(tmp_path, run / name)
+    assert code == 0, capsys.readouterr().err
+    assert (out / "can_log.csv").read_bytes() == (run / "can_log.csv").read_bytes()
+    assert f"usrt-can-replay: {len(frames)} frames (lockstep), {summary['cycles']} cycles" in capsys.readouterr().out
+
+
+def test_a_real_time_trace_replays_to_the_same_log_but_the_times(tmp_path, capsys):
+    (tmp_path / "m.toml").write_text("[defaults]\nfollowing_error_limit = 5000\n")
+    module = ["--module", str(tmp_path / "m.toml")]
+    run = record(tmp_path, "trace.asc", "--realtime", *RT_ARGS, *module)
+    code, out = replay(tmp_path, run / "trace.asc", *module)
+    assert code == 0, capsys.readouterr().err
+    assert "(real time: the SYNC read off the trace)" in capsys.readouterr().out
+    with open(run / "can_log.csv") as f, open(out / "can_log.csv") as g:
+        a, b = list(csv.DictReader(f)), list(csv.DictReader(g))
+    assert len(a) == len(b) > 0
+    assert [{k: v for k, v in r.items() if k != "t"} for r in a] == [{k: v for k, v in r.items() if k != "t"} for r in b]
+    period = 1 / 250
+    assert max(abs(float(r["t"]) - float(s["t"])) for r, s in zip(a, b)) < period
+
+
+def test_a_controller_that_parts_ways_with_the_trace_is_named(tmp_path, capsys):
+    run = record(tmp_path, "trace.log")
+    (tmp_path / "m.toml").write_text("[defaults]\nrated_torque = 0.25\n")  # other torque offsets in the RPDOs
+    code, _ = replay(tmp_path, run / "trace.log", "--module", str(tmp_path / "m.toml"))
+    err = capsys.readouterr().err
+    assert code == 1
+    assert "usrt-can-replay: frame " in err and " of the trace is 0x" in err and ", the controller sends 0x" in err
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--can-trace", "trace.pdf"], "--can-trace trace.pdf: the extension says the format: one of .blf, .asc"),
+    (["--can-trace", "/nowhere/trace.blf"], "--can-trace /nowhere/trace.blf: the folder /nowhere does not exist"),
+])
+def test_bad_trace_options_are_refused_before_anything_is_written(tmp_path, capsys, args, message):
+    from usrt.cli import main
+
+    assert main(["--trajectory", SWEEP, "--can", "--sim", *args, "--out", str(tmp_path / "o")]) == 2
+    assert message in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+def test_replay_of_no_trace_is_refused(tmp_path, capsys):
+    code, _ = replay(tmp_path, tmp_path / "none.blf")
+    assert code == 2 and "none.blf: no such trace file" in capsys.readouterr().err
+    (tmp_path / "empty.csv").write_text("timestamp,arbitration_id,extended,remote,error,dlc,data\n")
+    code, _ = replay(tmp_path, tmp_path / "empty.csv")
+    assert code == 2 and "empty.csv: holds no frame" in capsys.readouterr().err
