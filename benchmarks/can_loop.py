@@ -1,10 +1,11 @@
 """Benchmarks of the CAN control loop (`make bench`): the Controller and the six simulated
 drives of firmware_sim on python-can's virtual bus.
 
-* lockstep: cycles per second over a streamed move (bring-up excluded), median of
-  repeats, against the floor measured in the same run: the same 13 frames a cycle (six
-  RPDOs, a SYNC, six TPDOs) sent and received on the bare virtual bus, no CANopen and no
-  drives;
+* lockstep: cycles per second of CPU time over a streamed move (bring-up excluded),
+  against the floor measured just before and after each repeat: the same 13 frames a
+  cycle (six RPDOs, a SYNC, six TPDOs) sent and received on the bare virtual bus, no
+  CANopen and no drives; the median of the repeats' ratios (CPU time, since both are one
+  thread and the machine is shared: the wall clock would measure the neighbours);
 * closed loop: the reference sweep (static plan) through the tail itself on elastic
   cables (firmware_sim.TailPlant), lockstep at 250 Hz: times faster than real time, the
   plant's share of the wall time and its IDA steps a cycle;
@@ -54,7 +55,9 @@ def stream(module, setpoints, realtime, channel, plant=None, priority=None, prof
         run.bring_up()
         if profile is not None:
             profile.enable()
+        cpu = time.process_time()
         report = run.run(realtime=realtime)
+        report.cpu_s = time.process_time() - cpu
         if profile is not None:
             profile.disable()
         assert report.fault is None, report.fault
@@ -136,7 +139,7 @@ def bare_bus_cycles_per_s(cycles=3000):
     msg = can.Message(arbitration_id=0x201, data=bytes(8), is_extended_id=False)
     msg.data = bytes(8)  # immutable, as the controller and the drives send it: the bus's copy is cheap
     try:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for _ in range(cycles):
             for _ in range(7):
                 a.send(msg)
@@ -146,7 +149,7 @@ def bare_bus_cycles_per_s(cycles=3000):
                 b.send(msg)
             while a.recv(0) is not None:
                 pass
-        return cycles / (time.perf_counter() - t0)
+        return cycles / (time.process_time() - t0)
     finally:
         a.shutdown()
         b.shutdown()
@@ -165,16 +168,21 @@ def main():
 
     module = ActuationModule().validate()
     sp = move(module, 10.0)
-    rates = []
+    rates, floors, ratios = [], [], []
     for k in range(args.repeats):
+        before = bare_bus_cycles_per_s()
         r = stream(module, sp, False, f"usrt-bench-{k}")
-        rates.append(r.cycles / r.wall_s)
-    floor = statistics.median(bare_bus_cycles_per_s() for _ in range(3))
+        floor = 0.5 * (before + bare_bus_cycles_per_s())
+        rates.append(r.cycles / r.cpu_s)
+        floors.append(floor)
+        ratios.append(rates[-1] / floor)
     lockstep = statistics.median(rates)
     profile = cProfile.Profile()
     stream(module, sp, False, "usrt-bench-profile", profile=profile)
     report["lockstep"] = {"cycles": r.cycles, "cycles_per_s_median": lockstep, "x_real_time_at_250Hz": lockstep / 250,
-                          "bare_bus_cycles_per_s": floor, "fraction_of_bare_bus": lockstep / floor,
+                          "bare_bus_cycles_per_s": statistics.median(floors),
+                          "fraction_of_bare_bus": statistics.median(ratios),
+                          "fraction_of_bare_bus_range": [min(ratios), max(ratios)],
                           "goal_fraction_of_bare_bus": 0.60, "time_split": time_split(profile)}
 
     tail = usrt.Tail(usrt.Parameters())
@@ -217,16 +225,18 @@ def main():
         return
     print(f"CAN loop benchmarks on {report['machine']}")
     ls = report["lockstep"]
-    print(f"  lockstep, six drives: {ls['cycles_per_s_median']:.0f} cycles/s median of {args.repeats} "
+    lo, hi = ls["fraction_of_bare_bus_range"]
+    print(f"  lockstep, six drives: {ls['cycles_per_s_median']:.0f} cycles per CPU second, median of {args.repeats} "
           f"({ls['x_real_time_at_250Hz']:.1f}x real time at 250 Hz); the bare virtual bus moving the same 13 frames: "
-          f"{ls['bare_bus_cycles_per_s']:.0f} cycles/s (the loop runs at {100 * ls['fraction_of_bare_bus']:.0f} % of it)")
+          f"{ls['bare_bus_cycles_per_s']:.0f}; the loop runs at {100 * ls['fraction_of_bare_bus']:.0f} % of it "
+          f"(repeats {100 * lo:.0f}-{100 * hi:.0f} %; goal >= {100 * ls['goal_fraction_of_bare_bus']:.0f} %)")
     cl = report["closed_loop"]
     print(f"  closed loop through the plant (reference sweep, {cl['cycles']} cycles at 250 Hz, cables "
           f"{cl['cable_stiffness']:g} N/m): {cl['x_real_time_median']:.1f}x real time, median of {args.repeats}; the "
           f"plant takes {100 * cl['plant_share_of_wall']:.0f} % of it, {cl['plant_ida_steps_per_cycle']:.1f} IDA steps "
           f"a cycle")
     split = ", ".join(f"{name} {100 * v:.0f} %" for name, v in ls["time_split"].items())
-    print(f"    goal >= {100 * ls['goal_fraction_of_bare_bus']:.0f} % of the bare bus; the loop's own time: {split}")
+    print(f"    where the lockstep loop's time goes (cProfile, own time): {split}")
     if "rt_priority_refused" in report:
         print(f"  SCHED_FIFO refused ({report['rt_priority_refused']}): the wall-clock runs are without it")
     for w in report["wall_clock"]:

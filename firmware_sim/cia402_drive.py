@@ -59,10 +59,11 @@ class Cia402StateMachine:
 
     def statusword(self):
         key = (self.state, self.following_error, self.target_reached, self.synchronised, self.csp, self.warning)
-        word = self._words.get(key)
-        if word is None:
+        try:
+            return self._words[key]
+        except KeyError:
             word = self._words[key] = self._statusword()
-        return word
+            return word
 
     def _statusword(self):
         word = State402.SW_MASK[self.state][1] | SW_REMOTE

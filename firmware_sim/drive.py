@@ -26,7 +26,7 @@ import canopen
 
 from firmware_sim.cia402_drive import Cia402StateMachine
 from firmware_sim.faults import DriveFaults
-from firmware_sim.loads import ConstantLoad
+from firmware_sim.loads import ConstantLoad, TorqueProfile
 from usrt.control.cia402 import (AXIS_OFFSET, CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED, STATUSWORD,
                                  SYNC_LOSS_TIMEOUT, TARGET_POSITION, TORQUE_ACTUAL, TORQUE_OFFSET,
                                  interpolation_period)
@@ -155,7 +155,8 @@ class SimulatedDrive:
         if last is None:
             return
         interval = now - last
-        on_time = abs(interval - self.period) <= SYNC_TOLERANCE * self.period
+        period = self.period
+        on_time = -SYNC_TOLERANCE * period <= interval - period <= SYNC_TOLERANCE * period
         window = self._on_time
         if len(window) == SYNC_WINDOW:
             self._on_time_count -= window[0]
@@ -216,11 +217,17 @@ class SimulatedDrive:
         self._tx, tx_keys = pdo_struct(tpdo)
         rx_keys = [(self._own(i), sub) for i, sub in rx_keys]   # as axis 1's, for this axis's objects
         tx_keys = [(self._own(i), sub) for i, sub in tx_keys]
-        self._rx_at = {key: rx_keys.index(key) if key in rx_keys else None
-                       for key in (CONTROLWORD, TARGET_POSITION, TORQUE_OFFSET)}
+        self._rx_at = tuple(rx_keys.index(key) if key in rx_keys else None
+                            for key in (CONTROLWORD, TARGET_POSITION, TORQUE_OFFSET))
         live = {STATUSWORD: self.sm.statusword, POSITION_ACTUAL: self.position_counts,
                 TORQUE_ACTUAL: self.torque_per_mille}
-        self._tx_values = [live.get(key, lambda: 0) for key in tx_keys]
+        values = [live.get(key, lambda: 0) for key in tx_keys]
+        pack = self._tx.pack
+        if tx_keys == [STATUSWORD, POSITION_ACTUAL, TORQUE_ACTUAL]:  # the controller's mapping: no list a frame
+            sw, pos, tq = values
+            self._tx_frame = lambda: pack(sw(), pos(), tq())
+        else:
+            self._tx_frame = lambda: pack(*[get() for get in values])
         self._bus = self.node.network.bus
         self._tpdo_msg = can.Message(arbitration_id=tpdo.cob_id, data=bytes(self._tx.size), is_extended_id=False)
         self.rpdo_cob, self.tpdo_cob = rpdo.cob_id, tpdo.cob_id
@@ -243,7 +250,8 @@ class SimulatedDrive:
         return round(self.theta / self.rad_per_count)
 
     def torque_per_mille(self):
-        return max(-32768, min(32767, round(1000.0 * self.tau / self.rated_torque)))
+        tq = round(1000.0 * self.tau / self.rated_torque)
+        return tq if -32768 <= tq <= 32767 else 32767 if tq > 0 else -32768
 
     def _interpolated(self):
         """Where the CSP reference is along this cycle's segment."""
@@ -272,7 +280,7 @@ class SimulatedDrive:
         return self.node.nmt.state == "OPERATIONAL"
 
     def on_rpdo(self, data):
-        if self.operational and not self.dropped():
+        if self.node.nmt.state == "OPERATIONAL" and not (self.drop_fraction > 0 and self.dropped()):
             self.latched = data
 
     def on_sync(self, at=None):
@@ -283,7 +291,7 @@ class SimulatedDrive:
         if f.sync_deaf_at is not None and self.now >= f.sync_deaf_at:
             return
         state = self.node.nmt.state
-        if state not in ("OPERATIONAL", "PRE-OPERATIONAL") or self.dropped():
+        if state != "OPERATIONAL" and state != "PRE-OPERATIONAL" or self.dropped():
             return
         self._take_sync(self.now if at is None else at)
         if self.sm.synchronised:
@@ -292,23 +300,22 @@ class SimulatedDrive:
             return
         k = self.syncs
         self.syncs = k + 1
-        rx_on, tx_on = self.layout()
+        rx_on, tx_on = self._layout or self.layout()
         if tx_on and self.may_send(self.tpdo_cob):
-            self._tpdo_msg.data = self._tx.pack(*[get() for get in self._tx_values])
+            self._tpdo_msg.data = self._tx_frame()
             self._bus.send(self._tpdo_msg)
-        if rx_on and self.latched is not None:
-            if self.latched is self._applied_rpdo:  # no RPDO came in this window
+        latched = self.latched
+        if rx_on and latched is not None:
+            if latched is self._applied_rpdo:  # no RPDO came in this window
                 self.reused_at.append(k)
-            self._applied_rpdo = self.latched
-            values = self._rx.unpack(self.latched)
-            at = self._rx_at
+            self._applied_rpdo = latched
+            values = self._rx.unpack(latched)
+            cw_at, target_at, torque_at = self._rx_at
             before = self.sm.state
-            if at[CONTROLWORD] is not None:
-                self.sm.command(values[at[CONTROLWORD]])
-            target = values[at[TARGET_POSITION]] * self.rad_per_count if at[TARGET_POSITION] is not None else \
-                self._ref_to
-            self.tau_offset = values[at[TORQUE_OFFSET]] * 1e-3 * self.rated_torque \
-                if at[TORQUE_OFFSET] is not None else 0.0
+            if cw_at is not None:
+                self.sm.command(values[cw_at])
+            target = values[target_at] * self.rad_per_count if target_at is not None else self._ref_to
+            self.tau_offset = values[torque_at] * 1e-3 * self.rated_torque if torque_at is not None else 0.0
             self._apply(before, target)
 
     def _apply(self, before, target):
@@ -356,7 +363,7 @@ class SimulatedDrive:
             self._run(steps_before)
             self.fault(f.emcy_code)
             steps -= steps_before
-        lost = self._sync_lost_at()
+        lost = self._sync_lost_at() if self.sync_loss_timeout > 0 else None
         if lost is not None and self.now + steps * h >= lost:
             steps_before = max(0, int(round((lost - self.now) / h)))
             self._run(steps_before)
@@ -383,8 +390,17 @@ class SimulatedDrive:
             return
         J, b = self.motor.rotor_inertia, self.motor.viscous_friction
         kp, kd, tau_max, tau_offset = self.kp, self.kd, self._tau_max, self.tau_offset
-        # a constant load (the common case) is read once, not called every substep
-        load, external = (None, self.load.torque) if isinstance(self.load, ConstantLoad) else (self.load, 0.0)
+        # the cable load: a constant read once; a tension profile evaluated here, as TorqueProfile
+        # does (the same arithmetic, without a call a substep); anything else called
+        load, external = self.load, 0.0
+        kind = type(load)
+        if kind is ConstantLoad:
+            external = load.torque
+        elif kind is TorqueProfile:
+            ts, tq, k, off = load.t, load.torque, load._k, load.t_offset
+            first, last, y_first, y_last = ts[0], ts[-1], tq[0], tq[-1]
+            t0, t1, y0 = ts[k], ts[k + 1] if k + 1 < len(ts) else ts[k], tq[k]
+            span, dy = t1 - t0, (tq[k + 1] if k + 1 < len(tq) else tq[k]) - y0
         theta, omega, now = self.theta, self.omega, self.now
         window, fe_time, fe_timeout = self.fe_window * self.rad_per_count, self._fe_time, self.fe_timeout
         segment_t, period, ref_from, ref_to, rate = self._segment_t, self.period, self._ref_from, self._ref_to, \
@@ -404,17 +420,38 @@ class SimulatedDrive:
                 ref_to += rate * h
                 ref, r = ref_to, rate
             tau = kp * (ref - theta) + kd * (r - omega) + tau_offset
-            tau = tau_max if tau > tau_max else -tau_max if tau < -tau_max else tau
-            if load is not None:
+            if tau > tau_max:
+                tau = tau_max
+            elif tau < -tau_max:
+                tau = -tau_max
+            if kind is TorqueProfile:
+                t = now - off
+                if t <= first:
+                    external = y_first
+                elif t >= last:
+                    external = y_last
+                else:
+                    if t < t0 or t1 < t:
+                        if t < ts[k]:
+                            k = 0
+                        while ts[k + 1] < t:
+                            k += 1
+                        t0, t1, y0 = ts[k], ts[k + 1], tq[k]
+                        span, dy = t1 - t0, tq[k + 1] - y0
+                    external = y0 + (t - t0) / span * dy
+            elif kind is not ConstantLoad:
                 external = load(theta, omega, now)
             omega += h * (tau + external - b * omega) / J
             theta += h * omega
-            if abs(ref - theta) > window:
+            e = ref - theta
+            if e > window or e < -window:
                 fe_time += h
                 if fe_time > fe_timeout:
                     break
             else:
                 fe_time = 0.0
+        if kind is TorqueProfile:
+            load._k = k
         self.theta, self.omega, self.tau, self.now, self._fe_time = theta, omega, tau, end, fe_time
         self._segment_t, self._ref_to = segment_t, ref_to
         if quick_stop:

@@ -51,7 +51,7 @@ import numpy as np
 from usrt.control import cia402
 from usrt.control.bus_load import DEFAULT_BITRATE, bus_load, check_bus_load
 from usrt.control.cycle_log import CycleLog
-from usrt.control.drive import STANDSTILL_COUNTS, Drive
+from usrt.control.drive import NMT_OPERATIONAL, STANDSTILL_COUNTS, Drive
 from usrt.control.sync import SYNC_COB
 from usrt.errors import BringUpError, DriveFault, InputError, Interrupted
 
@@ -67,6 +67,7 @@ ENABLED = cia402.STATE_CODE["OPERATION ENABLED"]
 QUICK_STOP_ACTIVE = cia402.STATE_CODE["QUICK STOP ACTIVE"]
 FAULT = cia402.STATE_CODE["FAULT"]
 POWERED = frozenset(cia402.STATE_CODE[s] for s in cia402.POWERED)
+SW_FOLLOWING_ERROR, SW_FOLLOWS_TARGET = cia402.SW_FOLLOWING_ERROR, cia402.SW_FOLLOWS_TARGET
 DE_ENERGISED = frozenset(cia402.STATE_CODE[s] for s in cia402.DE_ENERGISED)
 
 
@@ -449,13 +450,16 @@ class Controller:
         self._begin_phase(now)
         controlword, target, torque = self._transmit(now)
         self._conclude_phase()
-        drives = self.drives
+        drives, log = self.drives, self.log
         if self.phase is Phase.STREAM:
             for d in drives:
                 d.count_stream_cycle()
-        self.log.record(self.cycle, now, self.phase.value, target, [d.actual for d in drives],
-                        [d.following_error for d in drives], torque, [d.torque_actual for d in drives],
-                        [d.state for d in drives], controlword)
+        if log.active:
+            log.record(self.cycle, now, self.phase.value, target, [d.actual for d in drives],
+                       [d.following_error for d in drives], torque, [d.torque_actual for d in drives],
+                       [d.state for d in drives], controlword)
+        else:
+            log.count += 1
         self.cycle += 1
         return self.phase not in OVER
 
@@ -571,33 +575,38 @@ class Controller:
         lost = s.heartbeat_loss_periods * s.heartbeat_ms * 1e-3
         phase = self.phase
         fresh = self.syncs - 1 if self.sync is None else self._last_answerable()
+        timeout = s.tpdo_timeout_cycles
+        settled = phase is not Phase.ENABLE  # the enable sequence resets a FAULT, and waits out the rest
+        moving = phase is Phase.APPROACH or phase is Phase.STREAM
+        refuse = phase is Phase.STREAM and s.refuse_torque_saturation
         for d in self.drives:
             age = now - d.heartbeat_t
             if age > lost:
                 return self._stop(now, f"heartbeat lost: none for {1e3 * age:.0f} ms "
                                        f"({s.heartbeat_loss_periods} periods of {s.heartbeat_ms} ms)", d)
-            if d.left_operational():
+            if d.nmt_operational and d.nmt_state != NMT_OPERATIONAL:
                 name = canopen.nmt.NMT_STATES.get(d.nmt_state, d.nmt_state)
                 return self._stop(now, f"left NMT OPERATIONAL (heartbeat reports {name})", d)
             stale = fresh - d.tpdo_cycle
-            if stale >= s.tpdo_timeout_cycles:
+            if stale >= timeout:
                 return self._stop(now, f"stale TPDO: none for {stale} cycles", d)
-            if phase is not Phase.ENABLE:  # the enable sequence resets a FAULT, and waits out the rest
-                if d.state == FAULT:
+            if settled:
+                state = d.state
+                if state == FAULT:
                     return self._stop(now, "drive reports FAULT", d)
-                if d.state == cia402.UNKNOWN:
+                if state == cia402.UNKNOWN:
                     return self._stop(now, f"statusword 0x{d.statusword:04X} matches no CiA 402 state", d)
-            if phase in (Phase.APPROACH, Phase.STREAM):
+            if moving:
                 error, limit = d.following_error, d.motor.following_error_limit
-                if error is not None and abs(error) > limit:
+                if error is not None and (error > limit or -error > limit):
                     return self._stop(now, f"following error {error} counts, beyond the limit {limit:g}", d)
                 sw = d.statusword
-                if sw & cia402.SW_FOLLOWING_ERROR:
+                if sw & SW_FOLLOWING_ERROR:
                     return self._stop(now, f"the drive reports a following error (statusword 0x{sw:04X}, bit 13)", d)
-                if d.state == ENABLED and not sw & cia402.SW_FOLLOWS_TARGET:
+                if d.state == ENABLED and not sw & SW_FOLLOWS_TARGET:
                     return self._stop(now, f"the drive ignores the target position (statusword 0x{sw:04X}: bit 12 "
                                            f"clear in OPERATION ENABLED)", d)
-            if phase is Phase.STREAM and s.refuse_torque_saturation and d.torque_at_limit():
+            if refuse and d.torque_at_limit():
                 m = d.motor
                 return self._stop(now, f"torque actual {d.torque_actual * m.rated_torque * 1e-3:.4g} N m at its "
                                        f"limit {m.torque_limit:g} N m ([can] refuse_torque_saturation)", d)
@@ -713,19 +722,21 @@ class Controller:
         return command
 
     def _send(self, controlword, target, torque):
-        for d, cw in zip(self.drives, controlword):
-            d.controlword = cw
-        if self._sent and self._sent[-1][0] == self.cycle:  # a retry within the cycle replaces what it tried
-            self._sent.pop()
-        self._sent.append((self.cycle, target))
+        sent = self._sent
+        if sent and sent[-1][0] == self.cycle:  # a retry within the cycle replaces what it tried
+            sent.pop()
+        sent.append((self.cycle, target))
         self.torque_sent = torque
         bus = self.bus
         if self.sync is None:
+            send = bus.send
             for d, cw, position, tq in zip(self.drives, controlword, target, torque):
                 self._sending = d
+                d.controlword = cw
                 # one Message a drive, refilled: the bus copies or transmits it within send()
-                d.rpdo_msg.data = d.rpdo_data(cw, position, tq)
-                bus.send(d.rpdo_msg)
+                msg = d.rpdo_msg
+                msg.data = d.rpdo_data(cw, position, tq)
+                send(msg)
             self._sending = None
             bus.send(self._sync)
             self.sync_times.append(self.clock())
@@ -736,6 +747,7 @@ class Controller:
             try:
                 for d, cw, position, tq in zip(self.drives, controlword, target, torque):
                     self._sending = d
+                    d.controlword = cw
                     d.rpdo_msg.data = d.rpdo_data(cw, position, tq)
                     bus.send(d.rpdo_msg)
                     sent.append((d, position))

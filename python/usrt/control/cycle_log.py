@@ -49,6 +49,11 @@ class CycleLog:
         self._file.flush()
         return self
 
+    @property
+    def active(self):
+        """Anything to keep or write a cycle into: without, :meth:`record` only counts."""
+        return self.keep or self._writer is not None
+
     def record(self, cycle, t, phase, commanded, actual, following_error, torque, torque_actual, state, controlword):
         """One cycle; ``torque`` and ``torque_actual`` per mille of the rated torque."""
         self.count += 1

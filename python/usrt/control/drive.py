@@ -105,7 +105,10 @@ class Drive:
         rx_map, tx_map = self.rpdo_map(), self.tpdo_map()
         order = [rx_map.index(k) for k in rx_keys]
         self._rx, self._rx_order = rx, None if order == list(range(len(rx_map))) else order
-        self._tx, self._tx_at = tx, [tx_keys.index(k) for k in tx_map]
+        if self._rx_order is None:  # the controller's order: the struct packs the values as they come
+            self.rpdo_data = rx.pack
+        at = [tx_keys.index(k) for k in tx_map]
+        self._tx, self._tx_at = tx, None if at == list(range(len(tx_map))) else at
         self.rpdo_msg = can.Message(arbitration_id=rpdo.cob_id, data=bytes(rx.size), is_extended_id=False)
         self.tpdo_cob = tpdo.cob_id
 
@@ -119,8 +122,11 @@ class Drive:
     def take_tpdo(self, data, answered, target_before):
         """A TPDO answering SYNC ``answered``; ``target_before``: the target sent the cycle
         before that SYNC (where the drive's reference was when it sampled), or None."""
-        values = self._tx.unpack(data)
-        sw, pos, tq = (values[k] for k in self._tx_at)
+        if self._tx_at is None:  # the mapping in the controller's order
+            sw, pos, tq = self._tx.unpack(data)
+        else:
+            values = self._tx.unpack(data)
+            sw, pos, tq = (values[k] for k in self._tx_at)
         if sw != self.statusword:
             self.statusword = sw
             self.state = cia402.code_of(sw)
@@ -152,9 +158,12 @@ class Drive:
     def count_stream_cycle(self):
         """This cycle's figures into the stream's: following error and torque saturation."""
         e = self.following_error
-        if e is not None and (self.max_following_error is None or abs(e) > self.max_following_error):
-            self.max_following_error = abs(e)
-        if self.torque_at_limit():
+        if e is not None:
+            e = -e if e < 0 else e
+            if self.max_following_error is None or e > self.max_following_error:
+                self.max_following_error = e
+        tq = self.torque_actual
+        if tq is not None and (tq if tq >= 0 else -tq) >= self.max_torque_per_mille:
             self.torque_saturated += 1
 
     def torque_at_limit(self):
