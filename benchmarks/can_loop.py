@@ -48,7 +48,7 @@ def move(module, seconds):
     return module.setpoints(*module.resample(t, delta, np.full_like(delta, 2.0), np.full((len(t), 2), 123)))
 
 
-def stream(module, setpoints, realtime, channel, plant=None, priority=None, profile=None):
+def stream(module, setpoints, realtime, channel, plant=None, priority=None, profile=None, faults_ok=False):
     run = StreamRun(module, setpoints, {"interface": "virtual", "channel": channel}, sim=True, plant=plant,
                     rt_priority=priority)
     try:
@@ -60,7 +60,7 @@ def stream(module, setpoints, realtime, channel, plant=None, priority=None, prof
         report.cpu_s = time.process_time() - cpu
         if profile is not None:
             profile.disable()
-        assert report.fault is None, report.fault
+        assert faults_ok or report.fault is None, report.fault
         report.plant = run.plant
         report.controller = run.controller
         return report
@@ -115,7 +115,8 @@ def wall_clock(hz, seconds, limit, priority, busy):
     spinner = busy_core() if busy else None
     try:
         time.sleep(0.2 if busy else 0.0)
-        r = stream(module, move(module, seconds), True, f"usrt-bench-rt-{hz:g}-{busy}-{priority}", priority=priority)
+        r = stream(module, move(module, seconds), True, f"usrt-bench-rt-{hz:g}-{busy}-{priority}", priority=priority,
+                   faults_ok=True)
         t = r.timing.summary(r.controller)
         work_p50 = t["work_us"]["p50"] * 1e-6
         floor = timer_floor(1 / hz, 1 / hz - r.timing.offset - work_p50, min(seconds, 10.0), priority)
@@ -125,6 +126,7 @@ def wall_clock(hz, seconds, limit, priority, busy):
             spinner.wait()
     windows = max(1, t["syncs"] - 1) * len(t["missed_windows"])
     return {"hz": hz, "seconds": seconds, "busy_core": busy, "rt_priority": priority, "sync_source": t["sync_source"],
+            "fault": None if r.fault is None else str(r.fault),
             "cycles": t["cycles"], "syncs": t["syncs"],
             "missed_percent_all": 100 * sum(t["missed_windows"].values()) / windows,
             "missed_percent_worst_drive": max(t["missed_windows_percent"].values()),
@@ -246,7 +248,8 @@ def main():
         print(f"  wall clock {w['hz']:g} Hz{', one core busy' if w['busy_core'] else ', idle'}, "
               f"{'SCHED_FIFO ' + str(w['rt_priority']) if w['rt_priority'] else 'no SCHED_FIFO'}, {w['syncs']} SYNCs "
               f"({w['sync_source']}): missed windows {w['missed_percent_all']:.3f} % of all, "
-              f"{w['missed_percent_worst_drive']:.3f} % for the worst drive{goal}; {w['skipped_slots']} slots skipped")
+              f"{w['missed_percent_worst_drive']:.3f} % for the worst drive{goal}; {w['skipped_slots']} slots skipped"
+              + (f"; the run stopped: {w['fault']}" if w["fault"] else ""))
         print(f"    SYNC jitter p50 {j['p50']:.0f} p99 {j['p99']:.0f} max {j['max']:.0f} us; wake-up latency p50 "
               f"{lat['p50']:.0f} p99 {lat['p99']:.0f} max {lat['max']:.0f} us; work p50 {work['p50']:.0f} p99 "
               f"{work['p99']:.0f} us ({parts}); the bare sleep loop wakes too late "
