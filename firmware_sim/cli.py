@@ -35,7 +35,8 @@ def build_parser():
                    help="cable load on every motor shaft: constant:TORQUE (N m) or spring:STIFFNESS (N m/rad)")
     p.add_argument("--fault", action="append", default=[], metavar="SPEC",
                    help="inject a fault (repeatable): drop=FRACTION, silent=NODE@T, silent-heartbeat=NODE@T, "
-                   "emcy=NODE@T[:overcurrent|following-error], refuse=NODE:STATE; T in s from start")
+                   "emcy=NODE@T[:overcurrent|following-error], refuse=NODE:STATE, sync-deaf=NODE@T, "
+                   "interpolation=NODE:SECONDS, boot=NODE:SECONDS; T in s from start")
     p.add_argument("--seed", type=int, default=0, help="seed of the frame drops")
     p.add_argument("--duration", type=float, metavar="S", help="stop after this many seconds")
     add_bus_arguments(p)

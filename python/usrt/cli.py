@@ -124,6 +124,7 @@ def build_parser():
     g.add_argument("--sim-fault", action="append", default=[], metavar="SPEC",
                    help="inject a fault into the simulated module (repeatable): drop=FRACTION, silent=NODE@T, "
                    "silent-heartbeat=NODE@T, emcy=NODE@T[:overcurrent|following-error], refuse=NODE:STATE, "
+                   "sync-deaf=NODE@T, interpolation=NODE:SECONDS, boot=NODE:SECONDS, "
                    "send-errors=T[:COUNT] (the master's bus); T in s of module time")
     g.add_argument("--seed", type=int, help="seed of the simulated frame drops (default 0)")
     g.add_argument("--plant", action="store_true",

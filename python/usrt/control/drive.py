@@ -152,9 +152,6 @@ class Drive:
         # only leaving OPERATIONAL counts (one that never gets there sends no TPDO)
         self.nmt_operational |= self.nmt_state == NMT_OPERATIONAL
 
-    def left_operational(self):
-        return self.nmt_operational and self.nmt_state != NMT_OPERATIONAL
-
     def count_stream_cycle(self):
         """This cycle's figures into the stream's: following error and torque saturation."""
         e = self.following_error
