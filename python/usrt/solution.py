@@ -21,6 +21,7 @@ import numpy as np
 from usrt import taut_sets
 from usrt.atomic_files import atomic_open, staged_folder, write_json
 from usrt.csv_table import DEFAULT_DIGITS, numbers, read_table, write_table
+from usrt.errors import InputError
 from usrt.trajectory_file import cable_columns, joint_columns
 
 SOLVED = ("converged", "kinematic", "dynamic")
@@ -212,19 +213,40 @@ class Solution:
     @classmethod
     def read(cls, folder):
         """The Solution a usrt-run output folder holds (solution.csv and summary.json),
-        with the parameters of the run. The module and the setpoints are not read back."""
+        with the parameters of the run. The module and the setpoints are not read back.
+
+        :raises InputError: a file is missing or malformed; the message names the file,
+            and in solution.csv the column and the row."""
         from usrt import _core
 
-        with open(os.path.join(folder, SUMMARY_JSON), encoding="utf-8") as f:
-            summary = json.load(f)
+        summary_path, csv_path = os.path.join(folder, SUMMARY_JSON), os.path.join(folder, SOLUTION_CSV)
+        if not os.path.isfile(summary_path):
+            raise InputError(f"{folder}: no {SUMMARY_JSON}: not a usrt-run output folder")
+        try:
+            with open(summary_path, encoding="utf-8") as f:
+                summary = json.load(f)
+        except (ValueError, UnicodeDecodeError) as e:
+            raise InputError(f"{summary_path}: not JSON ({e})") from None
+        if not isinstance(summary, dict):
+            raise InputError(f"{summary_path}: not a usrt-run summary (no JSON object)")
         if "parameters" not in summary or "model" not in summary:
-            raise ValueError(f"{folder}: summary.json has no parameters: not the output of a usrt-run that "
+            raise InputError(f"{folder}: summary.json has no parameters: not the output of a usrt-run that "
                              f"records them (usrt {summary.get('usrt_version', 'before 0.1.0')})")
         params = _core.Parameters(**summary["parameters"])
-        _, _, header, cells = read_table(os.path.join(folder, SOLUTION_CSV))
+        if not os.path.isfile(csv_path):
+            raise InputError(f"{folder}: no {SOLUTION_CSV}: not a usrt-run output folder")
+        try:
+            _, _, header, cells = read_table(csv_path)
+        except UnicodeDecodeError:
+            raise InputError(f"{csv_path}: not UTF-8 text") from None
+        except ValueError as e:
+            raise InputError(str(e)) from None
         n, S = params.n_links, params.n_segments
         joints = joint_columns(n)
-        get = lambda name: numbers(cells[name])
+        for name in [u[0] for u in solution_units(n, S, "d" + joints[0] in cells)]:
+            if name not in cells:
+                raise InputError(f"{csv_path}: no column {name}")
+        get = lambda name: column_numbers(csv_path, name, cells[name])
         q = np.stack([get(c) for c in joints], axis=1)
         v = np.stack([get("d" + c) for c in joints], axis=1) if "d" + joints[0] in cells else None
         T = np.stack([np.stack([get(f"T{j}_{k}") for j in (1, 2, 3)]) for k in range(1, S + 1)], axis=-1)
@@ -235,6 +257,20 @@ class Solution:
         return cls(summary["model"], get("t"), q, np.moveaxis(T, 0, 1), np.moveaxis(delta, 0, 1), taut,
                    cells["status"], params=params, tip=tip, v=v, angle_error=get("angle_error"),
                    source=summary.get("trajectory"), summary=summary)
+
+
+def column_numbers(path, name, cells):
+    """:func:`usrt.csv_table.numbers` of one column, naming the file, the column, the row
+    and the cell that is not a number."""
+    try:
+        return numbers(cells)
+    except ValueError:
+        for row, cell in enumerate(cells, start=1):
+            try:
+                float(cell or "nan")
+            except ValueError:
+                raise InputError(f"{path}: column {name}, row {row}: {cell!r} is not a number") from None
+        raise
 
 
 def default_instants(t):
