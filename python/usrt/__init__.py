@@ -2,7 +2,8 @@
 
 The C++ engine lives in :mod:`usrt._core`; this package re-exports it, with
 :class:`usrt.Tail` its Python face (errors, pickling), and adds :func:`usrt.run`, which
-solves a trajectory into a :class:`usrt.Solution`.
+solves a trajectory into a :class:`usrt.Solution`, and :func:`usrt.view`, which shows
+one in the browser.
 """
 
 from usrt._core import (
@@ -22,6 +23,7 @@ from usrt import springs
 from usrt.tail import Tail
 from usrt.solution import Solution
 from usrt.run_trajectory import run
+from usrt.viewer import view
 from usrt.errors import (BringUpError, ControlError, DriveFault, InputError, Interrupted, SimulationError, SolverError,
                          UsrtError)
 
@@ -47,5 +49,6 @@ __all__ = [
     "Trajectory",
     "run",
     "springs",
+    "view",
     "__version__",
 ]
