@@ -13,6 +13,8 @@ import csv
 
 import numpy as np
 
+from usrt.errors import InputError
+
 DEFAULT_DIGITS = 10
 _CHUNK = 8192  # rows formatted at a time: the text of one chunk is all the writer holds
 
@@ -103,3 +105,37 @@ def numbers(cells):
     if filled.any():
         out[filled] = np.asarray(cells[filled], dtype=str).astype(float)
     return out
+
+
+def read_checked(path, required=()):
+    """:func:`read_table`, with what is wrong as :class:`usrt.InputError` naming the file:
+    not UTF-8, ragged rows, a column of ``required`` missing."""
+    try:
+        table = read_table(path)
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not UTF-8 text") from None
+    except ValueError as e:
+        raise InputError(str(e)) from None
+    check_columns(path, table[3], required)
+    return table
+
+
+def check_columns(path, cells, names):
+    """Name the first of ``names`` that the table ``cells`` (of the file ``path``) lacks."""
+    for name in names:
+        if name not in cells:
+            raise InputError(f"{path}: no column {name}")
+
+
+def column_numbers(path, name, cells):
+    """:func:`numbers` of one column of the file ``path``, naming the file, the column,
+    the row and the cell that is not a number."""
+    try:
+        return numbers(cells)
+    except ValueError:
+        for row, cell in enumerate(cells, start=1):
+            try:
+                float(cell or "nan")
+            except ValueError:
+                raise InputError(f"{path}: column {name}, row {row}: {cell!r} is not a number") from None
+        raise

@@ -20,7 +20,7 @@ import numpy as np
 
 from usrt import taut_sets
 from usrt.atomic_files import atomic_open, staged_folder, write_json
-from usrt.csv_table import DEFAULT_DIGITS, numbers, read_table, write_table
+from usrt.csv_table import DEFAULT_DIGITS, check_columns, column_numbers, read_checked, write_table
 from usrt.errors import InputError
 from usrt.trajectory_file import cable_columns, joint_columns
 
@@ -235,17 +235,10 @@ class Solution:
         params = _core.Parameters(**summary["parameters"])
         if not os.path.isfile(csv_path):
             raise InputError(f"{folder}: no {SOLUTION_CSV}: not a usrt-run output folder")
-        try:
-            _, _, header, cells = read_table(csv_path)
-        except UnicodeDecodeError:
-            raise InputError(f"{csv_path}: not UTF-8 text") from None
-        except ValueError as e:
-            raise InputError(str(e)) from None
+        _, _, header, cells = read_checked(csv_path)
         n, S = params.n_links, params.n_segments
         joints = joint_columns(n)
-        for name in [u[0] for u in solution_units(n, S, "d" + joints[0] in cells)]:
-            if name not in cells:
-                raise InputError(f"{csv_path}: no column {name}")
+        check_columns(csv_path, cells, [u[0] for u in solution_units(n, S, "d" + joints[0] in cells)])
         get = lambda name: column_numbers(csv_path, name, cells[name])
         q = np.stack([get(c) for c in joints], axis=1)
         v = np.stack([get("d" + c) for c in joints], axis=1) if "d" + joints[0] in cells else None
@@ -257,20 +250,6 @@ class Solution:
         return cls(summary["model"], get("t"), q, np.moveaxis(T, 0, 1), np.moveaxis(delta, 0, 1), taut,
                    cells["status"], params=params, tip=tip, v=v, angle_error=get("angle_error"),
                    source=summary.get("trajectory"), summary=summary)
-
-
-def column_numbers(path, name, cells):
-    """:func:`usrt.csv_table.numbers` of one column, naming the file, the column, the row
-    and the cell that is not a number."""
-    try:
-        return numbers(cells)
-    except ValueError:
-        for row, cell in enumerate(cells, start=1):
-            try:
-                float(cell or "nan")
-            except ValueError:
-                raise InputError(f"{path}: column {name}, row {row}: {cell!r} is not a number") from None
-        raise
 
 
 def default_instants(t):

@@ -12,9 +12,9 @@ import os
 
 import numpy as np
 
-from usrt.csv_table import read_table
+from usrt.csv_table import column_numbers, read_checked
 from usrt.errors import InputError
-from usrt.solution import SOLUTION_CSV, Solution, column_numbers
+from usrt.solution import SOLUTION_CSV, Solution
 from usrt.trajectory_file import joint_columns
 
 PLANT_CSV, CAN_LOG_CSV = "plant.csv", "can_log.csv"
@@ -146,7 +146,7 @@ def _extra_columns(path):
         header = next((line for line in f if not line.startswith("#")), "").strip().split(",")
     if not (set(WRENCH_COLUMNS) & set(header)) and TASK_ERROR_COLUMN not in header:
         return None, None, ""
-    _, units, header, cells = read_table(path)
+    _, units, header, cells = read_checked(path)
     wrench = None
     if set(WRENCH_COLUMNS) & set(header):
         missing = [c for c in WRENCH_COLUMNS if c not in cells]
@@ -163,15 +163,7 @@ def _extra_columns(path):
 
 
 def _table(path, required):
-    try:
-        comments, units, header, cells = read_table(path)
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not UTF-8 text") from None
-    except ValueError as e:
-        raise InputError(str(e)) from None
-    for name in required:
-        if name not in cells:
-            raise InputError(f"{path}: no column {name}")
+    cells = read_checked(path, required)[3]
     if not len(cells[required[0]]):
         raise InputError(f"{path}: no rows")
     return cells
