@@ -1,2 +1,2 @@
-add_executable(bench_engine bench_engine.cpp)
+add_executable(bench_engine EXCLUDE_FROM_ALL bench_engine.cpp)
 target_link_libraries(bench_engine PRIVATE usrt_engine)

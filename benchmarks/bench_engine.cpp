@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "usrt/cables.hpp"
+#include "usrt/forward.hpp"
 #include "usrt/inertia.hpp"
-#include "usrt/joint_equations.hpp"
-#include "usrt/loads.hpp"
+#include "usrt/kinematics.hpp"
 #include "usrt/statics.hpp"
 
 using namespace usrt;
@@ -54,7 +54,6 @@ int main() {
   const double t_mass = median_us(
       [&] {
         forward_kinematics(model, data, q);
-        compute_composites(model, data, true);
         mass_matrix(model, data, M);
         sink = M(0, 0);
       },
@@ -66,8 +65,7 @@ int main() {
   for (int s = 0; s < steps; ++s) {
     VectorX qs = VectorX::Zero(model.nq);
     for (int i = 1; i <= model.n; ++i) qs[model.theta(i)] = 15.0 * M_PI / 180.0 * std::cos(M_PI * s / (steps - 1.0));
-    forward_kinematics(model, data, qs);
-    evaluate_subsegments(model, data, false);
+    forward_position(model, data, qs);
     MatrixX delta(3, 2);
     cable_displacements(model, data, delta);
     seq.row(s) = Eigen::Map<const VectorX>(delta.data(), 6).transpose();

@@ -34,7 +34,7 @@ def move(module, seconds):
     t = np.linspace(0.0, seconds, int(seconds * 100) + 1)
     delta = np.zeros((len(t), 3, 2))
     delta[:] = (0.002 * (1 - np.cos(2 * np.pi * t)))[:, None, None]
-    return module.setpoints(*module.resample(t, delta, np.full_like(delta, 2.0), np.full((len(t), 2), 123)))
+    return module.setpoints(*module.resample(t, delta, np.full_like(delta, 2.0), [((1, 2, 3), (1, 2, 3))] * len(t)))
 
 
 def stream(module, setpoints, realtime, channel, plant=None):
@@ -98,7 +98,7 @@ def main():
     delta = np.array([tail.cable_displacements(x) for x in q])
     sol = tail.static_trajectory(delta)
     module = ActuationModule().validate()
-    sweep = module.setpoints(*module.resample(t, delta, sol.T, sol.pairs))
+    sweep = module.setpoints(*module.resample(t, delta, sol.T, sol.taut))
     closed, plant_share = [], []
     for k in range(args.repeats):
         r = stream(module, sweep, False, f"usrt-bench-plant-{k}", plant=dict(tail=tail))

@@ -85,10 +85,10 @@ class NumpyTail:
             rows[n + i - 1] = gam[i] @ M
         return rows
 
-    def solve_fixed(self, delta_des, pairs, q0, t0, tol=1e-10):
-        """Static solve with the tensioned pairs fixed (e.g. [23, 12]); returns (q, T)."""
+    def solve_fixed(self, delta_des, taut, q0, t0, tol=1e-10):
+        """Static solve with the tensioned pairs fixed (e.g. ((2, 3), (1, 2))); returns (q, T)."""
         n, S = self.n, len(self.ends)
-        cables = [[int(ch) - 1 for ch in str(code)] for code in pairs]
+        cables = [[c - 1 for c in segment] for segment in taut]
 
         def unpack(x):
             T = np.zeros((3, S))

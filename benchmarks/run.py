@@ -72,7 +72,7 @@ def main():
     def baseline():
         q, T = sol.q[0], sol.T[0]
         for s in steps:
-            q, T, ok, _ = ref.solve_fixed(seq[s], sol.pairs[s], q, T)
+            q, T, ok, _ = ref.solve_fixed(seq[s], sol.taut[s], q, T)
             assert ok
         return q
 

@@ -15,8 +15,8 @@ def trajectory(n=201, t_end=1.0):
     delta[:, 0, 0] = 0.004 * np.sin(2 * np.pi * t)  # cable 1 of segment 1, m
     T = np.zeros((n, 3, 2))
     T[:, 1, 1] = 12.0                                # cable 2 of segment 2, N
-    pairs = np.tile([12, 23], (n, 1))
-    return t, delta, T, pairs
+    taut = [((1, 2), (2, 3))] * n
+    return t, delta, T, taut
 
 
 def test_positions_speeds_and_torques_follow_the_mechanics():
@@ -49,8 +49,8 @@ def test_slack_cables_get_a_ramped_margin():
     m = ActuationModule(slack_margin=0.002, slack_ramp=0.05)
     t = np.linspace(0, 1, 1001)
     delta, T = np.zeros((1001, 3, 2)), np.zeros((1001, 3, 2))
-    pairs = np.tile([23, 23], (1001, 1))
-    pairs[400:600, 0] = 12  # cable 1 of segment 1 taut from 0.4 s to 0.6 s
+    pairs = [((2, 3), (2, 3))] * 1001
+    pairs[400:600] = [((1, 2), (2, 3))] * 200  # cable 1 of segment 1 taut from 0.4 s to 0.6 s
     sp = m.setpoints(t, delta, T, pairs)
     c = 1.0 / m.motors[0].counts_per_metre()
     margin = sp.position[:, 0] * c
@@ -121,9 +121,9 @@ def test_resample_to_the_cycle_rate():
     delta[:, 2, 1] = 0.01 * t      # linear: resampled exactly
     T = np.zeros((11, 3, 2))
     T[:, 0, 0] = 3.0 + t
-    pairs = np.tile([12, 23], (11, 1))
-    pairs[6:, 1] = 13              # a switch at 0.3 s
+    pairs = [((1, 2), (2, 3))] * 6 + [((1, 2), (1, 3))] * 5  # a switch at 0.3 s
     tc, dc, Tc, pc = m.resample(t, delta, T, pairs, rate_hz=250.0)
     assert len(tc) == 126 and tc[-1] == pytest.approx(0.5) and np.allclose(np.diff(tc), 0.004)
     assert np.allclose(dc[:, 2, 1], 0.01 * tc) and np.allclose(Tc[:, 0, 0], 3.0 + tc)
-    assert (pc[tc < 0.3 - 1e-9, 1] == 23).all() and (pc[tc >= 0.3 - 1e-9, 1] == 13).all()
+    seg2 = np.array([sets[1] for sets in pc])
+    assert (seg2[tc < 0.3 - 1e-9] == (2, 3)).all() and (seg2[tc >= 0.3 - 1e-9] == (1, 3)).all()

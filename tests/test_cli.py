@@ -53,7 +53,7 @@ def test_examples_end_to_end(example, tmp_path):
     assert not list(out.glob(".*.tmp"))
     if example == "sweep":
         switches = [s for s in summary["pair_switches"] if s["segment"] == 2]
-        assert [(s["from"], s["to"]) for s in switches] == [(12, 23), (23, 13)]
+        assert [(s["from"], s["to"]) for s in switches] == [([1, 2], [2, 3]), ([2, 3], [1, 3])]
         assert abs((switches[0]["t"] + switches[1]["t"]) / 2 - 0.25) < 2e-3
 
 
@@ -189,7 +189,7 @@ def test_dynamic_model_on_the_sweep(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["model"] == "dynamic" and summary["solver"]["steps"] > 0
     seg2 = [s for s in summary["pair_switches"] if s["segment"] == 2]
-    assert seg2[0]["from"] == 12 and seg2[-1]["to"] == 13
+    assert seg2[0]["from"] == [1, 2] and seg2[-1]["to"] == [1, 3]
 
 
 def test_dynamic_model_refuses_four_cable_columns(tmp_path):

@@ -79,9 +79,9 @@ def test_sweep_tracks_the_taut_cables(sweep_run):
     delta_des = np.array([tail.cable_displacements(x) for x in q])
     after = t >= 0.05  # past the start-up transient
     for s in np.nonzero(after)[0]:
-        for k, code in enumerate(r.pairs[s]):
+        for k, cables in enumerate(r.taut[s]):
             for j in range(3):
-                if str(j + 1) in str(code) and code:
+                if j + 1 in cables:
                     assert abs(r.delta[s, j, k] - delta_des[s, j, k]) < 1e-6
                     assert r.T[s, j, k] >= -1e-6
                 else:
@@ -94,11 +94,12 @@ def test_sweep_switches_in_segment_two_like_the_statics(sweep_run, capsys):
     statics = tail.static_trajectory(np.array([tail.cable_displacements(x) for x in q]))
     seg2 = [e for e in r.events if e["segment"] == 2]
     # the same passage as the static model (12 -> 23 -> 13), possibly through one-cable sets
-    pairs = [seg2[0]["from"]] + [e["to"] for e in seg2]
-    assert [p for p in pairs if p in (12, 23, 13)] == [12, 23, 13]
-    static_switch = t[np.nonzero(np.diff(statics.pairs[:, 1]))[0] + 1]
-    dyn_into_23 = next(e["t"] for e in seg2 if e["to"] == 23)
-    dyn_out_of_23 = next(e["t"] for e in seg2 if e["from"] == 23)
+    sets = [seg2[0]["from"]] + [e["to"] for e in seg2]
+    assert [p for p in sets if len(p) == 2] == [(1, 2), (2, 3), (1, 3)]
+    static_seg2 = [s[1] for s in statics.taut]
+    static_switch = t[[s for s in range(1, len(t)) if static_seg2[s] != static_seg2[s - 1]]]
+    dyn_into_23 = next(e["t"] for e in seg2 if e["to"] == (2, 3))
+    dyn_out_of_23 = next(e["t"] for e in seg2 if e["from"] == (2, 3))
     with capsys.disabled():
         print(f"\nsegment 2 leaves 1+2 at t = {seg2[0]['t']:.4f} s (static {static_switch[0]:.4f} s), "
               f"2+3 from {dyn_into_23:.4f} to {dyn_out_of_23:.4f} s (static {static_switch[0]:.4f} to "
@@ -120,12 +121,12 @@ def test_static_limit_of_a_slow_sweep():
     late = t[sel] > 1.0
     for e in res.events:
         late &= ~((t[sel] >= e["t"]) & (t[sel] < e["t"] + 0.25))
-    same = np.nonzero((res.pairs == statics.pairs).all(axis=1) & late)[0]
+    same = np.nonzero(np.array([a == b for a, b in zip(res.taut, statics.taut)]) & late)[0]
     assert len(same) > 0.8 * late.sum()
     np.testing.assert_allclose(res.q[same], statics.q[same], atol=1e-3)
     for s in same:
         qs, Ts = statics.q[s], statics.T[s]
-        taut = [(j, k) for k, code in enumerate(statics.pairs[s]) for j in range(3) if code and str(j + 1) in str(code)]
+        taut = [(j, k) for k, cables in enumerate(statics.taut[s]) for j in range(3) if j + 1 in cables]
         J = tail.cable_jacobian(qs)[[3 * k + j for j, k in taut]]
         K = tail.static_stiffness(qs, Ts)
         A = np.block([[K, -J.T], [J, np.zeros((len(taut), len(taut)))]])
@@ -147,7 +148,7 @@ def test_one_switch_at_the_right_time():
     tr = usrt.Trajectory(t, q_des=q)
     first = tail.simulate(tr, np.linspace(0, 0.16, 161))
     events = [e for e in first.events if e["segment"] == 2]
-    assert len(events) == 1 and events[0]["from"] == 12 and events[0]["reason"] == "tension"
+    assert len(events) == 1 and events[0]["from"] == (1, 2) and events[0]["reason"] == "tension"
     te = events[0]["t"]
     # hand bisection on a dense re-run of the tension of cable 1, segment 2
     dense = np.linspace(te - 0.01, te - 1e-6, 2001)

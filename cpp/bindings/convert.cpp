@@ -89,4 +89,59 @@ py::array_t<double> to_numpy_stack(const Eigen::MatrixXd& m, Eigen::Index rows, 
   return a;
 }
 
+py::tuple taut_tuple(int mask) {
+  py::list cables;
+  for (int j = 0; j < 3; ++j)
+    if (mask >> j & 1) cables.append(j + 1);
+  return py::tuple(cables);
+}
+
+py::tuple taut_tuple(const std::vector<int>& masks) {
+  py::list sets;
+  for (int m : masks) sets.append(taut_tuple(m));
+  return py::tuple(sets);
+}
+
+py::list taut_rows(const Eigen::MatrixXi& masks) {
+  py::list rows;
+  for (Eigen::Index s = 0; s < masks.rows(); ++s) {
+    if (masks.row(s).minCoeff() < 0) {
+      rows.append(py::none());
+      continue;
+    }
+    py::list sets;
+    for (Eigen::Index k = 0; k < masks.cols(); ++k) sets.append(taut_tuple(masks(s, k)));
+    rows.append(py::tuple(sets));
+  }
+  return rows;
+}
+
+std::vector<int> taut_masks(const py::handle& sets, int n_segments, const char* name) {
+  const std::string field(name);
+  const std::string expected = "expected one tuple of taut cable numbers (1..3) per segment, e.g. ((2, 3), (1, 2))";
+  if (!py::isinstance<py::sequence>(sets) || py::isinstance<py::str>(sets)) throw py::value_error(field + ": " + expected);
+  const py::sequence seq = py::reinterpret_borrow<py::sequence>(sets);
+  if (static_cast<int>(seq.size()) != n_segments)
+    throw py::value_error(field + ": " + expected + "; got " + std::to_string(seq.size()) + " entries for " +
+                          std::to_string(n_segments) + " segments");
+  std::vector<int> masks;
+  for (int k = 0; k < n_segments; ++k) {
+    const std::string at = field + "[" + std::to_string(k) + "]";
+    const py::handle entry = seq[k];
+    if (!py::isinstance<py::sequence>(entry) || py::isinstance<py::str>(entry))
+      throw py::value_error(at + ": expected a tuple of cable numbers (1..3), got " + py::repr(entry).cast<std::string>());
+    int mask = 0;
+    for (const py::handle c : py::reinterpret_borrow<py::sequence>(entry)) {
+      const bool integer = py::isinstance<py::int_>(c) && !py::isinstance<py::bool_>(c);
+      const int cable = integer ? c.cast<int>() : 0;
+      if (cable < 1 || cable > 3)
+        throw py::value_error(at + ": " + py::repr(c).cast<std::string>() + " is not a cable number (1, 2 or 3)");
+      if (mask >> (cable - 1) & 1) throw py::value_error(at + ": cable " + std::to_string(cable) + " given twice");
+      mask |= 1 << (cable - 1);
+    }
+    masks.push_back(mask);
+  }
+  return masks;
+}
+
 }  // namespace usrt::py_convert

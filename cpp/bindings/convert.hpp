@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 namespace usrt::py_convert {
 
@@ -27,5 +28,14 @@ py::array_t<double> to_numpy(const Eigen::VectorXd& v);
 py::array_t<double> to_numpy(const Eigen::MatrixXd& m);
 // steps x (rows cols) back to (steps, rows, cols)
 py::array_t<double> to_numpy_stack(const Eigen::MatrixXd& m, Eigen::Index rows, Eigen::Index cols);
+
+// Taut sets (taut_sets.hpp) as Python sees them: per segment, a tuple of the taut cables'
+// numbers in ascending order -- (1, 2), (3,), () for none.
+py::tuple taut_tuple(int mask);
+py::tuple taut_tuple(const std::vector<int>& masks);  // one per segment
+// per row of `masks` (rows x n_segments, -1 on a failed row): the row's tuple, None where it failed
+py::list taut_rows(const Eigen::MatrixXi& masks);
+// from one sequence of cable numbers (1..3) per segment; ValueError naming `name` otherwise
+std::vector<int> taut_masks(const py::handle& sets, int n_segments, const char* name);
 
 }  // namespace usrt::py_convert

@@ -5,7 +5,7 @@
 
 #include "convert.hpp"
 #include "py_tail.hpp"
-#include "usrt/integrator.hpp"
+#include "usrt/simulator.hpp"
 
 namespace usrt {
 
@@ -79,8 +79,8 @@ cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
 
   py::class_<PySimulation>(m, "SimulationResult", R"doc(
 Output of a dynamic run at the requested times: t (N,), q and v (N, nq), T and delta
-(N, 3, n_segments; T = 0 on slack cables), pairs (N, n_segments) taut-set codes as in
-StaticResult.pairs, events (switches), stats. partial is True on the result carried
+(N, 3, n_segments; T = 0 on slack cables), taut (per output, the taut cables of each
+segment as in StaticResult.taut), events (switches), stats. partial is True on the result carried
 by a SimulationError: only the rows reached are present.
 )doc")
       .def_property_readonly("t", [](const PySimulation& s) { return cv::to_numpy(VectorX(s.r.t.head(s.r.outputs))); })
@@ -92,12 +92,8 @@ by a SimulationError: only the rows reached are present.
       .def_property_readonly("delta", [](const PySimulation& s) {
         return cv::to_numpy_stack(first_rows(s.r.delta, s.r.outputs), kCablesPerSegment, s.n_segments);
       })
-      .def_property_readonly("pairs", [](const PySimulation& s) {
-        py::array_t<int> a({static_cast<py::ssize_t>(s.r.outputs), static_cast<py::ssize_t>(s.n_segments)});
-        auto w = a.mutable_unchecked<2>();
-        for (int i = 0; i < s.r.outputs; ++i)
-          for (int k = 0; k < s.n_segments; ++k) w(i, k) = taut_code(s.r.taut(i, k));
-        return a;
+      .def_property_readonly("taut", [](const PySimulation& s) {
+        return cv::taut_rows(s.r.taut.topRows(s.r.outputs));
       })
       .def_property_readonly("events", [](const PySimulation& s) {
         py::list out;
@@ -105,13 +101,13 @@ by a SimulationError: only the rows reached are present.
           py::dict d;
           d["t"] = e.t;
           d["segment"] = e.segment + 1;
-          d["from"] = taut_code(e.from);
-          d["to"] = taut_code(e.to);
+          d["from"] = cv::taut_tuple(e.from);
+          d["to"] = cv::taut_tuple(e.to);
           d["reason"] = e.reason;
           out.append(d);
         }
         return out;
-      }, "switches: dicts of t, segment (1-based), from, to (taut-set codes), reason")
+      }, "switches: dicts of t, segment (1-based), from, to (the segment's taut cables), reason")
       .def_property_readonly("stats", [](const PySimulation& s) {
         py::dict d;
         d["steps"] = s.r.stats.steps;

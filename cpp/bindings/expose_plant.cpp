@@ -92,7 +92,7 @@ ElasticPlant(tail, stiffness=2e4 N/m, damping=50 N s/m, toe_tension=1 N, rtol=1e
       .def_property_readonly("damping", [](const PyPlant& p) { return p.plant.options().damping; })
       .def_property_readonly("toe_tension", [](const PyPlant& p) { return p.plant.options().toe_tension; })
       .def_property_readonly("stats", [](PyPlant& p) {
-        const SimulationStats& s = started(p).plant.stats();
+        const IntegratorStats& s = started(p).plant.stats();
         py::dict d;
         d["steps"] = s.steps;
         d["residual_evals"] = s.residual_evals;

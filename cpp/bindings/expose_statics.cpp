@@ -11,47 +11,12 @@ namespace usrt {
 namespace py = pybind11;
 namespace cv = py_convert;
 
-int taut_code(int mask) {
-  int code = 0;
-  for (int j = 0; j < kCablesPerSegment; ++j)
-    if (mask >> j & 1) code = 10 * code + (j + 1);
-  return code;
-}
-
-int taut_mask(int code, const char* name) {
-  for (int mask = 0; mask < 8; ++mask)
-    if (taut_code(mask) == code) return mask;
-  throw py::value_error(std::string(name) + ": " + std::to_string(code) +
-                        " is not a set of taut cables (12, 13, 23, 1, 2, 3, 123 or 0)");
-}
-
 namespace {
 
 struct PyTrajectory {
   StaticTrajectory traj;
   int n_segments;
 };
-
-std::vector<int> taut_codes(const std::vector<int>& masks) {
-  std::vector<int> codes;
-  for (int m : masks) codes.push_back(taut_code(m));
-  return codes;
-}
-
-std::vector<int> masks_from(const PyTail& t, const py::handle& pairs) {
-  std::vector<int> codes;
-  try {
-    codes = pairs.cast<std::vector<int>>();
-  } catch (const py::cast_error&) {
-    throw py::value_error("pairs: expected one taut-set code (e.g. 12, 13, 23) per segment");
-  }
-  if (static_cast<int>(codes.size()) != t.model->n_segments)
-    throw py::value_error("pairs: expected " + std::to_string(t.model->n_segments) + " codes, got " +
-                          std::to_string(codes.size()));
-  std::vector<int> masks;
-  for (int c : codes) masks.push_back(taut_mask(c, "pairs"));
-  return masks;
-}
 
 }  // namespace
 
@@ -85,9 +50,9 @@ iterate is never returned as an answer; status, residual and message say what ha
                              "(3, n_segments) cable tensions, N; 0 for slack cables")
       .def_property_readonly("delta", [](const StaticResult& r) { return cv::to_numpy(r.delta); },
                              "(3, n_segments) geometric cable displacements at q, m")
-      .def_property_readonly("pairs", [](const StaticResult& r) { return taut_codes(r.taut); },
-                             "taut cables of each segment, e.g. [23, 12] (1, 2, 3: one cable; 0: none); "
-                             "empty for the unloaded model")
+      .def_property_readonly("taut", [](const StaticResult& r) { return cv::taut_tuple(r.taut); },
+                             "the taut cables of each segment, e.g. ((2, 3), (1, 2)); (1,) one cable, () none; "
+                             "() for the unloaded model")
       .def_property_readonly("stretch", [](const StaticResult& r) { return cv::to_numpy(r.stretch); },
                              "(3, n_segments) delta(q) - delta_des, m: 0 on taut cables, <= 0 on slack ones")
       .def_readonly("follower_stretch", &StaticResult::follower_stretch,
@@ -101,8 +66,8 @@ iterate is never returned as an answer; status, residual and message say what ha
       .def_readonly("residual", &StaticResult::residual, "max |residual| at the answer (or the best failed attempt)")
       .def_readonly("message", &StaticResult::message)
       .def("__repr__", [](const StaticResult& r) {
-        return py::str("usrt.StaticResult(status='{}', pairs={}, iterations={}, residual={:.3g})")
-            .format(to_string(r.status), taut_codes(r.taut), r.iterations, r.residual)
+        return py::str("usrt.StaticResult(status='{}', taut={}, iterations={}, residual={:.3g})")
+            .format(to_string(r.status), cv::taut_tuple(r.taut), r.iterations, r.residual)
             .cast<std::string>();
       });
 
@@ -113,19 +78,8 @@ iterate is never returned as an answer; status, residual and message say what ha
                                return cv::to_numpy_stack(r.traj.T, kCablesPerSegment, r.n_segments);
                              },
                              "(steps, 3, n_segments) N")
-      .def_property_readonly("pairs",
-                             [](const PyTrajectory& r) {
-                               py::array_t<int> a({static_cast<py::ssize_t>(r.traj.taut.rows()),
-                                                   static_cast<py::ssize_t>(r.n_segments)});
-                               auto w = a.mutable_unchecked<2>();
-                               for (Eigen::Index s = 0; s < r.traj.taut.rows(); ++s)
-                                 for (int k = 0; k < r.n_segments; ++k) {
-                                   const int m = r.traj.taut(s, k);
-                                   w(s, k) = m < 0 ? -1 : taut_code(m);
-                                 }
-                               return a;
-                             },
-                             "(steps, n_segments) taut-set codes as in StaticResult.pairs (-1 on failed steps)")
+      .def_property_readonly("taut", [](const PyTrajectory& r) { return cv::taut_rows(r.traj.taut); },
+                             "per step, the taut cables of each segment as in StaticResult.taut (None on failed steps)")
       .def_property_readonly("converged",
                              [](const PyTrajectory& r) {
                                py::array_t<bool> a(static_cast<py::ssize_t>(r.traj.status.size()));
@@ -159,28 +113,29 @@ iterate is never returned as an answer; status, residual and message say what ha
       });
   tail.def(
       "solve_static",
-      [](PyTail& t, const py::handle& delta_des, const py::object& q0, const py::object& T0, const py::object& pairs) {
+      [](PyTail& t, const py::handle& delta_des, const py::object& q0, const py::object& T0, const py::object& taut) {
         const TailModel& mdl = *t.model;
         const MatrixX d = cv::matrix(delta_des, "delta_des", kCablesPerSegment, mdl.n_segments);
-        const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_pairs = !pairs.is_none();
+        const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_taut = !taut.is_none();
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
         const MatrixX mT0 = has_T0 ? cv::matrix(T0, "T0", kCablesPerSegment, mdl.n_segments) : MatrixX();
-        const std::vector<int> f = has_pairs ? masks_from(t, pairs) : std::vector<int>();
+        const std::vector<int> f = has_taut ? cv::taut_masks(taut, mdl.n_segments, "taut") : std::vector<int>();
         py::gil_scoped_release release;
         std::lock_guard<std::mutex> lock(t.solver_mutex);
-        if (has_pairs) return t.solver.solve_fixed(d, f, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
+        if (has_taut) return t.solver.solve_fixed(d, f, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
         return t.solver.solve(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
       },
-      py::arg("delta_des"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("pairs") = py::none(),
+      py::arg("delta_des"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("taut") = py::none(),
       R"doc(
 Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
 
 Usually two cables of each segment are taut (T >= 0, delta(q) = delta_des) and the
-third follows, paid out to the shape. Without pairs, every all-pairs choice is solved
+third follows, paid out to the shape. Without taut, every all-pairs choice is solved
 and the physical one whose followers are least stretched is returned; where no pair
 holds without a pushing cable, a segment hangs on one cable or none, its slack cables
-not stretched (delta(q) <= delta_des). With pairs (e.g. [12, 23]; 1, 2, 3, 0 or 123
-too) only that choice is solved and result.physical says whether it holds.
+not stretched (delta(q) <= delta_des). With taut (one tuple of cable numbers per
+segment, e.g. ((1, 2), (2, 3)); (3,), () or (1, 2, 3) too) only that choice is solved and
+result.physical says whether it holds.
 q0 (nq,) and T0 (3, n_segments) are the initial guess.
 )doc");
   tail.def(
@@ -195,29 +150,29 @@ q0 (nq,) and T0 (3, n_segments) are the initial guess.
       py::arg("q0") = py::none(), "Equilibrium with all tensions zero: the 2n joint rows in q.");
   tail.def(
       "static_trajectory",
-      [](PyTail& t, const py::handle& seq, const py::object& q0, const py::object& T0, const py::object& pairs) {
+      [](PyTail& t, const py::handle& seq, const py::object& q0, const py::object& T0, const py::object& taut) {
         const TailModel& mdl = *t.model;
         const MatrixX d = cv::stack(seq, "delta_des_seq", kCablesPerSegment, mdl.n_segments);
-        const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_pairs = !pairs.is_none();
-        if (has_T0 != has_pairs) throw py::value_error("T0 and pairs: give both or neither");
+        const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_taut = !taut.is_none();
+        if (has_T0 != has_taut) throw py::value_error("T0 and taut: give both or neither");
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
         const MatrixX mT0 = has_T0 ? cv::matrix(T0, "T0", kCablesPerSegment, mdl.n_segments) : MatrixX();
-        const std::vector<int> taut0 = has_pairs ? masks_from(t, pairs) : std::vector<int>();
+        const std::vector<int> taut0 = has_taut ? cv::taut_masks(taut, mdl.n_segments, "taut") : std::vector<int>();
         PyTrajectory out{StaticTrajectory(), mdl.n_segments};
         {
           py::gil_scoped_release release;
           std::lock_guard<std::mutex> lock(t.solver_mutex);
           out.traj = t.solver.solve_trajectory(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr,
-                                               has_pairs ? &taut0 : nullptr);
+                                               has_taut ? &taut0 : nullptr);
         }
         return out;
       },
-      py::arg("delta_des_seq"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("pairs") = py::none(),
+      py::arg("delta_des_seq"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("taut") = py::none(),
       R"doc(
 Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches the
 taut sets; each later step starts from the previous converged one and changes the set
 where a taut cable would push (it hands over to the slack one) or a slack one would
-stretch. Failed steps are NaN with their status. q0, T0 and pairs (the last step of an
+stretch. Failed steps are NaN with their status. q0, T0 and taut (the last step of an
 earlier call) continue a trajectory without a new search.
 )doc");
 }

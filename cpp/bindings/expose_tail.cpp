@@ -4,9 +4,11 @@
 #include "convert.hpp"
 #include "py_tail.hpp"
 #include "usrt/cables.hpp"
+#include "usrt/damping.hpp"
+#include "usrt/forward.hpp"
+#include "usrt/gravity.hpp"
 #include "usrt/inertia.hpp"
-#include "usrt/joint_equations.hpp"
-#include "usrt/loads.hpp"
+#include "usrt/kinematics.hpp"
 
 namespace usrt {
 
@@ -23,8 +25,7 @@ MatrixX tensions(const PyTail& t, const py::handle& T) {
 }
 // kinematics and the local subsegment pass, at q
 void at(PyTail& t, const VectorX& q, bool with_derivatives = false) {
-  forward_kinematics(*t.model, t.data, q);
-  evaluate_subsegments(*t.model, t.data, with_derivatives);
+  forward_position(*t.model, t.data, q, with_derivatives);
 }
 
 py::dict kinematics_dict(PyTail& t, const VectorX& q) {
@@ -103,15 +104,15 @@ ordered cable 1..3 of segment 1, then segment 2 (delta.T.ravel() order).
            [](PyTail& t, const py::handle& q, const py::handle& qd) {
              const VectorX v = configuration(t, qd, "qd");
              at(t, configuration(t, q), true);
+             forward_velocity(*t.model, t.data, v);
              VectorX out(kCablesPerSegment * t.model->n_segments);
-             cable_jdot_qdot(*t.model, t.data, v, out);
+             cable_jdot_qdot(*t.model, t.data, out);
              return cv::to_numpy(out);
            },
            py::arg("q"), py::arg("qd"), "(dJ/dt) qd, (3 n_segments,), m/s^2: delta'' = J qdd + this.")
       .def("mass_matrix",
            [](PyTail& t, const py::handle& q) {
              forward_kinematics(*t.model, t.data, configuration(t, q));
-             compute_composites(*t.model, t.data, true);
              MatrixX M(t.model->nq, t.model->nq);
              mass_matrix(*t.model, t.data, M);
              return cv::to_numpy(M);
@@ -121,8 +122,9 @@ ordered cable 1..3 of segment 1, then segment 2 (delta.T.ravel() order).
            [](PyTail& t, const py::handle& q, const py::handle& qd) {
              const VectorX v = configuration(t, qd, "qd");
              forward_kinematics(*t.model, t.data, configuration(t, q));
+             forward_velocity(*t.model, t.data, v);
              VectorX h(t.model->nq);
-             bias_forces(*t.model, t.data, v, h);
+             bias_forces(*t.model, t.data, h);
              return cv::to_numpy(h);
            },
            py::arg("q"), py::arg("qd"), "h(q, qd), (nq,), N m: the inertia rows are -(M qdd + h).")
@@ -156,7 +158,6 @@ ordered cable 1..3 of segment 1, then segment 2 (delta.T.ravel() order).
       .def("gravity_forces",
            [](PyTail& t, const py::handle& q) {
              forward_kinematics(*t.model, t.data, configuration(t, q));
-             compute_composites(*t.model, t.data);
              VectorX out = VectorX::Zero(t.model->nq);
              add_gravity_forces(*t.model, t.data, out);
              return cv::to_numpy(out);
@@ -167,7 +168,7 @@ ordered cable 1..3 of segment 1, then segment 2 (delta.T.ravel() order).
              const VectorX vq = configuration(t, q);
              at(t, vq);
              VectorX out = VectorX::Zero(t.model->nq);
-             add_spring_forces(*t.model, t.data, out);
+             add_spring_and_stop_forces(*t.model, t.data, out);
              return cv::to_numpy(out);
            },
            py::arg("q"), "Extension-spring, compression-spring and stop rows (nq,), N m.")
@@ -175,8 +176,9 @@ ordered cable 1..3 of segment 1, then segment 2 (delta.T.ravel() order).
            [](PyTail& t, const py::handle& q, const py::handle& qd) {
              const VectorX vq = configuration(t, q), vqd = configuration(t, qd, "qd");
              at(t, vq);
+             forward_velocity(*t.model, t.data, vqd);
              VectorX out = VectorX::Zero(t.model->nq);
-             add_damping_forces(*t.model, t.data, vq, vqd, out);
+             add_damping_forces(*t.model, t.data, out);
              return cv::to_numpy(out);
            },
            py::arg("q"), py::arg("qd"), "Joint and stop damping rows (nq,), N m.")
@@ -199,7 +201,8 @@ ordered cable 1..3 of segment 1, then segment 2 (delta.T.ravel() order).
            [](PyTail& t, const py::handle& q, const py::handle& qd) {
              const VectorX v = configuration(t, qd, "qd");
              forward_kinematics(*t.model, t.data, configuration(t, q));
-             return kinetic_energy(*t.model, t.data, v);
+             forward_velocity(*t.model, t.data, v);
+             return kinetic_energy(*t.model, t.data);
            },
            py::arg("q"), py::arg("qd"), "Kinetic energy of the links, J.")
       .def("energy",

@@ -1,6 +1,8 @@
 // usrt._core: the C++ engine, one expose_* file per engine topic.
 #include <pybind11/pybind11.h>
 
+#include "usrt/sundials_version.hpp"
+
 namespace py = pybind11;
 
 namespace usrt {
@@ -21,4 +23,5 @@ PYBIND11_MODULE(_core, m) {
   usrt::expose_dynamics(m);
   usrt::expose_plant(m);
   m.attr("__version__") = USRT_VERSION;
+  m.attr("sundials_version") = SUNDIALS_VERSION;  // the SUNDIALS the engine was built against
 }

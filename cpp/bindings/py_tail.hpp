@@ -21,9 +21,4 @@ struct PyTail {
   StaticSolver solver;
 };
 
-// taut-set code <-> mask: the taut cables' numbers in ascending order (12, 13, 23 for
-// the usual pairs, 1, 2, 3 for one cable, 123 for all three), 0 for none
-int taut_code(int mask);
-int taut_mask(int code, const char* name);
-
 }  // namespace usrt

@@ -4,10 +4,8 @@
 #include <cmath>
 
 #include "usrt/cables.hpp"
-#include "usrt/ida_handles.hpp"
+#include "usrt/forward.hpp"
 #include "usrt/inertia.hpp"
-#include "usrt/loads.hpp"
-#include "usrt/joint_equations.hpp"
 
 namespace usrt {
 
@@ -23,43 +21,11 @@ void PlantOptions::validate() const {
   if (max_steps < 1) throw std::invalid_argument("PlantOptions.max_steps: must be >= 1");
 }
 
-// IDA's callbacks: no exception crosses into C; NaN asks IDA for a smaller step
-struct ElasticCablePlant::Callbacks {
-  static int residual(realtype t, N_Vector yy, N_Vector yp, N_Vector rr, void* user) {
-    auto* p = static_cast<ElasticCablePlant*>(user);
-    try {
-      const int n = p->dae_.size();
-      p->y_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yy), n);
-      p->yp_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yp), n);
-      Eigen::Map<VectorX> F(N_VGetArrayPointer(rr), n);
-      p->residual(t, p->y_, p->yp_, F);
-      return all_finite(F.data(), F.size()) ? 0 : 1;
-    } catch (...) {
-      return -1;
-    }
-  }
-  static int jacobian(realtype t, realtype cj, N_Vector yy, N_Vector yp, N_Vector, SUNMatrix J, void* user,
-                      N_Vector, N_Vector, N_Vector) {
-    auto* p = static_cast<ElasticCablePlant*>(user);
-    try {
-      const int n = p->dae_.size();
-      p->y_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yy), n);
-      p->yp_ = Eigen::Map<const VectorX>(N_VGetArrayPointer(yp), n);
-      Eigen::Map<MatrixX> jac(SUNDenseMatrix_Data(J), n, n);
-      p->jacobian(t, p->y_, p->yp_, cj, jac);
-      return all_finite(jac.data(), jac.size()) ? 0 : 1;
-    } catch (...) {
-      return -1;
-    }
-  }
-};
-
 ElasticCablePlant::ElasticCablePlant(const TailModel& model, PlantOptions options)
     : model_(model),
       options_(options),
       dae_(model),
       data_(model),
-      slack_(model.n_segments, 0),
       u_(MatrixX::Zero(kCablesPerSegment, model.n_segments)),
       du_(u_),
       T_(u_),
@@ -68,7 +34,7 @@ ElasticCablePlant::ElasticCablePlant(const TailModel& model, PlantOptions option
   options_.validate();
 }
 
-ElasticCablePlant::~ElasticCablePlant() { delete ida_; }
+ElasticCablePlant::~ElasticCablePlant() = default;
 
 void ElasticCablePlant::inputs(double t) {
   const Eigen::Index m = knots_.size();
@@ -103,17 +69,14 @@ void ElasticCablePlant::inputs(double t) {
   du = ((6 * s2 - 6 * s) * a + (3 * s2 - 4 * s + 1) * h * da + (-6 * s2 + 6 * s) * b + (3 * s2 - 2 * s) * h * db) / h;
 }
 
-const TailData& ElasticCablePlant::evaluate(const VectorX& q, bool with_derivatives) {
-  forward_kinematics(model_, data_, q);
-  evaluate_subsegments(model_, data_, with_derivatives);
-  return data_;
-}
-
-void ElasticCablePlant::elastic(const TailData& at, const VectorX& v, MatrixX& T, MatrixX* dT_dq, MatrixX* dT_dv) {
+void ElasticCablePlant::elastic(const TailData& data, MatrixX& T, MatrixX* dT_dq, MatrixX* dT_dv) {
   const int nq = model_.nq, S = model_.n_segments;
   const double k = options_.stiffness, c = options_.damping, band = options_.toe_band();
-  cable_displacements(model_, at, delta_);
-  cable_jacobian(model_, at, J_);
+  require(data, stage::position | stage::velocity, "ElasticCablePlant::elastic");
+  if (dT_dq) require(data, stage::derivatives, "ElasticCablePlant::elastic");
+  const VectorX& v = data.qd;
+  cable_displacements(model_, data, delta_);
+  cable_jacobian(model_, data, J_);
   if (dT_dq) dT_dq->setZero(kCablesPerSegment * S, nq);
   if (dT_dv) dT_dv->setZero(kCablesPerSegment * S, nq);
   for (int s = 0; s < S; ++s)
@@ -132,7 +95,7 @@ void ElasticCablePlant::elastic(const TailData& at, const VectorX& v, MatrixX& T
       dT_dv->row(r) = c * g * J_.row(r);
       for (int i = 1; i <= model_.seg_end[s]; ++i) {  // c g d(J v)/dq, local to each joint
         const int a = model_.phi(i), b = model_.theta(i);
-        const Vector2 Hv = at.sub[i].hell[j] * Vector2(v[a], v[b]);
+        const Vector2 Hv = data.sub[i].chords.hell[j] * Vector2(v[a], v[b]);
         (*dT_dq)(r, a) += c * g * Hv[0];
         (*dT_dq)(r, b) += c * g * Hv[1];
       }
@@ -140,21 +103,21 @@ void ElasticCablePlant::elastic(const TailData& at, const VectorX& v, MatrixX& T
 }
 
 void ElasticCablePlant::residual(double t, const VectorX& y, const VectorX& yp, Eigen::Ref<VectorX> F) {
-  const int nq = model_.nq, nc = kCablesPerSegment * model_.n_segments;
+  const int nc = dae_.cables();
   inputs(t);
-  dae_.residual(nullptr, slack_, y, yp, F);  // tension rows: T; leaves its data at q
-  elastic(dae_.data(), y.segment(nq, nq), T_, nullptr, nullptr);
-  F.tail(nc) -= Eigen::Map<const VectorX>(T_.data(), nc);
+  dae_.residual(y, yp, F);  // leaves its data at (q, v, v')
+  elastic(dae_.data(), T_, nullptr, nullptr);
+  F.tail(nc) = y.tail(nc) - Eigen::Map<const VectorX>(T_.data(), nc);
 }
 
 void ElasticCablePlant::jacobian(double t, const VectorX& y, const VectorX& yp, double cj, Eigen::Ref<MatrixX> jac) {
-  const int nq = model_.nq, nc = kCablesPerSegment * model_.n_segments;
+  const int nq = model_.nq, nc = dae_.cables();
   inputs(t);
-  dae_.jacobian(slack_, y, yp, cj, jac);  // tension rows: the identity
-  MatrixX dT_dq, dT_dv;
-  elastic(evaluate(y.head(nq), true), y.segment(nq, nq), T_, &dT_dq, &dT_dv);
-  jac.block(2 * nq, 0, nc, nq) -= dT_dq;
-  jac.block(2 * nq, nq, nc, nq) -= dT_dv;
+  dae_.jacobian(y, yp, cj, jac);  // leaves its data at q with derivatives, and v
+  jac.block(2 * nq, 2 * nq, nc, nc).diagonal().setOnes();
+  elastic(dae_.data(), T_, &dT_dq_, &dT_dv_);
+  jac.block(2 * nq, 0, nc, nq) -= dT_dq_;
+  jac.block(2 * nq, nq, nc, nq) -= dT_dv_;
 }
 
 void ElasticCablePlant::reset(double t0, const VectorX& q0, const VectorX& v0, const MatrixX& u0) {
@@ -169,25 +132,32 @@ void ElasticCablePlant::reset(double t0, const VectorX& q0, const VectorX& v0, c
   du_knots_.resize(0, 0);
   cursor_ = 0;
   inputs(t0);
-  elastic(evaluate(q0, false), v0, T_, nullptr, nullptr);
+  forward_position(model_, data_, q0);
+  forward_velocity(model_, data_, v0);
+  elastic(data_, T_, nullptr, nullptr);
   // consistent v': the joint rows are linear in v' (their v' block is -M)
   VectorX y(n), yp = VectorX::Zero(n), F(n);
   y << q0, v0, Eigen::Map<const VectorX>(T_.data(), nc);
   yp.head(nq) = v0;
-  dae_.residual(nullptr, slack_, y, yp, F);
-  forward_kinematics(model_, data_, q0);
-  compute_composites(model_, data_, true);
+  dae_.residual(y, yp, F);
   MatrixX M(nq, nq);
   mass_matrix(model_, data_, M);
-  yp.segment(nq, nq) = M.partialPivLu().solve(F.segment(nq, nq));
+  VectorX vdot, none;
+  if (!solve_constrained(M, J_, {}, F.segment(nq, nq), VectorX(), vdot, none))
+    throw std::runtime_error("reset: the mass matrix is singular");
+  yp.segment(nq, nq) = vdot;
 
-  delete ida_;
-  ida_ = nullptr;
-  ida_ = new IdaHandles(n, nq);
-  ida_->init(&Callbacks::residual, &Callbacks::jacobian, this, t0, y, yp, 2 * nq, options_.rtol, options_.atol,
-             options_.max_steps);  // tensions are algebraic
+  IdaSettings settings;
+  settings.size = n;
+  settings.differential = 2 * nq;  // tensions are algebraic
+  settings.kinematic = nq;
+  settings.rtol = options_.rtol;
+  settings.atol = options_.atol;
+  settings.max_steps = options_.max_steps;
+  ida_.reset();
+  ida_ = std::make_unique<IdaIntegrator>(static_cast<DaeSystem&>(*this), settings, t0, y, yp);
   t_ = t0;
-  stats_ = SimulationStats{};
+  stats_ = IntegratorStats{};
 }
 
 void ElasticCablePlant::advance(double t1, const VectorX& knots, const MatrixX& u, const MatrixX& du) {
@@ -209,30 +179,23 @@ void ElasticCablePlant::advance(double t1, const VectorX& knots, const MatrixX& 
   u_knots_ = u;
   du_knots_ = du;
   cursor_ = 0;
-  IdaHandles& ida = *ida_;
-  ida_check("IDASetStopTime", IDASetStopTime(ida.mem, t1));
-  double reached = t_;
-  const int flag = IDASolve(ida.mem, t1, &reached, ida.y, ida.yp, IDA_NORMAL);
-  stats_ = SimulationStats{};  // IDA's counters run from reset()
-  ida.add_counters(stats_);
-  if (flag < 0) {
-    SimulationResult partial;
-    throw SimulationError(std::string("plant: IDA failed at t = ") + std::to_string(reached) + ": " +
-                              IDAGetReturnFlagName(flag),
-                          reached, IDAGetReturnFlagName(flag), partial);
+  ida_->set_stop_time(t1);
+  try {
+    ida_->advance(t1);
+  } catch (const IdaError& e) {
+    stats_ = ida_->stats();
+    throw SimulationError(std::string("plant: ") + e.what(), e.t, e.flag, SimulationResult());
   }
+  stats_ = ida_->stats();  // IDA's counters run from reset()
   t_ = t1;
 }
 
-VectorX ElasticCablePlant::q() const { return Eigen::Map<const VectorX>(N_VGetArrayPointer(ida_->y), model_.nq); }
+VectorX ElasticCablePlant::q() const { return ida_->y().head(model_.nq); }
 
-VectorX ElasticCablePlant::v() const {
-  return Eigen::Map<const VectorX>(N_VGetArrayPointer(ida_->y) + model_.nq, model_.nq);
-}
+VectorX ElasticCablePlant::v() const { return ida_->y().segment(model_.nq, model_.nq); }
 
 MatrixX ElasticCablePlant::tensions() const {
-  return Eigen::Map<const MatrixX>(N_VGetArrayPointer(ida_->y) + 2 * model_.nq, kCablesPerSegment,
-                                   model_.n_segments);
+  return Eigen::Map<const MatrixX>(ida_->y().data() + 2 * model_.nq, kCablesPerSegment, model_.n_segments);
 }
 
 double ElasticCablePlant::elastic_energy() {
@@ -248,7 +211,8 @@ double ElasticCablePlant::elastic_energy() {
 }
 
 MatrixX ElasticCablePlant::elongations() {
-  cable_displacements(model_, evaluate(q(), false), delta_);
+  forward_position(model_, data_, q());
+  cable_displacements(model_, data_, delta_);
   inputs(t_);
   return delta_ - u_;
 }

@@ -1,5 +1,7 @@
 #include "usrt/inertia_derivatives.hpp"
 
+#include "usrt/kinematics.hpp"
+
 #include <vector>
 
 namespace usrt {
@@ -62,6 +64,7 @@ Matrix6 spatial_inertia(double m, const Vector3d& c, const Matrix3d& Ic) {
 void inertia_row_derivatives(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
                              const Eigen::Ref<const VectorX>& qdd, Eigen::Ref<MatrixX> d_dq,
                              Eigen::Ref<MatrixX> d_dqd) {
+  require(data, stage::kinematics, "inertia_row_derivatives");
   const int n = model.n, nr = 2 * n;
   // chain order r (phi_1, theta_1, phi_2, ...): coordinate index, axis, and the velocity and
   // acceleration before it (V[r], A[r]; V[r + 1] is after it)

@@ -16,9 +16,11 @@ void check_configuration(const TailModel& model, const Eigen::Ref<const VectorX>
 }
 
 void joint_trig(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q) {
+  data.q = q;
   for (int i = 1; i <= model.n; ++i)
     data.trig[i] = {std::cos(q[model.phi(i)]), std::sin(q[model.phi(i)]), std::cos(q[model.theta(i)]),
                     std::sin(q[model.theta(i)])};
+  data.valid = stage::angles;
 }
 
 void forward_kinematics(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q) {
@@ -36,26 +38,29 @@ void forward_kinematics(const TailModel& model, TailData& data, const Eigen::Ref
     data.d[i] = data.o[i] + p.l_j2d * data.R[i].col(2);
     data.c[i] = data.o[i] + p.l_j2c * data.R[i].col(2);
   }
-}
-
-void evaluate_subsegments(const TailModel& model, TailData& data, bool with_derivatives) {
-  for (int i = 1; i <= model.n; ++i) {
-    if (with_derivatives)
-      evaluate_subsegment_with_derivatives(model.sub[i], data.trig[i], data.sub[i]);
-    else
-      evaluate_subsegment(model.sub[i], data.trig[i], data.sub[i]);
+  const int n = model.n;
+  data.subtree_mass[n + 1] = 0.0;
+  data.subtree_first[n + 1].setZero();
+  for (int i = n; i >= 1; --i) {
+    const double m = p.mass[i - 1];
+    data.subtree_mass[i] = data.subtree_mass[i + 1] + m;
+    data.subtree_first[i] = data.subtree_first[i + 1] + m * data.c[i];
   }
+  data.valid = stage::angles | stage::kinematics;
 }
 
 Eigen::Vector3d hole_position(const TailModel& model, const TailData& data, int i, int j) {
+  require(data, stage::kinematics, "hole_position");
   return data.d[i] + data.R[i] * (model.params.r_hl * model.hole_dir[j]);
 }
 
 Eigen::Vector3d spring_anchor_lower(const TailModel& model, const TailData& data, int i) {
+  require(data, stage::kinematics, "spring_anchor_lower");
   return data.d[i - 1] + data.R[i - 1] * model.params.p1;
 }
 
 Eigen::Vector3d spring_anchor_upper(const TailModel& model, const TailData& data, int i) {
+  require(data, stage::kinematics, "spring_anchor_upper");
   return data.d[i] + data.R[i] * model.params.p2;
 }
 

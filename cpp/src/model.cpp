@@ -1,6 +1,8 @@
 #include "usrt/model.hpp"
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace usrt {
 
@@ -36,25 +38,42 @@ TailModel::TailModel(const Parameters& p) : params(p) {
     g.k_cp = params.k_cp[i - 1];
     g.beta_lim = params.beta_lim;
     g.k0 = params.k0;
+    g.c1 = params.c1;
     inertia_body[i] = params.inertia[i - 1].asDiagonal();
   }
 }
 
 TailData::TailData(const TailModel& m)
-    : R(m.n + 1, Eigen::Matrix3d::Identity()),
+    : q(VectorX::Zero(m.nq)),
+      trig(m.n + 1),
+      R(m.n + 1, Eigen::Matrix3d::Identity()),
       o(m.n + 1, Eigen::Vector3d::Zero()),
       d(m.n + 1, Eigen::Vector3d::Zero()),
       c(m.n + 1, Eigen::Vector3d::Zero()),
       rho(m.n + 1, Eigen::Vector3d::Zero()),
       gam(m.n + 1, Eigen::Vector3d::Zero()),
-      trig(m.n + 1),
+      subtree_mass(m.n + 2, 0.0),
+      subtree_first(m.n + 2, Eigen::Vector3d::Zero()),
       sub(m.n + 1),
-      comp_mass(m.n + 2, 0.0),
-      comp_first(m.n + 2, Eigen::Vector3d::Zero()),
-      comp_second(m.n + 2, Eigen::Matrix3d::Zero()),
-      comp_rot(m.n + 2, Eigen::Matrix3d::Zero()),
+      qd(VectorX::Zero(m.nq)),
       omega(m.n + 1, Eigen::Vector3d::Zero()),
+      qdd(VectorX::Zero(m.nq)),
       alpha(m.n + 1, Eigen::Vector3d::Zero()),
-      acc_o(m.n + 1, Eigen::Vector3d::Zero()) {}
+      acc_o(m.n + 1, Eigen::Vector3d::Zero()),
+      inertia(VectorX::Zero(m.nq)),
+      inertia_force(Eigen::Vector3d::Zero()),
+      inertia_moment(Eigen::Vector3d::Zero()),
+      subtree_second(m.n + 2, Eigen::Matrix3d::Zero()),
+      subtree_rot(m.n + 2, Eigen::Matrix3d::Zero()) {}
+
+void stage_error(const TailData& data, unsigned needed, const char* who) {
+  static const char* const names[] = {"joint_trig",       "forward_kinematics", "forward_position",
+                                      "forward_position with derivatives", "forward_velocity",
+                                      "forward_acceleration"};
+  std::string missing;
+  for (int b = 0; b < 6; ++b)
+    if ((needed >> b & 1) && !(data.valid >> b & 1)) missing += std::string(missing.empty() ? "" : ", ") + names[b];
+  throw std::logic_error(std::string(who) + ": needs " + missing + " first");
+}
 
 }  // namespace usrt

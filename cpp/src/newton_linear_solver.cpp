@@ -1,12 +1,10 @@
 #include "usrt/newton_linear_solver.hpp"
 
-#include <nvector/nvector_serial.h>
-#include <sunmatrix/sunmatrix_dense.h>
-
 #include <cmath>
 #include <vector>
 
 #include "usrt/dense_lu.hpp"
+#include "usrt/sundials_version.hpp"
 
 namespace usrt {
 
@@ -28,7 +26,7 @@ Content* content(SUNLinearSolver S) { return static_cast<Content*>(S->content); 
 
 SUNLinearSolver_Type get_type(SUNLinearSolver) { return SUNLINEARSOLVER_DIRECT; }
 SUNLinearSolver_ID get_id(SUNLinearSolver) { return SUNLINEARSOLVER_CUSTOM; }
-int initialize(SUNLinearSolver) { return SUNLS_SUCCESS; }
+int initialize(SUNLinearSolver) { return sun::success; }
 
 // rows i < nk equal cj e_i - e_(nk+i), with the same nonzero cj throughout
 bool kinematic_rows(const double* a, int n, int nk, double& cj) {
@@ -76,10 +74,10 @@ int setup(SUNLinearSolver S, SUNMatrix A) {
   // an exactly zero pivot: tell IDA the matrix is singular (it retries with a smaller step)
   const bool ok = dense_lu_factor(c->m, c->lu.data(), c->piv.data());
   c->last_flag = ok ? 0 : 1;
-  return ok ? SUNLS_SUCCESS : SUNLS_LUFACT_FAIL;
+  return ok ? sun::success : SUNLS_LUFACT_FAIL;
 }
 
-int solve(SUNLinearSolver S, SUNMatrix, N_Vector x, N_Vector b, realtype) {
+int solve(SUNLinearSolver S, SUNMatrix, N_Vector x, N_Vector b, sunrealtype) {
   Content* c = content(S);
   const int n = c->n, nk = c->nk;
   const double* bv = N_VGetArrayPointer(b);
@@ -106,17 +104,17 @@ int solve(SUNLinearSolver S, SUNMatrix, N_Vector x, N_Vector b, realtype) {
     finite = finite && std::isfinite(w[i]);
   }
   c->last_flag = finite ? 0 : 1;
-  return finite ? SUNLS_SUCCESS : SUNLS_PACKAGE_FAIL_REC;
+  return finite ? sun::success : SUNLS_PACKAGE_FAIL_REC;
 }
 
 sunindextype last_flag(SUNLinearSolver S) { return content(S)->last_flag; }
 
 int free_solver(SUNLinearSolver S) {
-  if (S == nullptr) return SUNLS_SUCCESS;
+  if (S == nullptr) return sun::success;
   delete content(S);
   S->content = nullptr;
   SUNLinSolFreeEmpty(S);
-  return SUNLS_SUCCESS;
+  return sun::success;
 }
 
 }  // namespace

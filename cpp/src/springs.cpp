@@ -4,8 +4,9 @@
 #include <stdexcept>
 #include <string>
 
-#include "usrt/loads.hpp"
-#include "usrt/model.hpp"
+#include "usrt/forward.hpp"
+#include "usrt/gravity.hpp"
+#include "usrt/kinematics.hpp"
 
 namespace usrt {
 
@@ -14,7 +15,6 @@ std::vector<double> zero_actuation_stiffness(const Parameters& params) {
   TailData data(model);
   const VectorX q = VectorX::Zero(model.nq);
   forward_kinematics(model, data, q);
-  compute_composites(model, data);
   VectorX gravity = VectorX::Zero(model.nq);
   add_gravity_forces(model, data, gravity);
 
@@ -49,21 +49,19 @@ PrescribedTensions prescribed_tensions(const TailModel& model, const Eigen::Ref<
   for (int s = 0; s < N; ++s) {
     q = configurations.row(s).transpose();
     check_configuration(model, q, "configurations row");
-    forward_kinematics(model, data, q);
-    compute_composites(model, data);
-    evaluate_subsegments(model, data, false);
+    forward_position(model, data, q);
     gravity.setZero();
     add_gravity_forces(model, data, gravity);
     for (int i = 1; i <= n; ++i) {
       const SubsegmentState& sub = data.sub[i];
       const double k_model = model.params.k_ex[i - 1];
       // rows of gravity + springs + stop with the extension spring's k set to zero, and per unit k
-      const double stretch = sub.spring_length - model.params.l_spg0;
-      const Vector2 unit = -stretch * sub.spring_dlength;
-      const Vector2 rest =
-          Vector2(gravity[model.phi(i)], gravity[model.theta(i)]) + sub.force - k_model * unit;
+      const double stretch = sub.extension.length - model.params.l_spg0;
+      const Vector2 unit = -stretch * sub.extension.dlength;
+      const Vector2 local = sub.extension.force + sub.compression.force + sub.stop.force;
+      const Vector2 rest = Vector2(gravity[model.phi(i)], gravity[model.theta(i)]) + local - k_model * unit;
       // cable rows per unit tension: -d ell / d(phi, theta)
-      const Vector2 mA = -sub.dell[cable_a], mB = -sub.dell[cable_b];
+      const Vector2 mA = -sub.chords.dell[cable_a], mB = -sub.chords.dell[cable_b];
       if (rows == TensionRows::pitch_shared) {
         const double m = 0.5 * (mA[0] + mB[0]);
         if (std::abs(m) < 1e-12)

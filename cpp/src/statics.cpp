@@ -9,60 +9,13 @@
 #include <stdexcept>
 
 #include "usrt/cables.hpp"
-#include "usrt/joint_equations.hpp"
+#include "usrt/forward.hpp"
+#include "usrt/kinematics.hpp"
 
 namespace usrt {
 
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr int kMasks = 8;  // taut sets of one segment, as bit masks
-int mask_rank(int mask) {
-  for (int r = 0; r < 7; ++r)
-    if (kSearchedTautSets[r] == mask) return r;
-  return -1;
-}
-int combo_index(const std::vector<int>& taut) {
-  int index = 0;
-  for (int k = static_cast<int>(taut.size()) - 1; k >= 0; --k) index = index * kMasks + taut[k];
-  return index;
-}
-std::vector<int> combo_masks(int index, int n_segments) {
-  std::vector<int> taut(n_segments);
-  for (int k = 0; k < n_segments; ++k, index /= kMasks) taut[k] = index % kMasks;
-  return taut;
-}
-// every searched combination, ordered by summed rank: all pairs first
-std::vector<int> combos_in_search_order(int n_segments) {
-  int count = 1;
-  for (int k = 0; k < n_segments; ++k) count *= kMasks;
-  std::vector<int> order;
-  std::vector<int> rank(count, 0);
-  for (int c = 0; c < count; ++c) {
-    bool searched = true;
-    for (int m : combo_masks(c, n_segments)) {
-      searched &= mask_rank(m) >= 0;
-      rank[c] += mask_rank(m);
-    }
-    if (searched) order.push_back(c);
-  }
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return rank[a] < rank[b]; });
-  return order;
-}
-bool all_pairs(const std::vector<int>& taut) {
-  for (int m : taut)
-    if (taut_count(m) != 2) return false;
-  return true;
-}
-int distance(const std::vector<int>& a, const std::vector<int>& b) {
-  int d = 0;
-  for (std::size_t k = 0; k < a.size(); ++k) d += taut_count(a[k] ^ b[k]);
-  return d;
-}
-int unknown_tensions(const std::vector<int>& taut) {
-  int n = 0;
-  for (int m : taut) n += taut_count(m);
-  return n;
-}
 }  // namespace
 
 const char* to_string(StaticStatus s) {
@@ -102,10 +55,8 @@ StaticSolver::StaticSolver(const TailModel& model, StaticOptions options)
   dfdq_ = MatrixX::Zero(model.nq, model.nq);
   forces_ = VectorX::Zero(model.nq);
   row_ = VectorX::Zero(model.nq);
-  search_order_ = combos_in_search_order(model.n_segments);
-  int count = 1;
-  for (int k = 0; k < model.n_segments; ++k) count *= kMasks;
-  tried_.assign(count, 0);
+  search_order_ = every_taut_set(model.n_segments);
+  tried_.assign(taut_set_count(model.n_segments), 0);
 }
 
 void StaticSolver::evaluate(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& taut,
@@ -130,7 +81,7 @@ void StaticSolver::evaluate(const Eigen::Ref<const MatrixX>* delta_des, const st
     for (int j = 0; j < kCablesPerSegment; ++j) {
       if (!(taut[k] >> j & 1)) continue;
       double delta = 0.0;
-      for (int i = 1; i <= model_.seg_end[k]; ++i) delta += data_.sub[i].ell[j] - l0;
+      for (int i = 1; i <= model_.seg_end[k]; ++i) delta += data_.sub[i].chords.ell[j] - l0;
       F_[r] = delta - (*delta_des)(j, k);
       if (with_jacobian) {
         cable_jacobian_row(model_, data_, j, k, row_);
@@ -144,7 +95,7 @@ void StaticSolver::evaluate(const Eigen::Ref<const MatrixX>* delta_des, const st
 StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& taut,
                                            const VectorX& q0, const MatrixX* T0) {
   const int nq = model_.nq;
-  const int nt = delta_des != nullptr ? unknown_tensions(taut) : 0;
+  const int nt = delta_des != nullptr ? taut_cables(taut) : 0;
   Attempt a;
   a.x = VectorX::Zero(nq + nt);
   a.x.head(nq) = q0;
@@ -269,7 +220,7 @@ void check_taut(const TailModel& model, const std::vector<int>& taut) {
   if (static_cast<int>(taut.size()) != model.n_segments)
     throw std::invalid_argument("taut: expected one set per segment (" + std::to_string(model.n_segments) + ")");
   for (int m : taut)
-    if (m < 0 || m >= kMasks) throw std::invalid_argument("taut: set mask out of range 0..7");
+    if (m < 0 || m > 0b111) throw std::invalid_argument("taut: set mask out of range 0..7");
 }
 void check_tensions(const TailModel& model, const MatrixX* T0) {
   if (T0 == nullptr) return;
@@ -335,98 +286,108 @@ StaticResult StaticSolver::solve_fixed(const Eigen::Ref<const MatrixX>& delta_de
   return r;
 }
 
+// One solve's search over taut sets: the choices tried, the work done and the most
+// informative failure (converged but unphysical beats unconverged).
+struct StaticSolver::Search {
+  const Eigen::Ref<const MatrixX>& delta_des;
+  const VectorX& start;
+  const MatrixX* T0;
+  int iterations = 0, choices = 0;
+  StaticResult failure;
+  bool have_failure = false;
+};
+
 StaticResult StaticSolver::solve(const Eigen::Ref<const MatrixX>& delta_des, const VectorX* q0, const MatrixX* T0,
                                  const std::vector<int>* taut0) {
   check_delta(model_, delta_des);
   if (q0 != nullptr) check_configuration(model_, *q0, "q0");
   check_tensions(model_, T0);
   if (taut0 != nullptr) check_taut(model_, *taut0);
-  const int S = model_.n_segments;
   const VectorX start = q0 != nullptr ? *q0 : VectorX::Zero(model_.nq);
-  const std::vector<int>& order = search_order_;
-  std::vector<char>& tried = tried_;
-  std::fill(tried.begin(), tried.end(), 0);
-  int total_iterations = 0, choices = 0;
-  StaticResult failure;  // the most informative failure: converged but unphysical beats unconverged
-  bool have_failure = false;
-
-  auto attempt = [&](const std::vector<int>& taut) {
-    tried[combo_index(taut)] = 1;
-    ++choices;
-    StaticResult r = finish(newton(&delta_des, taut, start, T0), &delta_des, taut);
-    total_iterations += r.iterations;
-    if (!r.physical && (!have_failure || (r.converged && !failure.converged))) {
-      failure = r;
-      have_failure = true;
+  std::fill(tried_.begin(), tried_.end(), 0);
+  Search search{delta_des, start, T0};
+  StaticResult r = taut0 != nullptr ? search_from(search, *taut0) : search_all(search);
+  if (!r.physical) {
+    r = search.failure;
+    if (r.converged) {
+      r.converged = false;
+      r.status = StaticStatus::no_physical_set;
+      r.message = "no choice of taut cables gives T >= 0 on the taut ones and no stretch on the slack ones (" +
+                  std::to_string(search.choices) + " tried)";
     }
-    return r;
-  };
-  auto done = [&](StaticResult r) {
-    r.iterations = total_iterations;
-    r.taut_choices = choices;
-    return r;
-  };
-
-  if (taut0 != nullptr) {
-    // continuation: mend the previous sets as the answer asks, then the nearest others
-    std::vector<std::vector<int>> queue{*taut0};
-    while (true) {
-      std::vector<int> taut;
-      while (!queue.empty() && taut.empty()) {
-        if (!tried[combo_index(queue.front())]) taut = queue.front();
-        queue.erase(queue.begin());
-      }
-      if (taut.empty()) {
-        int best = -1, best_distance = 0;
-        for (int c : order) {
-          if (tried[c]) continue;
-          const int dist = distance(combo_masks(c, S), *taut0);
-          if (best < 0 || dist < best_distance) {
-            best = c;
-            best_distance = dist;
-          }
-        }
-        if (best < 0) break;
-        taut = combo_masks(best, S);
-      }
-      StaticResult r = attempt(taut);
-      if (r.physical) return done(std::move(r));
-      if (r.converged) {
-        std::vector<std::vector<int>> next = proposals(r, options_.tension_tolerance, options_.slack_tolerance);
-        queue.insert(queue.begin(), next.begin(), next.end());
-      }
-    }
-  } else {
-    // all pairs: keep the physical choice whose followers are least stretched
-    StaticResult best;
-    bool have_best = false;
-    for (int c : order) {
-      const std::vector<int> taut = combo_masks(c, S);
-      if (have_best && !all_pairs(taut)) return done(std::move(best));
-      StaticResult r = attempt(taut);
-      if (!r.physical) continue;
-      if (!all_pairs(taut)) return done(std::move(r));
-      if (!have_best || r.follower_stretch < best.follower_stretch) {
-        best = std::move(r);
-        have_best = true;
-      }
-    }
-    if (have_best) return done(std::move(best));
-  }
-
-  StaticResult r = failure;
-  if (r.converged) {
-    r.converged = false;
     r.physical = false;
-    r.status = StaticStatus::no_physical_set;
-    r.message = "no choice of taut cables gives T >= 0 on the taut ones and no stretch on the slack ones (" +
-                std::to_string(choices) + " tried)";
+    r.q.setConstant(kNaN);
+    r.T.setConstant(kNaN);
+    r.delta.setConstant(kNaN);
+    r.stretch.setConstant(kNaN);
   }
-  r.q.setConstant(kNaN);
-  r.T.setConstant(kNaN);
-  r.delta.setConstant(kNaN);
-  r.stretch.setConstant(kNaN);
-  return done(r);
+  r.iterations = search.iterations;
+  r.taut_choices = search.choices;
+  return r;
+}
+
+StaticResult StaticSolver::attempt(Search& search, const TautSets& taut) {
+  tried_[taut_set_index(taut)] = 1;
+  ++search.choices;
+  StaticResult r = finish(newton(&search.delta_des, taut, search.start, search.T0), &search.delta_des, taut);
+  search.iterations += r.iterations;
+  if (!r.physical && (!search.have_failure || (r.converged && !search.failure.converged))) {
+    search.failure = r;
+    search.have_failure = true;
+  }
+  return r;
+}
+
+StaticResult StaticSolver::search_all(Search& search) {
+  // every all-pairs choice, keeping the physical one whose followers are least stretched
+  StaticResult best;
+  for (const TautSets& taut : search_order_) {
+    if (!all_pairs(taut)) continue;
+    StaticResult r = attempt(search, taut);
+    if (r.physical && (!best.physical || r.follower_stretch < best.follower_stretch)) best = std::move(r);
+  }
+  if (best.physical) return best;
+  // failing that, the first physical choice with a segment on one cable or none
+  for (const TautSets& taut : search_order_) {
+    if (all_pairs(taut)) continue;
+    StaticResult r = attempt(search, taut);
+    if (r.physical) return r;
+  }
+  return StaticResult();
+}
+
+StaticResult StaticSolver::search_from(Search& search, const TautSets& taut0) {
+  // continuation: mend the previous sets as the answer asks, then the nearest others
+  std::vector<TautSets> queue{taut0};
+  while (true) {
+    const TautSets* next = nullptr;
+    while (!queue.empty() && next == nullptr) {
+      if (!tried_[taut_set_index(queue.front())]) next = &queue.front();
+      else queue.erase(queue.begin());
+    }
+    TautSets taut;
+    if (next != nullptr) {
+      taut = *next;
+      queue.erase(queue.begin());
+    } else {
+      int best_distance = -1;
+      for (const TautSets& c : search_order_) {
+        if (tried_[taut_set_index(c)]) continue;
+        const int d = changed_cables(c, taut0);
+        if (best_distance < 0 || d < best_distance) {
+          taut = c;
+          best_distance = d;
+        }
+      }
+      if (best_distance < 0) return StaticResult();
+    }
+    StaticResult r = attempt(search, taut);
+    if (r.physical) return r;
+    if (r.converged) {
+      std::vector<TautSets> mend = proposals(r, options_.tension_tolerance, options_.slack_tolerance);
+      queue.insert(queue.begin(), mend.begin(), mend.end());
+    }
+  }
 }
 
 StaticResult StaticSolver::solve_unloaded(const VectorX* q0) {

@@ -1,20 +1,26 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# one executable per engine stage, registered with ctest test by test
+# one executable per engine stage, registered with ctest test by test; all of them built by
+# the usrt_tests target
+add_custom_target(usrt_tests)
 function(usrt_add_test name)
-  add_executable(${name} ${name}.cpp)
+  add_executable(${name} EXCLUDE_FROM_ALL ${name}.cpp)
   target_link_libraries(${name} PRIVATE usrt_engine GTest::gtest_main)
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+  add_dependencies(usrt_tests ${name})
 endfunction()
 
 usrt_add_test(test_parameters)
 usrt_add_test(test_kinematics)
 usrt_add_test(test_loads)
 usrt_add_test(test_inertia)
+usrt_add_test(test_taut_sets)
 usrt_add_test(test_statics)
 usrt_add_test(test_dynamics)
 usrt_add_test(test_elastic_plant)
+usrt_add_test(test_ida_integrator)
+usrt_add_test(test_no_allocation)
 usrt_add_test(test_serial_kernels)
 usrt_add_test(test_newton_linear_solver)

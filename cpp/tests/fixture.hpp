@@ -8,7 +8,8 @@
 #include <random>
 
 #include "usrt/cables.hpp"
-#include "usrt/joint_equations.hpp"
+#include "usrt/forward.hpp"
+#include "usrt/kinematics.hpp"
 #include "usrt/model.hpp"
 
 namespace usrt::test {
@@ -36,8 +37,7 @@ inline MatrixX central_difference(const std::function<VectorX(const VectorX&)>& 
 
 // delta(q), 3 x n_segments, evaluated in d
 inline MatrixX displacements(const TailModel& m, TailData& d, const VectorX& q) {
-  forward_kinematics(m, d, q);
-  evaluate_subsegments(m, d, false);
+  forward_position(m, d, q);
   MatrixX delta(3, m.n_segments);
   cable_displacements(m, d, delta);
   return delta;

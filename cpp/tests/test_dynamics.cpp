@@ -9,7 +9,9 @@
 #include "usrt/dynamics.hpp"
 #include "usrt/inertia.hpp"
 #include "usrt/inertia_derivatives.hpp"
-#include "usrt/integrator.hpp"
+#include "usrt/forward.hpp"
+#include "usrt/kinematics.hpp"
+#include "usrt/simulator.hpp"
 #include "usrt/spline.hpp"
 
 using namespace usrt;
@@ -41,8 +43,10 @@ TEST(Dynamics, GenericInertiaRowsEqualTheFastOnes) {
   for (int trial = 0; trial < 5; ++trial) {
     const VectorX q = random_q(rng, m.nq, 1.0), qd = random_q(rng, m.nq, 3.0), qdd = random_q(rng, m.nq, 30.0);
     forward_kinematics(m, d, q);
+    forward_velocity(m, d, qd);
+    forward_acceleration(m, d, qdd);
     VectorX fast = VectorX::Zero(m.nq);
-    add_inertia_forces(m, d, qd, qdd, fast);
+    add_inertia_forces(m, d, fast);
     std::vector<double> qv(q.data(), q.data() + m.nq), qdv(qd.data(), qd.data() + m.nq), out(m.nq);
     inertia_rows_generic(m, qv, qdv, qdd, out);
     EXPECT_TRUE(near(Eigen::Map<const VectorX>(out.data(), m.nq), fast, 1e-13));
@@ -85,8 +89,10 @@ TEST(Dynamics, InertiaRowDerivativesEqualAutoDiffAndFiniteDifferences) {
 
       auto rows = [&](const VectorX& qq, const VectorX& qqd) {
         forward_kinematics(m, d, qq);
+        forward_velocity(m, d, qqd);
+        forward_acceleration(m, d, qdd);
         VectorX r = VectorX::Zero(nq);
-        add_inertia_forces(m, d, qqd, qdd, r);
+        add_inertia_forces(m, d, r);
         return r;
       };
       EXPECT_TRUE(near(dq, central_difference([&](const VectorX& x) { return rows(x, qd); }, q), 1e-5));
@@ -101,12 +107,12 @@ TEST(Dynamics, ChordAccelerationIsJqddPlusJdotQd) {
   std::mt19937 rng(37);
   for (int trial = 0; trial < 5; ++trial) {
     const VectorX q = random_q(rng, m.nq, 0.6), qd = random_q(rng, m.nq, 3.0), qdd = random_q(rng, m.nq, 30.0);
-    forward_kinematics(m, d, q);
-    evaluate_subsegments(m, d, true);
+    forward_position(m, d, q, true);
+    forward_velocity(m, d, qd);
     MatrixX J(6, m.nq);
     cable_jacobian(m, d, J);
     VectorX jd(6);
-    cable_jdot_qdot(m, d, qd, jd);
+    cable_jdot_qdot(m, d, jd);
     const VectorX expected = J * qdd + jd;
     TailData local(m);  // the chord-by-chord path reads the joints' trig alone
     joint_trig(m, local, q);
@@ -144,8 +150,7 @@ TEST(Dynamics, ChordAccelerationIsJqddPlusJdotQd) {
     const std::vector<int> taut{trial % 2 ? 0b011 : 0b101, trial % 3 ? 0b110 : 0b001};
     for (const bool with_derivatives : {false, true}) {
       TailData e(m);
-      forward_kinematics(m, e, q);
-      evaluate_subsegments(m, e, with_derivatives);
+      forward_position(m, e, q, with_derivatives);
       MatrixX td(3, 2), tr(3, 2), ta(3, 2);
       taut_cable_motion(m, e, taut, qd, qdd, td, tr, ta);
       for (int k = 0; k < 2; ++k)

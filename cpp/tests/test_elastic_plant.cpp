@@ -6,6 +6,7 @@
 
 #include "fixture.hpp"
 #include "usrt/elastic_plant.hpp"
+#include "usrt/forward.hpp"
 #include "usrt/statics.hpp"
 
 namespace usrt {

@@ -2,7 +2,8 @@
 // qdd-columns and to sum m Jc^T Jc + Jw^T I Jw; bias equal to Lagrange's terms.
 #include "fixture.hpp"
 #include "usrt/inertia.hpp"
-#include "usrt/loads.hpp"
+#include "usrt/forward.hpp"
+#include "usrt/kinematics.hpp"
 
 using namespace usrt;
 using namespace usrt::test;
@@ -10,7 +11,6 @@ using namespace usrt::test;
 namespace {
 MatrixX mass(const TailModel& m, TailData& d, const VectorX& q) {
   forward_kinematics(m, d, q);
-  compute_composites(m, d, true);
   MatrixX M(m.nq, m.nq);
   mass_matrix(m, d, M);
   return M;
@@ -36,10 +36,12 @@ TEST(Inertia, MassMatrixEqualsNewtonEulerColumns) {
     const VectorX q = random_q(rng, m.nq, 1.0), qd = random_q(rng, m.nq, 3.0);
     const MatrixX M = mass(m, d, q);
     VectorX h(m.nq);
-    bias_forces(m, d, qd, h);
+    forward_velocity(m, d, qd);
+    bias_forces(m, d, h);
     for (int b = 0; b < m.nq; ++b) {
       VectorX rows = VectorX::Zero(m.nq);
-      add_inertia_forces(m, d, qd, VectorX::Unit(m.nq, b), rows);
+      forward_acceleration(m, d, VectorX::Unit(m.nq, b));
+      add_inertia_forces(m, d, rows);
       EXPECT_TRUE(near(-(rows + h), M.col(b), 1e-12));
     }
   }
@@ -52,7 +54,8 @@ TEST(Inertia, KineticEnergyIsHalfQdMQd) {
   for (int trial = 0; trial < 10; ++trial) {
     const VectorX q = random_q(rng, m.nq, 1.0), qd = random_q(rng, m.nq, 3.0);
     const MatrixX M = mass(m, d, q);
-    EXPECT_NEAR(kinetic_energy(m, d, qd), 0.5 * qd.dot(M * qd), 1e-14);
+    forward_velocity(m, d, qd);
+    EXPECT_NEAR(kinetic_energy(m, d), 0.5 * qd.dot(M * qd), 1e-14);
   }
 }
 
@@ -69,8 +72,9 @@ TEST(Inertia, BiasMatchesLagrange) {
         [&](const VectorX& x) { return VectorX::Constant(1, 0.5 * qd.dot(mass(m, d, x) * qd)); }, q);
     const VectorX lagrange = Mdot * qd - dK.transpose();
     forward_kinematics(m, d, q);
+    forward_velocity(m, d, qd);
     VectorX h(m.nq);
-    bias_forces(m, d, qd, h);
+    bias_forces(m, d, h);
     EXPECT_TRUE(near(h, lagrange, 1e-7));
   }
 }

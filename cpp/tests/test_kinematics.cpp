@@ -72,8 +72,7 @@ TEST(Kinematics, JacobianMatchesFiniteDifferences) {
   std::mt19937 rng(7);
   for (int trial = 0; trial < 20; ++trial) {
     const VectorX q = random_q(rng, m.nq, 0.5);
-    forward_kinematics(m, d, q);
-    evaluate_subsegments(m, d, false);
+    forward_position(m, d, q);
     MatrixX J(6, m.nq);
     cable_jacobian(m, d, J);
     const MatrixX Jfd = central_difference([&](const VectorX& x) { return flat(displacements(m, d, x)); }, q);
@@ -89,15 +88,14 @@ TEST(Kinematics, JdotQdotMatchesFiniteDifferences) {
   std::mt19937 rng(11);
   for (int trial = 0; trial < 10; ++trial) {
     const VectorX q = random_q(rng, m.nq, 0.5), qd = random_q(rng, m.nq, 2.0);
-    forward_kinematics(m, d, q);
-    evaluate_subsegments(m, d, true);
+    forward_position(m, d, q, true);
+    forward_velocity(m, d, qd);
     VectorX jdqd(6);
-    cable_jdot_qdot(m, d, qd, jdqd);
+    cable_jdot_qdot(m, d, jdqd);
     // d/dt (J(q) qd) along q(t) = q + t qd
     auto Jqd = [&](double t) {
       const VectorX x = q + t * qd;
-      forward_kinematics(m, d, x);
-      evaluate_subsegments(m, d, false);
+      forward_position(m, d, x);
       MatrixX J(6, m.nq);
       cable_jacobian(m, d, J);
       return VectorX(J * qd);

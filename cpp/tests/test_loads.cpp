@@ -4,7 +4,9 @@
 
 #include "fixture.hpp"
 #include "usrt/cables.hpp"
-#include "usrt/loads.hpp"
+#include "usrt/forward.hpp"
+#include "usrt/gravity.hpp"
+#include "usrt/kinematics.hpp"
 
 using namespace usrt;
 using namespace usrt::test;
@@ -26,18 +28,15 @@ Parameters only(const std::string& load) {
 }
 
 VectorX conservative_rows(const TailModel& m, TailData& d, const VectorX& q) {
-  forward_kinematics(m, d, q);
-  compute_composites(m, d);
-  evaluate_subsegments(m, d, false);
+  forward_position(m, d, q);
   VectorX f = VectorX::Zero(m.nq);
   add_gravity_forces(m, d, f);
-  add_spring_forces(m, d, f);
+  add_spring_and_stop_forces(m, d, f);
   return f;
 }
 
 double potential(const TailModel& m, TailData& d, const VectorX& q) {
-  forward_kinematics(m, d, q);
-  evaluate_subsegments(m, d, false);
+  forward_position(m, d, q);
   return potential_energy(m, d);
 }
 
@@ -76,9 +75,8 @@ TEST(Loads, CompressionSpringIsSmoothThroughStraight) {
     VectorX q = VectorX::Zero(m.nq);
     q[m.phi(2)] = a;
     q[m.theta(2)] = 0.5 * a;
-    forward_kinematics(m, d, q);
-    evaluate_subsegments(m, d, true);
-    const Matrix2& K = d.sub[2].stiffness;
+    forward_position(m, d, q, true);
+    const Matrix2& K = d.sub[2].compression.stiffness;
     EXPECT_NEAR(K(0, 0), -m.params.k_cp[1], 2e-4 * m.params.k_cp[1] + 1e-12) << a;
     EXPECT_TRUE(std::isfinite(K(0, 1)));
   }
@@ -90,8 +88,7 @@ TEST(Loads, CableRowsPerUnitTensionAreMinusJacobianTranspose) {
   std::mt19937 rng(5);
   for (int trial = 0; trial < 10; ++trial) {
     const VectorX q = random_q(rng, m.nq, 0.5);
-    forward_kinematics(m, d, q);
-    evaluate_subsegments(m, d, false);
+    forward_position(m, d, q);
     MatrixX J(6, m.nq);
     cable_jacobian(m, d, J);
     for (int k = 0; k < 2; ++k)

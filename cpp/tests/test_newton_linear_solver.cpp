@@ -2,16 +2,13 @@
 // (eliminated), on matrices without them (factored whole), and at a zero pivot.
 #include <gtest/gtest.h>
 
-#include <nvector/nvector_serial.h>
-#include <sundials/sundials_context.h>
-#include <sunmatrix/sunmatrix_dense.h>
-
 #include <Eigen/Dense>
 #include <random>
 
 #include "usrt/dense_lu.hpp"
-#include "usrt/ida_handles.hpp"
+#include "usrt/ida_integrator.hpp"
 #include "usrt/newton_linear_solver.hpp"
+#include "usrt/sundials_version.hpp"
 
 using namespace usrt;
 
@@ -22,7 +19,7 @@ class NewtonSolver : public ::testing::Test {
   static constexpr int kN = 31, kKinematic = 12;  // an odd rest (7) next to q and v
 
   void SetUp() override {
-    ASSERT_EQ(SUNContext_Create(nullptr, &ctx_), 0);
+    ASSERT_EQ(SUNContext_Create(sun::no_communicator, &ctx_), 0);
     A_ = SUNDenseMatrix(kN, kN, ctx_);
     x_ = N_VNew_Serial(kN, ctx_);
     b_ = N_VNew_Serial(kN, ctx_);
@@ -52,10 +49,10 @@ class NewtonSolver : public ::testing::Test {
   // x from the solver for A and a random b, with b aliased to x when `alias`
   Eigen::VectorXd solve(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, bool alias = false) {
     Eigen::Map<Eigen::MatrixXd>(SUNDenseMatrix_Data(A_), kN, kN) = a;
-    EXPECT_EQ(SUNLinSolSetup(LS_, A_), SUNLS_SUCCESS);
+    EXPECT_EQ(SUNLinSolSetup(LS_, A_), sun::success);
     Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(b_), kN) = b;
     N_Vector out = alias ? b_ : x_;
-    EXPECT_EQ(SUNLinSolSolve(LS_, A_, out, b_, 0.0), SUNLS_SUCCESS);
+    EXPECT_EQ(SUNLinSolSolve(LS_, A_, out, b_, 0.0), sun::success);
     return Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(out), kN);
   }
 

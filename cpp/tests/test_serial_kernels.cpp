@@ -2,15 +2,12 @@
 // operation, on random data, with outputs aliasing inputs where the API allows it.
 #include <gtest/gtest.h>
 
-#include <nvector/nvector_serial.h>
-#include <sundials/sundials_context.h>
-#include <sunmatrix/sunmatrix_dense.h>
-
 #include <functional>
 #include <random>
 #include <vector>
 
 #include "usrt/serial_kernels.hpp"
+#include "usrt/sundials_version.hpp"
 
 using namespace usrt;
 
@@ -22,7 +19,7 @@ class Kernels : public ::testing::Test {
   static constexpr int kVectors = 6;
 
   void SetUp() override {
-    ASSERT_EQ(SUNContext_Create(nullptr, &ctx_), 0);
+    ASSERT_EQ(SUNContext_Create(sun::no_communicator, &ctx_), 0);
     std::mt19937 rng(5);
     std::uniform_real_distribution<double> u(-2.0, 2.0);
     for (int side = 0; side < 2; ++side)

@@ -154,7 +154,7 @@ TEST(Statics, PitchingDownHangsSegmentTwoOnTheBottomCable) {
       }
     }
   // no pair holds here: each needs a pushing cable
-  for (int pair : kPairMasks) {
+  for (int pair : {0b011, 0b101, 0b110}) {
     const StaticResult p = solver.solve_fixed(delta_des, {r.taut[0], pair}, &r.q, &r.T);
     EXPECT_FALSE(p.converged && p.physical) << "pair mask " << pair;
   }

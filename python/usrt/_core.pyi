@@ -1,159 +1,632 @@
-"""Type stub of the C++ engine (usrt._core)."""
-
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
-
-import numpy as np
-from numpy.typing import ArrayLike, NDArray
-
-__version__: str
-DEFAULT_K_CP: float
-
+"""
+USRT engine: kinematics, loads, mass matrix, statics, spring design, dynamics, the elastic-cable plant.
+"""
+from __future__ import annotations
+import numpy
+import numpy.typing
+import typing
+__all__: list[str] = ['DEFAULT_K_CP', 'ElasticPlant', 'Parameters', 'SimulationOptions', 'SimulationResult', 'SingularBalanceError', 'StaticOptions', 'StaticResult', 'StaticTrajectory', 'Tail', 'Trajectory', 'prescribed_tensions', 'sundials_version', 'zero_actuation']
 class Parameters:
-    field_names: Tuple[str, ...]
-    l_j2j: float
-    l_h2h0: float
-    l_j2d: float
-    l_j2c: float
-    l_d2j0: float
-    r_hl: float
-    mass: NDArray[np.float64]
-    inertia: NDArray[np.float64]
-    g: float
-    p1: NDArray[np.float64]
-    p2: NDArray[np.float64]
-    l_spg0: float
-    f_spg0: float
-    k_ex: NDArray[np.float64]
-    k_cp: NDArray[np.float64]
-    c_dmp: NDArray[np.float64]
-    beta_lim: float
-    k0: float
-    c1: float
-    kp: float
-    kv: float
-    tie_off: List[int]
-    def __init__(self, **fields: Any) -> None: ...
+    """
+    Physical parameters of a USRT (MODEL.md section 4), SI units; defaults are the spec's.
+    
+    Every field is a property; assigning one re-validates the whole set and raises
+    ValueError naming the field if it is invalid (the object is left unchanged). To change
+    the number of links, pass all per-link fields at once: Parameters(mass=..., inertia=...,
+    k_ex=..., k_cp=..., c_dmp=..., tie_off=...).
+    """
+    field_names: typing.ClassVar[tuple] = ('l_j2j', 'l_h2h0', 'l_j2d', 'l_j2c', 'l_d2j0', 'r_hl', 'mass', 'inertia', 'g', 'p1', 'p2', 'l_spg0', 'f_spg0', 'k_ex', 'k_cp', 'c_dmp', 'beta_lim', 'k0', 'c1', 'kp', 'kv', 'tie_off')
+    def __copy__(self) -> Parameters:
+        ...
+    def __deepcopy__(self, arg0: dict) -> Parameters:
+        ...
+    def __init__(self, **kwargs) -> None:
+        """
+        Parameters(**fields): spec defaults, overridden by any keyword fields.
+        """
+    def __repr__(self) -> str:
+        ...
+    def copy(self) -> Parameters:
+        ...
+    def to_dict(self) -> dict:
+        """
+        All fields as a dict of floats, arrays and lists.
+        """
     @property
-    def n_links(self) -> int: ...
+    def beta_lim(self) -> typing.Any:
+        """
+        bend angle where the joint stop engages, rad
+        """
+    @beta_lim.setter
+    def beta_lim(self, arg1: typing.Any) -> None:
+        ...
     @property
-    def n_segments(self) -> int: ...
-    def to_dict(self) -> Dict[str, Any]: ...
-    def copy(self) -> "Parameters": ...
-
-class StaticOptions:
-    tolerance: float
-    max_iterations: int
-    tension_tolerance: float
-    max_step: float
-    slack_tolerance: float
-    def __init__(self, tolerance: float = 1e-10, max_iterations: int = 50, tension_tolerance: float = 1e-9,
-                 max_step: float = 0.25, slack_tolerance: float = 1e-6) -> None: ...
-
-class StaticResult:
-    q: NDArray[np.float64]
-    T: NDArray[np.float64]
-    delta: NDArray[np.float64]
-    stretch: NDArray[np.float64]
-    pairs: List[int]
-    follower_stretch: float
-    converged: bool
-    physical: bool
-    status: str
-    iterations: int
-    taut_choices: int
-    residual: float
-    message: str
-
-class StaticTrajectory:
-    q: NDArray[np.float64]
-    T: NDArray[np.float64]
-    pairs: NDArray[np.int32]
-    converged: NDArray[np.bool_]
-    status: List[str]
-    iterations: NDArray[np.int32]
-    residual: NDArray[np.float64]
-    failed_steps: int
-    def __len__(self) -> int: ...
-
+    def c1(self) -> typing.Any:
+        """
+        joint-stop damping slope, N m s/rad^2
+        """
+    @c1.setter
+    def c1(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def c_dmp(self) -> typing.Any:
+        """
+        joint damping per joint, N m s/rad
+        """
+    @c_dmp.setter
+    def c_dmp(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def f_spg0(self) -> typing.Any:
+        """
+        extension-spring pretension, N
+        """
+    @f_spg0.setter
+    def f_spg0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def g(self) -> typing.Any:
+        """
+        gravitational acceleration along -e_x, m/s^2
+        """
+    @g.setter
+    def g(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def inertia(self) -> typing.Any:
+        """
+        (n_links, 3) principal inertias Ixx, Iyy, Izz about each COM, kg m^2
+        """
+    @inertia.setter
+    def inertia(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def k0(self) -> typing.Any:
+        """
+        joint-stop stiffness, N m/rad
+        """
+    @k0.setter
+    def k0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def k_cp(self) -> typing.Any:
+        """
+        compression-spring stiffness per joint, N m/rad
+        """
+    @k_cp.setter
+    def k_cp(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def k_ex(self) -> typing.Any:
+        """
+        extension-spring stiffness per joint, N/m
+        """
+    @k_ex.setter
+    def k_ex(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def kp(self) -> typing.Any:
+        """
+        constraint stabilisation gain on position, 1/s^2
+        """
+    @kp.setter
+    def kp(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def kv(self) -> typing.Any:
+        """
+        constraint stabilisation gain on velocity, 1/s
+        """
+    @kv.setter
+    def kv(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def l_d2j0(self) -> typing.Any:
+        """
+        disk 0 centre to joint 1, m
+        """
+    @l_d2j0.setter
+    def l_d2j0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def l_h2h0(self) -> typing.Any:
+        """
+        hole-to-hole distance at q = 0, m
+        """
+    @l_h2h0.setter
+    def l_h2h0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def l_j2c(self) -> typing.Any:
+        """
+        joint i to link i centre of mass, m
+        """
+    @l_j2c.setter
+    def l_j2c(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def l_j2d(self) -> typing.Any:
+        """
+        joint i to disk i centre, m
+        """
+    @l_j2d.setter
+    def l_j2d(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def l_j2j(self) -> typing.Any:
+        """
+        joint i to joint i+1, m
+        """
+    @l_j2j.setter
+    def l_j2j(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def l_spg0(self) -> typing.Any:
+        """
+        extension-spring unloaded length, m
+        """
+    @l_spg0.setter
+    def l_spg0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def mass(self) -> typing.Any:
+        """
+        link masses, kg (their number sets the number of links)
+        """
+    @mass.setter
+    def mass(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def n_links(self) -> int:
+        ...
+    @property
+    def n_segments(self) -> int:
+        ...
+    @property
+    def p1(self) -> typing.Any:
+        """
+        extension-spring anchor on disk i-1 (disk i-1 frame), m
+        """
+    @p1.setter
+    def p1(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def p2(self) -> typing.Any:
+        """
+        extension-spring anchor on disk i (disk i frame), m
+        """
+    @p2.setter
+    def p2(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def r_hl(self) -> typing.Any:
+        """
+        cable routing-hole radius, m
+        """
+    @r_hl.setter
+    def r_hl(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def tie_off(self) -> typing.Any:
+        """
+        disk (1-based) at which each segment's three cables end
+        """
+    @tie_off.setter
+    def tie_off(self, arg1: typing.Any) -> None:
+        ...
 class Tail:
+    """
+    A USRT built from Parameters. q is (phi_1..phi_n, theta_1..theta_n), rad; cable
+    quantities are [cable j, segment k] arrays of shape (3, n_segments); Jacobian rows are
+    ordered cable 1..3 of segment 1, then segment 2 (delta.T.ravel() order).
+    """
     static_options: StaticOptions
-    def __init__(self, params: Parameters = ...) -> None: ...
+    def __init__(self, params: Parameters = ...) -> None:
+        ...
+    def bias_forces(self, q: typing.Any, qd: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        h(q, qd), (nq,), N m: the inertia rows are -(M qdd + h).
+        """
+    def cable_displacements(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        delta (3, n_segments), m: growth of each cable's path (> 0: the motor pays out).
+        """
+    def cable_forces(self, q: typing.Any, T: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Cable rows -J^T T (nq,), N m.
+        """
+    def cable_jacobian(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        J = d delta / d q, (3 n_segments, nq), analytic.
+        """
+    def cable_jacobian_dot_qdot(self, q: typing.Any, qd: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (dJ/dt) qd, (3 n_segments,), m/s^2: delta'' = J qdd + this.
+        """
+    def damping_forces(self, q: typing.Any, qd: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Joint and stop damping rows (nq,), N m.
+        """
+    def energy(self, q: typing.Any, v: typing.Any) -> float:
+        """
+        Kinetic + gravity + spring + stop potential, J.
+        """
+    def gravity_forces(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Gravity rows (nq,), N m.
+        """
+    def joint_equations(self, q: typing.Any, qd: typing.Any, qdd: typing.Any, T: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Residual of the joint equations (nq,), N m: gravity + springs + damping + stop + cables + inertia, projected on the pitch and yaw axes (rows ordered like q). T (3, n_segments), N.
+        """
+    def kinematics(self, q: typing.Any) -> dict:
+        """
+        Positions for plotting (global frame, m): joints (n,3), disks (n+1,3) with disk 0 the module, coms (n,3), holes (n+1,3,3) [disk, cable, xyz], rotations (n+1,3,3), pitch_axes and yaw_axes (n,3), spring_lower and spring_upper anchors (n,3).
+        """
+    def kinetic_energy(self, q: typing.Any, qd: typing.Any) -> float:
+        """
+        Kinetic energy of the links, J.
+        """
+    def mass_matrix(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        M(q), (nq, nq), kg m^2: composite-rigid-body algorithm.
+        """
+    def potential_energy(self, q: typing.Any) -> float:
+        """
+        Gravity + extension + compression spring + stop potential, J.
+        """
+    def simulate(self, trajectory: Trajectory, t_out: typing.Any, q0: typing.Any = None, v0: typing.Any = None, options: typing.Any = None, progress: typing.Any = None) -> typing.Any:
+        """
+        Dynamic response to a prescribed Trajectory, output at t_out (within the trajectory).
+        Without q0 the run starts from the static solution at t_out[0] at rest (v0 = 0 unless
+        given). progress(done, total) is called after each output time. Raises SimulationError
+        (with .t, .flag, .partial) if IDA fails.
+        """
+    def simulate_passive(self, q0: typing.Any, v0: typing.Any, t_end: typing.SupportsFloat | typing.SupportsIndex, t_out: typing.Any = None, options: typing.Any = None) -> typing.Any:
+        """
+        The tail without cables from (q0, v0) at t = 0, output at t_out (default 101 times up to t_end).
+        """
+    def solve_static(self, delta_des: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None) -> StaticResult:
+        """
+        Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
+        
+        Usually two cables of each segment are taut (T >= 0, delta(q) = delta_des) and the
+        third follows, paid out to the shape. Without taut, every all-pairs choice is solved
+        and the physical one whose followers are least stretched is returned; where no pair
+        holds without a pushing cable, a segment hangs on one cable or none, its slack cables
+        not stretched (delta(q) <= delta_des). With taut (one tuple of cable numbers per
+        segment, e.g. ((1, 2), (2, 3)); (3,), () or (1, 2, 3) too) only that choice is solved and
+        result.physical says whether it holds.
+        q0 (nq,) and T0 (3, n_segments) are the initial guess.
+        """
+    def solve_unloaded(self, q0: typing.Any = None) -> StaticResult:
+        """
+        Equilibrium with all tensions zero: the 2n joint rows in q.
+        """
+    def spring_forces(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Extension-spring, compression-spring and stop rows (nq,), N m.
+        """
+    def static_forces(self, q: typing.Any, T: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Static joint rows (nq,): gravity + springs + stop - J^T T.
+        """
+    def static_stiffness(self, q: typing.Any, T: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        d(static_forces)/dq at fixed T, (nq, nq): the Newton Jacobian block.
+        """
+    def static_trajectory(self, delta_des_seq: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None) -> StaticTrajectory:
+        """
+        Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches the
+        taut sets; each later step starts from the previous converged one and changes the set
+        where a taut cable would push (it hands over to the slack one) or a slack one would
+        stretch. Failed steps are NaN with their status. q0, T0 and taut (the last step of an
+        earlier call) continue a trajectory without a new search.
+        """
     @property
-    def params(self) -> Parameters: ...
+    def n_links(self) -> int:
+        ...
     @property
-    def n_links(self) -> int: ...
+    def n_segments(self) -> int:
+        ...
     @property
-    def n_segments(self) -> int: ...
+    def nq(self) -> int:
+        ...
     @property
-    def nq(self) -> int: ...
-    def kinematics(self, q: ArrayLike) -> Dict[str, NDArray[np.float64]]: ...
-    def cable_displacements(self, q: ArrayLike) -> NDArray[np.float64]: ...
-    def cable_jacobian(self, q: ArrayLike) -> NDArray[np.float64]: ...
-    def cable_jacobian_dot_qdot(self, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]: ...
-    def mass_matrix(self, q: ArrayLike) -> NDArray[np.float64]: ...
-    def bias_forces(self, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]: ...
-    def joint_equations(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, T: ArrayLike) -> NDArray[np.float64]: ...
-    def static_forces(self, q: ArrayLike, T: ArrayLike) -> NDArray[np.float64]: ...
-    def static_stiffness(self, q: ArrayLike, T: ArrayLike) -> NDArray[np.float64]: ...
-    def gravity_forces(self, q: ArrayLike) -> NDArray[np.float64]: ...
-    def spring_forces(self, q: ArrayLike) -> NDArray[np.float64]: ...
-    def damping_forces(self, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]: ...
-    def cable_forces(self, q: ArrayLike, T: ArrayLike) -> NDArray[np.float64]: ...
-    def potential_energy(self, q: ArrayLike) -> float: ...
-    def kinetic_energy(self, q: ArrayLike, qd: ArrayLike) -> float: ...
-    def energy(self, q: ArrayLike, v: ArrayLike) -> float: ...
-    def solve_static(self, delta_des: ArrayLike, q0: Optional[ArrayLike] = None, T0: Optional[ArrayLike] = None,
-                     pairs: Optional[Sequence[int]] = None) -> StaticResult: ...
-    def solve_unloaded(self, q0: Optional[ArrayLike] = None) -> StaticResult: ...
-    def static_trajectory(self, delta_des_seq: ArrayLike, q0: Optional[ArrayLike] = None) -> StaticTrajectory: ...
-    def simulate(self, trajectory: Trajectory, t_out: ArrayLike, q0: Optional[ArrayLike] = None,
-                 v0: Optional[ArrayLike] = None, options: Optional[SimulationOptions] = None,
-                 progress: Optional[Callable[[int, int], Any]] = None) -> SimulationResult: ...
-    def simulate_passive(self, q0: ArrayLike, v0: ArrayLike, t_end: float, t_out: Optional[ArrayLike] = None,
-                         options: Optional[SimulationOptions] = None) -> SimulationResult: ...
-
+    def params(self) -> Parameters:
+        """
+        A copy of the parameters.
+        """
+class StaticOptions:
+    """
+    Newton settings of the static solver.
+    """
+    def __init__(self, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-10, max_iterations: typing.SupportsInt | typing.SupportsIndex = 50, tension_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, max_step: typing.SupportsFloat | typing.SupportsIndex = 0.25, slack_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def max_iterations(self) -> int:
+        """
+        Newton iterations per pair choice
+        """
+    @property
+    def max_step(self) -> float:
+        """
+        rad; largest angle change of one Newton step
+        """
+    @property
+    def slack_tolerance(self) -> float:
+        """
+        m; a slack cable may be this much longer than commanded
+        """
+    @property
+    def tension_tolerance(self) -> float:
+        """
+        N; tensions >= -this count as >= 0
+        """
+    @property
+    def tolerance(self) -> float:
+        """
+        max |residual| (N m joint rows, m cable rows)
+        """
+class StaticResult:
+    """
+    Answer of a static solve. q, T and delta are NaN unless converged: an unconverged
+    iterate is never returned as an answer; status, residual and message say what happened.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def T(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments) cable tensions, N; 0 for slack cables
+        """
+    @property
+    def converged(self) -> bool:
+        ...
+    @property
+    def delta(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments) geometric cable displacements at q, m
+        """
+    @property
+    def follower_stretch(self) -> float:
+        """
+        m: largest delta(q) - delta_des of a pair's follower (its motor pays out to the shape)
+        """
+    @property
+    def iterations(self) -> int:
+        ...
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def physical(self) -> bool:
+        """
+        converged with T >= 0 on the taut cables and the slack ones not stretched
+        """
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (nq,) rad
+        """
+    @property
+    def residual(self) -> float:
+        """
+        max |residual| at the answer (or the best failed attempt)
+        """
+    @property
+    def status(self) -> str:
+        ...
+    @property
+    def stretch(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments) delta(q) - delta_des, m: 0 on taut cables, <= 0 on slack ones
+        """
+    @property
+    def taut(self) -> tuple:
+        """
+        the taut cables of each segment, e.g. ((2, 3), (1, 2)); (1,) one cable, () none; () for the unloaded model
+        """
+    @property
+    def taut_choices(self) -> int:
+        """
+        combinations of taut sets solved
+        """
+class StaticTrajectory:
+    """
+    Per-step answers of Tail.static_trajectory; NaN on failed steps.
+    """
+    def __len__(self) -> int:
+        ...
+    @property
+    def T(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps, 3, n_segments) N
+        """
+    @property
+    def converged(self) -> numpy.typing.NDArray[numpy.bool]:
+        ...
+    @property
+    def failed_steps(self) -> int:
+        ...
+    @property
+    def iterations(self) -> numpy.typing.NDArray[numpy.int32]:
+        ...
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps, nq) rad
+        """
+    @property
+    def residual(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def status(self) -> list[str]:
+        ...
+    @property
+    def taut(self) -> list:
+        """
+        per step, the taut cables of each segment as in StaticResult.taut (None on failed steps)
+        """
+class SingularBalanceError(ValueError):
+    pass
 class Trajectory:
-    def __init__(self, t: ArrayLike, q_des: Optional[ArrayLike] = None, delta_des: Optional[ArrayLike] = None) -> None: ...
-    t_begin: float
-    t_end: float
-    kind: str
-
+    """
+    A prescribed motion: samples t (s, strictly increasing) of desired joint angles
+    q_des (steps, nq) rad -- mapped to cable displacements by the kinematic model -- or of
+    cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
+    (not-a-knot cubic) spline with analytic derivatives.
+    """
+    def __init__(self, t: typing.Any, q_des: typing.Any = None, delta_des: typing.Any = None) -> None:
+        ...
+    @property
+    def kind(self) -> str:
+        ...
+    @property
+    def t_begin(self) -> float:
+        ...
+    @property
+    def t_end(self) -> float:
+        ...
 class SimulationOptions:
-    def __init__(self, rtol: float = 1e-6, atol: float = 1e-8, max_steps: int = 500000, max_events: int = 10000,
-                 tension_tolerance: float = 1e-9, slack_tolerance: float = 1e-9) -> None: ...
-    rtol: float
-    atol: float
-    max_steps: int
-    max_events: int
-    tension_tolerance: float
-    slack_tolerance: float
-
+    """
+    IDA settings of the dynamic model.
+    """
+    def __init__(self, rtol: typing.SupportsFloat | typing.SupportsIndex = 1e-06, atol: typing.SupportsFloat | typing.SupportsIndex = 1e-08, max_steps: typing.SupportsInt | typing.SupportsIndex = 500000, max_events: typing.SupportsInt | typing.SupportsIndex = 10000, tension_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, slack_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> None:
+        ...
+    @property
+    def atol(self) -> float:
+        ...
+    @property
+    def max_events(self) -> int:
+        ...
+    @property
+    def max_steps(self) -> int:
+        """
+        IDA steps between two output times
+        """
+    @property
+    def rtol(self) -> float:
+        ...
+    @property
+    def slack_tolerance(self) -> float:
+        ...
+    @property
+    def tension_tolerance(self) -> float:
+        ...
 class SimulationResult:
-    t: NDArray[np.float64]
-    q: NDArray[np.float64]
-    v: NDArray[np.float64]
-    T: NDArray[np.float64]
-    delta: NDArray[np.float64]
-    pairs: NDArray[np.int64]
-    events: List[Dict[str, Any]]
-    stats: Dict[str, int]
-    partial: bool
-    def __len__(self) -> int: ...
-
-def zero_actuation(params: Parameters) -> List[float]: ...
-
+    """
+    Output of a dynamic run at the requested times: t (N,), q and v (N, nq), T and delta
+    (N, 3, n_segments; T = 0 on slack cables), taut (per output, the taut cables of each
+    segment as in StaticResult.taut), events (switches), stats. partial is True on the result carried
+    by a SimulationError: only the rows reached are present.
+    """
+    def __len__(self) -> int:
+        ...
+    @property
+    def T(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def delta(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def events(self) -> list:
+        """
+        switches: dicts of t, segment (1-based), from, to (the segment's taut cables), reason
+        """
+    @property
+    def partial(self) -> bool:
+        ...
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def stats(self) -> dict:
+        ...
+    @property
+    def t(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def taut(self) -> list:
+        ...
+    @property
+    def v(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
 class ElasticPlant:
-    def __init__(self, tail: Tail, stiffness: float = 2e4, damping: float = 50.0, toe_tension: float = 1.0,
-                 rtol: float = 1e-6, atol: float = 1e-8) -> None: ...
-    def reset(self, t0: float, q0: ArrayLike, v0: Optional[ArrayLike] = None, u0: Optional[ArrayLike] = None) -> None: ...
-    def advance(self, t1: float, knots: ArrayLike, u: ArrayLike, du: Optional[ArrayLike] = None) -> None: ...
-    t: float
-    q: NDArray[np.float64]
-    v: NDArray[np.float64]
-    T: NDArray[np.float64]
-    elongations: NDArray[np.float64]
-    elastic_energy: float
-    stiffness: float
-    damping: float
-    toe_tension: float
-    stats: dict
+    """
+    The tail behind elastic, unilateral cables: u, the length each motor has paid out (m),
+    against delta(q), the displacement the shape asks for. For an elongation e = delta(q) - u,
+    T = max(0, k f(e) + c f'(e) e'), with f the linear law e - b/2 past a toe e^2/2b that ends
+    at toe_tension (b = 2 toe_tension / k), and T = 0 for e <= 0; the tail obeys the joint
+    equations with those tensions, integrated by IDA. As the stiffness grows the cables
+    become the displacement constraints of the dynamic model.
+    
+    ElasticPlant(tail, stiffness=2e4 N/m, damping=50 N s/m, toe_tension=1 N, rtol=1e-6, atol=1e-8)
+    """
+    def __init__(self, tail: Tail, stiffness: typing.SupportsFloat | typing.SupportsIndex = 20000.0, damping: typing.SupportsFloat | typing.SupportsIndex = 50.0, toe_tension: typing.SupportsFloat | typing.SupportsIndex = 1.0, rtol: typing.SupportsFloat | typing.SupportsIndex = 1e-06, atol: typing.SupportsFloat | typing.SupportsIndex = 1e-08) -> None:
+        ...
+    def advance(self, t1: typing.SupportsFloat | typing.SupportsIndex, knots: typing.Any, u: typing.Any, du: typing.Any = None) -> None:
+        """
+        Integrate to t1 with the paid-out lengths u (knots, 3, n_segments) m between the knots: cubic
+        Hermite with the rates du (m/s, same shape), else linear. Raises SimulationError if IDA fails.
+        """
+    def reset(self, t0: typing.SupportsFloat | typing.SupportsIndex, q0: typing.Any, v0: typing.Any = None, u0: typing.Any = None) -> None:
+        """
+        Start at t0 from (q0, v0 = 0) with the motors' paid-out lengths u0 (3, n_segments) m, held.
+        """
+    @property
+    def T(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments) N
+        """
+    @property
+    def damping(self) -> float:
+        ...
+    @property
+    def elastic_energy(self) -> float:
+        """
+        J stored in the stretched cables
+        """
+    @property
+    def elongations(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments) m, delta(q) - u; negative: slack
+        """
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def stats(self) -> dict:
+        ...
+    @property
+    def stiffness(self) -> float:
+        ...
+    @property
+    def t(self) -> float:
+        ...
+    @property
+    def toe_tension(self) -> float:
+        ...
+    @property
+    def v(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+def prescribed_tensions(tail: Tail, configurations: typing.Any, cables: tuple[typing.SupportsInt | typing.SupportsIndex, typing.SupportsInt | typing.SupportsIndex], rows: str = 'both') -> tuple:
+    """
+    Tensions of the simplified prescribed-configuration model (MODEL.md section 6), affine in
+    each joint's own extension stiffness: T = a + b k_ex,i.
+    
+    configurations (N, nq); cables (A, B), 1-based. rows='both': pitch and yaw rows of each
+    joint, returns a, b of shape (N, n_links, 2) ([..., 0] cable A, [..., 1] cable B);
+    rows='pitch_shared': pitch row only with T_A = T_B = T / 2, returns a, b (N, n_links)
+    of the subsegment tension T. Raises SingularBalanceError (a ValueError) naming the
+    configuration and joint where the two cables cannot balance the joint.
+    """
+def zero_actuation(params: Parameters) -> list[float]:
+    """
+    Extension-spring stiffnesses (n_links,), N/m, at which the unactuated tail rests straight.
+    """
+DEFAULT_K_CP: float = 2.829231456568421
+__version__: str = '0.1.0'
+sundials_version: str = '6.4.1'

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from usrt import _core, springs
+from usrt import _core, plots, springs
 from usrt.atomic_files import write_csv, write_json
 from usrt.control import ActuationModule
 from usrt.control.can_bus import add_bus_arguments, bus_config
@@ -112,13 +112,13 @@ def _kinematic(tail, traj):
     delta = np.array([tail.cable_displacements(q) for q in traj.q_des])
     steps = len(traj.t)
     nan_T = np.full((steps, 3, tail.n_segments), np.nan)
-    return traj.q_des, nan_T, delta, np.full((steps, tail.n_segments), -1), ["kinematic"] * steps, {}
+    return traj.q_des, nan_T, delta, [None] * steps, ["kinematic"] * steps, {}
 
 
 def _static(tail, traj, progress):
     delta_des = traj.delta_des if traj.kind == "delta" else np.array([tail.cable_displacements(q) for q in traj.q_des])
-    pairs = traj.pairs()
-    if pairs is None:
+    fixed = traj.taut()
+    if fixed is None:
         # in chunks, each continuing from the last converged step, for the progress bar
         parts, warm = [], {}
         for start in range(0, len(traj.t), 250):
@@ -127,11 +127,11 @@ def _static(tail, traj, progress):
             ok = np.nonzero(sol.converged)[0]
             if ok.size:
                 s = ok[-1]
-                warm = {"q0": sol.q[s], "T0": sol.T[s], "pairs": list(sol.pairs[s])}
+                warm = {"q0": sol.q[s], "T0": sol.T[s], "taut": sol.taut[s]}
             progress.update(start + len(sol))
         q = np.concatenate([p.q for p in parts])
         T = np.concatenate([p.T for p in parts])
-        pair_codes = np.concatenate([p.pairs for p in parts])
+        taut = [x for p in parts for x in p.taut]
         status = [x for p in parts for x in p.status]
         iterations = np.concatenate([p.iterations for p in parts])
     else:
@@ -139,24 +139,24 @@ def _static(tail, traj, progress):
         steps = len(traj.t)
         q = np.full((steps, tail.nq), np.nan)
         T = np.full((steps, 3, tail.n_segments), np.nan)
-        pair_codes = np.full((steps, tail.n_segments), -1)
+        taut = [None] * steps
         status, iterations = [], np.zeros(steps, int)
         q0 = T0 = None
         for s in range(steps):
-            r = tail.solve_static(delta_des[s], q0=q0, T0=T0, pairs=pairs)
+            r = tail.solve_static(delta_des[s], q0=q0, T0=T0, taut=fixed)
             iterations[s] = r.iterations
             if r.converged and not r.physical:
                 status.append("negative_tension")
             else:
                 status.append(r.status)
             if r.converged:
-                q[s], T[s], pair_codes[s] = r.q, r.T, r.pairs
+                q[s], T[s], taut[s] = r.q, r.T, r.taut
                 q0, T0 = r.q, r.T
     delta = np.array([tail.cable_displacements(x) if np.isfinite(x).all() else np.full((3, tail.n_segments), np.nan)
                       for x in q])
     stats = {"newton_iterations_total": int(np.sum(iterations)),
              "newton_iterations_max": int(np.max(iterations))}
-    return q, T, delta, pair_codes, list(status), stats
+    return q, T, delta, taut, list(status), stats
 
 
 def _dynamic(tail, traj, rtol, atol, progress):
@@ -175,17 +175,22 @@ def _dynamic(tail, traj, rtol, atol, progress):
     q = np.full((steps, tail.nq), np.nan)
     T = np.full((steps, 3, tail.n_segments), np.nan)
     delta = np.full_like(T, np.nan)
-    pairs = np.full((steps, tail.n_segments), -1)
-    q[:n], T[:n], delta[:n], pairs[:n] = res.q, res.T, res.delta, res.pairs
+    taut = list(res.taut) + [None] * (steps - n)
+    q[:n], T[:n], delta[:n] = res.q, res.T, res.delta
     status = ["dynamic"] * n + ["not_reached"] * (steps - n)
     stats = dict(res.stats, switch_events=res.events)
     if failure is not None:
         stats["failure"] = {"t": failure.t, "flag": failure.flag, "message": str(failure)}
-    return q, T, delta, pairs, status, stats
+    return q, T, delta, taut, status, stats
 
 
 def _fmt(v):
     return "" if not np.isfinite(v) else repr(float(v))
+
+
+def _taut_text(cables):
+    """A segment's taut cables as their digits: "12", "3", "0" for none (the CSV's pair columns)."""
+    return "".join(str(c) for c in cables) or "0"
 
 
 def main(argv=None):
@@ -212,6 +217,8 @@ def main(argv=None):
             if outside:
                 raise InputError(f"--snapshots: {outside[0]} s is outside the trajectory "
                                  f"[{traj.t[0]}, {traj.t[-1]}] s")
+        if args.plot or args.animate:
+            plots.require_matplotlib("--plot" if args.plot else "--animate")
     except (InputError, ValueError) as e:
         return fail(str(e))
     if traj.kind == "q":
@@ -225,14 +232,14 @@ def main(argv=None):
 
     try:
         if args.model == "kinematic":
-            q, T, delta, pair_codes, status, stats = _kinematic(tail, traj)
+            q, T, delta, taut, status, stats = _kinematic(tail, traj)
         elif args.model == "static":
             progress = Progress(len(traj.t), not args.quiet)
-            q, T, delta, pair_codes, status, stats = _static(tail, traj, progress)
+            q, T, delta, taut, status, stats = _static(tail, traj, progress)
             progress.close()
         else:
             progress = Progress(len(traj.t), not args.quiet)
-            q, T, delta, pair_codes, status, stats = _dynamic(tail, traj, args.rtol, args.atol, progress)
+            q, T, delta, taut, status, stats = _dynamic(tail, traj, args.rtol, args.atol, progress)
             progress.close()
     except (InputError, ValueError) as e:
         return fail(str(e))
@@ -243,14 +250,14 @@ def main(argv=None):
         ok = np.array(solved, int)
         if len(ok):
             tension = np.where(np.isfinite(T[ok]), T[ok], 0.0)  # the kinematic model has none
-            setpoints = module.setpoints(traj.t[ok], delta[ok], tension, pair_codes[ok],
+            setpoints = module.setpoints(traj.t[ok], delta[ok], tension, [taut[s] for s in ok],
                                          lines=[traj.lines[s] for s in ok])
     except InputError as e:
         return fail(f"{os.path.basename(traj.path)}: {e}")
     stream = None
     if args.can:
         try:
-            stream = _prepare_can(args, module, tail, traj, ok, delta, T, pair_codes)
+            stream = _prepare_can(args, module, tail, traj, ok, delta, T, taut)
         except InputError as e:
             return fail(str(e))
     runtime = time.perf_counter() - started
@@ -268,7 +275,8 @@ def main(argv=None):
         flat_T = T[s].T.ravel()  # [segment][cable]
         flat_d = delta[s].T.ravel()
         rows.append([_fmt(traj.t[s])] + [_fmt(v) for v in q[s]] + [_fmt(v) for v in flat_T] +
-                    [_fmt(v) for v in flat_d] + [str(c) if c >= 0 else "" for c in pair_codes[s]] + [status[s]])
+                    [_fmt(v) for v in flat_d] + ([""] * S if taut[s] is None else [_taut_text(c) for c in taut[s]]) +
+                    [status[s]])
     write_csv(os.path.join(out, "solution.csv"), header, rows)
 
     failed = [s for s, st in enumerate(status) if st not in ("converged", "kinematic", "dynamic")]
@@ -279,9 +287,9 @@ def main(argv=None):
     else:
         for k in range(S):
             for s in range(1, len(traj.t)):
-                a, b = pair_codes[s - 1, k], pair_codes[s, k]
-                if a >= 0 and b >= 0 and a != b:
-                    switches.append({"t": float(traj.t[s]), "segment": k + 1, "from": int(a), "to": int(b)})
+                if taut[s - 1] is not None and taut[s] is not None and taut[s - 1][k] != taut[s][k]:
+                    switches.append({"t": float(traj.t[s]), "segment": k + 1, "from": taut[s - 1][k],
+                                     "to": taut[s][k]})
         switches.sort(key=lambda w: w["t"])
     with np.errstate(all="ignore"):
         peak = {f"T{j + 1}_{k + 1}": (float(np.nanmax(T[:, j, k])) if np.isfinite(T[:, j, k]).any() else None)
@@ -306,8 +314,6 @@ def main(argv=None):
     write_json(os.path.join(out, "summary.json"), summary)
     figures = []
     if args.plot or args.animate:
-        from usrt import plots
-
         title = f"{traj.name} ({args.model} model)"
         if args.plot:
             figures += plots.time_histories(os.path.join(out, ""), traj.t, q, T, delta, params, title)
@@ -329,7 +335,8 @@ def main(argv=None):
             tmax = max((v for v in peak.values() if v is not None), default=float("nan"))
             text += (f" Peak cable tension {tmax:.2f} N; {len(switches)} tensioned-pair switch"
                      f"{'es' if len(switches) != 1 else ''}"
-                     + (": " + ", ".join(f"segment {w['segment']} {w['from']}->{w['to']} at t = {w['t']:.3f} s"
+                     + (": " + ", ".join(f"segment {w['segment']} {_taut_text(w['from'])}->{_taut_text(w['to'])} "
+                                         f"at t = {w['t']:.3f} s"
                                          for w in switches) if switches else "") + ".")
         if stream is not None:
             c = summary["can"]
@@ -351,7 +358,7 @@ def main(argv=None):
     return 1 if failed or can_failure is not None else 0
 
 
-def _prepare_can(args, module, tail, traj, ok, delta, T, pair_codes):
+def _prepare_can(args, module, tail, traj, ok, delta, T, taut):
     """The cycle-rate setpoints, the bus and the Controller: every check that can refuse
     the run (limits, bus load, the bus itself) happens here, before anything is written."""
     from firmware_sim import FaultPlan
@@ -370,7 +377,7 @@ def _prepare_can(args, module, tail, traj, ok, delta, T, pair_codes):
         module.can.rate_hz = args.rate
         module.can.validate()
     tension = np.where(np.isfinite(T), T, 0.0)
-    t, d, tt, pp = module.resample(traj.t, delta, tension, pair_codes)
+    t, d, tt, pp = module.resample(traj.t, delta, tension, taut)
     setpoints = module.setpoints(t, d, tt, pp)
     faults = FaultPlan(seed=args.seed)
     for spec in args.sim_fault:

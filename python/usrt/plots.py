@@ -1,7 +1,18 @@
 """Figures of a solved trajectory (matplotlib, drawn off-screen): joint angles, cable
 tensions and displacements per segment, and a 3-D view of the tail."""
 
+import importlib.util
+
 import numpy as np
+
+from usrt.errors import InputError
+
+
+def require_matplotlib(option):
+    """:raises InputError: naming the command-line ``option`` unless matplotlib (the ``plot``
+    extra) is installed."""
+    if importlib.util.find_spec("matplotlib") is None:
+        raise InputError(f"{option} draws with matplotlib, which is not installed: pip install 'usrt[plot]'")
 
 
 def _pyplot():

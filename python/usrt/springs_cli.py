@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 
-from usrt import _core
+from usrt import _core, plots
 from usrt.errors import InputError
 from usrt.parameter_file import load_parameters
 from usrt.springs import METHODS, RULES, SpringDesignError, design
@@ -149,6 +149,8 @@ def main(argv=None):
         weights = parse_weights(args.weights, params.n_segments)
         if args.allowed_extension is not None and not args.allowed_extension > 0:
             raise InputError("--allowed-extension: expected a length > 0 (m)")
+        if args.plot:
+            plots.require_matplotlib("--plot")
     except (InputError, ValueError) as e:
         print(f"usrt-springs: error: {e}", file=sys.stderr)
         return 2

@@ -39,12 +39,12 @@ class Trajectory:
     def name(self):
         return os.path.splitext(os.path.basename(self.path))[0]
 
-    def pairs(self):
-        """Tensioned pair code per segment (e.g. [23, 12]) when only four cables are
-        prescribed, else None."""
+    def taut(self):
+        """The tensioned pair of each segment (e.g. ((2, 3), (1, 2))) when only four cables
+        are prescribed, else None."""
         if self.kind != "delta" or self.prescribed.all():
             return None
-        return [int("".join(str(j + 1) for j in np.nonzero(col)[0])) for col in self.prescribed.T]
+        return tuple(tuple(int(j) + 1 for j in np.nonzero(col)[0]) for col in self.prescribed.T)
 
 
 def joint_columns(n_links):

@@ -24,7 +24,7 @@ def solved_sweep(module):
     delta = np.array([tail.cable_displacements(x) for x in q])
     sol = tail.static_trajectory(delta)
     assert sol.converged.all()
-    return module.setpoints(*module.resample(t, delta, sol.T, sol.pairs))
+    return module.setpoints(*module.resample(t, delta, sol.T, sol.taut))
 
 
 def smooth_move(module, seconds=1.0, amplitude=0.004, tension=2.0):
@@ -33,8 +33,8 @@ def smooth_move(module, seconds=1.0, amplitude=0.004, tension=2.0):
     delta = np.zeros((len(t), 3, 2))
     delta[:] = (0.5 * amplitude * (1 - np.cos(2 * np.pi * t / seconds)))[:, None, None]
     T = np.full_like(delta, tension)
-    pairs = np.full((len(t), 2), 123)  # all six taut: no slack margins
-    return module.setpoints(*module.resample(t, delta, T, pairs))
+    taut = [((1, 2, 3), (1, 2, 3))] * len(t)  # all six taut: no slack margins
+    return module.setpoints(*module.resample(t, delta, T, taut))
 
 
 def faults(*specs, seed=0):

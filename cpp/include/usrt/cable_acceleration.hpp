@@ -13,7 +13,7 @@
 #include <array>
 #include <cmath>
 
-#include "usrt/subsegment.hpp"
+#include "usrt/model.hpp"
 
 namespace usrt {
 
@@ -54,10 +54,10 @@ inline void chord_motion(const SubsegmentGeometry& g, const JointTrig& tr, doubl
   detail::chord_motion<double>(g, tr.cp, tr.sp, tr.ct, tr.st, dphi, dtheta, ddphi, ddtheta, out);
 }
 
-// ell' and ell'' of the chords in `mask` (bit j: chord j) from the subsegment as evaluated
-// at q (ell, grad ell, Q p): ell' = grad . q', and ell'' = grad . q'' + q'^T H q' with
+// ell' and ell'' of the chords in `mask` (bit j: chord j) from the chords as forward_position
+// left them at q (ell, grad ell, Q p): ell' = grad . q', and ell'' = grad . q'' + q'^T H q' with
 // the quadratic part from u' and the rate-product part of u''. The rest are left as they were.
-inline void chord_motion_at(const SubsegmentGeometry& g, const SubsegmentState& s, const JointTrig& tr, int mask,
+inline void chord_motion_at(const SubsegmentGeometry& g, const ChordState& s, const JointTrig& tr, int mask,
                             double dphi, double dtheta, double ddphi, double ddtheta, std::array<ChordMotion, 3>& out) {
   using Eigen::Vector3d;
   const Vector3d yaw(tr.cp, 0.0, -tr.sp);  // Q e_x
@@ -79,10 +79,9 @@ inline void chord_motion_at(const SubsegmentGeometry& g, const SubsegmentState& 
 // 2 H (phi', theta') with H the chord's Hessian, since ell'' = grad . q'' + q'^T H q'.
 inline void chord_acceleration_gradients(const SubsegmentGeometry& g, const JointTrig& t, double dphi, double dtheta,
                                          double ddphi, double ddtheta, std::array<Vector2, 3>& grad) {
-  const AD2 cp(t.cp, Vector2(-t.sp, 0.0)), sp(t.sp, Vector2(t.cp, 0.0));
-  const AD2 ct(t.ct, Vector2(0.0, -t.st)), st(t.st, Vector2(0.0, t.ct));
+  const TrigAD2 a(t);
   std::array<ChordMotionOf<AD2>, 3> m;
-  detail::chord_motion<AD2>(g, cp, sp, ct, st, dphi, dtheta, ddphi, ddtheta, m);
+  detail::chord_motion<AD2>(g, a.cp, a.sp, a.ct, a.st, dphi, dtheta, ddphi, ddtheta, m);
   for (int j = 0; j < 3; ++j) grad[j] = m[j].accel.derivatives();
 }
 

@@ -15,10 +15,10 @@
 // exactly at its length -- does not switch the force on and off at every step.
 //
 // and the tail obeys the joint equations with these tensions (the passive dynamics plus
-// -J^T T, every cable of both segments). As a DAE in y = (q, v, T) -- the y of DaeModel,
-// with the tension rows T - T_elastic(q, v, t) = 0 (index 1) -- integrated by IDA with
-// the analytic Jacobian. As k grows, delta(q) -> u(t) on every taut cable: the
-// displacement-constrained model with delta_des = u.
+// -J^T T, every cable of both segments). As a DAE in the y = (q, v, T) of tail_dae.hpp,
+// with the tension rows T - T_elastic(q, v, t) = 0 (index 1), integrated by IDA
+// (ida_integrator.hpp) with the analytic Jacobian. As k grows, delta(q) -> u(t) on every
+// taut cable: the displacement-constrained model with delta_des = u.
 //
 // advance() integrates to t1 with u(t) between given knots: cubic Hermite when the rates
 // u' at the knots are given, else linear; continued past the ends at their rates. IDA
@@ -29,12 +29,11 @@
 #include <stdexcept>
 #include <string>
 
-#include "usrt/dynamics.hpp"
-#include "usrt/integrator.hpp"
+#include "usrt/ida_integrator.hpp"
+#include "usrt/simulator.hpp"
+#include "usrt/tail_dae.hpp"
 
 namespace usrt {
-
-struct IdaHandles;
 
 struct PlantOptions {
   double stiffness = 2.0e4;  // N/m, each cable (assumed: ~1 mm Dyneema over 0.3 m)
@@ -47,10 +46,10 @@ struct PlantOptions {
   void validate() const;
 };
 
-class ElasticCablePlant {
+class ElasticCablePlant : private DaeSystem {
  public:
   ElasticCablePlant(const TailModel& model, PlantOptions options = {});
-  ~ElasticCablePlant();
+  ~ElasticCablePlant() override;
   ElasticCablePlant(const ElasticCablePlant&) = delete;
   ElasticCablePlant& operator=(const ElasticCablePlant&) = delete;
 
@@ -70,39 +69,34 @@ class ElasticCablePlant {
   MatrixX tensions() const;  // 3 x n_segments, N
   MatrixX elongations();     // 3 x n_segments, m (negative: slack)
   double elastic_energy();   // J stored in the cables: k times the integral of f(e)
-  const SimulationStats& stats() const { return stats_; }
+  const IntegratorStats& stats() const { return stats_; }
   const PlantOptions& options() const { return options_; }
 
-  // The DAE at t with the current knots: y = (q, v, T) as DaeModel's, size dae_size()
+  // The DAE at t with the current knots: y = (q, v, T) of tail_dae.hpp, size dae_size()
   int dae_size() const { return dae_.size(); }
-  void residual(double t, const VectorX& y, const VectorX& yp, Eigen::Ref<VectorX> F);
+  void residual(double t, const VectorX& y, const VectorX& yp, Eigen::Ref<VectorX> F) override;
   // dF/dy + cj dF/dy'; exact but where a cable is exactly at the kink of max(0, .)
-  void jacobian(double t, const VectorX& y, const VectorX& yp, double cj, Eigen::Ref<MatrixX> jac);
-
-  struct Callbacks;
+  void jacobian(double t, const VectorX& y, const VectorX& yp, double cj, Eigen::Ref<MatrixX> jac) override;
 
  private:
   // u and u' at t from the knots
   void inputs(double t);
-  // T_elastic at (q, v) with u_, du_ set, from `at`: kinematics and subsegments at q
-  // (with their derivatives when dT_dq and dT_dv, rows [segment][cable], are asked for)
-  void elastic(const TailData& at, const VectorX& v, MatrixX& T, MatrixX* dT_dq, MatrixX* dT_dv);
-  // data_ at q, for elastic()
-  const TailData& evaluate(const VectorX& q, bool with_derivatives);
+  // T_elastic at data.qd with u_, du_ set, from the chords of forward_position (with their
+  // derivatives when dT_dq and dT_dv, rows [segment][cable], are asked for)
+  void elastic(const TailData& data, MatrixX& T, MatrixX* dT_dq, MatrixX* dT_dv);
 
   const TailModel& model_;
   PlantOptions options_;
-  DaeModel dae_;
-  TailData data_;
-  std::vector<int> slack_;  // every taut-set mask empty: DaeModel's tension rows are T = 0
+  TailDae dae_;
+  TailData data_;  // the plant's state between calls (elongations)
   VectorX knots_;
   MatrixX u_knots_, du_knots_;  // du_knots_ empty: linear
   int cursor_ = 0;
   MatrixX u_, du_, T_, delta_, J_;
-  VectorX y_, yp_;
+  MatrixX dT_dq_, dT_dv_;
   double t_ = 0.0;
-  SimulationStats stats_;
-  IdaHandles* ida_ = nullptr;
+  IntegratorStats stats_;
+  std::unique_ptr<IdaIntegrator> ida_;
 };
 
 }  // namespace usrt

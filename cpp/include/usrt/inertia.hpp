@@ -1,26 +1,36 @@
-// Inertial loads (MODEL.md section 3, d'Alembert): the rows
-// rho_i^T M_inr,i, gamma_i^T M_inr,i = -(M(q) qdd + h(q, qd)).
-//   inertia_forces: recursive Newton-Euler, O(n), for any qdd.
-//   mass_matrix:    composite-rigid-body algorithm, O(n^2).
-// Both need forward_kinematics; mass_matrix needs compute_composites(with_inertia) too.
+// Inertial loads (MODEL.md section 3, d'Alembert): for link j, I_j = R_j diag(I) R_j^T about
+// its COM, F_j = -m_j c_j'', N_j = -(I_j alpha_j + omega_j x I_j omega_j), and
+// M_inr,i = sum_{j >= i} (N_j + (c_j - o_i) x F_j), whose joint rows equal -(M(q) qdd + h(q, qd)).
+//   Recursive Newton-Euler, O(n), for any qdd: the velocity pass (forward_velocity) and the
+//   acceleration pass (forward_acceleration). Its backward sum ends in the tail's whole
+//   d'Alembert wrench about o_1, which is the inertial part of the body wrench of MODEL.md
+//   section 8. The recursions start from the base (body 0) at rest.
+//   Composite rigid bodies, O(n^2): the mass matrix M(q).
 #pragma once
 
-#include "usrt/kinematics.hpp"
+#include "usrt/model.hpp"
 
 namespace usrt {
 
-// -(M qdd + h) added to out.
-void add_inertia_forces(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& qd,
-                        const Eigen::Ref<const VectorX>& qdd, Eigen::Ref<VectorX> out);
+// data.omega from data.qd; run by forward_velocity (needs forward_kinematics).
+void inertia_velocity_pass(const TailModel& model, TailData& data);
 
-// M(q), nq x nq, symmetric positive definite.
-void mass_matrix(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> M);
+// data.alpha, acc_o, inertia, inertia_force and inertia_moment from data.qdd; run by
+// forward_acceleration (needs forward_velocity).
+void inertia_acceleration_pass(const TailModel& model, TailData& data);
 
-// h(q, qd): Coriolis and centrifugal terms, = -(inertia rows at qdd = 0).
-void bias_forces(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& qd,
-                 Eigen::Ref<VectorX> h);
+// The inertia rows -(M qdd + h) added to out; needs forward_acceleration.
+void add_inertia_forces(const TailModel& model, const TailData& data, Eigen::Ref<VectorX> out);
 
-// Kinetic energy 1/2 sum (m |c'|^2 + w^T I w), from the body velocities of the recursion.
-double kinetic_energy(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& qd);
+// M(q), nq x nq, kg m^2, symmetric positive definite; fills data.subtree_second and
+// subtree_rot. Needs forward_kinematics.
+void mass_matrix(const TailModel& model, TailData& data, Eigen::Ref<MatrixX> M);
+
+// h(q, qd) at data.qd, N m: Coriolis and centrifugal terms. Runs forward_acceleration at
+// qdd = 0 (the data is left there); needs forward_velocity.
+void bias_forces(const TailModel& model, TailData& data, Eigen::Ref<VectorX> h);
+
+// Kinetic energy 1/2 sum (m |c'|^2 + w^T I w), J; needs forward_velocity.
+double kinetic_energy(const TailModel& model, const TailData& data);
 
 }  // namespace usrt

@@ -11,7 +11,7 @@
 // O(n^2); inertia_ad.hpp (tests) checks it against forward AutoDiff.
 #pragma once
 
-#include "usrt/kinematics.hpp"
+#include "usrt/model.hpp"
 
 namespace usrt {
 

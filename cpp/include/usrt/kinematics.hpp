@@ -1,5 +1,6 @@
-// Forward kinematics of the chain (MODEL.md sections 1-2): rotations, joint, disk and
-// COM positions, joint axes; and the local pass over the subsegments.
+// Forward kinematics of the chain (MODEL.md sections 1-2): rotations, joint, disk and COM
+// positions, joint axes, and the subtree sums of mass and first moment that gravity and the
+// mass matrix read. The first stages of the pipeline (forward.hpp).
 #pragma once
 
 #include <Eigen/Core>
@@ -8,26 +9,19 @@
 
 namespace usrt {
 
-using VectorX = Eigen::VectorXd;
-using MatrixX = Eigen::MatrixXd;
-
 // Throws std::invalid_argument unless q has model.nq finite entries.
 void check_configuration(const TailModel& model, const Eigen::Ref<const VectorX>& q, const char* name = "q");
 
-// Fills data.trig alone: each joint's cosines and sines (what a chord depends on).
+// [angles] data.q and data.trig alone: each joint's cosines and sines (all a chord depends on).
 void joint_trig(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q);
 
-// Fills data.R, o, d, c, rho, gam, trig.
+// [angles, kinematics] data.q, trig, R, o, d, c, rho, gam, subtree_mass, subtree_first.
 void forward_kinematics(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q);
-
-// Fills data.sub[1..n] (chords, spring forces); with_derivatives adds the 2x2 blocks.
-// Needs forward_kinematics (its data.trig).
-void evaluate_subsegments(const TailModel& model, TailData& data, bool with_derivatives);
 
 // Global position of cable hole j (0-based) of disk i (0..n); needs forward_kinematics.
 Eigen::Vector3d hole_position(const TailModel& model, const TailData& data, int i, int j);
 
-// Global extension-spring anchors of subsegment i (1..n); needs forward_kinematics.
+// Global extension-spring anchors of subsegment i (1..n); need forward_kinematics.
 Eigen::Vector3d spring_anchor_lower(const TailModel& model, const TailData& data, int i);
 Eigen::Vector3d spring_anchor_upper(const TailModel& model, const TailData& data, int i);
 

@@ -1,6 +1,10 @@
 // TailModel: the constant description of a tail, derived once from Parameters.
-// TailData: the scratchpad every algorithm writes into, sized from a model, so that
-// no evaluation allocates (the model/data split of Pinocchio and MuJoCo).
+// TailData: the scratchpad the pipeline (forward.hpp) writes into, sized from a model (the
+// model/data split of Pinocchio and MuJoCo). Every field says its shape, its units and the
+// stage that fills it; `valid` records which stages hold for the data's current state, and
+// each consumer checks the stages it reads (require). Per-body arrays have n+1 entries with
+// index 0 body 0 (the module); per-joint and per-subsegment arrays have n+1 entries with
+// index 0 unused. Global frame = the base frame (MODEL.md section 1).
 #pragma once
 
 #include <Eigen/Core>
@@ -13,6 +17,9 @@
 
 namespace usrt {
 
+using VectorX = Eigen::VectorXd;
+using MatrixX = Eigen::MatrixXd;
+
 constexpr int kCablesPerSegment = 3;
 
 struct TailModel {
@@ -23,47 +30,97 @@ struct TailModel {
   int nq = 0;         // 2n generalised coordinates (phi_1..phi_n, theta_1..theta_n)
   int n_segments = 0;
   std::vector<int> seg_end;               // last subsegment (= tie-off disk) of each segment, 1-based
-  std::vector<SubsegmentGeometry> sub;    // [1..n], index 0 unused: frame-(i-1) geometry of subsegment i
+  std::vector<SubsegmentGeometry> sub;    // [1..n] frame-(i-1) geometry of subsegment i
   std::array<Eigen::Vector3d, kCablesPerSegment> hole_dir;  // (cos a_j, sin a_j, 0)
-  std::vector<Eigen::Matrix3d> inertia_body;                 // [1..n] diag(Ixx, Iyy, Izz)
+  std::vector<Eigen::Matrix3d> inertia_body;                 // [1..n] diag(Ixx, Iyy, Izz), kg m^2
 
   int phi(int i) const { return i - 1; }        // q index of phi_i, i = 1..n
   int theta(int i) const { return n + i - 1; }  // q index of theta_i
-  // number of segments whose cables run through subsegment i
-  int segments_through(int i) const {
-    int c = 0;
-    for (int e : seg_end) c += (e >= i);
-    return c;
-  }
 };
 
-// Sizes and filling stage of every field; index 0 is body 0 (the module) where a
-// per-body array has n+1 entries.
+// The stages of the pipeline, as bits of TailData::valid. A stage function sets its bit and
+// clears those of the stages after it.
+namespace stage {
+constexpr unsigned angles = 1u << 0;        // joint_trig: q and trig
+constexpr unsigned kinematics = 1u << 1;    // forward_kinematics: the chain and its subtree sums
+constexpr unsigned position = 1u << 2;      // forward_position: the subsegments (chords, springs, stop)
+constexpr unsigned derivatives = 1u << 3;   // forward_position with derivatives: their 2 x 2 Hessians
+constexpr unsigned velocity = 1u << 4;      // forward_velocity: qd and the body angular velocities
+constexpr unsigned acceleration = 1u << 5;  // forward_acceleration: qdd, Newton-Euler, the inertia rows
+}  // namespace stage
+
+// The three cable chords of a subsegment (cables.hpp), cable j = 0..2.
+struct ChordState {
+  std::array<double, 3> ell{};                  // m, chord length ell_{i,j}              [position]
+  std::array<Vector2, 3> dell;                  // m/rad, d ell / d(phi_i, theta_i)        [position]
+  std::array<Matrix2, 3> hell;                  // m/rad^2, d^2 ell / d(phi_i, theta_i)^2  [derivatives]
+  std::array<Eigen::Vector3d, 3> hole_rotated;  // m, Q_i p_j: disk i's holes in frame i-1, from o_i [position]
+};
+
+// A load local to joint i, as its generalised force on (phi_i, theta_i).
+struct LocalLoad {
+  Vector2 force = Vector2::Zero();      // N m                                    [position]
+  Matrix2 stiffness = Matrix2::Zero();  // N m/rad, d force / d(phi_i, theta_i)   [derivatives]
+};
+
+// The extension spring of a subsegment (extension_spring.hpp).
+struct ExtensionSpringState : LocalLoad {
+  double length = 0;                  // m, anchor distance L_i     [position]
+  Vector2 dlength = Vector2::Zero();  // m/rad, d L_i / d(phi_i, theta_i) [position]
+};
+
+// Everything internal to subsegment i, at (phi_i, theta_i).
+struct SubsegmentState {
+  ChordState chords;
+  double beta = 0;                  // rad, bend angle beta_i          [position]
+  ExtensionSpringState extension;   // extension_spring.hpp
+  LocalLoad compression;            // compression_spring.hpp
+  LocalLoad stop;                   // joint_stop.hpp, the elastic part (its damping is in damping.hpp)
+};
+
 struct TailData {
   explicit TailData(const TailModel& model);
 
-  // forward_kinematics
-  std::vector<Eigen::Matrix3d> R;    // [0..n] body rotations
-  std::vector<Eigen::Vector3d> o;    // [1..n] joint centres (o[0] unused)
+  unsigned valid = 0;  // stage bits that hold
+
+  // [angles] joint_trig, forward_kinematics
+  VectorX q;                       // nq, rad
+  std::vector<JointTrig> trig;     // [1..n] cos, sin of phi_i, theta_i
+
+  // [kinematics] forward_kinematics: global frame, m
+  std::vector<Eigen::Matrix3d> R;    // [0..n] rotation of body i (global <- body)
+  std::vector<Eigen::Vector3d> o;    // [1..n] joint centres (o[1] = 0)
   std::vector<Eigen::Vector3d> d;    // [0..n] disk centres
   std::vector<Eigen::Vector3d> c;    // [1..n] centres of mass
-  std::vector<Eigen::Vector3d> rho;  // [1..n] pitch axes R_{i-1} e_y
-  std::vector<Eigen::Vector3d> gam;  // [1..n] yaw axes R_i e_x
-  std::vector<JointTrig> trig;       // [1..n] cos, sin of phi_i, theta_i
+  std::vector<Eigen::Vector3d> rho;  // [1..n] pitch axes R_{i-1} e_y (unit)
+  std::vector<Eigen::Vector3d> gam;  // [1..n] yaw axes R_i e_x (unit)
+  std::vector<double> subtree_mass;            // [1..n+1] kg, sum of m_j over j >= i ([n+1] = 0)
+  std::vector<Eigen::Vector3d> subtree_first;  // [1..n+1] kg m, sum of m_j c_j over j >= i
 
-  // evaluate_subsegments: per subsegment i in [1..n]
-  std::vector<SubsegmentState> sub;
+  // [position] forward_position
+  std::vector<SubsegmentState> sub;  // [1..n]
 
-  // composite quantities (gravity_hessian, mass_matrix): per joint i, of bodies i..n
-  std::vector<double> comp_mass;            // [1..n]
-  std::vector<Eigen::Vector3d> comp_first;  // [1..n] sum m c
-  std::vector<Eigen::Matrix3d> comp_second; // [1..n] sum m c c^T
-  std::vector<Eigen::Matrix3d> comp_rot;    // [1..n] sum R I R^T
+  // [velocity] forward_velocity
+  VectorX qd;                          // nq, rad/s
+  std::vector<Eigen::Vector3d> omega;  // [0..n] rad/s, body angular velocities (omega[0]: the base's, 0 at rest)
 
-  // inertia_forces: velocities and accelerations of the recursion
-  std::vector<Eigen::Vector3d> omega;  // [0..n]
-  std::vector<Eigen::Vector3d> alpha;  // [0..n]
-  std::vector<Eigen::Vector3d> acc_o;  // [1..n] joint-centre accelerations
+  // [acceleration] forward_acceleration (recursive Newton-Euler, inertia.hpp)
+  VectorX qdd;                          // nq, rad/s^2
+  std::vector<Eigen::Vector3d> alpha;   // [0..n] rad/s^2, body angular accelerations (alpha[0]: the base's)
+  std::vector<Eigen::Vector3d> acc_o;   // [1..n] m/s^2, joint-centre accelerations (acc_o[1]: the base's at o_1)
+  VectorX inertia;                      // nq, N m, inertia rows rho_i, gamma_i . M_inr,i = -(M qdd + h)
+  Eigen::Vector3d inertia_force;        // N, d'Alembert force of the tail, sum_j -m_j c_j''
+  Eigen::Vector3d inertia_moment;       // N m, its moment about o_1, sum_j N_j + c_j x F_j
+
+  // mass_matrix (composite rigid bodies), after [kinematics]
+  std::vector<Eigen::Matrix3d> subtree_second;  // [1..n+1] kg m^2, sum of m_j c_j c_j^T over j >= i
+  std::vector<Eigen::Matrix3d> subtree_rot;     // [1..n+1] kg m^2, sum of R_j I_j R_j^T over j >= i
 };
+
+// Throws std::logic_error naming `who` unless every stage bit of `needed` holds.
+[[noreturn]] void stage_error(const TailData& data, unsigned needed, const char* who);
+inline void require(const TailData& data, unsigned needed, const char* who) {
+  if ((data.valid & needed) != needed) stage_error(data, needed, who);
+}
 
 }  // namespace usrt

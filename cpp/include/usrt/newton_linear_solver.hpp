@@ -9,8 +9,7 @@
 // work. A matrix whose leading rows do not have that form is factored whole.
 #pragma once
 
-#include <sundials/sundials_context.h>
-#include <sundials/sundials_linearsolver.h>
+#include "usrt/sundials_version.hpp"
 
 namespace usrt {
 

@@ -7,8 +7,7 @@
 // element (z may alias an input).
 #pragma once
 
-#include <nvector/nvector_serial.h>
-#include <sundials/sundials_matrix.h>
+#include "usrt/sundials_version.hpp"
 
 namespace usrt {
 

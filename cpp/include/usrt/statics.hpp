@@ -4,8 +4,8 @@
 // the third follows: its motor pays out to whatever the shape gives. Where no pair can
 // hold without a pushing cable, the segment hangs on one cable or on none; then the
 // slack cables must not be stretched, delta(q) <= delta_des. The solver chooses the
-// taut set of each segment so that these hold, by Newton with the analytic Jacobian,
-// a step limit and Armijo backtracking. An unconverged solve reports its status and
+// taut set of each segment so that these hold (taut_sets.hpp), by Newton with the analytic
+// Jacobian, a step limit and Armijo backtracking. An unconverged solve reports its status and
 // residual and returns NaN, never its last iterate.
 #pragma once
 
@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "usrt/model.hpp"
-#include "usrt/kinematics.hpp"
+#include "usrt/taut_sets.hpp"
 
 namespace usrt {
 
@@ -31,20 +31,13 @@ struct StaticOptions {
 enum class StaticStatus { converged, max_iterations, line_search_failed, singular_jacobian, no_physical_set };
 const char* to_string(StaticStatus s);
 
-// Taut set of a segment: bit j set when cable j (0-based) is taut.
-constexpr int kPairMasks[3] = {0b011, 0b101, 0b110};  // 1+2, 1+3, 2+3
-// The taut sets searched for a segment, in order: the pairs, single cables, none
-// (all three taut is outside the model).
-constexpr int kSearchedTautSets[7] = {0b011, 0b101, 0b110, 0b001, 0b010, 0b100, 0b000};
-inline int taut_count(int mask) { return (mask & 1) + ((mask >> 1) & 1) + ((mask >> 2) & 1); }
-
 struct StaticResult {
   VectorX q;                  // nq; NaN unless converged
   MatrixX T;                  // 3 x n_segments, N; 0 for slack cables; NaN unless converged
   MatrixX delta;              // 3 x n_segments geometric displacements at q; NaN unless converged
   MatrixX stretch;            // 3 x n_segments delta(q) - delta_des (> 0: longer than commanded)
   double follower_stretch = 0;  // largest stretch of a pair's follower (paid out by its motor)
-  std::vector<int> taut;      // per segment, the taut set (bit mask); empty for the unloaded model
+  TautSets taut;              // per segment, the taut set (bit mask); empty for the unloaded model
   bool converged = false;
   StaticStatus status = StaticStatus::max_iterations;
   int iterations = 0;         // Newton iterations, summed over the taut sets tried
@@ -71,10 +64,11 @@ class StaticSolver {
 
   // delta_des: 3 x n_segments. q0 (nq) and T0 (3 x n_segments) are the warm start.
   // With taut0 (per segment masks), the search starts there and moves to neighbouring
-  // sets as tensions or slack demand (continuation along a trajectory). Without it,
-  // every all-pairs choice is solved and the physical one whose followers are least
-  // stretched is kept; failing that, one cable or none per segment. All three taut is
-  // outside the model and only solved by solve_fixed.
+  // sets as tensions or slack demand (continuation along a trajectory), then to the
+  // nearest others. Without it, every all-pairs choice is solved and the physical one
+  // whose followers are least stretched is kept; failing that, the first physical one in
+  // the search order (taut_sets.hpp). All three taut is outside the model and only
+  // solved by solve_fixed.
   StaticResult solve(const Eigen::Ref<const MatrixX>& delta_des, const VectorX* q0 = nullptr,
                      const MatrixX* T0 = nullptr, const std::vector<int>* taut0 = nullptr);
 
@@ -99,6 +93,10 @@ class StaticSolver {
 
  private:
   struct Attempt;
+  struct Search;
+  StaticResult attempt(Search& search, const TautSets& taut);
+  StaticResult search_all(Search& search);
+  StaticResult search_from(Search& search, const TautSets& taut0);
   Attempt newton(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& taut, const VectorX& q0,
                  const MatrixX* T0);
   void evaluate(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& taut, const VectorX& x,
@@ -112,8 +110,8 @@ class StaticSolver {
   MatrixX T_, dfdq_, jac_;
   VectorX F_, forces_, row_;
   Eigen::PartialPivLU<MatrixX> lu_;
-  std::vector<int> search_order_;  // combinations of taut sets (index sum_k mask_k 8^k), pairs first
-  std::vector<char> tried_;        // per combination, during one solve
+  std::vector<TautSets> search_order_;  // every combination of taut sets, in the search order
+  std::vector<char> tried_;             // per taut_set_index, during one solve
 };
 
 }  // namespace usrt

@@ -237,10 +237,10 @@ class ActuationModule:
             s = e
         return margin
 
-    def resample(self, t, delta, T, pairs, rate_hz=None):
+    def resample(self, t, delta, T, taut, rate_hz=None):
         """The solved trajectory at the cycle rate (default ``can.rate_hz``), from t[0] to
         t[-1]: displacements and tensions linearly interpolated, taut sets held from the
-        last sample at or before each cycle. Returns (t, delta, T, pairs) for
+        last sample at or before each cycle. Returns (t, delta, T, taut) for
         :meth:`setpoints`."""
         t = np.asarray(t, float)
         period = 1.0 / (rate_hz or self.can.rate_hz)
@@ -249,13 +249,14 @@ class ActuationModule:
         at = lambda a: np.stack([np.interp(cycles, t, col) for col in flat(a).T], axis=1).reshape(
             (len(cycles),) + np.shape(a)[1:])
         last = np.clip(np.searchsorted(t, cycles + 1e-12, side="right") - 1, 0, len(t) - 1)
-        return cycles, at(delta), at(T), np.asarray(pairs)[last]
+        return cycles, at(delta), at(T), [taut[s] for s in last]
 
-    def setpoints(self, t, delta, T, pairs, lines=None):
+    def setpoints(self, t, delta, T, taut, lines=None):
         """Setpoints for a solved trajectory.
 
         t (samples,), delta and T (samples, 3, n_segments) -- the solved geometric cable
-        displacements (m) and tensions (N) -- and pairs (samples, n_segments) taut-set codes.
+        displacements (m) and tensions (N) -- and taut, per sample the taut cables of each
+        segment (e.g. ((2, 3), (1, 2)), as ``StaticResult.taut``; None: none known, all slack).
         Velocities are central differences of the commanded displacement.
 
         :raises SetpointLimitError: at the first sample and motor beyond a limit, or a
@@ -269,9 +270,9 @@ class ActuationModule:
         tension = np.empty_like(cmd)
         for i, m in enumerate(self.motors):
             k, j = m.segment - 1, m.cable - 1
-            taut = np.array([code > 0 and str(m.cable) in str(code) for code in pairs[:, k]])
-            cmd[:, i] = delta[:, j, k] + self._margin(t, taut)
-            tension[:, i] = np.where(taut, T[:, j, k], 0.0)
+            pulled = np.array([sets is not None and m.cable in sets[k] for sets in taut], dtype=bool)
+            cmd[:, i] = delta[:, j, k] + self._margin(t, pulled)
+            tension[:, i] = np.where(pulled, T[:, j, k], 0.0)
         bad = ~np.isfinite(cmd) | ~np.isfinite(tension)
         if bad.any():
             s, i = np.argwhere(bad)[0]

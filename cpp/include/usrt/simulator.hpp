@@ -1,23 +1,22 @@
-// Integration of the dynamic model with SUNDIALS IDA (BDF, dense linear solver with the
-// analytic Jacobian of DaeModel). Tension switching: a root function per cable -- the
-// tension of a taut one, delta_des - delta of a slack one; when a taut cable's tension
-// reaches zero it goes slack and, in a pair, the follower takes over (MODEL.md section
-// 5); when a slack cable would be stretched it becomes taut. At each switch the
-// integrator restarts from consistent v' and T. Output is IDA's interpolant at the
-// requested times.
+// The dynamic model (dynamics.hpp) integrated by IDA (ida_integrator.hpp), with tension
+// switching: a root function per cable -- the tension of a taut one, delta_des - delta of a
+// slack one; when a taut cable's tension reaches zero it goes slack and, in a pair, the
+// follower takes over (MODEL.md section 5); when a slack cable would be stretched it becomes
+// taut. At each switch the integrator restarts from consistent v' and T. Output is IDA's
+// interpolant at the requested times.
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "usrt/dynamics.hpp"
+#include "usrt/ida_integrator.hpp"
 #include "usrt/trajectory.hpp"
 
 namespace usrt {
-
-struct IdaHandles;
 
 struct SimulationOptions {
   double rtol = 1e-6;
@@ -36,19 +35,13 @@ struct SwitchEvent {
   std::string reason;  // "tension" (a taut cable went slack) or "stretch" (a slack one was stretched)
 };
 
-struct SimulationStats {
-  long steps = 0, residual_evals = 0, jacobian_evals = 0, nonlinear_iterations = 0, error_test_failures = 0,
-       nonlinear_failures = 0;
-  long matrix_setups = 0;  // Newton matrices factored: fresh Jacobians and ones re-formed for a new cj
-};
-
 struct SimulationResult {
   VectorX t;                  // outputs x 1
   MatrixX q, v;               // outputs x nq
   MatrixX T, delta;           // outputs x 3 n_segments, [segment][cable]; T = 0 on slack cables
   Eigen::MatrixXi taut;       // outputs x n_segments masks
   std::vector<SwitchEvent> events;
-  SimulationStats stats;
+  IntegratorStats stats;
   int outputs = 0;            // rows filled (all of them unless the run failed)
 };
 
@@ -62,16 +55,16 @@ class SimulationError : public std::runtime_error {
   SimulationResult partial;
 };
 
-class Simulator {
+class Simulator : private DaeSystem {
  public:
   explicit Simulator(const TailModel& model, SimulationOptions options = {});
-  ~Simulator();
+  ~Simulator() override;
   Simulator(const Simulator&) = delete;
   Simulator& operator=(const Simulator&) = delete;
 
   // Prescribed motion. Without q0 the run starts from the static solution at the first
-  // output time (v0 = 0 unless given); with q0 (and v0) from that state, the taut sets
-  // chosen so that their tensions are >= 0.
+  // output time (v0 = 0 unless given); with q0 (and v0) from that state, the first taut sets
+  // in the search order (taut_sets.hpp) whose tensions are >= 0.
   SimulationResult simulate(const Trajectory& trajectory, const VectorX& t_out, const VectorX* q0 = nullptr,
                             const VectorX* v0 = nullptr);
 
@@ -81,15 +74,23 @@ class Simulator {
   // No cables: the tail moves under gravity, springs, damping and stops alone.
   SimulationResult simulate_passive(const VectorX& q0, const VectorX& v0, const VectorX& t_out);
 
-  // used by the IDA callbacks
-  struct Callbacks;
-
  private:
-  SimulationResult run(const Trajectory* trajectory, const VectorX& t_out, VectorX q0, VectorX v0,
-                       std::vector<int> taut);
+  // DaeSystem, for IDA
+  void residual(double t, const VectorX& y, const VectorX& yp, Eigen::Ref<VectorX> F) override;
+  void jacobian(double t, const VectorX& y, const VectorX& yp, double cj, Eigen::Ref<MatrixX> J) override;
+  void reform_jacobian(double cj, Eigen::Ref<MatrixX> J) override;
+  void roots(double t, const Eigen::Ref<const VectorX>& y, double* g) override;
+
+  SimulationResult run(const Trajectory* trajectory, const VectorX& t_out, VectorX q0, VectorX v0, TautSets taut);
+  void record(SimulationResult& res, int i, const Eigen::Ref<const VectorX>& state);
+  // at a root at t: the next taut sets, the state made consistent with them (an impact when a
+  // cable is drawn taut) and the switches added to res.events; throws SimulationError if none holds
+  void switch_at_root(SimulationResult& res, double t);
+  [[noreturn]] void fail(SimulationResult& res, const std::string& what, double t, const std::string& flag);
   void update_targets(double t);
   const MatrixX& desired_displacements(double t);  // delta_des at t
-  std::vector<int> choose_taut(const VectorX& q, const VectorX& v);
+  const MatrixX& displacements(const Eigen::Ref<const VectorX>& q, const TautSets* wanted = nullptr);
+  TautSets choose_taut(const VectorX& q, const VectorX& v);
   // after roots `found`: the next taut sets (taut_), with consistent v' and T; false if none
   bool switch_taut_sets(const std::vector<int>& found, const Eigen::Ref<const VectorX>& tensions, const VectorX& q,
                         const VectorX& v, VectorX& vdot, MatrixX& T);
@@ -97,23 +98,21 @@ class Simulator {
   const TailModel& model_;
   SimulationOptions options_;
   DaeModel dae_;
-  TailData traj_data_;
+  TailData traj_data_;   // the kinematic map of the targets
+  TailData root_data_;   // delta(q) for the root functions and the outputs
+  MatrixX root_delta_;
   const Trajectory* trajectory_ = nullptr;
   CableTargets targets_;
   double targets_time_ = 0;  // time of targets_ (NaN: none yet)
   CableTargets root_targets_;  // delta_des only, at root_targets_time_
   double root_targets_time_ = 0;
-  std::vector<int> taut_;
-  std::vector<int> slack_;  // the complement of taut_, for the root functions
-  VectorX y_, yp_, F_;
-  IdaHandles* ida_ = nullptr;
+  TautSets taut_;
+  TautSets slack_;  // the complement of taut_, for the root functions
+  std::unique_ptr<IdaIntegrator> ida_;
   std::function<void(int, int)> progress_;
-  // Jacobian reuse: dF/dy is kept for up to kJacobianReuseSteps steps (on the reference
-  // sweep 20 gives the fewest steps and residuals, 1164 and 1425, with 56 fresh Jacobians);
-  // IDA's step count at the last fresh Jacobian and at the last re-formed matrix (-1: none
-  // since the last (re)initialisation), and re-formed matrices not yet taken out of IDA's count
+  // Jacobian reuse: dF/dy is kept for up to this many steps (IdaSettings::jacobian_reuse_steps;
+  // on the reference sweep of benchmarks/run.py 20 gives the fewest steps and residuals)
   static constexpr long kJacobianReuseSteps = 20;
-  long jacobian_step_ = -1, reformed_step_ = -1, reformed_ = 0;
 };
 
 }  // namespace usrt

@@ -1,0 +1,49 @@
+// The tail's DAE in y = (q, v, T) (MODEL.md section 5): T holds all 3 n_segments tensions,
+// [segment][cable]. This class holds the rows both cable models share -- the kinematic rows
+// q' - v and the 2n joint equations with qdd = v' and the tensions of y -- and their
+// Jacobian. The tension rows are the cable model's: the displacement constraints of the
+// dynamic model (dynamics.hpp) or the elastic cables of the plant (elastic_plant.hpp), which
+// read the stages these calls leave in data().
+#pragma once
+
+#include <vector>
+
+#include "usrt/model.hpp"
+
+namespace usrt {
+
+class TailDae {
+ public:
+  explicit TailDae(const TailModel& model);
+
+  int size() const { return 2 * model_.nq + cables(); }
+  int cables() const { return kCablesPerSegment * model_.n_segments; }
+  const TailModel& model() const { return model_; }
+
+  // Rows [0, 2 nq) of F. Leaves data() at (q, v, v'): position, velocity and acceleration.
+  void residual(const VectorX& y, const VectorX& yp, Eigen::Ref<VectorX> F);
+
+  // dF/dy + cj dF/dy' in rows [0, 2 nq); the tension rows are zeroed for the cable model to
+  // fill. Leaves data() at (q, v): position with derivatives and velocity; mass_matrix() and
+  // cable_jacobian() at q.
+  void jacobian(const VectorX& y, const VectorX& yp, double cj, Eigen::Ref<MatrixX> jac);
+
+  const TailData& data() const { return data_; }
+  TailData& data() { return data_; }
+  const MatrixX& mass_matrix() const { return M_; }     // nq x nq, at the last jacobian()
+  const MatrixX& cable_jacobian() const { return J_; }  // 3 n_segments x nq, at the last jacobian()
+
+ private:
+  const TailModel& model_;
+  TailData data_;
+  VectorX rows_;
+  MatrixX K_, M_, J_, d_dq_, d_dv_;
+};
+
+// The block system of the taut cables `rows` (indices 3k + j into J's rows)
+//   [M J_t^T; J_t 0] [x; lambda] = [top; bottom]
+// (no rows: M x = top). False if singular or not finite.
+bool solve_constrained(const MatrixX& M, const MatrixX& J, const std::vector<int>& rows, const VectorX& top,
+                       const VectorX& bottom, VectorX& x, VectorX& lambda);
+
+}  // namespace usrt
