@@ -1,6 +1,9 @@
 """Helpers shared by the tests (importable as ``helpers``; pytest puts tests/ on the path)."""
 
+import io
 import os
+import subprocess
+from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
 
@@ -16,6 +19,24 @@ def central_difference(f, x, h=1e-6):
         e[a] = h
         cols.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * h))
     return np.stack(cols, axis=-1)
+
+
+def run_main(main, *args, cwd=None):
+    """A console script's ``main(argv)`` run in this process, its output captured: a
+    CompletedProcess like ``subprocess.run`` gives (argparse's exits become return codes)."""
+    out, err = io.StringIO(), io.StringIO()
+    here = os.getcwd()
+    try:
+        if cwd is not None:
+            os.chdir(cwd)
+        with redirect_stdout(out), redirect_stderr(err):
+            try:
+                code = main([str(a) for a in args])
+            except SystemExit as e:
+                code = e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
+    finally:
+        os.chdir(here)
+    return subprocess.CompletedProcess(list(args), code, out.getvalue(), err.getvalue())
 
 
 def sweep_q(steps=501, amplitude_deg=15.0, t_end=0.5):

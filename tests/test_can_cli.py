@@ -1,26 +1,32 @@
-"""usrt-run --can and usrt-firmware-sim from the command line."""
+"""usrt-run --can and usrt-firmware-sim from the command line: in-process through their
+main(argv), and usrt-firmware-sim once as the installed console script."""
 
 import csv
 import json
+import math
 import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
-from helpers import EXAMPLES
+import usrt
+from firmware_sim import cli as firmware_cli
+from firmware_sim.drive import MotorModel
+from helpers import EXAMPLES, run_main, sweep_q
+from usrt import cli
 
 SWEEP = os.path.join(EXAMPLES, "sweep.csv")
 VCAN0 = os.path.exists("/sys/class/net/vcan0")
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "usrt", "--trajectory", SWEEP, *args], capture_output=True, text=True)
+    return run_main(cli.main, "--trajectory", SWEEP, *args)
 
 
 def firmware_sim(*args):
-    return subprocess.run([sys.executable, "-m", "firmware_sim.cli", *args], capture_output=True, text=True,
-                          timeout=60)
+    return run_main(firmware_cli.main, *args)
 
 
 def test_streams_the_sweep_to_the_simulated_module(tmp_path):
@@ -87,7 +93,9 @@ def test_socketcan_without_vcan0_says_how_to_make_it(tmp_path):
 
 
 def test_firmware_sim_runs_standalone_for_a_while():
-    p = firmware_sim("--duration", "0.2", "--fault", "refuse=3:SWITCHED ON")
+    exe = os.path.join(os.path.dirname(sys.executable), "usrt-firmware-sim")
+    p = subprocess.run([exe, "--duration", "0.2", "--fault", "refuse=3:SWITCHED ON"], capture_output=True, text=True,
+                       timeout=60)
     assert p.returncode == 0, p.stderr
     assert "drives 1, 2, 3, 4, 5, 6 on virtual:usrt" in p.stderr
     assert "drive 1: SWITCH ON DISABLED" in p.stderr
@@ -104,11 +112,32 @@ def test_firmware_sim_bad_options(args, message):
 
 
 def test_the_closed_loop_through_the_plant(tmp_path):
-    p = run("--can", "--sim", "--plant", "--plot", "--out", str(tmp_path), "--quiet")
+    """The plan is the dynamic model (inextensible cables, ideal motors); the plant is the
+    tail on elastic cables behind the simulated drives. What separates them is bounded by
+    - lag: each drive holds a setpoint for a cycle and its critically damped 40 Hz position
+      loop follows a ramp 2 zeta / omega behind, tau = 1 / rate + 2 zeta / omega (12 ms);
+      an angle moving at |q'| is off by at most |q'| tau, the tip by |d_6'| tau;
+    - stretch: a cable at tension T is e = T / k + b / 2 longer than planned (b the toe);
+      the most loaded cable of each segment, taken up by one joint with the hole radius as
+      lever, turns it by at most e / r_hl, and the tip by that times its distance from o_1."""
+    p = run("--model", "dynamic", "--can", "--sim", "--plant", "--plot", "--out", str(tmp_path), "--quiet")
     assert p.returncode == 0, p.stderr
     plant = json.loads((tmp_path / "summary.json").read_text())["can"]["plant"]
-    assert plant["cable_stiffness_N_per_m"] == 2e4 and plant["max_tip_error_m"] > 0
-    assert plant["max_joint_angle_error_rad"] < 0.3
+    assert plant["cable_stiffness_N_per_m"] == 2e4
+
+    tail = usrt.Tail()
+    t, q_des = sweep_q()
+    plan = tail.simulate(usrt.Trajectory(t, q_des=q_des), t)
+    motor = MotorModel()
+    tau = 1 / 250.0 + 2 * motor.damping_ratio / (2 * math.pi * motor.bandwidth_hz)
+    k, toe = plant["cable_stiffness_N_per_m"], usrt.ElasticPlant(tail).toe_tension
+    stretch = sum(plan.T[:, :, s].max() / k + toe / k for s in range(tail.n_segments))  # b / 2 = T_toe / k
+    turn = stretch / tail.params.r_hl
+    tips = np.array([tail.kinematics(x)["disks"][-1] for x in plan.q])
+    tip_speed = np.linalg.norm(np.gradient(tips, t, axis=0), axis=1).max()
+    reach = np.linalg.norm(tips, axis=1).max()  # the tip's distance from o_1
+    assert plant["max_joint_angle_error_rad"] < np.abs(plan.v).max() * tau + turn
+    assert plant["max_tip_error_m"] < tip_speed * tau + turn * reach
     with open(tmp_path / "plant.csv") as f:
         rows = list(csv.DictReader(f))
     assert list(rows[0])[:3] == ["t", "t_trajectory", "phi1"] and "T3_2" in rows[0]

@@ -1,4 +1,5 @@
-"""usrt-run end to end (subprocess) and on every malformed input."""
+"""usrt-run end to end and on every malformed input: in-process through usrt.cli.main, and
+once as the installed console script."""
 
 import csv
 import json
@@ -10,7 +11,8 @@ import numpy as np
 import pytest
 
 import usrt
-from helpers import EXAMPLES
+from helpers import EXAMPLES, run_main
+from usrt import cli
 
 JOINTS = [f"phi{i}" for i in range(1, 7)] + [f"theta{i}" for i in range(1, 7)]
 CABLES = [f"d{j}_{k}" for k in (1, 2) for j in (1, 2, 3)]
@@ -18,7 +20,7 @@ HEADER = ["t"] + JOINTS + [f"T{j}_{k}" for k in (1, 2) for j in (1, 2, 3)] + CAB
 
 
 def run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "usrt", *args], capture_output=True, text=True, cwd=cwd)
+    return run_main(cli.main, *args, cwd=cwd)
 
 
 def read_solution(path):
@@ -199,19 +201,41 @@ def test_dynamic_model_refuses_four_cable_columns(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-def test_setpoints_plots_and_animation(tmp_path):
+def test_setpoints_and_plots(tmp_path):
     out = tmp_path / "out"
-    gif = tmp_path / "tail.gif"
     p = run("--trajectory", os.path.join(EXAMPLES, "sweep.csv"), "--out", str(out), "--plot",
-            "--snapshots", "0,0.25,0.5", "--animate", str(gif))
+            "--snapshots", "0,0.25,0.5")
     assert p.returncode == 0, p.stderr
     header, rows = read_solution(out / "setpoints.csv")
     assert header[:4] == ["t", "m1_counts", "m1_velocity", "m1_torque"] and len(rows) == 501
     assert all(float(r[header.index("m5_torque")]) <= 0 for r in rows)  # tension held against
     for name in ("joint_angles", "tensions", "displacements", "snapshots"):
         assert (out / f"{name}.png").stat().st_size > 20_000
-    assert gif.stat().st_size > 50_000
     assert oct((out / "solution.csv").stat().st_mode & 0o777) != "0o600"
+
+
+def test_animation_has_a_frame_per_sample(tmp_path):
+    from PIL import Image
+
+    # a short trajectory: one frame a sample (the animation draws at most 60)
+    with open(os.path.join(EXAMPLES, "sweep.csv")) as f:
+        lines = [line for line in f if not line.startswith("#")]
+    short = write(tmp_path / "short.csv", "".join(lines[:1] + lines[1::100]))
+    gif = tmp_path / "tail.gif"
+    p = run("--trajectory", short, "--out", str(tmp_path / "out"), "--animate", str(gif), "--quiet")
+    assert p.returncode == 0, p.stderr
+    with Image.open(gif) as image:
+        assert image.format == "GIF" and image.n_frames == 6
+
+
+def test_figures_without_matplotlib_are_refused_before_solving(tmp_path, monkeypatch):
+    import importlib.util
+
+    find_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else find_spec(name, *a))
+    p = run("--trajectory", os.path.join(EXAMPLES, "sweep.csv"), "--out", str(tmp_path / "out"), "--plot")
+    assert p.returncode == 2 and "pip install 'usrt[plot]'" in p.stderr
+    assert not (tmp_path / "out").exists()
 
 
 def test_spring_choice_and_module_errors(tmp_path):

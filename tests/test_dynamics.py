@@ -89,7 +89,10 @@ def test_sweep_tracks_the_taut_cables(sweep_run):
                     assert r.delta[s, j, k] <= delta_des[s, j, k] + 1e-6  # slack cables stay slack
 
 
-def test_sweep_switches_in_segment_two_like_the_statics(sweep_run, capsys):
+def test_sweep_passes_segment_two_through_the_static_pairs(sweep_run, capsys):
+    """The fast sweep goes through the static model's pairs in order; when is the slow
+    sweep's business (test_slow_sweep_releases_where_the_corrected_statics_does): at 0.5 s
+    the links' inertia moves the switches by tens of milliseconds."""
     tail, t, q, r = sweep_run
     statics = tail.static_trajectory(np.array([tail.cable_displacements(x) for x in q]))
     seg2 = [e for e in r.events if e["segment"] == 2]
@@ -104,7 +107,6 @@ def test_sweep_switches_in_segment_two_like_the_statics(sweep_run, capsys):
         print(f"\nsegment 2 leaves 1+2 at t = {seg2[0]['t']:.4f} s (static {static_switch[0]:.4f} s), "
               f"2+3 from {dyn_into_23:.4f} to {dyn_out_of_23:.4f} s (static {static_switch[0]:.4f} to "
               f"{static_switch[1]:.4f} s)")
-    assert abs(seg2[0]["t"] - static_switch[0]) < 0.15
 
 
 def test_static_limit_of_a_slow_sweep():
@@ -138,6 +140,34 @@ def test_static_limit_of_a_slow_sweep():
         np.testing.assert_allclose(res.T[s], expected, atol=1e-2)
     # the correction is what closes the gap: without it the tensions differ by more
     assert np.abs(res.T[same] - statics.T[same]).max() > 2e-2
+
+
+def test_slow_sweep_releases_where_the_corrected_statics_does():
+    """At T_end = 20 s a pair's cable goes slack where the statics with the first-order
+    viscous correction (as in the slow-sweep test above) brings its tension to zero: the
+    damping moves the crossing by ~40 ms, its correction predicts it to well within the
+    10 ms sampling (what is left: the neglected inertia and the rates by finite differences)."""
+    tail = usrt.Tail()
+    t, q = sweep_q(steps=2001, t_end=20.0)
+    res = tail.simulate(usrt.Trajectory(t, q_des=q), t[::100])
+    statics = tail.static_trajectory(np.array([tail.cable_displacements(x) for x in q]))
+    v = np.gradient(statics.q, t, axis=0)
+    releases = [e for e in res.events if e["segment"] == 2 and len(e["from"]) == 2]
+    assert [(e["from"], e["to"]) for e in releases] == [((1, 2), (2,)), ((2, 3), (3,))]
+    for e in releases:
+        cable = next(c for c in e["from"] if c not in e["to"]) - 1
+        s = next(s for s in range(len(t)) if statics.taut[s][1] != e["from"] and t[s] > e["t"] - 0.1)
+        corrected = []
+        for x in range(s - 10, s):
+            qs, Ts, sets = statics.q[x], statics.T[x], statics.taut[x]
+            taut = [(j, k) for k, cables in enumerate(sets) for j in range(3) if j + 1 in cables]
+            J = tail.cable_jacobian(qs)[[3 * k + j for j, k in taut]]
+            A = np.block([[tail.static_stiffness(qs, Ts), -J.T], [J, np.zeros((len(taut), len(taut)))]])
+            dT = np.linalg.solve(A, np.r_[-tail.damping_forces(qs, v[x]), np.zeros(len(taut))])[12:]
+            corrected.append(Ts[cable, 1] + dT[taut.index((cable, 1))])
+        slope, intercept = np.polyfit(t[s - 10:s], corrected, 1)
+        assert abs(-intercept / slope - e["t"]) < 5e-3
+        assert abs(t[s] - e["t"]) > 0.02  # the uncorrected statics is off by more
 
 
 def test_one_switch_at_the_right_time():

@@ -48,14 +48,34 @@ def test_the_stop_engages_only_beyond_beta_lim():
 
 
 def test_compression_spring_is_smooth_through_straight():
+    """beta / sin(beta) is a series below sin^2(beta) = 1e-6 and the closed form above: at
+    points a relative 1e-9 either side of that switch, and down to the straight pose, the
+    moment is the closed form -k_cp (beta / sin beta) sin(beta) grad(beta) to rounding, and
+    the stiffness does not jump (it changes by O(beta^2) over the whole range)."""
     t = usrt.Tail(only("compression"))
-    k = t.params.k_cp[0]
-    for a in [0.0, 1e-9, 1e-4, 9.99e-4, 1.001e-3, 1e-2]:
+    k = t.params.k_cp[1]
+
+    def sin2(a):  # joint 2 bent by phi = a, theta = a / 2, as the engine forms sin^2(beta)
+        return np.sin(0.5 * a) ** 2 + (np.sin(a) * np.cos(0.5 * a)) ** 2
+
+    lo, hi = 1e-4, 1e-2
+    for _ in range(200):  # the switch, by bisection
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if sin2(mid) < 1e-6 else (lo, mid)
+    below, above = lo * (1 - 1e-9), hi * (1 + 1e-9)
+    assert sin2(below) < 1e-6 <= sin2(above)
+    stiffness = {}
+    for a in [0.0, 1e-9, 1e-4, below, above, 1e-2]:
         q = np.zeros(12)
         q[1], q[7] = a, 0.5 * a
-        K = t.static_stiffness(q, np.zeros((3, 2)))
-        assert K[1, 1] == pytest.approx(-k, rel=2e-4)
-        assert np.isfinite(K).all()
+        sin_grad = np.array([np.sin(a) * np.cos(0.5 * a), np.cos(a) * np.sin(0.5 * a)])
+        s = np.sqrt(sin2(a))
+        ratio = np.arctan2(s, np.cos(a) * np.cos(0.5 * a)) / s if s > 0 else 1.0
+        f = t.spring_forces(q)
+        np.testing.assert_allclose(f[[1, 7]], -k * ratio * sin_grad, rtol=1e-14, atol=1e-300)
+        stiffness[a] = K = t.static_stiffness(q, np.zeros((3, 2)))
+        assert K[1, 1] == pytest.approx(-k, rel=2e-4) and np.isfinite(K).all()
+    np.testing.assert_allclose(stiffness[below], stiffness[above], rtol=0, atol=1e-12 * k)
 
 
 def test_cable_rows_per_unit_tension_are_minus_j_transpose(tail, rng):

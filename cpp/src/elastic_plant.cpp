@@ -147,15 +147,10 @@ void ElasticCablePlant::reset(double t0, const VectorX& q0, const VectorX& v0, c
     throw std::runtime_error("reset: the mass matrix is singular");
   yp.segment(nq, nq) = vdot;
 
-  IdaSettings settings;
-  settings.size = n;
-  settings.differential = 2 * nq;  // tensions are algebraic
-  settings.kinematic = nq;
-  settings.rtol = options_.rtol;
-  settings.atol = options_.atol;
-  settings.max_steps = options_.max_steps;
   ida_.reset();
-  ida_ = std::make_unique<IdaIntegrator>(static_cast<DaeSystem&>(*this), settings, t0, y, yp);
+  ida_ = std::make_unique<IdaIntegrator>(static_cast<DaeSystem&>(*this),
+                                         tail_ida_settings(model_, options_.rtol, options_.atol, options_.max_steps), t0,
+                                         y, yp);
   t_ = t0;
   stats_ = IntegratorStats{};
 }

@@ -293,13 +293,7 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
   yp.head(nq) = v;
   yp.segment(nq, nq) = vdot;
 
-  IdaSettings settings;
-  settings.size = n;
-  settings.differential = 2 * nq;  // tensions are algebraic
-  settings.kinematic = nq;
-  settings.rtol = options_.rtol;
-  settings.atol = options_.atol;
-  settings.max_steps = options_.max_steps;
+  IdaSettings settings = tail_ida_settings(model_, options_.rtol, options_.atol, options_.max_steps);
   settings.jacobian_reuse_steps = kJacobianReuseSteps;
   if (trajectory != nullptr) {
     settings.stop_time = trajectory->t_end();

@@ -58,6 +58,17 @@ void TailDae::jacobian(const VectorX& y, const VectorX& yp, double cj, Eigen::Re
   jac.block(nq, iT, nq, cables()) = -J_.transpose();
 }
 
+IdaSettings tail_ida_settings(const TailModel& model, double rtol, double atol, long max_steps) {
+  IdaSettings s;
+  s.size = 2 * model.nq + kCablesPerSegment * model.n_segments;
+  s.differential = 2 * model.nq;
+  s.kinematic = model.nq;
+  s.rtol = rtol;
+  s.atol = atol;
+  s.max_steps = max_steps;
+  return s;
+}
+
 bool solve_constrained(const MatrixX& M, const MatrixX& J, const std::vector<int>& rows, const VectorX& top,
                        const VectorX& bottom, VectorX& x, VectorX& lambda) {
   const Eigen::Index nq = M.rows();

@@ -68,18 +68,30 @@ TEST_P(PotentialLoads, RowsAreMinusTheGradient) {
 INSTANTIATE_TEST_SUITE_P(Each, PotentialLoads, ::testing::Values("gravity", "extension", "compression", "stop"));
 
 TEST(Loads, CompressionSpringIsSmoothThroughStraight) {
-  // moment -k_cp (beta / sin beta) n: linear, slope -k_cp, across the series switch
+  // moment -k_cp (beta / sin beta) n: linear, slope -k_cp, down to the straight pose and
+  // across the series switch at sin^2(beta) = 1e-6 (kBendSeriesBelow), where the stiffness
+  // on either side (a relative 1e-9 apart) is the same to rounding
   const TailModel m{only("compression")};
   TailData d(m);
-  for (double a : {0.0, 1e-9, 1e-4, 9.9e-4, 1.01e-3, 1e-2}) {
+  auto sin2 = [](double a) { return std::pow(std::sin(0.5 * a), 2) + std::pow(std::sin(a) * std::cos(0.5 * a), 2); };
+  double lo = 1e-4, hi = 1e-2;
+  for (int it = 0; it < 200; ++it) (sin2(0.5 * (lo + hi)) < kBendSeriesBelow ? lo : hi) = 0.5 * (lo + hi);
+  const double below = lo * (1 - 1e-9), above = hi * (1 + 1e-9);
+  ASSERT_LT(sin2(below), kBendSeriesBelow);
+  ASSERT_GE(sin2(above), kBendSeriesBelow);
+  Matrix2 K_below, K_above;
+  for (double a : {0.0, 1e-9, 1e-4, below, above, 1e-2}) {
     VectorX q = VectorX::Zero(m.nq);
     q[m.phi(2)] = a;
     q[m.theta(2)] = 0.5 * a;
     forward_position(m, d, q, true);
     const Matrix2& K = d.sub[2].compression.stiffness;
     EXPECT_NEAR(K(0, 0), -m.params.k_cp[1], 2e-4 * m.params.k_cp[1] + 1e-12) << a;
-    EXPECT_TRUE(std::isfinite(K(0, 1)));
+    EXPECT_TRUE(K.allFinite());
+    if (a == below) K_below = K;
+    if (a == above) K_above = K;
   }
+  EXPECT_LT((K_below - K_above).cwiseAbs().maxCoeff(), 1e-12 * m.params.k_cp[1]);
 }
 
 TEST(Loads, CableRowsPerUnitTensionAreMinusJacobianTranspose) {

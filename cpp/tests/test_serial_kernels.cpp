@@ -131,7 +131,7 @@ TEST_F(Kernels, ClonesInheritTheKernelsAndDenseZeroClears) {
   SUNMatrix A = SUNDenseMatrix(4, 3, ctx_);
   for (int i = 0; i < 12; ++i) SM_DATA_D(A)[i] = i + 1.0;
   install_dense_zero(A);
-  EXPECT_EQ(SUNMatZero(A), SUNMAT_SUCCESS);
+  EXPECT_EQ(SUNMatZero(A), sun::success);
   for (int i = 0; i < 12; ++i) EXPECT_EQ(SM_DATA_D(A)[i], 0.0);
   SUNMatDestroy(A);
 }

@@ -117,6 +117,28 @@ struct TailData {
   std::vector<Eigen::Matrix3d> subtree_rot;     // [1..n+1] kg m^2, sum of R_j I_j R_j^T over j >= i
 };
 
+// A load local to each joint (load(data.sub[i]) is its LocalLoad): its rows added to out
+// (nq), and with add_local_stiffness its 2 x 2 blocks of d rows / dq added to out (nq x nq).
+template <class Load>
+void add_local_forces(const TailModel& model, const TailData& data, Load load, Eigen::Ref<VectorX> out) {
+  for (int i = 1; i <= model.n; ++i) {
+    const Vector2& f = load(data.sub[i]).force;
+    out[model.phi(i)] += f[0];
+    out[model.theta(i)] += f[1];
+  }
+}
+template <class Load>
+void add_local_stiffness(const TailModel& model, const TailData& data, Load load, Eigen::Ref<MatrixX> out) {
+  for (int i = 1; i <= model.n; ++i) {
+    const Matrix2& K = load(data.sub[i]).stiffness;
+    const int a = model.phi(i), b = model.theta(i);
+    out(a, a) += K(0, 0);
+    out(a, b) += K(0, 1);
+    out(b, a) += K(1, 0);
+    out(b, b) += K(1, 1);
+  }
+}
+
 // Throws std::logic_error naming `who` unless every stage bit of `needed` holds.
 [[noreturn]] void stage_error(const TailData& data, unsigned needed, const char* who);
 inline void require(const TailData& data, unsigned needed, const char* who) {

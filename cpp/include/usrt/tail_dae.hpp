@@ -8,6 +8,7 @@
 
 #include <vector>
 
+#include "usrt/ida_integrator.hpp"
 #include "usrt/model.hpp"
 
 namespace usrt {
@@ -39,6 +40,10 @@ class TailDae {
   VectorX rows_;
   MatrixX K_, M_, J_, d_dq_, d_dv_;
 };
+
+// IDA's settings for the DAE of `model`: its size, q and v differential and the tensions
+// algebraic, the kinematic rows q' - v for the Newton solver.
+IdaSettings tail_ida_settings(const TailModel& model, double rtol, double atol, long max_steps);
 
 // The block system of the taut cables `rows` (indices 3k + j into J's rows)
 //   [M J_t^T; J_t 0] [x; lambda] = [top; bottom]
