@@ -149,7 +149,9 @@ def test_slow_sweep_releases_where_the_corrected_statics_does():
     10 ms sampling (what is left: the neglected inertia and the rates by finite differences)."""
     tail = usrt.Tail()
     t, q = sweep_q(steps=2001, t_end=20.0)
-    res = tail.simulate(usrt.Trajectory(t, q_des=q), t[::100])
+    trajectory = usrt.Trajectory(t, q_des=q)
+    t, q = t[t <= 12.0], q[t <= 12.0]  # past both releases
+    res = tail.simulate(trajectory, t[::100])
     statics = tail.static_trajectory(np.array([tail.cable_displacements(x) for x in q]))
     v = np.gradient(statics.q, t, axis=0)
     releases = [e for e in res.events if e["segment"] == 2 and len(e["from"]) == 2]

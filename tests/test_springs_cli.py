@@ -1,4 +1,5 @@
-"""usrt-springs end to end."""
+"""usrt-springs end to end: in-process through usrt.springs_cli.main, and once as the
+installed console script."""
 
 import json
 import os
@@ -9,16 +10,18 @@ import numpy as np
 import pytest
 
 import usrt
+from helpers import run_main
+from usrt import springs_cli
 from usrt.springs import design
 
 
 def run(*args):
-    exe = os.path.join(os.path.dirname(sys.executable), "usrt-springs")
-    return subprocess.run([exe, *args], capture_output=True, text=True)
+    return run_main(springs_cli.main, *args)
 
 
 def test_table_has_a_column_per_method_and_a_row_per_joint():
-    p = run()
+    exe = os.path.join(os.path.dirname(sys.executable), "usrt-springs")
+    p = subprocess.run([exe], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     lines = p.stdout.splitlines()
     assert "zero" in lines[1] and "vertical (free)" in lines[1] and "horizontal (k>=0)" in lines[1]
