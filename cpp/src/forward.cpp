@@ -14,8 +14,8 @@ namespace usrt {
 namespace {
 // everything internal to subsegment i at the joint's trig values, for the scalar S
 template <class S>
-void subsegment_pass(const SubsegmentGeometry& g, const S& cp, const S& sp, const S& ct, const S& st,
-                     SubsegmentState& out) {
+[[gnu::noinline]] void subsegment_pass(const SubsegmentGeometry& g, const S& cp, const S& sp, const S& ct, const S& st,
+                     SubsegmentState& USRT_RESTRICT out) {
   const JointFrame<S> frame = joint_frame(cp, sp, ct, st);
   evaluate_cable_chords(g, frame, out.chords);
   evaluate_extension_spring(g, frame, out.extension);

@@ -9,6 +9,13 @@ namespace {
 Eigen::Vector3d moment_about_joint(const TailData& data, int i) {
   return data.subtree_first[i] - data.subtree_mass[i] * data.o[i];
 }
+// g . (a x b), written out, with the level base's g along -e_x taken on its own (the rows
+// and their Hessian form it nq^2 times; Eigen's cross and dot cost several times as much)
+inline double triple(const Eigen::Vector3d& g, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  if (g.y() == 0.0 && g.z() == 0.0) return g.x() * (a.y() * b.z() - a.z() * b.y());
+  return g.x() * (a.y() * b.z() - a.z() * b.y()) + g.y() * (a.z() * b.x() - a.x() * b.z()) +
+         g.z() * (a.x() * b.y() - a.y() * b.x());
+}
 }  // namespace
 
 void add_gravity_forces(const TailModel& model, const TailData& data, Eigen::Ref<VectorX> out) {
@@ -17,8 +24,8 @@ void add_gravity_forces(const TailModel& model, const TailData& data, Eigen::Ref
   for (int i = 1; i <= model.n; ++i) {
     // rho . (G x g) = g . (rho x G)
     const Eigen::Vector3d G = moment_about_joint(data, i);
-    out[model.phi(i)] += g.dot(data.rho[i].cross(G));
-    out[model.theta(i)] += g.dot(data.gam[i].cross(G));
+    out[model.phi(i)] += triple(g, data.rho[i], G);
+    out[model.theta(i)] += triple(g, data.gam[i], G);
   }
 }
 
@@ -31,7 +38,7 @@ void add_gravity_stiffness(const TailModel& model, const TailData& data, Eigen::
     const Eigen::Vector3d w = joint_axis(model, data, s).cross(moment_about_joint(data, js));
     for (int f = 0; f < model.nq; ++f) {
       if (chain_rank(model, f) > chain_rank(model, s)) continue;
-      const double h = -g.dot(joint_axis(model, data, f).cross(w));
+      const double h = -triple(g, joint_axis(model, data, f), w);
       out(f, s) -= h;
       if (f != s) out(s, f) -= h;
     }

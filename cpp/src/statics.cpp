@@ -289,6 +289,8 @@ StaticResult StaticSolver::solve_fixed(const Eigen::Ref<const MatrixX>& delta_de
 // One solve's search over taut sets: the choices tried, the work done and the most
 // informative failure (converged but unphysical beats unconverged).
 struct StaticSolver::Search {
+  Search(const Eigen::Ref<const MatrixX>& delta_des, const VectorX& start, const MatrixX* T0)
+      : delta_des(delta_des), start(start), T0(T0) {}
   const Eigen::Ref<const MatrixX>& delta_des;
   const VectorX& start;
   const MatrixX* T0;
@@ -305,7 +307,7 @@ StaticResult StaticSolver::solve(const Eigen::Ref<const MatrixX>& delta_des, con
   if (taut0 != nullptr) check_taut(model_, *taut0);
   const VectorX start = q0 != nullptr ? *q0 : VectorX::Zero(model_.nq);
   std::fill(tried_.begin(), tried_.end(), 0);
-  Search search{delta_des, start, T0};
+  Search search(delta_des, start, T0);
   StaticResult r = taut0 != nullptr ? search_from(search, *taut0) : search_all(search);
   if (!r.physical) {
     r = search.failure;

@@ -78,3 +78,38 @@ TEST(Inertia, BiasMatchesLagrange) {
     EXPECT_TRUE(near(h, lagrange, 1e-7));
   }
 }
+
+TEST(Inertia, TheTailsWrenchIsMinusTheRateOfItsMomentum) {
+  // MODEL.md section 8: sum F_j = -dP/dt and sum N_j + c_j x F_j = -dH_o/dt about o_1, with
+  // P and H_o summed over the links from their COM velocities and angular velocities
+  const TailModel m{Parameters()};
+  TailData d(m);
+  auto momentum = [&](const VectorX& q, const VectorX& qd) {
+    forward_kinematics(m, d, q);
+    forward_velocity(m, d, qd);
+    Eigen::Vector3d P = Eigen::Vector3d::Zero(), H = Eigen::Vector3d::Zero(), v_o = Eigen::Vector3d::Zero();
+    for (int i = 1; i <= m.n; ++i) {
+      if (i > 1) v_o += d.omega[i - 1].cross(d.o[i] - d.o[i - 1]);
+      const Eigen::Vector3d v_c = v_o + d.omega[i].cross(d.c[i] - d.o[i]);
+      const Eigen::Matrix3d I = d.R[i] * m.inertia_body[i] * d.R[i].transpose();
+      P += m.params.mass[i - 1] * v_c;
+      H += d.c[i].cross(m.params.mass[i - 1] * v_c) + I * d.omega[i];
+    }
+    Eigen::Matrix<double, 6, 1> out;
+    out << P, H;
+    return out;
+  };
+  std::mt19937 rng(53);
+  for (int trial = 0; trial < 5; ++trial) {
+    const VectorX q = random_q(rng, m.nq, 1.0), qd = random_q(rng, m.nq, 3.0), qdd = random_q(rng, m.nq, 30.0);
+    const double h = 1e-6;
+    const Eigen::Matrix<double, 6, 1> rate =
+        (momentum(q + h * qd + 0.5 * h * h * qdd, qd + h * qdd) - momentum(q - h * qd + 0.5 * h * h * qdd, qd - h * qdd)) /
+        (2 * h);
+    forward_kinematics(m, d, q);
+    forward_velocity(m, d, qd);
+    forward_acceleration(m, d, qdd);
+    EXPECT_TRUE(near(d.inertia_force, -rate.head<3>(), 1e-7)) << "trial " << trial;
+    EXPECT_TRUE(near(d.inertia_moment, -rate.tail<3>(), 1e-7)) << "trial " << trial;
+  }
+}

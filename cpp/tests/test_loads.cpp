@@ -79,7 +79,7 @@ TEST(Loads, CompressionSpringIsSmoothThroughStraight) {
   const double below = lo * (1 - 1e-9), above = hi * (1 + 1e-9);
   ASSERT_LT(sin2(below), kBendSeriesBelow);
   ASSERT_GE(sin2(above), kBendSeriesBelow);
-  Matrix2 K_below, K_above;
+  Matrix2 K_below = Matrix2::Zero(), K_above = Matrix2::Zero();
   for (double a : {0.0, 1e-9, 1e-4, below, above, 1e-2}) {
     VectorX q = VectorX::Zero(m.nq);
     q[m.phi(2)] = a;

@@ -22,7 +22,7 @@ namespace usrt {
 // The three chords at the joint frame f (with AD2: their Hessians too), into out. Run by
 // forward_position.
 template <class S>
-void evaluate_cable_chords(const SubsegmentGeometry& g, const JointFrame<S>& f, ChordState& out) {
+USRT_INLINE void evaluate_cable_chords(const SubsegmentGeometry& g, const JointFrame<S>& f, ChordState& USRT_RESTRICT out) {
   using std::sqrt;
   for (int j = 0; j < 3; ++j) {
     const Vec3<S> hp = f.Q * g.hole_upper[j].cast<S>();

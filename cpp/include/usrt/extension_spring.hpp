@@ -12,7 +12,8 @@ namespace usrt {
 // The spring's length, its gradient and its generalised force at the joint frame f (with
 // AD2: their derivatives too), into out. Run by forward_position.
 template <class S>
-void evaluate_extension_spring(const SubsegmentGeometry& g, const JointFrame<S>& f, ExtensionSpringState& out) {
+USRT_INLINE void evaluate_extension_spring(const SubsegmentGeometry& g, const JointFrame<S>& f,
+                                           ExtensionSpringState& USRT_RESTRICT out) {
   using std::sqrt;
   const Vec3<S> bp = f.Q * g.anchor_upper.cast<S>();
   const Vec3<S> s = g.anchor_lower.cast<S>() - bp;

@@ -13,7 +13,7 @@ namespace usrt {
 // The elastic generalised force -k0 (beta - beta_lim) grad(beta) at the bend b (with AD2:
 // its derivative too), into out. Run by forward_position.
 template <class S>
-void evaluate_joint_stop(const SubsegmentGeometry& g, const JointBend<S>& b, LocalLoad& out) {
+USRT_INLINE void evaluate_joint_stop(const SubsegmentGeometry& g, const JointBend<S>& b, LocalLoad& USRT_RESTRICT out) {
   using std::sqrt;
   if (value_of(b.beta) > g.beta_lim) {
     // beta is far from 0 there: sin beta from its square

@@ -14,6 +14,12 @@
 #include <cmath>
 #include <unsupported/Eigen/AutoDiff>
 
+// The subsegment's loads are evaluated in one pass (forward.cpp): inlined there, their shared
+// rotation and trig values stay in registers, and with their outputs declared unaliased
+// the geometry is not read again after every store.
+#define USRT_INLINE [[gnu::always_inline]] inline
+#define USRT_RESTRICT __restrict__
+
 namespace usrt {
 
 using Vector2 = Eigen::Vector2d;
@@ -74,7 +80,7 @@ struct JointFrame {
   Vec3<S> yaw_axis;
 };
 template <class S>
-JointFrame<S> joint_frame(const S& cp, const S& sp, const S& ct, const S& st) {
+USRT_INLINE JointFrame<S> joint_frame(const S& cp, const S& sp, const S& ct, const S& st) {
   JointFrame<S> f;
   f.Q << cp, sp * st, sp * ct, S(0.0), ct, -st, -sp, cp * st, cp * ct;
   f.yaw_axis = f.Q.col(0);
@@ -105,7 +111,7 @@ struct JointBend {
 };
 constexpr double kBendSeriesBelow = 1e-6;  // sin^2 beta below which beta / sin beta is its series
 template <class S>
-JointBend<S> joint_bend(const S& cp, const S& sp, const S& ct, const S& st) {
+USRT_INLINE JointBend<S> joint_bend(const S& cp, const S& sp, const S& ct, const S& st) {
   using std::sqrt;
   JointBend<S> b;
   b.sin2 = st * st + sp * sp * ct * ct;
@@ -126,11 +132,11 @@ JointBend<S> joint_bend(const S& cp, const S& sp, const S& ct, const S& st) {
 // A local load's generalised force into its state: the value, and with AD2 its 2 x 2
 // derivative.
 template <class State>
-void store_force(const Vec2<double>& f, State& out) {
+USRT_INLINE void store_force(const Vec2<double>& f, State& out) {
   out.force = f;
 }
 template <class State>
-void store_force(const Vec2<AD2>& f, State& out) {
+USRT_INLINE void store_force(const Vec2<AD2>& f, State& out) {
   out.force << f[0].value(), f[1].value();
   out.stiffness.row(0) = f[0].derivatives().transpose();
   out.stiffness.row(1) = f[1].derivatives().transpose();
