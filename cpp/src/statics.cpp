@@ -341,21 +341,19 @@ StaticResult StaticSolver::attempt(Search& search, const TautSets& taut) {
 }
 
 StaticResult StaticSolver::search_all(Search& search) {
-  // every all-pairs choice, keeping the physical one whose followers are least stretched
+  // in the search order: the all-pairs choices, keeping the physical one whose followers are
+  // least stretched, until the first choice with a segment on one cable or none; that one
+  // and the rest only while no pair has held (the first physical one is the answer)
   StaticResult best;
   for (const TautSets& taut : search_order_) {
-    if (!all_pairs(taut)) continue;
+    const bool pairs = all_pairs(taut);
+    if (!pairs && best.physical) return best;
     StaticResult r = attempt(search, taut);
-    if (r.physical && (!best.physical || r.follower_stretch < best.follower_stretch)) best = std::move(r);
+    if (!r.physical) continue;
+    if (!pairs) return r;
+    if (!best.physical || r.follower_stretch < best.follower_stretch) best = std::move(r);
   }
-  if (best.physical) return best;
-  // failing that, the first physical choice with a segment on one cable or none
-  for (const TautSets& taut : search_order_) {
-    if (all_pairs(taut)) continue;
-    StaticResult r = attempt(search, taut);
-    if (r.physical) return r;
-  }
-  return StaticResult();
+  return best;
 }
 
 StaticResult StaticSolver::search_from(Search& search, const TautSets& taut0) {

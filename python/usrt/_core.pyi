@@ -291,10 +291,12 @@ class Tail:
         Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
         
         Usually two cables of each segment are taut (T >= 0, delta(q) = delta_des) and the
-        third follows, paid out to the shape. Without taut, every all-pairs choice is solved
-        and the physical one whose followers are least stretched is returned; where no pair
-        holds without a pushing cable, a segment hangs on one cable or none, its slack cables
-        not stretched (delta(q) <= delta_des). With taut (one tuple of cable numbers per
+        third follows, paid out to the shape. Without taut, the choices are solved in the
+        search order (pairs first, then single cables, then none, summed over the segments): of
+        the all-pairs ones ahead of the first with a single cable, the physical one whose
+        followers are least stretched is returned; where no pair holds without a pushing cable,
+        a segment hangs on one cable or none, its slack cables not stretched
+        (delta(q) <= delta_des). With taut (one tuple of cable numbers per
         segment, e.g. ((1, 2), (2, 3)); (3,), () or (1, 2, 3) too) only that choice is solved and
         result.physical says whether it holds.
         q0 (nq,) and T0 (3, n_segments) are the initial guess.

@@ -65,10 +65,10 @@ class StaticSolver {
   // delta_des: 3 x n_segments. q0 (nq) and T0 (3 x n_segments) are the warm start.
   // With taut0 (per segment masks), the search starts there and moves to neighbouring
   // sets as tensions or slack demand (continuation along a trajectory), then to the
-  // nearest others. Without it, every all-pairs choice is solved and the physical one
-  // whose followers are least stretched is kept; failing that, the first physical one in
-  // the search order (taut_sets.hpp). All three taut is outside the model and only
-  // solved by solve_fixed.
+  // nearest others. Without it, the choices are solved in the search order (taut_sets.hpp):
+  // of the all-pairs ones ahead of the first with a segment on one cable or none, the
+  // physical one whose followers are least stretched is kept; failing that, the first
+  // physical choice. All three taut is outside the model and only solved by solve_fixed.
   StaticResult solve(const Eigen::Ref<const MatrixX>& delta_des, const VectorX* q0 = nullptr,
                      const MatrixX* T0 = nullptr, const std::vector<int>* taut0 = nullptr);
 
