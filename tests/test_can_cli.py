@@ -14,9 +14,9 @@ import pytest
 
 import usrt
 from firmware_sim import cli as firmware_cli
-from firmware_sim.drive import MotorModel
 from helpers import EXAMPLES, run_main, sweep_q
 from usrt import cli
+from usrt.control.motor_model import MotorModel
 
 SWEEP = os.path.join(EXAMPLES, "sweep.csv")
 VCAN0 = os.path.exists("/sys/class/net/vcan0")

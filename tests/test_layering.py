@@ -99,7 +99,7 @@ def test_stream_run_starts_whatever_the_entry_point_names(monkeypatch):
     monkeypatch.setattr(simulated_modules, "installed", lambda: {"stand-in": EntryPoint()})
     module = ActuationModule().validate()
     t = np.linspace(0.0, 0.1, 11)
-    sp = module.setpoints(t, np.zeros((11, 3, 2)), np.zeros((11, 3, 2)), np.full((11, 2), 123))
+    sp = module.setpoints(t, np.zeros((11, 3, 2)), np.zeros((11, 3, 2)), [((1, 2, 3), (1, 2, 3))] * 11)
     config = {"interface": "virtual", "channel": f"usrt-layering-{os.getpid()}"}
     run = StreamRun(module, sp, config, sim=True, speed="fast")
     try:
