@@ -15,7 +15,7 @@ def trajectory(n=201, t_end=1.0):
     delta[:, 0, 0] = 0.004 * np.sin(2 * np.pi * t)  # cable 1 of segment 1, m
     T = np.zeros((n, 3, 2))
     T[:, 1, 1] = 12.0                                # cable 2 of segment 2, N
-    pairs = np.tile([12, 23], (n, 1))
+    pairs = [((1, 2), (2, 3))] * n
     return t, delta, T, pairs
 
 
@@ -55,8 +55,8 @@ def slack_run(n=1001, t_end=1.0, taut=(400, 600)):
     """Cable 1 of segment 1 taut over samples taut[0]:taut[1], slack otherwise; nothing moves."""
     t = np.linspace(0, t_end, n)
     delta, T = np.zeros((n, 3, 2)), np.zeros((n, 3, 2))
-    pairs = np.tile([23, 23], (n, 1))
-    pairs[taut[0]:taut[1], 0] = 12
+    pairs = [((2, 3), (2, 3))] * n
+    pairs[taut[0]:taut[1]] = [((1, 2), (2, 3))] * (taut[1] - taut[0])
     return t, delta, T, pairs
 
 
@@ -104,7 +104,7 @@ def test_a_short_slack_run_eases_in_and_out_at_once():
     <= 2 * 10/sqrt(3) + 2 * (15/8)^2 in slack_margin / slack_ramp^2, times the step)."""
     m = ActuationModule(slack_margin=0.002, slack_ramp=0.05)
     t, delta, T, pairs = slack_run(n=10001, taut=(0, 10001))
-    pairs[4000:4600, 0] = 23  # slack from sample 4000 to 4599; taut at 3999 and 4600
+    pairs[4000:4600] = [((2, 3), (2, 3))] * 600  # slack from sample 4000 to 4599; taut at 3999 and 4600
     sp = m.setpoints(t, delta, T, pairs)
     c = 1.0 / m.motors[0].counts_per_metre()
     margin = sp.position[:, 0] * c
@@ -196,24 +196,25 @@ def test_resample_to_the_cycle_rate():
     delta[:, 2, 1] = 0.01 * t      # linear: resampled exactly
     T = np.zeros((11, 3, 2))
     T[:, 0, 0] = 3.0 + t
-    pairs = np.tile([12, 23], (11, 1))
-    pairs[6:, 1] = 13              # a switch at 0.3 s
+    pairs = [((1, 2), (2, 3))] * 6 + [((1, 2), (1, 3))] * 5  # a switch at 0.3 s
     tc, dc, Tc, pc = m.resample(t, delta, T, pairs, rate_hz=250.0)
     assert len(tc) == 126 and tc[-1] == pytest.approx(0.5) and np.allclose(np.diff(tc), 0.004)
     assert np.allclose(dc[:, 2, 1], 0.01 * tc) and np.allclose(Tc[:, 0, 0], 3.0 + tc)
-    assert (pc[tc < 0.3 - 1e-9, 1] == 23).all() and (pc[tc >= 0.3 - 1e-9, 1] == 13).all()
+    seg2 = np.array([sets[1] for sets in pc])
+    assert (seg2[tc < 0.3 - 1e-9] == (2, 3)).all() and (seg2[tc >= 0.3 - 1e-9] == (1, 3)).all()
 
 
 @pytest.mark.parametrize("change, words", [
     (lambda t, d, T, p: (t, d[:, :2], T, p), r"delta: expected shape \(11, 3, 2\) for 11 samples, got \(11, 2, 2\)"),
     (lambda t, d, T, p: (t, d, T[:-1], p), r"T: expected shape \(11, 3, 2\)"),
-    (lambda t, d, T, p: (t, d, T, p[:, :1]), r"pairs: expected shape \(11, 2\)"),
+    (lambda t, d, T, p: (t, d, T, p[:-1]), r"taut: expected one entry per sample \(11\), got 10"),
+    (lambda t, d, T, p: (t, d, T, [((1, 2),)] * 11), r"taut\[0\]: expected None or 2 tuples"),
     (lambda t, d, T, p: (t[::-1], d, T, p), "t: expected increasing finite times"),
 ])
 def test_resample_refuses_arrays_that_do_not_fit(change, words):
     module = ActuationModule().validate()
     t = np.linspace(0, 0.1, 11)
-    args = change(t, np.zeros((11, 3, 2)), np.zeros((11, 3, 2)), np.full((11, 2), 12))
+    args = change(t, np.zeros((11, 3, 2)), np.zeros((11, 3, 2)), [((1, 2), (1, 2))] * 11)
     with pytest.raises(ValueError, match=words):
         module.resample(*args)
 
@@ -226,7 +227,7 @@ def test_a_stream_run_validates_its_module():
     module = ActuationModule()
     t = np.linspace(0, 0.1, 11)
     sp = module.setpoints(*ActuationModule().validate().resample(t, np.zeros((11, 3, 2)), np.zeros((11, 3, 2)),
-                                                                 np.full((11, 2), 12)))
+                                                                 [((1, 2), (1, 2))] * 11))
     run = StreamRun(module, sp, {"interface": "virtual", "channel": "validate-test", "bitrate": 1_000_000}, sim=True)
     try:
         assert [m.node_id for m in module.motors] == [1, 2, 3, 4, 5, 6]

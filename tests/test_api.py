@@ -113,7 +113,10 @@ def test_inputs_accept_sequences_and_non_contiguous_arrays(tail):
         (lambda t: t.joint_equations(np.zeros(12), np.full(12, np.inf), np.zeros(12), np.zeros((3, 2))), "qd:"),
         (lambda t: t.solve_static(np.zeros((2, 3))), r"delta_des: expected shape \(3, 2\)"),
         (lambda t: t.solve_static(np.zeros((3, 2)), q0=np.zeros(3)), "q0:"),
-        (lambda t: t.solve_static(np.zeros((3, 2)), pairs=[12, 45]), "pairs: 45"),
+        (lambda t: t.solve_static(np.zeros((3, 2)), taut=((1, 2), (4, 5))), r"taut\[1\]: 4 is not a cable number"),
+        (lambda t: t.solve_static(np.zeros((3, 2)), taut=[12, 23]), r"taut\[0\]: expected a tuple of cable numbers"),
+        (lambda t: t.solve_static(np.zeros((3, 2)), taut=((1, 2),)), "taut: expected one tuple .* per segment"),
+        (lambda t: t.solve_static(np.zeros((3, 2)), taut=((1, 1), (2, 3))), r"taut\[0\]: cable 1 given twice"),
         (lambda t: t.static_trajectory(np.zeros((5, 3))), r"delta_des_seq: expected shape \(steps, 3, 2\)"),
         (lambda t: t.kinematics("abc"), "q: expected real numbers, got 'abc'"),
         # NumPy would turn these into numbers: strings, complex values, booleans

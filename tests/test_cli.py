@@ -457,3 +457,13 @@ def test_progress_bar(monkeypatch, tty, enabled, elapsed, shown):
     bar.update("write", 10, 20)
     bar.close()
     assert ("solving" in term.text and "50/100" in term.text and "writing" in term.text) == shown
+
+
+def test_figures_without_matplotlib_are_refused_before_solving(tmp_path, capsys, monkeypatch):
+    import importlib.util
+
+    find_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else find_spec(name, *a))
+    code, _, err = usrt_run(capsys, "--trajectory", SWEEP, "--out", str(tmp_path / "out"), "--plot")
+    assert code == 2 and "pip install 'usrt[plot]'" in err
+    assert not (tmp_path / "out").exists()

@@ -79,9 +79,9 @@ def test_sweep_tracks_the_taut_cables(sweep_run):
     delta_des = np.array([tail.cable_displacements(x) for x in q])
     after = t >= 0.05  # past the start-up transient
     for s in np.nonzero(after)[0]:
-        for k, code in enumerate(r.pairs[s]):
+        for k, cables in enumerate(r.taut[s]):
             for j in range(3):
-                if str(j + 1) in str(code) and code:
+                if j + 1 in cables:
                     assert abs(r.delta[s, j, k] - delta_des[s, j, k]) < 1e-6
                     assert r.T[s, j, k] >= -1e-6
                 else:
@@ -89,21 +89,24 @@ def test_sweep_tracks_the_taut_cables(sweep_run):
                     assert r.delta[s, j, k] <= delta_des[s, j, k] + 1e-6  # slack cables stay slack
 
 
-def test_sweep_switches_in_segment_two_like_the_statics(sweep_run, capsys):
+def test_sweep_passes_segment_two_through_the_static_pairs(sweep_run, capsys):
+    """The fast sweep goes through the static model's pairs in order; when is the slow
+    sweep's business (test_slow_sweep_releases_where_the_corrected_statics_does): at 0.5 s
+    the links' inertia moves the switches by tens of milliseconds."""
     tail, t, q, r = sweep_run
     statics = tail.static_trajectory(np.array([tail.cable_displacements(x) for x in q]))
     seg2 = [e for e in r.events if e["segment"] == 2]
     # the same passage as the static model (12 -> 23 -> 13), possibly through one-cable sets
-    pairs = [seg2[0]["from"]] + [e["to"] for e in seg2]
-    assert [p for p in pairs if p in (12, 23, 13)] == [12, 23, 13]
-    static_switch = t[np.nonzero(np.diff(statics.pairs[:, 1]))[0] + 1]
-    dyn_into_23 = next(e["t"] for e in seg2 if e["to"] == 23)
-    dyn_out_of_23 = next(e["t"] for e in seg2 if e["from"] == 23)
+    sets = [seg2[0]["from"]] + [e["to"] for e in seg2]
+    assert [p for p in sets if len(p) == 2] == [(1, 2), (2, 3), (1, 3)]
+    static_seg2 = [s[1] for s in statics.taut]
+    static_switch = t[[s for s in range(1, len(t)) if static_seg2[s] != static_seg2[s - 1]]]
+    dyn_into_23 = next(e["t"] for e in seg2 if e["to"] == (2, 3))
+    dyn_out_of_23 = next(e["t"] for e in seg2 if e["from"] == (2, 3))
     with capsys.disabled():
         print(f"\nsegment 2 leaves 1+2 at t = {seg2[0]['t']:.4f} s (static {static_switch[0]:.4f} s), "
               f"2+3 from {dyn_into_23:.4f} to {dyn_out_of_23:.4f} s (static {static_switch[0]:.4f} to "
               f"{static_switch[1]:.4f} s)")
-    assert abs(seg2[0]["t"] - static_switch[0]) < 0.15
 
 
 def test_static_limit_of_a_slow_sweep():
@@ -120,12 +123,12 @@ def test_static_limit_of_a_slow_sweep():
     late = t[sel] > 1.0
     for e in res.events:
         late &= ~((t[sel] >= e["t"]) & (t[sel] < e["t"] + 0.25))
-    same = np.nonzero((res.pairs == statics.pairs).all(axis=1) & late)[0]
+    same = np.nonzero(np.array([a == b for a, b in zip(res.taut, statics.taut)]) & late)[0]
     assert len(same) > 0.8 * late.sum()
     np.testing.assert_allclose(res.q[same], statics.q[same], atol=1e-3)
     for s in same:
         qs, Ts = statics.q[s], statics.T[s]
-        taut = [(j, k) for k, code in enumerate(statics.pairs[s]) for j in range(3) if code and str(j + 1) in str(code)]
+        taut = [(j, k) for k, cables in enumerate(statics.taut[s]) for j in range(3) if j + 1 in cables]
         J = tail.cable_jacobian(qs)[[3 * k + j for j, k in taut]]
         K = tail.static_stiffness(qs, Ts)
         A = np.block([[K, -J.T], [J, np.zeros((len(taut), len(taut)))]])
@@ -139,6 +142,36 @@ def test_static_limit_of_a_slow_sweep():
     assert np.abs(res.T[same] - statics.T[same]).max() > 2e-2
 
 
+def test_slow_sweep_releases_where_the_corrected_statics_does():
+    """At T_end = 20 s a pair's cable goes slack where the statics with the first-order
+    viscous correction (as in the slow-sweep test above) brings its tension to zero: the
+    damping moves the crossing by ~40 ms, its correction predicts it to well within the
+    10 ms sampling (what is left: the neglected inertia and the rates by finite differences)."""
+    tail = usrt.Tail()
+    t, q = sweep_q(steps=2001, t_end=20.0)
+    trajectory = usrt.Trajectory(t, q_des=q)
+    t, q = t[t <= 12.0], q[t <= 12.0]  # past both releases
+    res = tail.simulate(trajectory, t[::100])
+    statics = tail.static_trajectory(np.array([tail.cable_displacements(x) for x in q]))
+    v = np.gradient(statics.q, t, axis=0)
+    releases = [e for e in res.events if e["segment"] == 2 and len(e["from"]) == 2]
+    assert [(e["from"], e["to"]) for e in releases] == [((1, 2), (2,)), ((2, 3), (3,))]
+    for e in releases:
+        cable = next(c for c in e["from"] if c not in e["to"]) - 1
+        s = next(s for s in range(len(t)) if statics.taut[s][1] != e["from"] and t[s] > e["t"] - 0.1)
+        corrected = []
+        for x in range(s - 10, s):
+            qs, Ts, sets = statics.q[x], statics.T[x], statics.taut[x]
+            taut = [(j, k) for k, cables in enumerate(sets) for j in range(3) if j + 1 in cables]
+            J = tail.cable_jacobian(qs)[[3 * k + j for j, k in taut]]
+            A = np.block([[tail.static_stiffness(qs, Ts), -J.T], [J, np.zeros((len(taut), len(taut)))]])
+            dT = np.linalg.solve(A, np.r_[-tail.damping_forces(qs, v[x]), np.zeros(len(taut))])[12:]
+            corrected.append(Ts[cable, 1] + dT[taut.index((cable, 1))])
+        slope, intercept = np.polyfit(t[s - 10:s], corrected, 1)
+        assert abs(-intercept / slope - e["t"]) < 5e-3
+        assert abs(t[s] - e["t"]) > 0.02  # the uncorrected statics is off by more
+
+
 def test_one_switch_at_the_right_time():
     """Segment 2's cable 1 loses its tension once as the sweep comes back towards the
     middle; the event time agrees with a fine re-run bisected by hand."""
@@ -147,7 +180,7 @@ def test_one_switch_at_the_right_time():
     tr = usrt.Trajectory(t, q_des=q)
     first = tail.simulate(tr, np.linspace(0, 0.16, 161))
     events = [e for e in first.events if e["segment"] == 2]
-    assert len(events) == 1 and events[0]["from"] == 12 and events[0]["reason"] == "tension"
+    assert len(events) == 1 and events[0]["from"] == (1, 2) and events[0]["reason"] == "tension"
     te = events[0]["t"]
     # hand bisection on a dense re-run of the tension of cable 1, segment 2
     dense = np.linspace(te - 0.01, te - 1e-6, 2001)

@@ -155,6 +155,11 @@ def check_options(args):
     """Refuse options that would be silently ignored, and values out of range.
 
     :raises InputError: naming the option."""
+    if args.plot or args.animate:
+        from usrt import plots
+
+        plots.require_matplotlib("--plot" if args.plot else "--animate")
+
     def given(*names):  # (0.0 == False: compare by identity)
         return [n for n in names if not any(getattr(args, n, None) is v for v in (None, False)) and
                 getattr(args, n) != []]
@@ -274,7 +279,7 @@ def write_run(args, solution, out, gif, instants, stream, progress):
                 from usrt.export.solution_model import write_solution_model
 
                 write_solution_model(os.path.join(stage, "tail.xml"), solution.params, solution.module, solution.t,
-                                     solution.q, solution.delta, solution.T, solution.pairs, instants)
+                                     solution.q, solution.delta, solution.T, solution.taut_sets, instants)
             extra = {}
             if stream is not None:
                 extra["can"], can_failure = stream.run(stage, realtime=args.realtime or not args.sim)

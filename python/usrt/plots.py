@@ -7,9 +7,20 @@ span of every failed sample is shaded red in the time plots; a pose that did not
 says so in place of the tail. A plot with nothing to show says why.
 """
 
+import importlib.util
+
 import numpy as np
 
+from usrt.errors import InputError
+
 FAILED_COLOUR = "#d62728"
+
+
+def require_matplotlib(option):
+    """:raises InputError: naming the command-line ``option`` unless matplotlib (the ``plot``
+    extra) is installed."""
+    if importlib.util.find_spec("matplotlib") is None:
+        raise InputError(f"{option} draws with matplotlib, which is not installed: pip install 'usrt[plot]'")
 
 
 def _pyplot():

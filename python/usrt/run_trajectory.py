@@ -163,38 +163,38 @@ def _kinematic(tail, traj, rtol, atol, progress):
 def _static(tail, traj, rtol, atol, progress):
     delta_des = traj.delta_des if traj.kind == "delta" else _cable_displacements(tail, traj.q_des)
     steps = len(traj.t)
-    pairs = traj.pairs()
-    if pairs is None:
+    fixed = traj.taut()
+    if fixed is None:
         # in chunks, each continuing from the last converged step, for the progress bar
         q = np.full((steps, tail.nq), np.nan)
         T = np.full((steps, 3, tail.n_segments), np.nan)
-        codes = np.full((steps, tail.n_segments), -1)
+        sets = [None] * steps
         status = np.empty(steps, dtype=object)
         iterations = np.zeros(steps, int)
         warm = {}
         for start in range(0, steps, _CHUNK):
             part = slice(start, min(start + _CHUNK, steps))
             sol = tail.static_trajectory(delta_des[part], **warm)
-            q[part], T[part], codes[part] = sol.q, sol.T, sol.pairs
+            q[part], T[part], sets[part] = sol.q, sol.T, sol.taut
             status[part], iterations[part] = sol.status, sol.iterations
             ok = np.nonzero(sol.converged)[0]
             if ok.size:
                 s = ok[-1]
-                warm = {"q0": sol.q[s], "T0": sol.T[s], "pairs": list(sol.pairs[s])}
+                warm = {"q0": sol.q[s], "T0": sol.T[s], "taut": sol.taut[s]}
             progress(part.stop)
     else:
         # two cables per segment prescribed: those are tensioned throughout
         q = np.full((steps, tail.nq), np.nan)
         T = np.full((steps, 3, tail.n_segments), np.nan)
-        codes = np.full((steps, tail.n_segments), -1)
+        sets = [None] * steps
         status, iterations = np.empty(steps, dtype=object), np.zeros(steps, int)
         q0 = T0 = None
         for s in range(steps):
-            r = tail.solve_static(delta_des[s], q0=q0, T0=T0, pairs=pairs)
+            r = tail.solve_static(delta_des[s], q0=q0, T0=T0, taut=fixed)
             iterations[s] = r.iterations
             status[s] = "negative_tension" if r.converged and not r.physical else r.status
             if r.converged:
-                q[s], T[s], codes[s] = r.q, r.T, r.pairs
+                q[s], T[s], sets[s] = r.q, r.T, r.taut
                 q0, T0 = r.q, r.T
             if s % _CHUNK == _CHUNK - 1 or s == steps - 1:
                 progress(s + 1)
@@ -202,7 +202,7 @@ def _static(tail, traj, rtol, atol, progress):
     q[~ok], T[~ok] = np.nan, np.nan  # an unconverged sample has no shape
     delta = _cable_displacements(tail, q)
     stats = {"newton_iterations_total": int(np.sum(iterations)), "newton_iterations_max": int(np.max(iterations))}
-    return dict(q=q, T=T, delta=delta, taut=taut_sets.from_engine(codes), status=status), stats
+    return dict(q=q, T=T, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments), status=status), stats
 
 
 def _dynamic(tail, traj, rtol, atol, progress):
@@ -220,16 +220,16 @@ def _dynamic(tail, traj, rtol, atol, progress):
     v = np.full_like(q, np.nan)
     T = np.full((steps, 3, tail.n_segments), np.nan)
     delta = np.full_like(T, np.nan)
-    codes = np.full((steps, tail.n_segments), -1)
+    sets = [None] * steps
     if n:
-        q[:n], v[:n], T[:n], delta[:n], codes[:n] = res.q, res.v, res.T, res.delta, res.pairs
+        q[:n], v[:n], T[:n], delta[:n], sets[:n] = res.q, res.v, res.T, res.delta, res.taut
     status = np.array(["dynamic"] * n + ["not_reached"] * (steps - n), dtype=object)
     stats = dict(res.stats) if n else {}
-    stats["switch_events"] = [{"t": e["t"], "segment": e["segment"], "from": taut_sets.code_text(e["from"]),
-                               "to": taut_sets.code_text(e["to"])} for e in (res.events if n else [])]
+    stats["switch_events"] = [{"t": e["t"], "segment": e["segment"], "from": taut_sets.set_text(e["from"]),
+                               "to": taut_sets.set_text(e["to"])} for e in (res.events if n else [])]
     if failure is not None:
         stats["failure"] = {"t": failure.t, "flag": failure.flag, "message": str(failure)}
-    return dict(q=q, v=v, T=T, delta=delta, taut=taut_sets.from_engine(codes), status=status), stats
+    return dict(q=q, v=v, T=T, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments), status=status), stats
 
 
 def _derived(tail, solution):

@@ -93,11 +93,10 @@ class Solution:
         return np.nonzero(~self.solved)[0]
 
     @property
-    def pairs(self):
-        """The taut sets as the engine's codes (samples, n_segments), -1 where unsolved."""
-        codes = taut_sets.to_engine(self.taut)
-        codes[~self.solved | (not self.has_taut)] = -1
-        return codes
+    def taut_sets(self):
+        """The taut sets as the engine gives them: per sample a tuple per segment of the taut
+        cables' numbers, None where unsolved or where the model has none (kinematic)."""
+        return taut_sets.to_engine(self.taut, self.solved & self.has_taut)
 
     def pair_switches(self):
         """Changes of a segment's taut set between consecutive solved samples."""
@@ -112,7 +111,7 @@ class Solution:
         :raises SetpointLimitError: a setpoint beyond a motor limit, naming the line."""
         if self._setpoints is None and self.module is not None and len(self) and self.solved.all():
             tension = np.where(np.isfinite(self.T), self.T, 0.0)  # the kinematic model has none
-            self._setpoints = self.module.setpoints(self.t, self.delta, tension, self.pairs, lines=list(self.lines))
+            self._setpoints = self.module.setpoints(self.t, self.delta, tension, self.taut_sets, lines=list(self.lines))
         return self._setpoints
 
     def stream(self, config, **options):

@@ -46,7 +46,7 @@ class SolutionStream:
             module.can.validate()
         module.can.refuse_torque_saturation |= refuse_saturation
         tension = np.where(np.isfinite(solution.T), solution.T, 0.0)
-        t, d, tt, pp = module.resample(solution.t, solution.delta, tension, solution.pairs)
+        t, d, tt, pp = module.resample(solution.t, solution.delta, tension, solution.taut_sets)
         setpoints = module.setpoints(t, d, tt, pp)
         self.solution, self.config, self.sim = solution, config, sim
         self._closed = True

@@ -59,10 +59,10 @@ class TrajectoryFile:
             return None
         return self.prescribed.T.copy()
 
-    def pairs(self):
-        """The engine's taut-set codes per segment of :meth:`taut_prescribed`, else None."""
+    def taut(self):
+        """The engine's taut sets of :meth:`taut_prescribed` (e.g. ((2, 3), (1, 2))), else None."""
         taut = self.taut_prescribed()
-        return None if taut is None else [int(c) for c in taut_sets.to_engine(taut[None])[0]]
+        return None if taut is None else taut_sets.to_engine(taut[None])[0]
 
 
 def joint_columns(n_links):

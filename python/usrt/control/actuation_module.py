@@ -162,19 +162,25 @@ class CanSettings:
 CAN_FIELDS = [f.name for f in fields(CanSettings)]
 
 
-def _checked_trajectory(t, delta, T, pairs, n_segments):
+def _checked_trajectory(t, delta, T, taut, n_segments):
     """The arrays of a solved trajectory as :meth:`ActuationModule.resample` takes them.
 
     :raises ValueError: naming the argument whose shape does not fit ``t``."""
     t = np.asarray(t, float)
     if t.ndim != 1 or len(t) < 1 or not np.isfinite(t).all() or (np.diff(t) <= 0).any():
         raise ValueError(f"t: expected increasing finite times (samples,), got shape {t.shape}")
-    delta, T, pairs = np.asarray(delta, float), np.asarray(T, float), np.asarray(pairs)
-    for name, a, shape in (("delta", delta, (len(t), 3, n_segments)), ("T", T, (len(t), 3, n_segments)),
-                           ("pairs", pairs, (len(t), n_segments))):
+    delta, T = np.asarray(delta, float), np.asarray(T, float)
+    for name, a, shape in (("delta", delta, (len(t), 3, n_segments)), ("T", T, (len(t), 3, n_segments))):
         if a.shape != shape:
             raise ValueError(f"{name}: expected shape {shape} for {len(t)} samples, got {a.shape}")
-    return t, delta, T, pairs
+    taut = list(taut)
+    if len(taut) != len(t):
+        raise ValueError(f"taut: expected one entry per sample ({len(t)}), got {len(taut)}")
+    for s, sets in enumerate(taut):
+        if sets is not None and (len(sets) != n_segments or
+                                 any(not set(c) <= {1, 2, 3} for c in sets)):
+            raise ValueError(f"taut[{s}]: expected None or {n_segments} tuples of cable numbers 1..3, got {sets!r}")
+    return t, delta, T, taut
 
 
 @dataclass
@@ -277,12 +283,12 @@ class ActuationModule:
             s = e
         return margin
 
-    def resample(self, t, delta, T, pairs, rate_hz=None):
+    def resample(self, t, delta, T, taut, rate_hz=None):
         """The solved trajectory at the cycle rate (default ``can.rate_hz``), from t[0] to
         t[-1]: displacements and tensions linearly interpolated, taut sets held from the
-        last sample at or before each cycle. Returns (t, delta, T, pairs) for
+        last sample at or before each cycle. Returns (t, delta, T, taut) for
         :meth:`setpoints`."""
-        t, delta, T, pairs = _checked_trajectory(t, delta, T, pairs, len(self.motors) and
+        t, delta, T, taut = _checked_trajectory(t, delta, T, taut, len(self.motors) and
                                                  max(m.segment for m in self.motors))
         period = 1.0 / (rate_hz or self.can.rate_hz)
         cycles = np.arange(int(np.floor((t[-1] - t[0]) / period + 1e-9)) + 1) * period + t[0]
@@ -290,13 +296,14 @@ class ActuationModule:
         at = lambda a: np.stack([np.interp(cycles, t, col) for col in flat(a).T], axis=1).reshape(
             (len(cycles),) + np.shape(a)[1:])
         last = np.clip(np.searchsorted(t, cycles + 1e-12, side="right") - 1, 0, len(t) - 1)
-        return cycles, at(delta), at(T), np.asarray(pairs)[last]
+        return cycles, at(delta), at(T), [taut[s] for s in last]
 
-    def setpoints(self, t, delta, T, pairs, lines=None):
+    def setpoints(self, t, delta, T, taut, lines=None):
         """Setpoints for a solved trajectory.
 
         t (samples,), delta and T (samples, 3, n_segments) -- the solved geometric cable
-        displacements (m) and tensions (N) -- and pairs (samples, n_segments) taut-set codes.
+        displacements (m) and tensions (N) -- and taut, per sample the taut cables of each
+        segment (e.g. ((2, 3), (1, 2)), as ``StaticResult.taut``; None: none known, all slack).
         Velocities are central differences of the commanded displacement, accelerations
         central differences of the velocities.
 
@@ -311,10 +318,10 @@ class ActuationModule:
         tension, margin = np.empty_like(cmd), np.empty_like(cmd)
         for i, m in enumerate(self.motors):
             k, j = m.segment - 1, m.cable - 1
-            taut = np.array([code > 0 and str(m.cable) in str(code) for code in pairs[:, k]])
-            margin[:, i] = self._margin(t, taut)
+            pulled = np.array([sets is not None and m.cable in sets[k] for sets in taut], dtype=bool)
+            margin[:, i] = self._margin(t, pulled)
             cmd[:, i] = delta[:, j, k] + margin[:, i]
-            tension[:, i] = np.where(taut, T[:, j, k], 0.0)
+            tension[:, i] = np.where(pulled, T[:, j, k], 0.0)
         bad = ~np.isfinite(cmd) | ~np.isfinite(tension)
         if bad.any():
             s, i = np.argwhere(bad)[0]
