@@ -39,9 +39,10 @@ def test_taut_sets_are_held_once_and_converted_in_one_place():
     assert mask.shape == (5, 2, 3) and not mask[4].any()
     assert mask[0, 0].tolist() == [True, True, False] and mask[1, 1].tolist() == [False, False, False]
     assert taut_sets.to_engine(mask, [True] * 4 + [False]) == sets + [None]
-    text = taut_sets.to_text(mask, [True, True, True, False])
-    assert text.tolist() == [["12", "23"], ["13", "0"], ["1", "2"], ["", ""]]
+    text = taut_sets.to_text(mask, [True, True, True, False, False])
+    assert text.tolist() == [["12", "23"], ["13", "0"], ["1", "2"], ["", ""], ["", ""]]
     np.testing.assert_array_equal(taut_sets.from_text(text[:3]), mask[:3])
+    assert [taut_sets.set_text(c) for c in ((1, 2), (3,), ())] == ["12", "3", "0"]
 
 
 def test_a_solution_reads_back_from_its_folder(tmp_path):
