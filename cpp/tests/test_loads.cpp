@@ -4,7 +4,9 @@
 
 #include "fixture.hpp"
 #include "usrt/cables.hpp"
-#include "usrt/loads.hpp"
+#include "usrt/forward.hpp"
+#include "usrt/gravity.hpp"
+#include "usrt/kinematics.hpp"
 
 using namespace usrt;
 using namespace usrt::test;
@@ -26,18 +28,15 @@ Parameters only(const std::string& load) {
 }
 
 VectorX conservative_rows(const TailModel& m, TailData& d, const VectorX& q) {
-  forward_kinematics(m, d, q);
-  compute_composites(m, d);
-  evaluate_subsegments(m, d, false);
+  forward_position(m, d, q);
   VectorX f = VectorX::Zero(m.nq);
   add_gravity_forces(m, d, f);
-  add_spring_forces(m, d, f);
+  add_spring_and_stop_forces(m, d, f);
   return f;
 }
 
 double potential(const TailModel& m, TailData& d, const VectorX& q) {
-  forward_kinematics(m, d, q);
-  evaluate_subsegments(m, d, false);
+  forward_position(m, d, q);
   return potential_energy(m, d);
 }
 
@@ -69,19 +68,30 @@ TEST_P(PotentialLoads, RowsAreMinusTheGradient) {
 INSTANTIATE_TEST_SUITE_P(Each, PotentialLoads, ::testing::Values("gravity", "extension", "compression", "stop"));
 
 TEST(Loads, CompressionSpringIsSmoothThroughStraight) {
-  // moment -k_cp (beta / sin beta) n: linear, slope -k_cp, across the series switch
+  // moment -k_cp (beta / sin beta) n: linear, slope -k_cp, down to the straight pose and
+  // across the series switch at sin^2(beta) = 1e-6 (kBendSeriesBelow), where the stiffness
+  // on either side (a relative 1e-9 apart) is the same to rounding
   const TailModel m{only("compression")};
   TailData d(m);
-  for (double a : {0.0, 1e-9, 1e-4, 9.9e-4, 1.01e-3, 1e-2}) {
+  auto sin2 = [](double a) { return std::pow(std::sin(0.5 * a), 2) + std::pow(std::sin(a) * std::cos(0.5 * a), 2); };
+  double lo = 1e-4, hi = 1e-2;
+  for (int it = 0; it < 200; ++it) (sin2(0.5 * (lo + hi)) < kBendSeriesBelow ? lo : hi) = 0.5 * (lo + hi);
+  const double below = lo * (1 - 1e-9), above = hi * (1 + 1e-9);
+  ASSERT_LT(sin2(below), kBendSeriesBelow);
+  ASSERT_GE(sin2(above), kBendSeriesBelow);
+  Matrix2 K_below = Matrix2::Zero(), K_above = Matrix2::Zero();
+  for (double a : {0.0, 1e-9, 1e-4, below, above, 1e-2}) {
     VectorX q = VectorX::Zero(m.nq);
     q[m.phi(2)] = a;
     q[m.theta(2)] = 0.5 * a;
-    forward_kinematics(m, d, q);
-    evaluate_subsegments(m, d, true);
-    const Matrix2& K = d.sub[2].stiffness;
+    forward_position(m, d, q, true);
+    const Matrix2& K = d.sub[2].compression.stiffness;
     EXPECT_NEAR(K(0, 0), -m.params.k_cp[1], 2e-4 * m.params.k_cp[1] + 1e-12) << a;
-    EXPECT_TRUE(std::isfinite(K(0, 1)));
+    EXPECT_TRUE(K.allFinite());
+    if (a == below) K_below = K;
+    if (a == above) K_above = K;
   }
+  EXPECT_LT((K_below - K_above).cwiseAbs().maxCoeff(), 1e-12 * m.params.k_cp[1]);
 }
 
 TEST(Loads, CableRowsPerUnitTensionAreMinusJacobianTranspose) {
@@ -90,8 +100,7 @@ TEST(Loads, CableRowsPerUnitTensionAreMinusJacobianTranspose) {
   std::mt19937 rng(5);
   for (int trial = 0; trial < 10; ++trial) {
     const VectorX q = random_q(rng, m.nq, 0.5);
-    forward_kinematics(m, d, q);
-    evaluate_subsegments(m, d, false);
+    forward_position(m, d, q);
     MatrixX J(6, m.nq);
     cable_jacobian(m, d, J);
     for (int k = 0; k < 2; ++k)

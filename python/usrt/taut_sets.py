@@ -1,9 +1,10 @@
 """Which cables of each segment are taut, in the one form a Solution holds: a boolean
 array ``(samples, n_segments, 3)``, True where cable j + 1 of segment k + 1 is taut.
 
-The engine names a segment's taut set by a decimal code (12: cables 1 and 2; 3: cable 3
-alone; 0: none), the files by its text (``pair_1 = "12"``, empty for an unsolved sample).
-The conversions from and to those forms are here and nowhere else.
+The engine names a sample's taut sets by a tuple per segment of the taut cables' numbers
+(``((1, 2), (2, 3))``; ``()`` for none; None for an unsolved sample), the files by their
+text (``pair_1 = "12"``, "0" for none, empty for an unsolved sample). The conversions from
+and to those forms are here and nowhere else.
 """
 
 import numpy as np
@@ -11,36 +12,31 @@ import numpy as np
 CABLES = 3
 
 
-def from_engine(codes):
-    """The mask of engine taut-set codes ``(samples, n_segments)``; a negative code (no
-    solution) gives no taut cable."""
-    codes = np.asarray(codes, dtype=np.int64)
-    mask = np.zeros(codes.shape + (CABLES,), dtype=bool)
-    for j in range(CABLES):
-        digit = j + 1
-        c = codes.copy()
-        while True:  # any decimal digit of the code equal to the cable number
-            hit = (c > 0) & (c % 10 == digit)
-            mask[..., j] |= hit
-            c //= 10
-            if not (c > 0).any():
-                break
+def from_engine(sets, n_segments):
+    """The mask of the engine's per-sample taut sets (a sequence of per-segment tuples of
+    cable numbers, or None for a sample without a solution: no taut cable)."""
+    mask = np.zeros((len(sets), n_segments, CABLES), dtype=bool)
+    for s, sample in enumerate(sets):
+        if sample is None:
+            continue
+        for k, cables in enumerate(sample):
+            for c in cables:
+                mask[s, k, c - 1] = True
     return mask
 
 
-def to_engine(mask):
-    """Engine codes ``(samples, n_segments)`` of a mask: the taut cables' numbers in
-    ascending order as decimal digits (0 for none)."""
+def to_engine(mask, solved=None):
+    """The engine's per-sample taut sets of a mask: a list of per-segment tuples of cable
+    numbers, None where the sample is not ``solved``."""
     mask = np.asarray(mask, dtype=bool)
-    codes = np.zeros(mask.shape[:-1], dtype=np.int64)
-    for j in range(CABLES):
-        codes = np.where(mask[..., j], codes * 10 + (j + 1), codes)
-    return codes
+    ok = np.ones(len(mask), dtype=bool) if solved is None else np.asarray(solved, dtype=bool)
+    return [tuple(tuple(int(j) + 1 for j in np.nonzero(segment)[0]) for segment in sample) if good else None
+            for sample, good in zip(mask, ok)]
 
 
-def code_text(code):
-    """The file text of one engine code (12 -> "12")."""
-    return str(int(code))
+def set_text(cables):
+    """The file text of one segment's taut set ((1, 2) -> "12", () -> "0")."""
+    return "".join(str(c) for c in cables) or "0"
 
 
 def to_text(mask, solved):

@@ -8,7 +8,7 @@ from usrt.export.actuators import cable_servos, hold_controls
 from usrt.export.mjcf import Keyframe, mjcf
 
 
-def solution_keyframes(params, servos, slack_margin, t, q, delta, T, pairs, instants):
+def solution_keyframes(params, servos, slack_margin, t, q, delta, T, taut, instants):
     """A Keyframe per instant, at the nearest solved sample (rows with NaN are skipped;
     instants sharing a sample share its keyframe). Where the taut cables are unknown (the
     kinematic model) every cable holds its length."""
@@ -22,14 +22,14 @@ def solution_keyframes(params, servos, slack_margin, t, q, delta, T, pairs, inst
             continue
         used.add(s)
         tension = np.nan_to_num(T[s])
-        known = np.asarray(pairs[s]) >= 0
-        codes = np.where(known, pairs[s], 123)     # unknown: all three taut, with no tension
-        ctrl = hold_controls(params, servos, delta[s], tension, codes, slack_margin)
+        # unknown (None): all three taut, with no tension
+        sets = taut[s] if taut[s] is not None else ((1, 2, 3),) * delta[s].shape[1]
+        ctrl = hold_controls(params, servos, delta[s], tension, sets, slack_margin)
         keys.append(Keyframe(name=f"t={t[s]:.9g}s", time=float(t[s]), q=q[s], ctrl=ctrl))
     return keys
 
 
-def write_solution_model(path, params, module, t, q, delta, T, pairs, instants=None):
+def write_solution_model(path, params, module, t, q, delta, T, taut, instants=None):
     """Write the tail's MJCF (prefix tail_, position servos of ``module``) to ``path`` with
     a keyframe per instant (default: start, middle, end). Returns the path."""
     t = np.asarray(t, float)
@@ -37,7 +37,7 @@ def write_solution_model(path, params, module, t, q, delta, T, pairs, instants=N
         instants = [t[0], t[0] + 0.5 * (t[-1] - t[0]), t[-1]]
     servos = cable_servos(params, module)
     keys = solution_keyframes(params, servos, module.slack_margin, t, np.asarray(q), np.asarray(delta),
-                              np.asarray(T), np.asarray(pairs), instants)
+                              np.asarray(T), list(taut), instants)
     text = mjcf(params, "tail_", "position", module, keyframes=keys)
     with atomic_open(path) as f:
         f.write(text)
