@@ -11,6 +11,7 @@ import signal
 import socket
 import subprocess
 import sys
+import time
 import urllib.request
 
 import numpy as np
@@ -280,19 +281,33 @@ def test_an_unsolved_sample_is_said_and_no_tail_drawn(viewer_of):
     assert len(v.nodes["/trace/past"].points) == 100 - 1
 
 
+def test_a_long_run_s_tip_path_is_drawn_through_fewer_samples(sweep_folder, viewer_of, monkeypatch):
+    monkeypatch.setattr(app, "TRACE_POINTS", 50)
+    v = viewer_of(sweep_folder)
+    sol = v.run.solution
+    whole = v.nodes["/trace/all"].points
+    assert len(whole) == len(range(0, 500, 11))  # through every 11th sample (501 / 50, up), then the last
+    np.testing.assert_allclose(whole[0, 0], sol.tip[0], atol=2e-7)
+    np.testing.assert_allclose(whole[-1, 1], sol.tip[-1], atol=2e-7)
+    np.testing.assert_allclose(whole[1:, 0], whole[:-1, 1])  # one unbroken path
+    for when in (0.1234, 0.3):
+        i = v.show(when)
+        past = v.nodes["/trace/past"].points
+        assert len(past) == -(-i // 11)  # the samples 0, 11, ... before i, then i itself
+        np.testing.assert_allclose(past[-1, 1], sol.tip[i], atol=2e-7)  # up to the tip drawn
+
+
 def test_playing_moves_the_timeline_at_the_speed(sweep_folder, viewer_of):
     v = viewer_of(sweep_folder, speed=0.5)
     v.show(0.0)
-    v.play()
-    import time
-
     start = time.monotonic()
+    v.play()
     while v.time < 0.1 and time.monotonic() - start < 5:
         time.sleep(0.02)
     v.pause()
     elapsed = time.monotonic() - start
-    # 0.1 s of trajectory at half speed takes 0.2 s of wall time at least
-    assert v.time >= 0.1 and elapsed >= 0.2 - app.FRAME_PERIOD
+    # 0.1 s of trajectory at half speed takes 0.2 s of wall time at least (a busy machine: more)
+    assert v.time >= 0.1 and elapsed >= 0.2 - 1e-3
     assert v.sample == v.run.index_at(v.time)
     assert v.play_button.label == "Play"
 
@@ -358,6 +373,7 @@ def bad_copy(folder, tmp_path, edit):
     ("bad number", "solution.csv: column theta2, row 3: 'x' is not a number"),
     ("ragged", "solution.csv: row 4 has"),
     ("no column", "solution.csv: no column tip_y"),
+    ("time", "solution.csv: column t, row 3: time does not increase"),
     ("bad summary", "summary.json: not JSON"),
 ])
 def test_bad_input_is_named_and_no_server_starts(case, message, sweep_folder, tmp_path, capsys, no_server):
@@ -378,6 +394,10 @@ def test_bad_input_is_named_and_no_server_starts(case, message, sweep_folder, tm
                 lines[5] = ",".join(cells)
             elif case == "ragged":
                 lines[6] += ",1"
+            elif case == "time":
+                cells = lines[5].split(",")
+                cells[0] = "0"  # data row 3 at the first row's time
+                lines[5] = ",".join(cells)
             else:
                 header = lines[2].split(",")
                 drop = header.index("tip_y")

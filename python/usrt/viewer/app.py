@@ -21,8 +21,10 @@ from usrt.viewer.tail_nodes import GhostTail, SolidTail
 
 SPEEDS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0)
 FRAME_PERIOD = 1.0 / 30.0  # s of wall time between frames while playing
+MAX_FRAME_STEP = 0.1  # s of wall time one frame moves the timeline on, at most
 FORCE_COLOUR, MOMENT_COLOUR = (31, 119, 180), (200, 40, 160)
 TRACE_COLOUR, TRACE_PAST_COLOUR = (235, 190, 190), (200, 30, 30)
+TRACE_POINTS = 2000  # samples the tip's path is drawn through, at most (what a frame sends)
 ARROW_REACH = 0.12  # m: the largest force (and the largest moment) of the run is drawn this long
 PLOT_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
 
@@ -91,9 +93,11 @@ class Scene:
             self.nodes.update({f"/plan/{k}": v for k, v in self.ghost.handles.items()})
         # the drawn tail's tip: its whole path pale, up to now in red
         self.trace = self._tip_path()
-        self.nodes["/trace/all"] = sc.add_line_segments("/trace/all", self._trace_segments(len(self.trace)),
+        # a long run's path is drawn through at most TRACE_POINTS of its samples
+        self.trace_samples = np.arange(0, len(self.trace), max(1, -(-len(self.trace) // TRACE_POINTS)))
+        self.nodes["/trace/all"] = sc.add_line_segments("/trace/all", self._trace_segments(len(self.trace) - 1),
                                                         TRACE_COLOUR, thickness=1.5, thickness_units="screen")
-        self.nodes["/trace/past"] = sc.add_line_segments("/trace/past", self._trace_segments(1), TRACE_PAST_COLOUR,
+        self.nodes["/trace/past"] = sc.add_line_segments("/trace/past", self._trace_segments(0), TRACE_PAST_COLOUR,
                                                          thickness=2.0, thickness_units="screen")
         if run.body_wrench is not None:
             w = run.body_wrench
@@ -123,8 +127,10 @@ class Scene:
                 tips[i] = self._pose(run.plant.q[c]).tip
         return tips
 
-    def _trace_segments(self, upto):
-        p = self.trace[:upto]
+    def _trace_segments(self, i):
+        """The path of the tip from the first sample to sample ``i``."""
+        upto = self.trace_samples[self.trace_samples < i]
+        p = self.trace[np.append(upto, i)]
         if len(p) < 2:
             return np.zeros((1, 2, 3))
         seg = scene.segments(p)
@@ -159,7 +165,7 @@ class Scene:
         elif shown is None:
             unsolved.text = f"t = {s.t[i]:.4f} s: the plant did not run at this time"
         unsolved.visible = shown is None
-        self.nodes["/trace/past"].points = self._trace_segments(i + 1)
+        self.nodes["/trace/past"].points = self._trace_segments(i)
         if run.body_wrench is not None:
             w, arrows = run.body_wrench[i], self.nodes["/wrench"]
             arrows.visible = bool(np.isfinite(w).all())  # none at an unsolved sample
@@ -215,7 +221,8 @@ class Viewer:
     @property
     def url(self):
         host = self.server.get_host()
-        return f"http://{'localhost' if host in ('0.0.0.0', '::') else host}:{self.server.get_port()}"
+        host = "localhost" if host in ("0.0.0.0", "::") else f"[{host}]" if ":" in host else host
+        return f"http://{host}:{self.server.get_port()}"
 
     @property
     def time(self):
@@ -293,6 +300,7 @@ class Viewer:
         with self._lock:
             self.playing = True
             self.play_button.label, self.play_button.icon = "Pause", viser.Icon.PLAYER_PAUSE
+            self._clock = time.monotonic()  # the timeline moves on from now
 
     def pause(self):
         """Stop playing; no frame is drawn after this returns."""
@@ -301,14 +309,14 @@ class Viewer:
             self.play_button.label, self.play_button.icon = "Play", viser.Icon.PLAYER_PLAY
 
     def _playback(self):
-        last = time.monotonic()
         t0, t1 = float(self.run.t[0]), float(self.run.t[-1])
         while not self._stop.wait(FRAME_PERIOD):
             with self._lock:
-                now = time.monotonic()
-                elapsed, last = now - last, now
                 if not self.playing:
                     continue
+                # a frame late (a busy machine) plays on from where it was rather than jump
+                now = time.monotonic()
+                elapsed, self._clock = min(now - self._clock, MAX_FRAME_STEP), now
                 t = self.time + elapsed * self.speed
                 if t > t1:
                     if self.loop_box.value and t1 > t0:

@@ -31,11 +31,7 @@ class PlantTrace:
     def __init__(self, t, q, T):
         self.t, self.q, self.T = np.asarray(t, float), np.asarray(q, float), np.asarray(T, float)
         self.period = float(np.median(np.diff(self.t))) if len(self.t) > 1 else 0.0
-
-    @property
-    def taut(self):
-        """(cycles, n_segments, 3): the cables that pull."""
-        return np.moveaxis(self.T > PLANT_TAUT_TENSION, 1, 2)
+        self.taut = np.moveaxis(self.T > PLANT_TAUT_TENSION, 1, 2)  # (cycles, n_segments, 3): the cables that pull
 
     def index_at(self, t):
         """The cycle nearest to ``t``, None outside the plant's span (by more than one
@@ -58,17 +54,19 @@ class CanLog:
 class ViewedRun:
     """A solution and what came with it (each None when absent): ``body_wrench``
     (samples, 6) ``[Fx, Fy, Fz, Mx, My, Mz]`` N and N m, ``task_error`` (samples,),
-    ``plant`` a :class:`PlantTrace`, ``can_log`` a :class:`CanLog`; ``name`` titles it."""
+    ``plant`` a :class:`PlantTrace`, ``can_log`` a :class:`CanLog`; ``name`` titles it,
+    ``source`` (the file it came from) is what an error names."""
 
     def __init__(self, solution, body_wrench=None, task_error=None, plant=None, can_log=None, name=None,
-                 task_error_unit=""):
+                 task_error_unit="", source=None):
+        where = source or name or "the solution"
         if len(solution) == 0:
-            raise InputError(f"{name or 'the solution'}: no samples to show")
+            raise InputError(f"{where}: no samples to show")
         t = solution.t
         if not np.all(np.isfinite(t)):
-            raise InputError(f"{name or 'the solution'}: a time is not a number (row {_first(~np.isfinite(t))})")
+            raise InputError(f"{where}: column t, row {_first(~np.isfinite(t))}: not a number")
         if len(t) > 1 and not np.all(np.diff(t) > 0):
-            raise InputError(f"{name or 'the solution'}: time does not increase at row {_first(np.diff(t) <= 0) + 1}")
+            raise InputError(f"{where}: column t, row {_first(np.diff(t) <= 0) + 1}: time does not increase")
         self.solution, self.plant, self.can_log = solution, plant, can_log
         self.body_wrench = None if body_wrench is None else _per_sample(body_wrench, len(t), (6,), "body_wrench")
         self.task_error = None if task_error is None else _per_sample(task_error, len(t), (), "task_error")
@@ -130,7 +128,8 @@ def read_folder(folder):
     solution = Solution.read(folder)
     wrench, task_error, unit = _extra_columns(os.path.join(folder, SOLUTION_CSV))
     name = solution.summary.get("name") or os.path.basename(os.path.abspath(folder))
-    run = ViewedRun(solution, wrench, task_error, name=name, task_error_unit=unit)
+    run = ViewedRun(solution, wrench, task_error, name=name, task_error_unit=unit,
+                    source=os.path.join(folder, SOLUTION_CSV))
     plant_path, log_path = os.path.join(folder, PLANT_CSV), os.path.join(folder, CAN_LOG_CSV)
     if os.path.exists(plant_path):
         run.plant = read_plant(plant_path, solution.params)
