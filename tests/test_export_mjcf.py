@@ -188,7 +188,7 @@ def test_servos_hold_a_static_solution(tail):
     servos = cable_servos(params, module)
     model, data = compiled(params, module=module)
     coords = TailCoordinates(model, 6)
-    data.ctrl[:] = hold_controls(params, servos, r.delta, r.T, r.pairs, module.slack_margin)
+    data.ctrl[:] = hold_controls(params, servos, r.delta, r.T, r.taut, module.slack_margin)
     full = np.zeros((model.nv, model.nv))
     with passive_callback(model, params):
         at(model, data, coords, r.q)
@@ -197,7 +197,7 @@ def test_servos_hold_a_static_solution(tail):
         assert np.abs(residual).max() < 1e-8
         for a, s in enumerate(servos):
             tension = r.T[s.cable - 1, s.segment - 1]
-            taut = str(s.cable) in str(r.pairs[s.segment - 1])
+            taut = s.cable in r.taut[s.segment - 1]
             assert data.actuator_force[a] == pytest.approx(-tension if taut else 0.0, abs=1e-9)
             assert data.sensor(f"tail_cable{s.cable}_{s.segment}_force").data[0] == data.actuator_force[a]
 
@@ -216,7 +216,7 @@ def settling(tail, timestep, steps):
     assert model.opt.timestep == 0.0005 and model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     model.opt.timestep = timestep
     coords = TailCoordinates(model, 6)
-    data.ctrl[:] = hold_controls(params, cable_servos(params, module), r.delta, r.T, r.pairs, module.slack_margin)
+    data.ctrl[:] = hold_controls(params, cable_servos(params, module), r.delta, r.T, r.taut, module.slack_margin)
     coords.set_state(data, r.q + 0.02, np.zeros(12))
     deviation = []
     with passive_callback(model, params):

@@ -27,21 +27,22 @@ def test_run_returns_the_engine_s_static_solution():
     np.testing.assert_allclose(sol.t, t, atol=1e-12)
     np.testing.assert_allclose(sol.q, ref.q, atol=1e-9)
     np.testing.assert_allclose(sol.T, ref.T, atol=1e-7)
-    np.testing.assert_array_equal(sol.pairs, ref.pairs)
+    assert sol.taut_sets == ref.taut
     assert sol.solved.all() and sol.summary["samples"] == 501
     assert sol.setpoints().position.shape == (501, 6)
     assert "static model, 501 samples" in repr(sol)
 
 
 def test_taut_sets_are_held_once_and_converted_in_one_place():
-    codes = np.array([[12, 23], [13, 0], [1, 2], [3, 123]])
-    mask = taut_sets.from_engine(codes)
-    assert mask.shape == (4, 2, 3)
+    sets = [((1, 2), (2, 3)), ((1, 3), ()), ((1,), (2,)), ((3,), (1, 2, 3))]
+    mask = taut_sets.from_engine(sets + [None], 2)
+    assert mask.shape == (5, 2, 3) and not mask[4].any()
     assert mask[0, 0].tolist() == [True, True, False] and mask[1, 1].tolist() == [False, False, False]
-    np.testing.assert_array_equal(taut_sets.to_engine(mask), codes)
-    text = taut_sets.to_text(mask, [True, True, True, False])
-    assert text.tolist() == [["12", "23"], ["13", "0"], ["1", "2"], ["", ""]]
+    assert taut_sets.to_engine(mask, [True] * 4 + [False]) == sets + [None]
+    text = taut_sets.to_text(mask, [True, True, True, False, False])
+    assert text.tolist() == [["12", "23"], ["13", "0"], ["1", "2"], ["", ""], ["", ""]]
     np.testing.assert_array_equal(taut_sets.from_text(text[:3]), mask[:3])
+    assert [taut_sets.set_text(c) for c in ((1, 2), (3,), ())] == ["12", "3", "0"]
 
 
 def test_a_solution_reads_back_from_its_folder(tmp_path):
@@ -66,7 +67,7 @@ def test_the_round_trip_keeps_failed_samples_and_kinematic_runs(tmp_path):
     sol = usrt.run(SWEEP, model="kinematic")
     sol.write(tmp_path / "kin")
     back = usrt.Solution.read(tmp_path / "kin")
-    assert not back.has_taut and (back.pairs == -1).all() and np.isnan(back.T).all()
+    assert not back.has_taut and back.taut_sets == [None] * len(back) and np.isnan(back.T).all()
     np.testing.assert_allclose(back.delta, sol.delta, rtol=1e-9, atol=1e-14)
 
 

@@ -20,7 +20,8 @@ import numpy as np
 
 from usrt import taut_sets
 from usrt.atomic_files import atomic_open, staged_folder, write_json
-from usrt.csv_table import DEFAULT_DIGITS, numbers, read_table, write_table
+from usrt.csv_table import DEFAULT_DIGITS, check_columns, column_numbers, read_checked, write_table
+from usrt.errors import InputError
 from usrt.trajectory_file import cable_columns, joint_columns
 
 SOLVED = ("converged", "kinematic", "dynamic")
@@ -93,11 +94,10 @@ class Solution:
         return np.nonzero(~self.solved)[0]
 
     @property
-    def pairs(self):
-        """The taut sets as the engine's codes (samples, n_segments), -1 where unsolved."""
-        codes = taut_sets.to_engine(self.taut)
-        codes[~self.solved | (not self.has_taut)] = -1
-        return codes
+    def taut_sets(self):
+        """The taut sets as the engine gives them: per sample a tuple per segment of the taut
+        cables' numbers, None where unsolved or where the model has none (kinematic)."""
+        return taut_sets.to_engine(self.taut, self.solved & self.has_taut)
 
     def pair_switches(self):
         """Changes of a segment's taut set between consecutive solved samples."""
@@ -112,7 +112,7 @@ class Solution:
         :raises SetpointLimitError: a setpoint beyond a motor limit, naming the line."""
         if self._setpoints is None and self.module is not None and len(self) and self.solved.all():
             tension = np.where(np.isfinite(self.T), self.T, 0.0)  # the kinematic model has none
-            self._setpoints = self.module.setpoints(self.t, self.delta, tension, self.pairs, lines=list(self.lines))
+            self._setpoints = self.module.setpoints(self.t, self.delta, tension, self.taut_sets, lines=list(self.lines))
         return self._setpoints
 
     def stream(self, config, **options):
@@ -213,19 +213,33 @@ class Solution:
     @classmethod
     def read(cls, folder):
         """The Solution a usrt-run output folder holds (solution.csv and summary.json),
-        with the parameters of the run. The module and the setpoints are not read back."""
+        with the parameters of the run. The module and the setpoints are not read back.
+
+        :raises InputError: a file is missing or malformed; the message names the file,
+            and in solution.csv the column and the row."""
         from usrt import _core
 
-        with open(os.path.join(folder, SUMMARY_JSON), encoding="utf-8") as f:
-            summary = json.load(f)
+        summary_path, csv_path = os.path.join(folder, SUMMARY_JSON), os.path.join(folder, SOLUTION_CSV)
+        if not os.path.isfile(summary_path):
+            raise InputError(f"{folder}: no {SUMMARY_JSON}: not a usrt-run output folder")
+        try:
+            with open(summary_path, encoding="utf-8") as f:
+                summary = json.load(f)
+        except (ValueError, UnicodeDecodeError) as e:
+            raise InputError(f"{summary_path}: not JSON ({e})") from None
+        if not isinstance(summary, dict):
+            raise InputError(f"{summary_path}: not a usrt-run summary (no JSON object)")
         if "parameters" not in summary or "model" not in summary:
-            raise ValueError(f"{folder}: summary.json has no parameters: not the output of a usrt-run that "
+            raise InputError(f"{folder}: summary.json has no parameters: not the output of a usrt-run that "
                              f"records them (usrt {summary.get('usrt_version', 'before 0.1.0')})")
         params = _core.Parameters(**summary["parameters"])
-        _, _, header, cells = read_table(os.path.join(folder, SOLUTION_CSV))
+        if not os.path.isfile(csv_path):
+            raise InputError(f"{folder}: no {SOLUTION_CSV}: not a usrt-run output folder")
+        _, _, header, cells = read_checked(csv_path)
         n, S = params.n_links, params.n_segments
         joints = joint_columns(n)
-        get = lambda name: numbers(cells[name])
+        check_columns(csv_path, cells, [u[0] for u in solution_units(n, S, "d" + joints[0] in cells)])
+        get = lambda name: column_numbers(csv_path, name, cells[name])
         q = np.stack([get(c) for c in joints], axis=1)
         v = np.stack([get("d" + c) for c in joints], axis=1) if "d" + joints[0] in cells else None
         T = np.stack([np.stack([get(f"T{j}_{k}") for j in (1, 2, 3)]) for k in range(1, S + 1)], axis=-1)

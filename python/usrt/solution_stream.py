@@ -35,7 +35,7 @@ def cycle_setpoints(solution, rate=None):
         module.can.rate_hz = rate
         module.can.validate()
     tension = np.where(np.isfinite(solution.T), solution.T, 0.0)
-    return module.setpoints(*module.resample(solution.t, solution.delta, tension, solution.pairs))
+    return module.setpoints(*module.resample(solution.t, solution.delta, tension, solution.taut_sets))
 
 
 class SolutionStream:

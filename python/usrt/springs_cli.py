@@ -199,6 +199,10 @@ def _main(args):
         if args.allowed_extension is not None and not args.allowed_extension > 0:
             raise InputError("--allowed-extension: expected a length > 0 (m)")
         check_plot_path(args.plot)
+        if args.plot:
+            from usrt import plots
+
+            plots.require_matplotlib("--plot")
     except (InputError, ValueError) as e:
         print(f"usrt-springs: error: {e}", file=sys.stderr)
         return 2

@@ -95,17 +95,16 @@ def cable_servos(params, module, motor_model=None):
     return servos
 
 
-def hold_controls(params, servos, delta, T, pairs, slack_margin):
+def hold_controls(params, servos, delta, T, taut, slack_margin):
     """The controls that hold a static solution: a taut cable's servo is set T / kp short
     of the solved length so that it pulls with T; a slack one pays out ``slack_margin``
-    beyond it. ``delta``, ``T`` (3, n_segments), ``pairs`` the taut-set code per segment.
-    Clipped to each control range."""
+    beyond it. ``delta``, ``T`` (3, n_segments), ``taut`` the taut cables of each segment
+    (as ``StaticResult.taut``). Clipped to each control range."""
     ctrl = []
     for s in servos:
         k, j = s.segment - 1, s.cable - 1
         length = params.tie_off[k] * params.l_h2h0 + delta[j, k]
-        taut = pairs[k] > 0 and str(s.cable) in str(int(pairs[k]))
-        target = length - T[j, k] / s.kp if taut else length + slack_margin
+        target = length - T[j, k] / s.kp if s.cable in taut[k] else length + slack_margin
         ctrl.append(min(max(target, s.ctrl_range[0]), s.ctrl_range[1]))
     return ctrl
 
