@@ -118,7 +118,8 @@ class Solution:
     def stream(self, config, **options):
         """A prepared CAN run of this solution (:class:`usrt.solution_stream.SolutionStream`:
         ``config`` is python-can's bus configuration, ``options`` sim, faults, seed,
-        plant, rate, refuse_saturation); ``.run(folder)`` streams it, ``.close()`` ends it.
+        plant, rate, refuse_saturation, rt_priority, rt_cpus); ``.run(folder)`` streams it,
+        ``.close()`` ends it.
 
         :raises InputError: the run is refused; nothing was sent."""
         from usrt.solution_stream import SolutionStream

@@ -22,6 +22,22 @@ from usrt.errors import ControlError, InputError
 CAN_LOG_CSV, PLANT_CSV = "can_log.csv", "plant.csv"
 
 
+def cycle_setpoints(solution, rate=None):
+    """The setpoints of ``solution`` at the cycle rate (``rate``, default its module's),
+    as the CAN run streams them.
+
+    :raises InputError: for a solution with unsolved samples, a rate refused, a setpoint
+        beyond a motor's limit."""
+    module = solution.module
+    if not solution.solved.all():
+        raise InputError("--can needs every sample solved; fix the failing samples first")
+    if rate is not None:
+        module.can.rate_hz = rate
+        module.can.validate()
+    tension = np.where(np.isfinite(solution.T), solution.T, 0.0)
+    return module.setpoints(*module.resample(solution.t, solution.delta, tension, solution.taut_sets))
+
+
 class SolutionStream:
     """A prepared CAN run of ``solution`` (every sample solved).
 
@@ -30,28 +46,26 @@ class SolutionStream:
     with ``faults`` (fault specs), ``seed`` and, with ``plant`` (a dict of ``stiffness``,
     ``damping``), the tail itself behind the drives; ``rate``: the cycle rate (default
     the module's); ``refuse_saturation``: refuse a torque feed-forward at a limit and
-    quick-stop on a drive at it.
+    quick-stop on a drive at it; ``rt_priority``, ``rt_cpus``: SCHED_FIFO priority and CPU
+    affinity of a real-time run's cycles; ``can_trace``: record every frame into this
+    trace file (a bare name: in the run's folder).
 
     :raises InputError: nothing was sent."""
 
     def __init__(self, solution, config, sim=False, faults=(), seed=0, plant=None, rate=None,
-                 refuse_saturation=False):
+                 refuse_saturation=False, rt_priority=None, rt_cpus=None, can_trace=None):
         from usrt.control.streaming import StreamRun
 
         module = solution.module
-        if not solution.solved.all():
-            raise InputError("--can needs every sample solved; fix the failing samples first")
-        if rate is not None:
-            module.can.rate_hz = rate
-            module.can.validate()
         module.can.refuse_torque_saturation |= refuse_saturation
-        tension = np.where(np.isfinite(solution.T), solution.T, 0.0)
-        t, d, tt, pp = module.resample(solution.t, solution.delta, tension, solution.taut_sets)
-        setpoints = module.setpoints(t, d, tt, pp)
+        setpoints = cycle_setpoints(solution, rate)
         self.solution, self.config, self.sim = solution, config, sim
         self._closed = True
+        self._timing = None
+        rt = dict(rt_priority=rt_priority, rt_cpus=rt_cpus, tracing=can_trace is not None)
+        self.can_trace = can_trace
         if not sim:
-            self.stream_run = StreamRun(module, setpoints, config)
+            self.stream_run = StreamRun(module, setpoints, config, **rt)
         else:
             tail_plant = None
             if plant is not None:
@@ -59,7 +73,7 @@ class SolutionStream:
 
                 tail_plant = dict(tail=Tail(solution.params), stiffness=plant["stiffness"], damping=plant["damping"])
             self.stream_run = StreamRun(module, setpoints, config, sim=True, faults=list(faults), seed=seed,
-                                        plant=tail_plant)
+                                        plant=tail_plant, **rt)
         self._closed = False
         # the simulated module's fault plan, where it has one (firmware_sim's): its timed faults
         self.fault_times = _fault_times(getattr(self.stream_run.sim, "faults", None))
@@ -75,6 +89,8 @@ class SolutionStream:
     def run(self, folder, realtime=False):
         """Stream; ``can_log.csv`` (and with a plant ``plant.csv``) into ``folder``.
         Returns the summary's ``can`` section and the failure (None if none)."""
+        from usrt.control.controller import emcy_description
+
         stream, config = self.stream_run, self.config
         c = stream.controller
         section = {"interface": config.get("interface"), "channel": config.get("channel"), "bitrate": c.load.bitrate,
@@ -83,12 +99,15 @@ class SolutionStream:
         failure = None
         log_path = os.path.join(folder, CAN_LOG_CSV)
         try:
-            report = stream.run(realtime=realtime, log_path=log_path)
+            trace = self.can_trace
+            if trace is not None and not os.path.dirname(trace):
+                trace = os.path.join(folder, trace)
+            report = stream.run(realtime=realtime, log_path=log_path, trace_path=trace)
+            if trace is not None:
+                section["trace"] = {"file": self.can_trace, "frames": stream.tracer.frames}
             failure = report.fault
-            section.update(cycles=report.cycles, wall_s=report.wall_s)
-            if realtime:
-                section.update(late_cycles=report.late_cycles, skipped_slots=report.skipped_slots,
-                               jitter_ms={f"p{k}": 1e3 * v for k, v in report.jitter_percentiles().items()})
+            section.update(cycles=report.cycles, wall_s=report.wall_s, timing=report.timing.summary(c))
+            self._timing = report.timing.series(c)
         except ControlError as e:
             failure = e
             section.update(cycles=c.cycle)
@@ -105,6 +124,12 @@ class SolutionStream:
         section["torque_saturation"] = dict(c.saturation(), streamed_samples=len(c.positions),
                                             refused=c.settings.refuse_torque_saturation)
         section["drive_states"] = {d.motor.name: d.state_name for d in c.drives}
+        section["not_confirmed_disabled"] = dict(c.not_disabled)  # by neither TPDO nor SDO: the state last known
+        section["boot_s"] = {str(node): t for node, t in sorted(c.boot_s.items())}
+        section["sync_loss_monitored"] = {str(node): on for node, on in sorted(c.sync_loss_monitored.items())}
+        section["emcy"] = [{"cycle": cycle, "node": d.motor.node_id, "motor": d.motor.name, "code": f"0x{code:04X}",
+                            "description": emcy_description(code), "error_register": f"0x{register:02X}",
+                            "data": data.hex()} for cycle, d, code, register, data in c.emcy_log]
         if failure is not None:
             section["fault"] = {"message": str(failure), "node": getattr(failure, "node", None),
                                 "reason": getattr(failure, "reason", str(failure)),
@@ -117,6 +142,10 @@ class SolutionStream:
             section["faults_not_reached"] = {what: f"due at {at:g} s, but the run ended at {end:.3f} s of module time"
                                              for what, at in missed.items()}
         return section, failure
+
+    def timing_series(self):
+        """The run's timing as :func:`usrt.plots.can_timing` draws it; None before a run."""
+        return self._timing
 
     def _write_plant_csv(self, path, offset):
         """plant.csv: the run and units rows (as solution.csv's), then the plant's rows."""

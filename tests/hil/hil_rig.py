@@ -2,11 +2,13 @@
 
 import os
 
+import can
 import numpy as np
 import pytest
 
 import usrt
 from firmware_sim import FaultPlan
+from usrt.control.cia402 import AXIS_OFFSET, CONTROLWORD, DE_ENERGISED
 
 from helpers import sweep_q
 
@@ -14,7 +16,8 @@ VCAN0 = os.path.exists("/sys/class/net/vcan0")
 needs_vcan0 = pytest.mark.skipif(not VCAN0, reason="no vcan0 (ip link add dev vcan0 type vcan && "
                                                    "ip link set up vcan0); this kernel may have no CAN support")
 
-STATE_AFTER_STOP = ("QUICK STOP ACTIVE", "FAULT")
+STATE_AFTER_STOP = ("SWITCH ON DISABLED", "FAULT")
+NMT_PRE_OPERATIONAL = bytes([0x80, 0])
 
 
 def solved_sweep(module):
@@ -48,3 +51,45 @@ def log_is_complete(controller):
     """One entry per cycle, in order, up to the last cycle stepped."""
     cycles = [c[0] for c in controller.log.cycles]
     return cycles == list(range(controller.cycle))
+
+
+class BusEar:
+    """A node on the run's channel that only listens, for what the bus carried last: per
+    drive, (node, axis), the last controlword it was sent (in its RPDO -- RPDO k for axis
+    k, the controlword first -- or written by SDO), and the last NMT command."""
+
+    def __init__(self, channel):
+        self.bus = can.Bus(interface="virtual", channel=channel)
+        self.controlword, self.nmt = {}, None
+
+    def hear(self):
+        """Read what the bus carried since the last call; returns self."""
+        while (m := self.bus.recv(0)) is not None:
+            cob, data = m.arbitration_id, bytes(m.data)
+            if cob == 0:
+                self.nmt = data
+            elif 0x200 <= cob < 0x600 and cob & 0x7F and cob & 0x80 == 0:  # RPDO 1..4
+                self.controlword[cob & 0x7F, (cob >> 8) - 1] = int.from_bytes(data[:2], "little")
+            elif 0x601 <= cob <= 0x67F and data[0] & 0xE3 == 0x23 and data[3] == CONTROLWORD[1]:
+                index = data[2] << 8 | data[1]  # an expedited SDO download to an axis's controlword
+                if index >= CONTROLWORD[0] and (index - CONTROLWORD[0]) % AXIS_OFFSET == 0:
+                    self.controlword[cob - 0x600, 1 + (index - CONTROLWORD[0]) // AXIS_OFFSET] = \
+                        int.from_bytes(data[4:6], "little")
+        return self
+
+    def close(self):
+        self.bus.shutdown()
+
+
+def assert_left_de_energised(run, nodes=None):
+    """Every drive, by its own state in firmware_sim, has its power stage off and its brake
+    on (SWITCH ON DISABLED, or FAULT); the last controlword each was sent is Disable
+    Voltage, and the last NMT command put every node in PRE-OPERATIONAL."""
+    for node, d in run.sim.drives.items():
+        assert d.sm.state in DE_ENERGISED and not d.energised, (node, d.sm.state)
+        assert d.tau == 0.0 and d.omega == 0.0
+        assert d.node.nmt.state == "PRE-OPERATIONAL"
+    ear = run.ear.hear()
+    drives = [(d.id, d.axis) for d in run.sim.drives.values() if nodes is None or d.id in nodes]
+    assert {k: ear.controlword.get(k) for k in drives} == {k: 0x0000 for k in drives}
+    assert ear.nmt == NMT_PRE_OPERATIONAL

@@ -7,7 +7,7 @@ import pytest
 
 from firmware_sim.drive import MotorModel
 from usrt.control import ActuationModule, Phase
-from usrt.control.cia402 import STATES
+from usrt.control.cia402 import STATES, SW_SYNCHRONISED
 from usrt.errors import BringUpError
 
 from hil_rig import faults, needs_vcan0
@@ -40,8 +40,10 @@ def check_enabled(run):
         assert rpdo == [3, 0x60400010, 0x607A0020, 0x60B20010]
         assert tpdo == [3, 0x60410010, 0x60640020, 0x60770010]
         assert drive.node.sdo[0x1400][2].raw == 1 and drive.node.sdo[0x1800][2].raw == 1  # synchronous
-    # three transitions, each seen in the TPDO two cycles after its controlword went out
-    assert len(c.log) <= 7
+    # three transitions, each seen in the TPDO two cycles after its controlword went out; the last
+    # waits until the drive is synchronised (most of its first SYNC intervals on time: five)
+    assert len(c.log) == 8
+    assert all(drive.node.sdo[0x6041].raw & SW_SYNCHRONISED for drive in run.sim.drives.values())
     return c
 
 
@@ -63,9 +65,8 @@ def test_sequencer_follows_cia402_path(make_run):
 
 def test_a_missing_drive_is_named(make_run):
     module = ActuationModule().validate()
-    module.motors[3].node_id = 42  # the module answers on 1..6 only
-    run = make_run(module=module)
-    run.sim.drives.pop(42, None)
+    module.motors[3].node_id = 42
+    run = make_run(module=module, faults=faults("silent=42@0"))  # node 42 says nothing, not even its boot-up
     with pytest.raises(BringUpError, match="no boot-up from node 42") as e:
         run.bring_up()
     assert e.value.node == 42
@@ -86,11 +87,12 @@ def test_a_drive_refusing_a_transition_is_named(make_run):
     assert c.fault.node == 4
     assert "did not reach OPERATION ENABLED" in c.fault.reason and "SWITCHED ON" in c.fault.reason
     assert c.fault.t == pytest.approx(run.module.can.enable_timeout_s, abs=2 * c.period)
-    # the others were enabled and are quick-stopped; quick stop takes drive 4 from SWITCHED ON
-    # to SWITCH ON DISABLED (transition 10)
-    states = run.sim.states()
-    assert states.pop(4) == "SWITCH ON DISABLED"
-    assert set(states.values()) == {"QUICK STOP ACTIVE"}
+    # the others were enabled: quick-stopped, then disabled; the quick stop takes drive 4 from
+    # SWITCHED ON to SWITCH ON DISABLED at once (transition 10)
+    assert set(run.sim.states().values()) == {"SWITCH ON DISABLED"}
+    phases = [row[2] for row in c.log.cycles]
+    stopped_at = phases.index("stopping")
+    assert c.log.cycles[stopped_at + 2][8][3] == STATES.index("SWITCH ON DISABLED")
 
 
 def test_pdo_frames_carry_the_mapped_layout(make_run):

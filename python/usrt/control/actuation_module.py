@@ -30,6 +30,9 @@ import numpy as np
 from usrt.errors import InputError
 from usrt.toml_file import load_toml
 
+#: axes a drive may have: one RPDO and one TPDO each, with their predefined COB-IDs (CiA 301)
+MAX_AXES = 4
+
 
 def smoothstep(x):
     """The quintic 6x^5 - 15x^4 + 10x^3 from 0 to 1 on [0, 1]: zero slope and curvature at
@@ -73,6 +76,7 @@ class Motor:
     acceleration_limit: float = 20_000.0
     torque_limit: float = 0.5            # N m at the motor shaft
     node_id: int = 0                     # CANopen node id 1..127 (0: its place in the list, from 1)
+    axis: int = 1                        # its axis on a multi-axis drive (CiA 301 logical device), 1..4
     rated_torque: float = 0.5            # N m, the drive's 0x6076: torque offset and actual are per mille of it
     following_error_limit: float = 1000  # counts: the controller quick-stops beyond it
 
@@ -95,6 +99,8 @@ class Motor:
             raise InputError(f"{where}: counts_per_rev must be a positive integer, got {self.counts_per_rev!r}")
         if not (_integer(self.node_id) and 1 <= self.node_id <= 127):
             raise InputError(f"{where}: node_id must be a CANopen node id 1..127, got {self.node_id!r}")
+        if not (_integer(self.axis) and 1 <= self.axis <= MAX_AXES):
+            raise InputError(f"{where}: axis must be 1..{MAX_AXES} (a logical device of its drive), got {self.axis!r}")
 
     def counts_per_metre(self):
         return self.direction * self.gear_ratio / self.spool_radius * self.counts_per_rev / (2 * math.pi)
@@ -133,13 +139,15 @@ class CanSettings:
     heartbeat_ms: int = 100               # producer heartbeat time set on every drive
     heartbeat_loss_periods: int = 3       # heartbeat older than this many periods: drive lost
     tpdo_timeout_cycles: int = 3          # TPDO older than this many cycles: stale
+    sync_loss_ms: int = 100               # no SYNC for this long: the master stops, the drives alarm (0x8700)
     enable_timeout_s: float = 0.5         # time allowed to reach OPERATION ENABLED
+    boot_timeout_s: float = 1.0           # time allowed from the NMT reset to every boot-up
     approach_speed: float = 0.05          # move to the first setpoint at this fraction of the speed limit
     quick_stop_deceleration: float = 2000.0  # rad/s^2 at the motor, the drives' 0x6085
     refuse_torque_saturation: bool = False  # refuse a feed-forward at the torque limit, stop on a drive at it
 
     def validate(self):
-        for name in ("rate_hz", "enable_timeout_s", "quick_stop_deceleration"):
+        for name in ("rate_hz", "enable_timeout_s", "boot_timeout_s", "quick_stop_deceleration"):
             v = getattr(self, name)
             if not (_real(v) and math.isfinite(v) and v > 0):
                 raise InputError(f"[can] {name} must be a finite number > 0, got {v!r}")
@@ -147,7 +155,7 @@ class CanSettings:
             raise InputError(f"[can] bus_load_limit must be a fraction in (0, 1], got {self.bus_load_limit!r}")
         if not (_real(self.approach_speed) and 0 < self.approach_speed <= 1):
             raise InputError(f"[can] approach_speed must be a fraction in (0, 1], got {self.approach_speed!r}")
-        for name in ("bitrate", "heartbeat_ms", "heartbeat_loss_periods", "tpdo_timeout_cycles"):
+        for name in ("bitrate", "heartbeat_ms", "heartbeat_loss_periods", "tpdo_timeout_cycles", "sync_loss_ms"):
             v = getattr(self, name)
             if not (_integer(v) and v > 0) and not (name == "bitrate" and v is None):
                 raise InputError(f"[can] {name} must be a positive integer, got {v!r}")
@@ -156,6 +164,9 @@ class CanSettings:
                              f"{self.refuse_torque_saturation!r}")
         if self.heartbeat_ms > 0xFFFF:
             raise InputError(f"[can] heartbeat_ms must fit the drive's 16-bit 0x1017, got {self.heartbeat_ms}")
+        if self.sync_loss_ms > 0xFFFF or self.sync_loss_ms * 1e-3 <= 2.0 / self.rate_hz:
+            raise InputError(f"[can] sync_loss_ms must be more than two SYNC periods ({2e3 / self.rate_hz:g} ms) and "
+                             f"fit the drive's 16-bit object, got {self.sync_loss_ms}")
         return self
 
 
@@ -205,9 +216,10 @@ class ActuationModule:
             if m.name in names:
                 raise InputError(f"two motors are named {m.name!r}: each names its columns in setpoints.csv")
             names.add(m.name)
-            if m.node_id in nodes:
-                raise InputError(f"motors {nodes[m.node_id]!r} and {m.name!r} both have node_id {m.node_id}")
-            nodes[m.node_id] = m.name
+            if (m.node_id, m.axis) in nodes:
+                raise InputError(f"motors {nodes[m.node_id, m.axis]!r} and {m.name!r} are both axis {m.axis} of node "
+                                 f"{m.node_id}")
+            nodes[m.node_id, m.axis] = m.name
             key = (m.segment, m.cable)
             if key in seen:
                 raise InputError(f"motors {seen[key]!r} and {m.name!r} both drive cable {m.cable} of segment {m.segment}")
@@ -238,7 +250,8 @@ class ActuationModule:
 
         check_keys(data, ["slack_margin", "slack_ramp", "defaults", "motor", "can"], "the module")
         defaults = data.get("defaults", {})
-        check_keys(defaults, [f for f in MOTOR_FIELDS if f not in ("name", "segment", "cable", "node_id")], "[defaults]")
+        check_keys(defaults, [f for f in MOTOR_FIELDS if f not in ("name", "segment", "cable", "node_id", "axis")],
+                   "[defaults]")
         check_keys(data.get("can", {}), CAN_FIELDS, "[can]")
         module = cls() if "motor" not in data else cls(motors=[])
         module.can = CanSettings(**data.get("can", {}))
