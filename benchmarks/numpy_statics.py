@@ -1,5 +1,5 @@
 """The static model as a user would write it with NumPy and SciPy, straight from the
-moment formulas of MODEL.md section 3 (sum the moments about each joint, project them
+moment formulas of docs/model.md section 3 (sum the moments about each joint, project them
 on the joint axes) and solved by ``scipy.optimize.root`` with a finite-difference
 Jacobian. It is the baseline of ``benchmarks/run.py`` and, being written
 independently of the engine, a cross-check in ``tests/test_statics.py``.

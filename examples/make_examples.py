@@ -1,6 +1,6 @@
 """Writes the bundled example trajectories (run from the repository root):
 
-* sweep.csv -- the reference horizontal sweep of MODEL.md section 7: phi_i = 0,
+* sweep.csv -- the reference horizontal sweep of docs/model.md section 7: phi_i = 0,
   theta_i = 15 deg cos(pi t / 0.5 s), 0 <= t <= 0.5 s, 1 kHz.
 * pitch_nod.csv -- the whole tail nodding up and down: phi_i = 10 deg sin(2 pi t / 1 s).
 * s_curve.csv -- a spatial S: both segments pitch up by 8 deg per joint while segment 1
@@ -28,7 +28,7 @@ def main():
     t = np.linspace(0.0, 0.5, 501)
     theta = np.repeat((np.radians(15.0) * np.cos(np.pi * t / 0.5))[:, None], N, axis=1)
     write("sweep.csv", t, np.zeros_like(theta), theta,
-          "reference sweep (MODEL.md section 7): theta_i = 15 deg cos(pi t / 0.5 s), 1 kHz")
+          "reference sweep (docs/model.md section 7): theta_i = 15 deg cos(pi t / 0.5 s), 1 kHz")
 
     t = np.linspace(0.0, 1.0, 1001)
     phi = np.repeat((np.radians(10.0) * np.sin(2 * np.pi * t))[:, None], N, axis=1)

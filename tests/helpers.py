@@ -40,7 +40,7 @@ def run_main(main, *args, cwd=None):
 
 
 def sweep_q(steps=501, amplitude_deg=15.0, t_end=0.5):
-    """The reference sweep of MODEL.md section 7: phi = 0, theta_i = A cos(pi t / T)."""
+    """The reference sweep of docs/model.md section 7: phi = 0, theta_i = A cos(pi t / T)."""
     t = np.linspace(0.0, t_end, steps)
     q = np.zeros((steps, 12))
     q[:, 6:] = (np.radians(amplitude_deg) * np.cos(np.pi * t / t_end))[:, None]

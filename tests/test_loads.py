@@ -1,5 +1,5 @@
 """Loads: potentials, virtual work of the cables, the static Jacobian, and the
-moment formulas of MODEL.md section 3 evaluated independently in NumPy."""
+moment formulas of docs/model.md section 3 evaluated independently in NumPy."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Zero-actuation springs (MODEL.md section 6): the unactuated tail rests straight."""
+"""Zero-actuation springs (docs/model.md section 6): the unactuated tail rests straight."""
 
 import numpy as np
 import pytest
@@ -156,7 +156,7 @@ def test_segment_weights_change_only_that_segment():
 
 
 def test_unconstrained_vertical_optimum_ignores_the_weights():
-    # MODEL.md section 6: every measure is least at the magnitude terms' own optimum
+    # docs/model.md section 6: every measure is least at the magnitude terms' own optimum
     p = usrt.Parameters()
     a = design(p, "vertical", False).k
     b = design(p, "vertical", False, weights=[[5.0, 0.1], [0.1, 5.0]]).k

@@ -49,7 +49,7 @@ def test_reference_sweep_switches_pairs_in_segment_two(sweep):
     assert all(sets[0] == (2, 3) for sets in sol.taut)  # segment 1 hangs on the upper pair throughout
     seg2 = [sets[1] for sets in sol.taut]
     order = [seg2[0]] + [b for a, b in zip(seg2[:-1], seg2[1:]) if a != b]
-    assert order == [(1, 2), (2, 3), (1, 3)]  # MODEL.md section 7
+    assert order == [(1, 2), (2, 3), (1, 3)]  # docs/model.md section 7
     upper = np.array([cables == (2, 3) for cables in seg2])
     first = t[np.argmax(upper)]
     last = t[len(t) - 1 - np.argmax(upper[::-1])]

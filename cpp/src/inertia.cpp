@@ -6,7 +6,7 @@
 namespace usrt {
 
 void inertia_velocity_pass(const TailModel& model, TailData& data) {
-  data.omega[0].setZero();  // the base at rest (MODEL.md section 8 starts here from its motion)
+  data.omega[0].setZero();  // the base at rest (docs/model.md section 8 starts here from its motion)
   for (int i = 1; i <= model.n; ++i) {
     const Eigen::Vector3d w_mid = data.omega[i - 1] + data.qd[model.phi(i)] * data.rho[i];  // after the pitch axis
     data.omega[i] = w_mid + data.qd[model.theta(i)] * data.gam[i];

@@ -170,7 +170,7 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, const Eigen::Ref
       }
     return true;
   };
-  // candidates per segment, most likely first: the switching rule (MODEL.md section 5),
+  // candidates per segment, most likely first: the switching rule (docs/model.md section 5),
   // the plain release or take-up, then every other set
   std::vector<std::vector<int>> candidates(S);
   for (int k = 0; k < S; ++k) {

@@ -229,7 +229,7 @@ void check_tensions(const TailModel& model, const MatrixX* T0) {
 }
 
 // Neighbouring taut sets that mend a converged but unphysical answer, most likely first:
-// a pushing cable of a pair hands over to the follower (MODEL.md section 5), or is
+// a pushing cable of a pair hands over to the follower (docs/model.md section 5), or is
 // released; a stretched slack cable of a segment with fewer than two taut is taken up.
 std::vector<std::vector<int>> proposals(const StaticResult& r, double tension_tol, double slack_tol) {
   const int S = static_cast<int>(r.taut.size());

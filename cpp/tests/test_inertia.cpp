@@ -80,7 +80,7 @@ TEST(Inertia, BiasMatchesLagrange) {
 }
 
 TEST(Inertia, TheTailsWrenchIsMinusTheRateOfItsMomentum) {
-  // MODEL.md section 8: sum F_j = -dP/dt and sum N_j + c_j x F_j = -dH_o/dt about o_1, with
+  // docs/model.md section 8: sum F_j = -dP/dt and sum N_j + c_j x F_j = -dH_o/dt about o_1, with
   // P and H_o summed over the links from their COM velocities and angular velocities
   const TailModel m{Parameters()};
   TailData d(m);

@@ -109,7 +109,7 @@ TEST(Loads, CableRowsPerUnitTensionAreMinusJacobianTranspose) {
         T(j, k) = 1.0;
         VectorX f = VectorX::Zero(m.nq);
         add_cable_forces(m, d, T, f);
-        // the same moment, from MODEL.md section 3: sum (h_i - o_i) x u_i / |u_i| on the joint axes
+        // the same moment, from docs/model.md section 3: sum (h_i - o_i) x u_i / |u_i| on the joint axes
         VectorX direct = VectorX::Zero(m.nq);
         for (int i = 1; i <= m.seg_end[k]; ++i) {
           const Eigen::Vector3d u = hole_position(m, d, i - 1, j) - hole_position(m, d, i, j);

@@ -1,5 +1,5 @@
 // Static model: residual, non-negative tensions and the pair switching of the
-// reference sweep (MODEL.md section 7); failures are reported, never returned.
+// reference sweep (docs/model.md section 7); failures are reported, never returned.
 #include <cmath>
 
 #include "fixture.hpp"

@@ -4,7 +4,7 @@ metres of cable on a tail half a metre long, and is refused before any solve).""
 
 import numpy as np
 
-# The stops are elastic (MODEL.md section 3): a loaded joint bends a little past beta_lim.
+# The stops are elastic (docs/model.md section 3): a loaded joint bends a little past beta_lim.
 # The bound is taken at this multiple of the stop angle, well beyond any static or
 # dynamic solution, still far below a unit mistake (a factor of 1000).
 STOP_GIVE = 1.25

@@ -1,4 +1,4 @@
-"""Extension-spring design (MODEL.md section 6): choose each joint's k_ex.
+"""Extension-spring design (docs/model.md section 6): choose each joint's k_ex.
 
 Methods:
 
@@ -62,7 +62,7 @@ def quadrature(points=101, rule="simpson"):
 
 @dataclass
 class SpringCheck:
-    """Practical fit of one joint's extension spring over its range (MODEL.md section 6)."""
+    """Practical fit of one joint's extension spring over its range (docs/model.md section 6)."""
 
     joint: int
     k: float

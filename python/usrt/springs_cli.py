@@ -1,4 +1,4 @@
-"""``usrt-springs``: choose the extension springs of a tail (MODEL.md section 6) and
+"""``usrt-springs``: choose the extension springs of a tail (docs/model.md section 6) and
 print them as a table like the paper's Table 2, or as JSON.
 
 Exit status: 0 on success, 2 for bad input (nothing is written), 1 when an

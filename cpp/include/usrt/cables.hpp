@@ -1,4 +1,4 @@
-// The cables (MODEL.md sections 2-3): chords, displacements, their Jacobian and J-dot q-dot,
+// The cables (docs/model.md sections 2-3): chords, displacements, their Jacobian and J-dot q-dot,
 // and the cable loads. Cable j of segment k runs through subsegments 1..end_k; its chord in
 // subsegment i is u_{i,j} = h_{i-1,j} - h_{i,j}, ell_{i,j} = |u_{i,j}|, and
 //   delta_{j,k} = sum_{i <= end_k} (ell_{i,j} - L_H2H0),

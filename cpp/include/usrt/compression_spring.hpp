@@ -1,4 +1,4 @@
-// The compression spring of joint i (MODEL.md section 3): with the bend angle beta_i and the
+// The compression spring of joint i (docs/model.md section 3): with the bend angle beta_i and the
 // bend axis n_i = R_{i-1} (e_z x Q_i e_z), |n_i| = sin beta_i (subsegment.hpp),
 //   M_cp,i = -k_cp,i (beta_i / sin beta_i) n_i,   potential V = k_cp,i beta_i^2 / 2,
 // so its joint rows are -k_cp beta grad(beta) = -k_cp (beta / sin beta) sin(beta) grad(beta),

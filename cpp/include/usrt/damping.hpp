@@ -1,4 +1,4 @@
-// Damping of joint i (MODEL.md section 3): the relative angular velocity in frame i-1 without
+// Damping of joint i (docs/model.md section 3): the relative angular velocity in frame i-1 without
 // its roll part, w_perp,i = (theta_i' cos phi_i, phi_i', 0), resisted by the joint's damper and,
 // above beta_lim, the stop's (joint_stop.hpp):
 //   M_dmp,i + (damping part of M_lim,i) = -c_i R_{i-1} w_perp,i,   c_i = c_dmp,i + c_lim(beta_i),

@@ -1,4 +1,4 @@
-// The index-reduced dynamic model (MODEL.md section 5) as a DAE F(t, y, y') = 0 in the
+// The index-reduced dynamic model (docs/model.md section 5) as a DAE F(t, y, y') = 0 in the
 // y = (q, v, T) of tail_dae.hpp, with the displacement constraints as the tension rows. For
 // each cable:
 //   taut:  delta_des'' - delta'' + Kp (delta_des - delta) + Kv (delta_des' - delta') = 0,

@@ -1,7 +1,7 @@
 // The tail behind elastic cables: the plant of the closed-loop hardware-in-the-loop runs.
 //
 // A model variant of the engine: the cables are elastic, unilateral elements instead of
-// the displacement constraints of MODEL.md section 5. For cable j of segment k, with
+// the displacement constraints of docs/model.md section 5. For cable j of segment k, with
 // u_jk(t) the length its motor has paid out (m; the same sign as delta: paying out
 // lengthens the cable) and delta_jk(q) the displacement the shape asks for:
 //

@@ -1,4 +1,4 @@
-// The extension spring of subsegment i (MODEL.md section 3): anchors a_i = d_{i-1} + R_{i-1} p1
+// The extension spring of subsegment i (docs/model.md section 3): anchors a_i = d_{i-1} + R_{i-1} p1
 // on disk i-1 and b_i = d_i + R_i p2 on disk i, s_i = a_i - b_i, L_i = |s_i|,
 //   force on disk i   F_i = (k_ex,i (L_i - L_spg0) + F_spg0) s_i / L_i,  M_ex,i = (b_i - o_i) x F_i,
 //   potential         V = k_ex,i (L_i - L_spg0)^2 / 2 + F_spg0 L_i,

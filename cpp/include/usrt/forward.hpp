@@ -1,5 +1,5 @@
 // The pipeline (MuJoCo's engine_forward): the stages in order, each recording itself in
-// TailData::valid, and the joint equations (MODEL.md section 3) they make up:
+// TailData::valid, and the joint equations (docs/model.md section 3) they make up:
 //   forward_position      kinematics (kinematics.hpp), then every subsegment's chords (cables.hpp),
 //                         extension spring, compression spring and stop (their own files);
 //   forward_velocity      qd and the body angular velocities (inertia.hpp);

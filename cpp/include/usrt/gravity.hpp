@@ -1,4 +1,4 @@
-// Gravity (MODEL.md section 3): M_grv,i = sum_{j >= i} (c_j - o_i) x m_j g_b with g_b = -g e_x
+// Gravity (docs/model.md section 3): M_grv,i = sum_{j >= i} (c_j - o_i) x m_j g_b with g_b = -g e_x
 // for the still, level base, from the subtree sums of forward_kinematics;
 // potential V = sum_j m_j g x_c,j (x_c the height of COM j).
 #pragma once
@@ -7,7 +7,7 @@
 
 namespace usrt {
 
-// g_b, m/s^2: gravity in the base frame (MODEL.md section 8 gives it for a tilted base).
+// g_b, m/s^2: gravity in the base frame (docs/model.md section 8 gives it for a tilted base).
 inline Eigen::Vector3d gravity_vector(const TailModel& model) { return -model.params.g * Eigen::Vector3d::UnitX(); }
 
 // Joint rows added to out (nq); needs forward_kinematics.

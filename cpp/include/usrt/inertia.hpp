@@ -1,9 +1,9 @@
-// Inertial loads (MODEL.md section 3, d'Alembert): for link j, I_j = R_j diag(I) R_j^T about
+// Inertial loads (docs/model.md section 3, d'Alembert): for link j, I_j = R_j diag(I) R_j^T about
 // its COM, F_j = -m_j c_j'', N_j = -(I_j alpha_j + omega_j x I_j omega_j), and
 // M_inr,i = sum_{j >= i} (N_j + (c_j - o_i) x F_j), whose joint rows equal -(M(q) qdd + h(q, qd)).
 //   Recursive Newton-Euler, O(n), for any qdd: the velocity pass (forward_velocity) and the
 //   acceleration pass (forward_acceleration). Its backward sum ends in the tail's whole
-//   d'Alembert wrench about o_1, which is the inertial part of the body wrench of MODEL.md
+//   d'Alembert wrench about o_1, which is the inertial part of the body wrench of docs/model.md
 //   section 8. The recursions start from the base (body 0) at rest.
 //   Composite rigid bodies, O(n^2): the mass matrix M(q).
 #pragma once

@@ -1,4 +1,4 @@
-// The joint stop of joint i (MODEL.md section 3), engaged when beta_i > beta_lim:
+// The joint stop of joint i (docs/model.md section 3), engaged when beta_i > beta_lim:
 //   M_lim,i = -k_lim (beta_i - beta_lim) n_i / sin beta_i - c_lim R_{i-1} w_perp,i,
 //   k_lim = k0,  c_lim = c1 (beta_i - beta_lim)  above beta_lim, both 0 below,
 //   potential V = k0 (beta_i - beta_lim)^2 / 2 above beta_lim.

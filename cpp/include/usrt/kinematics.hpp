@@ -1,4 +1,4 @@
-// Forward kinematics of the chain (MODEL.md sections 1-2): rotations, joint, disk and COM
+// Forward kinematics of the chain (docs/model.md sections 1-2): rotations, joint, disk and COM
 // positions, joint axes, and the subtree sums of mass and first moment that gravity and the
 // mass matrix read. The first stages of the pipeline (forward.hpp).
 #pragma once

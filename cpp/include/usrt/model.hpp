@@ -4,7 +4,7 @@
 // stage that fills it; `valid` records which stages hold for the data's current state, and
 // each consumer checks the stages it reads (require). Per-body arrays have n+1 entries with
 // index 0 body 0 (the module); per-joint and per-subsegment arrays have n+1 entries with
-// index 0 unused. Global frame = the base frame (MODEL.md section 1).
+// index 0 unused. Global frame = the base frame (docs/model.md section 1).
 #pragma once
 
 #include <Eigen/Core>

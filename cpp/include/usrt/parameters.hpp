@@ -1,4 +1,4 @@
-// Physical parameters of a USRT (MODEL.md section 4). Plain value type: every
+// Physical parameters of a USRT (docs/model.md section 4). Plain value type: every
 // quantity is settable, per link where the spec says per link; validate() is the
 // single place that decides what a usable parameter set is.
 #pragma once
@@ -9,7 +9,7 @@
 namespace usrt {
 
 struct Parameters {
-  // geometry (MODEL.md section 2), metres
+  // geometry (docs/model.md section 2), metres
   double l_j2j = 0.080;   // joint i to joint i+1
   double l_h2h0 = 0.080;  // hole-to-hole distance at q = 0 (reference of delta)
   double l_j2d = 0.075;   // joint i to disk i centre

@@ -1,7 +1,7 @@
 // The dynamic model (dynamics.hpp) integrated by IDA (ida_integrator.hpp), with tension
 // switching: a root function per cable -- the tension of a taut one, delta_des - delta of a
 // slack one; when a taut cable's tension reaches zero it goes slack and, in a pair, the
-// follower takes over (MODEL.md section 5); when a slack cable would be stretched it becomes
+// follower takes over (docs/model.md section 5); when a slack cable would be stretched it becomes
 // taut. At each switch the integrator restarts from consistent v' and T. Output is IDA's
 // interpolant at the requested times.
 #pragma once

@@ -1,4 +1,4 @@
-// Extension-spring design (MODEL.md section 6).
+// Extension-spring design (docs/model.md section 6).
 #pragma once
 
 #include <vector>

@@ -1,4 +1,4 @@
-// Static model (MODEL.md section 5): unknowns q and the tensions of the taut cables;
+// Static model (docs/model.md section 5): unknowns q and the tensions of the taut cables;
 // equations the static joint rows and delta_{j,k}(q) = delta_des for the taut cables.
 // In the usual case two cables of a segment are taut (the tensioned pair, T >= 0) and
 // the third follows: its motor pays out to whatever the shape gives. Where no pair can

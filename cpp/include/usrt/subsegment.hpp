@@ -46,7 +46,7 @@ struct JointTrig {
   double cp = 1, sp = 0, ct = 1, st = 0;
 };
 
-// Q_i = RY(phi_i) RX(theta_i), the relative rotation of frame i in frame i-1 (MODEL.md section 1)
+// Q_i = RY(phi_i) RX(theta_i), the relative rotation of frame i in frame i-1 (docs/model.md section 1)
 inline Eigen::Matrix3d joint_rotation(const JointTrig& t) {
   Eigen::Matrix3d Q;
   Q << t.cp, t.sp * t.st, t.sp * t.ct, 0.0, t.ct, -t.st, -t.sp, t.cp * t.st, t.cp * t.ct;
@@ -98,7 +98,7 @@ Vec2<S> chord_gradient(const Vec3<S>& qp, const Vec3<S>& v, const Vec3<S>& yaw_a
   return g;
 }
 
-// The bend of joint i (MODEL.md section 3): cos beta = cos phi cos theta, and
+// The bend of joint i (docs/model.md section 3): cos beta = cos phi cos theta, and
 // sin(beta) grad(beta) = (sin phi cos theta, cos phi sin theta), which is what the
 // compression spring and the stop act along. beta / sin(beta) uses the series of
 // asin(s)/s where it equals the closed form to machine precision (sin^2 beta < 1e-6), so

@@ -1,4 +1,4 @@
-// The tail's DAE in y = (q, v, T) (MODEL.md section 5): T holds all 3 n_segments tensions,
+// The tail's DAE in y = (q, v, T) (docs/model.md section 5): T holds all 3 n_segments tensions,
 // [segment][cable]. This class holds the rows both cable models share -- the kinematic rows
 // q' - v and the 2n joint equations with qdd = v' and the tensions of y -- and their
 // Jacobian. The tension rows are the cable model's: the displacement constraints of the

@@ -1,4 +1,4 @@
-// Taut sets (MODEL.md section 5, docs/model.md section 5a): the cables of a segment that carry
+// Taut sets (docs/model.md sections 5 and 5a): the cables of a segment that carry
 // tension, as a bit mask per segment (bit j: cable j + 1). Usually two are taut (a pair) and
 // the third follows; where no pair can hold without a cable pushing, a segment hangs on one
 // cable or none. All three taut is outside the model. Statics and dynamics choose and switch
@@ -31,7 +31,7 @@ bool all_pairs(const TautSets& taut);
 // Cables whose state differs between a and b.
 int changed_cables(const TautSets& a, const TautSets& b);
 
-// The switching rule (MODEL.md section 5): cable j of a segment's taut set goes slack, and in
+// The switching rule (docs/model.md section 5): cable j of a segment's taut set goes slack, and in
 // a pair the follower takes its place.
 int release(int mask, int j);
 
