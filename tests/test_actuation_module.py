@@ -221,6 +221,8 @@ def test_resample_to_the_cycle_rate():
     (lambda t, d, T, p: (t, d, T, p[:-1]), r"taut: expected one entry per sample \(11\), got 10"),
     (lambda t, d, T, p: (t, d, T, [((1, 2),)] * 11), r"taut\[0\]: expected None or 2 tuples"),
     (lambda t, d, T, p: (t[::-1], d, T, p), "t: expected increasing finite times"),
+    (lambda t, d, T, p: (t, d, T, p, 0.0), r"rate_hz: expected a finite rate > 0 Hz, got 0.0"),
+    (lambda t, d, T, p: (t, d, T, p, "250"), r"rate_hz: expected a finite rate > 0 Hz, got '250'"),
 ])
 def test_resample_refuses_arrays_that_do_not_fit(change, words):
     module = ActuationModule().validate()

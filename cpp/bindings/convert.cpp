@@ -117,6 +117,12 @@ py::array_t<double> to_numpy_stack(const Eigen::MatrixXd& m, Eigen::Index rows, 
   return a;
 }
 
+void check_state(const py::tuple& state, std::size_t size, const char* type) {
+  if (state.size() != size)
+    throw py::value_error(std::string(type) + ": unpickled state has " + std::to_string(state.size()) +
+                          " entries, expected " + std::to_string(size));
+}
+
 py::tuple taut_tuple(int mask) {
   py::list cables;
   for (int j = 0; j < 3; ++j)

@@ -33,6 +33,9 @@ py::array_t<double> to_numpy(const Eigen::MatrixXd& m);
 // steps x (rows cols) back to (steps, rows, cols)
 py::array_t<double> to_numpy_stack(const Eigen::MatrixXd& m, Eigen::Index rows, Eigen::Index cols);
 
+// An unpickled state tuple of `size` entries; ValueError naming `type` otherwise.
+void check_state(const py::tuple& state, std::size_t size, const char* type);
+
 // Taut sets (taut_sets.hpp) as Python sees them: per segment, a tuple of the taut cables'
 // numbers in ascending order -- (1, 2), (3,), () for none.
 py::tuple taut_tuple(int mask);

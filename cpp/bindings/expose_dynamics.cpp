@@ -1,6 +1,8 @@
 // usrt.Trajectory, SimulationOptions, SimulationResult and Tail.simulate /
 // Tail.simulate_passive. A failed run raises usrt.SimulationError carrying the time
-// reached, IDA's flag name and the partial result (marked partial).
+// reached, IDA's flag name and the partial result (marked partial). Trajectories, options
+// and results pickle as tuples of their members (multiprocessing, Dask).
+#include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
 #include "convert.hpp"
@@ -24,6 +26,25 @@ MatrixX first_rows(const MatrixX& m, int rows) { return m.topRows(rows); }
 
 py::object simulation_object(SimulationResult r, int n_segments, bool partial) {
   return py::cast(PySimulation{std::move(r), n_segments, partial});
+}
+
+const char* kind_name(const Trajectory& t) {
+  return t.kind() == Trajectory::Kind::joint_angles ? "joint_angles" : "cable_displacements";
+}
+
+// the stats as a tuple, in IntegratorStats' order
+py::tuple stats_tuple(const IntegratorStats& s) {
+  return py::make_tuple(s.steps, s.residual_evals, s.jacobian_evals, s.nonlinear_iterations, s.error_test_failures,
+                        s.nonlinear_failures, s.matrix_setups);
+}
+
+IntegratorStats stats_of(const py::tuple& t) {
+  cv::check_state(t, 7, "SimulationResult.stats");
+  IntegratorStats s;
+  s.steps = t[0].cast<long>(), s.residual_evals = t[1].cast<long>(), s.jacobian_evals = t[2].cast<long>();
+  s.nonlinear_iterations = t[3].cast<long>(), s.error_test_failures = t[4].cast<long>();
+  s.nonlinear_failures = t[5].cast<long>(), s.matrix_setups = t[6].cast<long>();
+  return s;
 }
 
 }  // namespace
@@ -57,9 +78,39 @@ cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
            py::arg("t"), py::arg("q_des") = py::none(), py::arg("delta_des") = py::none())
       .def_property_readonly("t_begin", &Trajectory::t_begin)
       .def_property_readonly("t_end", &Trajectory::t_end)
-      .def_property_readonly("kind", [](const Trajectory& t) {
-        return t.kind() == Trajectory::Kind::joint_angles ? "joint_angles" : "cable_displacements";
-      });
+      .def_property_readonly("kind", &kind_name)
+      .def_property_readonly("t", [](const Trajectory& t) { return cv::to_numpy(t.sample_times()); },
+                             "the sample times, s")
+      .def_property_readonly("q_des",
+                             [](const Trajectory& t) -> py::object {
+                               if (t.kind() != Trajectory::Kind::joint_angles) return py::none();
+                               return cv::to_numpy(t.samples());
+                             },
+                             "(steps, nq) rad, the samples of a joint-angle trajectory; None for the other kind")
+      .def_property_readonly("delta_des",
+                             [](const Trajectory& t) -> py::object {
+                               if (t.kind() != Trajectory::Kind::cable_displacements) return py::none();
+                               return cv::to_numpy_stack(t.samples(), 3, t.channels() / 3);
+                             },
+                             "(steps, 3, n_segments) m, the samples of a cable-displacement trajectory; None for "
+                             "the other kind")
+      .def("__repr__",
+           [](const Trajectory& t) {
+             return py::str("usrt.Trajectory(kind='{}', samples={}, t_begin={!r}, t_end={!r})")
+                 .format(kind_name(t), t.sample_times().size(), t.t_begin(), t.t_end())
+                 .cast<std::string>();
+           })
+      .def(py::pickle(
+          [](const Trajectory& t) {
+            return py::make_tuple(t.kind() == Trajectory::Kind::joint_angles, t.sample_times(), t.samples());
+          },
+          [](const py::tuple& s) {
+            cv::check_state(s, 3, "Trajectory");
+            const VectorX times = s[1].cast<VectorX>();
+            const MatrixX samples = s[2].cast<MatrixX>();
+            return s[0].cast<bool>() ? Trajectory::joint_angles(times, samples)
+                                     : Trajectory::cable_displacements(times, samples);
+          }));
 
   py::class_<SimulationOptions>(m, "SimulationOptions", "IDA settings of the dynamic model.")
       .def(py::init([](double rtol, double atol, long max_steps, int max_events, double tension_tolerance,
@@ -75,7 +126,25 @@ cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
       .def_readonly("max_steps", &SimulationOptions::max_steps, "IDA steps between two output times")
       .def_readonly("max_events", &SimulationOptions::max_events)
       .def_readonly("tension_tolerance", &SimulationOptions::tension_tolerance)
-      .def_readonly("slack_tolerance", &SimulationOptions::slack_tolerance);
+      .def_readonly("slack_tolerance", &SimulationOptions::slack_tolerance)
+      .def("__repr__",
+           [](const SimulationOptions& o) {
+             return py::str("usrt.SimulationOptions(rtol={!r}, atol={!r}, max_steps={!r}, max_events={!r}, "
+                            "tension_tolerance={!r}, slack_tolerance={!r})")
+                 .format(o.rtol, o.atol, o.max_steps, o.max_events, o.tension_tolerance, o.slack_tolerance)
+                 .cast<std::string>();
+           })
+      .def(py::pickle(
+          [](const SimulationOptions& o) {
+            return py::make_tuple(o.rtol, o.atol, o.max_steps, o.max_events, o.tension_tolerance, o.slack_tolerance);
+          },
+          [](const py::tuple& t) {
+            cv::check_state(t, 6, "SimulationOptions");
+            SimulationOptions o{t[0].cast<double>(), t[1].cast<double>(), t[2].cast<long>(), t[3].cast<int>(),
+                                t[4].cast<double>(), t[5].cast<double>()};
+            o.validate();
+            return o;
+          }));
 
   py::class_<PySimulation>(m, "SimulationResult", R"doc(
 Output of a dynamic run at the requested times: t (N,), q and v (N, nq), T and delta
@@ -110,18 +179,45 @@ by a SimulationError: only the rows reached are present.
       }, "switches: dicts of t, segment (1-based), from, to (the segment's taut cables), reason")
       .def_property_readonly("stats", [](const PySimulation& s) {
         py::dict d;
-        d["steps"] = s.r.stats.steps;
-        d["residual_evals"] = s.r.stats.residual_evals;
-        d["jacobian_evals"] = s.r.stats.jacobian_evals;
-        d["nonlinear_iterations"] = s.r.stats.nonlinear_iterations;
-        d["error_test_failures"] = s.r.stats.error_test_failures;
-        d["nonlinear_failures"] = s.r.stats.nonlinear_failures;
-        d["matrix_setups"] = s.r.stats.matrix_setups;
+        const py::tuple values = stats_tuple(s.r.stats);
+        const char* names[] = {"steps", "residual_evals", "jacobian_evals", "nonlinear_iterations",
+                               "error_test_failures", "nonlinear_failures", "matrix_setups"};
+        for (std::size_t k = 0; k < values.size(); ++k) d[names[k]] = values[k];
         d["events"] = s.r.events.size();
         return d;
       })
       .def_readonly("partial", &PySimulation::partial)
-      .def("__len__", [](const PySimulation& s) { return s.r.outputs; });
+      .def("__len__", [](const PySimulation& s) { return s.r.outputs; })
+      .def("__repr__",
+           [](const PySimulation& s) {
+             const VectorX t = s.r.t.head(s.r.outputs);
+             return py::str("usrt.SimulationResult(outputs={}, t_begin={!r}, t_end={!r}, events={}, steps={}, "
+                            "partial={})")
+                 .format(s.r.outputs, t.size() ? py::object(py::float_(t[0])) : py::object(py::none()),
+                         t.size() ? py::object(py::float_(t[t.size() - 1])) : py::object(py::none()),
+                         s.r.events.size(), s.r.stats.steps, s.partial)
+                 .cast<std::string>();
+           })
+      .def(py::pickle(
+          [](const PySimulation& s) {
+            py::list events;
+            for (const SwitchEvent& e : s.r.events) events.append(py::make_tuple(e.t, e.segment, e.from, e.to, e.reason));
+            return py::make_tuple(s.r.t, s.r.q, s.r.v, s.r.T, s.r.delta, s.r.taut, events, stats_tuple(s.r.stats),
+                                  s.r.outputs, s.n_segments, s.partial);
+          },
+          [](const py::tuple& t) {
+            cv::check_state(t, 11, "SimulationResult");
+            PySimulation s{SimulationResult(), t[9].cast<int>(), t[10].cast<bool>()};
+            s.r.t = t[0].cast<VectorX>(), s.r.q = t[1].cast<MatrixX>(), s.r.v = t[2].cast<MatrixX>();
+            s.r.T = t[3].cast<MatrixX>(), s.r.delta = t[4].cast<MatrixX>(), s.r.taut = t[5].cast<Eigen::MatrixXi>();
+            for (const py::handle e : t[6].cast<py::list>()) {
+              const py::tuple f = e.cast<py::tuple>();
+              s.r.events.push_back({f[0].cast<double>(), f[1].cast<int>(), f[2].cast<int>(), f[3].cast<int>(),
+                                    f[4].cast<std::string>()});
+            }
+            s.r.stats = stats_of(t[7].cast<py::tuple>()), s.r.outputs = t[8].cast<int>();
+            return s;
+          }));
 
   py::register_exception_translator([](std::exception_ptr p) {
     try {

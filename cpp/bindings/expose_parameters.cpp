@@ -1,6 +1,9 @@
 // usrt.Parameters: every field of usrt::Parameters as a snake_case property. A setter
 // validates the whole set on a copy and commits only if it passes, so a Parameters
 // object is always valid; the keyword constructor applies all fields, then validates.
+// Equality, the repr and pickling go through the field table, so a field added to it
+// takes part in all three. Tail.params is a ReadOnlyParameters: its setters raise, since
+// the tail's model was built from it and would not see the change.
 #include <pybind11/stl.h>
 
 #include <functional>
@@ -121,27 +124,43 @@ const Field& find_field(const std::string& name) {
   throw py::value_error("Parameters: unknown field '" + name + "'" + hint);
 }
 
+// the fields given (a dict or kwargs) applied to a copy of p, validated as a whole
+Parameters with_fields(Parameters p, const py::dict& fields) {
+  for (const auto& item : fields) find_field(item.first.cast<std::string>()).set(p, item.second);
+  p.validate();
+  return p;
+}
+
+py::dict field_dict(const Parameters& p) {
+  py::dict d;
+  for (const Field& f : fields()) d[f.name] = f.get(p);
+  return d;
+}
+
+// a field's value as plain Python (arrays as nested lists), for the repr
+py::object plain(const py::object& v) { return py::isinstance<py::array>(v) ? v.attr("tolist")() : v; }
+
 }  // namespace
+
+// Tail.params: a copy of the tail's parameters whose fields cannot be assigned
+struct ReadOnlyParameters : Parameters {
+  explicit ReadOnlyParameters(const Parameters& p) : Parameters(p) {}
+};
+
+py::object read_only_parameters(const Parameters& p) { return py::cast(ReadOnlyParameters(p)); }
 
 void expose_parameters(py::module_& m) {
   auto cls = py::class_<Parameters>(m, "Parameters", R"doc(
-Physical parameters of a USRT (MODEL.md section 4), SI units; defaults are the spec's.
+Physical parameters of a USRT (docs/model.md section 4), SI units, with its defaults.
 
 Every field is a property; assigning one re-validates the whole set and raises
 ValueError naming the field if it is invalid (the object is left unchanged). To change
 the number of links, pass all per-link fields at once: Parameters(mass=..., inertia=...,
-k_ex=..., k_cp=..., c_dmp=..., tie_off=...).
+k_ex=..., k_cp=..., c_dmp=..., tie_off=...). Two Parameters are equal when every field
+is; they pickle (multiprocessing, Dask) as their fields.
 )doc");
-  cls.def(py::init([](const py::kwargs& kw) {
-            Parameters p;
-            for (const auto& item : kw) {
-              const std::string name = item.first.cast<std::string>();
-              find_field(name).set(p, item.second);
-            }
-            p.validate();
-            return p;
-          }),
-          "Parameters(**fields): spec defaults, overridden by any keyword fields.");
+  cls.def(py::init([](const py::kwargs& kw) { return with_fields(Parameters(), kw); }),
+          "Parameters(**fields): the defaults of docs/model.md section 4, overridden by any keyword fields.");
   for (const Field& f : fields()) {
     const Field* fp = &f;
     cls.def_property(
@@ -161,18 +180,52 @@ k_ex=..., k_cp=..., c_dmp=..., tie_off=...).
     for (const Field& f : fields()) names.append(f.name);
     return py::tuple(names);
   });
-  cls.def("to_dict", [](const Parameters& p) {
-    py::dict d;
-    for (const Field& f : fields()) d[f.name] = f.get(p);
-    return d;
-  }, "All fields as a dict of floats, arrays and lists.");
-  cls.def("copy", [](const Parameters& p) { return Parameters(p); });
+  cls.def("to_dict", &field_dict, "All fields as a dict of floats, arrays and lists.");
+  cls.def("copy", [](const Parameters& p) { return Parameters(p); }, "A copy, its fields settable.");
   cls.def("__copy__", [](const Parameters& p) { return Parameters(p); });
   cls.def("__deepcopy__", [](const Parameters& p, const py::dict&) { return Parameters(p); });
+  cls.def(
+      "__eq__",
+      [](const Parameters& a, const py::object& other) -> py::object {
+        if (!py::isinstance<Parameters>(other)) return py::reinterpret_borrow<py::object>(Py_NotImplemented);
+        const Parameters& b = other.cast<const Parameters&>();
+        const py::object equal = py::module_::import("numpy").attr("array_equal");
+        for (const Field& f : fields())
+          if (!equal(f.get(a), f.get(b)).cast<bool>()) return py::bool_(false);
+        return py::bool_(true);
+      },
+      py::is_operator(), "Equal when every field is (exactly).");
+  cls.attr("__hash__") = py::none();  // mutable
+  // pickled as its fields, by name, and validated when unpickled
+  cls.def(py::pickle(&field_dict,
+                     [](const py::dict& state) { return with_fields(Parameters(), state); }));
   cls.def("__repr__", [](const Parameters& p) {
-    return "usrt.Parameters(n_links=" + std::to_string(p.n_links()) + ", tie_off=" +
-           py::repr(py::cast(p.tie_off)).cast<std::string>() + ")";
+    std::string out = "usrt.Parameters(";
+    for (const Field& f : fields())
+      out += std::string(&f == &fields().front() ? "" : ", ") + f.name + "=" +
+             py::repr(plain(f.get(p))).cast<std::string>();
+    return out + ")";
   });
+
+  auto frozen = py::class_<ReadOnlyParameters, Parameters>(m, "ReadOnlyParameters", R"doc(
+Tail.params: the parameters the tail was built from. Its fields cannot be assigned (the
+tail would not see the change); change a copy and build a new tail:
+p = tail.params.copy(); p.g = 0.0; tail = usrt.Tail(p).
+)doc");
+  frozen.def(py::pickle(&field_dict,
+                        [](const py::dict& state) { return ReadOnlyParameters(with_fields(Parameters(), state)); }));
+  for (const Field& f : fields()) {
+    const Field* fp = &f;
+    frozen.def_property(
+        f.name, [fp](const Parameters& p) { return fp->get(p); },
+        [fp](Parameters&, const py::handle&) {
+          throw py::attribute_error(std::string("Tail.params.") + fp->name +
+                                    ": the parameters of a Tail are read-only (its model is built from them); "
+                                    "change a copy and build a new tail: p = tail.params.copy(); p." + fp->name +
+                                    " = ...; tail = usrt.Tail(p)");
+        },
+        f.doc);
+  }
   m.attr("DEFAULT_K_CP") = Parameters::default_k_cp();
 }
 

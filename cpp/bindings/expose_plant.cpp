@@ -88,6 +88,14 @@ ElasticPlant(tail, stiffness=2e4 N/m, damping=50 N s/m, toe_tension=1 N, rtol=1e
                              "(3, n_segments) m, delta(q) - u; negative: slack")
       .def_property_readonly("elastic_energy", [](PyPlant& p) { return started(p).plant.elastic_energy(); },
                              "J stored in the stretched cables")
+      .def("__repr__",
+           [](const PyPlant& p) {
+             const PlantOptions& o = p.plant.options();
+             return py::str("usrt.ElasticPlant(stiffness={!r}, damping={!r}, toe_tension={!r}, t={!r})")
+                 .format(o.stiffness, o.damping, o.toe_tension,
+                         p.started ? py::object(py::float_(p.plant.t())) : py::object(py::none()))
+                 .cast<std::string>();
+           })
       .def_property_readonly("stiffness", [](const PyPlant& p) { return p.plant.options().stiffness; })
       .def_property_readonly("damping", [](const PyPlant& p) { return p.plant.options().damping; })
       .def_property_readonly("toe_tension", [](const PyPlant& p) { return p.plant.options().toe_tension; })

@@ -45,7 +45,7 @@ void expose_springs(py::module_& m) {
       },
       py::arg("tail"), py::arg("configurations"), py::arg("cables"), py::arg("rows") = "both",
       R"doc(
-Tensions of the simplified prescribed-configuration model (MODEL.md section 6), affine in
+Tensions of the simplified prescribed-configuration model (docs/model.md section 6), affine in
 each joint's own extension stiffness: T = a + b k_ex,i.
 
 configurations (N, nq); cables (A, B), 1-based. rows='both': pitch and yaw rows of each

@@ -1,6 +1,8 @@
 // Static solves on usrt.Tail (solve_static, solve_unloaded, static_trajectory), their
 // result types and StaticOptions. The solver runs with
-// the GIL released, under the tail's solver lock.
+// the GIL released, under the tail's solver lock. The results and options pickle as
+// tuples of their members (multiprocessing, Dask).
+#include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
 #include "convert.hpp"
@@ -36,10 +38,24 @@ void expose_statics(py::module_& m) {
       .def_readonly("max_step", &StaticOptions::max_step, "rad; largest angle change of one Newton step")
       .def_readonly("slack_tolerance", &StaticOptions::slack_tolerance,
                     "m; a slack cable may be this much longer than commanded")
-      .def("__repr__", [](const StaticOptions& o) {
-        return "usrt.StaticOptions(tolerance=" + std::to_string(o.tolerance) +
-               ", max_iterations=" + std::to_string(o.max_iterations) + ")";
-      });
+      .def("__repr__",
+           [](const StaticOptions& o) {
+             return py::str("usrt.StaticOptions(tolerance={!r}, max_iterations={!r}, tension_tolerance={!r}, "
+                            "max_step={!r}, slack_tolerance={!r})")
+                 .format(o.tolerance, o.max_iterations, o.tension_tolerance, o.max_step, o.slack_tolerance)
+                 .cast<std::string>();
+           })
+      .def(py::pickle(
+          [](const StaticOptions& o) {
+            return py::make_tuple(o.tolerance, o.max_iterations, o.tension_tolerance, o.max_step, o.slack_tolerance);
+          },
+          [](const py::tuple& t) {
+            cv::check_state(t, 5, "StaticOptions");
+            StaticOptions o{t[0].cast<double>(), t[1].cast<int>(), t[2].cast<double>(), t[3].cast<double>(),
+                            t[4].cast<double>()};
+            o.validate();
+            return o;
+          }));
 
   py::class_<StaticResult>(m, "StaticResult", R"doc(
 Answer of a static solve. q, T and delta are NaN unless converged: an unconverged
@@ -65,11 +81,32 @@ iterate is never returned as an answer; status, residual and message say what ha
       .def_readonly("taut_choices", &StaticResult::taut_choices, "combinations of taut sets solved")
       .def_readonly("residual", &StaticResult::residual, "max |residual| at the answer (or the best failed attempt)")
       .def_readonly("message", &StaticResult::message)
-      .def("__repr__", [](const StaticResult& r) {
-        return py::str("usrt.StaticResult(status='{}', taut={}, iterations={}, residual={:.3g})")
-            .format(to_string(r.status), cv::taut_tuple(r.taut), r.iterations, r.residual)
-            .cast<std::string>();
-      });
+      .def("__repr__",
+           [](const StaticResult& r) {
+             return py::str("usrt.StaticResult(status='{}', physical={}, taut={}, q={}, T={}, iterations={}, "
+                            "residual={:.3g})")
+                 .format(to_string(r.status), r.physical, cv::taut_tuple(r.taut),
+                         py::repr(cv::to_numpy(r.q).attr("round")(4).attr("tolist")()),
+                         py::repr(cv::to_numpy(r.T).attr("round")(3).attr("tolist")()), r.iterations, r.residual)
+                 .cast<std::string>();
+           })
+      .def(py::pickle(
+          [](const StaticResult& r) {
+            return py::make_tuple(r.q, r.T, r.delta, r.stretch, r.follower_stretch, r.taut, r.converged,
+                                  static_cast<int>(r.status), r.iterations, r.taut_choices, r.residual, r.message,
+                                  r.physical);
+          },
+          [](const py::tuple& t) {
+            cv::check_state(t, 13, "StaticResult");
+            StaticResult r;
+            r.q = t[0].cast<VectorX>(), r.T = t[1].cast<MatrixX>(), r.delta = t[2].cast<MatrixX>();
+            r.stretch = t[3].cast<MatrixX>(), r.follower_stretch = t[4].cast<double>();
+            r.taut = t[5].cast<TautSets>(), r.converged = t[6].cast<bool>();
+            r.status = static_cast<StaticStatus>(t[7].cast<int>());
+            r.iterations = t[8].cast<int>(), r.taut_choices = t[9].cast<int>(), r.residual = t[10].cast<double>();
+            r.message = t[11].cast<std::string>(), r.physical = t[12].cast<bool>();
+            return r;
+          }));
 
   py::class_<PyTrajectory>(m, "StaticTrajectory", "Per-step answers of Tail.static_trajectory; NaN on failed steps.")
       .def_property_readonly("q", [](const PyTrajectory& r) { return cv::to_numpy(r.traj.q); }, "(steps, nq) rad")
@@ -102,7 +139,30 @@ iterate is never returned as an answer; status, residual and message say what ha
                              })
       .def_property_readonly("residual", [](const PyTrajectory& r) { return cv::to_numpy(r.traj.residual); })
       .def_property_readonly("failed_steps", [](const PyTrajectory& r) { return r.traj.failed_steps; })
-      .def("__len__", [](const PyTrajectory& r) { return r.traj.q.rows(); });
+      .def("__len__", [](const PyTrajectory& r) { return r.traj.q.rows(); })
+      .def("__repr__",
+           [](const PyTrajectory& r) {
+             return py::str("usrt.StaticTrajectory(steps={}, n_segments={}, failed_steps={})")
+                 .format(r.traj.q.rows(), r.n_segments, r.traj.failed_steps)
+                 .cast<std::string>();
+           })
+      .def(py::pickle(
+          [](const PyTrajectory& r) {
+            std::vector<int> status;
+            for (StaticStatus x : r.traj.status) status.push_back(static_cast<int>(x));
+            return py::make_tuple(r.traj.q, r.traj.T, r.traj.taut, status, r.traj.iterations, r.traj.residual,
+                                  r.traj.failed_steps, r.n_segments);
+          },
+          [](const py::tuple& t) {
+            cv::check_state(t, 8, "StaticTrajectory");
+            PyTrajectory r{StaticTrajectory(), t[7].cast<int>()};
+            r.traj.q = t[0].cast<MatrixX>(), r.traj.T = t[1].cast<MatrixX>();
+            r.traj.taut = t[2].cast<Eigen::MatrixXi>();
+            for (int x : t[3].cast<std::vector<int>>()) r.traj.status.push_back(static_cast<StaticStatus>(x));
+            r.traj.iterations = t[4].cast<Eigen::VectorXi>(), r.traj.residual = t[5].cast<VectorX>();
+            r.traj.failed_steps = t[6].cast<int>();
+            return r;
+          }));
 
   auto tail = py::reinterpret_borrow<py::class_<PyTail>>(m.attr("Tail"));
   tail.def_property(

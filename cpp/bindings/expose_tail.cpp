@@ -15,6 +15,8 @@ namespace usrt {
 namespace py = pybind11;
 namespace cv = py_convert;
 
+py::object read_only_parameters(const Parameters& p);  // expose_parameters.cpp
+
 namespace {
 
 VectorX configuration(const PyTail& t, const py::handle& q, const char* name = "q") {
@@ -75,7 +77,15 @@ quantities are [cable j, segment k] arrays of shape (3, n_segments); Jacobian ro
 ordered cable 1..3 of segment 1, then segment 2 (delta.T.ravel() order).
 )doc")
       .def(py::init([](const Parameters& p) { return std::make_unique<PyTail>(p); }), py::arg("params") = Parameters())
-      .def_property_readonly("params", [](const PyTail& t) { return t.model->params; }, "A copy of the parameters.")
+      .def_property_readonly("params", [](const PyTail& t) { return read_only_parameters(t.model->params); },
+                             "A copy of the parameters, read-only (ReadOnlyParameters): to change one, build a new "
+                             "tail from a changed copy, p = tail.params.copy(); p.g = 0.0; usrt.Tail(p).")
+      .def("__repr__",
+           [](const PyTail& t) {
+             return py::str("usrt.Tail(n_links={}, n_segments={}, tie_off={})")
+                 .format(t.model->n, t.model->n_segments, py::cast(t.model->params.tie_off))
+                 .cast<std::string>();
+           })
       .def_property_readonly("n_links", [](const PyTail& t) { return t.model->n; })
       .def_property_readonly("n_segments", [](const PyTail& t) { return t.model->n_segments; })
       .def_property_readonly("nq", [](const PyTail& t) { return t.model->nq; })

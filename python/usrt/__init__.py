@@ -18,7 +18,6 @@ from usrt._core import (
     Trajectory,
     __version__,
 )
-from usrt import pickling as _pickling  # noqa: F401 (registers Parameters with copyreg)
 from usrt import springs
 from usrt.tail import Tail
 from usrt.solution import Solution

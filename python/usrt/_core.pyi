@@ -5,29 +5,41 @@ from __future__ import annotations
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DEFAULT_K_CP', 'ElasticPlant', 'Parameters', 'SimulationOptions', 'SimulationResult', 'SingularBalanceError', 'StaticOptions', 'StaticResult', 'StaticTrajectory', 'Tail', 'Trajectory', 'prescribed_tensions', 'sundials_version', 'zero_actuation']
+__all__: list[str] = ['DEFAULT_K_CP', 'ElasticPlant', 'Parameters', 'ReadOnlyParameters', 'SimulationOptions', 'SimulationResult', 'SingularBalanceError', 'StaticOptions', 'StaticResult', 'StaticTrajectory', 'Tail', 'Trajectory', 'prescribed_tensions', 'sundials_version', 'zero_actuation']
 class Parameters:
     """
-    Physical parameters of a USRT (MODEL.md section 4), SI units; defaults are the spec's.
+    Physical parameters of a USRT (docs/model.md section 4), SI units, with its defaults.
     
     Every field is a property; assigning one re-validates the whole set and raises
     ValueError naming the field if it is invalid (the object is left unchanged). To change
     the number of links, pass all per-link fields at once: Parameters(mass=..., inertia=...,
-    k_ex=..., k_cp=..., c_dmp=..., tie_off=...).
+    k_ex=..., k_cp=..., c_dmp=..., tie_off=...). Two Parameters are equal when every field
+    is; they pickle (multiprocessing, Dask) as their fields.
     """
+    __hash__: typing.ClassVar[None] = None
     field_names: typing.ClassVar[tuple] = ('l_j2j', 'l_h2h0', 'l_j2d', 'l_j2c', 'l_d2j0', 'r_hl', 'mass', 'inertia', 'g', 'p1', 'p2', 'l_spg0', 'f_spg0', 'k_ex', 'k_cp', 'c_dmp', 'beta_lim', 'k0', 'c1', 'kp', 'kv', 'tie_off')
     def __copy__(self) -> Parameters:
         ...
     def __deepcopy__(self, arg0: dict) -> Parameters:
         ...
+    def __eq__(self, arg0: typing.Any) -> typing.Any:
+        """
+        Equal when every field is (exactly).
+        """
+    def __getstate__(self) -> dict:
+        ...
     def __init__(self, **kwargs) -> None:
         """
-        Parameters(**fields): spec defaults, overridden by any keyword fields.
+        Parameters(**fields): the defaults of docs/model.md section 4, overridden by any keyword fields.
         """
     def __repr__(self) -> str:
         ...
-    def copy(self) -> Parameters:
+    def __setstate__(self, arg0: dict) -> None:
         ...
+    def copy(self) -> Parameters:
+        """
+        A copy, its fields settable.
+        """
     def to_dict(self) -> dict:
         """
         All fields as a dict of floats, arrays and lists.
@@ -214,6 +226,192 @@ class Parameters:
     @tie_off.setter
     def tie_off(self, arg1: typing.Any) -> None:
         ...
+class ReadOnlyParameters(Parameters):
+    """
+    Tail.params: the parameters the tail was built from. Its fields cannot be assigned (the
+    tail would not see the change); change a copy and build a new tail:
+    p = tail.params.copy(); p.g = 0.0; tail = usrt.Tail(p).
+    """
+    def __getstate__(self: Parameters) -> dict:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    @property
+    def beta_lim(self) -> typing.Any:
+        """
+        bend angle where the joint stop engages, rad
+        """
+    @beta_lim.setter
+    def beta_lim(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def c1(self) -> typing.Any:
+        """
+        joint-stop damping slope, N m s/rad^2
+        """
+    @c1.setter
+    def c1(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def c_dmp(self) -> typing.Any:
+        """
+        joint damping per joint, N m s/rad
+        """
+    @c_dmp.setter
+    def c_dmp(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def f_spg0(self) -> typing.Any:
+        """
+        extension-spring pretension, N
+        """
+    @f_spg0.setter
+    def f_spg0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def g(self) -> typing.Any:
+        """
+        gravitational acceleration along -e_x, m/s^2
+        """
+    @g.setter
+    def g(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def inertia(self) -> typing.Any:
+        """
+        (n_links, 3) principal inertias Ixx, Iyy, Izz about each COM, kg m^2
+        """
+    @inertia.setter
+    def inertia(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def k0(self) -> typing.Any:
+        """
+        joint-stop stiffness, N m/rad
+        """
+    @k0.setter
+    def k0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def k_cp(self) -> typing.Any:
+        """
+        compression-spring stiffness per joint, N m/rad
+        """
+    @k_cp.setter
+    def k_cp(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def k_ex(self) -> typing.Any:
+        """
+        extension-spring stiffness per joint, N/m
+        """
+    @k_ex.setter
+    def k_ex(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def kp(self) -> typing.Any:
+        """
+        constraint stabilisation gain on position, 1/s^2
+        """
+    @kp.setter
+    def kp(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def kv(self) -> typing.Any:
+        """
+        constraint stabilisation gain on velocity, 1/s
+        """
+    @kv.setter
+    def kv(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def l_d2j0(self) -> typing.Any:
+        """
+        disk 0 centre to joint 1, m
+        """
+    @l_d2j0.setter
+    def l_d2j0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def l_h2h0(self) -> typing.Any:
+        """
+        hole-to-hole distance at q = 0, m
+        """
+    @l_h2h0.setter
+    def l_h2h0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def l_j2c(self) -> typing.Any:
+        """
+        joint i to link i centre of mass, m
+        """
+    @l_j2c.setter
+    def l_j2c(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def l_j2d(self) -> typing.Any:
+        """
+        joint i to disk i centre, m
+        """
+    @l_j2d.setter
+    def l_j2d(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def l_j2j(self) -> typing.Any:
+        """
+        joint i to joint i+1, m
+        """
+    @l_j2j.setter
+    def l_j2j(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def l_spg0(self) -> typing.Any:
+        """
+        extension-spring unloaded length, m
+        """
+    @l_spg0.setter
+    def l_spg0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def mass(self) -> typing.Any:
+        """
+        link masses, kg (their number sets the number of links)
+        """
+    @mass.setter
+    def mass(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def p1(self) -> typing.Any:
+        """
+        extension-spring anchor on disk i-1 (disk i-1 frame), m
+        """
+    @p1.setter
+    def p1(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def p2(self) -> typing.Any:
+        """
+        extension-spring anchor on disk i (disk i frame), m
+        """
+    @p2.setter
+    def p2(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def r_hl(self) -> typing.Any:
+        """
+        cable routing-hole radius, m
+        """
+    @r_hl.setter
+    def r_hl(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def tie_off(self) -> typing.Any:
+        """
+        disk (1-based) at which each segment's three cables end
+        """
+    @tie_off.setter
+    def tie_off(self, arg1: typing.Any) -> None:
+        ...
 class Tail:
     """
     A USRT built from Parameters. q is (phi_1..phi_n, theta_1..theta_n), rad; cable
@@ -222,6 +420,8 @@ class Tail:
     """
     static_options: StaticOptions
     def __init__(self, params: Parameters = ...) -> None:
+        ...
+    def __repr__(self) -> str:
         ...
     def bias_forces(self, q: typing.Any, qd: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
@@ -335,17 +535,21 @@ class Tail:
     def nq(self) -> int:
         ...
     @property
-    def params(self) -> Parameters:
+    def params(self) -> typing.Any:
         """
-        A copy of the parameters.
+        A copy of the parameters, read-only (ReadOnlyParameters): to change one, build a new tail from a changed copy, p = tail.params.copy(); p.g = 0.0; usrt.Tail(p).
         """
 class StaticOptions:
     """
     Newton settings of the static solver.
     """
+    def __getstate__(self) -> tuple[float, int, float, float, float]:
+        ...
     def __init__(self, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-10, max_iterations: typing.SupportsInt | typing.SupportsIndex = 50, tension_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, max_step: typing.SupportsFloat | typing.SupportsIndex = 0.25, slack_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> None:
         ...
     def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
         ...
     @property
     def max_iterations(self) -> int:
@@ -377,7 +581,11 @@ class StaticResult:
     Answer of a static solve. q, T and delta are NaN unless converged: an unconverged
     iterate is never returned as an answer; status, residual and message say what happened.
     """
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], float, list[int], bool, int, int, int, float, str, bool]:
+        ...
     def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
         ...
     @property
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -440,7 +648,13 @@ class StaticTrajectory:
     """
     Per-step answers of Tail.static_trajectory; NaN on failed steps.
     """
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list[int], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], int, int]:
+        ...
     def __len__(self) -> int:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
         ...
     @property
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -481,11 +695,32 @@ class Trajectory:
     cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
     (not-a-knot cubic) spline with analytic derivatives.
     """
+    def __getstate__(self) -> tuple[bool, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+        ...
     def __init__(self, t: typing.Any, q_des: typing.Any = None, delta_des: typing.Any = None) -> None:
         ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def delta_des(self) -> typing.Any:
+        """
+        (steps, 3, n_segments) m, the samples of a cable-displacement trajectory; None for the other kind
+        """
     @property
     def kind(self) -> str:
         ...
+    @property
+    def q_des(self) -> typing.Any:
+        """
+        (steps, nq) rad, the samples of a joint-angle trajectory; None for the other kind
+        """
+    @property
+    def t(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the sample times, s
+        """
     @property
     def t_begin(self) -> float:
         ...
@@ -496,7 +731,13 @@ class SimulationOptions:
     """
     IDA settings of the dynamic model.
     """
+    def __getstate__(self) -> tuple[float, float, int, int, float, float]:
+        ...
     def __init__(self, rtol: typing.SupportsFloat | typing.SupportsIndex = 1e-06, atol: typing.SupportsFloat | typing.SupportsIndex = 1e-08, max_steps: typing.SupportsInt | typing.SupportsIndex = 500000, max_events: typing.SupportsInt | typing.SupportsIndex = 10000, tension_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, slack_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
         ...
     @property
     def atol(self) -> float:
@@ -525,7 +766,13 @@ class SimulationResult:
     segment as in StaticResult.taut), events (switches), stats. partial is True on the result carried
     by a SimulationError: only the rows reached are present.
     """
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list, tuple, int, int, bool]:
+        ...
     def __len__(self) -> int:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
         ...
     @property
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -568,6 +815,8 @@ class ElasticPlant:
     ElasticPlant(tail, stiffness=2e4 N/m, damping=50 N s/m, toe_tension=1 N, rtol=1e-6, atol=1e-8)
     """
     def __init__(self, tail: Tail, stiffness: typing.SupportsFloat | typing.SupportsIndex = 20000.0, damping: typing.SupportsFloat | typing.SupportsIndex = 50.0, toe_tension: typing.SupportsFloat | typing.SupportsIndex = 1.0, rtol: typing.SupportsFloat | typing.SupportsIndex = 1e-06, atol: typing.SupportsFloat | typing.SupportsIndex = 1e-08) -> None:
+        ...
+    def __repr__(self) -> str:
         ...
     def advance(self, t1: typing.SupportsFloat | typing.SupportsIndex, knots: typing.Any, u: typing.Any, du: typing.Any = None) -> None:
         """
@@ -616,7 +865,7 @@ class ElasticPlant:
         ...
 def prescribed_tensions(tail: Tail, configurations: typing.Any, cables: tuple[typing.SupportsInt | typing.SupportsIndex, typing.SupportsInt | typing.SupportsIndex], rows: str = 'both') -> tuple:
     """
-    Tensions of the simplified prescribed-configuration model (MODEL.md section 6), affine in
+    Tensions of the simplified prescribed-configuration model (docs/model.md section 6), affine in
     each joint's own extension stiffness: T = a + b k_ex,i.
     
     configurations (N, nq); cables (A, B), 1-based. rows='both': pitch and yaw rows of each

@@ -37,13 +37,10 @@ class Tail(_core.Tail):
     simulate_passive.__doc__ = _core.Tail.simulate_passive.__doc__
 
     def __reduce__(self):
-        o = self.static_options
-        options = {name: getattr(o, name) for name in ("tolerance", "max_iterations", "tension_tolerance",
-                                                       "max_step", "slack_tolerance")}
-        return _rebuild_tail, (self.params, options)
+        return _rebuild_tail, (self.params, self.static_options)
 
 
-def _rebuild_tail(params, options):
+def _rebuild_tail(params, static_options):
     tail = Tail(params)
-    tail.static_options = _core.StaticOptions(**options)
+    tail.static_options = static_options
     return tail

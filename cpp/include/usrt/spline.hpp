@@ -20,6 +20,8 @@ class CubicSpline {
   double t_begin() const { return t_[0]; }
   double t_end() const { return t_[t_.size() - 1]; }
   Eigen::Index channels() const { return y_.cols(); }
+  const Eigen::VectorXd& knots() const { return t_; }
+  const Eigen::MatrixXd& samples() const { return y_; }  // samples x channels, as given
 
  private:
   Eigen::VectorXd t_;

@@ -1,5 +1,5 @@
 // A prescribed motion for the dynamic model: samples of the desired joint angles
-// q_des(t) (mapped through the kinematic model, MODEL.md section 5) or of the cable
+// q_des(t) (mapped through the kinematic model, docs/model.md section 5) or of the cable
 // displacements delta_des(t), interpolated by a C2 cubic spline.
 #pragma once
 
@@ -28,6 +28,9 @@ class Trajectory {
   double t_begin() const { return spline_.t_begin(); }
   double t_end() const { return spline_.t_end(); }
   Eigen::Index channels() const { return spline_.channels(); }
+  // the samples it was made from: times, and q or delta rows as given
+  const VectorX& sample_times() const { return spline_.knots(); }
+  const MatrixX& samples() const { return spline_.samples(); }
 
   // delta_des, its first and second time derivatives at t. data is scratch for the
   // kinematic map.

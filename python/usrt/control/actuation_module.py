@@ -303,7 +303,10 @@ class ActuationModule:
         :meth:`setpoints`."""
         t, delta, T, taut = _checked_trajectory(t, delta, T, taut, len(self.motors) and
                                                  max(m.segment for m in self.motors))
-        period = 1.0 / (rate_hz or self.can.rate_hz)
+        rate_hz = self.can.rate_hz if rate_hz is None else rate_hz
+        if not (_real(rate_hz) and math.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(f"rate_hz: expected a finite rate > 0 Hz, got {rate_hz!r}")
+        period = 1.0 / rate_hz
         cycles = np.arange(int(np.floor((t[-1] - t[0]) / period + 1e-9)) + 1) * period + t[0]
         flat = lambda a: np.asarray(a, float).reshape(len(t), -1)
         at = lambda a: np.stack([np.interp(cycles, t, col) for col in flat(a).T], axis=1).reshape(
