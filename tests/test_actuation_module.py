@@ -170,16 +170,20 @@ def test_module_file(tmp_path):
 
 def test_can_table_and_node_ids(tmp_path):
     f = tmp_path / "module.toml"
-    f.write_text("[can]\nrate_hz = 200.0\nchannel = 'bench'\nheartbeat_ms = 50\n" +
+    f.write_text("[can]\nrate_hz = 200.0\nchannel = 'bench'\nheartbeat_ms = 50\nsdo_timeout_s = 1.5\nsdo_retries = 0\n" +
                  "".join(f"[[motor]]\nsegment = {1 + i // 3}\ncable = {1 + i % 3}\nnode_id = {10 + i}\n"
                          for i in range(6)))
     m = ActuationModule.from_toml(str(f))
     assert (m.can.rate_hz, m.can.channel, m.can.heartbeat_ms) == (200.0, "bench", 50)
+    assert (m.can.sdo_timeout_s, m.can.sdo_retries) == (1.5, 0)
     assert [x.node_id for x in m.motors] == list(range(10, 16))
     assert [x.node_id for x in ActuationModule().validate().motors] == [1, 2, 3, 4, 5, 6]
     for text, words in [("[can]\nrate = 100\n", "unknown key 'rate' in \\[can\\]; did you mean 'rate_hz'"),
                         ("[can]\nbus_load_limit = 1.5\n", "bus_load_limit must be a fraction"),
                         ("[can]\nheartbeat_ms = 70000\n", "16-bit 0x1017"),
+                        ("[can]\nsdo_timeout_s = 0\n", r"\[can\] sdo_timeout_s must be a finite number > 0"),
+                        ("[can]\nsdo_retries = -1\n", r"\[can\] sdo_retries must be an integer in 0..10"),
+                        ("[can]\nsdo_retries = 1.5\n", r"\[can\] sdo_retries must be an integer"),
                         ("[defaults]\nnode_id = 3\n", "unknown key 'node_id' in \\[defaults\\]"),
                         ("".join(f"[[motor]]\nsegment = {1 + i // 3}\ncable = {1 + i % 3}\nnode_id = 4\n"
                                  for i in range(6)), "motors 'm1' and 'm2' are both axis 1 of node 4"),

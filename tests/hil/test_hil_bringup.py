@@ -3,6 +3,7 @@ in cyclic synchronous position mode."""
 
 import struct
 
+import can
 import pytest
 
 from firmware_sim.drive import MotorModel
@@ -108,3 +109,59 @@ def test_pdo_frames_carry_the_mapped_layout(make_run):
 @needs_vcan0
 def test_bring_up_on_socketcan_vcan0(make_run):
     check_enabled(make_run(interface="socketcan", channel="vcan0"))
+
+
+def deaf_to(run, node, index, count):
+    """The simulated node ignores its first ``count`` SDO requests for ``index`` (as a
+    drive on a loaded bus or a busy host may not answer in time); returns the list of
+    the requests it saw for it, answered or not."""
+    sim = run.sim.module
+    seen, handle = [], sim.handle
+
+    def handle_unless_deaf(msg):
+        if msg.arbitration_id == 0x600 + node and int.from_bytes(msg.data[1:3], "little") == index:
+            seen.append(bytes(msg.data))
+            if len(seen) <= count:
+                return
+        handle(msg)
+
+    sim.handle = handle_unless_deaf
+    return seen
+
+
+@pytest.mark.parametrize("lost, up", [(2, True), (3, False)])
+def test_a_bring_up_sdo_without_an_answer_is_sent_again(make_run, lost, up):
+    module = ActuationModule().validate()
+    module.can.sdo_timeout_s, module.can.sdo_retries = 0.05, 2
+    run = make_run(module=module)
+    seen = deaf_to(run, 3, 0x6060, lost)
+    if up:
+        check_enabled(run)
+        assert len(seen) == 3 and len(set(seen)) == 1  # the same write, three times
+        return
+    with pytest.raises(BringUpError, match=r"node 3 \(m3\): SDO write of 8 to 0x6060 modes of operation failed: No SDO "
+                                           r"response received \(3 tries of 0.05 s; \[can\] sdo_timeout_s, "
+                                           r"sdo_retries\)") as e:
+        run.bring_up()
+    assert e.value.node == 3 and len(seen) == 3
+
+
+def test_an_sdo_abort_is_not_sent_again(make_run):
+    """An abort is the drive's answer: the bring-up ends at the first, naming it."""
+    run = make_run()
+    sim = run.sim.module
+    seen, handle = [], sim.handle
+
+    def abort_0x6060(msg):
+        if msg.arbitration_id == 0x603 and int.from_bytes(msg.data[1:3], "little") == 0x6060:
+            seen.append(msg)
+            sim.bus.send(can.Message(arbitration_id=0x583, is_extended_id=False,
+                                         data=bytes([0x80]) + msg.data[1:4] + (0x06090030).to_bytes(4, "little")))
+            return
+        handle(msg)
+
+    sim.handle = abort_0x6060
+    with pytest.raises(BringUpError, match=r"node 3 \(m3\): SDO write of 8 to 0x6060 modes of operation failed: .*"
+                                           r"0x06090030") as e:
+        run.bring_up()
+    assert e.value.node == 3 and len(seen) == 1

@@ -142,12 +142,14 @@ class CanSettings:
     sync_loss_ms: int = 100               # no SYNC for this long: the master stops, the drives alarm (0x8700)
     enable_timeout_s: float = 0.5         # time allowed to reach OPERATION ENABLED
     boot_timeout_s: float = 1.0           # time allowed from the NMT reset to every boot-up
+    sdo_timeout_s: float = 0.5            # a bring-up SDO's wait for its answer (canopen's own is 0.3 s)
+    sdo_retries: int = 2                  # a bring-up SDO that gets no answer is sent again this many times
     approach_speed: float = 0.05          # move to the first setpoint at this fraction of the speed limit
     quick_stop_deceleration: float = 2000.0  # rad/s^2 at the motor, the drives' 0x6085
     refuse_torque_saturation: bool = False  # refuse a feed-forward at the torque limit, stop on a drive at it
 
     def validate(self):
-        for name in ("rate_hz", "enable_timeout_s", "boot_timeout_s", "quick_stop_deceleration"):
+        for name in ("rate_hz", "enable_timeout_s", "boot_timeout_s", "sdo_timeout_s", "quick_stop_deceleration"):
             v = getattr(self, name)
             if not (_real(v) and math.isfinite(v) and v > 0):
                 raise InputError(f"[can] {name} must be a finite number > 0, got {v!r}")
@@ -155,6 +157,8 @@ class CanSettings:
             raise InputError(f"[can] bus_load_limit must be a fraction in (0, 1], got {self.bus_load_limit!r}")
         if not (_real(self.approach_speed) and 0 < self.approach_speed <= 1):
             raise InputError(f"[can] approach_speed must be a fraction in (0, 1], got {self.approach_speed!r}")
+        if not (_integer(self.sdo_retries) and 0 <= self.sdo_retries <= 10):
+            raise InputError(f"[can] sdo_retries must be an integer in 0..10, got {self.sdo_retries!r}")
         for name in ("bitrate", "heartbeat_ms", "heartbeat_loss_periods", "tpdo_timeout_cycles", "sync_loss_ms"):
             v = getattr(self, name)
             if not (_integer(v) and v > 0) and not (name == "bitrate" and v is None):

@@ -129,6 +129,8 @@ class Controller:
         # one node a drive; its axes (CiA 301 logical devices) share it
         axes = {n: max(m.axis for m in self.motors if m.node_id == n) for n in nodes}
         remote = {n: self.network.add_node(n, eds or cia402.object_dictionary(n, axes[n])) for n in nodes}
+        for node in remote.values():
+            node.sdo.RESPONSE_TIMEOUT = self.settings.sdo_timeout_s
         # the drives' 0x6072, per mille of the rated torque: the torque they saturate at
         self.drives = [Drive(m, remote[m.node_id], min(0xFFFF, round(1000 * m.torque_limit / m.rated_torque)))
                        for m in self.motors]
@@ -335,17 +337,16 @@ class Controller:
         m, node = d.motor, d.node
 
         def sdo(what, index, sub=None, value=None):
-            self._interrupt_bring_up()
             index = d.index(index)
             var = node.sdo[index] if sub is None else node.sdo[index][sub]
-            try:
+            verb = "read" if value is None else f"write of {value}"
+
+            def transfer():
                 if value is None:
                     return var.raw
                 var.raw = value
-            except (canopen.SdoCommunicationError, canopen.SdoAbortedError) as e:
-                verb = "read" if value is None else f"write of {value}"
-                raise BringUpError(f"node {m.node_id} ({m.name}): SDO {verb} to 0x{index:04X} {what} failed: {e}",
-                                   m.node_id) from None
+
+            return self._bring_up_sdo(m, f"SDO {verb} to 0x{index:04X} {what}", transfer)
 
         if first_of_node:
             device = sdo("device type", 0x1000)
@@ -386,8 +387,8 @@ class Controller:
             self.sync_loss_monitored[m.node_id] = self._optional_sdo(node, cia402.SYNC_LOSS_TIMEOUT, s.sync_loss_ms,
                                                                      m)
         d.project_drive = self.sync_loss_monitored[m.node_id]
-        try:
-            for pdo, variables in ((node.rpdo[d.axis], d.rpdo_map()), (node.tpdo[d.axis], d.tpdo_map())):
+        for pdo, variables in ((node.rpdo[d.axis], d.rpdo_map()), (node.tpdo[d.axis], d.tpdo_map())):
+            def map_pdo(pdo=pdo, variables=variables):  # every step again on a retry: it starts from the OD
                 pdo.read(from_od=True)
                 pdo.clear()
                 for index, sub in variables:
@@ -395,8 +396,8 @@ class Controller:
                 pdo.trans_type = 1   # synchronous, every SYNC
                 pdo.enabled = True
                 pdo.save()
-        except (canopen.SdoCommunicationError, canopen.SdoAbortedError) as e:
-            raise BringUpError(f"node {m.node_id} ({m.name}): PDO mapping failed: {e}", m.node_id) from None
+
+            self._bring_up_sdo(m, f"PDO mapping of {pdo.name}", map_pdo)
         try:
             d.compile_pdos()
         except ValueError as e:
@@ -409,18 +410,38 @@ class Controller:
     def _optional_sdo(self, node, index, value, m):
         """Write a manufacturer-specific object the drive may not have: False when it has
         not (SDO abort 0x06020000, "object does not exist")."""
-        self._interrupt_bring_up()
-        try:
-            node.sdo[index].raw = value
-            return True
-        except canopen.SdoAbortedError as e:
-            if e.code == 0x06020000:
-                return False
-            raise BringUpError(f"node {m.node_id} ({m.name}): SDO write of {value} to 0x{index:04X} failed: {e}",
-                               m.node_id) from None
-        except canopen.SdoCommunicationError as e:
-            raise BringUpError(f"node {m.node_id} ({m.name}): SDO write of {value} to 0x{index:04X} failed: {e}",
-                               m.node_id) from None
+        def write():
+            try:
+                node.sdo[index].raw = value
+                return True
+            except canopen.SdoAbortedError as e:
+                if e.code == 0x06020000:
+                    return False
+                raise
+
+        return self._bring_up_sdo(m, f"SDO write of {value} to 0x{index:04X}", write)
+
+    def _bring_up_sdo(self, m, what, transfer):
+        """``transfer()``, SDO exchanges with motor ``m``'s node, tried again while the
+        node does not answer, at most ``[can] sdo_retries`` times (an abort is an answer:
+        not retried). A late answer to an earlier try is harmless: every try repeats the
+        same request, and canopen checks the object of an answer.
+
+        :raises BringUpError: naming the node and ``what`` when the last try fails.
+        :raises Interrupted: after :meth:`request_stop`, before the next try.
+        """
+        s = self.settings
+        for attempt in range(s.sdo_retries + 1):
+            self._interrupt_bring_up()
+            try:
+                return transfer()
+            except canopen.SdoAbortedError as e:
+                raise BringUpError(f"node {m.node_id} ({m.name}): {what} failed: {e}", m.node_id) from None
+            except canopen.SdoCommunicationError as e:
+                last = e
+        tries = f"{s.sdo_retries + 1} tr{'ies' if s.sdo_retries else 'y'}"
+        raise BringUpError(f"node {m.node_id} ({m.name}): {what} failed: {last} ({tries} of {s.sdo_timeout_s:g} s; "
+                           f"[can] sdo_timeout_s, sdo_retries)", m.node_id) from None
 
     def _on_heartbeat(self, d, can_id, data, timestamp):
         d.take_heartbeat(self.clock(), data)
