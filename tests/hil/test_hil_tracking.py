@@ -1,6 +1,9 @@
 """Tracking: the reference sweep streamed to the six simulated drives; lockstep logs are
 byte-identical run to run."""
 
+import os
+
+import can
 import numpy as np
 import pytest
 
@@ -100,26 +103,67 @@ def test_realtime_runner_keeps_the_cycle(make_run):
     assert_left_de_energised(run)
 
 
+def longest_run(flags):
+    """The most consecutive true entries."""
+    run = best = 0
+    for f in flags:
+        run = run + 1 if f else 0
+        best = max(best, run)
+    return best
+
+
 def test_a_module_served_on_the_wall_clock(channel_pair):
     """firmware_sim standalone (serve_forever, its own thread and clock), as
     usrt-firmware-sim runs it, against the real-time runner. Timing here shares two cores
-    with the test run, so the staleness limits are relaxed; the protocol is the same."""
+    with the test run, so the staleness limits are relaxed; the protocol is the same.
+
+    The drives run on the wall clock, in a thread that shares the GIL with the master's:
+    a frame that came while that thread was held up is taken at the module time it had
+    reached, at most the longest hold-up earlier than it came (a SYNC starts its segment
+    that early, the TPDO answering it reports the position of then); a SYNC period longer
+    or shorter than nominal ends a segment that much early or late; a target that missed
+    its window is reused. The following error may exceed that of the same drives and move
+    run in lockstep (no delays at all) by the distance the target moves in those times,
+    each measured in this run, and by nothing else."""
     import threading
+    import time
 
     from firmware_sim import SimulatedModule
-    from usrt.control import Controller, run_realtime
+    from usrt.control import Controller, run_lockstep, run_realtime
 
     master, device = channel_pair
     module = ActuationModule().validate()
     module.can.tpdo_timeout_cycles, module.can.enable_timeout_s = 50, 2.0
+    sp = smooth_move(module, seconds=0.3)
+
+    # the reference: the same drives (no loads) and the same move, in lockstep, on a channel of its own
+    buses = [can.Bus(interface="virtual", channel=f"usrt-test-{os.getpid()}-lockstep") for _ in range(2)]
+    sim = SimulatedModule(buses[1])
+    try:
+        c = Controller(module, buses[0], sp, keep_log=True)
+        with sim.serving():
+            c.bring_up()
+        assert run_lockstep(c, sim).fault is None and c.phase is Phase.DONE
+        c.finish()
+    finally:
+        sim.shutdown()
+        for bus in buses:
+            bus.shutdown()
+    lockstep = np.abs(stream_errors(c)).max(axis=0)
+
     sim = SimulatedModule(device)
+    steps = []  # (when, s since the last): how long a frame waited at most, when it came then
+    advance = sim.advance
+    sim.advance = lambda dt: (steps.append((time.monotonic(), dt)), advance(dt))
+    streaming = []  # when each streaming cycle ran
     stop = threading.Event()
     thread = threading.Thread(target=sim.serve_forever, args=(stop,), daemon=True)
     thread.start()
     try:
-        c = Controller(module, master, smooth_move(module, seconds=0.3), keep_log=True)
+        c = Controller(module, master, sp, keep_log=True)
         c.bring_up()
-        report = run_realtime(c, priority=RT_PRIORITY)
+        report = run_realtime(c, priority=RT_PRIORITY, on_cycle=lambda c: c.phase is Phase.STREAM and
+                              streaming.append(time.monotonic()))
         c.finish()
     finally:
         stop.set()
@@ -127,4 +171,16 @@ def test_a_module_served_on_the_wall_clock(channel_pair):
         sim.shutdown()
     assert report.fault is None and c.phase is Phase.DONE and c.not_disabled == {}
     assert set(sim.states().values()) == {"SWITCH ON DISABLED"}
-    assert np.abs(stream_errors(c)).max() < 400  # the jitter of two threads on a shared machine
+
+    errors = np.abs(stream_errors(c))
+    assert len(errors) == len(sp.t)
+    speed = np.abs(np.diff(sp.position, axis=0)).max(axis=0) / c.period  # counts/s, per motor
+    # the stream's frames: from two cycles before its first to two after its last (the TPDOs answering it)
+    begin, end = streaming[0] - 2 * c.period, streaming[-1] + 2 * c.period
+    held_up = max(dt for when, dt in steps if begin <= when and when - dt <= end)
+    sync_jitter = np.abs(report.timing.sync_intervals_s(c) - c.period).max()
+    reused = longest_run(np.frombuffer(c.window_misses, dtype=np.uint8) > 0) * c.period
+    bound = lockstep + speed * (held_up + sync_jitter + reused)
+    assert (errors.max(axis=0) <= bound).all(), (errors.max(axis=0), lockstep, held_up, sync_jitter, reused)
+    # the move is tracked, not only bounded: its span is many times the lockstep error
+    assert (np.ptp(sp.position, axis=0) > 20 * lockstep).all()
