@@ -7,6 +7,7 @@ machine, statusword and PDO mapping), on canopen's LocalNode."""
 
 import os
 import threading
+import time
 
 import can
 import canopen
@@ -145,6 +146,7 @@ class Responder:
         self.state, self.position, self.torque, self.target, self.rpdo = "SWITCH ON DISABLED", 0, 0, 0, None
         self.applied = []  # (SYNC count, target) of each SYNC in OPERATION ENABLED
         self.syncs = 0
+        self.sync_delays = []  # s from each SYNC going out to this responder answering it
         self.node.add_read_callback(self.read)
         self.node.add_write_callback(self.write)
         network.subscribe(0, self.on_nmt)
@@ -198,6 +200,7 @@ class Responder:
         if self.node.nmt.state != "OPERATIONAL":
             return
         self.syncs += 1
+        self.sync_delays.append(time.time() - timestamp)  # the virtual bus stamps a frame with time.time()
         if self.state == "OPERATION ENABLED":
             self.position = self.target  # the last SYNC's target, reached over the period since
         values = {0x6041: self.statusword(), 0x6064: self.position, 0x6077: self.torque}
@@ -246,9 +249,11 @@ def test_the_controller_streams_to_a_cia402_drive_it_did_not_write():
     assert len(rows) == len(sp.t)
     errors = np.array([r[5] for r in rows], dtype=float)
     # the ideal drive is exactly where its last target put it; a TPDO the busy machine delayed past
-    # the next SYNC is read as that SYNC's and is off by one cycle's motion at most
+    # the next SYNC is read as that SYNC's, off by one cycle's motion for each period it was late
+    # (measured: the responders' longest delay in answering a SYNC)
     step = np.abs(np.diff(sp.position, axis=0)).max()
-    assert np.mean(errors == 0) > 0.9 and np.abs(errors).max() <= step
+    late = max(max(r.sync_delays) for r in responders)
+    assert np.mean(errors == 0) > 0.9 and np.abs(errors).max() <= step * max(1, np.ceil(late / c.period)), late
     for i, r in enumerate(responders):  # what each drive applied is what was streamed to it
         assert set(int(p) for p in sp.position[:, i]) <= {target for _, target in r.applied}
         assert r.state == "SWITCH ON DISABLED" and r.node.nmt.state == "PRE-OPERATIONAL"
