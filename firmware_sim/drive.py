@@ -411,7 +411,9 @@ class SimulatedDrive:
             now += h
             if not quick_stop:
                 segment_t += h
-                if segment_t < period:
+                # the segment's last substep ends on the next SYNC (to rounding): its rate holds to
+                # there, or the reference speed would drop to zero for one substep each cycle
+                if segment_t < period + 0.5 * h:
                     ref, r = ref_from + rate * segment_t, rate
                 else:
                     ref, r = ref_to, 0.0
