@@ -3,9 +3,14 @@
 
 from usrt.control.actuation_module import ActuationModule, CanSettings, Motor, Setpoints, SetpointLimitError
 from usrt.control.bus_load import BusLoad, bus_load, check_bus_load, frame_bits
+from usrt.control.cable_readings import CableElasticity, CableReadings
 from usrt.control.controller import Controller, Phase
 from usrt.control.interrupts import StopOnSignals
+from usrt.control.kalman import KalmanNoise
 from usrt.control.runners import RunReport, run_lockstep, run_realtime
+from usrt.control.shape_estimation import ShapeEstimate, ShapeEstimator, read_drive_reports
 
 __all__ = ["ActuationModule", "CanSettings", "Motor", "Setpoints", "SetpointLimitError", "BusLoad", "bus_load",
-           "check_bus_load", "frame_bits", "Controller", "Phase", "StopOnSignals", "RunReport", "run_lockstep", "run_realtime"]
+           "check_bus_load", "frame_bits", "CableElasticity", "CableReadings", "Controller", "Phase", "StopOnSignals",
+           "KalmanNoise", "RunReport", "run_lockstep", "run_realtime", "ShapeEstimate", "ShapeEstimator",
+           "read_drive_reports"]
