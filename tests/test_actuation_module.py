@@ -191,6 +191,21 @@ def test_can_table_and_node_ids(tmp_path):
             ActuationModule.from_toml(str(f))
 
 
+def test_control_table(tmp_path):
+    f = tmp_path / "module.toml"
+    f.write_text("[control]\nfeedback_gain = 0.02\nestimator = 'kalman'\ncable_stiffness = 2e4\n")
+    c = ActuationModule.from_toml(str(f)).control
+    assert (c.feedback_gain, c.estimator, c.cable_stiffness, c.max_correction) == (0.02, "kalman", 2e4, 0.005)
+    assert ActuationModule().validate().control.feedback_gain == 0.0  # open loop unless asked
+    for text, words in [("[control]\ngian = 0.1\n", "unknown key 'gian' in \\[control\\]"),
+                        ("[control]\nfeedback_gain = 2\n", "feedback_gain must be a number in \\[0, 1\\]"),
+                        ("[control]\nestimator = 'ukf'\n", "estimator must be one of static, kalman"),
+                        ("[control]\ncable_stiffness = -1\n", "cable_stiffness must be a finite number > 0")]:
+        f.write_text(text)
+        with pytest.raises(InputError, match=words):
+            ActuationModule.from_toml(str(f))
+
+
 def test_three_dual_axis_drives(tmp_path):
     """node_id plus axis: six motors on three nodes, the axes of one node its two."""
     f = tmp_path / "module.toml"

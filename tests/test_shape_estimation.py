@@ -16,7 +16,7 @@ FRICTIONLESS = MotorModel(viscous_friction=0.0)  # perfect readings: torque actu
 SLACK_MARGIN = 2e-3
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def module():
     return ActuationModule().validate()
 

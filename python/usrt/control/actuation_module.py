@@ -27,6 +27,7 @@ from typing import List, Optional
 
 import numpy as np
 
+from usrt.control.control_settings import CONTROL_FIELDS, ControlSettings
 from usrt.errors import InputError
 from usrt.toml_file import load_toml
 
@@ -201,6 +202,7 @@ class ActuationModule:
     slack_margin: float = 0.002  # m paid out beyond a slack cable's geometric displacement
     slack_ramp: float = 0.05     # s over which that margin is paid out or taken back
     can: CanSettings = field(default_factory=CanSettings)
+    control: ControlSettings = field(default_factory=ControlSettings)
 
     def validate(self, n_segments=2):
         if not (_real(self.slack_margin) and math.isfinite(self.slack_margin) and self.slack_margin >= 0):
@@ -208,6 +210,7 @@ class ActuationModule:
         if not (_real(self.slack_ramp) and math.isfinite(self.slack_ramp) and self.slack_ramp > 0):
             raise InputError(f"slack_ramp must be a finite time > 0 (s), got {self.slack_ramp!r}")
         self.can.validate()
+        self.control.validate()
         seen, nodes, names = {}, {}, set()
         for place, m in enumerate(self.motors, 1):
             if m.node_id == 0:
@@ -232,8 +235,9 @@ class ActuationModule:
     @classmethod
     def from_toml(cls, path, n_segments=2):
         """``slack_margin`` at the top, a ``[defaults]`` table of Motor fields, and one
-        ``[[motor]]`` table per motor (name, segment, cable, and any Motor field), and a
-        ``[can]`` table of CanSettings fields.
+        ``[[motor]]`` table per motor (name, segment, cable, and any Motor field), a
+        ``[can]`` table of CanSettings fields and a ``[control]`` table of ControlSettings
+        fields.
 
         :raises InputError: naming the file and the bad key or value.
         """
@@ -248,13 +252,15 @@ class ActuationModule:
                         hint = "; motor fields go under [defaults] or [[motor]]"
                     raise InputError(f"{path}: unknown key '{key}' in {where}{hint}")
 
-        check_keys(data, ["slack_margin", "slack_ramp", "defaults", "motor", "can"], "the module")
+        check_keys(data, ["slack_margin", "slack_ramp", "defaults", "motor", "can", "control"], "the module")
         defaults = data.get("defaults", {})
         check_keys(defaults, [f for f in MOTOR_FIELDS if f not in ("name", "segment", "cable", "node_id", "axis")],
                    "[defaults]")
         check_keys(data.get("can", {}), CAN_FIELDS, "[can]")
+        check_keys(data.get("control", {}), CONTROL_FIELDS, "[control]")
         module = cls() if "motor" not in data else cls(motors=[])
         module.can = CanSettings(**data.get("can", {}))
+        module.control = ControlSettings(**data.get("control", {}))
         if "motor" in data:
             for i, table in enumerate(data["motor"]):
                 check_keys(table, MOTOR_FIELDS, f"[[motor]] #{i + 1}")

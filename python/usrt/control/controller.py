@@ -100,7 +100,9 @@ class Controller:
     ``clock`` gives controller time in s; by default the cycle count times the period
     (lockstep). ``bitrate``: the bus's, bit/s, for the bus-load check (default: the
     module's ``[can] bitrate``, else 1 Mbit/s). ``keep_log``: keep every cycle in memory
-    (``log.cycles``) as well as streaming it to the log file. ``drives``: one
+    (``log.cycles``) as well as streaming it to the log file. ``feedback``: a
+    :class:`~usrt.control.shape_feedback.ShapeFeedback` that corrects the streamed
+    targets from the drives' reports (None: open loop). ``drives``: one
     :class:`~usrt.control.drive.Drive` a motor.
 
     :raises InputError: for a configuration above the bus-load limit, setpoints that do
@@ -108,8 +110,9 @@ class Controller:
         at the drive's torque limit -- before any frame is sent.
     """
 
-    def __init__(self, module, bus, setpoints, eds=None, clock=None, bitrate=None, keep_log=False):
+    def __init__(self, module, bus, setpoints, eds=None, clock=None, bitrate=None, keep_log=False, feedback=None):
         self.module, self.bus, self.settings = module, bus, module.can
+        self.feedback = feedback  # a ShapeFeedback: its offsets (counts) added to the streamed targets
         self.motors = module.motors
         self.period = 1.0 / self.settings.rate_hz
         nodes = sorted({m.node_id for m in self.motors})
@@ -448,6 +451,8 @@ class Controller:
                 self.fault = Interrupted(reason, signal, self.cycle, now, self.phase.value)
                 self._enter(Phase.STOPPING)
         self._begin_phase(now)
+        if self.feedback is not None and self.phase in (Phase.APPROACH, Phase.STREAM):
+            self.feedback.on_cycle(self, self.cycle - self.phase_start if self.phase is Phase.STREAM else None)
         controlword, target, torque = self._transmit(now)
         self._conclude_phase()
         drives, log = self.drives, self.log
@@ -671,7 +676,10 @@ class Controller:
         k = self.cycle - self.phase_start
         phase = self.phase
         if phase is Phase.STREAM:
-            return (cia402.CW_ENABLE_OPERATION,) * n, self.positions[k], self.torque_per_mille[k]
+            target = self.positions[k]
+            if self.feedback is not None:
+                target = tuple(p + c for p, c in zip(target, self.feedback.offsets))
+            return (cia402.CW_ENABLE_OPERATION,) * n, target, self.torque_per_mille[k]
         if phase is Phase.ENABLE:
             cw = tuple(cia402.controlword_towards_enabled(cia402.STATES[d.state], d.controlword)
                        if d.state >= 0 else cia402.CW_DISABLE_VOLTAGE for d in self.drives)

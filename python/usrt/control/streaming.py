@@ -26,7 +26,7 @@ class StreamRun:
     not have; nothing has been sent."""
 
     def __init__(self, module, setpoints, config, sim=False, keep_log=False, rt_priority=None, rt_cpus=None,
-                 tracing=False, **sim_options):
+                 tracing=False, feedback=None, **sim_options):
         """``config``: python-can's, as :func:`usrt.control.can_bus.bus_config` makes it (its
         ``bitrate`` is the bus-load check's); ``sim``: True for the simulated module
         installed (or its entry point's name), started in this process with
@@ -36,7 +36,9 @@ class StreamRun:
         behind the drives); ``keep_log``: keep every cycle in memory too
         (``controller.log.cycles``); ``rt_priority``, ``rt_cpus``: SCHED_FIFO priority
         and CPU affinity of a real-time run's cycles; ``tracing``: the master's bus can
-        record a trace (:meth:`run`'s ``trace_path``)."""
+        record a trace (:meth:`run`'s ``trace_path``); ``feedback``: a
+        :class:`~usrt.control.shape_feedback.ShapeFeedback` correcting the stream (None:
+        open loop)."""
         if sim_options and not sim:
             raise TypeError(f"{', '.join(sim_options)}: options of the simulated module, given without sim")
         # an unvalidated module has no node ids yet (0: its place in the list)
@@ -56,7 +58,8 @@ class StreamRun:
                 factory = simulated_modules.load(None if sim is True else sim)
                 self.sim = factory(module, setpoints, config, **sim_options)
                 bus = self.sim.master_bus(bus, lambda: self.controller.clock())
-            self.controller = Controller(module, bus, setpoints, bitrate=config.get("bitrate"), keep_log=keep_log)
+            self.controller = Controller(module, bus, setpoints, bitrate=config.get("bitrate"), keep_log=keep_log,
+                                         feedback=feedback)
         except BaseException:
             self.close()
             raise
