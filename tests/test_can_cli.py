@@ -98,6 +98,34 @@ def test_bad_can_options(args, message, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_the_dynamic_feed_forward_and_the_feedback_from_the_command_line(tmp_path):
+    """--dynamic-feed-forward through the plant: the tip's error against the plan well
+    below the open-loop run's (the benchmark's figure, in summary.json's plant section);
+    the control section says what ran."""
+    open_loop = run("--can", "--sim", "--plant", "--out", str(tmp_path / "open"), "--quiet")
+    tracked = run("--can", "--sim", "--plant", "--dynamic-feed-forward", "--feedback-gain", "0.02", "--estimator",
+                  "kalman", "--out", str(tmp_path / "tracked"), "--quiet")
+    assert open_loop.returncode == 0 and tracked.returncode == 0, tracked.stderr
+    s0, s1 = (json.loads((tmp_path / f / "summary.json").read_text())["can"] for f in ("open", "tracked"))
+    assert s0["control"] == {"feedback_gain": 0.0, "estimator": None, "cable_stiffness_N_per_m": 2e4,
+                             "dynamic_feed_forward": None}
+    ff = s1["control"]["dynamic_feed_forward"]
+    assert s1["control"]["feedback_gain"] == 0.02 and s1["control"]["estimator"] == "kalman"
+    assert ff["model_tip_rms_m"]["kept"] < 0.2 * ff["model_tip_rms_m"]["static_plan"]
+    assert s1["plant"]["rms_tip_error_m"] < 0.25 * s0["plant"]["rms_tip_error_m"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--feedback-gain", "0.1"], "--feedback-gain: only with --can"),
+    (["--can", "--sim", "--feedback-gain", "2"], "--feedback-gain 2.0: must be a number in [0, 1]"),
+    (["--can", "--sim", "--dynamic-feed-forward"], "--dynamic-feed-forward needs the cables' stiffness"),
+])
+def test_bad_tracking_options(args, message, tmp_path):
+    p = run(*args, "--out", str(tmp_path / "out"))
+    assert p.returncode == 2 and message in p.stderr, p.stderr
+    assert not (tmp_path / "out").exists()
+
+
 def test_a_realtime_run_reports_its_timing_and_draws_it(tmp_path):
     """summary.json's can.timing, against the run's own log and bus: one SYNC source, the
     missed windows per motor, the SYNC period measured, the histograms summing to the

@@ -146,6 +146,18 @@ def build_parser():
     g.add_argument("--refuse-saturation", action="store_true",
                    help="refuse a torque feed-forward at a motor's torque limit, and quick-stop when a drive reports "
                    "its torque at the limit while streaming (the module file's [can] refuse_torque_saturation)")
+    g = p.add_argument_group("tracking (with --can; the module file's [control] table)")
+    g.add_argument("--feedback-gain", type=float, metavar="G",
+                   help="feedback on the estimated shape: the fraction, a cycle, of the cable correction the tip's "
+                   "error asks for, in [0, 1] (default the module file's [control] feedback_gain, 0: open loop; "
+                   "0.02 takes a hold's stretch out in about 0.3 s)")
+    g.add_argument("--estimator", choices=("static", "kalman"),
+                   help="the shape estimator the feedback uses: the statics on the drives' readings, or the Kalman "
+                   "filter over the dynamic model (default the module file's [control] estimator, static)")
+    g.add_argument("--dynamic-feed-forward", action="store_true",
+                   help="stream the cable commands learnt on the dynamic model (the tail on elastic cables: [control] "
+                   "cable_stiffness, or with --plant the plant's) so that its tip follows the plan, their tensions "
+                   "as the torque feed-forward, instead of the static plan's")
     add_bus_arguments(p)
     return p
 
@@ -175,7 +187,8 @@ def check_options(args):
                 getattr(args, n) != []]
 
     needs = [
-        (given("sim", "rate", "refuse_saturation", "rt_priority", "rt_cpus", "can_trace") +
+        (given("sim", "rate", "refuse_saturation", "rt_priority", "rt_cpus", "can_trace", "feedback_gain", "estimator",
+               "dynamic_feed_forward") +
          [n for n in BUS_OPTIONS if n in args], "--can", args.can),
         (given("realtime", "sim_fault", "seed", "plant"), "--can --sim", args.can and args.sim),
         (given("cable_stiffness", "cable_damping"), "--can --sim --plant", args.can and args.sim and args.plant),
@@ -193,6 +206,8 @@ def check_options(args):
         v = getattr(args, name)
         if v is not None and not (np.isfinite(v) and v > low):
             raise InputError(f"--{name.replace('_', '-')} {v}: must be a finite number > 0")
+    if args.feedback_gain is not None and not (np.isfinite(args.feedback_gain) and 0 <= args.feedback_gain <= 1):
+        raise InputError(f"--feedback-gain {args.feedback_gain}: must be a number in [0, 1]")
     if args.cable_damping is not None and not (np.isfinite(args.cable_damping) and args.cable_damping >= 0):
         raise InputError(f"--cable-damping {args.cable_damping}: must be a finite number >= 0")
     if args.fps is not None and args.fps > MAX_FPS:
@@ -274,7 +289,9 @@ def prepare_stream(args, solution):
                  "damping": args.cable_damping if args.cable_damping is not None else DEFAULT_DAMPING}
     return SolutionStream(solution, config, sim=args.sim, faults=args.sim_fault, seed=args.seed or 0, plant=plant,
                           rate=args.rate, refuse_saturation=args.refuse_saturation, rt_priority=args.rt_priority,
-                          rt_cpus=rt_cpus(args.rt_cpus), can_trace=check_trace_path(args.can_trace))
+                          rt_cpus=rt_cpus(args.rt_cpus), can_trace=check_trace_path(args.can_trace),
+                          feedback_gain=args.feedback_gain, estimator=args.estimator,
+                          dynamic_feed_forward=args.dynamic_feed_forward)
 
 
 # --- the run ----------------------------------------------------------------------------

@@ -22,9 +22,10 @@ from usrt.errors import ControlError, InputError
 CAN_LOG_CSV, PLANT_CSV = "can_log.csv", "plant.csv"
 
 
-def cycle_setpoints(solution, rate=None):
+def cycle_setpoints(solution, rate=None, with_taut=False):
     """The setpoints of ``solution`` at the cycle rate (``rate``, default its module's),
-    as the CAN run streams them.
+    as the CAN run streams them open loop (and, ``with_taut``, the taut sets at their
+    samples).
 
     :raises InputError: for a solution with unsolved samples, a rate refused, a setpoint
         beyond a motor's limit."""
@@ -35,7 +36,9 @@ def cycle_setpoints(solution, rate=None):
         module.can.rate_hz = rate
         module.can.validate()
     tension = np.where(np.isfinite(solution.T), solution.T, 0.0)
-    return module.setpoints(*module.resample(solution.t, solution.delta, tension, solution.taut_sets))
+    t, delta, T, taut = module.resample(solution.t, solution.delta, tension, solution.taut_sets)
+    setpoints = module.setpoints(t, delta, T, taut)
+    return (setpoints, taut) if with_taut else setpoints
 
 
 class SolutionStream:
@@ -48,29 +51,47 @@ class SolutionStream:
     the module's); ``refuse_saturation``: refuse a torque feed-forward at a limit and
     quick-stop on a drive at it; ``rt_priority``, ``rt_cpus``: SCHED_FIFO priority and CPU
     affinity of a real-time run's cycles; ``can_trace``: record every frame into this
-    trace file (a bare name: in the run's folder).
+    trace file (a bare name: in the run's folder); ``feedback_gain``, ``estimator``: the
+    feedback on the estimated shape (default the module's ``[control]`` table's; gain 0:
+    open loop); ``dynamic_feed_forward``: stream the commands learnt on the dynamic model
+    (:mod:`usrt.control.tracking`; the cables' stiffness from ``[control]``, else the
+    plant's).
 
     :raises InputError: nothing was sent."""
 
     def __init__(self, solution, config, sim=False, faults=(), seed=0, plant=None, rate=None,
-                 refuse_saturation=False, rt_priority=None, rt_cpus=None, can_trace=None):
+                 refuse_saturation=False, rt_priority=None, rt_cpus=None, can_trace=None, feedback_gain=None,
+                 estimator=None, dynamic_feed_forward=False):
         from usrt.control.streaming import StreamRun
+        from usrt.control.tracking import prepare_tracking
+        from usrt.tail import Tail
 
         module = solution.module
         module.can.refuse_torque_saturation |= refuse_saturation
-        setpoints = cycle_setpoints(solution, rate)
+        setpoints, taut = cycle_setpoints(solution, rate, with_taut=True)
+        control = module.control
+        if feedback_gain is not None:
+            control.feedback_gain = feedback_gain
+        if estimator is not None:
+            control.estimator = estimator
+        if control.cable_stiffness is None and plant is not None and sim:
+            control.cable_stiffness = plant["stiffness"]
+        control.validate()
+        self.tracking = prepare_tracking(Tail(solution.params), module, setpoints, solution.t, solution.q, taut,
+                                         control, dynamic_feed_forward,
+                                         plant["damping"] if plant is not None and sim else 50.0)
+        setpoints = self.tracking.setpoints
         self.solution, self.config, self.sim = solution, config, sim
         self._closed = True
         self._timing = None
-        rt = dict(rt_priority=rt_priority, rt_cpus=rt_cpus, tracing=can_trace is not None)
+        rt = dict(rt_priority=rt_priority, rt_cpus=rt_cpus, tracing=can_trace is not None,
+                  feedback=self.tracking.feedback)
         self.can_trace = can_trace
         if not sim:
             self.stream_run = StreamRun(module, setpoints, config, **rt)
         else:
             tail_plant = None
             if plant is not None:
-                from usrt.tail import Tail
-
                 tail_plant = dict(tail=Tail(solution.params), stiffness=plant["stiffness"], damping=plant["damping"])
             self.stream_run = StreamRun(module, setpoints, config, sim=True, faults=list(faults), seed=seed,
                                         plant=tail_plant, **rt)
@@ -95,7 +116,8 @@ class SolutionStream:
         c = stream.controller
         section = {"interface": config.get("interface"), "channel": config.get("channel"), "bitrate": c.load.bitrate,
                    "rate_hz": 1 / c.period, "mode": "real time" if realtime else "lockstep",
-                   "bus_load_percent": 100 * c.load.fraction, "simulated_module": bool(self.sim)}
+                   "bus_load_percent": 100 * c.load.fraction, "simulated_module": bool(self.sim),
+                   "control": self.tracking.summary()}
         failure = None
         log_path = os.path.join(folder, CAN_LOG_CSV)
         try:

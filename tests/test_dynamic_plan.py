@@ -1,0 +1,56 @@
+"""The dynamic feed-forward: commands learnt on the model carry its tip along the plan."""
+
+import numpy as np
+import pytest
+
+import usrt
+from usrt.control import ActuationModule
+from usrt.control.dynamic_plan import dynamic_setpoints, model_response, plan_dynamic_feed_forward
+from usrt.control.shape_feedback import ShapeFeedback
+from usrt.errors import InputError
+
+from helpers import sweep_q
+
+STIFFNESS = 2.0e4
+
+
+def static_plan(tail, module):
+    t, q = sweep_q()
+    delta = np.array([tail.cable_displacements(x) for x in q])
+    sol = tail.static_trajectory(delta)
+    tc, dc, Tc, taut = module.resample(t, delta, sol.T, sol.taut)
+    sp = module.setpoints(tc, dc, Tc, taut)
+    qc = np.array([np.interp(tc, t, q[:, i]) for i in range(tail.nq)]).T
+    fb = ShapeFeedback(tail, module, qc, taut, "static")
+    u0 = np.array([fb.estimator.readings.paid_out(p) for p in sp.position.astype(float)])
+    return tc, qc, fb, u0
+
+
+def tip_rms(fb, q, q_ref):
+    return np.sqrt(np.mean([np.sum((fb.tip(a) - fb.tip(b)) ** 2) for a, b in zip(q, q_ref)]))
+
+
+def test_the_learnt_commands_bring_the_model_tip_onto_the_plan(tail):
+    module = ActuationModule().validate()
+    tc, qc, fb, u0 = static_plan(tail, module)
+    plan = plan_dynamic_feed_forward(fb, tc, u0, STIFFNESS, iterations=10)
+    first, best = plan.tip_rms[0], plan.tip_rms[plan.best]
+    # the static plan's commands leave the model's tip tens of millimetres off the plan
+    assert first > 0.02
+    assert best < 0.35 * first
+    # the figure is the model's own response to the commands kept, run afresh
+    q, T = model_response(tail, tc, plan.u, STIFFNESS, 50.0)
+    assert tip_rms(fb, q, qc) == pytest.approx(best, rel=1e-6)
+    assert np.allclose(T, plan.T)
+    # as setpoints: within every motor limit, the model's tensions as the torque feed-forward
+    sp = dynamic_setpoints(module, plan)
+    arm = np.array([m.direction * m.spool_radius / m.gear_ratio for m in module.motors])
+    tension = np.array([[T_[m.cable - 1, m.segment - 1] for m in module.motors] for T_ in plan.T])
+    assert np.allclose(sp.torque, -tension * arm)
+
+
+def test_a_rigid_model_is_refused(tail):
+    module = ActuationModule().validate()
+    tc, qc, fb, u0 = static_plan(tail, module)
+    with pytest.raises(InputError, match=r"\[control\] cable_stiffness"):
+        plan_dynamic_feed_forward(fb, tc, u0, None)
