@@ -27,6 +27,7 @@ bench: $(VENV)/.installed
 	cmake --build $(BUILD) --target bench_engine -j $(JOBS)
 	$(PY) benchmarks/run.py --engine $(BUILD)/benchmarks/bench_engine
 	$(PY) benchmarks/can_loop.py
+	$(PY) benchmarks/tracking.py
 
 system:
 	scripts/install-system-packages

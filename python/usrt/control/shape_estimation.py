@@ -68,10 +68,11 @@ class ShapeEstimator:
     model); ``motor``: the rotors' MotorModel (one, or one a motor); ``noise``:
     :class:`~usrt.control.kalman.KalmanNoise`; ``slack_gap``: m, how far the predicted
     shape may leave a cable short of its paid-out length for the filter still to take it
-    as taut (a slack one is paid out by ``slack_margin``, 2 mm by default)."""
+    as taut (a slack one is paid out by ``slack_margin``, 2 mm by default); ``keep``: keep
+    every estimate in ``history`` (to measure it against a plant's state afterwards)."""
 
     def __init__(self, tail, module, model="static", elasticity=None, motor=None, noise=None, slack_gap=5e-4,
-                 substeps=SUBSTEPS):
+                 substeps=SUBSTEPS, keep=False):
         if model not in MODELS:
             raise InputError(f"ShapeEstimator model must be one of {', '.join(MODELS)}, got {model!r}")
         self.tail, self.module, self.model = tail, module, model
@@ -80,12 +81,14 @@ class ShapeEstimator:
         self.slack_gap = float(slack_gap)
         self.filter = ShapeKalmanFilter(tail, self.elasticity, noise or KalmanNoise(), substeps) \
             if model == "kalman" else None
+        self.keep = keep
         self.reset()
 
     def reset(self):
         self.readings.reset()
         self.last = None       # the last converged static estimate: its warm start
         self.estimate = None   # the last estimate returned
+        self.history = []      # with keep: every estimate since the reset
         self._t = None
 
     def update(self, t, counts, torque):
@@ -107,6 +110,8 @@ class ShapeEstimator:
                                                    for k in range(self.tail.n_segments)))
         self._t = t
         self.estimate = est
+        if self.keep:
+            self.history.append(est)
         return est
 
     def _static(self, t, u, T_read):
