@@ -10,7 +10,9 @@ joint phi_i = 10 deg sin s, theta_i = 10 deg cos s, s a cycloidal ramp 0 -> 2 pi
 * the tip and joint error of the plant against the plan over the stream, RMS and peak, for
   the open-loop stream of the static plan (today's), the feedback alone on it (each
   estimator), the dynamic feed-forward, and the dynamic feed-forward with the feedback;
-* the goal: tip RMS error over the sweep >= 5x smaller than the open-loop stream's.
+* the goal: tip RMS error over the sweep >= 5x smaller than the open-loop stream's;
+* what the loop adds to a cycle: the median CPU time of each estimator's update and of the
+  feedback's cable step over the sweep's stream, against the 4 ms cycle.
 
 The plant is the engine's own ElasticPlant, and the dynamic feed-forward is learnt on that
 same model (the cables' stiffness known): a real tail's mismatch to its model is not in
@@ -133,6 +135,43 @@ def measure(label, trajectory):
     return out
 
 
+def cycle_costs():
+    """Median CPU ms a cycle of each estimator's update and of the cable step, replaying
+    the reports of an open-loop sweep through the plant."""
+    module = ActuationModule().validate()
+    tail = usrt.Tail(usrt.Parameters())
+    solution, setpoints, taut = plan(SWEEP, module)
+    t = setpoints.t
+    q_plan = np.array([np.interp(t, solution.t, solution.q[:, i]) for i in range(tail.nq)]).T
+    run = StreamRun(module, setpoints, {"interface": "virtual", "channel": "bench-tracking-costs"}, sim=True,
+                    keep_log=True, plant=dict(tail=tail, stiffness=STIFFNESS, damping=DAMPING))
+    try:
+        run.run()
+        c = run.controller
+        rated = np.array([m.rated_torque * 1e-3 for m in module.motors])
+        reports = [(row[1] - c.period, row[4], np.array(row[7]) * rated, row[2]) for row in c.log.cycles
+                   if row[2] in ("approach", "stream")]
+    finally:
+        run.close()
+    costs = {}
+    for model in ("static", "kalman"):
+        est = ShapeEstimator(tail, module, model, elasticity=CableElasticity(STIFFNESS))
+        fb = ShapeFeedback(tail, module, q_plan, taut, est, gain=GAIN)
+        update, step = [], []
+        k = 0
+        for t_, counts, torque, phase in reports:
+            c0 = time.process_time()
+            e = est.update(t_, counts, torque)
+            c1 = time.process_time()
+            if phase == "stream":
+                fb.cable_step(e.q, e.T, q_plan[min(k, len(q_plan) - 1)], taut[min(k, len(q_plan) - 1)])
+                step.append(time.process_time() - c1)
+                update.append(c1 - c0)
+                k += 1
+        costs[model] = {"update_ms": 1e3 * float(np.median(update)), "cable_step_ms": 1e3 * float(np.median(step))}
+    return costs
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--json", metavar="FILE", help="write the figures as JSON too")
@@ -154,6 +193,11 @@ def main(argv=None):
         d = rows["dynamic plan"]
         print(f"  dynamic plan: {d['iterations']} iterations in {d['learning_s']:.1f} s, the model's tip RMS "
               f"{d['model_tip_rms_mm']['static plan']:.2f} mm -> {d['model_tip_rms_mm']['kept']:.2f} mm")
+    costs = cycle_costs()
+    results["cycle costs"] = costs
+    print("\nper stream cycle (CPU, median; the cycle is 4 ms):")
+    for model, c in costs.items():
+        print(f"  {model} estimator update {c['update_ms']:.2f} ms, the feedback's cable step {c['cable_step_ms']:.2f} ms")
     sweep = results["reference sweep"]
     open_loop = sweep["open loop, kalman estimator watching"]["tip_rms_mm"]
     best = sweep[f"dynamic feed-forward + feedback (kalman, gain {GAIN})"]["tip_rms_mm"]
