@@ -310,19 +310,32 @@ def saturated(log_rows, limit_nm=0.5):
     for r in log_rows:
         if r["phase"] == "stream":
             counts.setdefault(r["motor"], 0)
-            if r["torque_actual_Nm"] and abs(float(r["torque_actual_Nm"])) >= limit_nm - 0.5e-3:
+            if r["torque_actual_Nm"] and abs(float(r["torque_actual_Nm"])) >= limit_nm - 0.25e-3:
                 counts[r["motor"]] += 1
     return counts
 
 
+# motors whose torque limit the sweep's accelerations reach (its feed-forward peaks at 0.026 N m, the
+# drives' torque at 0.06 N m); saturated, a drive falls 2 100 counts behind: the following-error
+# limit out of the way
+LOW_TORQUE_LIMIT = 0.04
+
+
+def low_torque_module(folder):
+    path = folder / "low_torque.toml"
+    path.write_text(f"[defaults]\ntorque_limit = {LOW_TORQUE_LIMIT}\nfollowing_error_limit = 100000\n")
+    return str(path)
+
+
 def test_torque_saturation_is_counted_and_reported(tmp_path, capsys):
-    assert in_process("--can", "--sim", "--out", str(tmp_path)) == 0
+    assert in_process("--can", "--sim", "--module", low_torque_module(tmp_path), "--out", str(tmp_path / "out")) == 0
+    tmp_path = tmp_path / "out"
     out = capsys.readouterr().out
     c = json.loads((tmp_path / "summary.json").read_text())["can"]
     with open(tmp_path / "can_log.csv") as f:
-        from_log = saturated(list(csv.DictReader(f)))
+        from_log = saturated(list(csv.DictReader(f)), LOW_TORQUE_LIMIT)
     sat = c["torque_saturation"]
-    assert sat["torque_actual"] == from_log and sum(from_log.values()) > 300  # the fast sweep saturates
+    assert sat["torque_actual"] == from_log and sum(from_log.values()) > 60  # the fast sweep saturates
     assert sat["streamed_samples"] == 126 and sat["refused"] is False
     assert sat["feed_forward"] == {f"m{i}": 0 for i in range(1, 7)}
     total = sum(from_log.values())
@@ -331,16 +344,18 @@ def test_torque_saturation_is_counted_and_reported(tmp_path, capsys):
 
 
 def test_refused_saturation_stops_the_run_at_the_first_saturated_sample(tmp_path, capsys):
-    assert in_process("--can", "--sim", "--refuse-saturation", "--out", str(tmp_path), "--quiet") == 1
+    assert in_process("--can", "--sim", "--module", low_torque_module(tmp_path), "--refuse-saturation", "--out",
+                      str(tmp_path / "out"), "--quiet") == 1
+    tmp_path = tmp_path / "out"
     err = capsys.readouterr().err
-    assert re.search(r"drive \d \(m\d\): torque actual -?0.5 N m at its limit 0.5 N m \(\[can\] refuse_torque_saturation\)",
-                     err)
+    assert re.search(r"drive \d \(m\d\): torque actual -?0.04 N m at its limit 0.04 N m "
+                     r"\(\[can\] refuse_torque_saturation\)", err)
     c = json.loads((tmp_path / "summary.json").read_text())["can"]
     assert set(c["drive_states"].values()) == {"SWITCH ON DISABLED"}
     with open(tmp_path / "can_log.csv") as f:
         rows = list(csv.DictReader(f))
     # the cycle that read the first torque at the limit quick-stopped (its row's phase is "stopping")
-    at_limit = lambda r: r["torque_actual_Nm"] and abs(float(r["torque_actual_Nm"])) >= 0.4995
+    at_limit = lambda r: r["torque_actual_Nm"] and abs(float(r["torque_actual_Nm"])) >= LOW_TORQUE_LIMIT - 0.25e-3
     assert not any(at_limit(r) for r in rows if r["phase"] == "stream")
     stopped = [r for r in rows if int(r["cycle"]) == c["fault"]["cycle"]]
     assert any(at_limit(r) and int(r["node"]) == c["fault"]["node"] for r in stopped)
