@@ -12,8 +12,8 @@ error a few cycles later (``lead``: the model's lag from command to tip) asks fo
 cable change through the statics' sensitivity
 (:meth:`~usrt.control.shape_feedback.ShapeFeedback.cable_step`, the taut set the model's
 own), smoothed without phase over ``smoothing`` samples and added at ``gain`` (halved
-until the commands stay within the motors' limits; the learning ends when no step does).
-The best iterate within the motors' limits (position, speed, acceleration, torque) is kept; its
+until the commands stay within the motors' limits, at most six times). The best iterate
+within the motors' limits (position, speed, acceleration, torque) is kept; its
 tensions are the torque feed-forward.
 """
 
@@ -108,15 +108,14 @@ def plan_dynamic_feed_forward(feedback, t, u0, stiffness, damping=50.0, toe_tens
         half = smoothing // 2
         padded = np.pad(step, ((half, half), (0, 0), (0, 0)), mode="edge")
         step = np.apply_along_axis(lambda x: np.convolve(x, kernel, mode="valid"), 0, padded)
-        # the step, halved until the commands stay within the motors' limits; none that does: learnt out
+        # the step, halved until the commands stay within the motors' limits (at most six times: the
+        # learning goes on from commands beyond them, which are never kept, and may come back within)
         for _ in range(6):
             trial = u + gain * step
             if within_limits(feedback.module, DynamicPlan(t, trial, T, q)):
-                u = trial
                 break
             step *= 0.5
-        else:
-            break
+        u = trial
     if plan is None:
         raise InputError("dynamic plan: the static plan's commands are beyond a motor's limits already")
     plan.tip_rms = history
