@@ -16,8 +16,8 @@ the stream commands.
 
 The correction integrates, ``gain`` of the step a cycle, each cable's within
 ``max_correction``; in counts it is added to the planned target. The step is low-passed
-first (``filter_s``: the tail's own modes, a few hertz and lightly damped, would ring
-through a loop with the drives' two cycles of delay: the feedback is for what persists
+first (over ``filter_s``: the tail's own lightly damped modes would ring through a loop
+with the drives' two cycles of delay, and did at gains of 0.05 a cycle and more: the feedback is for what persists
 -- the cables' stretch and sag, a model's error --, the dynamic feed-forward
 (:mod:`usrt.control.dynamic_plan`) for the motion), and the correction moves by at most
 ``max_rate`` (m/s) so that a drive never sees a jump in its target. With gain 0 it stays
@@ -38,7 +38,7 @@ class ShapeFeedback:
     ``q_plan`` (samples, nq) and ``taut_plan`` (per sample, the taut cables of each
     segment): the plan at the setpoints' samples; ``estimator``: a ShapeEstimator (or
     the name of its model, made with ``elasticity``); ``gain`` in [0, 1] a cycle;
-    ``max_correction``, m."""
+    ``max_correction``, m; ``filter_s``, s; ``max_rate``, m/s."""
 
     def __init__(self, tail, module, q_plan, taut_plan, estimator="static", gain=0.0, max_correction=0.005,
                  elasticity=None, filter_s=0.05, max_rate=0.02):
@@ -56,7 +56,6 @@ class ShapeFeedback:
         self._place, self._per_metre = readings.place, readings.per_metre
         self.correction = np.zeros(len(module.motors))  # m, by motor
         self.offsets = (0,) * len(module.motors)        # counts, by motor: what the stream adds to the plan
-        self.tip_errors = []                            # (stream sample, |e| m) of every correction made
 
     def on_cycle(self, controller, stream_index):
         """After the cycle's reports are read: estimate, and in the stream
