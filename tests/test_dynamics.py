@@ -1,12 +1,14 @@
 """Dynamic model on IDA: energy, constraints, the static limit, switching events, an
 independent integrator, and failures reported with their partial results."""
 
+import os
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
 import usrt
-from helpers import sweep_q
+from helpers import EXAMPLES, sweep_q
 
 
 def no_damping(**kw):
@@ -73,20 +75,59 @@ def sweep_run():
     return tail, t, q, res
 
 
-def test_sweep_tracks_the_taut_cables(sweep_run):
-    tail, t, q, r = sweep_run
-    assert len(r) == len(t) and not r.partial
-    delta_des = np.array([tail.cable_displacements(x) for x in q])
-    after = t >= 0.05  # past the start-up transient
+def assert_physical(tail, q_des, r, after, tol=1e-6):
+    """Past `after` (the outputs of a start-up transient): the taut cables hold their
+    commanded displacements and pull, the slack ones carry nothing and are not stretched
+    (to `tol`, m and N)."""
+    delta_des = np.array([tail.cable_displacements(x) for x in q_des])
     for s in np.nonzero(after)[0]:
         for k, cables in enumerate(r.taut[s]):
             for j in range(3):
                 if j + 1 in cables:
-                    assert abs(r.delta[s, j, k] - delta_des[s, j, k]) < 1e-6
-                    assert r.T[s, j, k] >= -1e-6
+                    assert abs(r.delta[s, j, k] - delta_des[s, j, k]) < tol
+                    assert r.T[s, j, k] >= -tol
                 else:
                     assert r.T[s, j, k] == 0.0
-                    assert r.delta[s, j, k] <= delta_des[s, j, k] + 1e-6  # slack cables stay slack
+                    assert r.delta[s, j, k] <= delta_des[s, j, k] + tol  # slack cables stay slack
+
+
+def test_sweep_tracks_the_taut_cables(sweep_run):
+    tail, t, q, r = sweep_run
+    assert len(r) == len(t) and not r.partial
+    assert_physical(tail, q, r, t >= 0.05)  # past the start-up transient
+
+
+@pytest.mark.parametrize("rtol, tol", [(1e-4, 1e-4), (1e-6, 1e-6), (1e-8, 1e-6)])
+def test_a_start_inside_the_moving_sweep(rtol, tol):
+    """From the static shape at rest at t = 0.05 s, with the cables already moving: the
+    follower of segment 2 is drawn taut at once, at the rate the motor pulls it in, and the
+    impact of that take-up (not the velocity before it, at which it would have to push)
+    decides which cables hold. It used to fail at every tolerance, 69 us in."""
+    tail = usrt.Tail()
+    t, q = sweep_q()
+    late = t >= 0.05 - 1e-12
+    r = tail.simulate(usrt.Trajectory(t, q_des=q), t[late], options=usrt.SimulationOptions(rtol=rtol, atol=1e-2 * rtol))
+    assert len(r) == late.sum() and not r.partial
+    assert any(e["reason"] == "stretch" for e in r.events)
+    assert_physical(tail, q[late], r, t[late] >= 0.1, tol)
+
+
+def test_the_sweep_on_zero_actuation_springs():
+    """The README's dynamics after `p.k_ex = usrt.springs.zero_actuation(p)`: a segment on one
+    cable has its others drawn in under it, and holds. It used to fail at 0.266 s."""
+    p = usrt.Parameters()
+    p.k_ex = usrt.springs.zero_actuation(p)
+    tail = usrt.Tail(p)
+    t, q = sweep_q()
+    r = tail.simulate(usrt.Trajectory(t, q_des=q), t)
+    assert len(r) == len(t) and not r.partial
+    assert_physical(tail, q, r, t >= 0.05)
+    # segment 1 has its cable 3 go slack at zero tension as its cable 2 takes over: released
+    # where it would be stretched at once, it used to be drawn taut again at the same instant
+    assert len(r.events) < 20
+    # as usrt-run --model dynamic --springs zero solves it (it left 235 of 501 samples unsolved)
+    sol = usrt.run(os.path.join(EXAMPLES, "sweep.csv"), model="dynamic", springs="zero")
+    assert sol.solved.all() and sol.summary["failed_samples"] == 0
 
 
 def test_sweep_passes_segment_two_through_the_static_pairs(sweep_run, capsys):

@@ -50,7 +50,9 @@ Simulator::Simulator(const TailModel& model, SimulationOptions options)
       dae_(model),
       traj_data_(model),
       root_data_(model),
-      root_delta_(kCablesPerSegment, model.n_segments) {
+      root_delta_(kCablesPerSegment, model.n_segments),
+      released_rate_(kCablesPerSegment, model.n_segments),
+      released_accel_(kCablesPerSegment, model.n_segments) {
   options_.validate();
 }
 
@@ -153,21 +155,47 @@ SimulationResult Simulator::simulate_passive(const VectorX& q0, const VectorX& v
 }
 
 bool Simulator::switch_taut_sets(const std::vector<int>& found, const Eigen::Ref<const VectorX>& tensions,
-                                 const VectorX& q, const VectorX& v, VectorX& vdot, MatrixX& T) {
+                                 const VectorX& q, const VectorX& v, VectorX& v_after, VectorX& vdot, MatrixX& T) {
   const int S = model_.n_segments;
   const MatrixX delta = displacements(q);
+  MatrixX impulse;
   // physical: taut tensions >= 0, slack cables not stretched (a cable taut until now lies
-  // on its constraint, up to the integration error: it is released as it is)
-  auto physical = [&](const TautSets& taut) {
-    if (!dae_.consistent_rates(&targets_, taut, q, v, vdot, T)) return false;
+  // on its constraint, up to the integration error: it is released as it is); judged at
+  // the velocity before the switch, or (after_impact) after the impact of the cables the
+  // set draws taut where one of them was found stretched (DaeModel::impact)
+  auto physical = [&](const TautSets& taut, bool after_impact, bool released_slacken) {
+    bool contact = false;  // a cable found stretched is drawn taut
+    for (int k = 0; k < S; ++k)
+      for (int j = 0; j < kCablesPerSegment; ++j)
+        contact |= found[kCablesPerSegment * k + j] && !(taut_[k] >> j & 1) && (taut[k] >> j & 1);
+    if (after_impact && !contact) return false;  // judged so already
+    v_after = v;
+    if (after_impact && !dae_.impact(targets_, taut, q, v_after, impulse)) return false;
+    if (!dae_.consistent_rates(&targets_, taut, q, v_after, vdot, T)) return false;
+    bool released = false;
     for (int k = 0; k < S; ++k)
       for (int j = 0; j < kCablesPerSegment; ++j) {
         if (taut[k] >> j & 1) {
           if (T(j, k) < -options_.tension_tolerance) return false;
-        } else if (!(taut_[k] >> j & 1) && targets_.delta(j, k) - delta(j, k) < -options_.slack_tolerance) {
+        } else if (taut_[k] >> j & 1) {
+          released = true;
+        } else if (targets_.delta(j, k) - delta(j, k) < -options_.slack_tolerance) {
           return false;
         }
       }
+    if (!released || !released_slacken) return true;
+    // a released cable leaves its constraint with zero tension and no relative rate: only
+    // where it slackens, its stabilised constraint row (as if taut) >= 0 at the new v' --
+    // else it would be stretched at once (a tension root answered by a stretch root)
+    joint_trig(model_, root_data_, q);
+    cable_motion(model_, root_data_, v_after, vdot, root_delta_, released_rate_, released_accel_);
+    const Parameters& p = model_.params;
+    for (int k = 0; k < S; ++k)
+      for (int j = 0; j < kCablesPerSegment; ++j)
+        if ((taut_[k] >> j & 1) && !(taut[k] >> j & 1) &&
+            targets_.accel(j, k) - released_accel_(j, k) + p.kp * (targets_.delta(j, k) - root_delta_(j, k)) +
+                    p.kv * (targets_.rate(j, k) - released_rate_(j, k)) < -kReleaseTolerance)
+          return false;
     return true;
   };
   // candidates per segment, most likely first: the switching rule (MODEL.md section 5),
@@ -202,13 +230,27 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, const Eigen::Ref
     for (int x : kSegmentTautSets)
       if (std::find(o.begin(), o.end(), x) == o.end()) o.push_back(x);
   }
-  for (const TautSets& taut : in_search_order(candidates)) {
-    if (taut == taut_) continue;  // the set that just failed
-    if (physical(taut)) {
-      taut_ = taut;
-      return true;
-    }
-  }
+  // first as the switching rule has it: judged before the switch, then any cable drawn
+  // taut snaps to its commanded rate; where none holds so, a stretched cable's impact
+  // decides -- at the velocity before it, a cable stretched at a finite rate would have to
+  // push to stop the rate it arrived with (a start from rest inside a moving trajectory,
+  // a segment hanging on one cable as its others are drawn in). Sets whose released
+  // cables slacken come first; the rest only where none of those holds.
+  const std::vector<TautSets> order = in_search_order(candidates);
+  for (const bool released_slacken : {true, false})
+    for (const bool after_impact : {false, true})
+      for (const TautSets& taut : order) {
+        if (taut == taut_) continue;  // the set that just failed
+        if (!physical(taut, after_impact, released_slacken)) continue;
+        bool taken_up = false;
+        for (int k = 0; k < S; ++k) taken_up |= (taut[k] & ~taut_[k]) != 0;
+        if (!after_impact && taken_up &&
+            (!dae_.impact(targets_, taut, q, v_after, impulse) ||
+             !dae_.consistent_rates(&targets_, taut, q, v_after, vdot, T)))
+          continue;
+        taut_ = taut;
+        return true;
+      }
   return false;
 }
 
@@ -237,21 +279,11 @@ void Simulator::switch_at_root(SimulationResult& res, double t) {
   const TautSets before = taut_;
   update_targets(t);
   const VectorX qs = state.head(nq), vs = state.segment(nq, nq);
-  VectorX vdot;
+  VectorX v_after, vdot;
   MatrixX T;
-  if (!switch_taut_sets(found, state.tail(nc), qs, vs, vdot, T))
+  if (!switch_taut_sets(found, state.tail(nc), qs, vs, v_after, vdot, T))
     fail(res, "no taut set is consistent after a switch at t = " + std::to_string(t), t, "NO_PHYSICAL_TAUT_SET");
-  // a cable drawn taut snaps to its commanded rate (impulsive tension), then v' and T follow
-  bool taken_up = false;
-  for (int k = 0; k < S; ++k) taken_up |= (taut_[k] & ~before[k]) != 0;
-  VectorX v_after = vs;
-  if (taken_up) {
-    MatrixX impulse;
-    if (!dae_.impact(targets_, taut_, qs, v_after, impulse) ||
-        !dae_.consistent_rates(&targets_, taut_, qs, v_after, vdot, T))
-      fail(res, "the cables drawn taut at t = " + std::to_string(t) + " cannot be held", t, "NO_PHYSICAL_TAUT_SET");
-    state.segment(nq, nq) = v_after;
-  }
+  state.segment(nq, nq) = v_after;
   for (int k = 0; k < S; ++k)
     if (taut_[k] != before[k]) {
       bool released = false;

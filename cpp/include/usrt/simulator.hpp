@@ -91,9 +91,10 @@ class Simulator : private DaeSystem {
   const MatrixX& desired_displacements(double t);  // delta_des at t
   const MatrixX& displacements(const Eigen::Ref<const VectorX>& q, const TautSets* wanted = nullptr);
   TautSets choose_taut(const VectorX& q, const VectorX& v);
-  // after roots `found`: the next taut sets (taut_), with consistent v' and T; false if none
+  // after roots `found`: the next taut sets (taut_), the velocity after the impact of the
+  // cables they draw taut, and consistent v' and T; false if none
   bool switch_taut_sets(const std::vector<int>& found, const Eigen::Ref<const VectorX>& tensions, const VectorX& q,
-                        const VectorX& v, VectorX& vdot, MatrixX& T);
+                        const VectorX& v, VectorX& v_after, VectorX& vdot, MatrixX& T);
 
   const TailModel& model_;
   SimulationOptions options_;
@@ -101,6 +102,7 @@ class Simulator : private DaeSystem {
   TailData traj_data_;   // the kinematic map of the targets
   TailData root_data_;   // delta(q) for the root functions and the outputs
   MatrixX root_delta_;
+  MatrixX released_rate_, released_accel_;  // the cables' rates in switch_taut_sets
   const Trajectory* trajectory_ = nullptr;
   CableTargets targets_;
   double targets_time_ = 0;  // time of targets_ (NaN: none yet)
@@ -113,6 +115,8 @@ class Simulator : private DaeSystem {
   // Jacobian reuse: dF/dy is kept for up to this many steps (IdaSettings::jacobian_reuse_steps;
   // on the reference sweep of benchmarks/run.py 20 gives the fewest steps and residuals)
   static constexpr long kJacobianReuseSteps = 20;
+  // m/s^2: how far a released cable's stabilised row may fall below zero
+  static constexpr double kReleaseTolerance = 1e-6;
 };
 
 }  // namespace usrt
