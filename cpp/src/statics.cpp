@@ -122,8 +122,27 @@ StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delt
     return 0.5 * (F.head(nq).squaredNorm() + w_cable * w_cable * F.tail(nt).squaredNorm());
   };
 
-  evaluate(delta_des, taut, a.x, true);
+  // chord Newton: the factored Jacobian is kept while each full step cuts the residual
+  // at least fourfold -- across iterations and across solves with the same taut sets (a
+  // trajectory's next step); otherwise a fresh one at the current point, with Armijo
+  // backtracking along its step
+  const bool reuse = lu_taut_valid_ && lu_loaded_ == (delta_des != nullptr) && lu_taut_ == taut &&
+                     lu_.rows() == nq + nt;
+  evaluate(delta_des, taut, a.x, !reuse);
   a.residual = F_.allFinite() ? F_.lpNorm<Eigen::Infinity>() : std::numeric_limits<double>::infinity();
+  bool fresh = false;  // lu_ factors the Jacobian at a.x
+  auto refactor = [&]() {
+    lu_.compute(jac_);
+    lu_taut_ = taut;
+    lu_loaded_ = delta_des != nullptr;
+    lu_taut_valid_ = lu_.rcond() >= 1e-14;
+    fresh = true;
+    return lu_taut_valid_;
+  };
+  if (!reuse && std::isfinite(a.residual) && a.residual > options_.tolerance && !refactor()) {
+    a.status = StaticStatus::singular_jacobian;
+    return a;
+  }
   for (a.iterations = 0;; ++a.iterations) {
     if (a.residual <= options_.tolerance) {
       a.status = StaticStatus::converged;
@@ -133,9 +152,28 @@ StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delt
       a.status = StaticStatus::max_iterations;
       return a;
     }
-    lu_.compute(jac_);
-    const VectorX step = lu_.solve(-F_);
-    if (!step.allFinite() || lu_.rcond() < 1e-14) {
+    VectorX step = lu_.solve(-F_);
+    if (!fresh) {
+      const double step_q = step.head(nq).lpNorm<Eigen::Infinity>();
+      if (step.allFinite() && step_q <= options_.max_step) {
+        const VectorX x_try = a.x + step;
+        evaluate(delta_des, taut, x_try, false);
+        const double r = F_.allFinite() ? F_.lpNorm<Eigen::Infinity>() : std::numeric_limits<double>::infinity();
+        if (r <= 0.25 * a.residual) {
+          a.x = x_try;
+          a.residual = r;
+          continue;
+        }
+      }
+      // the kept Jacobian no longer contracts: a fresh one at a.x (data_ back at a.x too)
+      evaluate(delta_des, taut, a.x, true);
+      if (!refactor()) {
+        a.status = StaticStatus::singular_jacobian;
+        return a;
+      }
+      step = lu_.solve(-F_);
+    }
+    if (!step.allFinite()) {
       a.status = StaticStatus::singular_jacobian;
       return a;
     }
@@ -145,7 +183,7 @@ StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delt
     bool accepted = false;
     for (int ls = 0; ls < 40 && !accepted; ++ls, alpha *= 0.5) {
       const VectorX x_try = a.x + alpha * step;
-      evaluate(delta_des, taut, x_try, true);
+      evaluate(delta_des, taut, x_try, false);
       if (F_.allFinite() && merit(F_) <= (1.0 - 2e-4 * alpha) * merit0) {
         a.x = x_try;
         a.residual = F_.lpNorm<Eigen::Infinity>();
@@ -156,6 +194,7 @@ StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delt
       a.status = StaticStatus::line_search_failed;
       return a;
     }
+    fresh = false;  // lu_ now lags a.x: the next step is a chord step
   }
 }
 

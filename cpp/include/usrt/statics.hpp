@@ -109,7 +109,10 @@ class StaticSolver {
   // workspace, sized once
   MatrixX T_, dfdq_, jac_;
   VectorX F_, forces_, row_;
-  Eigen::PartialPivLU<MatrixX> lu_;
+  Eigen::PartialPivLU<MatrixX> lu_;  // the last Jacobian factored, kept for chord steps
+  TautSets lu_taut_;                 // the taut sets it was factored for
+  bool lu_loaded_ = false;           // ... with cable rows (not the unloaded model)
+  bool lu_taut_valid_ = false;       // ... and it is not singular
   std::vector<TautSets> search_order_;  // every combination of taut sets, in the search order
   std::vector<char> tried_;             // per taut_set_index, during one solve
 };
