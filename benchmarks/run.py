@@ -10,7 +10,11 @@ baselines measured in the same run:
   bare ``python -c "import numpy, scipy.optimize"``;
 * the dynamic model on IDA: 1 s passive from a bent rest state and the 0.5 s reference
   sweep at rtol 1e-6, against scipy.integrate.solve_ivp (Radau) on the same passive model
-  (usrt's mass matrix, bias and loads) at the same tolerance.
+  (usrt's mass matrix, bias and loads) at the same tolerance; the sweep per simulated
+  second over the passive run's;
+* the same passive second against MuJoCo (the project's MJCF export with the exact passive
+  callback, RK4) at equal accuracy: each at the coarsest setting (IDA's rtol, MuJoCo's
+  time step) whose largest joint-angle error against IDA at rtol 1e-10 is within 1e-4 rad.
 """
 
 import argparse
@@ -35,6 +39,48 @@ def sweep_commands(tail, steps=501):
     q = np.zeros((steps, tail.nq))
     q[:, tail.n_links:] = (np.radians(15.0) * np.cos(np.pi * t / 0.5))[:, None]
     return np.array([tail.cable_displacements(x) for x in q])
+
+
+def coarsest(settings, error, limit):
+    """The first of `settings` (coarsest first) whose error(setting) <= limit, and its error."""
+    for x in settings:
+        e = error(x)
+        if e <= limit:
+            return x, e
+    raise RuntimeError(f"none of {settings} reaches {limit}")
+
+
+def mujoco_passive(tail, q0, t_out, exact=True):
+    """A runner of the passive release in MuJoCo (RK4; the exact passive callback, or the
+    native approximation of the loads): run(timestep) returns q at t_out, (outputs, nq)."""
+    import mujoco
+
+    from usrt.export import TailCoordinates, mjcf
+    from usrt.export.passive import passive_callback
+
+    model = mujoco.MjModel.from_xml_string(mjcf(tail.params, actuators="none"))
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    data = mujoco.MjData(model)
+    coords = TailCoordinates(model, tail.n_links)
+
+    def run(timestep):
+        model.opt.timestep = timestep
+        mujoco.mj_resetData(model, data)
+        coords.set_state(data, q0, np.zeros(tail.nq))
+        per_output = int(round((t_out[1] - t_out[0]) / timestep))
+        out = [coords.q(data)]
+        callback = passive_callback(model, tail.params) if exact else None
+        try:
+            for _ in range(len(t_out) - 1):
+                for _ in range(per_output):
+                    mujoco.mj_step(model, data)
+                out.append(coords.q(data))
+        finally:
+            if callback is not None:
+                callback.uninstall()
+        return np.array(out)
+
+    return run
 
 
 def median_time(f, repeats):
@@ -116,6 +162,34 @@ def main():
     report["ida_vs_radau_max_q_difference_rad"] = float(np.abs(passive.q - radau["sol"].y[:nq].T).max())
     report["speedup_ida_vs_radau"] = report["radau_passive_1s_ms"] / report["ida_passive_1s_ms"]
 
+    # MuJoCo at equal accuracy: the coarsest IDA rtol and MuJoCo step within 1e-4 rad
+    exact = tail.simulate_passive(q0, v0, 1.0, t_out, options=usrt.SimulationOptions(rtol=1e-10, atol=1e-12)).q
+    accuracy = 1e-4
+
+    def ida_at(rtol):
+        return tail.simulate_passive(q0, v0, 1.0, t_out, options=usrt.SimulationOptions(rtol=rtol, atol=1e-2 * rtol))
+
+    rtol, ida_error = coarsest([1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6],
+                               lambda r: float(np.abs(ida_at(r).q - exact).max()), accuracy)
+    import mujoco
+
+    mj = mujoco_passive(tail, q0, t_out)
+    mujoco.set_mju_user_warning(lambda message: None)  # the coarser steps blow up (RK4's stability), as tried
+    try:
+        step, mj_error = coarsest([2e-3, 1e-3, 6.25e-4, 5e-4, 2.5e-4],
+                                  lambda h: float(np.nan_to_num(np.abs(mj(h) - exact), nan=np.inf).max()), accuracy)
+    finally:
+        mujoco.set_mju_user_warning(None)
+    report["equal_accuracy_rad"] = accuracy
+    report["ida_equal_accuracy"] = {"rtol": rtol, "error_rad": ida_error,
+                                    "ms": median_time(lambda: ida_at(rtol), 11) * 1e3}
+    report["mujoco_rk4_equal_accuracy"] = {"timestep_s": step, "error_rad": mj_error,
+                                           "ms": median_time(lambda: mj(step), 3) * 1e3,
+                                           "native_loads_ms": median_time(lambda: mujoco_passive(tail, q0, t_out,
+                                                                                                exact=False)(step),
+                                                                          3) * 1e3}
+    report["speedup_ida_vs_mujoco_rk4"] = report["mujoco_rk4_equal_accuracy"]["ms"] / report["ida_equal_accuracy"]["ms"]
+
     ts = np.linspace(0.0, 0.5, 501)
     qs = np.zeros((501, nq))
     qs[:, tail.n_links:] = (np.radians(15.0) * np.cos(np.pi * ts / 0.5))[:, None]
@@ -123,6 +197,8 @@ def main():
     sweep = tail.simulate(traj, ts)
     report["ida_sweep_ms"] = median_time(lambda: tail.simulate(traj, ts), 11) * 1e3
     report["ida_sweep_stats"] = sweep.stats
+    # per simulated second: the cable-constrained sweep (0.5 s) over the passive run (1 s)
+    report["sweep_over_passive_per_simulated_second"] = (report["ida_sweep_ms"] / 0.5) / report["ida_passive_1s_ms"]
 
     if args.json:
         print(json.dumps(report, indent=2))
@@ -142,7 +218,9 @@ def main():
     print(f"ratio                  {report['speedup_python_api_vs_numpy_scipy']:8.0f} x    usrt (Python API) over NumPy/SciPy")
     if e:
         print(f"ratio                  {report['speedup_engine_warm_solve_vs_numpy_scipy']:8.0f} x    "
-              "engine warm solve over NumPy/SciPy")
+              "engine warm solve over NumPy/SciPy (goal >= 5000)")
+        print(f"ratio                  {report['python_sweep_501_steps_ms'] / e['sweep_501_steps_ms']:8.2f} x    "
+              "static_trajectory through Python over the C++ loop (goal <= 1.2)")
     print(f"usrt-springs all       {springs_s:8.3f} s    wall, start-up included (target <= 1); "
           f"bare numpy+scipy start-up {startup_s:.3f} s ({springs_s / startup_s:.2f} x)")
     ps, ss = report["ida_passive_stats"], report["ida_sweep_stats"]
@@ -155,6 +233,13 @@ def main():
     print(f"dynamic, sweep 0.5 s   {report['ida_sweep_ms']:8.3f} ms   IDA rtol 1e-6 (target <= 10): {ss['steps']} steps, "
           f"{ss['residual_evals']} residuals, {ss['jacobian_evals']} Jacobians ({ss['matrix_setups']} Newton matrices), "
           f"{ss['events']} switches")
+    print(f"ratio                  {report['sweep_over_passive_per_simulated_second']:8.2f} x    the sweep per simulated "
+          "second over the passive run's (goal <= 3)")
+    ia, ma = report["ida_equal_accuracy"], report["mujoco_rk4_equal_accuracy"]
+    print(f"passive 1 s, 1e-4 rad  {ia['ms']:8.3f} ms   IDA at rtol {ia['rtol']:.0e} ({ia['error_rad']:.1e} rad); "
+          f"MuJoCo RK4 at {ma['timestep_s'] * 1e3:g} ms with the exact passive callback {ma['ms']:.1f} ms "
+          f"({ma['error_rad']:.1e} rad): IDA {report['speedup_ida_vs_mujoco_rk4']:.0f} x faster (goal >= 20); "
+          f"MuJoCo's own stepping at that step (native loads, no callback) {ma['native_loads_ms']:.1f} ms")
 
 
 if __name__ == "__main__":
