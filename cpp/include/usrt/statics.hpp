@@ -5,7 +5,9 @@
 // hold without a pushing cable, the segment hangs on one cable or on none; then the
 // slack cables must not be stretched, delta(q) <= delta_des. The solver chooses the
 // taut set of each segment so that these hold (taut_sets.hpp), by Newton with the analytic
-// Jacobian, a step limit and Armijo backtracking. An unconverged solve reports its status and
+// Jacobian, a step limit and Armijo backtracking; the factored Jacobian is kept (chord steps,
+// also into the next solve with the same taut sets) while each step cuts the residual
+// fourfold. An unconverged solve reports its status and
 // residual and returns NaN, never its last iterate.
 #pragma once
 
