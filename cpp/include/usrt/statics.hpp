@@ -5,7 +5,9 @@
 // hold without a pushing cable, the segment hangs on one cable or on none; then the
 // slack cables must not be stretched, delta(q) <= delta_des. The solver chooses the
 // taut set of each segment so that these hold (taut_sets.hpp), by Newton with the analytic
-// Jacobian, a step limit and Armijo backtracking. An unconverged solve reports its status and
+// Jacobian, a step limit and Armijo backtracking; the factored Jacobian is kept (chord steps,
+// also into the next solve with the same taut sets) while each step cuts the residual
+// fourfold. An unconverged solve reports its status and
 // residual and returns NaN, never its last iterate.
 #pragma once
 
@@ -109,7 +111,10 @@ class StaticSolver {
   // workspace, sized once
   MatrixX T_, dfdq_, jac_;
   VectorX F_, forces_, row_;
-  Eigen::PartialPivLU<MatrixX> lu_;
+  Eigen::PartialPivLU<MatrixX> lu_;  // the last Jacobian factored, kept for chord steps
+  TautSets lu_taut_;                 // the taut sets it was factored for
+  bool lu_loaded_ = false;           // ... with cable rows (not the unloaded model)
+  bool lu_taut_valid_ = false;       // ... and it is not singular
   std::vector<TautSets> search_order_;  // every combination of taut sets, in the search order
   std::vector<char> tried_;             // per taut_set_index, during one solve
 };
