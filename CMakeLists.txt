@@ -50,12 +50,15 @@ add_library(usrt_engine STATIC
   cpp/src/cables.cpp
   cpp/src/inertia.cpp
   cpp/src/inertia_derivatives.cpp
+  cpp/src/body_wrench.cpp
   cpp/src/taut_sets.cpp
   cpp/src/statics.cpp
   cpp/src/springs.cpp
   cpp/src/spline.cpp
   cpp/src/trajectory.cpp
+  cpp/src/base_motion.cpp
   cpp/src/tail_dae.cpp
+  cpp/src/floating_body.cpp
   cpp/src/dynamics.cpp
   cpp/src/ida_integrator.cpp
   cpp/src/simulator.cpp

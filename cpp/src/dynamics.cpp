@@ -9,6 +9,7 @@
 #include "usrt/forward.hpp"
 #include "usrt/gravity.hpp"
 #include "usrt/inertia.hpp"
+#include "usrt/inertia_derivatives.hpp"
 
 namespace usrt {
 
@@ -38,10 +39,30 @@ DaeModel::DaeModel(const TailModel& model)
       rate_(kCablesPerSegment, model.n_segments),
       accel_(kCablesPerSegment, model.n_segments) {}
 
+void DaeModel::set_body(const Body* body) {
+  if (body == nullptr) {
+    body_.reset();
+    return;
+  }
+  body_.emplace(model_, *body, dae_.size());
+  // sized here, so that the residual path allocates nothing
+  base_derivatives_.rows_domega.resize(model_.nq, 3);
+  last_jac_.resize(0, 0);
+}
+
+IdaSettings DaeModel::ida_settings(double rtol, double atol, long max_steps) const {
+  IdaSettings s = tail_ida_settings(model_, rtol, atol, max_steps);
+  s.size = size();
+  s.algebraic = {{2 * model_.nq, dae_.size()}};
+  if (body_) s.algebraic.push_back({body_->offset() + FloatingBody::kAcceleration, size()});
+  return s;
+}
+
 void DaeModel::residual(const CableTargets* targets, const TautSets& taut, const VectorX& y, const VectorX& yp,
                         Eigen::Ref<VectorX> F) {
   const int nq = model_.nq, S = model_.n_segments;
   const auto v = y.segment(nq, nq), vdot = yp.segment(nq, nq);
+  if (body_) body_->set_base(y, yp, dae_.data().base);
   dae_.residual(y, yp, F);
   const Parameters& p = model_.params;
   bool any_taut = false;
@@ -54,15 +75,16 @@ void DaeModel::residual(const CableTargets* targets, const TautSets& taut, const
                                  : targets->accel(j, k) - accel_(j, k) + p.kp * (targets->delta(j, k) - delta_(j, k)) +
                                        p.kv * (targets->rate(j, k) - rate_(j, k));
     }
+  if (body_) body_->residual(dae_.data(), y, yp, F);
 }
 
 void DaeModel::jacobian(const TautSets& taut, const VectorX& y, const VectorX& yp, double cj, Eigen::Ref<MatrixX> jac) {
   const int nq = model_.nq, n = model_.n, S = model_.n_segments, iv = nq, iT = 2 * nq;
   const auto v = y.segment(nq, nq), vdot = yp.segment(nq, nq);
   const Parameters& p = model_.params;
-  dae_.jacobian(y, yp, cj, jac);
+  if (body_) body_->set_base(y, yp, dae_.data().base);
+  dae_.jacobian(y, yp, cj, jac, body_ ? &base_derivatives_ : nullptr);
   const TailData& data = dae_.data();
-
   // cable rows: F = delta_des'' - ell''-sums + Kp (delta_des - delta) + Kv (delta_des' - delta'),
   // each chord a 2 x 2 block (cable_acceleration.hpp), evaluated once for all cables through it
   std::array<Vector2, kCablesPerSegment> d_accel;
@@ -91,17 +113,19 @@ void DaeModel::jacobian(const TautSets& taut, const VectorX& y, const VectorX& y
     for (int j = 0; j < kCablesPerSegment; ++j)
       if (!(taut[k] >> j & 1)) jac(iT + kCablesPerSegment * k + j, iT + kCablesPerSegment * k + j) = 1.0;
 
-  // kept for reform_jacobian: dF/dy' is I (q rows), -M (joint rows) and -J (taut cable rows)
+  // kept for reform_jacobian: dF/dy' is I (q rows), -M (joint rows) and -J (taut cable rows),
+  // and the body's
   const MatrixX& M = dae_.mass_matrix();
   const MatrixX& J = dae_.cable_jacobian();
-  last_jac_ = jac;
-  last_cj_ = cj;
   d_dyp_.setZero(size(), size());
   d_dyp_.block(0, 0, nq, nq).diagonal().setOnes();
   d_dyp_.block(nq, iv, nq, nq) = -M;
   for (int k = 0; k < S; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j)
       if (taut[k] >> j & 1) d_dyp_.row(iT + kCablesPerSegment * k + j).segment(iv, nq) = -J.row(kCablesPerSegment * k + j);
+  if (body_) body_->jacobian(model_, base_derivatives_, y, cj, jac, d_dyp_);
+  last_jac_ = jac;
+  last_cj_ = cj;
 }
 
 void DaeModel::reform_jacobian(double cj, Eigen::Ref<MatrixX> jac) const {
@@ -109,45 +133,80 @@ void DaeModel::reform_jacobian(double cj, Eigen::Ref<MatrixX> jac) const {
   jac = last_jac_ + (cj - last_cj_) * d_dyp_;
 }
 
-bool DaeModel::impact(const CableTargets& targets, const TautSets& taut, const VectorX& q, VectorX& v,
-                      MatrixX& impulse) {
+void DaeModel::moving_body(const VectorX& y) {
+  BaseState& base = dae_.data().base;
+  body_->set_base(y, y, base);
+  base.angular_acceleration.setZero();
+  base.acceleration.setZero();
+}
+
+void DaeModel::system_matrices(MatrixX& M, MatrixX& J) {
+  TailData& data = dae_.data();
+  mass_matrix(model_, data, M_);
+  cable_jacobian(model_, data, J_);
+  if (!body_) {
+    M = M_;
+    J = J_;
+    return;
+  }
+  // the coupling of the joints and the base, and the composite inertia (inertia_derivatives.hpp)
+  MatrixX d_dq(model_.nq, model_.nq), d_dqd(model_.nq, model_.nq);
+  inertia_row_derivatives(model_, data, data.qd, VectorX::Zero(model_.nq), d_dq, d_dqd, &base_derivatives_);
+  body_->mass_matrix(M_, base_derivatives_, M);
+  J = MatrixX::Zero(J_.rows(), model_.nq + 6);
+  J.leftCols(model_.nq) = J_;
+}
+
+bool DaeModel::impact(const CableTargets& targets, const TautSets& taut, VectorX& y, MatrixX& impulse) {
   const int nq = model_.nq, S = model_.n_segments;
   const std::vector<int> rows = taut_rows(taut);
   impulse = MatrixX::Zero(kCablesPerSegment, S);
   if (rows.empty()) return true;
   TailData& data = dae_.data();
-  forward_position(model_, data, q);
-  mass_matrix(model_, data, M_);
-  cable_jacobian(model_, data, J_);
+  if (body_) moving_body(y);
+  forward_position(model_, data, y.head(nq));
+  forward_velocity(model_, data, y.segment(nq, nq));
+  system_matrices(M_system_, J_system_);
+  const Eigen::Index nv = M_system_.rows();
   VectorX bottom(rows.size());
   for (std::size_t c = 0; c < rows.size(); ++c)
-    bottom[c] = targets.rate(rows[c] % kCablesPerSegment, rows[c] / kCablesPerSegment) - J_.row(rows[c]).dot(v);
+    bottom[c] = targets.rate(rows[c] % kCablesPerSegment, rows[c] / kCablesPerSegment) -
+                J_system_.row(rows[c]).head(nq).dot(y.segment(nq, nq));
   VectorX dv, lambda;
-  if (!solve_constrained(M_, J_, rows, VectorX::Zero(nq), bottom, dv, lambda)) return false;
-  v += dv;
+  if (!solve_constrained(M_system_, J_system_, rows, VectorX::Zero(nv), bottom, dv, lambda)) return false;
+  y.segment(nq, nq) += dv.head(nq);
+  if (body_) {  // the base's twist [Omega; velocity of o_1] jumps with the tail's
+    const int o = body_->offset();
+    y.segment<3>(o + FloatingBody::kOmega) += dv.segment<3>(nq);
+    y.segment<3>(o + FloatingBody::kVelocity) += body_->get(y).orientation * Eigen::Vector3d(dv.segment<3>(nq + 3));
+  }
   impulse = tensions_of(rows, lambda, S);
   return true;
 }
 
-bool DaeModel::consistent_rates(const CableTargets* targets, const TautSets& taut, const VectorX& q, const VectorX& v,
-                                VectorX& vdot, MatrixX& T) {
-  const int nq = model_.nq, S = model_.n_segments;
+bool DaeModel::consistent_state(const CableTargets* targets, const TautSets& taut, VectorX& y, VectorX& yp) {
+  const int nq = model_.nq, S = model_.n_segments, nc = kCablesPerSegment * S;
   const Parameters& p = model_.params;
   const std::vector<int> rows = taut_rows(taut);
+  const auto q = y.head(nq), v = y.segment(nq, nq);
   TailData& data = dae_.data();
+  if (body_) moving_body(y);  // the base's accelerations unknown: 0 in the bias
   forward_position(model_, data, q, true);
   forward_velocity(model_, data, v);
-  mass_matrix(model_, data, M_);
   VectorX Q = VectorX::Zero(nq), h(nq);
   add_gravity_forces(model_, data, Q);
   add_spring_and_stop_forces(model_, data, Q);
   add_damping_forces(model_, data, Q);
-  cable_jacobian(model_, data, J_);
-  VectorX jdqd(kCablesPerSegment * S);
+  VectorX jdqd(nc);
   cable_jdot_qdot(model_, data, jdqd);
   MatrixX delta(kCablesPerSegment, S);
   cable_displacements(model_, data, delta);
-  bias_forces(model_, data, h);
+  bias_forces(model_, data, h);  // the prescribed base's motion included
+  system_matrices(M_system_, J_system_);
+  const Eigen::Index nv = M_system_.rows();
+  VectorX top(nv);
+  top.head(nq) = Q - h;
+  if (body_) top.tail<6>() = -body_->bias(data);
 
   VectorX bottom(rows.size());
   for (std::size_t c = 0; c < rows.size(); ++c) {
@@ -155,9 +214,18 @@ bool DaeModel::consistent_rates(const CableTargets* targets, const TautSets& tau
     bottom[c] = targets->accel(j, k) - jdqd[row] + p.kp * (targets->delta(j, k) - delta(j, k)) +
                 p.kv * (targets->rate(j, k) - J_.row(row).dot(v));
   }
-  VectorX tensions;
-  if (!solve_constrained(M_, J_, rows, Q - h, bottom, vdot, tensions)) return false;
-  T = tensions_of(rows, tensions, S);
+  VectorX accel, tensions;
+  if (!solve_constrained(M_system_, J_system_, rows, top, bottom, accel, tensions)) return false;
+  y.segment(2 * nq, nc) = Eigen::Map<const VectorX>(tensions_of(rows, tensions, S).data(), nc);
+  yp.setZero(size());
+  yp.head(nq) = v;
+  yp.segment(nq, nq) = accel.head(nq);
+  if (body_) {
+    const int o = body_->offset();
+    y.segment<3>(o + FloatingBody::kAcceleration) = accel.tail<3>();
+    yp.segment<3>(o + FloatingBody::kOmega) = accel.segment<3>(nq);
+    body_->rates(y, yp);
+  }
   return true;
 }
 

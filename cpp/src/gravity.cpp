@@ -20,7 +20,7 @@ inline double triple(const Eigen::Vector3d& g, const Eigen::Vector3d& a, const E
 
 void add_gravity_forces(const TailModel& model, const TailData& data, Eigen::Ref<VectorX> out) {
   require(data, stage::kinematics, "add_gravity_forces");
-  const Eigen::Vector3d g = gravity_vector(model);
+  const Eigen::Vector3d& g = gravity_vector(data);
   for (int i = 1; i <= model.n; ++i) {
     // rho . (G x g) = g . (rho x G)
     const Eigen::Vector3d G = moment_about_joint(data, i);
@@ -32,7 +32,7 @@ void add_gravity_forces(const TailModel& model, const TailData& data, Eigen::Ref
 void add_gravity_stiffness(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> out) {
   require(data, stage::kinematics, "add_gravity_stiffness");
   // V = -g . sum m c; d^2 c / dq_f dq_s = u_f x (u_s x (c - o_s)) for f not after s along the chain.
-  const Eigen::Vector3d g = gravity_vector(model);
+  const Eigen::Vector3d& g = gravity_vector(data);
   for (int s = 0; s < model.nq; ++s) {
     const int js = joint_of(model, s);
     const Eigen::Vector3d w = joint_axis(model, data, s).cross(moment_about_joint(data, js));
@@ -47,7 +47,7 @@ void add_gravity_stiffness(const TailModel& model, const TailData& data, Eigen::
 
 double gravity_potential(const TailModel& model, const TailData& data) {
   require(data, stage::kinematics, "gravity_potential");
-  return -gravity_vector(model).dot(data.subtree_first[1]);
+  return -gravity_vector(data).dot(data.subtree_first[1]);
 }
 
 }  // namespace usrt

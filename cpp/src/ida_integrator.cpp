@@ -98,6 +98,7 @@ IdaIntegrator::IdaIntegrator(DaeSystem& system, const IdaSettings& settings, dou
       yp_(nullptr, N_VDestroy),
       id_(nullptr, N_VDestroy),
       dense_(nullptr, N_VDestroy),
+      dense_rate_(nullptr, N_VDestroy),
       A_(nullptr, SUNMatDestroy),
       solver_(nullptr, free_solver),
       mem_(nullptr, free_memory) {
@@ -118,6 +119,7 @@ IdaIntegrator::IdaIntegrator(DaeSystem& system, const IdaSettings& settings, dou
   vector(yp_);
   vector(id_);
   vector(dense_);
+  vector(dense_rate_);
   A_.reset(SUNDenseMatrix(n, n, ctx));
   if (!A_) fail("SUNDenseMatrix", no_memory, t0);
   install_dense_zero(A_.get());
@@ -129,8 +131,11 @@ IdaIntegrator::IdaIntegrator(DaeSystem& system, const IdaSettings& settings, dou
   y() = y0;
   yp() = yp0;
   Eigen::Map<VectorX> id(N_VGetArrayPointer(id_.get()), n);
-  id.head(settings.differential).setOnes();
-  id.tail(n - settings.differential).setZero();
+  id.setOnes();
+  for (const auto& [begin, end] : settings.algebraic) {
+    if (begin < 0 || end > n || begin > end) throw std::invalid_argument("IdaIntegrator: an algebraic range outside y");
+    id.segment(begin, end - begin).setZero();
+  }
   void* mem = mem_.get();
   check("IDAInit", IDAInit(mem, &Shells::residual, t0, y_.get(), yp_.get()));
   check("IDASStolerances", IDASStolerances(mem, settings.rtol, settings.atol));
@@ -195,6 +200,11 @@ void IdaIntegrator::set_stop_time(double t) { check("IDASetStopTime", IDASetStop
 Eigen::Map<const VectorX> IdaIntegrator::interpolate(double t) {
   check("IDAGetDky", IDAGetDky(mem_.get(), t, 0, dense_.get()));
   return Eigen::Map<const VectorX>(N_VGetArrayPointer(dense_.get()), settings_.size);
+}
+
+Eigen::Map<const VectorX> IdaIntegrator::interpolate_rate(double t) {
+  check("IDAGetDky", IDAGetDky(mem_.get(), t, 1, dense_rate_.get()));
+  return Eigen::Map<const VectorX>(N_VGetArrayPointer(dense_rate_.get()), settings_.size);
 }
 
 const std::vector<int>& IdaIntegrator::roots_found() {

@@ -6,7 +6,7 @@
 namespace usrt {
 
 void inertia_velocity_pass(const TailModel& model, TailData& data) {
-  data.omega[0].setZero();  // the base at rest (MODEL.md section 8 starts here from its motion)
+  data.omega[0] = data.base.angular_velocity;  // the recursion starts from the base's motion (MODEL.md section 8)
   for (int i = 1; i <= model.n; ++i) {
     const Eigen::Vector3d w_mid = data.omega[i - 1] + data.qd[model.phi(i)] * data.rho[i];  // after the pitch axis
     data.omega[i] = w_mid + data.qd[model.theta(i)] * data.gam[i];
@@ -19,8 +19,8 @@ void inertia_acceleration_pass(const TailModel& model, TailData& data) {
   const VectorX& qd = data.qd;
   const VectorX& qdd = data.qdd;
   // forward: angular acceleration of each body, acceleration of each joint centre
-  data.alpha[0].setZero();  // the base at rest
-  data.acc_o[1].setZero();
+  data.alpha[0] = data.base.angular_acceleration;
+  data.acc_o[1] = data.base.acceleration;
   for (int i = 1; i <= n; ++i) {
     const double dphi = qd[model.phi(i)], dtheta = qd[model.theta(i)];
     const Eigen::Vector3d& rho = data.rho[i];
@@ -107,10 +107,10 @@ double kinetic_energy(const TailModel& model, const TailData& data) {
   require(data, stage::velocity, "kinetic_energy");
   const Parameters& p = model.params;
   double K = 0.0;
-  Eigen::Vector3d v_o = Eigen::Vector3d::Zero();  // velocity of joint centre i
+  Eigen::Vector3d v_o = Eigen::Vector3d::Zero();  // velocity of joint centre i relative to the base
   for (int i = 1; i <= model.n; ++i) {
-    if (i > 1) v_o += data.omega[i - 1].cross(data.o[i] - data.o[i - 1]);
-    const Eigen::Vector3d& w = data.omega[i];
+    if (i > 1) v_o += (data.omega[i - 1] - data.omega[0]).cross(data.o[i] - data.o[i - 1]);
+    const Eigen::Vector3d w = data.omega[i] - data.omega[0];
     const Eigen::Vector3d v_c = v_o + w.cross(data.c[i] - data.o[i]);
     const Eigen::Vector3d w_body = data.R[i].transpose() * w;
     K += 0.5 * (p.mass[i - 1] * v_c.squaredNorm() + w_body.dot(p.inertia[i - 1].cwiseProduct(w_body)));

@@ -1,39 +1,20 @@
 #include "usrt/inertia_derivatives.hpp"
 
-#include "usrt/kinematics.hpp"
-
 #include <vector>
+
+#include "usrt/kinematics.hpp"
+#include "usrt/spatial.hpp"
 
 namespace usrt {
 
 namespace {
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
-using Vector6 = Eigen::Matrix<double, 6, 1>;
-using Matrix6 = Eigen::Matrix<double, 6, 6>;
-
-// spatial vectors [angular; linear] in the world frame about the origin
-Vector6 spatial(const Vector3d& top, const Vector3d& bottom) {
-  Vector6 x;
-  x << top, bottom;
-  return x;
-}
-
-Matrix3d skew(const Vector3d& a) {
-  Matrix3d m;
-  m << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
-  return m;
-}
-
-Vector6 cross_motion(const Vector6& a, const Vector6& b) {  // a x b
-  const Vector3d w = a.head<3>(), v = a.tail<3>();
-  return spatial(w.cross(b.head<3>()), w.cross(b.tail<3>()) + v.cross(b.head<3>()));
-}
-
-Vector6 cross_force(const Vector6& a, const Vector6& f) {  // a x* f
-  const Vector3d w = a.head<3>(), v = a.tail<3>();
-  return spatial(w.cross(f.head<3>()) + v.cross(f.tail<3>()), w.cross(f.tail<3>()));
-}
+using spatial::cross_force;
+using spatial::cross_motion;
+using spatial::Matrix6;
+using spatial::skew;
+using spatial::Vector6;
 
 // Psi = I (V x) + (V x)^T I for a body (I symmetric, (V x) = [w 0; v w] with w, v the
 // cross-product matrices of V's parts) is symmetric with a zero lower-right block:
@@ -44,40 +25,29 @@ struct Psi {
   Matrix3d T = Matrix3d::Zero();
   Vector3d k = Vector3d::Zero();
   Vector6 operator*(const Vector6& x) const {
-    return spatial(T * x.head<3>() + k.cross(x.tail<3>()), -k.cross(x.head<3>()));
+    return spatial::join(T * x.head<3>() + k.cross(x.tail<3>()), -k.cross(x.head<3>()));
   }
 };
 
-// a rigid body's spatial inertia about the origin from its mass, centre of mass and
-// rotational inertia about the centre of mass
-Matrix6 spatial_inertia(double m, const Vector3d& c, const Matrix3d& Ic) {
-  const Matrix3d C = skew(c);
-  Matrix6 I;
-  I.topLeftCorner<3, 3>() = Ic - m * C * C;
-  I.topRightCorner<3, 3>() = m * C;
-  I.bottomLeftCorner<3, 3>() = -m * C;
-  I.bottomRightCorner<3, 3>() = m * Matrix3d::Identity();
-  return I;
-}
 }  // namespace
 
 void inertia_row_derivatives(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
                              const Eigen::Ref<const VectorX>& qdd, Eigen::Ref<MatrixX> d_dq,
-                             Eigen::Ref<MatrixX> d_dqd) {
+                             Eigen::Ref<MatrixX> d_dqd, BaseDerivatives* base) {
   require(data, stage::kinematics, "inertia_row_derivatives");
   const int n = model.n, nr = 2 * n;
   // chain order r (phi_1, theta_1, phi_2, ...): coordinate index, axis, and the velocity and
   // acceleration before it (V[r], A[r]; V[r + 1] is after it)
   std::vector<int> coord(nr);
   std::vector<Vector6> S(nr), V(nr + 1), A(nr + 1);
-  V[0].setZero();
-  A[0].setZero();
+  V[0] = spatial::join(data.base.angular_velocity, Vector3d::Zero());
+  A[0] = spatial::join(data.base.angular_acceleration, data.base.acceleration);
   for (int r = 0; r < nr; ++r) {
     const int i = r / 2 + 1;
     const int a = r % 2 == 0 ? model.phi(i) : model.theta(i);
     coord[r] = a;
     const Vector3d& u = joint_axis(model, data, a);
-    S[r] = spatial(u, data.o[i].cross(u));
+    S[r] = spatial::join(u, data.o[i].cross(u));
     V[r + 1] = V[r] + S[r] * qd[a];
     A[r + 1] = A[r] + S[r] * qdd[a] + cross_motion(V[r], S[r]) * qd[a];
   }
@@ -90,7 +60,7 @@ void inertia_row_derivatives(const TailModel& model, const TailData& data, const
     const Matrix3d& R = data.R[i];
     const double m = model.params.mass[i - 1];
     const Vector3d& c = data.c[i];
-    const Matrix6 I = spatial_inertia(m, c, R * model.params.inertia[i - 1].asDiagonal() * R.transpose());
+    const Matrix6 I = spatial::inertia(m, c, R * model.params.inertia[i - 1].asDiagonal() * R.transpose());
     const Vector6& Vi = V[2 * i];
     const Vector6 IV = I * Vi;
     Ic[i] = Ic[i + 1] + I;
@@ -116,6 +86,13 @@ void inertia_row_derivatives(const TailModel& model, const TailData& data, const
     beta[r] = Ic[j] * S[r];
     gamma[r] = cross_force(S[r], P_IV[j]) + psi[j] * S[r];  // Psi is symmetric
   }
+  if (base != nullptr) {
+    base->rows_domega.resize(model.nq, 3);
+    base->coupling.resize(6, model.nq);
+    base->force_dq.resize(6, model.nq);
+    base->force_dqd.resize(6, model.nq);
+    base->force_domega.resize(6, 3);
+  }
   for (int b = 0; b < nr; ++b) {
     const int j = b / 2 + 1, cb = coord[b];
     const Vector6& Sb = S[b];
@@ -132,7 +109,23 @@ void inertia_row_derivatives(const TailModel& model, const TailData& data, const
       d_dq(coord[r], cb) = beta[r].dot(Zb) - gamma[r].dot(Xb);
       d_dqd(coord[r], cb) = gamma[r].dot(Sb) + 2.0 * beta[r].dot(Xb);
     }
+    if (base != nullptr) {  // bodies before joint j do not move with q_b: the total's derivative is the sum's from j
+      base->force_dq.col(cb) = dF_dq;
+      base->force_dqd.col(cb) = dF_dqd;
+    }
   }
+  if (base == nullptr) return;
+  base->inertia = Ic[1];
+  for (int k = 0; k < 3; ++k) {
+    const Vector6 x = Vector6::Unit(k);
+    const Vector6 x_V0 = cross_motion(x, V[0]);
+    for (int r = 0; r < nr; ++r) {
+      const int j = r / 2 + 1;
+      base->rows_domega(coord[r], k) = -S[r].dot(cross_force(x, P_IV[j]) - psi[j] * x - Ic[j] * x_V0);
+    }
+    base->force_domega.col(k) = cross_force(x, P_IV[1]) - psi[1] * x - Ic[1] * x_V0;
+  }
+  for (int r = 0; r < nr; ++r) base->coupling.col(coord[r]) = beta[r];
 }
 
 }  // namespace usrt

@@ -43,8 +43,15 @@ TailModel::TailModel(const Parameters& p) : params(p) {
   }
 }
 
+BaseState level_base(const TailModel& model) {
+  BaseState b;
+  b.gravity = -model.params.g * Eigen::Vector3d::UnitX();
+  return b;
+}
+
 TailData::TailData(const TailModel& m)
-    : q(VectorX::Zero(m.nq)),
+    : base(level_base(m)),
+      q(VectorX::Zero(m.nq)),
       trig(m.n + 1),
       R(m.n + 1, Eigen::Matrix3d::Identity()),
       o(m.n + 1, Eigen::Vector3d::Zero()),

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <limits>
 
+#include "usrt/body_wrench.hpp"
 #include "usrt/cables.hpp"
+#include "usrt/forward.hpp"
 #include "usrt/kinematics.hpp"
 #include "usrt/statics.hpp"
 
@@ -50,6 +52,7 @@ Simulator::Simulator(const TailModel& model, SimulationOptions options)
       dae_(model),
       traj_data_(model),
       root_data_(model),
+      output_data_(model),
       root_delta_(kCablesPerSegment, model.n_segments) {
   options_.validate();
 }
@@ -58,11 +61,13 @@ Simulator::~Simulator() = default;
 
 void Simulator::residual(double t, const VectorX& y, const VectorX& yp, Eigen::Ref<VectorX> F) {
   update_targets(t);
+  update_base(t);
   dae_.residual(trajectory_ ? &targets_ : nullptr, taut_, y, yp, F);
 }
 
 void Simulator::jacobian(double t, const VectorX& y, const VectorX& yp, double cj, Eigen::Ref<MatrixX> J) {
   update_targets(t);
+  update_base(t);
   dae_.jacobian(taut_, y, yp, cj, J);
 }
 
@@ -88,6 +93,40 @@ void Simulator::update_targets(double t) {
   targets_time_ = t;
 }
 
+void Simulator::update_base(double t) {
+  if (mount_.base == nullptr || t == base_time_) return;
+  dae_.set_base(mount_.base->state(model_, t));
+  base_time_ = t;
+}
+
+BaseState Simulator::start_gravity(double t) const {
+  BaseState b = level_base(model_);
+  if (mount_.base != nullptr) b.gravity = mount_.base->state(model_, t).gravity;
+  if (mount_.body != nullptr)
+    b.gravity = mount_.body_state.orientation.normalized().conjugate() * (-model_.params.g * Eigen::Vector3d::UnitX());
+  return b;
+}
+
+void Simulator::mount(const Mount& mount, double t_begin, double t_end) {
+  if (mount.base != nullptr && mount.body != nullptr)
+    throw std::invalid_argument("mount: a prescribed base or a floating body, not both");
+  if (mount.base != nullptr && (t_begin < mount.base->t_begin() || t_end > mount.base->t_end()))
+    throw std::invalid_argument("base: its motion covers [" + std::to_string(mount.base->t_begin()) + ", " +
+                                std::to_string(mount.base->t_end()) + "] s, the run needs [" + std::to_string(t_begin) +
+                                ", " + std::to_string(t_end) + "] s");
+  if (mount.body != nullptr) {
+    const BodyState& b = mount.body_state;
+    if (!b.orientation.coeffs().allFinite() || std::abs(b.orientation.norm() - 1.0) > 1e-6)
+      throw std::invalid_argument("body_state.orientation: not a unit quaternion (w, x, y, z)");
+    if (!b.position.allFinite() || !b.velocity.allFinite() || !b.angular_velocity.allFinite())
+      throw std::invalid_argument("body_state: not finite");
+  }
+  mount_ = mount;
+  dae_.set_body(mount.body);  // validates the body
+  dae_.set_base(level_base(model_));
+  base_time_ = std::numeric_limits<double>::quiet_NaN();
+}
+
 const MatrixX& Simulator::desired_displacements(double t) {
   // the root functions also look between steps (output times, root bisection): there
   // delta_des alone, without evicting the residual's targets
@@ -105,23 +144,27 @@ const MatrixX& Simulator::displacements(const Eigen::Ref<const VectorX>& q, cons
   return root_delta_;
 }
 
-TautSets Simulator::choose_taut(const VectorX& q, const VectorX& v) {
+TautSets Simulator::choose_taut(const VectorX& y) {
   // the first taut sets in the search order whose consistent tensions are all >= 0
-  VectorX vdot;
-  MatrixX T;
-  for (const TautSets& taut : every_taut_set(model_.n_segments))
-    if (dae_.consistent_rates(&targets_, taut, q, v, vdot, T) && T.minCoeff() >= -options_.tension_tolerance)
+  const int nc = kCablesPerSegment * model_.n_segments;
+  VectorX ys, yp;
+  for (const TautSets& taut : every_taut_set(model_.n_segments)) {
+    ys = y;
+    if (dae_.consistent_state(&targets_, taut, ys, yp) &&
+        ys.segment(2 * model_.nq, nc).minCoeff() >= -options_.tension_tolerance)
       return taut;
+  }
   throw std::runtime_error("simulate: no taut set gives non-negative tensions at the initial state");
 }
 
 SimulationResult Simulator::simulate(const Trajectory& trajectory, const VectorX& t_out, const VectorX* q0,
-                                     const VectorX* v0) {
+                                     const VectorX* v0, const Mount& mount) {
   if (trajectory.channels() != (trajectory.kind() == Trajectory::Kind::joint_angles
                                     ? model_.nq
                                     : kCablesPerSegment * model_.n_segments))
     throw std::invalid_argument("trajectory: its channels do not match this tail");
   check_times(t_out, trajectory.t_begin(), trajectory.t_end());
+  this->mount(mount, t_out[0], t_out[t_out.size() - 1]);
   trajectory_ = &trajectory;
   targets_time_ = root_targets_time_ = std::numeric_limits<double>::quiet_NaN();
   update_targets(t_out[0]);
@@ -130,6 +173,7 @@ SimulationResult Simulator::simulate(const Trajectory& trajectory, const VectorX
   TautSets taut;
   if (q0 == nullptr) {
     StaticSolver statics(model_);
+    statics.set_base(start_gravity(t_out[0]));
     const VectorX guess = trajectory.kind() == Trajectory::Kind::joint_angles ? trajectory.joint_angles_at(t_out[0])
                                                                              : VectorX::Zero(model_.nq);
     const StaticResult r = statics.solve(targets_.delta, &guess);
@@ -139,31 +183,36 @@ SimulationResult Simulator::simulate(const Trajectory& trajectory, const VectorX
   } else {
     check_configuration(model_, *q0, "q0");
     q = *q0;
-    taut = choose_taut(q, v);
+    update_base(t_out[0]);
+    taut = choose_taut(initial_state(q, v));
   }
   return run(&trajectory, t_out, q, v, taut);
 }
 
-SimulationResult Simulator::simulate_passive(const VectorX& q0, const VectorX& v0, const VectorX& t_out) {
+SimulationResult Simulator::simulate_passive(const VectorX& q0, const VectorX& v0, const VectorX& t_out,
+                                             const Mount& mount) {
   check_configuration(model_, q0, "q0");
   check_configuration(model_, v0, "v0");
   check_times(t_out, t_out.size() ? t_out[0] : 0.0, std::numeric_limits<double>::infinity());
+  this->mount(mount, t_out[0], t_out[t_out.size() - 1]);
   trajectory_ = nullptr;
   return run(nullptr, t_out, q0, v0, TautSets(model_.n_segments, 0));
 }
 
-bool Simulator::switch_taut_sets(const std::vector<int>& found, const Eigen::Ref<const VectorX>& tensions,
-                                 const VectorX& q, const VectorX& v, VectorX& vdot, MatrixX& T) {
-  const int S = model_.n_segments;
-  const MatrixX delta = displacements(q);
+bool Simulator::switch_taut_sets(const std::vector<int>& found, VectorX& y, VectorX& yp) {
+  const int nq = model_.nq, S = model_.n_segments, nc = kCablesPerSegment * S;
+  const MatrixX delta = displacements(y.head(nq));
+  const VectorX tensions = y.segment(2 * nq, nc);
+  VectorX trial;
   // physical: taut tensions >= 0, slack cables not stretched (a cable taut until now lies
   // on its constraint, up to the integration error: it is released as it is)
   auto physical = [&](const TautSets& taut) {
-    if (!dae_.consistent_rates(&targets_, taut, q, v, vdot, T)) return false;
+    trial = y;
+    if (!dae_.consistent_state(&targets_, taut, trial, yp)) return false;
     for (int k = 0; k < S; ++k)
       for (int j = 0; j < kCablesPerSegment; ++j) {
         if (taut[k] >> j & 1) {
-          if (T(j, k) < -options_.tension_tolerance) return false;
+          if (trial[2 * nq + kCablesPerSegment * k + j] < -options_.tension_tolerance) return false;
         } else if (!(taut_[k] >> j & 1) && targets_.delta(j, k) - delta(j, k) < -options_.slack_tolerance) {
           return false;
         }
@@ -206,19 +255,47 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, const Eigen::Ref
     if (taut == taut_) continue;  // the set that just failed
     if (physical(taut)) {
       taut_ = taut;
+      y = trial;
       return true;
     }
   }
   return false;
 }
 
-void Simulator::record(SimulationResult& res, int i, const Eigen::Ref<const VectorX>& state) {
+void Simulator::record(SimulationResult& res, int i, double t, const Eigen::Ref<const VectorX>& state,
+                       const Eigen::Ref<const VectorX>& rates) {
   const int nq = model_.nq, nc = kCablesPerSegment * model_.n_segments;
-  res.q.row(i) = state.head(nq).transpose();
-  res.v.row(i) = state.segment(nq, nq).transpose();
-  res.T.row(i) = state.tail(nc).transpose();
-  const MatrixX& d = displacements(state.head(nq));
-  res.delta.row(i) = Eigen::Map<const VectorX>(d.data(), nc).transpose();
+  const auto q = state.head(nq), v = state.segment(nq, nq), vdot = rates.segment(nq, nq);
+  res.q.row(i) = q.transpose();
+  res.v.row(i) = v.transpose();
+  res.vdot.row(i) = vdot.transpose();
+  res.T.row(i) = state.segment(2 * nq, nc).transpose();
+  // one kinematic pass for the displacements and the Newton-Euler pass of the body wrench
+  TailData& d = output_data_;
+  BodyState body;
+  if (mount_.body != nullptr) {
+    dae_.body()->set_base(state, rates, d.base);
+    body = dae_.body()->get(state);
+  } else if (mount_.base != nullptr) {
+    const BasePose pose = mount_.base->pose(t);
+    d.base = base_state(model_, pose);
+    body.orientation = pose.orientation;
+    body.position = pose.position;
+    body.velocity = pose.velocity;
+    body.angular_velocity = pose.angular_velocity;
+  }
+  forward_kinematics(model_, d, q);
+  cable_displacements_from_trig(model_, d, root_delta_);
+  res.delta.row(i) = Eigen::Map<const VectorX>(root_delta_.data(), nc).transpose();
+  forward_velocity(model_, d, v);
+  forward_acceleration(model_, d, vdot);
+  res.body_wrench.row(i) = body_wrench(model_, d).transpose();
+  if (mount_.base != nullptr || mount_.body != nullptr) {
+    res.body_position.row(i) = body.position.transpose();
+    res.body_orientation.row(i) << body.orientation.w(), body.orientation.x(), body.orientation.y(), body.orientation.z();
+    res.body_velocity.row(i) = body.velocity.transpose();
+    res.body_angular_velocity.row(i) = body.angular_velocity.transpose();
+  }
   for (int k = 0; k < model_.n_segments; ++k) res.taut(i, k) = taut_[k];
   res.outputs = i + 1;
   if (progress_ && i > 0) progress_(i + 1, static_cast<int>(res.t.size()));  // the start is not a step
@@ -230,27 +307,23 @@ void Simulator::fail(SimulationResult& res, const std::string& what, double t, c
 }
 
 void Simulator::switch_at_root(SimulationResult& res, double t) {
-  const int nq = model_.nq, S = model_.n_segments, nc = kCablesPerSegment * S;
+  const int S = model_.n_segments;
   // a cable reached zero tension or was stretched: change the taut sets
   const std::vector<int> found = ida_->roots_found();
-  Eigen::Map<VectorX> state = ida_->y();
   const TautSets before = taut_;
   update_targets(t);
-  const VectorX qs = state.head(nq), vs = state.segment(nq, nq);
-  VectorX vdot;
-  MatrixX T;
-  if (!switch_taut_sets(found, state.tail(nc), qs, vs, vdot, T))
+  update_base(t);
+  VectorX y = ida_->y(), yp(y.size());
+  normalise_body(y);
+  if (!switch_taut_sets(found, y, yp))
     fail(res, "no taut set is consistent after a switch at t = " + std::to_string(t), t, "NO_PHYSICAL_TAUT_SET");
   // a cable drawn taut snaps to its commanded rate (impulsive tension), then v' and T follow
   bool taken_up = false;
   for (int k = 0; k < S; ++k) taken_up |= (taut_[k] & ~before[k]) != 0;
-  VectorX v_after = vs;
   if (taken_up) {
     MatrixX impulse;
-    if (!dae_.impact(targets_, taut_, qs, v_after, impulse) ||
-        !dae_.consistent_rates(&targets_, taut_, qs, v_after, vdot, T))
+    if (!dae_.impact(targets_, taut_, y, impulse) || !dae_.consistent_state(&targets_, taut_, y, yp))
       fail(res, "the cables drawn taut at t = " + std::to_string(t) + " cannot be held", t, "NO_PHYSICAL_TAUT_SET");
-    state.segment(nq, nq) = v_after;
   }
   for (int k = 0; k < S; ++k)
     if (taut_[k] != before[k]) {
@@ -260,51 +333,64 @@ void Simulator::switch_at_root(SimulationResult& res, double t) {
     }
   if (static_cast<int>(res.events.size()) > options_.max_events)
     fail(res, "more than " + std::to_string(options_.max_events) + " switches (chattering)", t, "TOO_MANY_EVENTS");
-  state.tail(nc) = Eigen::Map<const VectorX>(T.data(), nc);
-  Eigen::Map<VectorX> rates = ida_->yp();
-  rates.head(nq) = v_after;
-  rates.segment(nq, nq) = vdot;
-  rates.tail(nc).setZero();
+  ida_->y() = y;
+  ida_->yp() = yp;
+}
+
+VectorX Simulator::initial_state(const VectorX& q, const VectorX& v) const {
+  const int nq = model_.nq;
+  VectorX y = VectorX::Zero(dae_.size());
+  y.head(nq) = q;
+  y.segment(nq, nq) = v;
+  if (dae_.body() != nullptr) dae_.body()->put(mount_.body_state, y);
+  return y;
+}
+
+void Simulator::normalise_body(VectorX& y) const {
+  if (dae_.body() != nullptr) dae_.body()->put(dae_.body()->get(y), y);
 }
 
 SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_out, VectorX q, VectorX v,
                                 TautSets taut) {
-  const int nq = model_.nq, S = model_.n_segments, nc = kCablesPerSegment * S, n = dae_.size();
+  const int nq = model_.nq, S = model_.n_segments, nc = kCablesPerSegment * S;
   const int outputs = static_cast<int>(t_out.size());
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   SimulationResult res;
   res.t = t_out;
-  res.q.setConstant(outputs, nq, std::numeric_limits<double>::quiet_NaN());
-  res.v = res.q;
-  res.T.setConstant(outputs, nc, std::numeric_limits<double>::quiet_NaN());
+  res.q.setConstant(outputs, nq, nan);
+  res.v = res.vdot = res.q;
+  res.T.setConstant(outputs, nc, nan);
   res.delta = res.T;
   res.taut.setConstant(outputs, S, -1);
+  res.body_wrench.setConstant(outputs, 6, nan);
+  const int posed = mount_.base != nullptr || mount_.body != nullptr ? outputs : 0;
+  res.body_position.setConstant(posed, 3, nan);
+  res.body_orientation.setConstant(posed, 4, nan);
+  res.body_velocity = res.body_angular_velocity = res.body_position;
   taut_ = taut;
   slack_.assign(S, 0);
 
   // consistent start
   const double t0 = t_out[0];
   update_targets(t0);
-  VectorX vdot;
-  MatrixX T;
-  if (!dae_.consistent_rates(trajectory ? &targets_ : nullptr, taut_, q, v, vdot, T))
+  update_base(t0);
+  VectorX y = initial_state(q, v), yp;
+  if (!dae_.consistent_state(trajectory ? &targets_ : nullptr, taut_, y, yp))
     throw std::runtime_error("simulate: the initial block system is singular");
-  VectorX y(n), yp = VectorX::Zero(n);
-  y << q, v, Eigen::Map<const VectorX>(T.data(), nc);
-  yp.head(nq) = v;
-  yp.segment(nq, nq) = vdot;
 
-  IdaSettings settings = tail_ida_settings(model_, options_.rtol, options_.atol, options_.max_steps);
+  IdaSettings settings = dae_.ida_settings(options_.rtol, options_.atol, options_.max_steps);
   settings.jacobian_reuse_steps = kJacobianReuseSteps;
   if (trajectory != nullptr) {
     settings.stop_time = trajectory->t_end();
     settings.roots = nc;
   }
+  if (mount_.base != nullptr) settings.stop_time = std::min(settings.stop_time, mount_.base->t_end());
   ida_.reset();
   ida_ = std::make_unique<IdaIntegrator>(static_cast<DaeSystem&>(*this), settings, t0, y, yp);
 
   // IDA steps on its own (one step a call); the outputs that a step passes are read from
   // its interpolating polynomial, and the root functions are looked at once a step
-  record(res, 0, ida_->y());
+  record(res, 0, t0, ida_->y(), ida_->yp());
   int next = 1;                 // the next output to record
   long steps_since_output = 0;  // against max_steps, as IDA counts them in its normal mode
   while (next < outputs) {
@@ -318,7 +404,8 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
                  " steps before the output at t = " + std::to_string(t_out[next]),
              t_reached, "IDA_TOO_MUCH_WORK");
       for (; next < outputs && t_out[next] <= t_reached; ++next) {
-        record(res, next, ida_->interpolate(t_out[next]));
+        const Eigen::Map<const VectorX> state = ida_->interpolate(t_out[next]);
+        record(res, next, t_out[next], state, ida_->interpolate_rate(t_out[next]));
         steps_since_output = 0;
       }
     } catch (const IdaError& e) {

@@ -59,6 +59,16 @@ StaticSolver::StaticSolver(const TailModel& model, StaticOptions options)
   tried_.assign(taut_set_count(model.n_segments), 0);
 }
 
+void StaticSolver::set_base(const BaseState& base) {
+  if (!base.gravity.allFinite()) throw std::invalid_argument("base: gravity is not finite");
+  if (base.angular_velocity.squaredNorm() != 0.0 || base.angular_acceleration.squaredNorm() != 0.0 ||
+      base.acceleration.squaredNorm() != 0.0)
+    throw std::invalid_argument(
+        "base: statics takes a still base (no angular velocity, angular acceleration or acceleration); "
+        "a moving base has no static solution: use the dynamic model");
+  data_.base = base;
+}
+
 void StaticSolver::evaluate(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& taut,
                             const VectorX& x, bool with_jacobian) {
   const int nq = model_.nq;
@@ -183,6 +193,7 @@ StaticResult StaticSolver::finish(const Attempt& a, const Eigen::Ref<const Matri
   r.q = a.x.head(nq);
   r.T.setZero();
   cable_displacements(model_, data_, r.delta);
+  r.body_wrench = static_body_wrench(model_, data_);
   r.physical = true;
   if (delta_des != nullptr) {
     r.stretch = r.delta - *delta_des;
@@ -421,6 +432,7 @@ StaticTrajectory StaticSolver::solve_trajectory(const Eigen::Ref<const MatrixX>&
   out.status.assign(steps, StaticStatus::max_iterations);
   out.iterations.setZero(steps);
   out.residual.setConstant(steps, kNaN);
+  out.body_wrench.setConstant(steps, 6, kNaN);
 
   MatrixX delta(kCablesPerSegment, S);
   VectorX q_warm = q0 != nullptr ? *q0 : VectorX::Zero(model_.nq);
@@ -439,6 +451,7 @@ StaticTrajectory StaticSolver::solve_trajectory(const Eigen::Ref<const MatrixX>&
       continue;
     }
     out.q.row(s) = r.q.transpose();
+    out.body_wrench.row(s) = r.body_wrench.transpose();
     for (int k = 0; k < S; ++k) {
       out.taut(s, k) = r.taut[k];
       for (int j = 0; j < kCablesPerSegment; ++j) out.T(s, kCablesPerSegment * k + j) = r.T(j, k);

@@ -30,7 +30,7 @@ void TailDae::residual(const VectorX& y, const VectorX& yp, Eigen::Ref<VectorX> 
   F.segment(nq, nq) = rows_;
 }
 
-void TailDae::jacobian(const VectorX& y, const VectorX& yp, double cj, Eigen::Ref<MatrixX> jac) {
+void TailDae::jacobian(const VectorX& y, const VectorX& yp, double cj, Eigen::Ref<MatrixX> jac, BaseDerivatives* base) {
   const int nq = model_.nq, iv = nq, iT = 2 * nq;
   const auto q = y.head(nq), v = y.segment(nq, nq), vdot = yp.segment(nq, nq);
   const Eigen::Map<const MatrixX> T(y.data() + 2 * nq, kCablesPerSegment, model_.n_segments);
@@ -50,7 +50,7 @@ void TailDae::jacobian(const VectorX& y, const VectorX& yp, double cj, Eigen::Re
   add_damping_derivatives(model_, data_, jac.block(nq, 0, nq, nq), jac.block(nq, iv, nq, nq));
   // ... inertia, analytic (inertia_derivatives.hpp), and -cj M for v'
   usrt::mass_matrix(model_, data_, M_);
-  inertia_row_derivatives(model_, data_, v, vdot, d_dq_, d_dv_);
+  inertia_row_derivatives(model_, data_, v, vdot, d_dq_, d_dv_, base);
   jac.block(nq, 0, nq, nq) += d_dq_;
   jac.block(nq, iv, nq, nq) += d_dv_ - cj * M_;
   // tension columns: -J^T
@@ -61,7 +61,7 @@ void TailDae::jacobian(const VectorX& y, const VectorX& yp, double cj, Eigen::Re
 IdaSettings tail_ida_settings(const TailModel& model, double rtol, double atol, long max_steps) {
   IdaSettings s;
   s.size = 2 * model.nq + kCablesPerSegment * model.n_segments;
-  s.differential = 2 * model.nq;
+  s.algebraic = {{2 * model.nq, s.size}};
   s.kinematic = model.nq;
   s.rtol = rtol;
   s.atol = atol;

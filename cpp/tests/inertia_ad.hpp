@@ -1,7 +1,9 @@
 // Test oracle: the inertia rows -(M(q) qdd + h(q, qd)) written once more for any scalar
 // type, so that forward AutoDiff over (q, qd) gives their derivatives independently of
 // the spatial-algebra ones in inertia_derivatives.cpp. Same recursion as inertia.cpp; the
-// two are tested against each other.
+// two are tested against each other. base (9 entries: Omega, Omega', A) starts the
+// recursion from a moving base; wrench receives the tail's d'Alembert wrench about o_1,
+// [moment; force] (6).
 #pragma once
 
 #include <Eigen/Core>
@@ -15,7 +17,8 @@ namespace usrt {
 
 template <class S>
 void inertia_rows_generic(const TailModel& model, const std::vector<S>& q, const std::vector<S>& qd,
-                          const Eigen::VectorXd& qdd, std::vector<S>& out) {
+                          const Eigen::VectorXd& qdd, std::vector<S>& out, const std::vector<S>* base = nullptr,
+                          std::vector<S>* wrench = nullptr) {
   using std::cos;
   using std::sin;
   using V3 = Eigen::Matrix<S, 3, 1>;
@@ -27,6 +30,12 @@ void inertia_rows_generic(const TailModel& model, const std::vector<S>& q, const
   R[0].setIdentity();
   w[0].setZero();
   al[0].setZero();
+  V3 a_base = V3::Zero();
+  if (base != nullptr) {
+    w[0] << (*base)[0], (*base)[1], (*base)[2];
+    al[0] << (*base)[3], (*base)[4], (*base)[5];
+    a_base << (*base)[6], (*base)[7], (*base)[8];
+  }
   for (int i = 1; i <= n; ++i) {
     const S cp = cos(q[model.phi(i)]), sp = sin(q[model.phi(i)]);
     const S ct = cos(q[model.theta(i)]), st = sin(q[model.theta(i)]);
@@ -43,7 +52,7 @@ void inertia_rows_generic(const TailModel& model, const std::vector<S>& q, const
     al[i] = al[i - 1] + S(qdd[model.phi(i)]) * rho[i] + S(qdd[model.theta(i)]) * gam[i] +
             dphi * w[i - 1].cross(rho[i]) + dtheta * w_mid.cross(gam[i]);
     if (i == 1) {
-      ao[1].setZero();
+      ao[1] = a_base;
     } else {
       const V3 r = o[i] - o[i - 1];
       ao[i] = ao[i - 1] + al[i - 1].cross(r) + w[i - 1].cross(w[i - 1].cross(r));
@@ -63,6 +72,11 @@ void inertia_rows_generic(const TailModel& model, const std::vector<S>& q, const
     out[model.phi(i)] = rho[i].dot(M);
     out[model.theta(i)] = gam[i].dot(M);
   }
+  if (wrench != nullptr)
+    for (int x = 0; x < 3; ++x) {
+      (*wrench)[x] = m_sum[x];
+      (*wrench)[3 + x] = f_sum[x];
+    }
 }
 
 }  // namespace usrt

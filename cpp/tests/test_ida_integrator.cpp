@@ -42,7 +42,7 @@ struct Decay : DaeSystem {
 IdaSettings settings(int roots = 0, long reuse = 0) {
   IdaSettings s;
   s.size = 2;
-  s.differential = 1;
+  s.algebraic = {{1, 2}};
   s.rtol = 1e-9;
   s.atol = 1e-12;
   s.max_steps = 5000;

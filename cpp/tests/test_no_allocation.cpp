@@ -8,6 +8,7 @@
 #include <cstddef>
 
 #include "fixture.hpp"
+#include "usrt/base_motion.hpp"
 #include "usrt/dynamics.hpp"
 #include "usrt/elastic_plant.hpp"
 #include "usrt/forward.hpp"
@@ -105,6 +106,39 @@ TEST(NoAllocation, DaeResidualAndTargets) {
               0)
         << taut[0] << "," << taut[1];
   }
+}
+
+TEST(NoAllocation, MovingBaseAndFloatingBody) {
+  // IDA's residual on a prescribed base (its pose evaluated at each time) and on a body
+  const TailModel m{Parameters()};
+  DaeModel dae(m);
+  std::mt19937 rng(7);
+  const VectorX t = VectorX::LinSpaced(21, 0.0, 1.0);
+  MatrixX x(21, 3), rpy(21, 3);
+  for (int s = 0; s < 21; ++s) {
+    x.row(s) << 0.01 * std::sin(5.0 * t[s]), 0.0, 0.02 * t[s] * t[s];
+    rpy.row(s) << 0.3 * std::sin(3.0 * t[s]), 0.1 * t[s], 0.0;
+  }
+  const BaseMotion base(t, x, BaseMotion::quaternions_from_rpy(rpy));
+  const TautSets passive{0, 0};
+  VectorX y(dae.size()), yp(dae.size()), F(dae.size());
+  y << test::random_q(rng, m.nq, 0.5), test::random_q(rng, m.nq, 2.0), VectorX::Zero(6);
+  yp << test::random_q(rng, m.nq, 2.0), test::random_q(rng, m.nq, 20.0), VectorX::Zero(6);
+  EXPECT_EQ(allocations_of([&] {
+              dae.set_base(base.state(m, 0.4567));
+              dae.residual(nullptr, passive, y, yp, F);
+            }),
+            0);
+  Body body;
+  body.mass = 4.0;
+  body.inertia = Eigen::Vector3d(0.07, 0.06, 0.02).asDiagonal();
+  dae.set_body(&body);
+  const int n = dae.size();
+  VectorX yb = VectorX::Zero(n), ypb = VectorX::Zero(n), Fb(n);
+  yb.head(y.size()) = y;
+  ypb.head(yp.size()) = yp;
+  yb[y.size()] = 1.0;  // the identity quaternion
+  EXPECT_EQ(allocations_of([&] { dae.residual(nullptr, passive, yb, ypb, Fb); }), 0);
 }
 
 TEST(NoAllocation, PlantResidual) {

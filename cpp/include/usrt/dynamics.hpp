@@ -5,11 +5,15 @@
 //          delta'' = J v' + Jdot v (algebraic in T through the joint rows)
 //   slack: T = 0.
 // Keeping every tension in y fixes the size, so a switch between taut sets only changes
-// which rows apply.
+// which rows apply. The tail is carried (MODEL.md section 8) by a still or prescribed base
+// -- its motion set with set_base before each evaluation -- or by a floating body, whose
+// unknowns and rows follow the tensions (floating_body.hpp).
 #pragma once
 
+#include <optional>
 #include <vector>
 
+#include "usrt/floating_body.hpp"
 #include "usrt/tail_dae.hpp"
 #include "usrt/taut_sets.hpp"
 #include "usrt/trajectory.hpp"
@@ -20,10 +24,20 @@ class DaeModel {
  public:
   explicit DaeModel(const TailModel& model);
 
-  int size() const { return dae_.size(); }
+  int size() const { return dae_.size() + (body_ ? FloatingBody::kStates : 0); }
   const TailModel& model() const { return model_; }
 
+  // The prescribed base's motion at the time of the next evaluations (the still, level base
+  // until set); ignored with a floating body.
+  void set_base(const BaseState& base) { dae_.data().base = base; }
+  // A floating body carrying the tail (null: none); its unknowns start at y[dae size].
+  void set_body(const Body* body);
+  const FloatingBody* body() const { return body_ ? &*body_ : nullptr; }
+  // IDA's settings: the tensions and the body's acceleration algebraic.
+  IdaSettings ida_settings(double rtol, double atol, long max_steps) const;
+
   // targets may be null only when every taut set is empty (passive). Allocates nothing.
+  // Leaves data() at (q, v, v') with the base's motion.
   void residual(const CableTargets* targets, const TautSets& taut, const VectorX& y, const VectorX& yp,
                 Eigen::Ref<VectorX> F);
 
@@ -34,20 +48,32 @@ class DaeModel {
   // itself keeps one over several steps), cj dF/dy' exact. Needs a jacobian() first.
   void reform_jacobian(double cj, Eigen::Ref<MatrixX> jac) const;
 
-  // v' and T (3 x n_segments) consistent with (q, v): the block system
-  // [M J_t^T; J_t 0] [v'; T_t] = [Q - h; stabilised cable accelerations]. False if singular.
-  bool consistent_rates(const CableTargets* targets, const TautSets& taut, const VectorX& q, const VectorX& v,
-                        VectorX& vdot, MatrixX& T);
+  // The state made consistent with its differential part (q, v and the body's pose and
+  // twist): the tensions (and the body's acceleration) in y, and y', from the block system
+  // [M J_t^T; J_t 0] [v'; T_t] = [Q - h; stabilised cable accelerations] (with a floating
+  // body, M and the unknowns extended by the base's acceleration). False if singular.
+  bool consistent_state(const CableTargets* targets, const TautSets& taut, VectorX& y, VectorX& yp);
 
   // Velocity after the taut cables snap to their commanded rates (a plastic impact of
-  // inextensible cables): v+ = v + dv with [M J_t^T; J_t 0] [dv; impulse] = [0; delta_des' - J_t v].
-  // impulse (3 x n_segments, N s) >= 0 pulls. False if singular.
-  bool impact(const CableTargets& targets, const TautSets& taut, const VectorX& q, VectorX& v, MatrixX& impulse);
+  // inextensible cables): v+ = v + dv with [M J_t^T; J_t 0] [dv; impulse] = [0; delta_des' - J_t v]
+  // (with a floating body, its twist jumps too). y's velocities are updated; impulse
+  // (3 x n_segments, N s) >= 0 pulls. False if singular.
+  bool impact(const CableTargets& targets, const TautSets& taut, VectorX& y, MatrixX& impulse);
+
+  const TailData& data() const { return dae_.data(); }
 
  private:
+  // the system's mass matrix in its velocities (v, and the base's with a body) at data()'s q,
+  // and the cable Jacobian over them; needs forward_position and forward_velocity
+  void system_matrices(MatrixX& M, MatrixX& J);
+  // the floating body's twist in data()'s base, its accelerations zero
+  void moving_body(const VectorX& y);
+
   const TailModel& model_;
   TailDae dae_;
-  MatrixX M_, J_;
+  std::optional<FloatingBody> body_;
+  BaseDerivatives base_derivatives_;
+  MatrixX M_, J_, M_system_, J_system_;
   MatrixX delta_, rate_, accel_;  // the taut cables' motion at the last residual()
   MatrixX last_jac_, d_dyp_;      // the last jacobian() and its dF/dy'
   double last_cj_ = 0;

@@ -1,14 +1,14 @@
-// Gravity (MODEL.md section 3): M_grv,i = sum_{j >= i} (c_j - o_i) x m_j g_b with g_b = -g e_x
-// for the still, level base, from the subtree sums of forward_kinematics;
-// potential V = sum_j m_j g x_c,j (x_c the height of COM j).
+// Gravity (MODEL.md sections 3, 8): M_grv,i = sum_{j >= i} (c_j - o_i) x m_j g_b, from the
+// subtree sums of forward_kinematics, with g_b the base's (TailData::base; -g e_x for the
+// level base); potential V = -sum_j m_j g_b . c_j (m_j g x_c,j on the level base).
 #pragma once
 
 #include "usrt/model.hpp"
 
 namespace usrt {
 
-// g_b, m/s^2: gravity in the base frame (MODEL.md section 8 gives it for a tilted base).
-inline Eigen::Vector3d gravity_vector(const TailModel& model) { return -model.params.g * Eigen::Vector3d::UnitX(); }
+// g_b, m/s^2: gravity in the base frame, the one place the loads read it.
+inline const Eigen::Vector3d& gravity_vector(const TailData& data) { return data.base.gravity; }
 
 // Joint rows added to out (nq); needs forward_kinematics.
 void add_gravity_forces(const TailModel& model, const TailData& data, Eigen::Ref<VectorX> out);

@@ -14,6 +14,7 @@
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "usrt/model.hpp"
@@ -37,7 +38,8 @@ class DaeSystem {
 
 struct IdaSettings {
   int size = 0;            // unknowns
-  int differential = 0;    // the first `differential` are differential, the rest algebraic (no error test)
+  // [begin, end) ranges of the algebraic unknowns (no error test); the others are differential
+  std::vector<std::pair<int, int>> algebraic;
   int kinematic = 0;       // leading rows q' - v, eliminated from the Newton systems (newton_linear_solver.hpp)
   double rtol = 1e-6, atol = 1e-8;
   long max_steps = 500;    // IDA steps to one output (IDASetMaxNumSteps)
@@ -97,6 +99,8 @@ class IdaIntegrator {
 
   // y at t within the last step, from IDA's interpolating polynomial (valid until the next call).
   Eigen::Map<const VectorX> interpolate(double t);
+  // y' at t from the same polynomial (valid until the next call of this).
+  Eigen::Map<const VectorX> interpolate_rate(double t);
   // After a root: which root functions reached zero (one entry each, nonzero: this one).
   const std::vector<int>& roots_found();
   // The state IDA holds: after a root the caller may change it, then restart().
@@ -123,7 +127,7 @@ class IdaIntegrator {
   IdaSettings settings_;
   double t_ = 0;  // where the last call left IDA
   Owned<SUNContext> ctx_;
-  Owned<N_Vector> y_, yp_, id_, dense_;
+  Owned<N_Vector> y_, yp_, id_, dense_, dense_rate_;
   Owned<SUNMatrix> A_;
   Owned<SUNLinearSolver> solver_;
   Owned<void*> mem_;

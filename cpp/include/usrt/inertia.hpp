@@ -4,7 +4,9 @@
 //   Recursive Newton-Euler, O(n), for any qdd: the velocity pass (forward_velocity) and the
 //   acceleration pass (forward_acceleration). Its backward sum ends in the tail's whole
 //   d'Alembert wrench about o_1, which is the inertial part of the body wrench of MODEL.md
-//   section 8. The recursions start from the base (body 0) at rest.
+//   section 8 (body_wrench.hpp). The recursions start from the base's motion, TailData::base
+//   (MODEL.md section 8: Omega, Omega' and A at o_1; zero for the still base), so every
+//   velocity and acceleration here is absolute, in base axes.
 //   Composite rigid bodies, O(n^2): the mass matrix M(q).
 #pragma once
 
@@ -30,7 +32,8 @@ void mass_matrix(const TailModel& model, TailData& data, Eigen::Ref<MatrixX> M);
 // qdd = 0 (the data is left there); needs forward_velocity.
 void bias_forces(const TailModel& model, TailData& data, Eigen::Ref<VectorX> h);
 
-// Kinetic energy 1/2 sum (m |c'|^2 + w^T I w), J; needs forward_velocity.
+// Kinetic energy 1/2 sum (m |c'|^2 + w^T I w) of the motion relative to the base (c', w
+// seen from the base frame; all of it on a still base), J; needs forward_velocity.
 double kinetic_energy(const TailModel& model, const TailData& data);
 
 }  // namespace usrt

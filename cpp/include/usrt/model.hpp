@@ -4,7 +4,8 @@
 // stage that fills it; `valid` records which stages hold for the data's current state, and
 // each consumer checks the stages it reads (require). Per-body arrays have n+1 entries with
 // index 0 body 0 (the module); per-joint and per-subsegment arrays have n+1 entries with
-// index 0 unused. Global frame = the base frame (MODEL.md section 1).
+// index 0 unused. Global frame = the base frame (MODEL.md section 1); its own motion, when
+// the base moves, is TailData::base (MODEL.md section 8).
 #pragma once
 
 #include <Eigen/Core>
@@ -78,10 +79,26 @@ struct SubsegmentState {
   LocalLoad stop;                   // joint_stop.hpp, the elastic part (its damping is in damping.hpp)
 };
 
+// The base's motion as the links see it (MODEL.md section 8), base axes: an input of the
+// pipeline like q, kept until changed; the level, still base by default.
+struct BaseState {
+  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();               // m/s^2, g_b = R_b^T (-g e_x)
+  Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();      // rad/s, Omega
+  Eigen::Vector3d angular_acceleration = Eigen::Vector3d::Zero();  // rad/s^2, Omega'
+  Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();          // m/s^2, A = R_b^T p_b'' at o_1
+};
+
+// The level, still base: g_b = -g e_x, no motion.
+BaseState level_base(const TailModel& model);
+
 struct TailData {
   explicit TailData(const TailModel& model);
 
   unsigned valid = 0;  // stage bits that hold
+
+  // the base's motion, set before the stages that read it: forward_velocity (Omega),
+  // forward_acceleration (the rest), the gravity loads (g_b), inertia_derivatives.hpp
+  BaseState base;
 
   // [angles] joint_trig, forward_kinematics
   VectorX q;                       // nq, rad
@@ -102,15 +119,15 @@ struct TailData {
 
   // [velocity] forward_velocity
   VectorX qd;                          // nq, rad/s
-  std::vector<Eigen::Vector3d> omega;  // [0..n] rad/s, body angular velocities (omega[0]: the base's, 0 at rest)
+  std::vector<Eigen::Vector3d> omega;  // [0..n] rad/s, absolute body angular velocities (omega[0]: the base's Omega)
 
   // [acceleration] forward_acceleration (recursive Newton-Euler, inertia.hpp)
   VectorX qdd;                          // nq, rad/s^2
-  std::vector<Eigen::Vector3d> alpha;   // [0..n] rad/s^2, body angular accelerations (alpha[0]: the base's)
-  std::vector<Eigen::Vector3d> acc_o;   // [1..n] m/s^2, joint-centre accelerations (acc_o[1]: the base's at o_1)
+  std::vector<Eigen::Vector3d> alpha;   // [0..n] rad/s^2, absolute body angular accelerations (alpha[0]: the base's)
+  std::vector<Eigen::Vector3d> acc_o;   // [1..n] m/s^2, absolute joint-centre accelerations (acc_o[1]: the base's A)
   VectorX inertia;                      // nq, N m, inertia rows rho_i, gamma_i . M_inr,i = -(M qdd + h)
-  Eigen::Vector3d inertia_force;        // N, d'Alembert force of the tail, sum_j -m_j c_j''
-  Eigen::Vector3d inertia_moment;       // N m, its moment about o_1, sum_j N_j + c_j x F_j
+  Eigen::Vector3d inertia_force;        // N, d'Alembert force of the tail, sum_j -m_j a_j (a_j absolute)
+  Eigen::Vector3d inertia_moment;       // N m, its moment about o_1, sum_j N_j + c_j x F_j (body_wrench.hpp)
 
   // mass_matrix (composite rigid bodies), after [kinematics]
   std::vector<Eigen::Matrix3d> subtree_second;  // [1..n+1] kg m^2, sum of m_j c_j c_j^T over j >= i

@@ -3,7 +3,9 @@
 // slack one; when a taut cable's tension reaches zero it goes slack and, in a pair, the
 // follower takes over (MODEL.md section 5); when a slack cable would be stretched it becomes
 // taut. At each switch the integrator restarts from consistent v' and T. Output is IDA's
-// interpolant at the requested times.
+// interpolant at the requested times, with the body wrench (body_wrench.hpp) at each: one
+// kinematic and Newton-Euler pass at the interpolated (q, v, v'). The tail stands on the
+// fixed, level base, on a base whose motion is prescribed, or on a floating body (Mount).
 #pragma once
 
 #include <functional>
@@ -12,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "usrt/base_motion.hpp"
 #include "usrt/dynamics.hpp"
 #include "usrt/ida_integrator.hpp"
 #include "usrt/trajectory.hpp"
@@ -35,11 +38,24 @@ struct SwitchEvent {
   std::string reason;  // "tension" (a taut cable went slack) or "stretch" (a slack one was stretched)
 };
 
+// How the tail is carried (MODEL.md section 8): the fixed, level base when both are null; a
+// base moving as prescribed (its time range covering the run); or a floating body starting
+// from body_state. Neither is copied: they outlive the run.
+struct Mount {
+  const BaseMotion* base = nullptr;
+  const Body* body = nullptr;
+  BodyState body_state;
+};
+
 struct SimulationResult {
   VectorX t;                  // outputs x 1
-  MatrixX q, v;               // outputs x nq
+  MatrixX q, v, vdot;         // outputs x nq
   MatrixX T, delta;           // outputs x 3 n_segments, [segment][cable]; T = 0 on slack cables
   Eigen::MatrixXi taut;       // outputs x n_segments masks
+  MatrixX body_wrench;        // outputs x 6, the tail's [F_b; M_b] on the body (body_wrench.hpp)
+  // the body's (or the moving base's) pose and twist, BodyState's conventions: outputs x 3,
+  // x 4 (w x y z), x 3, x 3; no rows on the fixed base
+  MatrixX body_position, body_orientation, body_velocity, body_angular_velocity;
   std::vector<SwitchEvent> events;
   IntegratorStats stats;
   int outputs = 0;            // rows filled (all of them unless the run failed)
@@ -65,14 +81,16 @@ class Simulator : private DaeSystem {
   // Prescribed motion. Without q0 the run starts from the static solution at the first
   // output time (v0 = 0 unless given); with q0 (and v0) from that state, the first taut sets
   // in the search order (taut_sets.hpp) whose tensions are >= 0.
+  // On a moving base or a floating body the static start sees gravity in the base's
+  // orientation at t_out[0] (the tail held still, then the motion starts or the body is let go).
   SimulationResult simulate(const Trajectory& trajectory, const VectorX& t_out, const VectorX* q0 = nullptr,
-                            const VectorX* v0 = nullptr);
+                            const VectorX* v0 = nullptr, const Mount& mount = {});
 
   // Called after each output time with (outputs done, outputs in all).
   void set_progress(std::function<void(int, int)> progress) { progress_ = std::move(progress); }
 
   // No cables: the tail moves under gravity, springs, damping and stops alone.
-  SimulationResult simulate_passive(const VectorX& q0, const VectorX& v0, const VectorX& t_out);
+  SimulationResult simulate_passive(const VectorX& q0, const VectorX& v0, const VectorX& t_out, const Mount& mount = {});
 
  private:
   // DaeSystem, for IDA
@@ -82,7 +100,13 @@ class Simulator : private DaeSystem {
   void roots(double t, const Eigen::Ref<const VectorX>& y, double* g) override;
 
   SimulationResult run(const Trajectory* trajectory, const VectorX& t_out, VectorX q0, VectorX v0, TautSets taut);
-  void record(SimulationResult& res, int i, const Eigen::Ref<const VectorX>& state);
+  // the mount checked against the run's times and taken (the body's unknowns added)
+  void mount(const Mount& mount, double t_begin, double t_end);
+  // the base's gravity at t: what a static start sees
+  BaseState start_gravity(double t) const;
+  void update_base(double t);
+  void record(SimulationResult& res, int i, double t, const Eigen::Ref<const VectorX>& state,
+              const Eigen::Ref<const VectorX>& rates);
   // at a root at t: the next taut sets, the state made consistent with them (an impact when a
   // cable is drawn taut) and the switches added to res.events; throws SimulationError if none holds
   void switch_at_root(SimulationResult& res, double t);
@@ -90,17 +114,22 @@ class Simulator : private DaeSystem {
   void update_targets(double t);
   const MatrixX& desired_displacements(double t);  // delta_des at t
   const MatrixX& displacements(const Eigen::Ref<const VectorX>& q, const TautSets* wanted = nullptr);
-  TautSets choose_taut(const VectorX& q, const VectorX& v);
-  // after roots `found`: the next taut sets (taut_), with consistent v' and T; false if none
-  bool switch_taut_sets(const std::vector<int>& found, const Eigen::Ref<const VectorX>& tensions, const VectorX& q,
-                        const VectorX& v, VectorX& vdot, MatrixX& T);
+  // y of (q, v) and the body's starting state (the rest zero)
+  VectorX initial_state(const VectorX& q, const VectorX& v) const;
+  void normalise_body(VectorX& y) const;  // its quaternion back to unit length (at a restart)
+  TautSets choose_taut(const VectorX& y);
+  // after roots `found`: the next taut sets (taut_), with y (tensions) and yp consistent; false if none
+  bool switch_taut_sets(const std::vector<int>& found, VectorX& y, VectorX& yp);
 
   const TailModel& model_;
   SimulationOptions options_;
   DaeModel dae_;
   TailData traj_data_;   // the kinematic map of the targets
   TailData root_data_;   // delta(q) for the root functions and the outputs
+  TailData output_data_;  // the outputs' kinematics and Newton-Euler pass
   MatrixX root_delta_;
+  Mount mount_;
+  double base_time_ = 0;  // time of the base motion in dae_ (NaN: none yet)
   const Trajectory* trajectory_ = nullptr;
   CableTargets targets_;
   double targets_time_ = 0;  // time of targets_ (NaN: none yet)

@@ -6,13 +6,17 @@
 // slack cables must not be stretched, delta(q) <= delta_des. The solver chooses the
 // taut set of each segment so that these hold (taut_sets.hpp), by Newton with the analytic
 // Jacobian, a step limit and Armijo backtracking. An unconverged solve reports its status and
-// residual and returns NaN, never its last iterate.
+// residual and returns NaN, never its last iterate. On a tilted base (MODEL.md section 8) the
+// solver sees gravity's direction in the base frame, g_b; a base that moves has no static
+// solution and is refused.
 #pragma once
 
 #include <Eigen/LU>
+#include <limits>
 #include <string>
 #include <vector>
 
+#include "usrt/body_wrench.hpp"
 #include "usrt/model.hpp"
 #include "usrt/taut_sets.hpp"
 
@@ -45,6 +49,7 @@ struct StaticResult {
   double residual = 0;        // max |residual| at the answer (or of the best failed attempt)
   std::string message;
   bool physical = false;      // converged, taut T >= 0, and (segments with < 2 taut) slack not stretched
+  Wrench body_wrench = Wrench::Constant(std::numeric_limits<double>::quiet_NaN());  // on the base at q (body_wrench.hpp)
 };
 
 // A static trajectory: one row per step (tensions as 3 n_segments, [segment][cable]).
@@ -55,6 +60,7 @@ struct StaticTrajectory {
   std::vector<StaticStatus> status; // per step
   Eigen::VectorXi iterations;
   VectorX residual;
+  MatrixX body_wrench;              // steps x 6, the tail's wrench on the base (body_wrench.hpp)
   int failed_steps = 0;
 };
 
@@ -84,6 +90,11 @@ class StaticSolver {
   // (to continue an earlier trajectory); without taut0 the first step searches.
   StaticTrajectory solve_trajectory(const Eigen::Ref<const MatrixX>& delta_seq, const VectorX* q0 = nullptr,
                                     const MatrixX* T0 = nullptr, const std::vector<int>* taut0 = nullptr);
+
+  // The base the tail stands on: its gravity g_b (a tilted base). Throws std::invalid_argument
+  // unless it is still (no angular velocity, angular acceleration or acceleration).
+  void set_base(const BaseState& base);
+  const BaseState& base() const { return data_.base; }
 
   const StaticOptions& options() const { return options_; }
   void set_options(const StaticOptions& options) {

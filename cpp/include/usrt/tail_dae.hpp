@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "usrt/ida_integrator.hpp"
+#include "usrt/inertia_derivatives.hpp"
 #include "usrt/model.hpp"
 
 namespace usrt {
@@ -24,10 +25,12 @@ class TailDae {
   // Rows [0, 2 nq) of F. Leaves data() at (q, v, v'): position, velocity and acceleration.
   void residual(const VectorX& y, const VectorX& yp, Eigen::Ref<VectorX> F);
 
-  // dF/dy + cj dF/dy' in rows [0, 2 nq); the tension rows are zeroed for the cable model to
-  // fill. Leaves data() at (q, v): position with derivatives and velocity; mass_matrix() and
-  // cable_jacobian() at q.
-  void jacobian(const VectorX& y, const VectorX& yp, double cj, Eigen::Ref<MatrixX> jac);
+  // dF/dy + cj dF/dy' in rows [0, 2 nq); the rest of jac is zeroed for the cable model (and
+  // a floating body) to fill. Leaves data() at (q, v): position with derivatives and
+  // velocity; mass_matrix() and cable_jacobian() at q; with base, the derivatives a floating
+  // base needs (inertia_derivatives.hpp).
+  void jacobian(const VectorX& y, const VectorX& yp, double cj, Eigen::Ref<MatrixX> jac,
+                BaseDerivatives* base = nullptr);
 
   const TailData& data() const { return data_; }
   TailData& data() { return data_; }
