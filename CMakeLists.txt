@@ -80,6 +80,7 @@ if(SKBUILD)
     cpp/bindings/module.cpp
     cpp/bindings/expose_parameters.cpp
     cpp/bindings/expose_tail.cpp
+    cpp/bindings/expose_body.cpp
     cpp/bindings/expose_statics.cpp
     cpp/bindings/expose_springs.cpp
     cpp/bindings/expose_dynamics.cpp

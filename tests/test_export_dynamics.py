@@ -184,3 +184,33 @@ def test_callback_respects_the_spring_and_damper_disable_flags(tail):
         model.opt.disableflags = mujoco.mjtDisableBit.mjDSBL_DAMPER
         mujoco.mj_forward(model, data)
         assert np.abs(data.qfrc_passive[coords.dof] - tail.spring_forces(q)).max() < 1e-10
+
+
+def test_base_reaction_is_the_engines_body_wrench(tail, rng):
+    """MuJoCo's base reaction and tail.body_wrench, for the same motion: alone, and at the
+    tilted site of a still robot, whose gravity in base axes the engine takes from the base's
+    orientation in usrt's world (x up: MuJoCo's world turned by Ry(90 deg))."""
+    from scipy.spatial.transform import Rotation
+
+    model = mujoco.MjModel.from_xml_string(mjcf(usrt.Parameters()))
+    for _ in range(5):
+        q, v, vdot = rng.uniform(-0.6, 0.6, 12), rng.uniform(-4, 4, 12), rng.uniform(-60, 60, 12)
+        wrench = np.r_[base_reaction(model, q, v, vdot)]
+        np.testing.assert_allclose(tail.body_wrench(q, v, vdot), wrench, rtol=0, atol=1e-11 * np.abs(wrench).max())
+    robot = os.path.join(ROOT, "tests", "data", "quadruped", "quadruped.xml")
+    spec = mujoco.MjSpec.from_string(attach(robot, "tail_mount", os.path.join(ROOT, "tests", "data", "quadruped",
+                                                                               "combined.xml")))
+    spec.modelfiledir = os.path.join(ROOT, "tests", "data", "quadruped")
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qpos[3:7] = [np.cos(0.3), 0.2 * np.sin(0.3), np.sin(0.3), 0.0]
+    data.qpos[3:7] /= np.linalg.norm(data.qpos[3:7])
+    mujoco.mj_kinematics(model, data)
+    R_mujoco = data.xmat[TailCoordinates(model, 6).base].reshape(3, 3)
+    R_usrt = np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]) @ R_mujoco   # Ry(90 deg): MuJoCo's z up to usrt's x
+    x, y, z, w = Rotation.from_matrix(R_usrt).as_quat()
+    pose = usrt.BasePose(orientation=[w, x, y, z])
+    q, v, vdot = rng.uniform(-0.4, 0.4, 12), rng.uniform(-3, 3, 12), rng.uniform(-40, 40, 12)
+    wrench = np.r_[base_reaction(model, q, v, vdot, data=data)]
+    np.testing.assert_allclose(tail.body_wrench(q, v, vdot, base=pose), wrench, rtol=0, atol=1e-10 * np.abs(wrench).max())
+    assert np.abs(tail.body_wrench(q, v, vdot) - wrench).max() > 0.5   # the tilt is in it

@@ -4,6 +4,7 @@
 #include <pybind11/stl.h>
 
 #include "convert.hpp"
+#include "py_mount.hpp"
 #include "py_tail.hpp"
 #include "usrt/simulator.hpp"
 
@@ -21,6 +22,26 @@ struct PySimulation {
 };
 
 MatrixX first_rows(const MatrixX& m, int rows) { return m.topRows(rows); }
+
+// the body's pose arrays, None on the fixed base
+py::object body_rows(const PySimulation& s, const MatrixX& m) {
+  if (m.rows() == 0) return py::none();
+  return cv::to_numpy(first_rows(m, s.r.outputs));
+}
+
+// every per-output array without its first row
+void drop_first_output(SimulationResult& r) {
+  const int k = r.outputs - 1;
+  auto drop = [](MatrixX& m) {
+    if (m.rows() > 0) m = m.bottomRows(m.rows() - 1).eval();
+  };
+  r.t = r.t.tail(r.t.size() - 1).eval();
+  for (MatrixX* m : {&r.q, &r.v, &r.vdot, &r.T, &r.delta, &r.body_wrench, &r.body_position, &r.body_orientation,
+                     &r.body_velocity, &r.body_angular_velocity})
+    drop(*m);
+  r.taut = r.taut.bottomRows(r.taut.rows() - 1).eval();
+  r.outputs = k;
+}
 
 py::object simulation_object(SimulationResult r, int n_segments, bool partial) {
   return py::cast(PySimulation{std::move(r), n_segments, partial});
@@ -55,6 +76,28 @@ cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
              return Trajectory::cable_displacements(tv, cv::stack(delta_des, "delta_des", 3, da.shape(2)));
            }),
            py::arg("t"), py::arg("q_des") = py::none(), py::arg("delta_des") = py::none())
+      .def("evaluate",
+           [](const Trajectory& tr, const py::handle& t) {
+             const cv::CArray ta = cv::CArray::ensure(t);
+             if (!ta || ta.ndim() != 1) throw py::value_error("t: expected a 1-D array of times");
+             const VectorX tv = cv::vector(t, "t", ta.shape(0));
+             for (Eigen::Index s = 0; s < tv.size(); ++s)
+               if (!(tv[s] >= tr.t_begin() && tv[s] <= tr.t_end()))
+                 throw py::value_error("t[" + std::to_string(s) + "] = " + std::to_string(tv[s]) +
+                                       " s: outside the trajectory's time range");
+             MatrixX value(tv.size(), tr.channels()), d1(tv.size(), tr.channels()), d2(tv.size(), tr.channels());
+             VectorX x(tr.channels()), dx(tr.channels()), ddx(tr.channels());
+             for (Eigen::Index s = 0; s < tv.size(); ++s) {
+               tr.evaluate(tv[s], x, dx, ddx);
+               value.row(s) = x.transpose();
+               d1.row(s) = dx.transpose();
+               d2.row(s) = ddx.transpose();
+             }
+             return py::make_tuple(cv::to_numpy(value), cv::to_numpy(d1), cv::to_numpy(d2));
+           },
+           py::arg("t"),
+           "The interpolant and its first two time derivatives at t: three (len(t), channels) arrays (q_des, its rate "
+           "and acceleration; or delta_des, flattened [segment][cable], and its derivatives).")
       .def_property_readonly("t_begin", &Trajectory::t_begin)
       .def_property_readonly("t_end", &Trajectory::t_end)
       .def_property_readonly("kind", [](const Trajectory& t) {
@@ -78,14 +121,32 @@ cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
       .def_readonly("slack_tolerance", &SimulationOptions::slack_tolerance);
 
   py::class_<PySimulation>(m, "SimulationResult", R"doc(
-Output of a dynamic run at the requested times: t (N,), q and v (N, nq), T and delta
+Output of a dynamic run at the requested times: t (N,), q, v and vdot (N, nq), T and delta
 (N, 3, n_segments; T = 0 on slack cables), taut (per output, the taut cables of each
-segment as in StaticResult.taut), events (switches), stats. partial is True on the result carried
-by a SimulationError: only the rows reached are present.
+segment as in StaticResult.taut), body_wrench (N, 6: the tail's force and moment on the
+body, as Tail.body_wrench), events (switches), stats. On a moving base or a floating body,
+body_position (N, 3), body_orientation (N, 4; w, x, y, z), body_velocity (N, 3) and
+body_angular_velocity (N, 3) are its pose and twist (BodyState's conventions; None on the
+fixed base). partial is True on the result carried by a SimulationError: only the rows
+reached are present.
 )doc")
       .def_property_readonly("t", [](const PySimulation& s) { return cv::to_numpy(VectorX(s.r.t.head(s.r.outputs))); })
       .def_property_readonly("q", [](const PySimulation& s) { return cv::to_numpy(first_rows(s.r.q, s.r.outputs)); })
       .def_property_readonly("v", [](const PySimulation& s) { return cv::to_numpy(first_rows(s.r.v, s.r.outputs)); })
+      .def_property_readonly("vdot", [](const PySimulation& s) { return cv::to_numpy(first_rows(s.r.vdot, s.r.outputs)); },
+                             "(N, nq) rad/s^2, the joint accelerations")
+      .def_property_readonly("body_wrench",
+                             [](const PySimulation& s) { return cv::to_numpy(first_rows(s.r.body_wrench, s.r.outputs)); },
+                             "(N, 6) [F_b; M_b], N and N m, about o_1 in base axes")
+      .def_property_readonly("body_position", [](const PySimulation& s) { return body_rows(s, s.r.body_position); },
+                             "(N, 3) m, o_1 in the world; None on the fixed base")
+      .def_property_readonly("body_orientation", [](const PySimulation& s) { return body_rows(s, s.r.body_orientation); },
+                             "(N, 4) unit quaternions w, x, y, z of R_b; None on the fixed base")
+      .def_property_readonly("body_velocity", [](const PySimulation& s) { return body_rows(s, s.r.body_velocity); },
+                             "(N, 3) m/s, of o_1, world axes; None on the fixed base")
+      .def_property_readonly("body_angular_velocity",
+                             [](const PySimulation& s) { return body_rows(s, s.r.body_angular_velocity); },
+                             "(N, 3) rad/s, base axes; None on the fixed base")
       .def_property_readonly("T", [](const PySimulation& s) {
         return cv::to_numpy_stack(first_rows(s.r.T, s.r.outputs), kCablesPerSegment, s.n_segments);
       })
@@ -138,7 +199,8 @@ by a SimulationError: only the rows reached are present.
   tail.def(
       "simulate",
       [](PyTail& t, const Trajectory& traj, const py::handle& t_out, const py::object& q0, const py::object& v0,
-         const py::object& options, const py::object& progress) {
+         const py::object& options, const py::object& progress, const py::object& base, const py::object& body,
+         const py::object& body_state) {
         const TailModel& mdl = *t.model;
         const cv::CArray ta = cv::CArray::ensure(t_out);
         if (!ta || ta.ndim() != 1) throw py::value_error("t_out: expected a 1-D array of times");
@@ -147,6 +209,7 @@ by a SimulationError: only the rows reached are present.
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
         const VectorX vv0 = has_v0 ? cv::vector(v0, "v0", mdl.nq) : VectorX();
         const SimulationOptions opt = options.is_none() ? SimulationOptions() : options.cast<SimulationOptions>();
+        const Mount mount = py_mount::mount(base, body, body_state);
         SimulationResult r;
         {
           py::gil_scoped_release release;
@@ -156,21 +219,27 @@ by a SimulationError: only the rows reached are present.
               py::gil_scoped_acquire gil;
               progress(done, total);
             });
-          r = sim.simulate(traj, times, has_q0 ? &vq0 : nullptr, has_v0 ? &vv0 : nullptr);
+          r = sim.simulate(traj, times, has_q0 ? &vq0 : nullptr, has_v0 ? &vv0 : nullptr, mount);
         }
         return simulation_object(std::move(r), mdl.n_segments, false);
       },
       py::arg("trajectory"), py::arg("t_out"), py::arg("q0") = py::none(), py::arg("v0") = py::none(),
-      py::arg("options") = py::none(), py::arg("progress") = py::none(), R"doc(
+      py::arg("options") = py::none(), py::arg("progress") = py::none(), py::arg("base") = py::none(),
+      py::arg("body") = py::none(), py::arg("body_state") = py::none(), R"doc(
 Dynamic response to a prescribed Trajectory, output at t_out (within the trajectory).
 Without q0 the run starts from the static solution at t_out[0] at rest (v0 = 0 unless
 given). progress(done, total) is called after each output time. Raises SimulationError
 (with .t, .flag, .partial) if IDA fails.
+
+The tail stands on the fixed, level base unless base (a BaseMotion covering t_out) moves it
+as prescribed, or body (a Body) carries it in flight from body_state (a BodyState; default
+level and at rest at the origin). The static start then sees gravity in the base's
+orientation at t_out[0].
 )doc");
   tail.def(
       "simulate_passive",
       [](PyTail& t, const py::handle& q0, const py::handle& v0, double t_end, const py::object& t_out,
-         const py::object& options) {
+         const py::object& options, const py::object& base, const py::object& body, const py::object& body_state) {
         const TailModel& mdl = *t.model;
         if (!(std::isfinite(t_end) && t_end > 0)) throw py::value_error("t_end: expected a time > 0");
         VectorX times;
@@ -192,26 +261,20 @@ given). progress(done, total) is called after each output time. Raises Simulatio
         }
         const VectorX vq0 = cv::vector(q0, "q0", mdl.nq), vv0 = cv::vector(v0, "v0", mdl.nq);
         const SimulationOptions opt = options.is_none() ? SimulationOptions() : options.cast<SimulationOptions>();
+        const Mount mount = py_mount::mount(base, body, body_state);
         SimulationResult r;
         {
           py::gil_scoped_release release;
           Simulator sim(mdl, opt);
-          r = sim.simulate_passive(vq0, vv0, run_times);
+          r = sim.simulate_passive(vq0, vv0, run_times, mount);
         }
-        if (!starts_at_zero) {  // drop the start row the caller did not ask for
-          const int k = r.outputs - 1;
-          r.t = r.t.tail(k).eval();
-          r.q = r.q.bottomRows(k).eval();
-          r.v = r.v.bottomRows(k).eval();
-          r.T = r.T.bottomRows(k).eval();
-          r.delta = r.delta.bottomRows(k).eval();
-          r.taut = r.taut.bottomRows(k).eval();
-          r.outputs = k;
-        }
+        if (!starts_at_zero) drop_first_output(r);  // the start row the caller did not ask for
         return simulation_object(std::move(r), mdl.n_segments, false);
       },
       py::arg("q0"), py::arg("v0"), py::arg("t_end"), py::arg("t_out") = py::none(), py::arg("options") = py::none(),
-      "The tail without cables from (q0, v0) at t = 0, output at t_out (default 101 times up to t_end).");
+      py::arg("base") = py::none(), py::arg("body") = py::none(), py::arg("body_state") = py::none(),
+      "The tail without cables from (q0, v0) at t = 0, output at t_out (default 101 times up to t_end); base, body "
+      "and body_state as in simulate.");
 }
 
 }  // namespace usrt

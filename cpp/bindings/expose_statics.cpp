@@ -4,6 +4,7 @@
 #include <pybind11/stl.h>
 
 #include "convert.hpp"
+#include "py_mount.hpp"
 #include "py_tail.hpp"
 
 namespace usrt {
@@ -65,6 +66,9 @@ iterate is never returned as an answer; status, residual and message say what ha
       .def_readonly("taut_choices", &StaticResult::taut_choices, "combinations of taut sets solved")
       .def_readonly("residual", &StaticResult::residual, "max |residual| at the answer (or the best failed attempt)")
       .def_readonly("message", &StaticResult::message)
+      .def_property_readonly("body_wrench", [](const StaticResult& r) { return cv::to_numpy(VectorX(r.body_wrench)); },
+                             "(6,) the tail's force (N) and moment (N m) on the base about o_1, base axes: its weight and "
+                             "the weight's moment (docs/model.md section 8); NaN unless converged")
       .def("__repr__", [](const StaticResult& r) {
         return py::str("usrt.StaticResult(status='{}', taut={}, iterations={}, residual={:.3g})")
             .format(to_string(r.status), cv::taut_tuple(r.taut), r.iterations, r.residual)
@@ -101,6 +105,8 @@ iterate is never returned as an answer; status, residual and message say what ha
                                return a;
                              })
       .def_property_readonly("residual", [](const PyTrajectory& r) { return cv::to_numpy(r.traj.residual); })
+      .def_property_readonly("body_wrench", [](const PyTrajectory& r) { return cv::to_numpy(r.traj.body_wrench); },
+                             "(steps, 6) the tail's force (N) and moment (N m) on the base, as StaticResult.body_wrench")
       .def_property_readonly("failed_steps", [](const PyTrajectory& r) { return r.traj.failed_steps; })
       .def("__len__", [](const PyTrajectory& r) { return r.traj.q.rows(); });
 
@@ -113,20 +119,23 @@ iterate is never returned as an answer; status, residual and message say what ha
       });
   tail.def(
       "solve_static",
-      [](PyTail& t, const py::handle& delta_des, const py::object& q0, const py::object& T0, const py::object& taut) {
+      [](PyTail& t, const py::handle& delta_des, const py::object& q0, const py::object& T0, const py::object& taut,
+         const py::object& base) {
         const TailModel& mdl = *t.model;
         const MatrixX d = cv::matrix(delta_des, "delta_des", kCablesPerSegment, mdl.n_segments);
+        const BaseState ground = py_mount::still_base(mdl, base);
         const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_taut = !taut.is_none();
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
         const MatrixX mT0 = has_T0 ? cv::matrix(T0, "T0", kCablesPerSegment, mdl.n_segments) : MatrixX();
         const std::vector<int> f = has_taut ? cv::taut_masks(taut, mdl.n_segments, "taut") : std::vector<int>();
         py::gil_scoped_release release;
         std::lock_guard<std::mutex> lock(t.solver_mutex);
+        t.solver.set_base(ground);
         if (has_taut) return t.solver.solve_fixed(d, f, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
         return t.solver.solve(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
       },
       py::arg("delta_des"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("taut") = py::none(),
-      R"doc(
+      py::arg("base") = py::none(), R"doc(
 Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
 
 Usually two cables of each segment are taut (T >= 0, delta(q) = delta_des) and the
@@ -138,23 +147,30 @@ a segment hangs on one cable or none, its slack cables not stretched
 (delta(q) <= delta_des). With taut (one tuple of cable numbers per
 segment, e.g. ((1, 2), (2, 3)); (3,), () or (1, 2, 3) too) only that choice is solved and
 result.physical says whether it holds.
-q0 (nq,) and T0 (3, n_segments) are the initial guess.
+q0 (nq,) and T0 (3, n_segments) are the initial guess. base: a still, tilted base (a
+BasePose or BaseMotion.still): statics sees its gravity direction; a base that moves is
+refused (ValueError).
 )doc");
   tail.def(
       "solve_unloaded",
-      [](PyTail& t, const py::object& q0) {
+      [](PyTail& t, const py::object& q0, const py::object& base) {
+        const BaseState ground = py_mount::still_base(*t.model, base);
         const bool has_q0 = !q0.is_none();
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", t.model->nq) : VectorX();
         py::gil_scoped_release release;
         std::lock_guard<std::mutex> lock(t.solver_mutex);
+        t.solver.set_base(ground);
         return t.solver.solve_unloaded(has_q0 ? &vq0 : nullptr);
       },
-      py::arg("q0") = py::none(), "Equilibrium with all tensions zero: the 2n joint rows in q.");
+      py::arg("q0") = py::none(), py::arg("base") = py::none(),
+      "Equilibrium with all tensions zero: the 2n joint rows in q; base a still, tilted base as in solve_static.");
   tail.def(
       "static_trajectory",
-      [](PyTail& t, const py::handle& seq, const py::object& q0, const py::object& T0, const py::object& taut) {
+      [](PyTail& t, const py::handle& seq, const py::object& q0, const py::object& T0, const py::object& taut,
+         const py::object& base) {
         const TailModel& mdl = *t.model;
         const MatrixX d = cv::stack(seq, "delta_des_seq", kCablesPerSegment, mdl.n_segments);
+        const BaseState ground = py_mount::still_base(mdl, base);
         const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_taut = !taut.is_none();
         if (has_T0 != has_taut) throw py::value_error("T0 and taut: give both or neither");
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
@@ -164,18 +180,20 @@ q0 (nq,) and T0 (3, n_segments) are the initial guess.
         {
           py::gil_scoped_release release;
           std::lock_guard<std::mutex> lock(t.solver_mutex);
+          t.solver.set_base(ground);
           out.traj = t.solver.solve_trajectory(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr,
                                                has_taut ? &taut0 : nullptr);
         }
         return out;
       },
       py::arg("delta_des_seq"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("taut") = py::none(),
-      R"doc(
+      py::arg("base") = py::none(), R"doc(
 Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches the
 taut sets; each later step starts from the previous converged one and changes the set
 where a taut cable would push (it hands over to the slack one) or a slack one would
 stretch. Failed steps are NaN with their status. q0, T0 and taut (the last step of an
-earlier call) continue a trajectory without a new search.
+earlier call) continue a trajectory without a new search. base: a still, tilted base, as
+in solve_static.
 )doc");
 }
 

@@ -3,6 +3,7 @@
 
 #include "convert.hpp"
 #include "py_tail.hpp"
+#include "usrt/base_motion.hpp"
 #include "usrt/cables.hpp"
 #include "usrt/damping.hpp"
 #include "usrt/forward.hpp"
@@ -129,17 +130,23 @@ ordered cable 1..3 of segment 1, then segment 2 (delta.T.ravel() order).
            },
            py::arg("q"), py::arg("qd"), "h(q, qd), (nq,), N m: the inertia rows are -(M qdd + h).")
       .def("joint_equations",
-           [](PyTail& t, const py::handle& q, const py::handle& qd, const py::handle& qdd, const py::handle& T) {
+           [](PyTail& t, const py::handle& q, const py::handle& qd, const py::handle& qdd, const py::handle& T,
+              const py::object& base) {
              const VectorX vq = configuration(t, q), vqd = configuration(t, qd, "qd"),
                            vqdd = configuration(t, qdd, "qdd");
              const MatrixX mT = tensions(t, T);
+             if (!base.is_none() && !py::isinstance<BasePose>(base)) throw py::type_error("base: expected a usrt.BasePose");
              VectorX out(t.model->nq);
+             t.data.base = base.is_none() ? level_base(*t.model) : base_state(*t.model, base.cast<const BasePose&>());
              joint_equations(*t.model, t.data, vq, vqd, vqdd, mT, out);
+             t.data.base = level_base(*t.model);
              return cv::to_numpy(out);
            },
-           py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("T"),
+           py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("T"), py::arg("base") = py::none(),
            "Residual of the joint equations (nq,), N m: gravity + springs + damping + stop + cables + inertia, "
-           "projected on the pitch and yaw axes (rows ordered like q). T (3, n_segments), N.")
+           "projected on the pitch and yaw axes (rows ordered like q). T (3, n_segments), N. base: the BasePose "
+           "of a moving or tilted base (default the still, level one): its gravity and motion enter gravity and "
+           "inertia.")
       .def("static_forces",
            [](PyTail& t, const py::handle& q, const py::handle& T) {
              VectorX out(t.model->nq);

@@ -8,6 +8,7 @@ namespace py = pybind11;
 namespace usrt {
 void expose_parameters(py::module_& m);
 void expose_tail(py::module_& m);
+void expose_body(py::module_& m);
 void expose_statics(py::module_& m);
 void expose_springs(py::module_& m);
 void expose_dynamics(py::module_& m);
@@ -15,9 +16,10 @@ void expose_plant(py::module_& m);
 }  // namespace usrt
 
 PYBIND11_MODULE(_core, m) {
-  m.doc() = "USRT engine: kinematics, loads, mass matrix, statics, spring design, dynamics, the elastic-cable plant.";
+  m.doc() = "USRT engine: kinematics, loads, mass matrix, the tail on a robot body, statics, spring design, dynamics, the elastic-cable plant.";
   usrt::expose_parameters(m);
   usrt::expose_tail(m);
+  usrt::expose_body(m);
   usrt::expose_statics(m);
   usrt::expose_springs(m);
   usrt::expose_dynamics(m);

@@ -7,6 +7,10 @@ solves a trajectory into a :class:`usrt.Solution`.
 
 from usrt._core import (
     DEFAULT_K_CP,
+    BaseMotion,
+    BasePose,
+    Body,
+    BodyState,
     ElasticPlant,
     Parameters,
     SimulationOptions,
@@ -26,6 +30,10 @@ from usrt.errors import (BringUpError, ControlError, DriveFault, InputError, Int
                          UsrtError)
 
 __all__ = [
+    "BaseMotion",
+    "BasePose",
+    "Body",
+    "BodyState",
     "BringUpError",
     "ControlError",
     "DEFAULT_K_CP",

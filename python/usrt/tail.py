@@ -16,9 +16,11 @@ def _simulation_error(e, t):
 class Tail(_core.Tail):
     __doc__ = _core.Tail.__doc__
 
-    def simulate(self, trajectory, t_out, q0=None, v0=None, options=None, progress=None):
+    def simulate(self, trajectory, t_out, q0=None, v0=None, options=None, progress=None, base=None, body=None,
+                 body_state=None):
         try:
-            return super().simulate(trajectory, t_out, q0=q0, v0=v0, options=options, progress=progress)
+            return super().simulate(trajectory, t_out, q0=q0, v0=v0, options=options, progress=progress, base=base,
+                                    body=body, body_state=body_state)
         except SimulationError:
             raise
         except RuntimeError as e:
@@ -26,9 +28,10 @@ class Tail(_core.Tail):
 
     simulate.__doc__ = _core.Tail.simulate.__doc__
 
-    def simulate_passive(self, q0, v0, t_end, t_out=None, options=None):
+    def simulate_passive(self, q0, v0, t_end, t_out=None, options=None, base=None, body=None, body_state=None):
         try:
-            return super().simulate_passive(q0, v0, t_end, t_out=t_out, options=options)
+            return super().simulate_passive(q0, v0, t_end, t_out=t_out, options=options, base=base, body=body,
+                                            body_state=body_state)
         except SimulationError:
             raise
         except RuntimeError as e:

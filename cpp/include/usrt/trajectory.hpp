@@ -37,6 +37,10 @@ class Trajectory {
 
   // q_des(t) (joint-angle trajectories only)
   VectorX joint_angles_at(double t) const;
+  // the interpolant's channels and their first two derivatives at t
+  void evaluate(double t, Eigen::Ref<VectorX> value, Eigen::Ref<VectorX> d1, Eigen::Ref<VectorX> d2) const {
+    spline_.evaluate(t, value, d1, d2);
+  }
 
  private:
   Kind kind_ = Kind::cable_displacements;
