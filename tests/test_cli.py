@@ -17,8 +17,8 @@ SWEEP = os.path.join(EXAMPLES, "sweep.csv")
 JOINTS = [f"phi{i}" for i in range(1, 7)] + [f"theta{i}" for i in range(1, 7)]
 CABLES = [f"d{j}_{k}" for k in (1, 2) for j in (1, 2, 3)]
 TENSIONS = [f"T{j}_{k}" for k in (1, 2) for j in (1, 2, 3)]
-HEADER = ["t"] + JOINTS + TENSIONS + CABLES + ["tip_x", "tip_y", "tip_z", "angle_error", "pair_1", "pair_2",
-                                               "status"]
+HEADER = ["t"] + JOINTS + TENSIONS + CABLES + ["tip_x", "tip_y", "tip_z", "Fb_x", "Fb_y", "Fb_z", "Mb_x", "Mb_y",
+                                               "Mb_z", "angle_error", "pair_1", "pair_2", "status"]
 
 
 def usrt_run(capsys, *args):
@@ -278,7 +278,7 @@ def test_setpoints_plots_and_animation(tmp_path, capsys):
     assert list(rows[0])[:4] == ["t", "m1_counts", "m1_velocity", "m1_torque"] and len(rows) == 501
     assert csv_comments(out / "setpoints.csv")[1] == "units: s," + ",".join(["counts", "rad/s", "N m"] * 6)
     assert all(float(r["m5_torque"]) <= 0 for r in rows)  # tension held against
-    for name in ("joint_angles", "tensions", "displacements", "snapshots"):
+    for name in ("joint_angles", "tensions", "displacements", "body_wrench", "snapshots"):
         assert (out / f"{name}.png").stat().st_size > 20_000
     # real time: 0.5 s at 10 frames a second is 6 frames of 100 ms
     with Image.open(gif) as im:

@@ -38,7 +38,7 @@ def figures(monkeypatch):
 def with_failures(sol, samples):
     """The solution with ``samples`` marked failed, as the solver leaves them (NaN)."""
     sol.status[samples] = "max_iterations"
-    for name in ("q", "T", "delta", "tip"):
+    for name in ("q", "T", "delta", "tip", "body_wrench"):
         getattr(sol, name)[samples] = np.nan
     return sol
 
@@ -46,7 +46,8 @@ def with_failures(sol, samples):
 def test_failed_samples_are_gaps_and_shaded_in_every_time_plot(tmp_path, figures):
     sol = with_failures(usrt.run(SWEEP), slice(300, 501))
     plots.time_histories(str(tmp_path) + "/", sol, "test")
-    assert [name for name, _ in figures] == ["joint_angles.png", "tensions.png", "displacements.png"]
+    assert [name for name, _ in figures] == ["joint_angles.png", "tensions.png", "displacements.png",
+                                             "body_wrench.png"]
     for name, fig in figures:
         for ax in fig.axes:
             for line in ax.get_lines():

@@ -83,6 +83,11 @@ def build_parser():
     p.add_argument("--model", choices=MODELS, default="static",
                    help="kinematic: map q_des to cable displacements; static: solve shape and tensions "
                    "(default); dynamic: integrate the dynamic model (IDA) from the static start")
+    p.add_argument("--base", metavar="FILE",
+                   help="CSV of the base's motion: t (s), base_x, base_y, base_z (m, world: the base frame at rest, x "
+                   "up) and base_qw..base_qz (unit quaternion of R_b, world <- base) or base_roll, base_pitch, "
+                   "base_yaw (rad: about the tail axis z, the lateral y, the up x; R_b = Rx(yaw) Ry(pitch) Rz(roll)); "
+                   "covering the trajectory's times. The static model takes a still (tilted) base only")
     p.add_argument("--rtol", type=float, help="dynamic model: relative tolerance (default 1e-6)")
     p.add_argument("--atol", type=float, help="dynamic model: absolute tolerance (default 1e-8)")
     p.add_argument("--out", metavar="DIR",
@@ -99,7 +104,7 @@ def build_parser():
                    help=f"significant digits of the numbers in the CSV files (default {DEFAULT_DIGITS}; 17 "
                    "round-trips exactly)")
     p.add_argument("--plot", action="store_true",
-                   help="write joint_angles.png, tensions.png, displacements.png and snapshots.png")
+                   help="write joint_angles.png, tensions.png, displacements.png, body_wrench.png and snapshots.png")
     p.add_argument("--snapshots", metavar="T1,T2,...",
                    help="with --plot: times (s) of the views in snapshots.png (default: start, middle, end)")
     p.add_argument("--animate", metavar="OUT.gif", help="write an animation of the tail (GIF)")
@@ -254,7 +259,7 @@ def solve(args, progress):
                            progress=lambda done, total: progress.update("read", done, total))
     instants = snapshot_times(args.snapshots, traj.t)
     solution = run(traj, model=args.model, params=params, module=module, rtol=args.rtol, atol=args.atol,
-                   progress=progress.update)
+                   progress=progress.update, base=args.base)
     solution.summary.update(springs=args.springs,
                             params_file=os.path.abspath(args.params) if args.params else None)
     solution.summary["module"]["file"] = os.path.abspath(args.module) if args.module else None
@@ -346,6 +351,10 @@ def summary_text(solution, out, can, files, figures):
         text += (f" {len(switches)} tensioned-pair switch{'es' if len(switches) != 1 else ''}"
                  + (": " + ", ".join(f"segment {w['segment']} {w['from']}->{w['to']} at t = {w['t']:.3f} s"
                                      for w in switches) if switches else "") + ".")
+    wrench = s.get("body_wrench", {})
+    if wrench.get("peak_force_N") is not None:
+        text += (f" Peak force on the body {wrench['peak_force_N']:.2f} N at t = {wrench['peak_force_t']:.3f} s, "
+                 f"moment {wrench['peak_moment_Nm']:.3f} N m at t = {wrench['peak_moment_t']:.3f} s.")
     if can is not None:
         text += (f" CAN: {can['cycles']} cycles at {can['rate_hz']:g} Hz ({can['mode']}, bus load "
                  f"{can['bus_load_percent']:.1f} % of {can['bitrate'] / 1e3:g} kbit/s)"

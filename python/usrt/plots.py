@@ -1,6 +1,6 @@
 """Figures of a solved trajectory (matplotlib, drawn off-screen): joint angles (solved and
-commanded), cable tensions and displacements per segment, the tail in 3-D with top and
-side views, an animation, and the closed loop's planned against achieved.
+commanded), cable tensions and displacements per segment, the body wrench, the tail in 3-D
+with top and side views, an animation, and the closed loop's planned against achieved.
 
 A sample that did not solve is drawn as nothing (a gap, never a line to zero) and the
 span of every failed sample is shaded red in the time plots; a pose that did not solve
@@ -79,7 +79,8 @@ def _failure_note(fig, solution):
 
 def time_histories(path_prefix, solution, title):
     """Writes <prefix>joint_angles.png (commanded angles dashed, when the input was joint
-    angles), <prefix>tensions.png, <prefix>displacements.png; returns their paths."""
+    angles), <prefix>tensions.png, <prefix>displacements.png, <prefix>body_wrench.png;
+    returns their paths."""
     plt = _pyplot()
     params = solution.params
     n, segs = params.n_links, _segments(params.n_links, params.tie_off)
@@ -129,7 +130,33 @@ def time_histories(path_prefix, solution, title):
         written.append(path_prefix + f"{name}.png")
         fig.savefig(written[-1], dpi=110)
         plt.close(fig)
+    written.append(body_wrench(path_prefix + "body_wrench.png", solution, title))
     return written
+
+
+def body_wrench(path, solution, title):
+    """The tail's force and moment on the body (about o_1, base axes), components and size."""
+    plt = _pyplot()
+    t, w = solution.t, solution.body_wrench
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), squeeze=False)
+    for ax, part, name, unit in ((axes[0, 0], slice(0, 3), "force F_b", "N"), (axes[0, 1], slice(3, 6), "moment M_b about o_1", "N m")):
+        if not np.isfinite(w[:, part]).any():
+            _empty(ax, "no sample solved")
+        else:
+            for c, axis in enumerate("xyz"):
+                _draw_series(ax, t, w[:, part][:, c], color=f"C{c}", label=axis)
+            _draw_series(ax, t, np.linalg.norm(w[:, part], axis=1), color="k", lw=0.9, ls="--", label="|.|")
+            ax.legend(fontsize=7, ncol=4)
+        _mark_failures(ax, solution, label=False)
+        ax.set_title(f"the tail's {name} on the body, base axes", fontsize=10)
+        ax.set_xlabel("t, s")
+        ax.set_ylabel(unit)
+    fig.suptitle(title)
+    _failure_note(fig, solution)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 # plot axes: the tail's z (along it) to the right, y into the page, x (up) up

@@ -16,6 +16,7 @@ import time
 import numpy as np
 
 from usrt import _core, springs as spring_design, taut_sets
+from usrt.base_file import read_base
 from usrt.tail import Tail
 from usrt.errors import InputError, SimulationError
 from usrt.parameter_file import load_parameters
@@ -88,14 +89,17 @@ def _check_reachable(tail, traj):
                          f"in metres (were these millimetres?)")
 
 
-def run(trajectory, model="static", params=None, springs=None, module=None, rtol=None, atol=None, progress=None):
+def run(trajectory, model="static", params=None, springs=None, module=None, rtol=None, atol=None, progress=None,
+        base=None):
     """Solve ``trajectory`` -- a trajectory file (``"-"``: standard input) or a
     :class:`usrt.trajectory_file.TrajectoryFile` -- with ``model`` (kinematic, static or
     dynamic). ``params``: Parameters, a parameter TOML file or None; ``springs``: one of
     SPRING_CHOICES, replacing k_ex; ``module``: an ActuationModule, a module TOML file or
     None (its setpoints: :meth:`Solution.setpoints`); ``rtol``, ``atol``: the dynamic
     model's tolerances; ``progress(phase, done, total)`` is called as the reading,
-    solving ("solve") and writing go.
+    solving ("solve") and writing go. ``base``: the base's motion, a base-motion file
+    (:mod:`usrt.base_file`) or a :class:`usrt.BaseMotion` covering the trajectory's times;
+    default the still, level base. The static model takes a still base only.
 
     :raises InputError: a malformed file or option, a trajectory out of reach.
     """
@@ -123,15 +127,42 @@ def run(trajectory, model="static", params=None, springs=None, module=None, rtol
     if model == "dynamic" and traj.kind == "delta" and not traj.prescribed.all():
         raise InputError(f"{traj.label}: the dynamic model needs joint angles or all six cable columns")
     _check_reachable(tail, traj)
+    motion, base_file = _base_motion(base, traj, model)
 
     solve = {"kinematic": _kinematic, "static": _static, "dynamic": _dynamic}[model]
-    arrays, stats = solve(tail, traj, rtol, atol, lambda done: report("solve", done, len(traj.t)))
+    arrays, stats = solve(tail, traj, rtol, atol, lambda done: report("solve", done, len(traj.t)), motion)
     solution = Solution(model, traj.t, params=p, module=module, lines=traj.lines, source=traj.path,
                         q_des=traj.q_des, delta_des=traj.delta_des, **arrays)
     _derived(tail, solution)
     solution.summary = _summary(solution, traj, stats, p, springs, module, module_path,
                                 time.perf_counter() - started)
+    if base is not None:
+        solution.summary["base"] = {"file": base_file, "still": bool(motion.is_still)}
     return solution
+
+
+def _base_motion(base, traj, model):
+    """(BaseMotion or None, its file's absolute path or None), checked against the
+    trajectory's times and the model."""
+    if base is None:
+        return None, None
+    path = None
+    if isinstance(base, _core.BaseMotion):
+        motion, label, last = base, "base", None
+    elif os.fspath(base) == "-" and traj.path == "-":
+        raise InputError("base: standard input already holds the trajectory; give the base motion as a file")
+    else:
+        path = "-" if os.fspath(base) == "-" else os.path.abspath(os.fspath(base))
+        motion, lines = read_base(base)
+        label, last = ("<stdin>" if path == "-" else os.path.basename(path)), lines[-1]
+    if motion.t_begin > traj.t[0] or motion.t_end < traj.t[-1]:
+        where = f"{label}:{last}" if last is not None else label
+        raise InputError(f"{where}: the base motion covers {motion.t_begin:g} to {motion.t_end:g} s, shorter than "
+                         f"the trajectory {traj.label} ({traj.t[0]:g} to {traj.t[-1]:g} s)")
+    if model == "static" and not motion.is_still:
+        raise InputError(f"{label}: the base moves (it turns or accelerates), and the static model takes a still "
+                         "base (its tilt alone); solve a moving base with --model kinematic or dynamic")
+    return motion, path
 
 
 def new_run_id():
@@ -151,16 +182,22 @@ def _cable_displacements(tail, q):
     return out
 
 
-def _kinematic(tail, traj, rtol, atol, progress):
+def _kinematic(tail, traj, rtol, atol, progress, base):
     steps = len(traj.t)
     delta = _cable_displacements(tail, traj.q_des)
+    # the prescribed motion: q_des with the C2 interpolant's rates, as the dynamic model reads it
+    if steps > 1:
+        q, v, vdot = _core.Trajectory(traj.t, q_des=traj.q_des).evaluate(traj.t)
+    else:
+        q, v, vdot = traj.q_des, np.zeros_like(traj.q_des), np.zeros_like(traj.q_des)
+    wrench = tail.body_wrench(q, v, vdot, base=base, t=None if base is None else traj.t)
     progress(steps)
     # no tensions, so no taut sets: the setpoints pay every cable out by the slack margin
     return dict(q=traj.q_des.copy(), T=np.full((steps, 3, tail.n_segments), np.nan), delta=delta, taut=None,
-                status=np.full(steps, "kinematic", dtype=object)), {}
+                status=np.full(steps, "kinematic", dtype=object), body_wrench=wrench), {}
 
 
-def _static(tail, traj, rtol, atol, progress):
+def _static(tail, traj, rtol, atol, progress, base):
     delta_des = traj.delta_des if traj.kind == "delta" else _cable_displacements(tail, traj.q_des)
     steps = len(traj.t)
     fixed = traj.taut()
@@ -171,12 +208,13 @@ def _static(tail, traj, rtol, atol, progress):
         sets = [None] * steps
         status = np.empty(steps, dtype=object)
         iterations = np.zeros(steps, int)
+        wrench = np.full((steps, 6), np.nan)
         warm = {}
         for start in range(0, steps, _CHUNK):
             part = slice(start, min(start + _CHUNK, steps))
-            sol = tail.static_trajectory(delta_des[part], **warm)
+            sol = tail.static_trajectory(delta_des[part], base=base, **warm)
             q[part], T[part], sets[part] = sol.q, sol.T, sol.taut
-            status[part], iterations[part] = sol.status, sol.iterations
+            status[part], iterations[part], wrench[part] = sol.status, sol.iterations, sol.body_wrench
             ok = np.nonzero(sol.converged)[0]
             if ok.size:
                 s = ok[-1]
@@ -188,31 +226,33 @@ def _static(tail, traj, rtol, atol, progress):
         T = np.full((steps, 3, tail.n_segments), np.nan)
         sets = [None] * steps
         status, iterations = np.empty(steps, dtype=object), np.zeros(steps, int)
+        wrench = np.full((steps, 6), np.nan)
         q0 = T0 = None
         for s in range(steps):
-            r = tail.solve_static(delta_des[s], q0=q0, T0=T0, taut=fixed)
+            r = tail.solve_static(delta_des[s], q0=q0, T0=T0, taut=fixed, base=base)
             iterations[s] = r.iterations
             status[s] = "negative_tension" if r.converged and not r.physical else r.status
             if r.converged:
-                q[s], T[s], sets[s] = r.q, r.T, r.taut
+                q[s], T[s], sets[s], wrench[s] = r.q, r.T, r.taut, r.body_wrench
                 q0, T0 = r.q, r.T
             if s % _CHUNK == _CHUNK - 1 or s == steps - 1:
                 progress(s + 1)
     ok = np.isin(status, SOLVED)
-    q[~ok], T[~ok] = np.nan, np.nan  # an unconverged sample has no shape
+    q[~ok], T[~ok], wrench[~ok] = np.nan, np.nan, np.nan  # an unconverged sample has no shape
     delta = _cable_displacements(tail, q)
     stats = {"newton_iterations_total": int(np.sum(iterations)), "newton_iterations_max": int(np.max(iterations))}
-    return dict(q=q, T=T, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments), status=status), stats
+    return dict(q=q, T=T, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments), status=status,
+                body_wrench=wrench), stats
 
 
-def _dynamic(tail, traj, rtol, atol, progress):
+def _dynamic(tail, traj, rtol, atol, progress, base):
     trajectory = _core.Trajectory(traj.t, q_des=traj.q_des) if traj.kind == "q" else \
         _core.Trajectory(traj.t, delta_des=traj.delta_des)
     options = _core.SimulationOptions(rtol=rtol, atol=atol)
     steps = len(traj.t)
     failure = None
     try:
-        res = tail.simulate(trajectory, traj.t, options=options, progress=lambda done, total: progress(done))
+        res = tail.simulate(trajectory, traj.t, options=options, progress=lambda done, total: progress(done), base=base)
     except SimulationError as e:
         res, failure = e.partial, e
     n = 0 if res is None else len(res)
@@ -220,16 +260,19 @@ def _dynamic(tail, traj, rtol, atol, progress):
     v = np.full_like(q, np.nan)
     T = np.full((steps, 3, tail.n_segments), np.nan)
     delta = np.full_like(T, np.nan)
+    wrench = np.full((steps, 6), np.nan)
     sets = [None] * steps
     if n:
         q[:n], v[:n], T[:n], delta[:n], sets[:n] = res.q, res.v, res.T, res.delta, res.taut
+        wrench[:n] = res.body_wrench
     status = np.array(["dynamic"] * n + ["not_reached"] * (steps - n), dtype=object)
     stats = dict(res.stats) if n else {}
     stats["switch_events"] = [{"t": e["t"], "segment": e["segment"], "from": taut_sets.set_text(e["from"]),
                                "to": taut_sets.set_text(e["to"])} for e in (res.events if n else [])]
     if failure is not None:
         stats["failure"] = {"t": failure.t, "flag": failure.flag, "message": str(failure)}
-    return dict(q=q, v=v, T=T, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments), status=status), stats
+    return dict(q=q, v=v, T=T, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments), status=status,
+                body_wrench=wrench), stats
 
 
 def _derived(tail, solution):
@@ -240,6 +283,19 @@ def _derived(tail, solution):
     if solution.q_des is not None and solution.model != "kinematic":
         with np.errstate(invalid="ignore"):
             solution.angle_error = np.abs(solution.q - solution.q_des).max(axis=1)
+
+
+def _wrench_peaks(solution):
+    """The largest |F_b| (N) and |M_b| (N m) over the samples, with their times (None where no
+    sample solved)."""
+    out = {}
+    for key, unit, part in (("force", "N", slice(0, 3)), ("moment", "Nm", slice(3, 6))):
+        size = np.linalg.norm(solution.body_wrench[:, part], axis=1)
+        finite = np.isfinite(size)
+        s = int(np.argmax(np.where(finite, size, -1.0))) if finite.any() else None
+        out[f"peak_{key}_{unit}"] = None if s is None else float(size[s])
+        out[f"peak_{key}_t"] = None if s is None else float(solution.t[s])
+    return out
 
 
 def _summary(solution, traj, stats, params, springs, module, module_path, runtime):
@@ -272,6 +328,7 @@ def _summary(solution, traj, stats, params, springs, module, module_path, runtim
                    "slack_margin_m": module.slack_margin, "slack_ramp_s": module.slack_ramp,
                    "rate_hz": module.can.rate_hz, "bitrate": module.can.bitrate},
     }
+    summary["body_wrench"] = _wrench_peaks(solution)
     if np.isfinite(solution.angle_error).any():
         s = int(np.nanargmax(solution.angle_error))
         summary["angle_error_rad"] = {"max": float(solution.angle_error[s]), "line": int(traj.lines[s]),

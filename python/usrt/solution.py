@@ -3,7 +3,9 @@
 
 Per sample: the shape ``q`` (rad), the cable tensions ``T`` (N) and displacements
 ``delta`` (m) as ``(samples, 3, n_segments)`` arrays [cable j, segment k], the taut sets
-(:mod:`usrt.taut_sets`), the status, the tail tip's position (m), for the dynamic model
+(:mod:`usrt.taut_sets`), the status, the tail tip's position (m), the body wrench
+``body_wrench`` ``(samples, 6)`` -- the tail's force (N) and moment (N m) on the body
+carrying it, about o_1 in base axes (docs/model.md section 8) --, for the dynamic model
 the joint velocities ``v`` (rad/s), and against what was commanded the angle error
 (rad). The ``summary`` dict is what ``summary.json`` holds.
 
@@ -27,6 +29,7 @@ SOLVED = ("converged", "kinematic", "dynamic")
 MODELS = ("kinematic", "static", "dynamic")
 
 SOLUTION_CSV, SETPOINTS_CSV, SUMMARY_JSON = "solution.csv", "setpoints.csv", "summary.json"
+WRENCH_COLUMNS = ("Fb_x", "Fb_y", "Fb_z", "Mb_x", "Mb_y", "Mb_z")
 
 
 def solution_units(n_links, n_segments, dynamic):
@@ -40,6 +43,8 @@ def solution_units(n_links, n_segments, dynamic):
              for j in range(1, 4)]
     rows += [(c, "m", "cable displacement (positive: paid out)") for c in cable_columns(n_segments)]
     rows += [(f"tip_{x}", "m", "tail tip (last disk centre), base frame") for x in "xyz"]
+    rows += [(c, "N" if c.startswith("F") else "N m", "the tail's force / moment on the body about o_1, base axes")
+             for c in WRENCH_COLUMNS]
     rows += [("angle_error", "rad", "largest |solved - commanded| joint angle (joint-angle input)")]
     rows += [(f"pair_{k}", "cables", "taut cables of segment k (12: cables 1 and 2; 0: none; empty: unsolved)")
              for k in range(1, n_segments + 1)]
@@ -51,7 +56,8 @@ class Solution:
     """One solved trajectory (see the module's documentation for the arrays)."""
 
     def __init__(self, model, t, q, T, delta, taut, status, *, params, tip=None, v=None, q_des=None,
-                 delta_des=None, angle_error=None, module=None, lines=None, source=None, summary=None):
+                 delta_des=None, angle_error=None, body_wrench=None, module=None, lines=None, source=None,
+                 summary=None):
         if model not in MODELS:
             raise ValueError(f"model {model!r}: expected one of {', '.join(MODELS)}")
         self.model, self.params, self.module = model, params, module
@@ -66,6 +72,8 @@ class Solution:
         self.status = np.asarray(status, dtype=object)
         self.v = None if v is None else np.asarray(v, float)
         self.tip = np.full((len(self.t), 3), np.nan) if tip is None else np.asarray(tip, float)
+        self.body_wrench = np.full((len(self.t), 6), np.nan) if body_wrench is None else \
+            np.asarray(body_wrench, float)
         self.q_des = None if q_des is None else np.asarray(q_des, float)
         self.delta_des = None if delta_des is None else np.asarray(delta_des, float)
         self.angle_error = np.full(len(self.t), np.nan) if angle_error is None else np.asarray(angle_error, float)
@@ -135,7 +143,7 @@ class Solution:
             cols += list(self.v.T)
         cols += [self.T[:, j, k] for k in range(S) for j in range(3)]
         cols += [self.delta[:, j, k] for k in range(S) for j in range(3)]
-        cols += list(self.tip.T) + [self.angle_error]
+        cols += list(self.tip.T) + list(self.body_wrench.T) + [self.angle_error]
         text = taut_sets.to_text(self.taut, self.solved & self.has_taut)
         cols += [text[:, k] for k in range(S)] + [self.status]
         return [u[0] for u in units], [u[1] for u in units], cols
@@ -185,7 +193,7 @@ class Solution:
         return path
 
     def write_figures(self, folder, snapshots=None):
-        """joint_angles.png, tensions.png, displacements.png, snapshots.png; their paths."""
+        """joint_angles.png, tensions.png, displacements.png, body_wrench.png, snapshots.png; their paths."""
         from usrt import plots
 
         title = f"{self.summary.get('name', 'trajectory')} ({self.model} model)"
@@ -231,9 +239,10 @@ class Solution:
         taut_text = np.stack([cells[f"pair_{k}"] for k in range(1, S + 1)], axis=1)
         taut = taut_sets.from_text(taut_text) if summary["model"] != "kinematic" else None
         tip = np.stack([get(f"tip_{x}") for x in "xyz"], axis=1)
+        wrench = np.stack([get(c) for c in WRENCH_COLUMNS], axis=1) if WRENCH_COLUMNS[0] in cells else None
         return cls(summary["model"], get("t"), q, np.moveaxis(T, 0, 1), np.moveaxis(delta, 0, 1), taut,
                    cells["status"], params=params, tip=tip, v=v, angle_error=get("angle_error"),
-                   source=summary.get("trajectory"), summary=summary)
+                   body_wrench=wrench, source=summary.get("trajectory"), summary=summary)
 
 
 def default_instants(t):

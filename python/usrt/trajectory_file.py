@@ -73,7 +73,7 @@ def cable_columns(n_segments):
     return [f"d{j}_{k}" for k in range(1, n_segments + 1) for j in range(1, 4)]
 
 
-def _open(path):
+def _open(path, what):
     """The file as text (BOM stripped); standard input is read whole, to be read twice."""
     try:
         if path == STDIN:
@@ -83,7 +83,7 @@ def _open(path):
         f.seek(0)
         return f
     except OSError as e:
-        raise TrajectoryError(f"{path}: cannot read trajectory ({e.strerror})") from None
+        raise TrajectoryError(f"{path}: cannot read {what} ({e.strerror})") from None
     except UnicodeDecodeError:
         raise TrajectoryError(f"{path}: not a UTF-8 text file") from None
 
@@ -175,17 +175,23 @@ def _first_bad_cell(f, header, lines, label):
     raise TrajectoryError(f"{label}: the numbers could not be read")
 
 
-def read_trajectory(path, n_links=6, n_segments=2, progress=None):
-    """Read and validate a trajectory file (``"-"``: standard input); ``progress(done,
-    total)`` is called as the samples are parsed.
+def read_columns(path, check_header, progress=None, what="trajectory"):
+    """The numbers of a CSV input file (``"-"``: standard input) under the rules above --
+    comma-separated, ``#`` comments, finite numbers, a time column ``t`` that increases:
+    ``(label, header line, header, data lines, columns)``, the data lines the file line of
+    each sample and columns a dict of float arrays. ``check_header(header, header_line,
+    label)`` refuses the columns the file may not have; ``progress(done, total)`` follows
+    the parsing.
 
     :raises TrajectoryError: naming the file, line, column and value of the first problem.
     """
     path = os.fspath(path)
     label = "<stdin>" if path == STDIN else os.path.basename(path)
-    with _open(path) as f:
+    with _open(path, what) as f:
         header_line, header, lines = _header(f, label)
-        has_joint = _check_header(header, header_line, label, n_links, n_segments)
+        check_header(header, header_line, label)
+        if "t" not in header:
+            raise TrajectoryError(f"{label}:{header_line}: no time column 't'")
         if not len(lines):
             raise TrajectoryError(f"{label}: header but no samples")
         f.seek(0)
@@ -205,14 +211,29 @@ def read_trajectory(path, n_links=6, n_segments=2, progress=None):
             _first_bad_cell(f, header, lines[s:s + 1], label)
     columns = {h: values[:, i] for i, h in enumerate(header)}
     del values
-
-    t = np.ascontiguousarray(columns["t"])
+    t = columns["t"] = np.ascontiguousarray(columns["t"])
     bad = np.nonzero(np.diff(t) <= 0)[0]
     if bad.size:
         i = bad[0] + 1
         raise TrajectoryError(f"{label}:{lines[i]}: t = {float(t[i])!r} does not increase "
                               f"(previous {float(t[i - 1])!r})")
+    return label, header_line, header, lines, columns
 
+
+def read_trajectory(path, n_links=6, n_segments=2, progress=None):
+    """Read and validate a trajectory file (``"-"``: standard input); ``progress(done,
+    total)`` is called as the samples are parsed.
+
+    :raises TrajectoryError: naming the file, line, column and value of the first problem.
+    """
+    path = os.fspath(path)
+    kind = {}
+
+    def check(header, header_line, label):
+        kind["joint"] = _check_header(header, header_line, label, n_links, n_segments)
+
+    label, header_line, header, lines, columns = read_columns(path, check, progress)
+    has_joint, t = kind["joint"], columns["t"]
     traj = TrajectoryFile(path=path, t=t, kind="q" if has_joint else "delta", lines=lines)
     joints = joint_columns(n_links)
     if has_joint:
