@@ -42,7 +42,7 @@ class TailPlant:
         self.plant = usrt.ElasticPlant(tail, stiffness=stiffness, damping=damping, rtol=rtol, atol=atol)
         self.cables = []  # (drive, segment index, cable index, counts per metre, zero counts, N m per N)
         for m in actuation.motors:
-            drive = module.drives[m.node_id]
+            drive = module.drive(m.node_id, m.axis)
             drive.load = ConstantLoad(0.0)  # set from the plant's tensions every cycle
             self.cables.append((drive, m.segment - 1, m.cable - 1, m.counts_per_metre(), m.zero_counts,
                                 m.direction * m.spool_radius / m.gear_ratio))

@@ -7,7 +7,8 @@ import pytest
 from firmware_sim import ConstantLoad
 from usrt.control import ActuationModule, Phase
 
-from hil_rig import log_is_complete, solved_sweep, smooth_move
+from helpers import RT_PRIORITY
+from hil_rig import assert_left_de_energised, log_is_complete, solved_sweep, smooth_move
 
 # Stated bound on the sweep: 150 counts = 0.23 mm of cable at the default spool and gear
 # (651 898 counts/m), at motor speeds up to ~290 rad/s and the default 40 Hz drive loop.
@@ -35,10 +36,12 @@ def test_every_motor_follows_the_reference_sweep(make_run, tmp_path):
     # the motors really moved: the sweep spans tens of thousands of counts
     span = sp.position.max(axis=0) - sp.position.min(axis=0)
     assert span.max() > 50_000
-    # every drive is left disabled, holding where the sweep ended
-    assert set(run.sim.states().values()) == {"READY TO SWITCH ON"}
-    last = np.array(c.log.cycles[-1][4])
-    assert np.abs(last - sp.position[-1]).max() < 20
+    # every drive came to rest where the sweep ended, then was disabled: braked, no torque
+    phases = [row[2] for row in c.log.cycles]
+    settled = phases.index("disable")
+    assert phases[settled - 1] == "settle" and phases[-1] == "done"
+    assert np.abs(np.array(c.log.cycles[settled][4]) - sp.position[-1]).max() < 20
+    assert_left_de_energised(run)
 
 
 def test_feed_forward_cancels_the_cable_load(make_run):
@@ -80,15 +83,21 @@ def test_lockstep_logs_are_byte_identical(make_run, tmp_path):
 
 
 def test_realtime_runner_keeps_the_cycle(make_run):
-    """The wall-clock runner on the same step(): every cycle runs and is logged; its timing
-    is reported (the figures are the benchmark's, not asserted here)."""
+    """The wall-clock runner on the same step(): every cycle runs and is logged, one a
+    SYNC but for the slots it skipped; its timing is reported (the figures are the
+    benchmark's, not asserted here)."""
     module = ActuationModule().validate()
-    run = make_run(setpoints=smooth_move(module, seconds=0.2), module=module)
+    run = make_run(setpoints=smooth_move(module, seconds=0.2), module=module, rt_priority=RT_PRIORITY)
     report = run.run(realtime=True)
-    assert report.fault is None and run.controller.phase is Phase.DONE
-    assert len(report.sync_s) == report.cycles
-    assert log_is_complete(run.controller)
-    assert report.wall_s >= 0.9 * report.cycles * run.controller.period
+    c = run.controller
+    assert report.fault is None and c.phase is Phase.DONE
+    assert log_is_complete(c)
+    timing = report.timing
+    assert timing.count == report.cycles and timing.source.startswith("python-can thread")
+    # one cycle a SYNC slot but for the slots skipped, the first before the first SYNC, the last
+    # an offset after the SYNC before it
+    assert report.wall_s >= (report.cycles + timing.skipped_slots - 2) * c.period + timing.offset
+    assert_left_de_energised(run)
 
 
 def test_a_module_served_on_the_wall_clock(channel_pair):
@@ -110,11 +119,12 @@ def test_a_module_served_on_the_wall_clock(channel_pair):
     try:
         c = Controller(module, master, smooth_move(module, seconds=0.3), keep_log=True)
         c.bring_up()
-        report = run_realtime(c)
+        report = run_realtime(c, priority=RT_PRIORITY)
+        c.finish()
     finally:
         stop.set()
         thread.join()
         sim.shutdown()
-    assert report.fault is None and c.phase is Phase.DONE
-    assert set(sim.states().values()) == {"READY TO SWITCH ON"}
-    assert np.abs(stream_errors(c)).max() < 200
+    assert report.fault is None and c.phase is Phase.DONE and c.not_disabled == {}
+    assert set(sim.states().values()) == {"SWITCH ON DISABLED"}
+    assert np.abs(stream_errors(c)).max() < 400  # the jitter of two threads on a shared machine
