@@ -8,10 +8,13 @@
 #include <random>
 #include <vector>
 
+#include "usrt/base_motion.hpp"
+#include "usrt/body_wrench.hpp"
 #include "usrt/cables.hpp"
 #include "usrt/forward.hpp"
 #include "usrt/inertia.hpp"
 #include "usrt/kinematics.hpp"
+#include "usrt/simulator.hpp"
 #include "usrt/statics.hpp"
 
 using namespace usrt;
@@ -91,11 +94,67 @@ int main() {
   std::sort(warm.begin(), warm.end());
   double iterations = tr.iterations.cast<double>().mean();
 
+  // the body wrench: in statics from the solved kinematics (the solver's last evaluation);
+  // at a dynamic output, the pass the simulator's record makes now against the one it made
+  // before (joint trig and displacements only)
+  forward_kinematics(model, data, q);
+  const double t_static_wrench = median_us([&] { sink = static_body_wrench(model, data)[0]; }, 20000, 31);
+  MatrixX delta(3, 2);
+  const double t_output_before = median_us(
+      [&] {
+        joint_trig(model, data, q);
+        cable_displacements_from_trig(model, data, delta);
+        sink = delta(0, 0);
+      },
+      5000, 31);
+  const double t_output_now = median_us(
+      [&] {
+        forward_kinematics(model, data, q);
+        cable_displacements_from_trig(model, data, delta);
+        forward_velocity(model, data, qd);
+        forward_acceleration(model, data, qdd);
+        sink = delta(0, 0) + body_wrench(model, data)[0];
+      },
+      5000, 31);
+
+  // the dynamic sweep on the fixed base and on a trotting one (1 cm heave and 3 degrees of
+  // roll at 2 Hz, sampled with the trajectory at 1 kHz), alternated, medians
+  VectorX ts = VectorX::LinSpaced(steps, 0.0, 0.5);
+  MatrixX q_des = MatrixX::Zero(steps, model.nq), base_x(steps, 3), base_rpy = MatrixX::Zero(steps, 3);
+  for (int s = 0; s < steps; ++s) {
+    for (int i = 1; i <= model.n; ++i) q_des(s, model.theta(i)) = 15.0 * M_PI / 180.0 * std::cos(M_PI * ts[s] / 0.5);
+    base_x.row(s) << 0.01 * std::sin(4 * M_PI * ts[s]), 0.0, 0.0;
+    base_rpy(s, 0) = 3.0 * M_PI / 180.0 * std::sin(4 * M_PI * ts[s] + 0.3);
+  }
+  const Trajectory sweep = Trajectory::joint_angles(ts, q_des);
+  const BaseMotion trot(ts, base_x, BaseMotion::quaternions_from_rpy(base_rpy));
+  Mount on_trot;
+  on_trot.base = &trot;
+  std::vector<double> fixed_ms, trot_ms;
+  SimulationResult fixed_run, trot_run;
+  for (int r = 0; r < 15; ++r) {
+    Simulator sim(model);
+    auto t0 = Clock::now();
+    fixed_run = sim.simulate(sweep, ts);
+    fixed_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    Simulator fresh(model);
+    t0 = Clock::now();
+    trot_run = fresh.simulate(sweep, ts, nullptr, nullptr, on_trot);
+    trot_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  }
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+
   std::printf(
       "{\"joint_equations_us\": %.3f, \"mass_matrix_us\": %.3f, \"warm_static_solve_us_median\": %.3f, "
       "\"warm_static_solve_us_p90\": %.3f, \"sweep_501_steps_ms\": %.3f, \"sweep_mean_newton_iterations\": %.3f, "
-      "\"sweep_failed_steps\": %d}\n",
+      "\"sweep_failed_steps\": %d, \"static_body_wrench_us\": %.4f, \"output_pass_before_us\": %.4f, "
+      "\"output_pass_us\": %.4f, \"dynamic_sweep_ms\": %.3f, \"dynamic_sweep_steps\": %ld, "
+      "\"dynamic_sweep_outputs\": %d, \"trot_sweep_ms\": %.3f, \"trot_sweep_steps\": %ld}\n",
       t_joint, t_mass, warm[warm.size() / 2], warm[warm.size() * 9 / 10], t_sweep / 1000.0, iterations,
-      tr.failed_steps);
+      tr.failed_steps, t_static_wrench, t_output_before, t_output_now, median(fixed_ms), fixed_run.stats.steps,
+      steps, median(trot_ms), trot_run.stats.steps);
   return 0;
 }

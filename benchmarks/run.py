@@ -10,7 +10,10 @@ baselines measured in the same run:
   bare ``python -c "import numpy, scipy.optimize"``;
 * the dynamic model on IDA: 1 s passive from a bent rest state and the 0.5 s reference
   sweep at rtol 1e-6, against scipy.integrate.solve_ivp (Radau) on the same passive model
-  (usrt's mass matrix, bias and loads) at the same tolerance.
+  (usrt's mass matrix, bias and loads) at the same tolerance;
+* the body wrench (C++ harness): its cost in statics against a warm static solve, and at
+  the dynamic outputs against the sweep's run; and the sweep on a trotting base against the
+  same sweep on the fixed base.
 """
 
 import argparse
@@ -136,6 +139,20 @@ def main():
               f"{e['warm_static_solve_us_p90']:.3f} (target <= 25)")
         print(f"sweep, 501 steps       {e['sweep_501_steps_ms']:8.3f} ms   C++ (target <= 15), "
               f"{e['sweep_mean_newton_iterations']:.2f} Newton iterations a step")
+    if e:
+        statics = e["static_body_wrench_us"] / e["warm_static_solve_us_median"]
+        extra = e["output_pass_us"] - e["output_pass_before_us"]
+        dynamics = extra * e["dynamic_sweep_outputs"] / (e["dynamic_sweep_ms"] * 1e3)
+        print(f"body wrench, statics   {e['static_body_wrench_us']:8.4f} us   {100 * statics:.2f} % of a warm static solve "
+              "(goal < 10 %)")
+        print(f"body wrench, dynamics  {extra:8.3f} us   more an output ({e['output_pass_us']:.3f} against "
+              f"{e['output_pass_before_us']:.3f} us without it): {e['dynamic_sweep_outputs']} outputs "
+              f"{100 * dynamics:.1f} % of the {e['dynamic_sweep_ms']:.2f} ms dynamic sweep (goal < 5 %)")
+        ratio = e["trot_sweep_ms"] / e["dynamic_sweep_ms"]
+        per_step = ratio * e["dynamic_sweep_steps"] / e["trot_sweep_steps"]
+        print(f"moving base            {e['trot_sweep_ms']:8.3f} ms   the sweep on a trotting base (1 cm, 3 deg at 2 Hz): "
+              f"{ratio:.2f} x the fixed base (goal <= 1.3 x); {e['trot_sweep_steps']} steps against "
+              f"{e['dynamic_sweep_steps']}, {per_step:.2f} x a step")
     print(f"sweep, 501 steps       {report['python_sweep_501_steps_ms']:8.3f} ms   through usrt.Tail.static_trajectory")
     print(f"NumPy/SciPy baseline   {report['numpy_scipy_per_step_us'] / 1e3:8.3f} ms   a step "
           f"(agrees to {report['numpy_scipy_max_q_difference_rad']:.1e} rad)")

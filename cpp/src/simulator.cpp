@@ -273,6 +273,7 @@ void Simulator::record(SimulationResult& res, int i, double t, const Eigen::Ref<
   // one kinematic pass for the displacements and the Newton-Euler pass of the body wrench
   TailData& d = output_data_;
   BodyState body;
+  d.base = level_base(model_);
   if (mount_.body != nullptr) {
     dae_.body()->set_base(state, rates, d.base);
     body = dae_.body()->get(state);

@@ -1,9 +1,11 @@
 // The prescribed base motion (MODEL.md section 8): C2 through its samples, its rates the
-// derivatives of its pose, roll-pitch-yaw, and the samples it refuses.
+// derivatives of its pose, roll-pitch-yaw, the samples it refuses, and a simulator that
+// runs on one and then on the level base.
 #include <cmath>
 
 #include "fixture.hpp"
 #include "usrt/base_motion.hpp"
+#include "usrt/simulator.hpp"
 
 using namespace usrt;
 using namespace usrt::test;
@@ -160,4 +162,21 @@ TEST(BaseMotion, RefusesSamplesItCannotInterpolate) {
   const MatrixX qs = BaseMotion::quaternions_from_rpy(rpy);
   EXPECT_GT(qs.row(1).dot(qs.row(0)), 0.99);
   EXPECT_NO_THROW(BaseMotion(VectorX::LinSpaced(3, 0, 1), MatrixX::Zero(3, 3), qs));
+}
+
+TEST(BaseMotion, ASimulatorRunOnAMovingBaseThenOnTheLevelOneRecordsTheLevelOnesWrench) {
+  // the outputs' body wrench is taken on the run's own base, not the last run's last pose
+  const TailModel model{Parameters()};
+  const BaseMotion moving = sampled(101, 0.2);
+  Mount on_it;
+  on_it.base = &moving;
+  VectorX q0 = VectorX::Constant(model.nq, 0.2);
+  const VectorX v0 = VectorX::Zero(model.nq), t_out = VectorX::LinSpaced(11, 0.0, 0.2);
+  Simulator reused(model);
+  const SimulationResult carried = reused.simulate_passive(q0, v0, t_out, on_it);
+  const SimulationResult level = reused.simulate_passive(q0, v0, t_out);
+  const SimulationResult fresh = Simulator(model).simulate_passive(q0, v0, t_out);
+  EXPECT_GT((carried.body_wrench - fresh.body_wrench).cwiseAbs().maxCoeff(), 0.1);
+  EXPECT_LT((level.body_wrench - fresh.body_wrench).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((level.q - fresh.q).cwiseAbs().maxCoeff(), 1e-12);
 }
