@@ -127,7 +127,7 @@ def test_the_scene_holds_every_node_of_the_tail(sweep_folder, viewer_of):
     v = viewer_of(sweep_folder)
     cables = {f"/tail/cables/segment{k}/cable{j}" for k in (1, 2) for j in (1, 2, 3)}
     parts = {f"/tail/{p}" for p in ("spine", "links", "joints", "holes", "disks", "springs", "tip")}
-    assert set(v.nodes) == cables | parts | {"/grid", "/trace/all", "/trace/past", "/time", "/unsolved"}
+    assert set(v.nodes) == cables | parts | {"/grid", "/trace/all", "/trace/past", "/time", "/unsolved", "/wrench"}
     # and viser holds each one as a scene node the browser is sent
     assert set(v.nodes) <= set(v.server.scene._handle_from_node_name)
 
@@ -187,36 +187,56 @@ def static_body_wrench(tail, q):
     return np.concatenate([m.sum() * g, np.sum(np.cross(coms, m[:, None] * g), axis=0)])
 
 
-def with_wrench_columns(folder, out):
-    """A copy of ``folder`` whose solution.csv has the body wrench columns appended."""
+def without_wrench_columns(folder, out):
+    """A copy of ``folder`` whose solution.csv lacks the body wrench, as usrt-run wrote it
+    before it had one."""
     shutil.copytree(folder, out)
-    sol = usrt.Solution.read(folder)
-    tail = usrt.Tail(sol.params)
-    wrench = np.array([static_body_wrench(tail, q) for q in sol.q])
     path = out / "solution.csv"
     lines = path.read_text().splitlines()
-    lines[1] += ",N,N,N,N m,N m,N m"
-    lines[2] += ",Fb_x,Fb_y,Fb_z,Mb_x,Mb_y,Mb_z"
-    lines[3:] = [line + "," + ",".join(repr(float(x)) for x in w) for line, w in zip(lines[3:], wrench)]
+    header = lines[2].split(",")
+    keep = [i for i, c in enumerate(header) if not c.startswith(("Fb_", "Mb_"))]
+    assert len(keep) == len(header) - 6
+    lines[1:] = [",".join(line.split(",")[i] for i in keep) for line in lines[1:]]
     path.write_text("\n".join(lines) + "\n")
-    return wrench
 
 
-def test_the_body_wrench_is_drawn_when_the_solution_has_one(sweep_folder, tmp_path, viewer_of):
-    assert "/wrench" not in viewer_of(sweep_folder).nodes
-    wrench = with_wrench_columns(sweep_folder, tmp_path / "wrench")
-    v = viewer_of(tmp_path / "wrench")
+def assert_arrows_drawn(v, wrench, times):
+    """At each time, the force and moment arrows from o_1 along the sample's wrench, the
+    run's largest force (moment) drawn ARROW_REACH long; the panel prints it."""
     F, M = np.linalg.norm(wrench[:, :3], axis=1), np.linalg.norm(wrench[:, 3:], axis=1)
-    for when in (0.0, 0.2, 0.5):
+    for when in times:
         i = v.show(when)
         force, moment = v.nodes["/wrench"].points
         np.testing.assert_allclose(force[0], 0.0)  # both at o_1
         np.testing.assert_allclose(moment[0], 0.0)
-        # along the wrench, the run's largest force (moment) drawn ARROW_REACH long
         np.testing.assert_allclose(force[1], app.ARROW_REACH * wrench[i, :3] / F.max(), atol=1e-7)
         np.testing.assert_allclose(moment[1], app.ARROW_REACH * wrench[i, 3:] / M.max(), atol=1e-7)
         assert f"{wrench[i, 0]:.3g}" in v.sample_text.content
-    assert force[1][0] < 0  # statics: the tail's weight pulls the body down (-x)
+
+
+def test_the_body_wrench_usrt_run_wrote_is_drawn(sweep_folder, tmp_path, viewer_of):
+    """The static sweep's solution.csv (Fb_x..Mb_z): the weight of the tail and its moment
+    at each sample's shape, computed here from the kinematics."""
+    v = viewer_of(sweep_folder)
+    sol = usrt.Solution.read(sweep_folder)
+    tail = usrt.Tail(sol.params)
+    wrench = np.array([static_body_wrench(tail, q) for q in sol.q])
+    np.testing.assert_allclose(v.run.body_wrench, wrench, rtol=1e-9, atol=1e-12)
+    assert_arrows_drawn(v, wrench, (0.0, 0.2, 0.5))
+    assert v.nodes["/wrench"].points[0][1][0] < 0  # statics: the tail's weight pulls the body down (-x)
+    # a folder from before the body wrench: no arrows, and none in the panel
+    without_wrench_columns(sweep_folder, tmp_path / "old")
+    old = viewer_of(tmp_path / "old")
+    assert old.run.body_wrench is None and "/wrench" not in old.nodes
+    assert "body wrench" not in old.sample_text.content
+
+
+def test_a_dynamic_run_s_body_wrench_is_drawn_from_the_solution_in_memory(viewer_of):
+    sol = usrt.run(SWEEP, model="dynamic")
+    v = viewer_of(ViewedRun.of(sol))
+    np.testing.assert_array_equal(v.run.body_wrench, sol.body_wrench)
+    assert np.abs(sol.body_wrench[:, 3:] - sol.body_wrench[0, 3:]).max() > 0.01  # it changes along the sweep
+    assert_arrows_drawn(v, sol.body_wrench, (0.0, 0.123, 0.31, 0.5))
 
 
 def test_the_plant_is_drawn_solid_beside_its_plan_ghosted(plant_folder, viewer_of):
@@ -373,6 +393,7 @@ def bad_copy(folder, tmp_path, edit):
     ("bad number", "solution.csv: column theta2, row 3: 'x' is not a number"),
     ("ragged", "solution.csv: row 4 has"),
     ("no column", "solution.csv: no column tip_y"),
+    ("no wrench column", "solution.csv: the body wrench lacks column Mb_y (it has Fb_x, Fb_y, Fb_z, Mb_x, Mb_z)"),
     ("time", "solution.csv: column t, row 3: time does not increase"),
     ("bad summary", "summary.json: not JSON"),
 ])
@@ -400,7 +421,7 @@ def test_bad_input_is_named_and_no_server_starts(case, message, sweep_folder, tm
                 lines[5] = ",".join(cells)
             else:
                 header = lines[2].split(",")
-                drop = header.index("tip_y")
+                drop = header.index("tip_y" if case == "no column" else "Mb_y")
                 lines[1:] = [",".join(c for i, c in enumerate(line.split(",")) if i != drop) for line in lines[1:]]
             return "\n".join(lines) + "\n"
 

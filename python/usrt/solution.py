@@ -5,7 +5,8 @@ Per sample: the shape ``q`` (rad), the cable tensions ``T`` (N) and displacement
 ``delta`` (m) as ``(samples, 3, n_segments)`` arrays [cable j, segment k], the taut sets
 (:mod:`usrt.taut_sets`), the status, the tail tip's position (m), the body wrench
 ``body_wrench`` ``(samples, 6)`` -- the tail's force (N) and moment (N m) on the body
-carrying it, about o_1 in base axes (docs/model.md section 8) --, for the dynamic model
+carrying it, about o_1 in base axes (docs/model.md section 8; NaN throughout when read
+from a folder written before solution.csv had it) --, for the dynamic model
 the joint velocities ``v`` (rad/s), and against what was commanded the angle error
 (rad). The ``summary`` dict is what ``summary.json`` holds.
 
@@ -246,7 +247,9 @@ class Solution:
         _, _, header, cells = read_checked(csv_path)
         n, S = params.n_links, params.n_segments
         joints = joint_columns(n)
-        check_columns(csv_path, cells, [u[0] for u in solution_units(n, S, "d" + joints[0] in cells)])
+        # the body wrench's columns are optional: a folder written before them has none
+        check_columns(csv_path, cells, [u[0] for u in solution_units(n, S, "d" + joints[0] in cells)
+                                        if u[0] not in WRENCH_COLUMNS])
         get = lambda name: column_numbers(csv_path, name, cells[name])
         q = np.stack([get(c) for c in joints], axis=1)
         v = np.stack([get("d" + c) for c in joints], axis=1) if "d" + joints[0] in cells else None
@@ -255,7 +258,13 @@ class Solution:
         taut_text = np.stack([cells[f"pair_{k}"] for k in range(1, S + 1)], axis=1)
         taut = taut_sets.from_text(taut_text) if summary["model"] != "kinematic" else None
         tip = np.stack([get(f"tip_{x}") for x in "xyz"], axis=1)
-        wrench = np.stack([get(c) for c in WRENCH_COLUMNS], axis=1) if WRENCH_COLUMNS[0] in cells else None
+        wrench = None
+        if any(c in cells for c in WRENCH_COLUMNS):
+            missing = [c for c in WRENCH_COLUMNS if c not in cells]
+            if missing:
+                raise InputError(f"{csv_path}: the body wrench lacks column {missing[0]} (it has "
+                                 f"{', '.join(c for c in WRENCH_COLUMNS if c in cells)})")
+            wrench = np.stack([get(c) for c in WRENCH_COLUMNS], axis=1)
         return cls(summary["model"], get("t"), q, np.moveaxis(T, 0, 1), np.moveaxis(delta, 0, 1), taut,
                    cells["status"], params=params, tip=tip, v=v, angle_error=get("angle_error"),
                    body_wrench=wrench, source=summary.get("trajectory"), summary=summary)

@@ -18,7 +18,6 @@ from usrt.solution import SOLUTION_CSV, Solution
 from usrt.trajectory_file import joint_columns
 
 PLANT_CSV, CAN_LOG_CSV = "plant.csv", "can_log.csv"
-WRENCH_COLUMNS = ("Fb_x", "Fb_y", "Fb_z", "Mb_x", "Mb_y", "Mb_z")
 TASK_ERROR_COLUMN = "task_error"
 # a plant cable pulls when its tension is above this (N); the elastic law gives 0 when slack
 PLANT_TAUT_TENSION = 1e-9
@@ -76,10 +75,9 @@ class ViewedRun:
     @classmethod
     def of(cls, solution, plant=None, can_log=None, body_wrench=None, task_error=None):
         """A solution in memory; ``plant`` and ``can_log`` may be the paths of a
-        plant.csv and a can_log.csv; the body wrench defaults to ``solution.body_wrench``
-        where the solution has one."""
+        plant.csv and a can_log.csv; the body wrench defaults to the solution's."""
         if body_wrench is None:
-            body_wrench = getattr(solution, "body_wrench", None)
+            body_wrench = known_wrench(solution)
         run = cls(solution, body_wrench, task_error)
         if plant is not None and not isinstance(plant, PlantTrace):
             plant = read_plant(plant, solution.params)
@@ -126,9 +124,9 @@ def read_folder(folder):
     if not os.path.isfile(os.path.join(folder, SOLUTION_CSV)):
         raise InputError(f"{folder}: no {SOLUTION_CSV}: not a usrt-run output folder")
     solution = Solution.read(folder)
-    wrench, task_error, unit = _extra_columns(os.path.join(folder, SOLUTION_CSV))
+    task_error, unit = _task_error(os.path.join(folder, SOLUTION_CSV))
     name = solution.summary.get("name") or os.path.basename(os.path.abspath(folder))
-    run = ViewedRun(solution, wrench, task_error, name=name, task_error_unit=unit,
+    run = ViewedRun(solution, known_wrench(solution), task_error, name=name, task_error_unit=unit,
                     source=os.path.join(folder, SOLUTION_CSV))
     plant_path, log_path = os.path.join(folder, PLANT_CSV), os.path.join(folder, CAN_LOG_CSV)
     if os.path.exists(plant_path):
@@ -138,27 +136,23 @@ def read_folder(folder):
     return run
 
 
-def _extra_columns(path):
-    """The body wrench and task error columns of solution.csv, when it has them (only
-    then is the table read a second time)."""
+def known_wrench(solution):
+    """The solution's body wrench (solution.csv's Fb_x..Mb_z), None where it has none: a
+    Solution without one (a folder written before usrt-run wrote them) holds NaN throughout."""
+    w = getattr(solution, "body_wrench", None)
+    return w if w is not None and np.isfinite(w).any() else None
+
+
+def _task_error(path):
+    """The task error column of solution.csv and its unit, when it has one (only then is
+    the table read a second time)."""
     with open(path, encoding="utf-8-sig") as f:
         header = next((line for line in f if not line.startswith("#")), "").strip().split(",")
-    if not (set(WRENCH_COLUMNS) & set(header)) and TASK_ERROR_COLUMN not in header:
-        return None, None, ""
+    if TASK_ERROR_COLUMN not in header:
+        return None, ""
     _, units, header, cells = read_checked(path)
-    wrench = None
-    if set(WRENCH_COLUMNS) & set(header):
-        missing = [c for c in WRENCH_COLUMNS if c not in cells]
-        if missing:
-            has = ", ".join(c for c in WRENCH_COLUMNS if c in cells)
-            raise InputError(f"{path}: the body wrench lacks column {missing[0]} (it has {has})")
-        wrench = np.stack([column_numbers(path, c, cells[c]) for c in WRENCH_COLUMNS], axis=1)
-    task_error, unit = None, ""
-    if TASK_ERROR_COLUMN in cells:
-        task_error = column_numbers(path, TASK_ERROR_COLUMN, cells[TASK_ERROR_COLUMN])
-        if units and len(units) == len(header):
-            unit = units[header.index(TASK_ERROR_COLUMN)]
-    return wrench, task_error, unit
+    unit = units[header.index(TASK_ERROR_COLUMN)] if units and len(units) == len(header) else ""
+    return column_numbers(path, TASK_ERROR_COLUMN, cells[TASK_ERROR_COLUMN]), unit
 
 
 def _table(path, required):
