@@ -1,9 +1,12 @@
 """The tail's motion and momentum written out for the tests from its kinematics alone
 (positions and rotations of ``Tail.kinematics``, differentiated by central differences
 along the joint velocities), independent of the engine's recursions: COM velocities,
-angular velocities, linear and angular momentum, on a fixed base or on a moving one."""
+angular velocities, linear and angular momentum, on a fixed base, on a moving one, and
+with the floating body that carries it."""
 
 import numpy as np
+
+import usrt
 
 
 def unskew(W):
@@ -46,3 +49,21 @@ def world_motion(tail, q, v, R_b, p_b, u_b, omega_b):
     omega = (omega_b + w) @ R_b.T
     I = np.array([R_b @ Ij @ R_b.T for Ij in inertias(tail, R)])
     return x, x_dot, omega, I
+
+
+def system(tail, body, q, v, orientation, velocity, omega):
+    """World-frame totals of tail and body, o_1 taken at the origin (the momenta do not
+    depend on where it is): mass, centre of mass, linear momentum and angular momentum
+    about the centre of mass."""
+    R = usrt.BasePose(orientation=orientation).rotation
+    c, c_dot, Rl, w = link_motion(tail, q, v)
+    I = inertias(tail, Rl)
+    masses = np.r_[body.mass, tail.params.mass]
+    x = np.vstack([body.com, c]) @ R.T
+    x_dot = velocity + np.vstack([np.cross(omega, body.com), np.cross(omega, c) + c_dot]) @ R.T
+    spin = np.vstack([body.inertia @ omega, [Ij @ (omega + wj) for Ij, wj in zip(I, w)]]) @ R.T
+    M = masses.sum()
+    com = masses @ x / M
+    P = masses @ x_dot
+    H = sum(np.cross(xj - com, mj * (vj - P / M)) for xj, vj, mj in zip(x, x_dot, masses)) + spin.sum(axis=0)
+    return M, com, P, H

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import usrt
-from momentum import inertias, link_motion
+from momentum import system
 
 BENT = np.r_[np.full(6, 0.25), np.full(6, -0.1)]
 TIGHT = usrt.SimulationOptions(rtol=1e-10, atol=1e-12)
@@ -20,24 +20,6 @@ def robot(scale=1.0):
     m = 4.0
     inertia = m / 12 * np.array([0.20 ** 2 + 0.40 ** 2, 0.12 ** 2 + 0.40 ** 2, 0.12 ** 2 + 0.20 ** 2])
     return usrt.Body(scale * m, scale * inertia, com=[0.01, 0.0, -0.25])
-
-
-def system(tail, body, q, v, orientation, velocity, omega):
-    """World-frame totals of tail and body: mass, centre of mass, its velocity, linear
-    momentum and angular momentum about the centre of mass (position of o_1 at the origin:
-    both are invariant to it)."""
-    R = usrt.BasePose(orientation=orientation).rotation
-    c, c_dot, Rl, w = link_motion(tail, q, v)
-    I = inertias(tail, Rl)
-    masses = np.r_[body.mass, tail.params.mass]
-    x = np.vstack([body.com, c]) @ R.T
-    x_dot = velocity + np.vstack([np.cross(omega, body.com), np.cross(omega, c) + c_dot]) @ R.T
-    spin = np.vstack([body.inertia @ omega, [Ij @ (omega + wj) for Ij, wj in zip(I, w)]]) @ R.T
-    M = masses.sum()
-    com = masses @ x / M
-    P = masses @ x_dot
-    H = sum(np.cross(xj - com, mj * (vj - P / M)) for xj, vj, mj in zip(x, x_dot, masses)) + spin.sum(axis=0)
-    return M, com, P, H
 
 
 def test_momentum_is_conserved_but_for_gravity(tail):

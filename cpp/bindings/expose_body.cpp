@@ -117,6 +117,8 @@ Omega (rad/s) and angular acceleration (rad/s^2). All zero (and level) by defaul
                              "(4,) unit quaternion w, x, y, z of R_b (world <- base)")
       .def_property_readonly("rotation", [](const BasePose& p) { return cv::to_numpy(MatrixX(p.orientation.toRotationMatrix())); },
                              "(3, 3) R_b, world <- base")
+      .def_property_readonly("rpy", [](const BasePose& p) { return numpy3(rpy_from_quaternion(p.orientation)); },
+                             "(3,) rad, the orientation's roll, pitch, yaw (pitch within +-90 degrees)")
       .def_property_readonly("position", [](const BasePose& p) { return numpy3(p.position); }, "(3,) m, o_1 in the world")
       .def_property_readonly("velocity", [](const BasePose& p) { return numpy3(p.velocity); }, "(3,) m/s, world axes")
       .def_property_readonly("acceleration", [](const BasePose& p) { return numpy3(p.acceleration); },
@@ -226,6 +228,8 @@ world axes; MuJoCo's free-joint convention) and angular velocity (rad/s, base ax
            py::arg("rpy") = py::none(), py::arg("velocity") = py::none(), py::arg("angular_velocity") = py::none())
       .def_property_readonly("position", [](const BodyState& s) { return numpy3(s.position); })
       .def_property_readonly("orientation", [](const BodyState& s) { return coefficients(s.orientation); })
+      .def_property_readonly("rpy", [](const BodyState& s) { return numpy3(rpy_from_quaternion(s.orientation)); },
+                             "(3,) rad, the orientation's roll, pitch, yaw (as BasePose.rpy)")
       .def_property_readonly("velocity", [](const BodyState& s) { return numpy3(s.velocity); })
       .def_property_readonly("angular_velocity", [](const BodyState& s) { return numpy3(s.angular_velocity); });
 

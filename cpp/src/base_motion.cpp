@@ -1,5 +1,6 @@
 #include "usrt/base_motion.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -35,6 +36,16 @@ Eigen::Quaterniond quaternion_from_rpy(double roll, double pitch, double yaw) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Vector3d::UnitX())) *
          Eigen::Quaterniond(Eigen::AngleAxisd(pitch, Vector3d::UnitY())) *
          Eigen::Quaterniond(Eigen::AngleAxisd(roll, Vector3d::UnitZ()));
+}
+
+Eigen::Vector3d rpy_from_quaternion(const Eigen::Quaterniond& q) {
+  // R = Rx(yaw) Ry(pitch) Rz(roll): its first row is (cp cr, -cp sr, sp), its last column
+  // (sp, -sy cp, cy cp)
+  const Eigen::Matrix3d R = q.normalized().toRotationMatrix();
+  const double pitch = std::asin(std::clamp(R(0, 2), -1.0, 1.0));
+  if (std::abs(R(0, 2)) > 1.0 - 1e-12)  // gimbal lock: yaw and roll turn about the same axis
+    return {std::atan2(R(1, 0), R(1, 1)), pitch, 0.0};
+  return {std::atan2(-R(0, 1), R(0, 0)), pitch, std::atan2(-R(1, 2), R(2, 2))};
 }
 
 MatrixX BaseMotion::quaternions_from_rpy(const Eigen::Ref<const MatrixX>& rpy) {

@@ -43,6 +43,25 @@ TEST(BaseMotion, RollPitchYawAreTheRobotsAboutTheBaseAxes) {
                          quaternion_from_rpy(0.1, 0, 0)).toRotationMatrix(), 1e-15));
 }
 
+TEST(BaseMotion, RollPitchYawComeBackFromTheQuaternion) {
+  std::mt19937 rng(14);
+  std::uniform_real_distribution<double> turn(-M_PI, M_PI), tip(-0.5 * M_PI, 0.5 * M_PI);
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Vector3d rpy(turn(rng), tip(rng), turn(rng));
+    const Eigen::Quaterniond q = quaternion_from_rpy(rpy[0], rpy[1], rpy[2]);
+    EXPECT_TRUE(near(rpy_from_quaternion(q), rpy, 1e-9)) << rpy.transpose();
+    EXPECT_TRUE(near(rpy_from_quaternion(Eigen::Quaterniond(-q.coeffs())), rpy, 1e-9));  // -q: the same rotation
+  }
+  // gimbal lock: pitch +-90 degrees, the rotation kept with yaw 0
+  for (double pitch : {0.5 * M_PI, -0.5 * M_PI}) {
+    const Eigen::Quaterniond q = quaternion_from_rpy(0.4, pitch, -0.7);
+    const Eigen::Vector3d back = rpy_from_quaternion(q);
+    EXPECT_NEAR(back[1], pitch, 1e-6);
+    EXPECT_EQ(back[2], 0.0);
+    EXPECT_TRUE(near(quaternion_from_rpy(back[0], back[1], back[2]).toRotationMatrix(), q.toRotationMatrix(), 1e-6));
+  }
+}
+
 TEST(BaseMotion, PassesThroughItsSamplesWithTheirRates) {
   const int samples = 401;
   const double t_end = 2.0;

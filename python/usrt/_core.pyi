@@ -398,6 +398,11 @@ class BasePose:
         (3, 3) R_b, world <- base
         """
     @property
+    def rpy(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) rad, the orientation's roll, pitch, yaw (pitch within +-90 degrees)
+        """
+    @property
     def velocity(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         (3,) m/s, world axes
@@ -474,6 +479,11 @@ class BodyState:
     @property
     def position(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
+    @property
+    def rpy(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) rad, the orientation's roll, pitch, yaw (as BasePose.rpy)
+        """
     @property
     def velocity(self) -> numpy.typing.NDArray[numpy.float64]:
         ...

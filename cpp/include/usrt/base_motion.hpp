@@ -38,6 +38,9 @@ BaseState base_state(const TailModel& model, const BasePose& pose);
 
 // The unit quaternion of roll, pitch, yaw (rad; see above).
 Eigen::Quaterniond quaternion_from_rpy(double roll, double pitch, double yaw);
+// Its inverse: (roll, pitch, yaw) with pitch in [-90, 90] degrees, roll and yaw in
+// (-180, 180]; at pitch +-90 degrees (gimbal lock) yaw is 0 and roll holds the whole turn.
+Eigen::Vector3d rpy_from_quaternion(const Eigen::Quaterniond& q);
 
 class BaseMotion {
  public:
