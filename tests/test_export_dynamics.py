@@ -214,3 +214,48 @@ def test_base_reaction_is_the_engines_body_wrench(tail, rng):
     wrench = np.r_[base_reaction(model, q, v, vdot, data=data)]
     np.testing.assert_allclose(tail.body_wrench(q, v, vdot, base=pose), wrench, rtol=0, atol=1e-10 * np.abs(wrench).max())
     assert np.abs(tail.body_wrench(q, v, vdot) - wrench).max() > 0.5   # the tilt is in it
+
+
+def test_base_reaction_on_a_moving_robot_is_the_engines_wrench_on_that_base(tail, rng):
+    """The robot's free joint given a velocity and an acceleration: MuJoCo's reaction and
+    the engine's wrench on a BasePose carrying the tail base body's motion, read from
+    MuJoCo (mj_objectVelocity, mj_objectAcceleration in the body's own axes, which are
+    usrt's base axes). MuJoCo's linear acceleration is the accelerometer's, a - g: the
+    base's A is that plus gravity in base axes."""
+    from scipy.spatial.transform import Rotation
+
+    robot = os.path.join(ROOT, "tests", "data", "quadruped", "quadruped.xml")
+    spec = mujoco.MjSpec.from_string(attach(robot, "tail_mount", os.path.join(ROOT, "tests", "data", "quadruped",
+                                                                               "combined.xml")))
+    spec.modelfiledir = os.path.join(ROOT, "tests", "data", "quadruped")
+    model = spec.compile()
+    b = TailCoordinates(model, 6).base
+    for _ in range(4):
+        data = mujoco.MjData(model)
+        quat = rng.normal(size=4)
+        data.qpos[3:7] = quat / np.linalg.norm(quat)
+        data.qvel[:6] = np.r_[rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 3)]
+        data.qacc[:6] = np.r_[rng.uniform(-10, 10, 3), rng.uniform(-30, 30, 3)]
+        q, v, vdot = rng.uniform(-0.4, 0.4, 12), rng.uniform(-3, 3, 12), rng.uniform(-40, 40, 12)
+        wrench = np.r_[base_reaction(model, q, v, vdot, data=data)]
+        # the base's motion as MuJoCo has it, with the tail in the same state
+        d = mujoco.MjData(model)
+        d.qpos[:], d.qvel[:], d.qacc[:] = data.qpos, data.qvel, data.qacc
+        TailCoordinates(model, 6).set_state(d, q, v)
+        mujoco.mj_fwdPosition(model, d)
+        mujoco.mj_fwdVelocity(model, d)
+        d.qacc[:6] = data.qacc[:6]
+        mujoco.mj_rnePostConstraint(model, d)
+        velocity, acceleration = np.zeros(6), np.zeros(6)
+        mujoco.mj_objectVelocity(model, d, mujoco.mjtObj.mjOBJ_BODY, b, velocity, 1)
+        mujoco.mj_objectAcceleration(model, d, mujoco.mjtObj.mjOBJ_BODY, b, acceleration, 1)
+        R_mujoco = d.xmat[b].reshape(3, 3)
+        g_b = R_mujoco.T @ model.opt.gravity
+        R_usrt = np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]) @ R_mujoco   # MuJoCo's z up to usrt's x
+        x, y, z, w = Rotation.from_matrix(R_usrt).as_quat()
+        pose = usrt.BasePose(orientation=[w, x, y, z], angular_velocity=velocity[:3],
+                             angular_acceleration=acceleration[:3], acceleration=acceleration[3:] + g_b)
+        np.testing.assert_allclose(tail.body_wrench(q, v, vdot, base=pose), wrench, rtol=0,
+                                   atol=1e-10 * np.abs(wrench).max())
+        still = usrt.BasePose(orientation=[w, x, y, z])
+        assert np.abs(tail.body_wrench(q, v, vdot, base=still) - wrench).max() > 0.1   # the motion is in it
