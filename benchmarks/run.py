@@ -145,14 +145,14 @@ def main():
         dynamics = extra * e["dynamic_sweep_outputs"] / (e["dynamic_sweep_ms"] * 1e3)
         print(f"body wrench, statics   {e['static_body_wrench_us']:8.4f} us   {100 * statics:.2f} % of a warm static solve "
               "(goal < 10 %)")
-        print(f"body wrench, dynamics  {extra:8.3f} us   more an output ({e['output_pass_us']:.3f} against "
-              f"{e['output_pass_before_us']:.3f} us without it): {e['dynamic_sweep_outputs']} outputs "
+        print(f"body wrench, dynamics  {extra:8.3f} us   added per output ({e['output_pass_us']:.3f} against "
+              f"{e['output_pass_before_us']:.3f} us without it); over {e['dynamic_sweep_outputs']} outputs "
               f"{100 * dynamics:.1f} % of the {e['dynamic_sweep_ms']:.2f} ms dynamic sweep (goal < 5 %)")
         ratio = e["trot_sweep_ms"] / e["dynamic_sweep_ms"]
         per_step = ratio * e["dynamic_sweep_steps"] / e["trot_sweep_steps"]
         print(f"moving base            {e['trot_sweep_ms']:8.3f} ms   the sweep on a trotting base (1 cm, 3 deg at 2 Hz): "
               f"{ratio:.2f} x the fixed base (goal <= 1.3 x); {e['trot_sweep_steps']} steps against "
-              f"{e['dynamic_sweep_steps']}, {per_step:.2f} x a step")
+              f"{e['dynamic_sweep_steps']}, {per_step:.2f} x per step")
     print(f"sweep, 501 steps       {report['python_sweep_501_steps_ms']:8.3f} ms   through usrt.Tail.static_trajectory")
     print(f"NumPy/SciPy baseline   {report['numpy_scipy_per_step_us'] / 1e3:8.3f} ms   a step "
           f"(agrees to {report['numpy_scipy_max_q_difference_rad']:.1e} rad)")
