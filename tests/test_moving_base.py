@@ -1,7 +1,7 @@
 """The tail on a base moving as prescribed (docs/model.md section 8): physics the base's
 motion must obey -- Galilean invariance, a constant acceleration as a change of gravity,
 the spin of a straight tail about its axis, the relative equilibrium of a tail on a base
-spinning about the vertical, the energy balance in the base frame -- and the joint rows
+spinning about the vertical and about the tail's axis, the energy balance in the base frame -- and the joint rows
 against a Newton-Euler pass written here, in the world, for a base on six joints."""
 
 import numpy as np
@@ -81,17 +81,20 @@ def test_a_straight_tail_spinning_about_its_axis():
                                atol=1e-5)
 
 
-def test_the_relative_equilibrium_on_a_base_spinning_about_the_vertical():
-    """A base spinning at a constant Omega about the vertical x: the damped passive tail
-    settles where springs and gravity balance the centrifugal load, the generalised force of
+@pytest.mark.parametrize("axis, g, omega", [("vertical x", 9.81, 7.0), ("tail axis z", 0.0, 5.0)])
+def test_the_relative_equilibrium_on_a_base_spinning_at_a_constant_rate(axis, g, omega):
+    """A base spinning at a constant Omega -- about the vertical x under gravity, or about
+    the tail's own axis z without it, where the extension springs alone bend the tail off
+    the axis: the damped passive tail holds where springs and gravity balance the
+    centrifugal load, the generalised force of
     V_cf = -1/2 sum (m_j |Omega x c_j|^2 + Omega^T I_j Omega), solved for here."""
-    params = usrt.Parameters(c_dmp=[0.6] * 6)
+    params = usrt.Parameters(c_dmp=[0.6] * 6, g=g)
     tail = usrt.Tail(params)
-    omega = 7.0
     t = np.linspace(0.0, 3.0, 601)
-    base = usrt.BaseMotion(t, rpy=np.c_[0 * t, 0 * t, omega * t])
+    spin = omega * t
+    W = np.array([omega, 0.0, 0.0]) if axis == "vertical x" else np.array([0.0, 0.0, omega])
+    base = usrt.BaseMotion(t, rpy=np.c_[0 * t, 0 * t, spin] if axis == "vertical x" else np.c_[spin, 0 * t, 0 * t])
     m = params.mass
-    W = np.array([omega, 0.0, 0.0])
 
     def centrifugal_potential(q):
         k = tail.kinematics(q)
@@ -104,13 +107,20 @@ def test_the_relative_equilibrium_on_a_base_spinning_about_the_vertical():
         return tail.gravity_forces(q) + tail.spring_forces(q) - grad
 
     rest = tail.solve_unloaded()
+    assert np.abs(rest.q).max() > 0.02      # bent off the spin axis at rest
     balance = root(rows, rest.q, tol=1e-13)
     assert np.abs(rows(balance.x)).max() < 1e-8, (balance.message, np.abs(rows(balance.x)).max())
-    res = tail.simulate_passive(rest.q, np.zeros(12), 3.0, np.linspace(0.0, 3.0, 31), base=base,
-                                options=usrt.SimulationOptions(rtol=1e-9, atol=1e-11))
-    assert np.abs(res.v[-1]).max() < 1e-4
-    assert np.abs(res.q[-1] - balance.x).max() < 1e-5
-    assert np.abs(balance.x - rest.q).max() > 0.02   # the spin does lift the tail
+    assert np.abs(balance.x - rest.q).max() > 0.02   # the spin does move the tail
+    options = usrt.SimulationOptions(rtol=1e-9, atol=1e-11)
+    if axis == "vertical x":   # from rest the tail settles there
+        res = tail.simulate_passive(rest.q, np.zeros(12), 3.0, np.linspace(0.0, 3.0, 31), base=base, options=options)
+        assert np.abs(res.v[-1]).max() < 1e-4
+        assert np.abs(res.q[-1] - balance.x).max() < 1e-5
+    else:   # its yaw creeps there over many seconds (Coriolis against a soft mode): started there, it stays
+        res = tail.simulate_passive(balance.x, np.zeros(12), 1.0, np.linspace(0.0, 1.0, 11), base=base, options=options)
+        assert np.abs(res.q - balance.x).max() < 1e-7 and np.abs(res.v).max() < 1e-6
+        moved = tail.simulate_passive(rest.q, np.zeros(12), 1.0, np.linspace(0.0, 1.0, 11), base=base, options=options)
+        assert np.abs(moved.q[-1] - rest.q).max() > 0.1   # while from rest it swings out
 
 
 def test_energy_in_the_base_frame_follows_the_work_of_the_fictitious_forces():
