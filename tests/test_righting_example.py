@@ -37,6 +37,7 @@ def test_the_swing_rights_the_body_by_the_momentum_balance(righting, run):
         # the tail's share alone, the body held still: the scale of what must cancel
         spin.append(system(tail, body, *row[:4], np.zeros(3))[3])
     H, spin = np.array(H), np.array(spin)
+    assert np.nanmin(result.T) > -1e-6 and len(result.events) >= 4   # cables pull only, through their switches
     assert np.abs(spin).max() > 0.01                   # kg m^2/s: the tail swings hard
     assert np.abs(H).max() < 1e-4 * np.abs(spin).max()  # and the body takes it all
     assert rpy[0] == pytest.approx([45.0, 0.0, 0.0], abs=1e-9) and tilt[0] == pytest.approx(45.0)
