@@ -6,6 +6,7 @@
 #include <pybind11/stl.h>
 
 #include "convert.hpp"
+#include "py_mount.hpp"
 #include "py_tail.hpp"
 
 namespace usrt {
@@ -81,6 +82,9 @@ iterate is never returned as an answer; status, residual and message say what ha
       .def_readonly("taut_choices", &StaticResult::taut_choices, "combinations of taut sets solved")
       .def_readonly("residual", &StaticResult::residual, "max |residual| at the answer (or the best failed attempt)")
       .def_readonly("message", &StaticResult::message)
+      .def_property_readonly("body_wrench", [](const StaticResult& r) { return cv::to_numpy(VectorX(r.body_wrench)); },
+                             "(6,) the tail's force (N) and moment (N m) on the base about o_1, base axes: its weight and "
+                             "the weight's moment (docs/model.md section 8); NaN unless converged")
       .def("__repr__",
            [](const StaticResult& r) {
              return py::str("usrt.StaticResult(status='{}', physical={}, taut={}, q={}, T={}, iterations={}, "
@@ -94,10 +98,10 @@ iterate is never returned as an answer; status, residual and message say what ha
           [](const StaticResult& r) {
             return py::make_tuple(r.q, r.T, r.delta, r.stretch, r.follower_stretch, r.taut, r.converged,
                                   static_cast<int>(r.status), r.iterations, r.taut_choices, r.residual, r.message,
-                                  r.physical);
+                                  r.physical, cv::to_numpy(VectorX(r.body_wrench)));
           },
           [](const py::tuple& t) {
-            cv::check_state(t, 13, "StaticResult");
+            cv::check_state(t, 14, "StaticResult");
             StaticResult r;
             r.q = t[0].cast<VectorX>(), r.T = t[1].cast<MatrixX>(), r.delta = t[2].cast<MatrixX>();
             r.stretch = t[3].cast<MatrixX>(), r.follower_stretch = t[4].cast<double>();
@@ -105,6 +109,7 @@ iterate is never returned as an answer; status, residual and message say what ha
             r.status = static_cast<StaticStatus>(t[7].cast<int>());
             r.iterations = t[8].cast<int>(), r.taut_choices = t[9].cast<int>(), r.residual = t[10].cast<double>();
             r.message = t[11].cast<std::string>(), r.physical = t[12].cast<bool>();
+            r.body_wrench = t[13].cast<VectorX>();
             return r;
           }));
 
@@ -138,6 +143,8 @@ iterate is never returned as an answer; status, residual and message say what ha
                                return a;
                              })
       .def_property_readonly("residual", [](const PyTrajectory& r) { return cv::to_numpy(r.traj.residual); })
+      .def_property_readonly("body_wrench", [](const PyTrajectory& r) { return cv::to_numpy(r.traj.body_wrench); },
+                             "(steps, 6) the tail's force (N) and moment (N m) on the base, as StaticResult.body_wrench")
       .def_property_readonly("failed_steps", [](const PyTrajectory& r) { return r.traj.failed_steps; })
       .def("__len__", [](const PyTrajectory& r) { return r.traj.q.rows(); })
       .def("__repr__",
@@ -151,16 +158,16 @@ iterate is never returned as an answer; status, residual and message say what ha
             std::vector<int> status;
             for (StaticStatus x : r.traj.status) status.push_back(static_cast<int>(x));
             return py::make_tuple(r.traj.q, r.traj.T, r.traj.taut, status, r.traj.iterations, r.traj.residual,
-                                  r.traj.failed_steps, r.n_segments);
+                                  r.traj.failed_steps, r.n_segments, r.traj.body_wrench);
           },
           [](const py::tuple& t) {
-            cv::check_state(t, 8, "StaticTrajectory");
+            cv::check_state(t, 9, "StaticTrajectory");
             PyTrajectory r{StaticTrajectory(), t[7].cast<int>()};
             r.traj.q = t[0].cast<MatrixX>(), r.traj.T = t[1].cast<MatrixX>();
             r.traj.taut = t[2].cast<Eigen::MatrixXi>();
             for (int x : t[3].cast<std::vector<int>>()) r.traj.status.push_back(static_cast<StaticStatus>(x));
             r.traj.iterations = t[4].cast<Eigen::VectorXi>(), r.traj.residual = t[5].cast<VectorX>();
-            r.traj.failed_steps = t[6].cast<int>();
+            r.traj.failed_steps = t[6].cast<int>(), r.traj.body_wrench = t[8].cast<MatrixX>();
             return r;
           }));
 
@@ -173,20 +180,23 @@ iterate is never returned as an answer; status, residual and message say what ha
       });
   tail.def(
       "solve_static",
-      [](PyTail& t, const py::handle& delta_des, const py::object& q0, const py::object& T0, const py::object& taut) {
+      [](PyTail& t, const py::handle& delta_des, const py::object& q0, const py::object& T0, const py::object& taut,
+         const py::object& base) {
         const TailModel& mdl = *t.model;
         const MatrixX d = cv::matrix(delta_des, "delta_des", kCablesPerSegment, mdl.n_segments);
+        const BaseState ground = py_mount::still_base(mdl, base);
         const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_taut = !taut.is_none();
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
         const MatrixX mT0 = has_T0 ? cv::matrix(T0, "T0", kCablesPerSegment, mdl.n_segments) : MatrixX();
         const std::vector<int> f = has_taut ? cv::taut_masks(taut, mdl.n_segments, "taut") : std::vector<int>();
         py::gil_scoped_release release;
         std::lock_guard<std::mutex> lock(t.solver_mutex);
+        t.solver.set_base(ground);
         if (has_taut) return t.solver.solve_fixed(d, f, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
         return t.solver.solve(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
       },
       py::arg("delta_des"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("taut") = py::none(),
-      R"doc(
+      py::arg("base") = py::none(), R"doc(
 Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
 
 Usually two cables of each segment are taut (T >= 0, delta(q) = delta_des) and the
@@ -198,23 +208,30 @@ a segment hangs on one cable or none, its slack cables not stretched
 (delta(q) <= delta_des). With taut (one tuple of cable numbers per
 segment, e.g. ((1, 2), (2, 3)); (3,), () or (1, 2, 3) too) only that choice is solved and
 result.physical says whether it holds.
-q0 (nq,) and T0 (3, n_segments) are the initial guess.
+q0 (nq,) and T0 (3, n_segments) are the initial guess. base: a still, tilted base (a
+BasePose or BaseMotion.still): statics sees its gravity direction; a base that moves is
+refused (ValueError).
 )doc");
   tail.def(
       "solve_unloaded",
-      [](PyTail& t, const py::object& q0) {
+      [](PyTail& t, const py::object& q0, const py::object& base) {
+        const BaseState ground = py_mount::still_base(*t.model, base);
         const bool has_q0 = !q0.is_none();
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", t.model->nq) : VectorX();
         py::gil_scoped_release release;
         std::lock_guard<std::mutex> lock(t.solver_mutex);
+        t.solver.set_base(ground);
         return t.solver.solve_unloaded(has_q0 ? &vq0 : nullptr);
       },
-      py::arg("q0") = py::none(), "Equilibrium with all tensions zero: the 2n joint rows in q.");
+      py::arg("q0") = py::none(), py::arg("base") = py::none(),
+      "Equilibrium with all tensions zero: the 2n joint rows in q; base a still, tilted base as in solve_static.");
   tail.def(
       "static_trajectory",
-      [](PyTail& t, const py::handle& seq, const py::object& q0, const py::object& T0, const py::object& taut) {
+      [](PyTail& t, const py::handle& seq, const py::object& q0, const py::object& T0, const py::object& taut,
+         const py::object& base) {
         const TailModel& mdl = *t.model;
         const MatrixX d = cv::stack(seq, "delta_des_seq", kCablesPerSegment, mdl.n_segments);
+        const BaseState ground = py_mount::still_base(mdl, base);
         const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_taut = !taut.is_none();
         if (has_T0 != has_taut) throw py::value_error("T0 and taut: give both or neither");
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
@@ -224,18 +241,20 @@ q0 (nq,) and T0 (3, n_segments) are the initial guess.
         {
           py::gil_scoped_release release;
           std::lock_guard<std::mutex> lock(t.solver_mutex);
+          t.solver.set_base(ground);
           out.traj = t.solver.solve_trajectory(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr,
                                                has_taut ? &taut0 : nullptr);
         }
         return out;
       },
       py::arg("delta_des_seq"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("taut") = py::none(),
-      R"doc(
+      py::arg("base") = py::none(), R"doc(
 Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches the
 taut sets; each later step starts from the previous converged one and changes the set
 where a taut cable would push (it hands over to the slack one) or a slack one would
 stretch. Failed steps are NaN with their status. q0, T0 and taut (the last step of an
-earlier call) continue a trajectory without a new search.
+earlier call) continue a trajectory without a new search. base: a still, tilted base, as
+in solve_static.
 )doc");
 }
 

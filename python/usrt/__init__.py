@@ -8,6 +8,10 @@ one in the browser.
 
 from usrt._core import (
     DEFAULT_K_CP,
+    BaseMotion,
+    BasePose,
+    Body,
+    BodyState,
     ElasticPlant,
     Parameters,
     SimulationOptions,
@@ -27,6 +31,10 @@ from usrt.errors import (BringUpError, ControlError, DriveFault, InputError, Int
                          UsrtError)
 
 __all__ = [
+    "BaseMotion",
+    "BasePose",
+    "Body",
+    "BodyState",
     "BringUpError",
     "ControlError",
     "DEFAULT_K_CP",
