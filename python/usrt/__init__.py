@@ -2,7 +2,8 @@
 
 The C++ engine lives in :mod:`usrt._core`; this package re-exports it, with
 :class:`usrt.Tail` its Python face (errors, pickling), and adds :func:`usrt.run`, which
-solves a trajectory into a :class:`usrt.Solution`.
+solves a trajectory into a :class:`usrt.Solution`, :func:`usrt.envelope` (what the tail can
+do at each frequency and direction) and :func:`usrt.linearize` (its small-signal model).
 """
 
 from usrt._core import (
@@ -26,6 +27,7 @@ from usrt import springs
 from usrt.tail import Tail
 from usrt.solution import Solution
 from usrt.run_trajectory import run
+from usrt.capability import envelope, linearize
 from usrt.errors import (BringUpError, ControlError, DriveFault, InputError, Interrupted, SimulationError, SolverError,
                          UsrtError)
 
@@ -56,4 +58,6 @@ __all__ = [
     "run",
     "springs",
     "__version__",
+    "envelope",
+    "linearize",
 ]

@@ -1,0 +1,52 @@
+"""What ``usrt-envelope`` and ``usrt-sweep`` share: the options that say where the runs go
+(:mod:`usrt.fan_out`), the error line, and SIGINT/SIGTERM as a stop that keeps the
+finished rows (both write them as they complete)."""
+
+import signal
+import sys
+import threading
+
+from usrt.errors import InputError
+
+
+def add_fan_out_arguments(p):
+    g = p.add_argument_group("where the runs go (Dask)")
+    g.add_argument("--workers", type=int, metavar="N",
+                   help="a LocalCluster of N worker processes (default: one per core); 0 runs serially, here")
+    g.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster's scheduler, e.g. tcp://host:8786")
+
+
+def check_fan_out(args):
+    if args.workers is not None and args.workers < 0:
+        raise InputError(f"--workers {args.workers}: expected a whole number >= 0")
+    if args.workers is not None and args.scheduler is not None:
+        raise InputError("--workers and --scheduler: a cluster given by its scheduler has its own workers")
+
+
+def fail(prog, message):
+    print(f"{prog}: error: {message}", file=sys.stderr)
+    return 2
+
+
+class _Terminated(Exception):
+    pass
+
+
+def _terminate(signum, frame):
+    raise _Terminated()
+
+
+def run_stoppable(prog, body, where):
+    """body() with SIGTERM unwinding like Ctrl-C; either one ends it with one line naming
+    ``where`` the finished rows are, and 128 + the signal's number."""
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if main else None
+    try:
+        return body()
+    except (KeyboardInterrupt, _Terminated) as e:
+        signum = signal.SIGINT if isinstance(e, KeyboardInterrupt) else signal.SIGTERM
+        print(f"{prog}: {signal.Signals(signum).name}: stopped; the finished rows are in {where}", file=sys.stderr)
+        return 128 + signum
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)

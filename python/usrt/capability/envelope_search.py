@@ -1,0 +1,207 @@
+"""The capability envelope: for each frequency and bending direction, the largest
+sinusoidal bend (:mod:`usrt.capability.sinusoid`) the motors can follow within their
+torque, speed, acceleration and position limits and the joints within their stops, found
+by dynamic simulation, with the body moment it makes, the tip's amplitude and the
+constraint that stops it going further.
+
+The amplitudes are searched by bisection over the given, increasing list: an amplitude is
+feasible when every constraint's fraction of its limit is at most 1 and the simulation
+succeeds; a larger amplitude is taken to ask more of every constraint. The limiting
+constraint is the one the next amplitude up breaks ("none": the largest amplitude given
+is feasible; "simulation": the dynamic model failed there).
+
+Each (frequency, direction) cell is an independent task (:mod:`usrt.fan_out`)."""
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Dict, List
+
+import numpy as np
+
+from usrt.capability import motor_limits, sinusoid
+from usrt.errors import InputError, SimulationError
+from usrt.fan_out import run_all
+from usrt.plain_form import module_fields, module_from, parameters_fields
+from usrt.result_table import digest
+
+COLUMNS = (["cell", "key", "frequency_hz", "direction_deg", "status", "amplitude_deg", "cable_amplitude_m",
+            "peak_moment_Nm", "rms_moment_Nm", "peak_total_moment_Nm", "tip_amplitude_m", "limiting",
+            "limiting_detail"] + [f"{c}_use" for c in motor_limits.CONSTRAINTS] + ["simulations", "error"])
+
+
+def envelope_cell(task):
+    """One (frequency, direction) cell: a row of COLUMNS (its numbers SI but the angles, in degrees)."""
+    from usrt import _core, Tail
+
+    tail = Tail(_core.Parameters(**task["params"]))
+    module = module_from(task["module"])
+    cycles = sinusoid.Cycles(**task["cycles"])
+    options = _core.SimulationOptions(rtol=task["rtol"], atol=task["atol"])
+    amplitudes = task["amplitudes"]
+    f, d = task["frequency_hz"], task["direction"]
+    tried = {}
+
+    def attempt(i):
+        if i not in tried:
+            try:
+                run = sinusoid.simulate(tail, module, f, d, amplitudes[i], cycles, options)
+                name, broken = motor_limits.binding(run.usage)
+                tried[i] = (run, name if broken else None, None)
+            except SimulationError as e:
+                tried[i] = (None, "simulation", str(e))
+        return tried[i]
+
+    lo, hi = -1, len(amplitudes)   # amplitudes[lo] feasible (none yet), amplitudes[hi] not (none given)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if attempt(mid)[1] is None:
+            lo = mid
+        else:
+            hi = mid
+    row = {c: None for c in COLUMNS}
+    row.update(cell=task["cell"], key=task["key"], frequency_hz=f, direction_deg=math.degrees(d), status="ok",
+               simulations=len(tried), error="")
+    if hi == len(amplitudes):
+        row.update(limiting="none", limiting_detail=f"the largest amplitude given, {math.degrees(amplitudes[-1]):g} "
+                   "deg, is feasible")
+    else:
+        run, name, message = attempt(hi)
+        if name == "simulation":
+            row.update(limiting="simulation", limiting_detail=f"at {math.degrees(amplitudes[hi]):g} deg: {message}")
+        else:
+            u = run.usage[name]
+            row.update(limiting=name, limiting_detail=f"at {math.degrees(amplitudes[hi]):g} deg: {u['where']} "
+                       f"{u['value']:.4g} {u['unit']} against {u['limit']:.4g}")
+    if lo < 0:
+        row.update(amplitude_deg=math.nan, cable_amplitude_m=math.nan, peak_moment_Nm=math.nan,
+                   rms_moment_Nm=math.nan, peak_total_moment_Nm=math.nan, tip_amplitude_m=math.nan,
+                   **{f"{c}_use": math.nan for c in motor_limits.CONSTRAINTS})
+        return row
+    run = attempt(lo)[0]
+    row.update(amplitude_deg=math.degrees(amplitudes[lo]), cable_amplitude_m=run.cable_amplitude,
+               peak_moment_Nm=run.peak_moment, rms_moment_Nm=run.rms_moment,
+               peak_total_moment_Nm=run.peak_total_moment, tip_amplitude_m=run.tip_amplitude,
+               **{f"{c}_use": run.usage[c]["fraction"] for c in motor_limits.CONSTRAINTS})
+    return row
+
+
+@dataclass
+class Envelope:
+    """The envelope's rows (COLUMNS, one per frequency x direction, frequency-major) and
+    the settings they came from."""
+
+    rows: List[Dict] = field(default_factory=list)
+    settings: Dict = field(default_factory=dict)
+
+    def column(self, name):
+        return np.array([r[name] for r in self.rows], dtype=float if name not in ("status", "limiting",
+                                                                                  "limiting_detail", "error",
+                                                                                  "key") else object)
+
+    def grid(self, name):
+        """(frequencies, directions) array of a numeric column."""
+        nf, nd = len(self.settings["frequencies_hz"]), len(self.settings["directions_deg"])
+        return self.column(name).reshape(nf, nd)
+
+
+def _checked(name, values, positive=True, increasing=False):
+    a = np.atleast_1d(np.asarray(values, dtype=float)) if not isinstance(values, str) else None
+    if a is None or a.ndim != 1 or not len(a) or not np.isfinite(a).all():
+        raise InputError(f"{name}: expected a non-empty list of finite numbers, got {values!r}")
+    if positive and (a <= 0).any():
+        raise InputError(f"{name}: every value must be > 0, got {a[a <= 0][0]:g}")
+    if increasing and (np.diff(a) <= 0).any():
+        raise InputError(f"{name}: must be strictly increasing (the search bisects it)")
+    return a
+
+
+def tasks(params, module, frequencies, directions, amplitudes, cycles=None, rtol=1e-6, atol=1e-8):
+    """The cells' tasks, ``[(cell, task)]``: plain values (see :mod:`usrt.fan_out`)."""
+    f = _checked("frequencies", frequencies)
+    d = _checked("directions", directions, positive=False)
+    a = _checked("amplitudes", amplitudes, increasing=True)
+    cycles = cycles or sinusoid.Cycles()
+    if a[-1] >= math.pi / 2:
+        raise InputError(f"amplitudes: {a[-1]:g} rad bends each joint past 90 degrees")
+    common = {"params": parameters_fields(params), "module": module_fields(module), "amplitudes": a.tolist(),
+              "cycles": asdict(cycles), "rtol": float(rtol), "atol": float(atol)}
+    out = []
+    for i, fi in enumerate(f):
+        for j, dj in enumerate(d):
+            task = dict(common, frequency_hz=float(fi), direction=float(dj))
+            task["key"] = digest(task)
+            task["cell"] = i * len(d) + j
+            out.append((task["cell"], task))
+    return out
+
+
+def envelope(params=None, module=None, frequencies=(0.5, 1.0, 2.0, 4.0), directions=(0.0, math.pi / 2),
+             amplitudes=None, cycles=None, rtol=1e-6, atol=1e-8, workers=0, scheduler=None, progress=None,
+             table=None):
+    """The capability envelope of the tail (``params``: Parameters, default the spec's)
+    on ``module`` (an ActuationModule, default six default motors), at ``frequencies``
+    (Hz) x bending ``directions`` (rad, from up towards positive theta, see
+    :func:`usrt.capability.small_signal.bend_direction`), searching ``amplitudes`` (rad
+    of bend per joint, increasing; default 1 to 35 degrees by 2).
+
+    ``workers``/``scheduler``: where the cells run (:func:`usrt.fan_out.run_all`; default
+    serially, here). ``table``: a :class:`usrt.result_table.ResultTable` the rows are written
+    to as they complete, and whose finished rows are not run again.
+
+    :raises InputError: a bad list or setting.
+    """
+    from usrt import _core
+    from usrt.run_trajectory import actuation_module
+
+    params = _core.Parameters() if params is None else params
+    module = actuation_module(module, params.n_segments)
+    if amplitudes is None:
+        amplitudes = np.radians(np.arange(1.0, 35.0, 2.0))
+    work = tasks(params, module, frequencies, directions, amplitudes, cycles, rtol, atol)
+    done = table.resume([t["key"] for _, t in work]) if table is not None else set()
+    rows = {}
+    if table is not None:
+        for cell, task in work:
+            if task["key"] in done:
+                table.rows[task["key"]]["cell"] = str(cell)   # (its place in this grid)
+                rows[cell] = _typed(table.rows[task["key"]])
+    pending = [(c, t) for c, t in work if c not in rows]
+    by_cell = dict(work)
+    try:
+        for outcome in run_all(envelope_cell, pending, workers=workers, scheduler=scheduler, progress=progress):
+            row = outcome.value if outcome.error is None else _failed_row(by_cell[outcome.key], outcome.error)
+            rows[outcome.key] = row
+            if table is not None:
+                table.add(row)
+    finally:
+        if table is not None:
+            table.flush()
+    settings = {"frequencies_hz": [float(x) for x in np.atleast_1d(frequencies)],
+                "directions_deg": [math.degrees(x) for x in np.atleast_1d(directions)],
+                "amplitudes_deg": [math.degrees(x) for x in np.atleast_1d(amplitudes)],
+                "cycles": asdict(cycles or sinusoid.Cycles()), "rtol": rtol, "atol": atol}
+    return Envelope(rows=[rows[c] for c, _ in work], settings=settings)
+
+
+def _failed_row(task, error):
+    row = {c: math.nan for c in COLUMNS}
+    row.update(cell=task["cell"], key=task["key"], frequency_hz=task["frequency_hz"],
+               direction_deg=math.degrees(task["direction"]), status="error", limiting="", limiting_detail="",
+               simulations=0, error=error)
+    return row
+
+
+_TEXT = ("key", "status", "limiting", "limiting_detail", "error")
+
+
+def _typed(row):
+    """A row read back from the table, its numbers numbers again."""
+    out = {}
+    for c, v in row.items():
+        if c in _TEXT:
+            out[c] = v
+        elif c in ("cell", "simulations"):
+            out[c] = int(v) if v not in ("", "nan") else 0
+        else:
+            out[c] = float(v) if v != "" else math.nan
+    return out

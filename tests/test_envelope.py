@@ -1,0 +1,114 @@
+"""The capability envelope: the limiting constraint is the one that binds (raising the
+torque limit raises the envelope where torque limited it and nowhere else), the reported
+figures are the simulated run's, the cells are the same serially and on Dask, and
+usrt-envelope writes its table, JSON and figure, resuming a finished table."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+import usrt
+from usrt.capability import sinusoid
+from usrt.capability.cli import main as envelope_main
+from usrt.control import ActuationModule, Motor
+from usrt.errors import InputError
+
+from helpers import run_main
+
+YAW = math.radians(90.0)
+QUICK = sinusoid.Cycles(ramp=1, settle=1, measure=1, samples=48)
+AMPLITUDES = np.radians([2.0, 6.0, 10.0, 14.0, 18.0])
+
+
+def module(torque_limit, velocity_limit=200.0):
+    return ActuationModule(motors=[Motor(name=f"m{3 * (k - 1) + j}", segment=k, cable=j, torque_limit=torque_limit,
+                                         velocity_limit=velocity_limit) for k in (1, 2) for j in (1, 2, 3)])
+
+
+def quick_envelope(m, **kw):
+    return usrt.envelope(usrt.Parameters(), m, frequencies=[0.5, 1.0], directions=[YAW], amplitudes=AMPLITUDES,
+                         cycles=QUICK, rtol=1e-8, atol=1e-10, **kw)
+
+
+@pytest.fixture(scope="module")
+def tight():
+    # 0.025 N m holds 25 N on the 10 mm spool through the 10:1 gearbox; 200 rad/s is 0.2 m/s of cable
+    return quick_envelope(module(0.025))
+
+
+def test_raising_the_torque_limit_raises_the_envelope_only_where_torque_limited_it(tight):
+    slow, fast = tight.rows
+    assert slow["limiting"] == "torque" and fast["limiting"] == "speed", (slow["limiting_detail"],
+                                                                          fast["limiting_detail"])
+    assert slow["torque_use"] <= 1.0 and fast["speed_use"] <= 1.0
+    loose = quick_envelope(module(0.25))
+    slow2, fast2 = loose.rows
+    assert slow2["amplitude_deg"] > slow["amplitude_deg"]
+    assert slow2["limiting"] != "torque"
+    for name in ("amplitude_deg", "peak_moment_Nm", "rms_moment_Nm", "tip_amplitude_m", "speed_use"):
+        assert fast2[name] == fast[name], name
+    assert fast2["limiting"] == "speed"
+    # the torque fractions scale with the limit alone: the same runs, read against another limit
+    assert fast2["torque_use"] == pytest.approx(fast["torque_use"] / 10, rel=1e-12)
+
+
+def test_a_cell_reports_the_runs_own_figures(tight):
+    slow = tight.rows[0]
+    tail = usrt.Tail()
+    run = sinusoid.simulate(tail, module(0.025), 0.5, YAW, math.radians(slow["amplitude_deg"]), QUICK,
+                            usrt.SimulationOptions(rtol=1e-8, atol=1e-10))
+    assert slow["peak_moment_Nm"] == run.peak_moment and slow["tip_amplitude_m"] == run.tip_amplitude
+    # the motor torque is the largest tension times spool radius over gear ratio (no friction: tie-off tension)
+    t = np.linspace(0.0, QUICK.total / 0.5, int(round(QUICK.total * QUICK.samples)) + 1)
+    _, delta, _, _ = sinusoid.commanded(tail, 0.5, YAW, math.radians(slow["amplitude_deg"]), QUICK, t)
+    T = tail.simulate(usrt.Trajectory(t, delta_des=delta), t, options=usrt.SimulationOptions(rtol=1e-8, atol=1e-10)).T
+    assert slow["torque_use"] == pytest.approx(T.max() * 0.010 / 10.0 / 0.025, rel=1e-12)
+    # the oscillating moment's peak is at least its RMS, and near sqrt(2) of it for a near-sinusoid
+    assert run.rms_moment <= run.peak_moment <= 1.5 * run.rms_moment
+
+
+def test_the_commanded_rates_are_the_displacements_derivatives():
+    tail = usrt.Tail()
+    t = np.linspace(0.0, 2.0, 4001)
+    q, delta, rate, acc = sinusoid.commanded(tail, 1.0, math.radians(30.0), math.radians(20.0), sinusoid.Cycles(), t)
+    dt = t[1] - t[0]
+    np.testing.assert_allclose(rate[1:-1], (delta[2:] - delta[:-2]) / (2 * dt), atol=1e-6)
+    np.testing.assert_allclose(acc[1:-1], (rate[2:] - rate[:-2]) / (2 * dt), atol=1e-4)
+    assert np.abs(q[0]).max() == 0.0 and np.abs(rate[0]).max() == 0.0   # eased in from rest
+
+
+def test_bad_lists_are_refused():
+    with pytest.raises(InputError, match="amplitudes: must be strictly increasing"):
+        usrt.envelope(amplitudes=[0.2, 0.1])
+    with pytest.raises(InputError, match="frequencies: every value must be > 0"):
+        usrt.envelope(frequencies=[0.0])
+
+
+def test_the_cells_are_the_same_on_two_dask_workers(dask_scheduler, tight):
+    on_dask = quick_envelope(module(0.025), scheduler=dask_scheduler)
+    for a, b in zip(tight.rows, on_dask.rows):
+        assert a.keys() == b.keys()
+        for k in a:
+            assert a[k] == b[k] or (isinstance(a[k], float) and math.isnan(a[k]) and math.isnan(b[k])), k
+
+
+def test_usrt_envelope_writes_and_resumes(tmp_path):
+    out = tmp_path / "env"
+    args = ["--frequencies", "1", "--directions-deg", "0,90", "--amplitudes-deg", "2,4", "--cycles", "1,1,1",
+            "--workers", "0", "--out", out, "--plot", "--rtol", "1e-8", "--atol", "1e-10"]
+    r = run_main(envelope_main, *args)
+    assert r.returncode == 0, r.stderr
+    with open(out / "envelope.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [(float(x["frequency_hz"]), float(x["direction_deg"])) for x in rows] == [(1.0, 0.0), (1.0, 90.0)]
+    summary = json.loads((out / "envelope.json").read_text())
+    assert len(summary["cells"]) == 2 and summary["small_signal"]["modes"]
+    assert (out / "envelope.png").stat().st_size > 10_000
+    before = (out / "envelope.csv").read_text()
+    again = run_main(envelope_main, *args)
+    assert again.returncode == 0 and (out / "envelope.csv").read_text() == before
+    other = run_main(envelope_main, *(args[:5] + ["2,6"] + args[6:]))
+    assert other.returncode == 2 and "other settings" in other.stderr
