@@ -39,16 +39,21 @@ def envelope_figure(path, envelope, linear=None):
     if linear is not None:
         ax.plot([], [], "--", color="k", lw=0.8, label="small-signal model")
     ax.set_xscale("log")
+    ax.set_xticks(freqs)
+    ax.set_xticklabels([f"{f:g}" for f in freqs])
+    ax.minorticks_off()
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("peak oscillating |M_b| (N m)")
     ax.set_title("largest body moment the motors can make")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, ncol=2, loc="upper left")
     missing = int((~np.isfinite(peak)).sum())
     if missing:
         ax.text(0.02, 0.02, f"{missing} cell(s) without a feasible amplitude (not drawn)", transform=ax.transAxes,
                 fontsize=8, color="#d62728")
     pax = fig.add_subplot(1, 2, 2, projection="polar")
+    pax.set_theta_zero_location("N")   # up at the top, positive theta (towards -y) clockwise
+    pax.set_theta_direction(-1)
     if len(dirs) > 1:
         closed = np.append(np.radians(dirs), math.radians(dirs[0]) + 2 * math.pi) if dirs[-1] - dirs[0] >= 180 \
             else np.radians(dirs)
