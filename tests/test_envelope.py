@@ -80,6 +80,20 @@ def test_the_commanded_rates_are_the_displacements_derivatives():
     assert np.abs(q[0]).max() == 0.0 and np.abs(rate[0]).max() == 0.0   # eased in from rest
 
 
+def test_a_bend_and_its_mirror_image_make_the_mirrored_wrench():
+    # the tail is symmetric about its x-z plane (cables 2 and 3 swap): a bend towards -y and its
+    # mirror towards +y give F_y, M_x and M_z of opposite signs, the rest equal
+    tail, m = usrt.Tail(), module(0.5, 600.0)
+    options = usrt.SimulationOptions(rtol=1e-8, atol=1e-10)
+    a = sinusoid.simulate(tail, m, 1.0, math.radians(60.0), math.radians(6.0), QUICK, options)
+    b = sinusoid.simulate(tail, m, 1.0, math.radians(-60.0), math.radians(6.0), QUICK, options)
+    mirror = np.array([1, -1, 1, -1, 1, -1])
+    np.testing.assert_allclose(a.body_wrench, b.body_wrench * mirror, rtol=0, atol=1e-4 * np.abs(a.body_wrench).max())
+    assert a.peak_moment == pytest.approx(b.peak_moment, rel=1e-5)
+    for c in a.usage:
+        assert a.usage[c]["fraction"] == pytest.approx(b.usage[c]["fraction"], rel=1e-6), c
+
+
 def test_bad_lists_are_refused():
     with pytest.raises(InputError, match="amplitudes: must be strictly increasing"):
         usrt.envelope(amplitudes=[0.2, 0.1])
@@ -108,7 +122,8 @@ def test_usrt_envelope_writes_and_resumes(tmp_path):
     assert len(summary["cells"]) == 2 and summary["small_signal"]["modes"]
     assert (out / "envelope.png").stat().st_size > 10_000
     before = (out / "envelope.csv").read_text()
+    args.remove("--plot")
     again = run_main(envelope_main, *args)
     assert again.returncode == 0 and (out / "envelope.csv").read_text() == before
-    other = run_main(envelope_main, *(args[:5] + ["2,6"] + args[6:]))
+    other = run_main(envelope_main, *[("2,6" if a == "2,4" else a) for a in args])
     assert other.returncode == 2 and "other settings" in other.stderr

@@ -47,9 +47,20 @@ def toml_blocks():
 
 @pytest.mark.parametrize("text", toml_blocks())
 def test_module_file_examples_load(text, tmp_path):
-    """Every TOML example is a module file usrt-run accepts as it stands."""
+    """Every TOML example is a module file usrt-run accepts as it stands, or a design file
+    usrt-sweep does (beside the example trajectories it names)."""
     from usrt.control import ActuationModule
 
+    if text.startswith("model") or "trajectories" in text:
+        import shutil
+
+        from usrt.design_sweep import load_design
+
+        for name in re.findall(r'"([^"]+\.csv)"', text):
+            shutil.copy(os.path.join(ROOT, "examples", name), tmp_path / name)
+        (tmp_path / "design.toml").write_text(text)
+        assert load_design(str(tmp_path / "design.toml")).designs()
+        return
     path = tmp_path / "module.toml"
     path.write_text(text)
     module = ActuationModule.from_toml(str(path))

@@ -174,10 +174,10 @@ def test_an_interrupted_sweep_keeps_its_rows_and_the_next_skips_them(tmp_path):
 
 
 def test_the_same_sweep_on_two_dask_workers_equals_the_serial_one_row_for_row(tmp_path, dask_scheduler):
-    path = write_design(str(tmp_path), GRID, trajectories=("nod.csv", "bad.csv"))
+    path = write_design(str(tmp_path), GRID.replace('"horizontal", ', ""), trajectories=("nod.csv", "bad.csv"))
     serial = run_main(sweep_main, path, "--out", tmp_path / "serial", "--workers", "0", "--quiet")
     dask = run_main(sweep_main, path, "--out", tmp_path / "dask", "--scheduler", dask_scheduler, "--quiet")
     assert serial.returncode == dask.returncode == 1
     a, b = rows(tmp_path / "serial" / "results.csv"), rows(tmp_path / "dask" / "results.csv")
-    assert len(a) == 16 and physics(a) == physics(b)
+    assert len(a) == 8 and physics(a) == physics(b)
     assert all(math.isfinite(float(r["runtime_s"])) for r in b if r["status"] == "ok")

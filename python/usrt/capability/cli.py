@@ -65,8 +65,8 @@ def build_parser():
                    help="bend per joint to search, degrees, increasing (default 1:33:2)")
     p.add_argument("--cycles", type=cycles_arg, default=sinusoid.Cycles(), metavar="RAMP,SETTLE,MEASURE",
                    help="periods eased in, left to settle and measured (default 1,1,2)")
-    p.add_argument("--rtol", type=float, default=1e-6, help="dynamic model's relative tolerance (default 1e-6)")
-    p.add_argument("--atol", type=float, default=1e-8, help="dynamic model's absolute tolerance (default 1e-8)")
+    p.add_argument("--rtol", type=float, default=1e-8, help="dynamic model's relative tolerance (default 1e-8)")
+    p.add_argument("--atol", type=float, default=1e-10, help="dynamic model's absolute tolerance (default 1e-10)")
     p.add_argument("--out", metavar="DIR", default=os.path.join("usrt-out", "envelope"),
                    help="output folder (default usrt-out/envelope); its envelope.csv is resumed")
     p.add_argument("--plot", action="store_true", help="write envelope.png")
@@ -137,7 +137,9 @@ def _main(args, argv):
         "settings": env.settings, "parameters": {k: (v.tolist() if isinstance(v, np.ndarray) else v)
                                                  for k, v in p.to_dict().items()},
         "springs": args.springs, "module": os.path.abspath(args.module) if args.module else None,
-        "cells": env.rows, "small_signal": linear})
+        "cells": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in r.items()}
+                  for r in env.rows],
+        "small_signal": linear})
     if args.plot:
         from usrt.capability.figures import envelope_figure
 

@@ -115,7 +115,7 @@ def _checked(name, values, positive=True, increasing=False):
     return a
 
 
-def tasks(params, module, frequencies, directions, amplitudes, cycles=None, rtol=1e-6, atol=1e-8):
+def tasks(params, module, frequencies, directions, amplitudes, cycles=None, rtol=1e-8, atol=1e-10):
     """The cells' tasks, ``[(cell, task)]``: plain values (see :mod:`usrt.fan_out`)."""
     f = _checked("frequencies", frequencies)
     d = _checked("directions", directions, positive=False)
@@ -136,7 +136,7 @@ def tasks(params, module, frequencies, directions, amplitudes, cycles=None, rtol
 
 
 def envelope(params=None, module=None, frequencies=(0.5, 1.0, 2.0, 4.0), directions=(0.0, math.pi / 2),
-             amplitudes=None, cycles=None, rtol=1e-6, atol=1e-8, workers=0, scheduler=None, progress=None,
+             amplitudes=None, cycles=None, rtol=1e-8, atol=1e-10, workers=0, scheduler=None, progress=None,
              table=None):
     """The capability envelope of the tail (``params``: Parameters, default the spec's)
     on ``module`` (an ActuationModule, default six default motors), at ``frequencies``
@@ -144,6 +144,8 @@ def envelope(params=None, module=None, frequencies=(0.5, 1.0, 2.0, 4.0), directi
     :func:`usrt.capability.small_signal.bend_direction`), searching ``amplitudes`` (rad
     of bend per joint, increasing; default 1 to 35 degrees by 2).
 
+    ``rtol``, ``atol``: the dynamic model's tolerances, tighter than usrt.run's defaults: the
+    taut-set switches of a fast bend continue at them where they stop at 1e-6.
     ``workers``/``scheduler``: where the cells run (:func:`usrt.fan_out.run_all`; default
     serially, here). ``table``: a :class:`usrt.result_table.ResultTable` the rows are written
     to as they complete, and whose finished rows are not run again.
