@@ -59,3 +59,20 @@ def csv_comments(path):
     """The # lines of a usrt CSV file, without the #."""
     with open(path, newline="") as f:
         return [line[1:].strip() for line in f if line.startswith("#")]
+
+
+def realtime_priority():
+    """SCHED_FIFO priority 1 for the tests' real-time CAN runs where this process may have
+    it, else None: a real-time run is meant to run so, and the suite shares its machine."""
+    from usrt.control.scheduling import check_realtime
+    from usrt.errors import InputError
+
+    try:
+        check_realtime(1)
+        return 1
+    except InputError:
+        return None
+
+
+RT_PRIORITY = realtime_priority()
+RT_ARGS = ["--rt-priority", str(RT_PRIORITY)] if RT_PRIORITY is not None else []

@@ -182,11 +182,22 @@ def test_can_table_and_node_ids(tmp_path):
                         ("[can]\nheartbeat_ms = 70000\n", "16-bit 0x1017"),
                         ("[defaults]\nnode_id = 3\n", "unknown key 'node_id' in \\[defaults\\]"),
                         ("".join(f"[[motor]]\nsegment = {1 + i // 3}\ncable = {1 + i % 3}\nnode_id = 4\n"
-                                 for i in range(6)), "both have node_id 4"),
-                        ("[[motor]]\nsegment = 1\ncable = 1\nnode_id = 128\n", "node_id must be a CANopen node id")]:
+                                 for i in range(6)), "motors 'm1' and 'm2' are both axis 1 of node 4"),
+                        ("[[motor]]\nsegment = 1\ncable = 1\nnode_id = 128\n", "node_id must be a CANopen node id"),
+                        ("[[motor]]\nsegment = 1\ncable = 1\naxis = 5\n", "axis must be 1..4"),
+                        ("[defaults]\naxis = 2\n", "unknown key 'axis' in \\[defaults\\]")]:
         f.write_text(text)
         with pytest.raises(InputError, match=words):
             ActuationModule.from_toml(str(f))
+
+
+def test_three_dual_axis_drives(tmp_path):
+    """node_id plus axis: six motors on three nodes, the axes of one node its two."""
+    f = tmp_path / "module.toml"
+    f.write_text("".join(f"[[motor]]\nsegment = {1 + i // 3}\ncable = {1 + i % 3}\nnode_id = {1 + i // 2}\n"
+                         f"axis = {1 + i % 2}\n" for i in range(6)))
+    m = ActuationModule.from_toml(str(f))
+    assert [(x.node_id, x.axis) for x in m.motors] == [(1, 1), (1, 2), (2, 1), (2, 2), (3, 1), (3, 2)]
 
 
 def test_resample_to_the_cycle_rate():

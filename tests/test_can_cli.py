@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import usrt
-from helpers import EXAMPLES, csv_comments, csv_rows, sweep_q
+from helpers import EXAMPLES, RT_ARGS, csv_comments, csv_rows, sweep_q
 from usrt.control.motor_model import MotorModel
 
 SWEEP = os.path.join(EXAMPLES, "sweep.csv")
@@ -95,6 +95,66 @@ def test_bad_can_options(args, message, tmp_path):
     extra = [] if "only with" in message else ["--sim"]
     p = run("--can", *extra, *args, "--out", str(tmp_path / "out"))
     assert p.returncode == 2 and message in p.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_realtime_run_reports_its_timing_and_draws_it(tmp_path):
+    """summary.json's can.timing, against the run's own log and bus: one SYNC source, the
+    missed windows per motor, the SYNC period measured, the histograms summing to the
+    cycles; --plot adds can_timing.png."""
+    from usrt.cli import main
+
+    # a missed window at the sweep's speed is several hundred counts: room for the busy test machine's
+    (tmp_path / "m.toml").write_text("[defaults]\nfollowing_error_limit = 5000\n")
+    out = tmp_path / "out"
+    assert main(["--trajectory", SWEEP, "--module", str(tmp_path / "m.toml"), "--can", "--sim", "--realtime", *RT_ARGS,
+                 "--plot", "--out", str(out), "--quiet"]) == 0
+    can = json.loads((out / "summary.json").read_text())["can"]
+    t = can["timing"]
+    assert t["sync_source"] == "python-can thread (bus.send_periodic)" and t["cycles"] == can["cycles"]
+    assert set(t["missed_windows"]) == {f"m{i}" for i in range(1, 7)}
+    assert t["missed_windows_percent"]["m1"] == pytest.approx(100 * t["missed_windows"]["m1"] / (t["syncs"] - 1))
+    assert t["sync_period_us"] == pytest.approx(4000, rel=0.01)
+    assert sum(t["histogram"]["work"]["counts"]) == t["cycles"]
+    assert sum(t["histogram"]["sync_interval"]["counts"]) == t["syncs"] - 1
+    assert t["work_us"]["p50"] <= t["work_us"]["p99"] <= t["work_us"]["max"]
+    assert (out / "can_timing.png").stat().st_size > 10_000
+
+
+def test_a_lockstep_run_reports_no_missed_window(tmp_path):
+    from usrt.cli import main
+
+    assert main(["--trajectory", SWEEP, "--can", "--sim", "--out", str(tmp_path), "--quiet"]) == 0
+    t = json.loads((tmp_path / "summary.json").read_text())["can"]["timing"]
+    assert t["sync_source"] == "the controller, after its RPDOs (lockstep)"
+    assert set(t["missed_windows"].values()) == {0} and t["sync_jitter_us"]["max"] == pytest.approx(0, abs=1e-6)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--sim", "--rt-priority", "10"], "--rt-priority and --rt-cpus act on the real-time cycles: with --sim, add "
+                                       "--realtime"),
+    (["--sim", "--realtime", "--rt-priority", "0"], "--rt-priority 0: SCHED_FIFO priorities are 1..99"),
+    (["--sim", "--realtime", "--rt-cpus", "4096"], "--rt-cpus 4096: CPU 4096 is not one this process may run on"),
+    (["--sim", "--realtime", "--rt-cpus", "one"], "--rt-cpus 'one': expected CPU numbers"),
+])
+def test_bad_realtime_options_are_refused_before_anything_is_sent(args, message, tmp_path, capsys):
+    from usrt.cli import main
+
+    assert main(["--trajectory", SWEEP, "--can", *args, "--out", str(tmp_path / "out")]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_sched_fifo_not_permitted_is_refused(tmp_path, capsys, monkeypatch):
+    from usrt.cli import main
+
+    def refuse(*args):
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)
+    assert main(["--trajectory", SWEEP, "--can", "--sim", "--realtime", "--rt-priority", "20", "--out",
+                 str(tmp_path / "out")]) == 2
+    assert "--rt-priority 20: this process may not use SCHED_FIFO (it needs CAP_SYS_NICE" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
 
@@ -248,7 +308,7 @@ def test_refused_saturation_stops_the_run_at_the_first_saturated_sample(tmp_path
     assert re.search(r"drive \d \(m\d\): torque actual -?0.5 N m at its limit 0.5 N m \(\[can\] refuse_torque_saturation\)",
                      err)
     c = json.loads((tmp_path / "summary.json").read_text())["can"]
-    assert set(c["drive_states"].values()) == {"QUICK STOP ACTIVE"}
+    assert set(c["drive_states"].values()) == {"SWITCH ON DISABLED"}
     with open(tmp_path / "can_log.csv") as f:
         rows = list(csv.DictReader(f))
     # the cycle that read the first torque at the limit quick-stopped (its row's phase is "stopping")
@@ -256,7 +316,9 @@ def test_refused_saturation_stops_the_run_at_the_first_saturated_sample(tmp_path
     assert not any(at_limit(r) for r in rows if r["phase"] == "stream")
     stopped = [r for r in rows if int(r["cycle"]) == c["fault"]["cycle"]]
     assert any(at_limit(r) and int(r["node"]) == c["fault"]["node"] for r in stopped)
-    assert {r["controlword"] for r in rows if int(r["cycle"]) >= c["fault"]["cycle"]} == {"0x0002"}
+    after = [r for r in rows if int(r["cycle"]) >= c["fault"]["cycle"]]
+    assert [r["controlword"] for r in after] == sorted((r["controlword"] for r in after), reverse=True)
+    assert {r["controlword"] for r in after} == {"0x0002", "0x0000"}  # the quick stop, then Disable Voltage
 
 
 def test_a_feed_forward_at_the_limit_is_counted_or_refused(tmp_path, capsys):
@@ -290,10 +352,10 @@ def test_a_feed_forward_at_the_limit_is_counted_or_refused(tmp_path, capsys):
 def stream_in_the_background(tmp_path):
     """usrt-run --can --sim --realtime on the sweep (a quick approach), once it is streaming:
     (process, output folder); the partial log on disk says when."""
-    (tmp_path / "m.toml").write_text("[can]\napproach_speed = 1.0\n")
+    (tmp_path / "m.toml").write_text("[can]\napproach_speed = 0.3\n")
     out = tmp_path / "out"
     p = subprocess.Popen([sys.executable, "-m", "usrt", "--trajectory", SWEEP, "--module", str(tmp_path / "m.toml"),
-                          "--can", "--sim", "--realtime", "--out", str(out)],
+                          "--can", "--sim", "--realtime", *RT_ARGS, "--out", str(out)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     wait_for_phase(p, out, "stream")
     return p, out
@@ -321,7 +383,7 @@ def wait_for_phase(p, out, phase, timeout=30.0):
 
 
 @pytest.mark.parametrize("signals, code", [(["SIGINT"], 130), (["SIGTERM"], 143), (["SIGINT", "SIGINT"], 130)])
-def test_a_signal_while_streaming_quick_stops_every_drive(signals, code, tmp_path):
+def test_a_signal_while_streaming_stops_and_disables_every_drive(signals, code, tmp_path):
     import signal
 
     p, out = stream_in_the_background(tmp_path)
@@ -334,22 +396,26 @@ def test_a_signal_while_streaming_quick_stops_every_drive(signals, code, tmp_pat
     lines = stderr.splitlines()
     assert len(lines) == 1 and stdout == ""
     assert re.fullmatch(rf"usrt-run: CAN: interrupted by {signals[0]} at cycle \d+ \(t = [\d.]+ s, stream\): every "
-                        rf"drive quick-stopped{' [(]2 signals[)]' if len(signals) > 1 else ''}; wrote can_log.csv "
+                        rf"drive stopped and disabled{' [(]2 signals[)]' if len(signals) > 1 else ''}; wrote "
+                        rf"can_log.csv "
                         rf"and summary.json in {re.escape(str(out))}", lines[0])
     summary = json.loads((out / "summary.json").read_text())["can"]
     fault = summary["fault"]
     assert fault["signal"] == signals[0] and fault["node"] is None
-    assert set(summary["drive_states"].values()) == {"QUICK STOP ACTIVE"}
+    assert set(summary["drive_states"].values()) == {"SWITCH ON DISABLED"}
     with open(out / "can_log.csv") as f:
         rows = list(csv.DictReader(f))
     assert not (out / "can_log.partial.csv").exists() and staged_log(out) is None
     last = {r["motor"]: r for r in rows}  # each node's last row: what it was last sent and last said
-    assert {r["controlword"] for r in last.values()} == {"0x0002"}
-    assert {r["state"] for r in last.values()} == {"QUICK STOP ACTIVE"}
-    # the cycle that saw the signal sent the quick stop; the one before streamed
+    assert {r["controlword"] for r in last.values()} == {"0x0000"}
+    assert {r["state"] for r in last.values()} == {"SWITCH ON DISABLED"}
+    # the cycle that saw the signal sent the quick stop; the one before streamed; Disable Voltage
+    # once the drives were at rest
     words = {int(r["cycle"]): r["controlword"] for r in rows}
+    phases = {int(r["cycle"]): r["phase"] for r in rows}
     assert words[fault["cycle"]] == "0x0002" and words[fault["cycle"] - 1] == "0x000F"
-    assert {words[k] for k in words if k >= fault["cycle"]} == {"0x0002"}
+    assert {(phases[k], words[k]) for k in words if k >= fault["cycle"]} == \
+        {("stopping", "0x0002"), ("disable", "0x0000"), ("stopped", "0x0000")}
 
 
 def test_a_killed_run_keeps_its_log_up_to_the_last_cycle(tmp_path):
@@ -374,8 +440,8 @@ def test_a_killed_run_keeps_its_log_up_to_the_last_cycle(tmp_path):
                                       "may have no CAN support")
 def test_sigint_against_drives_in_another_process_as_the_bus_saw_it(tmp_path):
     """usrt-firmware-sim in its own process on vcan0, usrt-run streaming to it, a bus
-    listener in this one: after SIGINT the last RPDO to every node carries the quick stop,
-    and the drives say they are in QUICK STOP ACTIVE when the simulator ends."""
+    listener in this one: after SIGINT the last RPDO to every node carries Disable
+    Voltage, and the drives say they are in SWITCH ON DISABLED when the simulator ends."""
     import signal
 
     import can
@@ -391,7 +457,7 @@ def test_sigint_against_drives_in_another_process_as_the_bus_saw_it(tmp_path):
     drives = subprocess.Popen([sys.executable, "-m", "firmware_sim.cli", "-i", "socketcan", "-c", "vcan0"],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        (tmp_path / "m.toml").write_text("[can]\napproach_speed = 1.0\n")
+        (tmp_path / "m.toml").write_text("[can]\napproach_speed = 0.3\n")
         out = tmp_path / "out"
         p = subprocess.Popen([sys.executable, "-m", "usrt", "--trajectory", SWEEP, "--module", str(tmp_path / "m.toml"),
                               "--can", "-i", "socketcan", "-c", "vcan0", "--out", str(out)],
@@ -405,8 +471,8 @@ def test_sigint_against_drives_in_another_process_as_the_bus_saw_it(tmp_path):
         _, states = drives.communicate(timeout=30)
         notifier.stop()
         listener.shutdown()
-    assert last == {n: 0x02 for n in range(1, 7)}
-    assert all(f"drive {n}: QUICK STOP ACTIVE" in states for n in range(1, 7)), states
+    assert last == {n: 0x00 for n in range(1, 7)}
+    assert all(f"drive {n}: SWITCH ON DISABLED" in states for n in range(1, 7)), states
 
 
 def test_the_max_following_error_counts_the_faulting_sample(tmp_path, capsys):

@@ -8,7 +8,7 @@ Exit status: 0 on success, 2 for malformed input or options (nothing is written)
 the solver failed on some sample (the files are written, failed rows marked in
 ``status``) or the CAN run failed (a drive did not come up, or the controller
 quick-stopped), 128 + the signal's number (130, 143) when SIGINT or SIGTERM stopped a
-CAN run: every drive was quick-stopped, ``can_log.csv`` and ``summary.json`` are
+CAN run: every drive was stopped and disabled, ``can_log.csv`` and ``summary.json`` are
 written, one line says so; the same 130/143 when either signal stopped any other run
 (nothing is written: the output folder is as it was); 141 when standard output was
 closed (``| head``).
@@ -129,6 +129,7 @@ def build_parser():
     g.add_argument("--sim-fault", action="append", default=[], metavar="SPEC",
                    help="inject a fault into the simulated module (repeatable): drop=FRACTION, silent=NODE@T, "
                    "silent-heartbeat=NODE@T, emcy=NODE@T[:overcurrent|following-error], refuse=NODE:STATE, "
+                   "sync-deaf=NODE@T, interpolation=NODE:SECONDS, boot=NODE:SECONDS, "
                    "send-errors=T[:COUNT] (the master's bus); T in s of module time")
     g.add_argument("--seed", type=int, help="seed of the simulated frame drops (default 0)")
     g.add_argument("--plant", action="store_true",
@@ -138,6 +139,15 @@ def build_parser():
                    help=f"--plant: axial stiffness of each cable (default {DEFAULT_STIFFNESS:g})")
     g.add_argument("--cable-damping", type=float, metavar="N s/m",
                    help=f"--plant: axial damping of each cable (default {DEFAULT_DAMPING:g})")
+    g.add_argument("--rt-priority", type=int, metavar="N",
+                   help="real-time runs: the cycles at SCHED_FIFO priority N (refused, exit 2, when this process may "
+                   "not have it)")
+    g.add_argument("--rt-cpus", metavar="LIST",
+                   help="real-time runs: the cycles (and the SYNC producer's thread) on these CPUs, e.g. 1 or 0,1")
+    g.add_argument("--can-trace", metavar="FILE",
+                   help="record every CAN frame into FILE with python-can's Logger, the format by its extension "
+                   "(.blf, .asc, .log candump, .csv); a bare name goes into the output folder; usrt-can-replay "
+                   "plays it back")
     g.add_argument("--refuse-saturation", action="store_true",
                    help="refuse a torque feed-forward at a motor's torque limit, and quick-stop when a drive reports "
                    "its torque at the limit while streaming (the module file's [can] refuse_torque_saturation)")
@@ -170,7 +180,8 @@ def check_options(args):
                 getattr(args, n) != []]
 
     needs = [
-        (given("sim", "rate", "refuse_saturation") + [n for n in BUS_OPTIONS if n in args], "--can", args.can),
+        (given("sim", "rate", "refuse_saturation", "rt_priority", "rt_cpus", "can_trace") +
+         [n for n in BUS_OPTIONS if n in args], "--can", args.can),
         (given("realtime", "sim_fault", "seed", "plant"), "--can --sim", args.can and args.sim),
         (given("cable_stiffness", "cable_damping"), "--can --sim --plant", args.can and args.sim and args.plant),
         (given("snapshots"), "--plot or --export-mjcf", args.plot or args.export_mjcf),
@@ -194,6 +205,34 @@ def check_options(args):
                          "second, and viewers slow frames shorter than 20 ms)")
     if not 1 <= args.digits <= 17:
         raise InputError(f"--digits {args.digits}: expected 1..17")
+    if given("rt_priority", "rt_cpus") and args.sim and not args.realtime:
+        raise InputError("--rt-priority and --rt-cpus act on the real-time cycles: with --sim, add --realtime")
+
+
+def check_trace_path(path):
+    """--can-trace: an extension python-can writes, a folder that exists (a bare name is
+    the output folder's). :raises InputError: before anything is computed."""
+    if path is None:
+        return None
+    from usrt.control.can_trace import TRACE_FORMATS
+
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in TRACE_FORMATS:
+        raise InputError(f"--can-trace {path}: the extension says the format: one of {', '.join(TRACE_FORMATS)}")
+    folder = os.path.dirname(os.path.abspath(path))
+    if os.path.dirname(path) and not os.path.isdir(folder):
+        raise InputError(f"--can-trace {path}: the folder {folder} does not exist")
+    return path
+
+
+def rt_cpus(text):
+    """--rt-cpus as a list of CPU numbers (None without it)."""
+    if text is None:
+        return None
+    try:
+        return [int(c) for c in text.split(",")]
+    except ValueError:
+        raise InputError(f"--rt-cpus {text!r}: expected CPU numbers, like 1 or 0,1") from None
 
 
 def check_animation_path(path, out):
@@ -239,7 +278,8 @@ def prepare_stream(args, solution):
         plant = {"stiffness": args.cable_stiffness if args.cable_stiffness is not None else DEFAULT_STIFFNESS,
                  "damping": args.cable_damping if args.cable_damping is not None else DEFAULT_DAMPING}
     return SolutionStream(solution, config, sim=args.sim, faults=args.sim_fault, seed=args.seed or 0, plant=plant,
-                          rate=args.rate, refuse_saturation=args.refuse_saturation)
+                          rate=args.rate, refuse_saturation=args.refuse_saturation, rt_priority=args.rt_priority,
+                          rt_cpus=rt_cpus(args.rt_cpus), can_trace=check_trace_path(args.can_trace))
 
 
 # --- the run ----------------------------------------------------------------------------
@@ -309,6 +349,10 @@ def write_figures(args, solution, stage, out, gif, instants, stream):
             figures.append(plots.plan_and_plant(os.path.join(stage, "plant_vs_plan.png"), solution, *window,
                                                 f"{solution.summary['name']}: planned ({solution.model} model) "
                                                 f"and achieved (plant)"))
+        timing = stream.timing_series() if stream is not None else None
+        if timing is not None:
+            figures.append(plots.can_timing(os.path.join(stage, "can_timing.png"), timing,
+                                            f"{solution.summary['name']}: CAN timing"))
     if gif is not None:
         inside = os.path.dirname(gif) == os.path.abspath(out)
         target = os.path.join(stage, os.path.basename(gif)) if inside else gif

@@ -5,15 +5,24 @@ to OPERATION ENABLED that the controller's sequencer follows (never canopen's bl
 ``BaseNode402.state`` setter, which waits for the drive inside the call). The simulated
 drives (``firmware_sim``) implement the drive's side from the same tables."""
 
+import copy
 import importlib.resources
 
+import canopen
 from canopen.profiles.p402 import State402
+
+from usrt.control.actuation_module import MAX_AXES
 
 #: the electronic data sheet of the project's drive: its object dictionary
 EDS = str(importlib.resources.files(__package__) / "usrt_drive.eds")
 
 #: 0x1000 device type, low word: the drive profile
 DEVICE_PROFILE = 0x0192
+#: CiA 301 multiple device modules: logical device k (from 1) has the profile's objects at
+#: 0x6000 + AXIS_OFFSET * (k - 1) and its device type at 0x67FF + AXIS_OFFSET * (k - 1);
+#: 0x1000's high word is 0xFFFF
+AXIS_OFFSET = 0x800
+MULTIPLE_DEVICES = 0xFFFF << 16
 
 #: (index, subindex) of the objects the cycle carries
 CONTROLWORD, STATUSWORD = (0x6040, 0), (0x6041, 0)
@@ -36,6 +45,28 @@ CW_FAULT_RESET = 0x80                              # acts on the rising edge of 
 SW_VOLTAGE_ENABLED = 1 << 4
 SW_REMOTE = 1 << 9
 SW_FOLLOWING_ERROR = 1 << 13
+#: bit 10, target reached: reserved in CSP's own table; by the general definition it is set
+#: once a quick stop (or halt) has brought the drive to rest
+SW_TARGET_REACHED = 1 << 10
+#: bit 12 in CSP: 1 = the target position is the position loop's input (the drive follows
+#: the command value), 0 = target position ignored
+SW_FOLLOWS_TARGET = 1 << 12
+#: bit 8 is manufacturer-specific; the project's drive: synchronised to the SYNC (the period
+#: it measures is its 0x60C2)
+SW_SYNCHRONISED = 1 << 8
+SW_WARNING = 1 << 7
+
+#: 0x2100 of the project's drive (manufacturer-specific): SYNC loss timeout, ms (0: off)
+SYNC_LOSS_TIMEOUT = 0x2100
+
+#: EMCY error codes the drives send (CiA 301, CiA 402), as the controller names them
+EMCY_CODES = {
+    0x2310: "continuous over-current",
+    0x6320: "parameter error: the interpolation period 0x60C2 is not the SYNC period the drive measures",
+    0x8130: "heartbeat or life guard error",
+    0x8611: "following error",
+    0x8700: "sync controller: SYNC lost for longer than the drive's SYNC loss timeout",
+}
 
 #: CiA 402 operation mode: cyclic synchronous position
 MODE_CSP = 8
@@ -45,6 +76,10 @@ QUICK_STOP_HOLD = 6
 
 #: states in which the power stage is on and the position loop runs
 POWERED = ("OPERATION ENABLED", "QUICK STOP ACTIVE")
+#: the states a run ends in: power stage off, brake applied, voltage not enabled (READY
+#: TO SWITCH ON and SWITCHED ON have the power stage off too, but report voltage enabled:
+#: a controlword or two from torque)
+DE_ENERGISED = ("NOT READY TO SWITCH ON", "SWITCH ON DISABLED", "FAULT")
 #: states whose statusword has SW_VOLTAGE_ENABLED
 VOLTAGE_ENABLED = ("READY TO SWITCH ON", "SWITCHED ON", "OPERATION ENABLED", "QUICK STOP ACTIVE")
 
@@ -121,3 +156,69 @@ def controlword_towards_enabled(state, previous_controlword):
     if state == "FAULT":
         return CW_DISABLE_VOLTAGE if previous_controlword & CW_FAULT_RESET else CW_FAULT_RESET
     return _TOWARDS_ENABLED[state]
+
+
+def interpolation_period(period):
+    """0x60C2 (value, index): period = value * 10^index s, value <= 255, exact if possible."""
+    for index in (-3, -4, -5, -6):
+        value = period * 10.0 ** -index
+        if value <= 255 and abs(value - round(value)) < 1e-6:
+            return round(value), index
+    for index in (-3, -4, -5, -6)[::-1]:
+        value = period * 10.0 ** -index
+        if value <= 255:
+            return round(value), index
+    return 255, -3
+
+
+def axis_index(index, axis):
+    """The index of a profile object (0x6000..0x67FF) for ``axis`` (from 1)."""
+    return index + AXIS_OFFSET * (axis - 1)
+
+
+def object_dictionary(node_id, axes=1, eds=EDS):
+    """The drive's object dictionary for a node with ``axes`` axes: the EDS as it is for
+    one; for more, the CiA 301 layout of a multiple device module -- every profile object
+    repeated for axis k at +0x800 (k - 1), each axis's device type at 0x67FF + 0x800 (k - 1),
+    0x1000 marked 0xFFFF in its high word, and RPDO k / TPDO k (predefined COB-IDs,
+    synchronous) mapping axis k's controlword, target and torque offset / statusword,
+    position and torque actual.
+
+    :raises ValueError: for more axes than :data:`MAX_AXES`."""
+    od = canopen.import_od(eds, node_id)
+    if axes == 1:
+        return od
+    if not 1 <= axes <= MAX_AXES:
+        raise ValueError(f"a drive has 1..{MAX_AXES} axes here (one RPDO and TPDO with a predefined COB-ID each), "
+                         f"not {axes}")
+    profile = [obj for index, obj in od.items() if 0x6000 <= index < 0x6000 + AXIS_OFFSET]
+    device_type = od[0x1000].default
+    od[0x1000].default = MULTIPLE_DEVICES | device_type & 0xFFFF
+    for axis in range(1, axes + 1):
+        if axis > 1:
+            for obj in profile:
+                od.add_object(_moved(obj, axis_index(obj.index, axis), f"{obj.name} (axis {axis})"))
+            for base, cob, objects in ((0x1400, 0x100 * axis + 0x100, (CONTROLWORD, TARGET_POSITION, TORQUE_OFFSET)),
+                                       (0x1800, 0x100 * axis + 0x080, (STATUSWORD, POSITION_ACTUAL, TORQUE_ACTUAL))):
+                communication = _moved(od[base], base + axis - 1, f"{od[base].name} (axis {axis})")
+                communication[1].default = cob + node_id
+                od.add_object(communication)
+                mapping = _moved(od[base + 0x200], base + 0x200 + axis - 1, f"{od[base + 0x200].name} (axis {axis})")
+                for sub, (index, subindex) in enumerate(objects, 1):
+                    mapping[sub].default = axis_index(index, axis) << 16 | subindex << 8 | (mapping[sub].default & 0xFF)
+                od.add_object(mapping)
+        identity = canopen.objectdictionary.ODVariable(f"Device type (axis {axis})", axis_index(0x67FF, axis))
+        identity.data_type, identity.access_type, identity.default = canopen.objectdictionary.UNSIGNED32, "ro", \
+            device_type
+        od.add_object(identity)
+    return od
+
+
+def _moved(obj, index, name):
+    """A copy of an object dictionary entry at another index."""
+    moved = copy.deepcopy(obj)
+    moved.index, moved.name = index, name
+    if not isinstance(moved, canopen.objectdictionary.ODVariable):
+        for member in moved.values():
+            member.index = index
+    return moved
