@@ -181,3 +181,32 @@ def test_the_same_sweep_on_two_dask_workers_equals_the_serial_one_row_for_row(tm
     a, b = rows(tmp_path / "serial" / "results.csv"), rows(tmp_path / "dask" / "results.csv")
     assert len(a) == 8 and physics(a) == physics(b)
     assert all(math.isfinite(float(r["runtime_s"])) for r in b if r["status"] == "ok")
+
+
+def test_sigint_stops_usrt_sweep_keeping_its_rows_and_the_next_run_finishes_the_rest(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    path = write_design(str(tmp_path), GRID)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "usrt.design_sweep.cli", path, "--out", str(out), "--workers", "0", "--quiet"]
+    child = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not ((out / "results.csv").exists() and
+                                                   len(rows(out / "results.csv")) >= 1):
+            time.sleep(0.05)
+        child.send_signal(signal.SIGINT)
+        _, err = child.communicate(timeout=60)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    kept = rows(out / "results.csv")
+    assert child.returncode == 130 and "SIGINT: stopped; the finished rows are in" in err, err
+    assert 1 <= len(kept) < 8
+    r = run_main(sweep_main, path, "--out", out, "--workers", "0")
+    assert r.returncode == 0 and f"8 runs ({len(kept)} already done)" in r.stdout
+    assert rows(out / "results.csv")[:len(kept)] == kept

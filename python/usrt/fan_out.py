@@ -44,7 +44,7 @@ def dask_available():
 
 def _client(workers, scheduler):
     try:
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client
     except ImportError:
         raise InputError("Dask is not installed: pip install 'usrt[sweep]' (dask[distributed]), or run serially "
                          "with --workers 0") from None
@@ -53,9 +53,17 @@ def _client(workers, scheduler):
             return Client(scheduler, timeout="10s"), None
         except (OSError, TimeoutError) as e:
             raise InputError(f"--scheduler {scheduler}: no Dask scheduler answers there ({e})") from None
-    cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                           dashboard_address=None)
+    cluster = local_cluster(workers)
     return Client(cluster), cluster
+
+
+def local_cluster(workers=None):
+    """The LocalCluster the runs go to without a scheduler: ``workers`` processes (default
+    one per core) of one thread each (the engine runs a task on one core), no dashboard."""
+    from dask.distributed import LocalCluster
+
+    return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                        dashboard_address=None)
 
 
 def run_all(fn, tasks, workers=None, scheduler=None, progress=None):

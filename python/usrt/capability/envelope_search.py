@@ -94,9 +94,7 @@ class Envelope:
     settings: Dict = field(default_factory=dict)
 
     def column(self, name):
-        return np.array([r[name] for r in self.rows], dtype=float if name not in ("status", "limiting",
-                                                                                  "limiting_detail", "error",
-                                                                                  "key") else object)
+        return np.array([r[name] for r in self.rows], dtype=object if name in _TEXT else float)
 
     def grid(self, name):
         """(frequencies, directions) array of a numeric column."""

@@ -12,7 +12,8 @@ sampling = "grid"                     # every combination (default), or "random"
 # atol = 1e-8
 
 [parameters]                          # usrt.Parameters fields
-mass = [0.06, 0.075, 0.09]            # a list sweeps; a per-link field takes a number for every link
+mass = [0.06, 0.075, 0.09]            # a list sweeps; a per-link field takes a number for every link,
+                                      # or its arrays: k_ex = [[700, 500, 340, 280, 115, 0], [...]]
 springs = ["horizontal", "vertical"]  # the extension-spring design (usrt-run --springs)
 g = 9.81                              # a single value fixes
 

@@ -160,8 +160,3 @@ def sweep(design, out, workers=None, scheduler=None, progress=None, flush_every=
     finally:
         table.flush()
     return table, len(work) - len(pending)
-
-
-def check_out(out):
-    if os.path.exists(out) and not os.path.isdir(out):
-        raise InputError(f"--out {out}: exists and is not a folder")
