@@ -127,3 +127,21 @@ def test_usrt_envelope_writes_and_resumes(tmp_path):
     assert again.returncode == 0 and (out / "envelope.csv").read_text() == before
     other = run_main(envelope_main, *[("2,6" if a == "2,4" else a) for a in args])
     assert other.returncode == 2 and "other settings" in other.stderr
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--amplitudes-deg", "4,2"], "amplitudes: must be strictly increasing"),
+    (["--amplitudes-deg", "2,95"], "bends each joint past 90 degrees"),
+    (["--frequencies", "0,1"], "frequencies: every value must be > 0"),
+    (["--workers", "-1"], "--workers -1: expected a whole number >= 0"),
+    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "a cluster given by its scheduler has its own workers"),
+    (["--rtol", "nan"], "--rtol nan: must be a finite number > 0"),
+    (["--cycles", "1,1"], "expected RAMP,SETTLE,MEASURE"),
+    (["--cycles", "0,1,1"], "cycles: ramp must be a number of periods > 0"),
+    (["--frequencies", "one"], "expected a,b,c or start:stop:step"),
+])
+def test_usrt_envelope_refuses_bad_options_with_exit_2(tmp_path, args, message):
+    r = run_main(envelope_main, "--out", tmp_path / "env", "--workers", "0", *args) if "--workers" not in args \
+        else run_main(envelope_main, "--out", tmp_path / "env", *args)
+    assert r.returncode == 2 and message in r.stderr, r.stderr
+    assert not (tmp_path / "env" / "envelope.csv").exists()

@@ -119,6 +119,14 @@ def tasks(params, module, frequencies, directions, amplitudes, cycles=None, rtol
     d = _checked("directions", directions, positive=False)
     a = _checked("amplitudes", amplitudes, increasing=True)
     cycles = cycles or sinusoid.Cycles()
+    for name, value, least in (("ramp", cycles.ramp, 0.0), ("measure", cycles.measure, 0.0)):
+        if not (math.isfinite(value) and value > least):
+            raise InputError(f"cycles: {name} must be a number of periods > 0, got {value!r}")
+    if not (math.isfinite(cycles.settle) and cycles.settle >= 0):
+        raise InputError(f"cycles: settle must be a number of periods >= 0, got {cycles.settle!r}")
+    if isinstance(cycles.samples, bool) or not isinstance(cycles.samples, int) or cycles.samples < 8:
+        raise InputError(f"cycles: samples must be a whole number of output samples a period >= 8, got "
+                         f"{cycles.samples!r}")
     if a[-1] >= math.pi / 2:
         raise InputError(f"amplitudes: {a[-1]:g} rad bends each joint past 90 degrees")
     common = {"params": parameters_fields(params), "module": module_fields(module), "amplitudes": a.tolist(),
