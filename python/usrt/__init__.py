@@ -2,8 +2,9 @@
 
 The C++ engine lives in :mod:`usrt._core`; this package re-exports it, with
 :class:`usrt.Tail` its Python face (errors, pickling), and adds :func:`usrt.run`, which
-solves a trajectory into a :class:`usrt.Solution`, and :func:`usrt.view`, which shows
-one in the browser.
+solves a trajectory into a :class:`usrt.Solution`, :func:`usrt.view`, which shows one in
+the browser, :func:`usrt.envelope` (what the tail can do at each frequency and direction)
+and :func:`usrt.linearize` (its small-signal model).
 """
 
 from usrt._core import (
@@ -26,6 +27,7 @@ from usrt import springs
 from usrt.tail import Tail
 from usrt.solution import Solution
 from usrt.run_trajectory import run
+from usrt.capability import envelope, linearize
 from usrt.viewer import view
 from usrt.errors import (BringUpError, ControlError, DriveFault, InputError, Interrupted, SimulationError, SolverError,
                          UsrtError)
@@ -58,4 +60,6 @@ __all__ = [
     "springs",
     "view",
     "__version__",
+    "envelope",
+    "linearize",
 ]
