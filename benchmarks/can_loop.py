@@ -7,8 +7,10 @@ drives of firmware_sim on python-can's virtual bus.
   CANopen and no drives; the median of the repeats' ratios (CPU time, since both are one
   thread and the machine is shared: the wall clock would measure the neighbours);
 * closed loop: the reference sweep (static plan) through the tail itself on elastic
-  cables (firmware_sim.TailPlant), lockstep at 250 Hz: times faster than real time, the
-  plant's share of the wall time and its IDA steps a cycle;
+  cables (firmware_sim.TailPlant), lockstep at 250 Hz: times faster than real time, on
+  the loop's CPU time (one thread, the plant's IDA in it: the goal's figure, which the
+  neighbours on a shared machine do not move) and on the wall clock, the plant's share of
+  the wall time and its IDA steps a cycle;
 * wall clock, the SYNC from python-can's periodic sending: 250 Hz idle and with one core
   kept busy by another process, and 500 Hz idle (which needs the bus-load limit raised to
   90 %: six drives at 500 Hz load 1 Mbit/s to 84 %), with SCHED_FIFO when this process
@@ -195,12 +197,16 @@ def main():
     sol = tail.static_trajectory(delta)
     module = ActuationModule().validate()
     sweep = module.setpoints(*module.resample(t, delta, sol.T, sol.taut))
-    closed, plant_share = [], []
+    closed, closed_wall, plant_share = [], [], []
     for k in range(args.repeats):
         r = stream(module, sweep, False, f"usrt-bench-plant-{k}", plant=dict(tail=tail))
-        closed.append(r.cycles * (1 / module.can.rate_hz) / r.wall_s)
+        simulated = r.cycles / module.can.rate_hz
+        closed.append(simulated / r.cpu_s)
+        closed_wall.append(simulated / r.wall_s)
         plant_share.append(r.plant.wall_s / r.wall_s)
     report["closed_loop"] = {"cycles": r.cycles, "x_real_time_median": statistics.median(closed),
+                             "x_real_time_range": [min(closed), max(closed)],
+                             "x_real_time_wall_clock_median": statistics.median(closed_wall), "goal_x_real_time": 5.0,
                              "plant_share_of_wall": statistics.median(plant_share),
                              "plant_ida_steps_per_cycle": r.plant.plant.stats["steps"] / r.cycles,
                              "cable_stiffness": r.plant.plant.stiffness}
@@ -233,10 +239,12 @@ def main():
           f"{ls['bare_bus_cycles_per_s']:.0f}; the loop runs at {100 * ls['fraction_of_bare_bus']:.0f} % of it "
           f"(repeats {100 * lo:.0f}-{100 * hi:.0f} %; goal >= {100 * ls['goal_fraction_of_bare_bus']:.0f} %)")
     cl = report["closed_loop"]
+    lo, hi = cl["x_real_time_range"]
     print(f"  closed loop through the plant (reference sweep, {cl['cycles']} cycles at 250 Hz, cables "
-          f"{cl['cable_stiffness']:g} N/m): {cl['x_real_time_median']:.1f}x real time, median of {args.repeats}; the "
-          f"plant takes {100 * cl['plant_share_of_wall']:.0f} % of it, {cl['plant_ida_steps_per_cycle']:.1f} IDA steps "
-          f"a cycle")
+          f"{cl['cable_stiffness']:g} N/m): {cl['x_real_time_median']:.1f}x real time on the loop's CPU time, median of "
+          f"{args.repeats} (repeats {lo:.1f}-{hi:.1f}x; goal >= {cl['goal_x_real_time']:g}x), "
+          f"{cl['x_real_time_wall_clock_median']:.1f}x on the wall clock; the plant takes "
+          f"{100 * cl['plant_share_of_wall']:.0f} % of it, {cl['plant_ida_steps_per_cycle']:.1f} IDA steps a cycle")
     split = ", ".join(f"{name} {100 * v:.0f} %" for name, v in ls["time_split"].items())
     print(f"    where the lockstep loop's time goes (cProfile, own time): {split}")
     if "rt_priority_refused" in report:
