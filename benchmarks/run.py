@@ -11,7 +11,7 @@ baselines measured in the same run:
 * the dynamic model on IDA: 1 s passive from a bent rest state and the 0.5 s reference
   sweep at rtol 1e-6, against scipy.integrate.solve_ivp (Radau) on the same passive model
   (usrt's mass matrix, bias and loads) at the same tolerance; the sweep per simulated
-  second over the passive run's;
+  second over the passive run's, from pairs of the two run back to back on CPU time;
 * the same passive second against MuJoCo (the project's MJCF export with the exact passive
   callback, RK4) at equal accuracy: each at the coarsest setting (IDA's rtol, MuJoCo's
   time step) whose largest joint-angle error against IDA at rtol 1e-10 is within 1e-4 rad.
@@ -81,6 +81,12 @@ def mujoco_passive(tail, q0, t_out, exact=True):
         return np.array(out)
 
     return run
+
+
+def cpu_time(f):
+    t0 = time.process_time()
+    f()
+    return time.process_time() - t0
 
 
 def median_time(f, repeats):
@@ -197,8 +203,14 @@ def main():
     sweep = tail.simulate(traj, ts)
     report["ida_sweep_ms"] = median_time(lambda: tail.simulate(traj, ts), 11) * 1e3
     report["ida_sweep_stats"] = sweep.stats
-    # per simulated second: the cable-constrained sweep (0.5 s) over the passive run (1 s)
-    report["sweep_over_passive_per_simulated_second"] = (report["ida_sweep_ms"] / 0.5) / report["ida_passive_1s_ms"]
+    # per simulated second: the cable-constrained sweep (0.5 s) over the passive run (1 s), in
+    # pairs run back to back on CPU time (both one thread): a neighbour's load moves both alike
+    ratios = []
+    for _ in range(11):
+        passive_s = cpu_time(lambda: tail.simulate_passive(q0, v0, 1.0, t_out))
+        ratios.append((cpu_time(lambda: tail.simulate(traj, ts)) / 0.5) / passive_s)
+    report["sweep_over_passive_per_simulated_second"] = statistics.median(ratios)
+    report["sweep_over_passive_range"] = [min(ratios), max(ratios)]
 
     if args.json:
         print(json.dumps(report, indent=2))
@@ -233,8 +245,9 @@ def main():
     print(f"dynamic, sweep 0.5 s   {report['ida_sweep_ms']:8.3f} ms   IDA rtol 1e-6 (target <= 10): {ss['steps']} steps, "
           f"{ss['residual_evals']} residuals, {ss['jacobian_evals']} Jacobians ({ss['matrix_setups']} Newton matrices), "
           f"{ss['events']} switches")
+    lo, hi = report["sweep_over_passive_range"]
     print(f"ratio                  {report['sweep_over_passive_per_simulated_second']:8.2f} x    the sweep per simulated "
-          "second over the passive run's (goal <= 3)")
+          f"second over the passive run's, CPU time, median of 11 pairs ({lo:.1f}-{hi:.1f}; goal <= 3)")
     ia, ma = report["ida_equal_accuracy"], report["mujoco_rk4_equal_accuracy"]
     print(f"passive 1 s, 1e-4 rad  {ia['ms']:8.3f} ms   IDA at rtol {ia['rtol']:.0e} ({ia['error_rad']:.1e} rad); "
           f"MuJoCo RK4 at {ma['timestep_s'] * 1e3:g} ms with the exact passive callback {ma['ms']:.1f} ms "
