@@ -52,6 +52,10 @@ add_library(usrt_engine STATIC
   cpp/src/inertia_derivatives.cpp
   cpp/src/taut_sets.cpp
   cpp/src/statics.cpp
+  cpp/src/task_kinematics.cpp
+  cpp/src/static_curvature.cpp
+  cpp/src/task_statics.cpp
+  cpp/src/workspace.cpp
   cpp/src/springs.cpp
   cpp/src/spline.cpp
   cpp/src/trajectory.cpp
@@ -78,6 +82,7 @@ if(SKBUILD)
     cpp/bindings/expose_parameters.cpp
     cpp/bindings/expose_tail.cpp
     cpp/bindings/expose_statics.cpp
+    cpp/bindings/expose_task.cpp
     cpp/bindings/expose_springs.cpp
     cpp/bindings/expose_dynamics.cpp
     cpp/bindings/expose_plant.cpp

@@ -80,6 +80,23 @@ Eigen::MatrixXd matrix(const py::handle& obj, const char* name, Eigen::Index row
   return Eigen::Map<const RowMajor>(a.data(), rows, cols);
 }
 
+Eigen::MatrixXd steps(const py::handle& obj, const char* name, const std::vector<Eigen::Index>& shape) {
+  const CArray a = as_array(obj, name);
+  std::string expected = "(steps";
+  Eigen::Index width = 1;
+  for (Eigen::Index d : shape) {
+    expected += ", " + std::to_string(d);
+    width *= d;
+  }
+  expected += ")";
+  bool ok = a.ndim() == static_cast<py::ssize_t>(shape.size()) + 1;
+  for (std::size_t d = 0; ok && d < shape.size(); ++d) ok = a.shape(d + 1) == shape[d];
+  if (!ok) wrong_shape(name, expected, a);
+  check_finite(a, name);
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  return Eigen::Map<const RowMajor>(a.data(), a.shape(0), width);
+}
+
 Eigen::MatrixXd stack(const py::handle& obj, const char* name, Eigen::Index rows, Eigen::Index cols) {
   const CArray a = as_array(obj, name);
   if (a.ndim() != 3 || a.shape(1) != rows || a.shape(2) != cols)

@@ -24,6 +24,8 @@ void require_real(const py::handle& obj, const std::string& name);
 Eigen::VectorXd vector(const py::handle& obj, const char* name, Eigen::Index n);
 // 2-D array (rows, cols) of finite values.
 Eigen::MatrixXd matrix(const py::handle& obj, const char* name, Eigen::Index rows, Eigen::Index cols);
+// (steps, *shape) array of finite values as steps x prod(shape), each step in C order
+Eigen::MatrixXd steps(const py::handle& obj, const char* name, const std::vector<Eigen::Index>& shape);
 // 3-D array (steps, rows, cols) flattened to steps x (rows cols), column-major per step
 // ((rows, cols) stored as [cable j, segment k] -> column 3k + j).
 Eigen::MatrixXd stack(const py::handle& obj, const char* name, Eigen::Index rows, Eigen::Index cols);

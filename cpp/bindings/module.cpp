@@ -9,16 +9,18 @@ namespace usrt {
 void expose_parameters(py::module_& m);
 void expose_tail(py::module_& m);
 void expose_statics(py::module_& m);
+void expose_task(py::module_& m);
 void expose_springs(py::module_& m);
 void expose_dynamics(py::module_& m);
 void expose_plant(py::module_& m);
 }  // namespace usrt
 
 PYBIND11_MODULE(_core, m) {
-  m.doc() = "USRT engine: kinematics, loads, mass matrix, statics, spring design, dynamics, the elastic-cable plant.";
+  m.doc() = "USRT engine: kinematics, loads, mass matrix, statics, inverse statics, spring design, dynamics, the elastic-cable plant.";
   usrt::expose_parameters(m);
   usrt::expose_tail(m);
   usrt::expose_statics(m);
+  usrt::expose_task(m);
   usrt::expose_springs(m);
   usrt::expose_dynamics(m);
   usrt::expose_plant(m);

@@ -1,11 +1,11 @@
 """
-USRT engine: kinematics, loads, mass matrix, statics, spring design, dynamics, the elastic-cable plant.
+USRT engine: kinematics, loads, mass matrix, statics, inverse statics, spring design, dynamics, the elastic-cable plant.
 """
 from __future__ import annotations
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DEFAULT_K_CP', 'ElasticPlant', 'Parameters', 'SimulationOptions', 'SimulationResult', 'SingularBalanceError', 'StaticOptions', 'StaticResult', 'StaticTrajectory', 'Tail', 'Trajectory', 'prescribed_tensions', 'sundials_version', 'zero_actuation']
+__all__: list[str] = ['DEFAULT_K_CP', 'ElasticPlant', 'Parameters', 'SimulationOptions', 'SimulationResult', 'SingularBalanceError', 'StaticOptions', 'StaticResult', 'StaticTrajectory', 'Tail', 'TaskOptions', 'TaskResult', 'TaskTrajectory', 'Trajectory', 'prescribed_tensions', 'sundials_version', 'zero_actuation']
 class Parameters:
     """
     Physical parameters of a USRT (MODEL.md section 4), SI units; defaults are the spec's.
@@ -221,6 +221,7 @@ class Tail:
     ordered cable 1..3 of segment 1, then segment 2 (delta.T.ravel() order).
     """
     static_options: StaticOptions
+    task_options: TaskOptions
     def __init__(self, params: Parameters = ...) -> None:
         ...
     def bias_forces(self, q: typing.Any, qd: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
@@ -301,6 +302,18 @@ class Tail:
         result.physical says whether it holds.
         q0 (nq,) and T0 (3, n_segments) are the initial guess.
         """
+    def solve_task(self, *, tip: typing.Any = None, directions: typing.Any = None, q0: typing.Any = None) -> TaskResult:
+        """
+        Inverse statics (docs/model.md section 9): the static shape, tensions and cable
+        displacements whose task quantity meets the target -- tip (3,) m, the last disk's centre,
+        or directions (n_segments, 3), the axes z_k = R_end_k e_z of each segment's end disk (unit
+        vectors; normalised). Directions fix the shape; a tip leaves one degree of freedom, given to
+        the least sum of squared tensions of the taut cables. Every joint stays within its stop
+        (beta <= beta_lim): a target out of reach gets the nearest reachable task quantity, with
+        reachable False and residual its distance. q0 (nq,) starts from the static shape of its
+        cable displacements; without it the solve starts from the workspace samples nearest the
+        target and keeps the best answer.
+        """
     def solve_unloaded(self, q0: typing.Any = None) -> StaticResult:
         """
         Equilibrium with all tensions zero: the 2n joint rows in q.
@@ -324,6 +337,22 @@ class Tail:
         where a taut cable would push (it hands over to the slack one) or a slack one would
         stretch. Failed steps are NaN with their status. q0, T0 and taut (the last step of an
         earlier call) continue a trajectory without a new search.
+        """
+    def task_trajectory(self, *, tips: typing.Any = None, directions: typing.Any = None, q0: typing.Any = None) -> TaskTrajectory:
+        """
+        solve_task along a path: tips (steps, 3) or directions (steps, n_segments, 3). Each step
+        starts from the last converged one (its taut cables and stops too), so the shape follows the
+        path continuously and the taut sets switch where the tensions ask; a step that does not
+        converge from there is solved again from its approach. Failed steps are NaN with their status.
+        """
+    def workspace_samples(self, rays: typing.SupportsInt | typing.SupportsIndex, points_per_ray: typing.SupportsInt | typing.SupportsIndex) -> dict:
+        """
+        Static shapes sampled over the cable displacements up to the stops (docs/model.md section 9):
+        the unloaded shape, then per ray (each segment commanded to bend alike along one direction,
+        scaled until a joint of the static shape reaches its stop) points_per_ray shapes, the last
+        with a joint at beta_lim. A dict of arrays: tip (N, 3) m, q (N, nq), T and delta (N, 3,
+        n_segments), taut (per sample), stop (N,) the joint at its stop (0: inside), ray (N,).
+        Tail.workspace wraps it.
         """
     @property
     def n_links(self) -> int:
@@ -472,6 +501,216 @@ class StaticTrajectory:
         """
         per step, the taut cables of each segment as in StaticResult.taut (None on failed steps)
         """
+class TaskOptions:
+    """
+    Settings of the inverse-statics solver (docs/model.md section 9).
+    """
+    def __init__(self, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-10, optimality_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, max_iterations: typing.SupportsInt | typing.SupportsIndex = 50, max_step: typing.SupportsFloat | typing.SupportsIndex = 0.25, tension_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, stop_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-12, reach_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, max_working_sets: typing.SupportsInt | typing.SupportsIndex = 40) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def max_iterations(self) -> int:
+        """
+        Newton iterations per working set
+        """
+    @property
+    def max_step(self) -> float:
+        """
+        rad; largest angle change of one Newton step
+        """
+    @property
+    def max_working_sets(self) -> int:
+        """
+        working sets tried per solve
+        """
+    @property
+    def optimality_tolerance(self) -> float:
+        """
+        stationarity, relative to the objective's natural size
+        """
+    @property
+    def reach_tolerance(self) -> float:
+        """
+        m or rad; a least-squares residual up to this is reachable
+        """
+    @property
+    def stop_tolerance(self) -> float:
+        """
+        rad; a bend up to beta_lim + this is within
+        """
+    @property
+    def tension_tolerance(self) -> float:
+        """
+        N; tensions >= -this count as >= 0
+        """
+    @property
+    def tolerance(self) -> float:
+        """
+        max |row|: N m joint rows, m tip rows, rad direction rows
+        """
+class TaskResult:
+    """
+    Answer of Tail.solve_task. A reachable target is met exactly (to tolerance); one out of
+    reach gets the nearest reachable task quantity (reachable False, residual its distance:
+    m for a tip, rad for directions). q, T and delta are NaN unless converged: a failed solve
+    never returns its last iterate.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def T(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments) cable tensions, N; 0 for slack cables
+        """
+    @property
+    def converged(self) -> bool:
+        """
+        an answer: the target, or the nearest reachable task quantity
+        """
+    @property
+    def dT_dtarget(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments, m) d T / d target
+        """
+    @property
+    def ddelta_dtarget(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments, m) d delta / d target
+        """
+    @property
+    def delta(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments) cable displacements of the shape, m: the followers paid out to it
+        """
+    @property
+    def directions(self) -> typing.Any:
+        """
+        (n_segments, 3): the segment-end directions reached (direction targets)
+        """
+    @property
+    def dq_dtarget(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (nq, m) d q / d target: m = 3 (tip) or 3 n_segments (directions, segment by segment; a direction's radial part changes nothing); empty unless converged
+        """
+    @property
+    def effort(self) -> float:
+        """
+        sum of squared tensions, N^2
+        """
+    @property
+    def iterations(self) -> int:
+        ...
+    @property
+    def kind(self) -> str:
+        """
+        'tip' or 'directions'
+        """
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (nq,) rad
+        """
+    @property
+    def reachable(self) -> bool:
+        ...
+    @property
+    def residual(self) -> float:
+        """
+        |tip - target| (m) or sqrt(sum of squared direction angles) (rad)
+        """
+    @property
+    def status(self) -> str:
+        """
+        converged, unreachable, or why the solve failed
+        """
+    @property
+    def stops(self) -> tuple:
+        """
+        joints (1..n) held at their stop angle (beta = beta_lim)
+        """
+    @property
+    def taut(self) -> tuple:
+        """
+        the taut cables of each segment, e.g. ((2, 3), (1, 2))
+        """
+    @property
+    def tip(self) -> typing.Any:
+        """
+        (3,) m: the tip reached (tip targets)
+        """
+    @property
+    def working_sets(self) -> int:
+        """
+        working sets (taut sets and stops) solved
+        """
+class TaskTrajectory:
+    """
+    Per-step answers of Tail.task_trajectory; NaN on failed steps.
+    """
+    def __len__(self) -> int:
+        ...
+    @property
+    def T(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps, 3, n_segments) N
+        """
+    @property
+    def achieved(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the task quantity reached: (steps, 3) tips or (steps, n_segments, 3) directions
+        """
+    @property
+    def converged(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        (steps,) bool: an answer (the target or the nearest reachable one)
+        """
+    @property
+    def delta(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps, 3, n_segments) m, the followers paid out to the shape
+        """
+    @property
+    def failed_steps(self) -> int:
+        ...
+    @property
+    def iterations(self) -> numpy.typing.NDArray[numpy.int32]:
+        ...
+    @property
+    def kind(self) -> str:
+        ...
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps, nq) rad
+        """
+    @property
+    def reachable(self) -> numpy.typing.NDArray[numpy.bool]:
+        ...
+    @property
+    def residual(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps,) m (tips) or rad (directions); NaN on failed steps
+        """
+    @property
+    def status(self) -> list[str]:
+        ...
+    @property
+    def stops(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        (steps, n_links) bool: the joints held at their stop
+        """
+    @property
+    def taut(self) -> list:
+        """
+        per step, the taut cables of each segment (None on failed steps)
+        """
+    @property
+    def unreachable_steps(self) -> int:
+        ...
 class SingularBalanceError(ValueError):
     pass
 class Trajectory:

@@ -9,11 +9,11 @@
 
 namespace usrt {
 
-// The generalised force at the bend b (with AD2: its derivative too), into out. Run by
-// forward_position.
-template <class S>
+// The generalised force at the bend b (with AD2: its derivative too), into out (a LocalLoad;
+// static_curvature.hpp's for AD3). Run by forward_position.
+template <class S, class Load>
 USRT_INLINE void evaluate_compression_spring(const SubsegmentGeometry& g, const JointBend<S>& b,
-                                             LocalLoad& USRT_RESTRICT out) {
+                                             Load& USRT_RESTRICT out) {
   store_force(Vec2<S>(-(S(g.k_cp) * b.ratio * b.sin_grad)), out);
 }
 

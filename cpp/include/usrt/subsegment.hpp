@@ -5,7 +5,8 @@
 // 2 x 2 blocks. This file holds what those loads share: the subsegment's constant geometry,
 // the joint's rotation and bend angle for any scalar, and the scalar types. The loads are
 // templated on the scalar so that Eigen's forward AutoDiff in two directions (AD2) yields
-// exact second derivatives of the analytic first derivatives.
+// exact second derivatives of the analytic first derivatives, and AutoDiff of AD2 (AD3)
+// their third derivatives, which inverse statics needs (static_curvature.hpp).
 #pragma once
 
 #include <Eigen/Core>
@@ -25,6 +26,7 @@ namespace usrt {
 using Vector2 = Eigen::Vector2d;
 using Matrix2 = Eigen::Matrix2d;
 using AD2 = Eigen::AutoDiffScalar<Eigen::Vector2d>;
+using AD3 = Eigen::AutoDiffScalar<Eigen::Matrix<AD2, 2, 1>>;
 
 template <class S>
 using Vec2 = Eigen::Matrix<S, 2, 1>;
@@ -55,6 +57,7 @@ inline Eigen::Matrix3d joint_rotation(const JointTrig& t) {
 
 inline double value_of(double x) { return x; }
 inline double value_of(const AD2& x) { return x.value(); }
+inline double value_of(const AD3& x) { return x.value().value(); }
 
 // atan2 for both scalars; Eigen's for AutoDiff returns dynamic-size derivatives (a heap
 // allocation), this one the same arithmetic in two directions
@@ -63,6 +66,12 @@ inline AD2 angle_of(const AD2& s, const AD2& c) {
   const double squared_hypot = s.value() * s.value() + c.value() * c.value();
   return AD2(std::atan2(s.value(), c.value()),
              Vector2((s.derivatives() * c.value() - s.value() * c.derivatives()) / squared_hypot));
+}
+inline AD3 angle_of(const AD3& s, const AD3& c) {
+  const AD2 squared_hypot = s.value() * s.value() + c.value() * c.value();
+  Eigen::Matrix<AD2, 2, 1> d;
+  for (int a = 0; a < 2; ++a) d[a] = (s.derivatives()[a] * c.value() - s.value() * c.derivatives()[a]) / squared_hypot;
+  return AD3(angle_of(s.value(), c.value()), d);
 }
 
 // The joint's trig values as AD2, seeded with their derivatives in (phi_i, theta_i).
