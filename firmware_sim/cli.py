@@ -35,7 +35,8 @@ def build_parser():
                    help="cable load on every motor shaft: constant:TORQUE (N m) or spring:STIFFNESS (N m/rad)")
     p.add_argument("--fault", action="append", default=[], metavar="SPEC",
                    help="inject a fault (repeatable): drop=FRACTION, silent=NODE@T, silent-heartbeat=NODE@T, "
-                   "emcy=NODE@T[:overcurrent|following-error], refuse=NODE:STATE; T in s from start")
+                   "emcy=NODE@T[:overcurrent|following-error], refuse=NODE:STATE, sync-deaf=NODE@T, "
+                   "interpolation=NODE:SECONDS, boot=NODE:SECONDS; T in s from start")
     p.add_argument("--seed", type=int, default=0, help="seed of the frame drops")
     p.add_argument("--duration", type=float, metavar="S", help="stop after this many seconds")
     add_bus_arguments(p)
@@ -75,9 +76,11 @@ def main(argv=None):
     if config["interface"] == "virtual":
         print("usrt-firmware-sim: note: the virtual bus reaches only this process; use socketcan (vcan0) for "
               "another process", file=sys.stderr)
-    nodes = [m.node_id for m in module.motors]
-    motors = {m.node_id: MotorModel(counts_per_rev=m.counts_per_rev) for m in module.motors}
-    sim = SimulatedModule(bus, nodes, motor=motors, loads={n: load for n in nodes}, faults=faults)
+    nodes = sorted({m.node_id for m in module.motors})
+    axes = {n: max(m.axis for m in module.motors if m.node_id == n) for n in nodes}
+    key = lambda m: m.node_id if axes[m.node_id] == 1 else (m.node_id, m.axis)
+    sim = SimulatedModule(bus, nodes, motor={key(m): MotorModel(counts_per_rev=m.counts_per_rev) for m in module.motors},
+                          loads={key(m): load for m in module.motors}, faults=faults, axes=axes)
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *a: stop.set())
     if args.duration is not None:

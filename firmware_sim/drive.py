@@ -13,37 +13,58 @@ tau = clamp(Kp (theta_ref - theta) + Kd (w_ref - w) + tau_offset, +-tau_max),
 Kp = J (2 pi f)^2, Kd = 2 zeta J (2 pi f), integrated semi-implicitly at the loop rate.
 The encoder reports round(theta * counts_per_rev / 2 pi). With the power stage off
 (every state but OPERATION ENABLED and QUICK STOP ACTIVE) the holding brake holds the
-shaft. QUICK STOP ACTIVE ramps the reference speed to zero at 0x6085 and holds there,
-keeping the torque offset (quick stop option code 6).
+shaft and the motor makes no torque. QUICK STOP ACTIVE ramps the reference speed to zero
+at 0x6085 and holds there, keeping the torque offset (quick stop option code 6), with
+statusword bit 10 set once it is at rest; Disable Voltage then brakes it (transition 12).
 """
 
 import math
+from collections import deque
 
 import can
 import canopen
 
 from firmware_sim.cia402_drive import Cia402StateMachine
 from firmware_sim.faults import DriveFaults
-from firmware_sim.loads import ConstantLoad
-from usrt.control.cia402 import (CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED, STATUSWORD, TARGET_POSITION,
-                                 TORQUE_ACTUAL, TORQUE_OFFSET)
+from firmware_sim.loads import ConstantLoad, TorqueProfile
+from usrt.control.cia402 import (AXIS_OFFSET, CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED, STATUSWORD,
+                                 SYNC_LOSS_TIMEOUT, TARGET_POSITION, TORQUE_ACTUAL, TORQUE_OFFSET,
+                                 interpolation_period)
 from usrt.control.motor_model import MotorModel
 from usrt.control.pdo_layout import pdo_struct
 
 EMCY_FOLLOWING_ERROR = 0x8611
-ERROR_REGISTER = {0x2310: 0x03, 0x8611: 0x21}  # generic + current / generic + manufacturer
+EMCY_PARAMETER = 0x6320   # the interpolation period is not the SYNC period: CSP refused
+EMCY_SYNC_LOST = 0x8700   # CiA 402's "sync controller": no SYNC for longer than 0x2100
+# generic + current / generic + manufacturer / generic / generic + communication
+ERROR_REGISTER = {0x2310: 0x03, 0x8611: 0x21, 0x6320: 0x01, 0x8700: 0x11}
+SYNC_WINDOW = 8           # the SYNC intervals the period is judged over
+SYNC_TOLERANCE = 0.10     # of 0x60C2: an interval within it is on time; most of the window on time: synchronised
 
 
 class SimulatedDrive:
-    def __init__(self, node_id, network, motor=None, load=None, faults=None, rng=None, eds=EDS):
+    """One axis. ``node``: the canopen LocalNode it is an axis of (shared by the axes of a
+    multi-axis drive, :func:`usrt.control.cia402.object_dictionary`); without it the drive
+    is a node of its own, made from ``eds`` and added to ``network``. The axis's profile
+    objects sit at +0x800 (axis - 1), its RPDO and TPDO are number ``axis``."""
+
+    def __init__(self, node_id, network, motor=None, load=None, faults=None, rng=None, eds=EDS, axis=1, node=None):
         self.motor = motor or MotorModel()
         self.load = load or ConstantLoad()
         self.faults = faults or DriveFaults()
         self.rng, self.drop_fraction, self.drop_from = rng, 0.0, 0.0
-        self.node = canopen.LocalNode(node_id, canopen.import_od(eds, node_id))
-        network.add_node(self.node)
-        self.id = node_id
-        self.sm = Cia402StateMachine(self.faults.refuse)
+        if node is None:
+            node = canopen.LocalNode(node_id, canopen.import_od(eds, node_id))
+            network.add_node(node)
+        self.node = node
+        self.id, self.axis = node_id, axis
+        self.base = AXIS_OFFSET * (axis - 1)
+        self.sm = Cia402StateMachine(self.faults.refuse, gate=self._may_enter)
+        self._last_sync = None    # module time of the last SYNC
+        self._intervals = deque(maxlen=SYNC_WINDOW)
+        self._on_time = deque(maxlen=SYNC_WINDOW)      # per interval: within SYNC_TOLERANCE of 0x60C2
+        self._on_time_count = 0
+        self.refused_csp = False  # the EMCY for this refusal went out
         m = self.motor
         self.rad_per_count = 2 * math.pi / m.counts_per_rev
         self.theta = m.initial_counts * self.rad_per_count
@@ -57,7 +78,9 @@ class SimulatedDrive:
         self.error_code = 0
         self.emcy_sent = False
         self.latched = None
-        self.operational = False  # NMT OPERATIONAL: kept by the module as NMT commands arrive
+        self.syncs = 0            # SYNCs seen in NMT OPERATIONAL
+        self.reused_at = []       # the SYNCs (by that count) with no new RPDO since the last: its target again
+        self._applied_rpdo = None
         self._layout = None
         self._ref_from = self._ref_to = self.theta
         self._ref_rate = 0.0
@@ -66,62 +89,145 @@ class SimulatedDrive:
         self.node.add_read_callback(self._on_read)
         self.node.add_write_callback(self._on_write)
         self._load_settings()
-        self.node.sdo[0x608F][1].raw = m.counts_per_rev
+        self.node.sdo[self.base + 0x608F][1].raw = m.counts_per_rev
 
     # ----- object dictionary -------------------------------------------------------------
 
+    def _own(self, index):
+        """The axis-1 index of one of this axis's profile objects, None for any other."""
+        local = index - self.base
+        return local if 0x6000 <= local < 0x6000 + AXIS_OFFSET and index >= 0x6000 else None
+
     def _setting(self, index, sub=None):
+        if index >= 0x6000:
+            index += self.base
         return (self.node.sdo[index] if sub is None else self.node.sdo[index][sub]).raw
 
     def _load_settings(self):
         self.mode = self._setting(0x6060)
+        self.sm.csp = self.mode == MODE_CSP
         self.rated_torque = self._setting(0x6076) * 1e-3          # N m
         self.max_torque = self._setting(0x6072) * 1e-3 * self.rated_torque
         self.fe_window = self._setting(0x6065)                    # counts
         self.fe_timeout = self._setting(0x6066) * 1e-3            # s
         self.qs_decel = self._setting(0x6085) * self.rad_per_count  # rad/s^2
-        self.period = self._setting(0x60C2, 1) * 10.0 ** self._setting(0x60C2, 2)
+        fixed = self.faults.interpolation_s
+        self.period = fixed if fixed is not None else self._setting(0x60C2, 1) * 10.0 ** self._setting(0x60C2, 2)
+        self.sync_loss_timeout = self._setting(SYNC_LOSS_TIMEOUT) * 1e-3  # s, 0: off
         self._tau_max = min(self.motor.peak_torque, self.max_torque)
 
     def _on_write(self, index, subindex, od, data):
+        local = self._own(index)
         if 0x1400 <= index <= 0x1BFF:
             self._layout = None
-        elif (index, subindex) == CONTROLWORD:  # by SDO it acts at once, as one in an RPDO does at its SYNC
+        elif (local, subindex) == CONTROLWORD:  # by SDO it acts at once, as one in an RPDO does at its SYNC
             before = self.sm.state
             self.sm.command(int.from_bytes(data, "little"))
             self._apply(before, self._ref_to)
-        elif index >= 0x6000:
+        elif local is not None or index == SYNC_LOSS_TIMEOUT:
             self.node.data_store.setdefault(index, {})[subindex] = bytes(data)
             self._load_settings()
 
     def _on_read(self, index, subindex, od):
+        if index == 0x1001:
+            return ERROR_REGISTER.get(self.error_code, 0) if self.error_code or self.axis == 1 else None
+        index = self._own(index)
+        if index is None:
+            return None
         live = {0x6041: self.sm.statusword, 0x6064: self.position_counts, 0x6077: self.torque_per_mille,
                 0x6061: lambda: self.mode, 0x603F: lambda: self.error_code,
-                0x1001: lambda: ERROR_REGISTER.get(self.error_code, 0),
                 0x60F4: lambda: round((self._reference() - self.theta) / self.rad_per_count)}
+        fixed = self.faults.interpolation_s
+        if index == 0x60C2 and subindex in (1, 2) and fixed is not None:
+            return interpolation_period(fixed)[subindex - 1]  # its own, whatever was written
         return live[index]() if index in live and subindex == 0 else None
 
+    # ----- synchronisation ---------------------------------------------------------------
+
+    def measured_sync_period(self):
+        """The median of the last SYNC intervals, module time; None before any."""
+        return sorted(self._intervals)[len(self._intervals) // 2] if self._intervals else None
+
+    def _take_sync(self, now):
+        """A SYNC at ``now``: on time or not against 0x60C2."""
+        last = self._last_sync
+        self._last_sync = now
+        if last is None:
+            return
+        interval = now - last
+        period = self.period
+        on_time = -SYNC_TOLERANCE * period <= interval - period <= SYNC_TOLERANCE * period
+        window = self._on_time
+        if len(window) == SYNC_WINDOW:
+            self._on_time_count -= window[0]
+        window.append(on_time)
+        self._intervals.append(interval)
+        self._on_time_count += on_time
+        # locks on with most of the window on time; lets go only when none of it is (a wrong
+        # period, not a late SYNC and the burst after it)
+        if self.sm.synchronised:
+            self.sm.synchronised = self._on_time_count > 0 or len(window) < SYNC_WINDOW
+        else:
+            self.sm.synchronised = self._on_time_count > SYNC_WINDOW // 2
+
+    def _may_enter(self, state):
+        """CSP enables only synchronised: until a window of SYNCs is in, the transition
+        waits; with most of them off 0x60C2's period, it is refused and said once by EMCY
+        0x6320, the measured period (us) in its data (the master may fix either and try
+        again)."""
+        if state != "OPERATION ENABLED" or self.mode != MODE_CSP or self.sm.synchronised:
+            self.sm.warning = False
+            return True
+        if len(self._on_time) == SYNC_WINDOW:  # judged over a whole window: not the period
+            measured = self.measured_sync_period()
+            self.sm.warning = True
+            if not self.refused_csp:
+                self.refused_csp = True
+                self.node.emcy.send(EMCY_PARAMETER, ERROR_REGISTER[EMCY_PARAMETER],
+                                    round(measured * 1e6).to_bytes(4, "little") + b"\0")
+        return False
+
     def reset_communication(self):
-        """NMT reset: communication objects back to the EDS, then boot-up and PRE-OPERATIONAL."""
+        """NMT reset of the drive's node: communication objects back to the EDS, then
+        boot-up and PRE-OPERATIONAL (the node's; its other axes reset with
+        :meth:`reset_axis`)."""
         for index in [i for i in self.node.data_store if i < 0x2000]:
             del self.node.data_store[index]
-        self._layout = None
+        self.reset_axis()
         self.node.nmt.send_command(0x82)   # INITIALISING: the boot-up message
         self.node.nmt.send_command(0x80)   # PRE-OPERATIONAL: heartbeat from 0x1017
+
+    def reset_axis(self):
+        """The axis's side of its node's NMT reset: PDO layout and SYNC timing forgotten;
+        the first boot ends NOT READY TO SWITCH ON."""
+        self._layout = None
+        self._last_sync = None
+        self._intervals.clear()
+        self._on_time.clear()
+        self._on_time_count = 0
+        self.sm.synchronised = False
         if self.sm.state == "NOT READY TO SWITCH ON":
             self.sm.boot()
 
     def _compile_layout(self):
         self.node.rpdo.read()
         self.node.tpdo.read()
-        rpdo, tpdo = self.node.rpdo[1], self.node.tpdo[1]
+        rpdo, tpdo = self.node.rpdo[self.axis], self.node.tpdo[self.axis]
         self._rx, rx_keys = pdo_struct(rpdo)
         self._tx, tx_keys = pdo_struct(tpdo)
-        self._rx_at = {key: rx_keys.index(key) if key in rx_keys else None
-                       for key in (CONTROLWORD, TARGET_POSITION, TORQUE_OFFSET)}
+        rx_keys = [(self._own(i), sub) for i, sub in rx_keys]   # as axis 1's, for this axis's objects
+        tx_keys = [(self._own(i), sub) for i, sub in tx_keys]
+        self._rx_at = tuple(rx_keys.index(key) if key in rx_keys else None
+                            for key in (CONTROLWORD, TARGET_POSITION, TORQUE_OFFSET))
         live = {STATUSWORD: self.sm.statusword, POSITION_ACTUAL: self.position_counts,
                 TORQUE_ACTUAL: self.torque_per_mille}
-        self._tx_values = [live.get(key, lambda: 0) for key in tx_keys]
+        values = [live.get(key, lambda: 0) for key in tx_keys]
+        pack = self._tx.pack
+        if tx_keys == [STATUSWORD, POSITION_ACTUAL, TORQUE_ACTUAL]:  # the controller's mapping: no list a frame
+            sw, pos, tq = values
+            self._tx_frame = lambda: pack(sw(), pos(), tq())
+        else:
+            self._tx_frame = lambda: pack(*[get() for get in values])
         self._bus = self.node.network.bus
         self._tpdo_msg = can.Message(arbitration_id=tpdo.cob_id, data=bytes(self._tx.size), is_extended_id=False)
         self.rpdo_cob, self.tpdo_cob = rpdo.cob_id, tpdo.cob_id
@@ -134,11 +240,18 @@ class SimulatedDrive:
 
     # ----- live values -------------------------------------------------------------------
 
+    @property
+    def energised(self):
+        """The power stage is on and the motor can make torque; otherwise the holding brake
+        holds the shaft."""
+        return self.sm.state in POWERED
+
     def position_counts(self):
         return round(self.theta / self.rad_per_count)
 
     def torque_per_mille(self):
-        return max(-32768, min(32767, round(1000.0 * self.tau / self.rated_torque)))
+        tq = round(1000.0 * self.tau / self.rated_torque)
+        return tq if -32768 <= tq <= 32767 else 32767 if tq > 0 else -32768
 
     def _interpolated(self):
         """Where the CSP reference is along this cycle's segment."""
@@ -160,27 +273,49 @@ class SimulatedDrive:
             return False
         return not self.dropped()
 
+    @property
+    def operational(self):
+        """NMT OPERATIONAL: PDOs are processed (the NMT state may change by a command on
+        the bus or by the drive itself)."""
+        return self.node.nmt.state == "OPERATIONAL"
+
     def on_rpdo(self, data):
-        if not self.dropped():
+        if self.node.nmt.state == "OPERATIONAL" and not (self.drop_fraction > 0 and self.dropped()):
             self.latched = data
 
-    def on_sync(self):
-        if not self.operational or self.dropped():
+    def on_sync(self, at=None):
+        """A SYNC, at module time ``at`` (default: now): timed in PRE-OPERATIONAL and
+        OPERATIONAL (CiA 301: SYNC works in both), answered and applied (the PDOs) only in
+        OPERATIONAL."""
+        f = self.faults
+        if f.sync_deaf_at is not None and self.now >= f.sync_deaf_at:
             return
-        rx_on, tx_on = self.layout()
+        state = self.node.nmt.state
+        if state != "OPERATIONAL" and state != "PRE-OPERATIONAL" or self.dropped():
+            return
+        self._take_sync(self.now if at is None else at)
+        if self.sm.synchronised:
+            self.refused_csp = False
+        if state != "OPERATIONAL":
+            return
+        k = self.syncs
+        self.syncs = k + 1
+        rx_on, tx_on = self._layout or self.layout()
         if tx_on and self.may_send(self.tpdo_cob):
-            self._tpdo_msg.data = self._tx.pack(*[get() for get in self._tx_values])
+            self._tpdo_msg.data = self._tx_frame()
             self._bus.send(self._tpdo_msg)
-        if rx_on and self.latched is not None:
-            values = self._rx.unpack(self.latched)
-            at = self._rx_at
+        latched = self.latched
+        if rx_on and latched is not None:
+            if latched is self._applied_rpdo:  # no RPDO came in this window
+                self.reused_at.append(k)
+            self._applied_rpdo = latched
+            values = self._rx.unpack(latched)
+            cw_at, target_at, torque_at = self._rx_at
             before = self.sm.state
-            if at[CONTROLWORD] is not None:
-                self.sm.command(values[at[CONTROLWORD]])
-            target = values[at[TARGET_POSITION]] * self.rad_per_count if at[TARGET_POSITION] is not None else \
-                self._ref_to
-            self.tau_offset = values[at[TORQUE_OFFSET]] * 1e-3 * self.rated_torque \
-                if at[TORQUE_OFFSET] is not None else 0.0
+            if cw_at is not None:
+                self.sm.command(values[cw_at])
+            target = values[target_at] * self.rad_per_count if target_at is not None else self._ref_to
+            self.tau_offset = values[torque_at] * 1e-3 * self.rated_torque if torque_at is not None else 0.0
             self._apply(before, target)
 
     def _apply(self, before, target):
@@ -193,8 +328,9 @@ class SimulatedDrive:
             self._segment_t = 0.0
         elif state == "QUICK STOP ACTIVE" and before != state:
             self._ref_to = self._reference_at_stop()
-        elif state not in POWERED:
+        elif state not in POWERED:  # the brake engages: the shaft stops where it is
             self._ref_to, self._ref_rate = self.theta, 0.0
+            self.omega = self.tau = 0.0
 
     def _reference_at_stop(self):
         """The quick stop starts from the reference where it is, at its speed if the
@@ -206,6 +342,7 @@ class SimulatedDrive:
     def fault(self, code):
         """Fault reaction: FAULT, brake on, EMCY with the code and the error register."""
         self.sm.fault()
+        self.omega = self.tau = 0.0
         self.error_code = code
         self.node.emcy.send(code, ERROR_REGISTER.get(code, 0x01))
         self.emcy_sent = True
@@ -226,19 +363,44 @@ class SimulatedDrive:
             self._run(steps_before)
             self.fault(f.emcy_code)
             steps -= steps_before
+        lost = self._sync_lost_at() if self.sync_loss_timeout > 0 else None
+        if lost is not None and self.now + steps * h >= lost:
+            steps_before = max(0, int(round((lost - self.now) / h)))
+            self._run(steps_before)
+            self.fault(EMCY_SYNC_LOST)
+            self.sm.synchronised = False
+            steps -= steps_before
         self._run(steps)
+
+    def _sync_lost_at(self):
+        """Module time of the SYNC loss alarm, if one is armed: powered, in NMT
+        OPERATIONAL, a timeout set, a SYNC seen."""
+        if self.sync_loss_timeout <= 0 or self._last_sync is None or self.sm.state not in POWERED or \
+                not self.operational:
+            return None
+        return self._last_sync + self.sync_loss_timeout
 
     def _run(self, steps):
         h = self.h
         state = self.sm.state
-        if state not in POWERED:
+        if state not in POWERED:  # the brake holds the shaft, the power stage makes no torque
             self.omega = self.tau = 0.0
+            self.sm.target_reached = False
             self.now += steps * h
             return
         J, b = self.motor.rotor_inertia, self.motor.viscous_friction
         kp, kd, tau_max, tau_offset = self.kp, self.kd, self._tau_max, self.tau_offset
-        # a constant load (the common case) is read once, not called every substep
-        load, external = (None, self.load.torque) if isinstance(self.load, ConstantLoad) else (self.load, 0.0)
+        # the cable load: a constant read once; a tension profile evaluated here, as TorqueProfile
+        # does (the same arithmetic, without a call a substep); anything else called
+        load, external = self.load, 0.0
+        kind = type(load)
+        if kind is ConstantLoad:
+            external = load.torque
+        elif kind is TorqueProfile:
+            ts, tq, k, off = load.t, load.torque, load._k, load.t_offset
+            first, last, y_first, y_last = ts[0], ts[-1], tq[0], tq[-1]
+            t0, t1, y0 = ts[k], ts[k + 1] if k + 1 < len(ts) else ts[k], tq[k]
+            span, dy = t1 - t0, (tq[k + 1] if k + 1 < len(tq) else tq[k]) - y0
         theta, omega, now = self.theta, self.omega, self.now
         window, fe_time, fe_timeout = self.fe_window * self.rad_per_count, self._fe_time, self.fe_timeout
         segment_t, period, ref_from, ref_to, rate = self._segment_t, self.period, self._ref_from, self._ref_to, \
@@ -258,21 +420,45 @@ class SimulatedDrive:
                 ref_to += rate * h
                 ref, r = ref_to, rate
             tau = kp * (ref - theta) + kd * (r - omega) + tau_offset
-            tau = tau_max if tau > tau_max else -tau_max if tau < -tau_max else tau
-            if load is not None:
+            if tau > tau_max:
+                tau = tau_max
+            elif tau < -tau_max:
+                tau = -tau_max
+            if kind is TorqueProfile:
+                t = now - off
+                if t <= first:
+                    external = y_first
+                elif t >= last:
+                    external = y_last
+                else:
+                    if t < t0 or t1 < t:
+                        if t < ts[k]:
+                            k = 0
+                        while ts[k + 1] < t:
+                            k += 1
+                        t0, t1, y0 = ts[k], ts[k + 1], tq[k]
+                        span, dy = t1 - t0, tq[k + 1] - y0
+                    external = y0 + (t - t0) / span * dy
+            elif kind is not ConstantLoad:
                 external = load(theta, omega, now)
             omega += h * (tau + external - b * omega) / J
             theta += h * omega
-            if abs(ref - theta) > window:
+            e = ref - theta
+            if e > window or e < -window:
                 fe_time += h
                 if fe_time > fe_timeout:
                     break
             else:
                 fe_time = 0.0
+        if kind is TorqueProfile:
+            load._k = k
         self.theta, self.omega, self.tau, self.now, self._fe_time = theta, omega, tau, end, fe_time
         self._segment_t, self._ref_to = segment_t, ref_to
         if quick_stop:
             self._ref_rate = rate
-        self.sm.following_error = fe_time > 0
+        # bit 10 in QUICK STOP ACTIVE: the ramp is over and the shaft moves less than a count a cycle
+        self.sm.target_reached = quick_stop and rate == 0.0 and abs(omega) * period <= self.rad_per_count
+        # bit 13: out of the window for longer than 0x6066 (the fault reaction follows at once)
+        self.sm.following_error = fe_time > fe_timeout
         if fe_time > fe_timeout:
             self.fault(EMCY_FOLLOWING_ERROR)  # the rest of the period passes braked

@@ -32,19 +32,22 @@ class InProcessModule:
             self.faults = FaultPlan(seed=seed)
             for spec in faults:
                 self.faults.add(spec)
-        nodes = sorted(m.node_id for m in module.motors)
+        nodes = sorted({m.node_id for m in module.motors})
         for node in sorted(set(self.faults.drives) - set(nodes)):
             raise InputError(f"--sim-fault: node {node} is not a drive of the module (nodes "
                              f"{', '.join(map(str, nodes))})")
-        t = setpoints.t - setpoints.t[0]
-        self.loads = loads if loads is not None else {
-            m.node_id: TorqueProfile(t, -setpoints.torque[:, i], t_offset=float("inf"))
-            for i, m in enumerate(module.motors)}
+        axes = {n: max(m.axis for m in module.motors if m.node_id == n) for n in nodes}
         self.bus = open_bus(config)
         self.module = self.plant = None
         try:
-            self.module = SimulatedModule(self.bus, [m.node_id for m in module.motors], motor=motor_model,
-                                          loads=self.loads, faults=self.faults)
+            self.module = SimulatedModule(self.bus, nodes, motor=motor_model, loads=loads, faults=self.faults,
+                                          axes=axes)
+            t = setpoints.t - setpoints.t[0]
+            self.loads = loads if loads is not None else {
+                self.module.key(m.node_id, m.axis): TorqueProfile(t, -setpoints.torque[:, i], t_offset=float("inf"))
+                for i, m in enumerate(module.motors)}
+            for key, load in self.loads.items():
+                self.module.drives[key].load = load
             if plant is not None:
                 self.plant = TailPlant(self.module, module, **plant)
                 self.loads = {}  # the plant's tensions load the drives
@@ -57,6 +60,9 @@ class InProcessModule:
     def drives(self):
         return self.module.drives
 
+    def drive(self, node, axis=1):
+        return self.module.drive(node, axis)
+
     def states(self):
         """The CiA 402 state of each drive, by node id."""
         return self.module.states()
@@ -68,6 +74,11 @@ class InProcessModule:
 
     def serving(self):
         return self.module.serving()
+
+    def start(self, realtime):
+        """Wall-clock cycles: the drives time the SYNC by the bus, as real ones do."""
+        if realtime:
+            self.module.time_by_bus()
 
     def poll(self, timeout=0.0):
         self._stepped.poll(timeout)
@@ -86,7 +97,7 @@ class InProcessModule:
 
     def after_run(self, fault, period, settle_s=1.0):
         """The frames of the last cycle read; after a quick stop the plant goes on for
-        ``settle_s`` with the drives holding, to show where the tail comes to rest."""
+        ``settle_s`` with the drives braked, to show where the tail comes to rest."""
         self.module.poll()
         if self.plant is not None and fault:
             for _ in range(round(settle_s / period)):

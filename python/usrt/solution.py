@@ -20,7 +20,8 @@ import numpy as np
 
 from usrt import taut_sets
 from usrt.atomic_files import atomic_open, staged_folder, write_json
-from usrt.csv_table import DEFAULT_DIGITS, numbers, read_table, write_table
+from usrt.csv_table import DEFAULT_DIGITS, check_columns, column_numbers, read_checked, write_table
+from usrt.errors import InputError
 from usrt.trajectory_file import cable_columns, joint_columns
 
 SOLVED = ("converged", "kinematic", "dynamic")
@@ -117,7 +118,8 @@ class Solution:
     def stream(self, config, **options):
         """A prepared CAN run of this solution (:class:`usrt.solution_stream.SolutionStream`:
         ``config`` is python-can's bus configuration, ``options`` sim, faults, seed,
-        plant, rate, refuse_saturation); ``.run(folder)`` streams it, ``.close()`` ends it.
+        plant, rate, refuse_saturation, rt_priority, rt_cpus); ``.run(folder)`` streams it,
+        ``.close()`` ends it.
 
         :raises InputError: the run is refused; nothing was sent."""
         from usrt.solution_stream import SolutionStream
@@ -211,19 +213,33 @@ class Solution:
     @classmethod
     def read(cls, folder):
         """The Solution a usrt-run output folder holds (solution.csv and summary.json),
-        with the parameters of the run. The module and the setpoints are not read back."""
+        with the parameters of the run. The module and the setpoints are not read back.
+
+        :raises InputError: a file is missing or malformed; the message names the file,
+            and in solution.csv the column and the row."""
         from usrt import _core
 
-        with open(os.path.join(folder, SUMMARY_JSON), encoding="utf-8") as f:
-            summary = json.load(f)
+        summary_path, csv_path = os.path.join(folder, SUMMARY_JSON), os.path.join(folder, SOLUTION_CSV)
+        if not os.path.isfile(summary_path):
+            raise InputError(f"{folder}: no {SUMMARY_JSON}: not a usrt-run output folder")
+        try:
+            with open(summary_path, encoding="utf-8") as f:
+                summary = json.load(f)
+        except (ValueError, UnicodeDecodeError) as e:
+            raise InputError(f"{summary_path}: not JSON ({e})") from None
+        if not isinstance(summary, dict):
+            raise InputError(f"{summary_path}: not a usrt-run summary (no JSON object)")
         if "parameters" not in summary or "model" not in summary:
-            raise ValueError(f"{folder}: summary.json has no parameters: not the output of a usrt-run that "
+            raise InputError(f"{folder}: summary.json has no parameters: not the output of a usrt-run that "
                              f"records them (usrt {summary.get('usrt_version', 'before 0.1.0')})")
         params = _core.Parameters(**summary["parameters"])
-        _, _, header, cells = read_table(os.path.join(folder, SOLUTION_CSV))
+        if not os.path.isfile(csv_path):
+            raise InputError(f"{folder}: no {SOLUTION_CSV}: not a usrt-run output folder")
+        _, _, header, cells = read_checked(csv_path)
         n, S = params.n_links, params.n_segments
         joints = joint_columns(n)
-        get = lambda name: numbers(cells[name])
+        check_columns(csv_path, cells, [u[0] for u in solution_units(n, S, "d" + joints[0] in cells)])
+        get = lambda name: column_numbers(csv_path, name, cells[name])
         q = np.stack([get(c) for c in joints], axis=1)
         v = np.stack([get("d" + c) for c in joints], axis=1) if "d" + joints[0] in cells else None
         T = np.stack([np.stack([get(f"T{j}_{k}") for j in (1, 2, 3)]) for k in range(1, S + 1)], axis=-1)

@@ -13,15 +13,24 @@ interpolation period, heartbeat, one RPDO and one TPDO mapped), NMT start.
 3. move to the phase due (:class:`Phase`) and choose each drive's controlword, target
    and torque offset for it: ``enable`` (the CiA 402 sequence, targets held at the
    actual positions), ``approach`` (a cosine move to the first setpoint), ``stream``
-   (the setpoints, one a cycle), ``disable`` (shutdown at the end), or ``stopping``
-   (quick stop);
-4. send the RPDOs, then the SYNC; conclude ``disable`` or ``stopping`` once every drive
-   has answered; log the cycle.
+   (the setpoints, one a cycle), ``settle`` (the last setpoint held until every drive
+   is at rest), or ``stopping`` (quick stop, until every drive has confirmed it and
+   come to rest); then ``disable`` (Disable Voltage, until every drive reports SWITCH
+   ON DISABLED);
+4. send the RPDOs, then the SYNC; conclude ``disable`` once every drive has confirmed
+   it (or after its longest wait); log the cycle.
+
+Every run ends with every drive de-energised (:data:`~usrt.control.cia402.DE_ENERGISED`:
+SWITCH ON DISABLED, or FAULT for a drive that faulted), the normal end as well as the
+quick stop: a quick-stopped drive (option code 6) would otherwise hold in QUICK STOP
+ACTIVE with its power stage on. :meth:`finish` then sends Disable Voltage by SDO to any
+drive that did not confirm it in a TPDO, reads its state back, and puts every node in
+NMT PRE-OPERATIONAL.
 
 ``request_stop()`` (from a signal handler, :class:`~usrt.control.interrupts.StopOnSignals`,
 or a runner whose cycle raised) quick-stops every drive at the next cycle, as a fault
 does; during ``bring_up()`` it ends the bring-up at the next SDO transfer, and every
-drive is sent the quick stop by SDO and put back in NMT PRE-OPERATIONAL.
+drive is stopped and disabled by SDO and put back in NMT PRE-OPERATIONAL.
 
 A drive applies the target of SYNC k over the cycle after it and reports its position at
 SYNC k + 1, which the controller reads at step k + 2: the following error is the actual
@@ -31,6 +40,7 @@ position against the target sent two cycles before.
 import enum
 import math
 import time
+from array import array
 from collections import deque
 from functools import partial
 
@@ -41,18 +51,24 @@ import numpy as np
 from usrt.control import cia402
 from usrt.control.bus_load import DEFAULT_BITRATE, bus_load, check_bus_load
 from usrt.control.cycle_log import CycleLog
-from usrt.control.drive import RPDO_MAP, TPDO_MAP, Drive
+from usrt.control.drive import NMT_OPERATIONAL, STANDSTILL_COUNTS, Drive
+from usrt.control.sync import SYNC_COB
 from usrt.errors import BringUpError, DriveFault, InputError, Interrupted
 
 QUICK_STOP_CYCLES = 50  # the longest the quick stop is repeated for a drive that does not confirm it
-DISABLE_CYCLES = 10     # the longest the shutdown at the end waits for every drive to confirm it
-SECURE_SDO_TIMEOUT = 0.1  # s per SDO attempt when quick-stopping an interrupted bring-up
+DISABLE_CYCLES = 10     # the longest Disable Voltage is repeated for a drive that does not confirm it
+REST_MARGIN_S = 0.1     # beyond the quick stop's own time from the speed limit: the longest wait for rest
+SECURE_SDO_TIMEOUT = 0.1  # s per SDO attempt when securing drives outside the cycle
+SDO_POLL_S = 0.01       # between SDO reads while waiting for a drive to come to rest
 INT32 = (-2 ** 31, 2 ** 31 - 1)
 INT16 = (-2 ** 15, 2 ** 15 - 1)
 
 ENABLED = cia402.STATE_CODE["OPERATION ENABLED"]
-READY = cia402.STATE_CODE["READY TO SWITCH ON"]
+QUICK_STOP_ACTIVE = cia402.STATE_CODE["QUICK STOP ACTIVE"]
 FAULT = cia402.STATE_CODE["FAULT"]
+POWERED = frozenset(cia402.STATE_CODE[s] for s in cia402.POWERED)
+SW_FOLLOWING_ERROR, SW_FOLLOWS_TARGET = cia402.SW_FOLLOWING_ERROR, cia402.SW_FOLLOWS_TARGET
+DE_ENERGISED = frozenset(cia402.STATE_CODE[s] for s in cia402.DE_ENERGISED)
 
 
 class Phase(enum.Enum):
@@ -61,26 +77,20 @@ class Phase(enum.Enum):
     ENABLE = "enable"
     APPROACH = "approach"
     STREAM = "stream"
-    DISABLE = "disable"
-    STOPPING = "stopping"
-    DONE = "done"        # streamed and disabled
-    STOPPED = "stopped"  # quick-stopped
+    SETTLE = "settle"      # the last setpoint held until every drive is at rest
+    STOPPING = "stopping"  # quick stop until every drive has confirmed it and is at rest
+    DISABLE = "disable"    # Disable Voltage until every drive reports SWITCH ON DISABLED
+    DONE = "done"          # streamed and disabled
+    STOPPED = "stopped"    # quick-stopped and disabled
 
 
 OVER = (Phase.DONE, Phase.STOPPED)
 
 
-def interpolation_period(period):
-    """0x60C2 (value, index): period = value * 10^index s, value <= 255, exact if possible."""
-    for index in (-3, -4, -5, -6):
-        value = period * 10.0 ** -index
-        if value <= 255 and abs(value - round(value)) < 1e-6:
-            return round(value), index
-    for index in (-3, -4, -5, -6)[::-1]:
-        value = period * 10.0 ** -index
-        if value <= 255:
-            return round(value), index
-    return 255, -3
+def emcy_description(code, known=None):
+    """What an EMCY code means: the profile's name for it (:data:`cia402.EMCY_CODES`),
+    else canopen's, else its class."""
+    return cia402.EMCY_CODES.get(code) or known or "no description"
 
 
 class Controller:
@@ -102,9 +112,10 @@ class Controller:
         self.module, self.bus, self.settings = module, bus, module.can
         self.motors = module.motors
         self.period = 1.0 / self.settings.rate_hz
+        nodes = sorted({m.node_id for m in self.motors})
         self.load = check_bus_load(bus_load(len(self.motors), self.settings.rate_hz,
                                             bitrate or self.settings.bitrate or DEFAULT_BITRATE,
-                                            self.settings.heartbeat_ms), self.settings.bus_load_limit)
+                                            self.settings.heartbeat_ms, len(nodes)), self.settings.bus_load_limit)
         self._check_setpoints(setpoints)
         self.setpoints = setpoints
         self.positions = [tuple(int(v) for v in row) for row in setpoints.position]
@@ -113,24 +124,42 @@ class Controller:
         self.torque_per_mille = [tuple(int(v) for v in row) for row in per_mille]
         self.cycle = 0
         self.clock = clock or (lambda: self.cycle * self.period)
+        self.wall = time.time  # the clock of the frames' timestamps (a replay's is the trace's)
         self.network = canopen.Network(bus)
-        eds = eds or cia402.EDS
+        # one node a drive; its axes (CiA 301 logical devices) share it
+        axes = {n: max(m.axis for m in self.motors if m.node_id == n) for n in nodes}
+        remote = {n: self.network.add_node(n, eds or cia402.object_dictionary(n, axes[n])) for n in nodes}
         # the drives' 0x6072, per mille of the rated torque: the torque they saturate at
-        self.drives = [Drive(m, self.network.add_node(m.node_id, eds),
-                             min(0xFFFF, round(1000 * m.torque_limit / m.rated_torque))) for m in self.motors]
+        self.drives = [Drive(m, remote[m.node_id], min(0xFFFF, round(1000 * m.torque_limit / m.rated_torque)))
+                       for m in self.motors]
+        self._axes = axes
         self._check_feed_forward(setpoints, per_mille)
         self._sent = deque(maxlen=2)         # (cycle, targets) of the last two cycles
         self.torque_sent = (0,) * len(self.drives)
         self._emcy = []
+        self.emcy_log = []                   # every EMCY: (cycle, Drive, code, register, data)
+        self.boot_s = {}                     # node id -> s from the NMT reset to its boot-up
+        self.sync_loss_monitored = {}        # node id -> whether it has the SYNC loss timeout (0x2100)
         self.log = CycleLog(self.motors, keep=keep_log)
         self.fault = None
         self._stop_request = None            # (reason, signal number or None), from request_stop()
         self.phase = Phase.ENABLE
         self.phase_start = 0
         self.stream_start_cycle = None
-        self._sync = can.Message(arbitration_id=0x80, data=b"", is_extended_id=False)
-        self.sync_time = None                # controller time the last SYNC went out
+        self._sync = can.Message(arbitration_id=SYNC_COB, data=b"", is_extended_id=False)
+        self.sync = None                     # None: the controller sends the SYNC (lockstep); else a PeriodicSync
+        self.syncs = 0                       # SYNCs gone out
+        self.sync_times = array("d")         # when each went out: controller time (lockstep), else time.time()
+        self.window_misses = array("B")      # per SYNC: drives whose RPDO missed its window (periodic SYNC)
+        self._applied = [None] * 4           # ring by SYNC index: (index, the target each drive had at it)
+        self._sync_watch = None              # time.time() of the last SYNC seen, or of the producer's start
+        self.tpdo_latency = 0.0              # s a drive may take to answer a periodic SYNC (the runner's offset)
         self.stop_send_errors = 0            # sends that failed while quick-stopping
+        # the longest wait for rest, settling or quick-stopped: the quick stop's time from the speed limit
+        stop_s = max(m.velocity_limit for m in self.motors) / self.settings.quick_stop_deceleration
+        self._rest_cycles = math.ceil((stop_s + REST_MARGIN_S) / self.period)
+        self._disable_from = None            # the cycle Disable Voltage first went out
+        self.not_disabled = {}               # motor name -> last state, of drives that never confirmed it
         self._sending = None
         self._by_tpdo = {}                   # TPDO COB-ID -> (index, Drive)
 
@@ -172,30 +201,36 @@ class Controller:
 
     # ----- bring-up (blocking) -----------------------------------------------------------
 
-    def bring_up(self, timeout=1.0):
-        """NMT reset, boot-up, SDO configuration and NMT start of every drive.
+    def bring_up(self, timeout=None):
+        """NMT reset, boot-up (within ``timeout`` s, default ``[can] boot_timeout_s``; how
+        long each node took is in ``boot_s``), SDO configuration and NMT start of every
+        drive.
 
         A bring-up that does not finish -- interrupted by :meth:`request_stop`, a drive
-        that fails, an exception -- sends every CiA 402 drive the quick stop by SDO and
-        NMT PRE-OPERATIONAL before it raises.
+        that fails, an exception -- stops and disables every CiA 402 drive by SDO and puts
+        every node in NMT PRE-OPERATIONAL before it raises.
 
         :raises BringUpError: naming the node that did not boot, answer or match.
         :raises Interrupted: after :meth:`request_stop` (also when it came during an SDO
             transfer that then failed).
         """
         self._interrupt_bring_up(sent=False)  # before the first frame: nothing to undo
+        timeout = self.settings.boot_timeout_s if timeout is None else timeout
         notifier = can.Notifier(self.bus, self.network.listeners, 0.01)
         booted = set()
         expected = {m.node_id for m in self.motors}
+        reset_at = None
 
         def on_bootup(node, can_id, data, timestamp):
-            if len(data) and data[0] == 0:
+            if len(data) and data[0] == 0 and node not in booted:
                 booted.add(node)
+                self.boot_s[node] = time.monotonic() - reset_at
 
         hooks = [(0x700 + n, partial(on_bootup, n)) for n in expected]
         try:
             for cob, hook in hooks:
                 self.network.subscribe(cob, hook)
+            reset_at = time.monotonic()
             self.network.nmt.send_command(0x82)  # reset communication, every node
             silent = ()  # nodes that did not boot in the time allowed: none will answer an SDO
             try:
@@ -207,13 +242,19 @@ class Controller:
                 silent = set(missing)
                 if missing:
                     raise BringUpError(f"no boot-up from node{'s' if len(missing) > 1 else ''} "
-                                       f"{', '.join(map(str, missing))} within {timeout:g} s", missing[0])
+                                       f"{', '.join(map(str, missing))} within {timeout:g} s ([can] boot_timeout_s)",
+                                       missing[0])
+                configured = set()
                 for i, d in enumerate(self.drives):
-                    self._configure(i, d)
+                    self._configure(i, d, d.motor.node_id not in configured)
+                    configured.add(d.motor.node_id)
                 self._interrupt_bring_up()
                 self.network.nmt.send_command(0x01)  # start every node
             except BaseException as e:
-                self._secure_by_sdo([d for d in self.drives if d.motor.node_id not in silent])
+                answering = [d for d in self.drives if d.motor.node_id not in silent]
+                self._secure_by_sdo([d for d in answering if (self._sdo(d, 0x1000) or 0) & 0xFFFF ==
+                                     cia402.DEVICE_PROFILE])
+                self.shutdown()
                 if self._stop_request is not None and not isinstance(e, Interrupted):
                     reason, signal = self._stop_request
                     raise Interrupted(reason, signal, phase="bring-up") from e
@@ -224,7 +265,8 @@ class Controller:
             notifier.stop()
         for d in self.drives:
             self.network.subscribe(0x700 + d.motor.node_id, partial(self._on_heartbeat, d))
-            d.node.emcy.add_callback(partial(self._on_emcy, d))
+            if d.axis == min(e.axis for e in self.drives if e.node is d.node):
+                d.node.emcy.add_callback(partial(self._on_emcy, d))  # one EMCY producer a node
         return self
 
     def _interrupt_bring_up(self, sent=True):
@@ -233,27 +275,68 @@ class Controller:
             raise Interrupted(reason, signal, phase="bring-up", sent=sent)
 
     def _secure_by_sdo(self, drives):
-        """A bring-up that did not finish: the quick stop by SDO to each of ``drives`` that
-        says it is a CiA 402 drive (one left enabled before this run stops too; one that
-        is not enabled ignores it), then NMT PRE-OPERATIONAL for all. A node that does
-        not answer is passed over."""
-        for d in drives:
-            sdo = d.node.sdo
-            timeout, sdo.RESPONSE_TIMEOUT = sdo.RESPONSE_TIMEOUT, SECURE_SDO_TIMEOUT
-            try:
-                if sdo[0x1000].raw & 0xFFFF == cia402.DEVICE_PROFILE:
-                    sdo[0x6040].raw = cia402.CW_QUICK_STOP
-            except (canopen.SdoCommunicationError, canopen.SdoAbortedError, can.CanError):
-                pass
-            finally:
-                sdo.RESPONSE_TIMEOUT = timeout
-        self.shutdown()
+        """Outside the cycle: each of ``drives`` that answers is brought to SWITCH ON
+        DISABLED by SDO -- the quick stop if it is OPERATION ENABLED, the quick stop's time
+        to come to rest, Disable Voltage -- and its state read back. Returns {drive: state
+        code, or None for one that did not answer}."""
+        states = {d: self._sdo(d, 0x6041) for d in drives}
+        moving = []
+        for d, sw in states.items():
+            state = None if sw is None else cia402.code_of(sw)
+            if state == ENABLED:
+                self._sdo(d, 0x6040, cia402.CW_QUICK_STOP)
+            if state in POWERED:
+                moving.append(d)
+        self._rest_by_sdo(moving)
+        for d, sw in states.items():
+            if sw is not None:
+                self._sdo(d, 0x6040, cia402.CW_DISABLE_VOLTAGE)
+                sw = self._sdo(d, 0x6041)
+            states[d] = None if sw is None else cia402.code_of(sw)
+        return states
 
-    def _configure(self, i, d):
+    def _sdo(self, d, index, value=None):
+        """One SDO transfer outside the cycle, with a short timeout: the value read (or
+        written), None if it failed."""
+        sdo = d.node.sdo
+        index = d.index(index)
+        timeout, sdo.RESPONSE_TIMEOUT = sdo.RESPONSE_TIMEOUT, SECURE_SDO_TIMEOUT
+        try:
+            if value is None:
+                return sdo[index].raw
+            sdo[index].raw = value
+            return value
+        except (canopen.SdoCommunicationError, canopen.SdoAbortedError, can.CanError):
+            return None
+        finally:
+            sdo.RESPONSE_TIMEOUT = timeout
+
+    def _rest_by_sdo(self, drives):
+        """Wait, at most the quick stop's time from the speed limit, until each drive has
+        its power stage off, reports the end of its quick stop (bit 10), or holds still
+        between two reads."""
+        deadline = time.monotonic() + self._rest_cycles * self.period
+        waiting = {d: None for d in drives}  # drive -> the position it last read
+        while waiting and time.monotonic() < deadline:
+            for d, last in list(waiting.items()):
+                sw, position = self._sdo(d, 0x6041), self._sdo(d, 0x6064)
+                state = None if sw is None else cia402.code_of(sw)
+                if state is None or state not in POWERED or sw & cia402.SW_TARGET_REACHED or \
+                        (None not in (last, position) and abs(position - last) <= STANDSTILL_COUNTS):
+                    del waiting[d]
+                else:
+                    waiting[d] = position
+            if waiting:
+                time.sleep(SDO_POLL_S)
+
+    def _configure(self, i, d, first_of_node):
+        """One axis: the node's own objects with its first axis; the profile's objects at
+        the axis's place (:meth:`Drive.index`); its RPDO and TPDO (number = axis)."""
         m, node = d.motor, d.node
 
         def sdo(what, index, sub=None, value=None):
             self._interrupt_bring_up()
+            index = d.index(index)
             var = node.sdo[index] if sub is None else node.sdo[index][sub]
             try:
                 if value is None:
@@ -264,17 +347,23 @@ class Controller:
                 raise BringUpError(f"node {m.node_id} ({m.name}): SDO {verb} to 0x{index:04X} {what} failed: {e}",
                                    m.node_id) from None
 
-        device = sdo("device type", 0x1000)
-        if device & 0xFFFF != cia402.DEVICE_PROFILE:
-            raise BringUpError(f"node {m.node_id} ({m.name}) is not a CiA 402 drive (device type 0x{device:08X})",
-                               m.node_id)
+        if first_of_node:
+            device = sdo("device type", 0x1000)
+            if device & 0xFFFF != cia402.DEVICE_PROFILE:
+                raise BringUpError(f"node {m.node_id} ({m.name}) is not a CiA 402 drive (device type 0x{device:08X})",
+                                   m.node_id)
+        if self._axes[m.node_id] > 1:
+            device = sdo(f"device type of axis {d.axis}", 0x67FF)
+            if device & 0xFFFF != cia402.DEVICE_PROFILE:
+                raise BringUpError(f"node {m.node_id} ({m.name}): its axis {d.axis} is not a CiA 402 drive (device "
+                                   f"type 0x{device:08X} at 0x{d.index(0x67FF):04X})", m.node_id)
         increments, revolutions = sdo("encoder increments", 0x608F, 1), sdo("motor revolutions", 0x608F, 2)
         if increments != m.counts_per_rev * revolutions:
             raise BringUpError(f"node {m.node_id} ({m.name}): its encoder has {increments}/{revolutions} counts per "
                                f"revolution, the module file says {m.counts_per_rev}", m.node_id)
         s = self.settings
         counts_per_rad = m.counts_per_rev / (2 * math.pi)
-        value, index = interpolation_period(self.period)
+        value, index = cia402.interpolation_period(self.period)
         sdo("modes of operation", 0x6060, value=cia402.MODE_CSP)
         sdo("motor rated torque", 0x6076, value=round(1000 * m.rated_torque))
         sdo("max torque", 0x6072, value=d.max_torque_per_mille)
@@ -284,18 +373,28 @@ class Controller:
         sdo("quick stop deceleration", 0x6085, value=round(s.quick_stop_deceleration * counts_per_rad))
         sdo("interpolation time period", 0x60C2, 1, value)
         sdo("interpolation time index", 0x60C2, 2, index)
-        sdo("communication cycle period", 0x1006, value=round(self.period * 1e6))
-        sdo("producer heartbeat time", 0x1017, value=s.heartbeat_ms)
+        if first_of_node:
+            sdo("communication cycle period", 0x1006, value=round(self.period * 1e6))
+        held = sdo("interpolation time period", 0x60C2, 1), sdo("interpolation time index", 0x60C2, 2)
+        if held != (value, index):
+            raise BringUpError(f"node {m.node_id} ({m.name}): it holds an interpolation period 0x60C2 of "
+                               f"{held[0] * 10.0 ** held[1] * 1e3:g} ms after {value * 10.0 ** index * 1e3:g} ms was "
+                               f"written; the SYNC period is {self.period * 1e3:g} ms and CSP needs them equal",
+                               m.node_id)
+        if first_of_node:
+            sdo("producer heartbeat time", 0x1017, value=s.heartbeat_ms)
+            self.sync_loss_monitored[m.node_id] = self._optional_sdo(node, cia402.SYNC_LOSS_TIMEOUT, s.sync_loss_ms,
+                                                                     m)
+        d.project_drive = self.sync_loss_monitored[m.node_id]
         try:
-            for pdos, variables in ((node.rpdo, RPDO_MAP), (node.tpdo, TPDO_MAP)):
-                pdos.read(from_od=True)
-                pdo = pdos[1]
+            for pdo, variables in ((node.rpdo[d.axis], d.rpdo_map()), (node.tpdo[d.axis], d.tpdo_map())):
+                pdo.read(from_od=True)
                 pdo.clear()
                 for index, sub in variables:
                     pdo.add_variable(index, sub)
                 pdo.trans_type = 1   # synchronous, every SYNC
                 pdo.enabled = True
-                pdos.save()
+                pdo.save()
         except (canopen.SdoCommunicationError, canopen.SdoAbortedError) as e:
             raise BringUpError(f"node {m.node_id} ({m.name}): PDO mapping failed: {e}", m.node_id) from None
         try:
@@ -307,10 +406,27 @@ class Controller:
         d.statusword = sdo("statusword", 0x6041)
         d.state = cia402.code_of(d.statusword)
 
+    def _optional_sdo(self, node, index, value, m):
+        """Write a manufacturer-specific object the drive may not have: False when it has
+        not (SDO abort 0x06020000, "object does not exist")."""
+        self._interrupt_bring_up()
+        try:
+            node.sdo[index].raw = value
+            return True
+        except canopen.SdoAbortedError as e:
+            if e.code == 0x06020000:
+                return False
+            raise BringUpError(f"node {m.node_id} ({m.name}): SDO write of {value} to 0x{index:04X} failed: {e}",
+                               m.node_id) from None
+        except canopen.SdoCommunicationError as e:
+            raise BringUpError(f"node {m.node_id} ({m.name}): SDO write of {value} to 0x{index:04X} failed: {e}",
+                               m.node_id) from None
+
     def _on_heartbeat(self, d, can_id, data, timestamp):
         d.take_heartbeat(self.clock(), data)
 
     def _on_emcy(self, d, entry):
+        self.emcy_log.append((self.cycle, d, entry.code, entry.register, bytes(entry.data)))
         if entry.code & 0xFF00:
             self._emcy.append((d, entry))
 
@@ -321,8 +437,11 @@ class Controller:
         if self.phase in OVER:
             return False
         now = self.clock()
-        self._receive()
-        if self.phase is not Phase.STOPPING:
+        if self.sync is None:
+            self._receive()
+        else:
+            self._receive_periodic()
+        if self.fault is None:
             self._check(now)
             if self.fault is None and self._stop_request is not None:
                 reason, signal = self._stop_request
@@ -331,17 +450,21 @@ class Controller:
         self._begin_phase(now)
         controlword, target, torque = self._transmit(now)
         self._conclude_phase()
-        drives = self.drives
+        drives, log = self.drives, self.log
         if self.phase is Phase.STREAM:
             for d in drives:
                 d.count_stream_cycle()
-        self.log.record(self.cycle, now, self.phase.value, target, [d.actual for d in drives],
-                        [d.following_error for d in drives], torque, [d.torque_actual for d in drives],
-                        [d.state for d in drives], controlword)
+        if log.active:
+            log.record(self.cycle, now, self.phase.value, target, [d.actual for d in drives],
+                       [d.following_error for d in drives], torque, [d.torque_actual for d in drives],
+                       [d.state for d in drives], controlword)
+        else:
+            log.count += 1
         self.cycle += 1
         return self.phase not in OVER
 
     def _receive(self):
+        """Lockstep: every frame waiting; a TPDO answers the SYNC the last cycle sent."""
         recv, by_tpdo = self.bus.recv, self._by_tpdo
         answered = self.cycle - 1
         # the target each drive's reference had reached when it sampled: sent the cycle before that SYNC
@@ -357,6 +480,79 @@ class Controller:
             i, d = at
             d.take_tpdo(msg.data, answered, None if before is None else before[i])
 
+    def _receive_periodic(self):
+        """A periodic SYNC: every frame waiting; the SYNCs, read among them (the kernel's)
+        or as the producer reports them (python-can's thread), taken in time order, and a
+        TPDO answers the last SYNC before its timestamp."""
+        recv, by_tpdo = self.bus.recv, self._by_tpdo
+        syncs, tpdos = self.sync.take(), []
+        while True:
+            msg = recv(0.0)
+            if msg is None:
+                break
+            cob = msg.arbitration_id
+            at = by_tpdo.get(cob)
+            if at is not None:
+                tpdos.append((msg, at))
+            elif cob == SYNC_COB:
+                syncs.append(msg.timestamp)
+            else:
+                self.network.notify(cob, msg.data, msg.timestamp)
+        syncs.sort()
+        p = 0
+        for msg, (i, d) in tpdos:
+            while p < len(syncs) and syncs[p] <= msg.timestamp:
+                self._on_sync(syncs[p])
+                p += 1
+            answered = self.syncs - 1
+            applied = self._applied[(answered - 1) % 4]
+            before = applied[1][i] if applied is not None and applied[0] == answered - 1 else None
+            d.take_tpdo(msg.data, answered, before)
+        for t in syncs[p:]:
+            self._on_sync(t)
+
+    def _on_sync(self, t):
+        """A periodic SYNC went out at ``t`` (time.time()). Each drive takes the last RPDO
+        that reached it before: one sent since the SYNC before met its window; none since
+        is a missed window, the drive reusing its last target. Counted from the send
+        times against the SYNC's -- an RPDO sent as the SYNC goes out counts as missed."""
+        j, previous = self.syncs, self._sync_watch if self.syncs else None
+        targets, missed = [], 0
+        for d in self.drives:
+            if d.sent_t is not None and d.sent_t <= t:
+                at, target = d.sent_t, d.sent_target
+            elif d.earlier_sent_t is not None and d.earlier_sent_t <= t:
+                at, target = d.earlier_sent_t, d.earlier_sent_target
+            else:
+                at = target = None  # nothing sent before it: no window to miss yet
+            if at is not None and previous is not None and at <= previous:
+                d.missed_at.append(j)
+                missed += 1
+            targets.append(target)
+        self._applied[j % 4] = (j, targets)
+        self.window_misses.append(min(missed, 255))
+        self.sync_times.append(t)
+        self.syncs = j + 1
+        self._sync_watch = t
+
+    def _last_answerable(self):
+        """With a periodic SYNC: the index of the last SYNC the drives have had time to
+        answer (``tpdo_latency`` s ago) -- a burst of SYNCs after a stall of the producer
+        comes faster than the TPDOs answering it."""
+        times, k = self.sync_times, self.syncs - 1
+        recent = self.wall() - self.tpdo_latency
+        while k >= 0 and times[k] > recent:
+            k -= 1
+        return k
+
+    def use_sync(self, producer):
+        """From the next cycle on the SYNC comes from ``producer`` (a
+        :class:`~usrt.control.sync.PeriodicSync`, started by then or within a period):
+        the controller no longer sends it, and accounts each drive's RPDO windows
+        against it."""
+        self.sync = producer
+        self._sync_watch = self.wall()
+
     def _enter(self, phase):
         self.phase, self.phase_start = phase, self.cycle
 
@@ -368,32 +564,49 @@ class Controller:
     def _check(self, now):
         if self._emcy:
             d, e = self._emcy[0]
-            return self._stop(now, f"EMCY 0x{e.code:04X} ({e.get_desc() or 'no description'}), "
+            return self._stop(now, f"EMCY 0x{e.code:04X} ({emcy_description(e.code, e.get_desc())}), "
                                    f"error register 0x{e.register:02X}", d)
         s = self.settings
+        if self.sync is not None:
+            quiet = self.wall() - self._sync_watch
+            if quiet > s.sync_loss_ms * 1e-3:
+                return self._stop(now, f"SYNC lost: none seen for {1e3 * quiet:.1f} ms ({self.sync.kind}; "
+                                       f"[can] sync_loss_ms = {s.sync_loss_ms})")
         lost = s.heartbeat_loss_periods * s.heartbeat_ms * 1e-3
         phase = self.phase
+        fresh = self.syncs - 1 if self.sync is None else self._last_answerable()
+        timeout = s.tpdo_timeout_cycles
+        settled = phase is not Phase.ENABLE  # the enable sequence resets a FAULT, and waits out the rest
+        moving = phase is Phase.APPROACH or phase is Phase.STREAM
+        refuse = phase is Phase.STREAM and s.refuse_torque_saturation
         for d in self.drives:
             age = now - d.heartbeat_t
             if age > lost:
                 return self._stop(now, f"heartbeat lost: none for {1e3 * age:.0f} ms "
                                        f"({s.heartbeat_loss_periods} periods of {s.heartbeat_ms} ms)", d)
-            if d.left_operational():
+            if d.nmt_operational and d.nmt_state != NMT_OPERATIONAL:
                 name = canopen.nmt.NMT_STATES.get(d.nmt_state, d.nmt_state)
                 return self._stop(now, f"left NMT OPERATIONAL (heartbeat reports {name})", d)
-            stale = self.cycle - 1 - d.tpdo_cycle
-            if stale >= s.tpdo_timeout_cycles:
+            stale = fresh - d.tpdo_cycle
+            if stale >= timeout:
                 return self._stop(now, f"stale TPDO: none for {stale} cycles", d)
-            if phase is not Phase.ENABLE:  # the enable sequence resets a FAULT, and waits out the rest
-                if d.state == FAULT:
+            if settled:
+                state = d.state
+                if state == FAULT:
                     return self._stop(now, "drive reports FAULT", d)
-                if d.state == cia402.UNKNOWN:
+                if state == cia402.UNKNOWN:
                     return self._stop(now, f"statusword 0x{d.statusword:04X} matches no CiA 402 state", d)
-            if phase in (Phase.APPROACH, Phase.STREAM):
+            if moving:
                 error, limit = d.following_error, d.motor.following_error_limit
-                if error is not None and abs(error) > limit:
+                if error is not None and (error > limit or -error > limit):
                     return self._stop(now, f"following error {error} counts, beyond the limit {limit:g}", d)
-            if phase is Phase.STREAM and s.refuse_torque_saturation and d.torque_at_limit():
+                sw = d.statusword
+                if sw & SW_FOLLOWING_ERROR:
+                    return self._stop(now, f"the drive reports a following error (statusword 0x{sw:04X}, bit 13)", d)
+                if d.state == ENABLED and not sw & SW_FOLLOWS_TARGET:
+                    return self._stop(now, f"the drive ignores the target position (statusword 0x{sw:04X}: bit 12 "
+                                           f"clear in OPERATION ENABLED)", d)
+            if refuse and d.torque_at_limit():
                 m = d.motor
                 return self._stop(now, f"torque actual {d.torque_actual * m.rated_torque * 1e-3:.4g} N m at its "
                                        f"limit {m.torque_limit:g} N m ([can] refuse_torque_saturation)", d)
@@ -402,44 +615,63 @@ class Controller:
         """The phase changes due before this cycle's command; one can follow another."""
         while True:
             k = self.cycle - self.phase_start
-            if self.phase is Phase.ENABLE:
+            phase = self.phase
+            if phase is Phase.ENABLE:
                 if all(d.state == ENABLED for d in self.drives):
                     self._begin_approach()
                     continue
                 if k * self.period > self.settings.enable_timeout_s:
                     d = next(d for d in self.drives if d.state != ENABLED)
-                    state = d.state_name if d.state >= 0 else "an unknown state"
                     self._stop(now, f"did not reach OPERATION ENABLED within {self.settings.enable_timeout_s:g} s: "
-                                    f"stays in {state}", d)
+                                    f"stays in {d.described_state()}", d)
                 return
-            if self.phase is Phase.APPROACH and k >= self._approach_cycles:
+            if phase is Phase.APPROACH and k >= self._approach_cycles:
                 self._enter(Phase.STREAM)
                 self.stream_start_cycle = self.cycle
                 continue
-            if self.phase is Phase.STREAM and k >= len(self.positions):
-                self._enter(Phase.DISABLE)
+            if phase is Phase.STREAM and k >= len(self.positions):
+                self._enter(Phase.SETTLE)
+                continue
+            if phase is Phase.SETTLE and (self._all_at_rest() or k >= self._rest_cycles):
+                self._enter_disable()
+            elif phase is Phase.STOPPING:
+                # every drive reports, in a fresh TPDO, that it has left OPERATION ENABLED and is
+                # at rest -- or, for one that cannot say so, the longest wait is over
+                confirmed = k >= 2 and all(d.state != ENABLED for d in self.drives) and self._all_at_rest()
+                if confirmed or k >= max(QUICK_STOP_CYCLES, self._rest_cycles):
+                    self._enter_disable()
             return
 
+    def _all_at_rest(self):
+        """Every drive, in the TPDO answering the last SYNC: not powered, or reporting the
+        end of its quick stop (bit 10), or still over the last few TPDOs."""
+        fresh = self.syncs - 1
+        return all(d.tpdo_cycle == fresh and d.at_rest() for d in self.drives)
+
+    def _enter_disable(self):
+        self._enter(Phase.DISABLE)
+        self._disable_from = self.syncs  # the SYNC its first Disable Voltage is for
+
     def _conclude_phase(self):
-        """Disable and quick stop end once every drive has confirmed them (or after their
-        longest wait); the cycle that ends them is logged as done / stopped."""
-        k = self.cycle - self.phase_start
+        """Disable ends once every drive has confirmed it in a TPDO (or after its longest
+        wait); the cycle that ends it is logged as done / stopped."""
         if self.phase is Phase.DISABLE:
-            if all(d.state == READY for d in self.drives) or k > DISABLE_CYCLES:
-                self.phase = Phase.DONE
-        elif self.phase is Phase.STOPPING:
-            # every drive reports, in a fresh TPDO, that it has left OPERATION ENABLED -- or,
-            # for one that cannot say so, the quick stop has gone out QUICK_STOP_CYCLES times
-            fresh = self.cycle - 1
-            confirmed = all(d.state != ENABLED and d.tpdo_cycle == fresh for d in self.drives)
-            if k >= 2 and confirmed or k >= QUICK_STOP_CYCLES:
-                self.phase = Phase.STOPPED
+            k = self.cycle - self.phase_start
+            if k >= 2 and all(self._confirmed_off(d) for d in self.drives) or k > DISABLE_CYCLES:
+                self.phase = Phase.DONE if self.fault is None else Phase.STOPPED
+
+    def _confirmed_off(self, d):
+        """The drive reported a de-energised state in a TPDO sampled after Disable Voltage
+        reached it (sent at step s, applied at SYNC s, reported at SYNC s + 1)."""
+        return self._disable_from is not None and d.tpdo_cycle > self._disable_from and d.state in DE_ENERGISED
 
     def _command(self):
         """This cycle's (controlwords, targets, torque offsets) for the phase."""
         n = len(self.drives)
         k = self.cycle - self.phase_start
         phase = self.phase
+        if phase is Phase.STREAM:
+            return (cia402.CW_ENABLE_OPERATION,) * n, self.positions[k], self.torque_per_mille[k]
         if phase is Phase.ENABLE:
             cw = tuple(cia402.controlword_towards_enabled(cia402.STATES[d.state], d.controlword)
                        if d.state >= 0 else cia402.CW_DISABLE_VOLTAGE for d in self.drives)
@@ -449,11 +681,11 @@ class Controller:
             target = tuple(round(a + (b - a) * s) for a, b in zip(self._approach_from, self.positions[0]))
             torque = tuple(round(s * t) for t in self.torque_per_mille[0])
             return (cia402.CW_ENABLE_OPERATION,) * n, target, torque
-        if phase is Phase.STREAM:
-            return (cia402.CW_ENABLE_OPERATION,) * n, self.positions[k], self.torque_per_mille[k]
-        if phase is Phase.DISABLE:
-            return (cia402.CW_SHUTDOWN,) * n, self.last_sent, (0,) * n
-        return (cia402.CW_QUICK_STOP,) * n, self.last_sent or self._hold(), self.torque_sent
+        if phase is Phase.SETTLE:
+            return (cia402.CW_ENABLE_OPERATION,) * n, self.last_sent, self.torque_sent
+        if phase is Phase.STOPPING:
+            return (cia402.CW_QUICK_STOP,) * n, self.last_sent or self._hold(), self.torque_sent
+        return (cia402.CW_DISABLE_VOLTAGE,) * n, self.last_sent or self._hold(), (0,) * n
 
     def _hold(self):
         return tuple(d.actual if d.actual is not None else 0 for d in self.drives)
@@ -490,21 +722,41 @@ class Controller:
         return command
 
     def _send(self, controlword, target, torque):
-        for d, cw in zip(self.drives, controlword):
-            d.controlword = cw
-        if self._sent and self._sent[-1][0] == self.cycle:  # a retry within the cycle replaces what it tried
-            self._sent.pop()
-        self._sent.append((self.cycle, target))
+        sent = self._sent
+        if sent and sent[-1][0] == self.cycle:  # a retry within the cycle replaces what it tried
+            sent.pop()
+        sent.append((self.cycle, target))
         self.torque_sent = torque
         bus = self.bus
-        for d, cw, position, tq in zip(self.drives, controlword, target, torque):
-            self._sending = d
-            # one Message a drive, refilled: the bus copies or transmits it within send()
-            d.rpdo_msg.data = d.rpdo_data(cw, position, tq)
-            bus.send(d.rpdo_msg)
+        if self.sync is None:
+            send = bus.send
+            for d, cw, position, tq in zip(self.drives, controlword, target, torque):
+                self._sending = d
+                d.controlword = cw
+                # one Message a drive, refilled: the bus copies or transmits it within send()
+                msg = d.rpdo_msg
+                msg.data = d.rpdo_data(cw, position, tq)
+                send(msg)
+            self._sending = None
+            bus.send(self._sync)
+            self.sync_times.append(self.clock())
+            self.syncs += 1
+            return
+        sent = []
+        with self.sync.lock:  # no SYNC goes out between these sends and their stamp
+            try:
+                for d, cw, position, tq in zip(self.drives, controlword, target, torque):
+                    self._sending = d
+                    d.controlword = cw
+                    d.rpdo_msg.data = d.rpdo_data(cw, position, tq)
+                    bus.send(d.rpdo_msg)
+                    sent.append((d, position))
+            finally:
+                stamp = self.wall()
+                for d, position in sent:
+                    d.earlier_sent_t, d.earlier_sent_target = d.sent_t, d.sent_target
+                    d.sent_t, d.sent_target = stamp, position
         self._sending = None
-        bus.send(self._sync)
-        self.sync_time = self.clock()
 
     @property
     def last_sent(self):
@@ -516,22 +768,64 @@ class Controller:
         reached, one period after it was sent; None before the stream."""
         return None if self.stream_start_cycle is None else (self.stream_start_cycle + 1) * self.period
 
-    def send_quick_stop(self):
-        """The quick stop to every configured drive at once, outside the cycle (the last
-        resort of a runner whose cycles keep failing); send errors are passed over."""
+    def send_stop(self):
+        """The last resort of a runner whose cycles keep failing, outside the cycle: the
+        quick stop to every configured drive at once, the time the quick stop needs from
+        the speed last commanded, then Disable Voltage; send errors are passed over."""
+        self._send_outside_cycle(cia402.CW_QUICK_STOP)
+        time.sleep(self._stop_time())
+        self._send_outside_cycle(cia402.CW_DISABLE_VOLTAGE)
+
+    def _send_outside_cycle(self, controlword):
         hold = self.last_sent or self._hold()
         for d, position, tq in zip(self.drives, hold, self.torque_sent):
             if d.rpdo_msg is None:
                 continue
             try:
                 self.bus.send(can.Message(arbitration_id=d.rpdo_msg.arbitration_id, is_extended_id=False,
-                                          data=d.rpdo_data(cia402.CW_QUICK_STOP, position, tq)))
+                                          data=d.rpdo_data(controlword, position, tq)))
             except can.CanError:
                 pass
         try:
             self.bus.send(self._sync)
         except can.CanError:
             pass
+
+    def _stop_time(self):
+        """s: the quick stop's time from the fastest speed the last two targets commanded,
+        at most its time from the speed limit."""
+        if len(self._sent) < 2:
+            return 0.0
+        (c0, a), (c1, b) = self._sent
+        rad_per_count = [2 * math.pi / m.counts_per_rev for m in self.motors]
+        speed = max(abs(y - x) * r for x, y, r in zip(a, b, rad_per_count)) / (max(1, c1 - c0) * self.period)
+        return min(speed / self.settings.quick_stop_deceleration + REST_MARGIN_S, self._rest_cycles * self.period)
+
+    def finish(self):
+        """After the cycles, on every way out: every node to NMT PRE-OPERATIONAL (no PDO
+        acts there any more, and SDO does, even for a node that had gone to STOPPED), then
+        each drive that did not confirm SWITCH ON DISABLED in a TPDO is secured by SDO
+        (:meth:`_secure_by_sdo`). ``not_disabled`` names the drives that confirmed it
+        neither way (no answer, or another state), with the state last known; one makes
+        the run's fault when it had none."""
+        self.shutdown()
+        unconfirmed = [d for d in self.drives if d.rpdo_msg is not None and not self._confirmed_off(d)]
+        secured = {}
+        if unconfirmed:
+            notifier = can.Notifier(self.bus, self.network.listeners, 0.01)  # the SDO answers
+            try:
+                secured = self._secure_by_sdo(unconfirmed)
+            finally:
+                notifier.stop()
+        for d, state in secured.items():
+            if state is not None:
+                d.state = state
+            if state not in DE_ENERGISED:
+                self.not_disabled[d.motor.name] = d.state_name
+        if self.not_disabled and self.fault is None:
+            d = next(d for d in self.drives if d.motor.name in self.not_disabled)
+            self.fault = DriveFault(f"did not confirm SWITCH ON DISABLED at the end of the run (last known state: "
+                                    f"{d.state_name})", d.motor.node_id, d.motor.name)
 
     def saturation(self):
         """Per motor name: streamed samples whose feed-forward was at the torque limit, and

@@ -4,7 +4,7 @@ and Controller, optionally a simulated module in-process on the same channel (a 
 however the run ends.
 
 From the bring-up to the last file, SIGINT and SIGTERM quick-stop the module (or end the
-bring-up with every drive quick-stopped by SDO) and are held until the logs are written;
+bring-up with every drive stopped and disabled by SDO) and are held until the logs are written;
 then they take their usual effect (KeyboardInterrupt, the end of the process) -- unless
 an outer :class:`~usrt.control.interrupts.StopOnSignals` holds them longer, as
 ``usrt-run`` does to write its summary and exit with 128 + the signal's number."""
@@ -12,17 +12,21 @@ an outer :class:`~usrt.control.interrupts.StopOnSignals` holds them longer, as
 from usrt.atomic_files import write_csv
 from usrt.control import simulated_modules
 from usrt.control.can_bus import open_bus
+from usrt.control.can_trace import TracingBus
 from usrt.control.controller import Controller
 from usrt.control.interrupts import StopOnSignals
 from usrt.control.runners import run_lockstep, run_realtime
+from usrt.control.scheduling import check_realtime
 
 
 class StreamRun:
     """:raises InputError: (from the constructor) for a bus that cannot be opened, a bus
-    load above the limit, setpoints that do not fit the PDOs, or simulator options the
-    simulated module refuses; nothing has been sent."""
+    load above the limit, setpoints that do not fit the PDOs, simulator options the
+    simulated module refuses, or a SCHED_FIFO priority or CPU affinity this process may
+    not have; nothing has been sent."""
 
-    def __init__(self, module, setpoints, config, sim=False, keep_log=False, **sim_options):
+    def __init__(self, module, setpoints, config, sim=False, keep_log=False, rt_priority=None, rt_cpus=None,
+                 tracing=False, **sim_options):
         """``config``: python-can's, as :func:`usrt.control.can_bus.bus_config` makes it (its
         ``bitrate`` is the bus-load check's); ``sim``: True for the simulated module
         installed (or its entry point's name), started in this process with
@@ -30,17 +34,24 @@ class StreamRun:
         with ``seed``), ``loads`` (cable loads by node id; default the planned
         tensions), ``motor_model``, ``plant`` (TailPlant arguments: the tail itself
         behind the drives); ``keep_log``: keep every cycle in memory too
-        (``controller.log.cycles``)."""
+        (``controller.log.cycles``); ``rt_priority``, ``rt_cpus``: SCHED_FIFO priority
+        and CPU affinity of a real-time run's cycles; ``tracing``: the master's bus can
+        record a trace (:meth:`run`'s ``trace_path``)."""
         if sim_options and not sim:
             raise TypeError(f"{', '.join(sim_options)}: options of the simulated module, given without sim")
         # an unvalidated module has no node ids yet (0: its place in the list)
         module.validate(max((m.segment for m in module.motors), default=1))
-        self.module, self.setpoints = module, setpoints
+        self.module, self.setpoints, self.config = module, setpoints, config
+        check_realtime(rt_priority, rt_cpus)
+        self.rt_priority, self.rt_cpus = rt_priority, rt_cpus
         self.bus = open_bus(config)
         self.sim = None
         self.brought_up = False
+        self.tracer = None
         try:
-            bus = self.bus
+            if tracing:
+                self.tracer = TracingBus(self.bus)
+            bus = self.tracer or self.bus
             if sim:
                 factory = simulated_modules.load(None if sim is True else sim)
                 self.sim = factory(module, setpoints, config, **sim_options)
@@ -57,7 +68,7 @@ class StreamRun:
 
     def bring_up(self):
         """:raises BringUpError: when a drive does not come up; :raises Interrupted: on
-        SIGINT or SIGTERM (every drive quick-stopped by SDO)."""
+        SIGINT or SIGTERM (every drive stopped and disabled by SDO)."""
         with StopOnSignals(self.controller):
             if self.sim is not None:
                 with self.sim.serving():
@@ -67,11 +78,14 @@ class StreamRun:
         self.brought_up = True
         return self
 
-    def run(self, realtime=False, log_path=None, plant_path=None, settle_s=1.0, on_cycle=None):
+    def run(self, realtime=False, log_path=None, plant_path=None, settle_s=1.0, on_cycle=None, trace_path=None):
         """Bring up (unless done), run the cycles, stream the log into ``log_path`` (see
         :mod:`usrt.control.cycle_log`) and write, with a plant, ``plant_path``, on every
-        way out. After a quick stop the plant goes on for ``settle_s`` with the drives
-        holding, to show where the tail comes to rest. ``on_cycle(controller)`` is called
+        way out, and with ``trace_path`` (``tracing`` given) every frame from the
+        bring-up on into that trace (:mod:`usrt.control.can_trace`); then every drive is
+        confirmed de-energised (:meth:`finish`). After a
+        quick stop the plant goes on for ``settle_s`` with the drives braked, to show
+        where the tail comes to rest. ``on_cycle(controller)`` is called
         after each cycle.
 
         :raises BringUpError: when a drive does not come up; :raises Interrupted: on
@@ -89,20 +103,41 @@ class StreamRun:
             try:
                 if log_path is not None:
                     c.log.open(log_path)
+                if trace_path is not None:
+                    if self.tracer is None:
+                        raise TypeError("trace_path: the StreamRun was made without tracing")
+                    self.tracer.start(trace_path)
                 if not self.brought_up:
                     self.bring_up()
-                runner = run_realtime if realtime else run_lockstep
+                if sim is not None:
+                    sim.start(realtime)
                 try:
-                    report = runner(c, sim, on_cycle=after_cycle)
+                    if realtime:
+                        report = run_realtime(c, sim, after_cycle, priority=self.rt_priority, cpus=self.rt_cpus,
+                                              wired=self.config.get("interface") != "virtual")
+                    else:
+                        report = run_lockstep(c, sim, after_cycle)
                 finally:
-                    c.shutdown()
+                    self.finish()
+                report.fault = c.fault  # a drive that did not confirm it is disabled fails the run
                 if sim is not None:
                     sim.after_run(report.fault is not None, c.period, settle_s)
                 return report
             finally:
                 c.log.close()
+                if self.tracer is not None:
+                    self.tracer.stop()
                 if plant_path is not None and self.plant is not None:
                     write_csv(plant_path, self.plant.header(), self.plant.rows(self.stream_reached()))
+
+    def finish(self):
+        """The controller's end of the cycles (:meth:`Controller.finish`), the simulated
+        module answering its SDO transfers."""
+        if self.sim is not None:
+            with self.sim.serving():
+                self.controller.finish()
+        else:
+            self.controller.finish()
 
     def stream_reached(self):
         """Module time at which the first streamed sample was reached (None before)."""
