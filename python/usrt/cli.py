@@ -73,13 +73,14 @@ def version_text(prog):
 def build_parser():
     p = argparse.ArgumentParser(
         prog=PROG,
-        description="Solve a USRT trajectory: joint angles or cable displacements in, shapes, "
+        description="Solve a USRT trajectory: joint angles, cable displacements or task-space targets in, shapes, "
         "cable tensions and displacements out.",
     )
     p.add_argument("--version", action="version", version=version_text(PROG))
     p.add_argument("--trajectory", required=True, metavar="FILE",
-                   help="CSV with t (s) and phi1..phi6, theta1..theta6 (rad; *_deg in degrees) "
-                   "or d1_1..d3_2 (m); - reads standard input")
+                   help="CSV with t (s) and phi1..phi6, theta1..theta6 (rad; *_deg in degrees), "
+                   "d1_1..d3_2 (m), the tip target tip_x, tip_y, tip_z (m) or the segment-end directions "
+                   "dir3_x..dir6_z (unit vectors); - reads standard input")
     p.add_argument("--model", choices=MODELS, default="static",
                    help="kinematic: map q_des to cable displacements; static: solve shape and tensions "
                    "(default); dynamic: integrate the dynamic model (IDA) from the static start")
@@ -291,7 +292,7 @@ def solve(args, progress):
     check_output_folder(out)
     gif = check_animation_path(args.animate, out)
     traj = read_trajectory(args.trajectory, params.n_links, params.n_segments,
-                           progress=lambda done, total: progress.update("read", done, total))
+                           progress=lambda done, total: progress.update("read", done, total), tie_off=params.tie_off)
     instants = snapshot_times(args.snapshots, traj.t)
     solution = run(traj, model=args.model, params=params, module=module, rtol=args.rtol, atol=args.atol,
                    progress=progress.update)
@@ -437,6 +438,16 @@ def notes(solution):
         lines.append(f"{PROG}: warning: the solved shape is up to {error['max']:.4g} rad "
                      f"({np.degrees(error['max']):.3g} deg) from the commanded joint angles ({label}:{error['line']}, "
                      f"t = {error['t']:.4g} s): {why}; angle_error in solution.csv has it per sample")
+    lines += [f"{PROG}: warning: {w}" for w in s.get("input_warnings", [])]
+    task = s.get("task")
+    if task and task["unreachable_spans"]:
+        spans = task["unreachable_spans"]
+        first = spans[0]
+        lines.append(f"{PROG}: warning: the {task['kind']} target is out of reach at "
+                     f"{sum(x['samples'] for x in spans)} samples in {len(spans)} span(s), first {label}:"
+                     f"{first['first_line']}..{first['last_line']} (t = {first['t_begin']:.4g}..{first['t_end']:.4g} s, "
+                     f"up to {first['max_task_error']:.4g} {task['unit']} away): solved as the nearest reachable "
+                     f"shape; task_error in solution.csv has it per sample")
     for what, why in s.get("can", {}).get("faults_not_reached", {}).items():
         lines.append(f"{PROG}: warning: --sim-fault: {what} never happened: {why}")
     return lines

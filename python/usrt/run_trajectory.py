@@ -8,6 +8,7 @@ after it for the motor limits; a numerical failure is reported per sample in
 ``Solution.status`` and in the summary, never raised.
 """
 
+import dataclasses
 import math
 import os
 import secrets
@@ -15,7 +16,7 @@ import time
 
 import numpy as np
 
-from usrt import _core, springs as spring_design, taut_sets
+from usrt import _core, springs as spring_design, task_targets, taut_sets
 from usrt.tail import Tail
 from usrt.errors import InputError, SimulationError
 from usrt.parameter_file import load_parameters
@@ -72,6 +73,8 @@ def actuation_module(module, n_segments):
 
 def _check_reachable(tail, traj):
     p = tail.params
+    if traj.kind in task_targets.UNITS:
+        return  # inverse statics answers a target out of reach with the nearest reachable one, flagged
     if traj.kind == "q":
         over = first_row_beyond_stops(traj.q_des, p.beta_lim)
         if over is not None:
@@ -117,7 +120,7 @@ def run(trajectory, model="static", params=None, springs=None, module=None, rtol
         traj = trajectory
     else:
         traj = read_trajectory(trajectory, p.n_links, p.n_segments,
-                               progress=lambda done, total: report("read", done, total))
+                               progress=lambda done, total: report("read", done, total), tie_off=p.tie_off)
     if model == "kinematic" and traj.kind != "q":
         raise InputError("the kinematic model needs joint-angle columns (phi1.., theta1..)")
     if model == "dynamic" and traj.kind == "delta" and not traj.prescribed.all():
@@ -125,12 +128,35 @@ def run(trajectory, model="static", params=None, springs=None, module=None, rtol
     _check_reachable(tail, traj)
 
     solve = {"kinematic": _kinematic, "static": _static, "dynamic": _dynamic}[model]
-    arrays, stats = solve(tail, traj, rtol, atol, lambda done: report("solve", done, len(traj.t)))
+    solved = traj
+    if traj.kind in task_targets.UNITS:
+        # inverse statics along the path; the dynamic model then follows its cable displacements
+        plan, plan_stats = task_targets.solve(tail, traj)
+        report("solve", len(traj.t) if model == "static" else 0, len(traj.t))
+        if model == "static":
+            solve = lambda *args: (plan, plan_stats)
+        else:
+            failed = np.nonzero(~np.isin(plan["status"], SOLVED))[0]
+            if failed.size:
+                s = failed[0]
+                raise InputError(f"{traj.label}:{traj.lines[s]}: the task target did not solve "
+                                 f"({plan['status'][s]}); the dynamic model follows the solved cable displacements "
+                                 f"and needs all of them")
+            solved = dataclasses.replace(traj, kind="delta", delta_des=plan["delta"],
+                                         prescribed=np.ones((3, p.n_segments), dtype=bool))
+    arrays, stats = solve(tail, solved, rtol, atol, lambda done: report("solve", done, len(traj.t)))
     solution = Solution(model, traj.t, params=p, module=module, lines=traj.lines, source=traj.path,
-                        q_des=traj.q_des, delta_des=traj.delta_des, **arrays)
+                        q_des=traj.q_des, delta_des=solved.delta_des, **arrays)
     _derived(tail, solution)
+    if traj.kind in task_targets.UNITS:
+        solution.task_error = task_targets.errors(tail, traj, solution.q)
+        solution.task_unit = task_targets.UNITS[traj.kind]
     solution.summary = _summary(solution, traj, stats, p, springs, module, module_path,
                                 time.perf_counter() - started)
+    if traj.kind in task_targets.UNITS:
+        solution.summary["task"] = task_targets.summary(solution, traj, plan["status"])
+    if traj.warnings:
+        solution.summary["input_warnings"] = list(traj.warnings)
     return solution
 
 

@@ -5,7 +5,8 @@ Per sample: the shape ``q`` (rad), the cable tensions ``T`` (N) and displacement
 ``delta`` (m) as ``(samples, 3, n_segments)`` arrays [cable j, segment k], the taut sets
 (:mod:`usrt.taut_sets`), the status, the tail tip's position (m), for the dynamic model
 the joint velocities ``v`` (rad/s), and against what was commanded the angle error
-(rad). The ``summary`` dict is what ``summary.json`` holds.
+(rad) or, for a task-space target, the task error ``task_error`` (m for a tip, rad for
+directions; unit ``task_unit``). The ``summary`` dict is what ``summary.json`` holds.
 
 The files of an output folder (``solution.csv``, ``setpoints.csv``, ``summary.json``,
 the figures) carry the run's id and are written into a staging folder that replaces
@@ -24,14 +25,16 @@ from usrt.csv_table import DEFAULT_DIGITS, check_columns, column_numbers, read_c
 from usrt.errors import InputError
 from usrt.trajectory_file import cable_columns, joint_columns
 
-SOLVED = ("converged", "kinematic", "dynamic")
+# "unreachable": a task target out of reach, solved in the least-squares sense (a shape all the same)
+SOLVED = ("converged", "unreachable", "kinematic", "dynamic")
 MODELS = ("kinematic", "static", "dynamic")
 
 SOLUTION_CSV, SETPOINTS_CSV, SUMMARY_JSON = "solution.csv", "setpoints.csv", "summary.json"
 
 
-def solution_units(n_links, n_segments, dynamic):
-    """(column, unit, meaning) of every solution.csv column, in file order."""
+def solution_units(n_links, n_segments, dynamic, task_unit=None):
+    """(column, unit, meaning) of every solution.csv column, in file order; task_error
+    only for a task-space target (``task_unit`` m or rad)."""
     joints = joint_columns(n_links)
     rows = [("t", "s", "time")]
     rows += [(c, "rad", "joint angle (pitch phi, yaw theta)") for c in joints]
@@ -42,6 +45,9 @@ def solution_units(n_links, n_segments, dynamic):
     rows += [(c, "m", "cable displacement (positive: paid out)") for c in cable_columns(n_segments)]
     rows += [(f"tip_{x}", "m", "tail tip (last disk centre), base frame") for x in "xyz"]
     rows += [("angle_error", "rad", "largest |solved - commanded| joint angle (joint-angle input)")]
+    if task_unit is not None:
+        rows += [("task_error", task_unit, "distance of the achieved tip (m) or directions (rad, root sum of the "
+                                          "segments' squared angles) from the target")]
     rows += [(f"pair_{k}", "cables", "taut cables of segment k (12: cables 1 and 2; 0: none; empty: unsolved)")
              for k in range(1, n_segments + 1)]
     rows += [("status", "-", "converged, kinematic, dynamic, or why the sample did not solve")]
@@ -52,7 +58,8 @@ class Solution:
     """One solved trajectory (see the module's documentation for the arrays)."""
 
     def __init__(self, model, t, q, T, delta, taut, status, *, params, tip=None, v=None, q_des=None,
-                 delta_des=None, angle_error=None, module=None, lines=None, source=None, summary=None):
+                 delta_des=None, angle_error=None, task_error=None, task_unit=None, module=None, lines=None,
+                 source=None, summary=None):
         if model not in MODELS:
             raise ValueError(f"model {model!r}: expected one of {', '.join(MODELS)}")
         self.model, self.params, self.module = model, params, module
@@ -70,6 +77,8 @@ class Solution:
         self.q_des = None if q_des is None else np.asarray(q_des, float)
         self.delta_des = None if delta_des is None else np.asarray(delta_des, float)
         self.angle_error = np.full(len(self.t), np.nan) if angle_error is None else np.asarray(angle_error, float)
+        self.task_error = None if task_error is None else np.asarray(task_error, float)
+        self.task_unit = task_unit if task_error is not None else None
         self.lines = np.arange(len(self.t)) if lines is None else np.asarray(lines)
         self.source = source
         self.summary = {} if summary is None else summary
@@ -131,13 +140,15 @@ class Solution:
     def columns(self):
         """(header, units, columns) of solution.csv."""
         S = self.T.shape[2]
-        units = solution_units(self.params.n_links, S, self.v is not None)
+        units = solution_units(self.params.n_links, S, self.v is not None, self.task_unit)
         cols = [self.t] + list(self.q.T)
         if self.v is not None:
             cols += list(self.v.T)
         cols += [self.T[:, j, k] for k in range(S) for j in range(3)]
         cols += [self.delta[:, j, k] for k in range(S) for j in range(3)]
         cols += list(self.tip.T) + [self.angle_error]
+        if self.task_error is not None:
+            cols.append(self.task_error)
         text = taut_sets.to_text(self.taut, self.solved & self.has_taut)
         cols += [text[:, k] for k in range(S)] + [self.status]
         return [u[0] for u in units], [u[1] for u in units], cols
@@ -235,10 +246,13 @@ class Solution:
         params = _core.Parameters(**summary["parameters"])
         if not os.path.isfile(csv_path):
             raise InputError(f"{folder}: no {SOLUTION_CSV}: not a usrt-run output folder")
-        _, _, header, cells = read_checked(csv_path)
+        _, units, header, cells = read_checked(csv_path)
         n, S = params.n_links, params.n_segments
         joints = joint_columns(n)
-        check_columns(csv_path, cells, [u[0] for u in solution_units(n, S, "d" + joints[0] in cells)])
+        task_unit = None
+        if "task_error" in cells:
+            task_unit = units[header.index("task_error")] if units and len(units) == len(header) else ""
+        check_columns(csv_path, cells, [u[0] for u in solution_units(n, S, "d" + joints[0] in cells, task_unit)])
         get = lambda name: column_numbers(csv_path, name, cells[name])
         q = np.stack([get(c) for c in joints], axis=1)
         v = np.stack([get("d" + c) for c in joints], axis=1) if "d" + joints[0] in cells else None
@@ -249,6 +263,7 @@ class Solution:
         tip = np.stack([get(f"tip_{x}") for x in "xyz"], axis=1)
         return cls(summary["model"], get("t"), q, np.moveaxis(T, 0, 1), np.moveaxis(delta, 0, 1), taut,
                    cells["status"], params=params, tip=tip, v=v, angle_error=get("angle_error"),
+                   task_error=get("task_error") if task_unit is not None else None, task_unit=task_unit,
                    source=summary.get("trajectory"), summary=summary)
 
 

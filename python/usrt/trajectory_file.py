@@ -7,7 +7,11 @@ Column ``t`` (s, finite, strictly increasing) and either
 * the desired joint angles ``phi1..phiN, theta1..thetaN`` (rad; ``phi1_deg`` etc. in
   degrees), or
 * prescribed cable displacements ``d{j}_{k}`` (m, cable j of segment k): all of them,
-  or exactly two per segment (those two are then the tensioned pair).
+  or exactly two per segment (those two are then the tensioned pair), or
+* a task-space target (docs/model.md section 9): the tip point ``tip_x, tip_y, tip_z``
+  (m), or the segment-end directions ``dir3_x, dir3_y, dir3_z, dir6_x, dir6_y, dir6_z``
+  (unit vectors, named by the segments' tie-off disks; one off unit length by less than
+  1 % is normalised with a warning, one further off refused).
 
 Any other column is an error. Errors are :class:`usrt.errors.TrajectoryError` with the
 file, line, column and value. The numbers are parsed by NumPy in one pass; a file it
@@ -32,16 +36,20 @@ STDIN = "-"
 @dataclass
 class TrajectoryFile:
     """A sampled trajectory as read from a file: ``t`` (steps,), and ``q_des`` (steps,
-    nq) or ``delta_des`` (steps, 3, n_segments) with ``prescribed`` (3, n_segments)
-    saying which cables; ``lines`` the file line of each sample."""
+    nq), ``delta_des`` (steps, 3, n_segments) with ``prescribed`` (3, n_segments)
+    saying which cables, ``tip_des`` (steps, 3) or ``directions_des`` (steps,
+    n_segments, 3); ``lines`` the file line of each sample."""
 
     path: str
     t: np.ndarray
-    kind: str  # "q" or "delta"
+    kind: str  # "q", "delta", "tip" or "directions"
     q_des: np.ndarray = None
     delta_des: np.ndarray = None
     prescribed: np.ndarray = None
     lines: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    tip_des: np.ndarray = None         # (steps, 3) m
+    directions_des: np.ndarray = None  # (steps, n_segments, 3), unit
+    warnings: list = field(default_factory=list)  # what was read other than as written (normalised directions)
 
     @property
     def name(self):
@@ -71,6 +79,23 @@ def joint_columns(n_links):
 
 def cable_columns(n_segments):
     return [f"d{j}_{k}" for k in range(1, n_segments + 1) for j in range(1, 4)]
+
+
+def tip_columns():
+    return ["tip_x", "tip_y", "tip_z"]
+
+
+def direction_columns(tie_off):
+    """``dir{d}_x..z`` for each segment's tie-off disk d."""
+    return [f"dir{d}_{x}" for d in tie_off for x in "xyz"]
+
+
+def default_tie_off(n_links, n_segments):
+    return [n_links * (k + 1) // n_segments for k in range(n_segments)]
+
+
+# a direction off unit length by less than this (relative) is normalised with a warning
+DIRECTION_LENGTH_TOLERANCE = 0.01
 
 
 def _open(path):
@@ -115,35 +140,68 @@ def _header(f, label):
     return header_line, header, np.asarray(lines, dtype=np.int64)
 
 
-def _check_header(header, header_line, label, n_links, n_segments):
+def _check_header(header, header_line, label, n_links, n_segments, tie_off):
+    """The kind of target the columns give: "q", "delta", "tip" or "directions"."""
     joints, cables = joint_columns(n_links), cable_columns(n_segments)
-    allowed = {"t"} | set(joints) | {c + "_deg" for c in joints} | set(cables)
+    tips, directions = tip_columns(), direction_columns(tie_off)
+    allowed = {"t"} | set(joints) | {c + "_deg" for c in joints} | set(cables) | set(tips) | set(directions)
     seen = set()
     for h in header:
         if h not in allowed:
             shown = h if len(h) <= 40 else h[:40] + "..."
             raise TrajectoryError(
                 f"{label}:{header_line}: unknown column '{shown}' (expected t, {joints[0]}..{joints[-1]} "
-                f"[optionally _deg], or {cables[0]}..{cables[-1]})"
+                f"[optionally _deg], {cables[0]}..{cables[-1]}, {tips[0]}..{tips[-1]}, or "
+                f"{directions[0]}..{directions[-1]})"
             )
         if h in seen:
             raise TrajectoryError(f"{label}:{header_line}: column '{h}' appears twice")
         seen.add(h)
     if "t" not in seen:
         raise TrajectoryError(f"{label}:{header_line}: no time column 't'")
-    has_joint = [c for c in header if c.removesuffix("_deg") in joints]
-    has_cable = [c for c in header if c in cables]
-    if has_joint and has_cable:
-        raise TrajectoryError(f"{label}:{header_line}: give joint angles or cable displacements, not both")
-    if not has_joint and not has_cable:
-        raise TrajectoryError(f"{label}:{header_line}: no joint-angle or cable-displacement columns")
-    if has_joint:
+    groups = {"q": [c for c in header if c.removesuffix("_deg") in joints],
+              "delta": [c for c in header if c in cables],
+              "tip": [c for c in header if c in tips],
+              "directions": [c for c in header if c in directions]}
+    given = [kind for kind, cols in groups.items() if cols]
+    if len(given) > 1:
+        what = {"q": "joint angles", "delta": "cable displacements", "tip": "a tip target",
+                "directions": "direction targets"}
+        raise TrajectoryError(f"{label}:{header_line}: give one of joint angles, cable displacements, a tip or "
+                              f"directions, not {' and '.join(what[k] for k in given)}")
+    if not given:
+        raise TrajectoryError(f"{label}:{header_line}: no joint-angle, cable-displacement, tip or direction columns")
+    kind = given[0]
+    if kind == "q":
         for name in joints:
             if name in seen and name + "_deg" in seen:
                 raise TrajectoryError(f"{label}:{header_line}: both {name} and {name}_deg given")
             if name not in seen and name + "_deg" not in seen:
                 raise TrajectoryError(f"{label}:{header_line}: missing joint column '{name}' (or '{name}_deg')")
-    return bool(has_joint)
+    for task in ("tip", "directions"):
+        if kind == task:
+            missing = [c for c in (tips if task == "tip" else directions) if c not in seen]
+            if missing:
+                raise TrajectoryError(f"{label}:{header_line}: missing {task} column '{missing[0]}'")
+    return kind
+
+
+def _unit_directions(d, label, lines, tie_off, warnings):
+    """(steps, n_segments, 3) made unit: refused beyond DIRECTION_LENGTH_TOLERANCE."""
+    length = np.linalg.norm(d, axis=2)
+    off = np.abs(length - 1.0)
+    bad = np.argwhere(off > DIRECTION_LENGTH_TOLERANCE)
+    if bad.size:
+        s, k = bad[0]
+        raise TrajectoryError(f"{label}:{lines[s]}: dir{tie_off[k]} has length {length[s, k]:.6g}; directions are "
+                              f"unit vectors (normalised when off by less than "
+                              f"{100 * DIRECTION_LENGTH_TOLERANCE:g} %)")
+    worst = np.unravel_index(np.argmax(off), off.shape)
+    if off[worst] > 1e-9:
+        s, k = worst
+        warnings.append(f"{label}: direction columns normalised (up to {100 * off[worst]:.3g} % off unit length, "
+                        f"dir{tie_off[k]} at line {lines[s]})")
+    return d / length[..., None]
 
 
 def _counted(lines, total, progress, every=20_000):
@@ -175,17 +233,19 @@ def _first_bad_cell(f, header, lines, label):
     raise TrajectoryError(f"{label}: the numbers could not be read")
 
 
-def read_trajectory(path, n_links=6, n_segments=2, progress=None):
+def read_trajectory(path, n_links=6, n_segments=2, progress=None, tie_off=None):
     """Read and validate a trajectory file (``"-"``: standard input); ``progress(done,
-    total)`` is called as the samples are parsed.
+    total)`` is called as the samples are parsed; ``tie_off`` the segments' tie-off
+    disks, which name the direction columns (default: evenly spaced).
 
     :raises TrajectoryError: naming the file, line, column and value of the first problem.
     """
     path = os.fspath(path)
     label = "<stdin>" if path == STDIN else os.path.basename(path)
+    tie_off = list(tie_off) if tie_off is not None else default_tie_off(n_links, n_segments)
     with _open(path) as f:
         header_line, header, lines = _header(f, label)
-        has_joint = _check_header(header, header_line, label, n_links, n_segments)
+        kind = _check_header(header, header_line, label, n_links, n_segments, tie_off)
         if not len(lines):
             raise TrajectoryError(f"{label}: header but no samples")
         f.seek(0)
@@ -213,9 +273,14 @@ def read_trajectory(path, n_links=6, n_segments=2, progress=None):
         raise TrajectoryError(f"{label}:{lines[i]}: t = {float(t[i])!r} does not increase "
                               f"(previous {float(t[i - 1])!r})")
 
-    traj = TrajectoryFile(path=path, t=t, kind="q" if has_joint else "delta", lines=lines)
+    traj = TrajectoryFile(path=path, t=t, kind=kind, lines=lines)
     joints = joint_columns(n_links)
-    if has_joint:
+    if kind == "tip":
+        traj.tip_des = np.stack([columns[c] for c in tip_columns()], axis=1)
+    elif kind == "directions":
+        d = np.stack([columns[c] for c in direction_columns(tie_off)], axis=1).reshape(len(t), n_segments, 3)
+        traj.directions_des = _unit_directions(d, label, lines, tie_off, traj.warnings)
+    elif kind == "q":
         q = np.empty((len(t), 2 * n_links))
         for a, name in enumerate(joints):
             q[:, a] = columns[name] if name in columns else np.radians(columns[name + "_deg"])
