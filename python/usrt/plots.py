@@ -357,3 +357,46 @@ def can_timing(path, series, title):
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def workspace(path, ws, title, shapes=4):
+    """The workspace's tip points in three orthographic views (side: z right, x up; top:
+    z right, y up; front: y right, x up, looking along the tail), inside points light,
+    boundary points (a joint at its stop) dark, with the straight tail, the unloaded
+    shape and ``shapes`` boundary shapes drawn in."""
+    from usrt import _core
+
+    plt = _pyplot()
+    tail = _core.Tail(ws.params)
+
+    def spine(q):
+        k = tail.kinematics(q)
+        return np.vstack([k["disks"][0], k["joints"], k["disks"][-1]])
+
+    drawn = [(np.zeros(tail.nq), "k", "--", "straight tail")]
+    if len(ws) and ws.ray[0] == -1:
+        drawn.append((ws.q[0], "C2", "-", "unloaded"))
+    edge = np.nonzero(ws.boundary)[0]
+    for n, s in enumerate(edge[np.linspace(0, len(edge) - 1, min(shapes, len(edge))).astype(int)] if len(edge) else []):
+        drawn.append((ws.q[s], f"C{3 + n}", "-", "at a stop" if n == 0 else None))
+    views = (("side", 2, 0, "z, m", "x (up), m"), ("top", 2, 1, "z, m", "y, m"), ("front", 1, 0, "y, m", "x (up), m"))
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.8))
+    inside = ~ws.boundary
+    for ax, (name, a, b, xl, yl) in zip(axes, views):
+        ax.scatter(ws.tip[inside, a], ws.tip[inside, b], s=3, color="0.7", label="reachable tip", lw=0)
+        ax.scatter(ws.tip[ws.boundary, a], ws.tip[ws.boundary, b], s=5, color="C0", label="boundary (a joint at "
+                   "its stop)", lw=0)
+        for q, colour, style, label in drawn:
+            p = spine(q)
+            ax.plot(p[:, a], p[:, b], color=colour, ls=style, lw=1.5, marker="o", ms=2.5, label=label)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel(xl, fontsize=8)
+        ax.set_ylabel(yl, fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.set_title(name + " view", fontsize=9)
+    axes[0].legend(fontsize=7, loc="best")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,8 +1,9 @@
 """``usrt.Tail``: the engine's tail (:class:`usrt._core.Tail`) with the Python side of
 its contract -- every failure of a dynamic run raised as :class:`usrt.SimulationError`,
 including those of its start (no consistent initial state, a singular initial block
-system), which the engine raises as a bare RuntimeError -- and pickling (its
-parameters and static options), so that tails travel to worker processes."""
+system), which the engine raises as a bare RuntimeError --, the sampled workspace
+(:mod:`usrt.workspace`), and pickling (its parameters and static options), so that
+tails travel to worker processes."""
 
 from usrt import _core
 from usrt.errors import SimulationError
@@ -35,6 +36,14 @@ class Tail(_core.Tail):
             raise _simulation_error(e, 0.0) from None
 
     simulate_passive.__doc__ = _core.Tail.simulate_passive.__doc__
+
+    def workspace(self, n=2000, points_per_ray=8):
+        """About ``n`` reachable tip points of the static model, sampled over the cable
+        displacements up to the stops, with the boundary (a joint at its stop):
+        a :class:`usrt.workspace.Workspace`. usrt-workspace draws and writes it."""
+        from usrt.workspace import workspace
+
+        return workspace(self, n, points_per_ray)
 
     def __reduce__(self):
         o = self.static_options
