@@ -5,6 +5,8 @@
 * pitch_nod.csv -- the whole tail nodding up and down: phi_i = 10 deg sin(2 pi t / 1 s).
 * s_curve.csv -- a spatial S: both segments pitch up by 8 deg per joint while segment 1
   yaws towards -y and segment 2 towards +y, 12 deg per joint at the peak.
+* tip_circle.csv -- a task-space target (docs/model.md section 9): the tip drawing a
+  circle of radius 0.1 m about the tail's axis, 0.42 m out, once in 2 s (501 samples).
 """
 
 import os
@@ -40,6 +42,14 @@ def main():
     theta = np.radians(12.0) * ramp[:, None] * np.array([1, 1, 1, -1, -1, -1])[None, :]
     write("s_curve.csv", t, phi, theta,
           "spatial S: phi_i = 8 deg, theta = +12 deg (segment 1) / -12 deg (segment 2) at the peak, sin^2 ramp")
+
+    t = np.linspace(0.0, 2.0, 501)
+    a = np.pi * t
+    with open(os.path.join(HERE, "tip_circle.csv"), "w") as f:
+        f.write("# tip circle: tip = (0.1 cos(pi t), 0.1 sin(pi t), 0.42) m, 0 <= t <= 2 s\n")
+        f.write("t,tip_x,tip_y,tip_z\n")
+        for s in range(len(t)):
+            f.write(",".join(f"{v:.12g}" for v in (t[s], 0.1 * np.cos(a[s]), 0.1 * np.sin(a[s]), 0.42)) + "\n")
 
 
 if __name__ == "__main__":

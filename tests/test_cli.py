@@ -327,7 +327,8 @@ def test_the_summary_records_what_made_the_run(tmp_path, capsys):
         assert run_id in csv_comments(tmp_path / "o" / name)[0]
 
 
-@pytest.mark.parametrize("command", ["usrt.cli", "usrt.springs_cli", "firmware_sim.cli", "usrt.export.cli"])
+@pytest.mark.parametrize("command", ["usrt.cli", "usrt.springs_cli", "usrt.workspace_cli", "firmware_sim.cli",
+                                     "usrt.export.cli"])
 def test_every_command_has_a_version(command, capsys):
     import importlib
 

@@ -15,6 +15,9 @@ from usrt._core import (
     StaticOptions,
     StaticResult,
     StaticTrajectory,
+    TaskOptions,
+    TaskResult,
+    TaskTrajectory,
     Trajectory,
     __version__,
 )
@@ -22,6 +25,7 @@ from usrt import pickling as _pickling  # noqa: F401 (registers Parameters with 
 from usrt import springs
 from usrt.tail import Tail
 from usrt.solution import Solution
+from usrt.workspace import Workspace
 from usrt.run_trajectory import run
 from usrt.viewer import view
 from usrt.errors import (BringUpError, ControlError, DriveFault, InputError, Interrupted, SimulationError, SolverError,
@@ -46,9 +50,13 @@ __all__ = [
     "StaticResult",
     "StaticTrajectory",
     "Tail",
+    "TaskOptions",
+    "TaskResult",
+    "TaskTrajectory",
     "Trajectory",
     "run",
     "springs",
     "view",
+    "Workspace",
     "__version__",
 ]

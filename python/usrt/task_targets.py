@@ -42,8 +42,10 @@ def errors(tail, traj, q):
             out[s] = np.linalg.norm(k["disks"][-1] - traj.tip_des[s])
         else:
             z = np.array([k["rotations"][d][:, 2] for d in ends])
-            cos = np.clip(np.sum(z * traj.directions_des[s], axis=1), -1.0, 1.0)
-            out[s] = np.sqrt(np.sum(np.arccos(cos) ** 2))
+            t = traj.directions_des[s]
+            # the angle as atan2(|z x t|, z . t): exact near 0, where arccos loses half the digits
+            angle = np.arctan2(np.linalg.norm(np.cross(z, t), axis=1), np.sum(z * t, axis=1))
+            out[s] = np.sqrt(np.sum(angle ** 2))
     return out
 
 

@@ -77,10 +77,13 @@ class ViewedRun:
     def of(cls, solution, plant=None, can_log=None, body_wrench=None, task_error=None):
         """A solution in memory; ``plant`` and ``can_log`` may be the paths of a
         plant.csv and a can_log.csv; the body wrench defaults to ``solution.body_wrench``
-        where the solution has one."""
+        where the solution has one, the task error to ``solution.task_error`` (a task-space run)."""
         if body_wrench is None:
             body_wrench = getattr(solution, "body_wrench", None)
-        run = cls(solution, body_wrench, task_error)
+        unit = ""
+        if task_error is None:
+            task_error, unit = getattr(solution, "task_error", None), getattr(solution, "task_unit", None) or ""
+        run = cls(solution, body_wrench, task_error, task_error_unit=unit)
         if plant is not None and not isinstance(plant, PlantTrace):
             plant = read_plant(plant, solution.params)
         if can_log is not None and not isinstance(can_log, CanLog):
