@@ -13,6 +13,7 @@
 #include "usrt/inertia.hpp"
 #include "usrt/kinematics.hpp"
 #include "usrt/statics.hpp"
+#include "usrt/task_statics.hpp"
 
 using namespace usrt;
 using Clock = std::chrono::steady_clock;
@@ -91,11 +92,27 @@ int main() {
   std::sort(warm.begin(), warm.end());
   double iterations = tr.iterations.cast<double>().mean();
 
+  // inverse statics along examples/tip_circle.csv's circle (501 steps), the first step from
+  // the solver's cold start; a warm step is the rest's mean
+  MatrixX circle(steps, 3);
+  for (int s = 0; s < steps; ++s) {
+    const double a = 2 * M_PI * s / (steps - 1.0);
+    circle.row(s) << 0.1 * std::cos(a), 0.1 * std::sin(a), 0.42;
+  }
+  TaskSolver task(model);
+  TaskTrajectory circle_tr;
+  const double t_circle = median_us([&] { circle_tr = task.solve_trajectory(TaskKind::tip, circle); }, 1, 11);
+  const double t_first = median_us([&] { sink = task.solve_trajectory(TaskKind::tip, circle.topRows(1)).residual[0]; },
+                                   1, 11);
+  const double t_task_step = (t_circle - t_first) / (steps - 1);
+
   std::printf(
       "{\"joint_equations_us\": %.3f, \"mass_matrix_us\": %.3f, \"warm_static_solve_us_median\": %.3f, "
       "\"warm_static_solve_us_p90\": %.3f, \"sweep_501_steps_ms\": %.3f, \"sweep_mean_newton_iterations\": %.3f, "
-      "\"sweep_failed_steps\": %d}\n",
+      "\"sweep_failed_steps\": %d, \"tip_circle_501_steps_ms\": %.3f, \"tip_circle_first_step_ms\": %.3f, "
+      "\"warm_task_step_us\": %.3f, \"tip_circle_failed_steps\": %d, \"tip_circle_mean_iterations\": %.3f}\n",
       t_joint, t_mass, warm[warm.size() / 2], warm[warm.size() * 9 / 10], t_sweep / 1000.0, iterations,
-      tr.failed_steps);
+      tr.failed_steps, t_circle / 1000.0, t_first / 1000.0, t_task_step, circle_tr.failed_steps,
+      circle_tr.iterations.cast<double>().mean());
   return 0;
 }

@@ -136,6 +136,12 @@ def main():
               f"{e['warm_static_solve_us_p90']:.3f} (target <= 25)")
         print(f"sweep, 501 steps       {e['sweep_501_steps_ms']:8.3f} ms   C++ (target <= 15), "
               f"{e['sweep_mean_newton_iterations']:.2f} Newton iterations a step")
+        ratio = e["warm_task_step_us"] / e["warm_static_solve_us_median"]
+        print(f"warm task step (tip)   {e['warm_task_step_us']:8.3f} us   a step of the tip circle, "
+              f"{ratio:.1f} x the warm static solve (target <= 2 x)")
+        print(f"tip circle, 501 steps  {e['tip_circle_501_steps_ms']:8.3f} ms   C++ (target <= 30), of which the "
+              f"first (cold) step {e['tip_circle_first_step_ms']:.3f} ms; {e['tip_circle_mean_iterations']:.2f} "
+              f"iterations a step, {e['tip_circle_failed_steps']} failed")
     print(f"sweep, 501 steps       {report['python_sweep_501_steps_ms']:8.3f} ms   through usrt.Tail.static_trajectory")
     print(f"NumPy/SciPy baseline   {report['numpy_scipy_per_step_us'] / 1e3:8.3f} ms   a step "
           f"(agrees to {report['numpy_scipy_max_q_difference_rad']:.1e} rad)")

@@ -48,6 +48,7 @@ def test_directions_round_trip_gives_the_shape_back():
     for s in static_shapes(1, 6):
         r = TAIL.solve_task(directions=directions_of(s.q))
         assert r.converged and r.reachable, r.message
+        assert r.residual < 1e-10  # TaskOptions.tolerance on the direction rows
         assert np.abs(r.q - s.q).max() < 1e-9
         assert r.taut == s.taut
         assert np.abs(r.directions - directions_of(s.q)).max() < 1e-9

@@ -114,8 +114,8 @@ def test_directions_are_normalised_within_one_percent_and_refused_beyond(tmp_pat
 
 @pytest.mark.parametrize("header, words", [
     (["t", "tip_x", "tip_y"], "missing tip column 'tip_z'"),
-    (["t", "tip_x", "tip_y", "tip_z", "d1_1"], "not cable displacements and a tip target"),
-    (["t", "dir3_x", "dir3_y", "dir3_z", "tip_x", "tip_y", "tip_z"], "not a tip target and direction targets"),
+    (["t", "tip_x", "tip_y", "tip_z", "d1_1"], "not both cable displacements and a tip target"),
+    (["t", "dir3_x", "dir3_y", "dir3_z", "tip_x", "tip_y", "tip_z"], "not both a tip target and direction targets"),
     (["t"] + DIRECTIONS[:5], "missing directions column 'dir6_z'"),
 ])
 def test_task_columns_are_checked(header, words, tmp_path):

@@ -771,7 +771,9 @@ double TaskSolver::task_distance(TaskKind kind, const MatrixX& achieved, const E
   if (kind == TaskKind::tip) return (achieved.col(0) - target.col(0)).norm();
   double sum = 0.0;
   for (int k = 0; k < model_.n_segments; ++k) {
-    const double psi = angle_square(achieved.col(k).dot(target.col(k).normalized())).psi;
+    // atan2(|z x t|, z . t): exact near 0, where acos loses half the digits
+    const Eigen::Vector3d z = achieved.col(k), t = target.col(k).normalized();
+    const double psi = std::atan2(z.cross(t).norm(), z.dot(t));
     sum += psi * psi;
   }
   return std::sqrt(sum);

@@ -167,8 +167,9 @@ def _check_header(header, header_line, label, n_links, n_segments, tie_off):
     if len(given) > 1:
         what = {"q": "joint angles", "delta": "cable displacements", "tip": "a tip target",
                 "directions": "direction targets"}
-        raise TrajectoryError(f"{label}:{header_line}: give one of joint angles, cable displacements, a tip or "
-                              f"directions, not {' and '.join(what[k] for k in given)}")
+        raise TrajectoryError(f"{label}:{header_line}: give one of joint angles, cable displacements, a tip target "
+                              f"or direction targets, not {'both ' if len(given) == 2 else ''}"
+                              f"{' and '.join(what[k] for k in given)}")
     if not given:
         raise TrajectoryError(f"{label}:{header_line}: no joint-angle, cable-displacement, tip or direction columns")
     kind = given[0]
