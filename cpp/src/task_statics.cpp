@@ -246,6 +246,7 @@ int TaskSolver::evaluate(const Problem& pb, const State& st, const VectorX& z, b
   const bool kkt = pb.objective();
   const int nx = nq + nt, N = kkt ? nx + nq + ne + ns : nx;
   const int rF = kkt ? nx : 0, rE = rF + nq, rS = rE + ne;  // first rows of F, e, the stops
+  at_answer_ = false;
   const int cL = nx, cM = nx + nq, cN = nx + nq + ne;        // first columns of lambda, mu, nu
   const auto q = z.head(nq);
   const VectorX lambda = kkt ? VectorX(z.segment(cL, nq)) : VectorX::Zero(nq);
@@ -430,6 +431,7 @@ TaskSolver::Attempt TaskSolver::newton(const Problem& pb, State& st) {
       a.converged = true;
       a.status = TaskStatus::converged;
       unpack(pb, st, z);
+      at_answer_ = true;  // R_ and M_ are the answer's
       return a;
     }
     if (a.iterations == options_.max_iterations) {
@@ -512,7 +514,7 @@ bool TaskSolver::descend(const Problem& pb, State& st) {
   if (!pb.objective()) return false;
   VectorX z;
   pack(pb, st, z);
-  const int N = evaluate(pb, st, z, true);
+  const int N = at_answer_ ? static_cast<int>(R_.size()) : evaluate(pb, st, z, true);  // newton's last, if at st
   const int nq = model_.nq, nx = nq + taut_cables(st.taut), m = N - nx;
   if (nx <= m) return false;
   // the Hessian of the Lagrangian on the null space of the constraints' Jacobian

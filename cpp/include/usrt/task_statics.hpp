@@ -156,6 +156,7 @@ class TaskSolver {
   Eigen::PartialPivLU<MatrixX> lu_;
   Eigen::HouseholderQR<MatrixX> qr_;
   double f_ = 0;  // the objective at the last evaluation
+  bool at_answer_ = false;  // R_ and M_ hold the converged answer of the last newton (no evaluation since)
   std::vector<WorkspaceSample> seeds_;  // the starts of a solve without a warm start, drawn once
   bool seeded_ = false;
 };
