@@ -62,16 +62,6 @@ Eigen::Matrix<double, 3, 2> tangent_basis(const Eigen::Vector3d& t) {
   return B;
 }
 
-Eigen::Vector3d slerp(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double s) {
-  const double angle = std::acos(std::clamp(a.dot(b), -1.0, 1.0));
-  if (angle < 1e-12) return b;
-  if (angle > M_PI - 1e-9) {  // antipodal: through any normal
-    const Eigen::Vector3d n = tangent_basis(a).col(0);
-    return std::cos(s * angle) * a + std::sin(s * angle) * n;
-  }
-  return (std::sin((1 - s) * angle) * a + std::sin(s * angle) * b) / std::sin(angle);
-}
-
 std::string format_residual(double r) {
   char text[32];
   std::snprintf(text, sizeof text, "%.3e", r);

@@ -24,10 +24,14 @@
 //   task quantity, flagged unreachable, with its residual (m or rad). A least-squares answer
 //   whose residual vanishes (to reach_tolerance) is reachable after all, and the target
 //   problem is solved from it.
-// A solve without a warm start follows a continuation path from the unloaded shape (or the
-// static shape of q0's displacements) to the target. Derivatives of the answer in the target
-// follow from the implicit function theorem on the final KKT system. An unconverged solve
-// reports its status and returns NaN, never its last iterate.
+// Before the Newton iteration, a Levenberg-Marquardt walk in the taut cables' displacements,
+// every iterate a forward static solve (which switches taut sets as it must), brings the
+// shape near the target. A solve without a warm start does so from the workspace samples
+// nearest the target (drawn once per solver) and keeps the best answer; with q0, from the
+// static shape of q0's displacements; a trajectory step, from the last step's answer, goes
+// straight to the Newton iteration. Derivatives of the answer in the target follow from the
+// implicit function theorem on the final KKT system. An unconverged solve reports its status
+// and returns NaN, never its last iterate.
 #pragma once
 
 #include <Eigen/LU>
