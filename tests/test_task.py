@@ -237,3 +237,22 @@ def test_bad_targets_name_the_argument():
         TAIL.task_trajectory(tips=[[0, 0, np.nan]])
     with pytest.raises(ValueError, match="q0"):
         TAIL.solve_task(tip=[0, 0, 0.4], q0=np.zeros(3))
+
+
+def test_task_options_results_and_tails_pickle():
+    import pickle
+
+    from test_objects import assert_round_trip, public_values, same
+
+    options = _core.TaskOptions(tolerance=1e-11, optimality_tolerance=2e-9, max_iterations=31, max_step=0.125,
+                                tension_tolerance=3e-9, stop_tolerance=2e-12, reach_tolerance=5e-9, max_working_sets=17)
+    assert_round_trip(options)
+    assert same(public_values(eval(repr(options), {"usrt": usrt})), public_values(options))
+    tail = usrt.Tail(usrt.Parameters())
+    tail.task_options = options
+    back = pickle.loads(pickle.dumps(tail))
+    assert same(public_values(back.task_options), public_values(options))
+    r = TAIL.solve_task(tip=tip_circle()[0])
+    assert repr(assert_round_trip(r)) == repr(r)
+    assert_round_trip(TAIL.solve_task(tip=[0.0, 0.0, 0.6]))  # out of reach
+    assert_round_trip(TAIL.task_trajectory(directions=np.stack([directions_of(s.q) for s in static_shapes(4, 3)])))

@@ -1,5 +1,7 @@
 // Task-space targets on usrt.Tail (solve_task, task_trajectory, the workspace samples), their
 // result types and TaskOptions. The solver runs with the GIL released, under the tail's task lock.
+// The results and options pickle as tuples of their members, as the static ones do.
+#include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
 #include "convert.hpp"
@@ -43,16 +45,6 @@ py::array_t<double> cable_rows(const MatrixX& m, int n_segments) {
   return a;
 }
 
-// steps x (3 n_segments) [segment][cable] as (steps, 3, n_segments)
-py::array_t<double> cable_steps(const MatrixX& m, int n_segments) {
-  py::array_t<double> a({static_cast<int>(m.rows()), 3, n_segments});
-  auto w = a.mutable_unchecked<3>();
-  for (Eigen::Index s = 0; s < m.rows(); ++s)
-    for (int k = 0; k < n_segments; ++k)
-      for (int j = 0; j < 3; ++j) w(s, j, k) = m(s, 3 * k + j);
-  return a;
-}
-
 // exactly one of tip and directions, as the engine's target
 std::pair<TaskKind, MatrixX> target_of(const PyTail& t, const py::object& tip, const py::object& directions) {
   if (tip.is_none() == directions.is_none())
@@ -85,10 +77,27 @@ void expose_task(py::module_& m) {
       .def_readonly("reach_tolerance", &TaskOptions::reach_tolerance,
                     "m or rad; a least-squares residual up to this is reachable")
       .def_readonly("max_working_sets", &TaskOptions::max_working_sets, "working sets tried per solve")
-      .def("__repr__", [](const TaskOptions& o) {
-        return "usrt.TaskOptions(tolerance=" + std::to_string(o.tolerance) +
-               ", max_iterations=" + std::to_string(o.max_iterations) + ")";
-      });
+      .def("__repr__",
+           [](const TaskOptions& o) {
+             return py::str("usrt.TaskOptions(tolerance={!r}, optimality_tolerance={!r}, max_iterations={!r}, "
+                            "max_step={!r}, tension_tolerance={!r}, stop_tolerance={!r}, reach_tolerance={!r}, "
+                            "max_working_sets={!r})")
+                 .format(o.tolerance, o.optimality_tolerance, o.max_iterations, o.max_step, o.tension_tolerance,
+                         o.stop_tolerance, o.reach_tolerance, o.max_working_sets)
+                 .cast<std::string>();
+           })
+      .def(py::pickle(
+          [](const TaskOptions& o) {
+            return py::make_tuple(o.tolerance, o.optimality_tolerance, o.max_iterations, o.max_step,
+                                  o.tension_tolerance, o.stop_tolerance, o.reach_tolerance, o.max_working_sets);
+          },
+          [](const py::tuple& t) {
+            cv::check_state(t, 8, "TaskOptions");
+            TaskOptions o{t[0].cast<double>(), t[1].cast<double>(), t[2].cast<int>(),    t[3].cast<double>(),
+                          t[4].cast<double>(), t[5].cast<double>(), t[6].cast<double>(), t[7].cast<int>()};
+            o.validate();
+            return o;
+          }));
 
   py::class_<PyTaskResult>(m, "TaskResult", R"doc(
 Answer of Tail.solve_task. A reachable target is met exactly (to tolerance); one out of
@@ -139,19 +148,42 @@ never returns its last iterate.
       .def_property_readonly("dT_dtarget",
                              [](const PyTaskResult& r) { return cable_rows(r.result.dT_dtarget, r.n_segments); },
                              "(3, n_segments, m) d T / d target")
-      .def("__repr__", [](const PyTaskResult& r) {
-        return py::str("usrt.TaskResult({}, status='{}', reachable={}, residual={:.3g}, taut={})")
-            .format(kind_name(r.kind), to_string(r.result.status), r.result.reachable, r.result.residual,
-                    cv::taut_tuple(r.result.taut))
-            .cast<std::string>();
-      });
+      .def("__repr__",
+           [](const PyTaskResult& r) {
+             return py::str("usrt.TaskResult({}, status='{}', reachable={}, residual={:.3g}, taut={})")
+                 .format(kind_name(r.kind), to_string(r.result.status), r.result.reachable, r.result.residual,
+                         cv::taut_tuple(r.result.taut))
+                 .cast<std::string>();
+           })
+      .def(py::pickle(
+          [](const PyTaskResult& p) {
+            const TaskResult& r = p.result;
+            return py::make_tuple(static_cast<int>(p.kind), p.n_segments, r.q, r.T, r.delta, r.achieved, r.taut,
+                                  r.stops, r.converged, r.reachable, static_cast<int>(r.status), r.residual, r.effort,
+                                  r.iterations, r.working_sets, r.dq_dtarget, r.ddelta_dtarget, r.dT_dtarget,
+                                  r.message);
+          },
+          [](const py::tuple& t) {
+            cv::check_state(t, 19, "TaskResult");
+            PyTaskResult p{TaskResult(), static_cast<TaskKind>(t[0].cast<int>()), t[1].cast<int>()};
+            TaskResult& r = p.result;
+            r.q = t[2].cast<VectorX>(), r.T = t[3].cast<MatrixX>(), r.delta = t[4].cast<MatrixX>();
+            r.achieved = t[5].cast<MatrixX>(), r.taut = t[6].cast<TautSets>(), r.stops = t[7].cast<std::vector<int>>();
+            r.converged = t[8].cast<bool>(), r.reachable = t[9].cast<bool>();
+            r.status = static_cast<TaskStatus>(t[10].cast<int>());
+            r.residual = t[11].cast<double>(), r.effort = t[12].cast<double>();
+            r.iterations = t[13].cast<int>(), r.working_sets = t[14].cast<int>();
+            r.dq_dtarget = t[15].cast<MatrixX>(), r.ddelta_dtarget = t[16].cast<MatrixX>();
+            r.dT_dtarget = t[17].cast<MatrixX>(), r.message = t[18].cast<std::string>();
+            return p;
+          }));
 
   py::class_<PyTaskTrajectory>(m, "TaskTrajectory", "Per-step answers of Tail.task_trajectory; NaN on failed steps.")
       .def_property_readonly("kind", [](const PyTaskTrajectory& r) { return kind_name(r.kind); })
       .def_property_readonly("q", [](const PyTaskTrajectory& r) { return cv::to_numpy(r.traj.q); }, "(steps, nq) rad")
-      .def_property_readonly("T", [](const PyTaskTrajectory& r) { return cable_steps(r.traj.T, r.n_segments); },
+      .def_property_readonly("T", [](const PyTaskTrajectory& r) { return cv::to_numpy_stack(r.traj.T, kCablesPerSegment, r.n_segments); },
                              "(steps, 3, n_segments) N")
-      .def_property_readonly("delta", [](const PyTaskTrajectory& r) { return cable_steps(r.traj.delta, r.n_segments); },
+      .def_property_readonly("delta", [](const PyTaskTrajectory& r) { return cv::to_numpy_stack(r.traj.delta, kCablesPerSegment, r.n_segments); },
                              "(steps, 3, n_segments) m, the followers paid out to the shape")
       .def_property_readonly("taut", [](const PyTaskTrajectory& r) { return cv::taut_rows(r.traj.taut); },
                              "per step, the taut cables of each segment (None on failed steps)")
@@ -209,7 +241,32 @@ never returns its last iterate.
                              "(steps,) m (tips) or rad (directions); NaN on failed steps")
       .def_property_readonly("failed_steps", [](const PyTaskTrajectory& r) { return r.traj.failed_steps; })
       .def_property_readonly("unreachable_steps", [](const PyTaskTrajectory& r) { return r.traj.unreachable_steps; })
-      .def("__len__", [](const PyTaskTrajectory& r) { return r.traj.q.rows(); });
+      .def("__len__", [](const PyTaskTrajectory& r) { return r.traj.q.rows(); })
+      .def("__repr__",
+           [](const PyTaskTrajectory& r) {
+             return py::str("usrt.TaskTrajectory({}, {} steps, {} failed, {} unreachable)")
+                 .format(kind_name(r.kind), r.traj.q.rows(), r.traj.failed_steps, r.traj.unreachable_steps)
+                 .cast<std::string>();
+           })
+      .def(py::pickle(
+          [](const PyTaskTrajectory& p) {
+            const TaskTrajectory& r = p.traj;
+            std::vector<int> status;
+            for (TaskStatus x : r.status) status.push_back(static_cast<int>(x));
+            return py::make_tuple(static_cast<int>(p.kind), p.n_segments, r.q, r.T, r.delta, r.achieved, r.taut,
+                                  r.stops, status, r.iterations, r.residual, r.failed_steps, r.unreachable_steps);
+          },
+          [](const py::tuple& t) {
+            cv::check_state(t, 13, "TaskTrajectory");
+            PyTaskTrajectory p{TaskTrajectory(), static_cast<TaskKind>(t[0].cast<int>()), t[1].cast<int>()};
+            TaskTrajectory& r = p.traj;
+            r.q = t[2].cast<MatrixX>(), r.T = t[3].cast<MatrixX>(), r.delta = t[4].cast<MatrixX>();
+            r.achieved = t[5].cast<MatrixX>(), r.taut = t[6].cast<Eigen::MatrixXi>(), r.stops = t[7].cast<Eigen::MatrixXi>();
+            for (int x : t[8].cast<std::vector<int>>()) r.status.push_back(static_cast<TaskStatus>(x));
+            r.iterations = t[9].cast<Eigen::VectorXi>(), r.residual = t[10].cast<VectorX>();
+            r.failed_steps = t[11].cast<int>(), r.unreachable_steps = t[12].cast<int>();
+            return p;
+          }));
 
   auto tail = py::reinterpret_borrow<py::class_<PyTail>>(m.attr("Tail"));
   tail.def_property(
@@ -299,8 +356,8 @@ converge from there is solved again from its approach. Failed steps are NaN with
         py::dict out;
         out["tip"] = cv::to_numpy(tips);
         out["q"] = cv::to_numpy(q);
-        out["T"] = cable_steps(T, S);
-        out["delta"] = cable_steps(delta, S);
+        out["T"] = cv::to_numpy_stack(T, kCablesPerSegment, S);
+        out["delta"] = cv::to_numpy_stack(delta, kCablesPerSegment, S);
         out["taut"] = cv::taut_rows(taut);
         out["stop"] = stop;
         out["ray"] = ray;

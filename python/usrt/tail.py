@@ -2,8 +2,8 @@
 its contract -- every failure of a dynamic run raised as :class:`usrt.SimulationError`,
 including those of its start (no consistent initial state, a singular initial block
 system), which the engine raises as a bare RuntimeError --, the sampled workspace
-(:mod:`usrt.workspace`), and pickling (its parameters and static options), so that
-tails travel to worker processes."""
+(:mod:`usrt.workspace`), and pickling (its parameters, static and task options), so
+that tails travel to worker processes."""
 
 from usrt import _core
 from usrt.errors import SimulationError
@@ -46,13 +46,11 @@ class Tail(_core.Tail):
         return workspace(self, n, points_per_ray)
 
     def __reduce__(self):
-        o = self.static_options
-        options = {name: getattr(o, name) for name in ("tolerance", "max_iterations", "tension_tolerance",
-                                                       "max_step", "slack_tolerance")}
-        return _rebuild_tail, (self.params, options)
+        return _rebuild_tail, (self.params, self.static_options, self.task_options)
 
 
-def _rebuild_tail(params, options):
+def _rebuild_tail(params, static_options, task_options):
     tail = Tail(params)
-    tail.static_options = _core.StaticOptions(**options)
+    tail.static_options = static_options
+    tail.task_options = task_options
     return tail
