@@ -54,6 +54,11 @@ def test_the_tip_circle_is_met_and_its_task_error_written(tmp_path):
         d = np.array([[column(rows, f"d{j}_{k}")[s] for k in (1, 2)] for j in (1, 2, 3)])
         f = TAIL.solve_static(d, q0=q)
         np.testing.assert_allclose(TAIL.kinematics(f.q)["disks"][-1], target[s, 1:], atol=1e-8)
+        # the body wrench beside the task columns: on the still, level base, the tail's weight and its moment
+        g, m = np.array([-9.81, 0, 0]), TAIL.params.mass
+        weight = np.r_[m.sum() * g, sum(np.cross(c, mj * g) for c, mj in zip(TAIL.kinematics(q)["coms"], m))]
+        wrench = [column(rows, c)[s] for c in ("Fb_x", "Fb_y", "Fb_z", "Mb_x", "Mb_y", "Mb_z")]
+        np.testing.assert_allclose(wrench, weight, rtol=1e-9, atol=1e-12)
     task = json.loads((out / "summary.json").read_text())["task"]
     assert task["kind"] == "tip" and task["unit"] == "m" and task["unreachable_spans"] == []
     assert task["peak_task_error"]["max"] < 1e-9
@@ -89,7 +94,8 @@ def test_directions_are_normalised_within_one_percent_and_refused_beyond(tmp_pat
     shapes = [TAIL.solve_static(TAIL.cable_displacements(q)).q
               for q in (np.r_[np.full(6, 0.05), np.full(6, 0.1)], np.r_[np.full(6, 0.05), np.full(6, 0.12)])]
     z = [directions_of(q) for q in shapes]
-    rows = [(0.0, *(z[0] * 1.005)), (0.1, *z[1])]
+    # dir3 the furthest off: the warning names it
+    rows = [(0.0, *(z[0] * np.repeat([1.005, 1.002], 3))), (0.1, *z[1])]
     r = run_main(usrt_run, "--trajectory", write_csv(tmp_path / "d.csv", ["t"] + DIRECTIONS, rows),
                  "--out", tmp_path / "o")
     assert r.returncode == 0, r.stderr

@@ -73,7 +73,7 @@ Matrix2 contract(const std::array<Matrix2, 2>& third, const Vector2& w) { return
 
 void add_gravity_curvature(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& lambda,
                            Eigen::Ref<MatrixX> out) {
-  const Eigen::Vector3d g = gravity_vector(model);
+  const Eigen::Vector3d g = gravity_vector(data);
   const int nq = model.nq;
   // the coordinates in chain order: phi_1, theta_1, phi_2, ...
   Eigen::Matrix<double, 3, Eigen::Dynamic> u(3, nq), v(3, nq), P(3, nq + 1), Y(3, nq + 1);

@@ -84,6 +84,11 @@ def build_parser():
     p.add_argument("--model", choices=MODELS, default="static",
                    help="kinematic: map q_des to cable displacements; static: solve shape and tensions "
                    "(default); dynamic: integrate the dynamic model (IDA) from the static start")
+    p.add_argument("--base", metavar="FILE",
+                   help="CSV of the base's motion: t (s), base_x, base_y, base_z (m, world: the base frame at rest, x "
+                   "up) and base_qw..base_qz (unit quaternion of R_b, world <- base) or base_roll, base_pitch, "
+                   "base_yaw (rad: about the tail axis z, the lateral y, the up x; R_b = Rx(yaw) Ry(pitch) Rz(roll)); "
+                   "covering the trajectory's times. The static model takes a still (tilted) base only")
     p.add_argument("--rtol", type=float, help="dynamic model: relative tolerance (default 1e-6)")
     p.add_argument("--atol", type=float, help="dynamic model: absolute tolerance (default 1e-8)")
     p.add_argument("--out", metavar="DIR",
@@ -100,7 +105,7 @@ def build_parser():
                    help=f"significant digits of the numbers in the CSV files (default {DEFAULT_DIGITS}; 17 "
                    "round-trips exactly)")
     p.add_argument("--plot", action="store_true",
-                   help="write joint_angles.png, tensions.png, displacements.png and snapshots.png")
+                   help="write joint_angles.png, tensions.png, displacements.png, body_wrench.png and snapshots.png")
     p.add_argument("--snapshots", metavar="T1,T2,...",
                    help="with --plot: times (s) of the views in snapshots.png (default: start, middle, end)")
     p.add_argument("--animate", metavar="OUT.gif", help="write an animation of the tail (GIF)")
@@ -147,6 +152,18 @@ def build_parser():
     g.add_argument("--refuse-saturation", action="store_true",
                    help="refuse a torque feed-forward at a motor's torque limit, and quick-stop when a drive reports "
                    "its torque at the limit while streaming (the module file's [can] refuse_torque_saturation)")
+    g = p.add_argument_group("tracking (with --can; the module file's [control] table)")
+    g.add_argument("--feedback-gain", type=float, metavar="G",
+                   help="feedback on the estimated shape: the fraction, a cycle, of the cable correction the tip's "
+                   "error asks for, in [0, 1] (default the module file's [control] feedback_gain, 0: open loop; "
+                   "0.02 takes a hold's stretch out in about 0.3 s)")
+    g.add_argument("--estimator", choices=("static", "kalman"),
+                   help="the shape estimator the feedback uses: the statics on the drives' readings, or the Kalman "
+                   "filter over the dynamic model (default the module file's [control] estimator, static)")
+    g.add_argument("--dynamic-feed-forward", action="store_true",
+                   help="stream the cable commands learnt on the dynamic model (the tail on elastic cables: [control] "
+                   "cable_stiffness, or with --plant the plant's) so that its tip follows the plan, their tensions "
+                   "as the torque feed-forward, instead of the static plan's")
     add_bus_arguments(p)
     return p
 
@@ -176,7 +193,8 @@ def check_options(args):
                 getattr(args, n) != []]
 
     needs = [
-        (given("sim", "rate", "refuse_saturation", "rt_priority", "rt_cpus", "can_trace") +
+        (given("sim", "rate", "refuse_saturation", "rt_priority", "rt_cpus", "can_trace", "feedback_gain", "estimator",
+               "dynamic_feed_forward") +
          [n for n in BUS_OPTIONS if n in args], "--can", args.can),
         (given("realtime", "sim_fault", "seed", "plant"), "--can --sim", args.can and args.sim),
         (given("cable_stiffness", "cable_damping"), "--can --sim --plant", args.can and args.sim and args.plant),
@@ -194,6 +212,8 @@ def check_options(args):
         v = getattr(args, name)
         if v is not None and not (np.isfinite(v) and v > low):
             raise InputError(f"--{name.replace('_', '-')} {v}: must be a finite number > 0")
+    if args.feedback_gain is not None and not (np.isfinite(args.feedback_gain) and 0 <= args.feedback_gain <= 1):
+        raise InputError(f"--feedback-gain {args.feedback_gain}: must be a number in [0, 1]")
     if args.cable_damping is not None and not (np.isfinite(args.cable_damping) and args.cable_damping >= 0):
         raise InputError(f"--cable-damping {args.cable_damping}: must be a finite number >= 0")
     if args.fps is not None and args.fps > MAX_FPS:
@@ -275,7 +295,9 @@ def prepare_stream(args, solution):
                  "damping": args.cable_damping if args.cable_damping is not None else DEFAULT_DAMPING}
     return SolutionStream(solution, config, sim=args.sim, faults=args.sim_fault, seed=args.seed or 0, plant=plant,
                           rate=args.rate, refuse_saturation=args.refuse_saturation, rt_priority=args.rt_priority,
-                          rt_cpus=rt_cpus(args.rt_cpus), can_trace=check_trace_path(args.can_trace))
+                          rt_cpus=rt_cpus(args.rt_cpus), can_trace=check_trace_path(args.can_trace),
+                          feedback_gain=args.feedback_gain, estimator=args.estimator,
+                          dynamic_feed_forward=args.dynamic_feed_forward)
 
 
 # --- the run ----------------------------------------------------------------------------
@@ -295,7 +317,7 @@ def solve(args, progress):
                            progress=lambda done, total: progress.update("read", done, total), tie_off=params.tie_off)
     instants = snapshot_times(args.snapshots, traj.t)
     solution = run(traj, model=args.model, params=params, module=module, rtol=args.rtol, atol=args.atol,
-                   progress=progress.update)
+                   progress=progress.update, base=args.base)
     solution.summary.update(springs=args.springs,
                             params_file=os.path.abspath(args.params) if args.params else None)
     solution.summary["module"]["file"] = os.path.abspath(args.module) if args.module else None
@@ -391,6 +413,10 @@ def summary_text(solution, out, can, files, figures):
         text += (f" {len(switches)} tensioned-pair switch{'es' if len(switches) != 1 else ''}"
                  + (": " + ", ".join(f"segment {w['segment']} {w['from']}->{w['to']} at t = {w['t']:.3f} s"
                                      for w in switches) if switches else "") + ".")
+    wrench = s.get("body_wrench", {})
+    if wrench.get("peak_force_N") is not None:
+        text += (f" Peak force on the body {wrench['peak_force_N']:.2f} N at t = {wrench['peak_force_t']:.3f} s, "
+                 f"moment {wrench['peak_moment_Nm']:.3f} N m at t = {wrench['peak_moment_t']:.3f} s.")
     if can is not None:
         text += (f" CAN: {can['cycles']} cycles at {can['rate_hz']:g} Hz ({can['mode']}, bus load "
                  f"{can['bus_load_percent']:.1f} % of {can['bitrate'] / 1e3:g} kbit/s)"

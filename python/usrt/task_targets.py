@@ -23,11 +23,14 @@ def solve(tail, traj):
     ok = np.asarray(sol.converged)
     q, T = np.array(sol.q), np.array(sol.T)
     q[~ok], T[~ok] = np.nan, np.nan
+    wrench = np.full((len(q), 6), np.nan)
+    if ok.any():
+        wrench[ok] = tail.body_wrench(q[ok])  # the static wrench: the tail's weight on the base
     iterations = np.asarray(sol.iterations)
     stats = {"newton_iterations_total": int(iterations.sum()), "newton_iterations_max": int(iterations.max()),
              "task_failed_steps": int(sol.failed_steps), "task_unreachable_steps": int(sol.unreachable_steps)}
     return dict(q=q, T=T, delta=np.array(sol.delta), taut=taut_sets.from_engine(sol.taut, tail.n_segments),
-                status=status), stats
+                status=status, body_wrench=wrench), stats
 
 
 def errors(tail, traj, q):
