@@ -256,3 +256,46 @@ def test_task_options_results_and_tails_pickle():
     assert repr(assert_round_trip(r)) == repr(r)
     assert_round_trip(TAIL.solve_task(tip=[0.0, 0.0, 0.6]))  # out of reach
     assert_round_trip(TAIL.task_trajectory(directions=np.stack([directions_of(s.q) for s in static_shapes(4, 3)])))
+
+
+def gravity_rows(q, g_b, h=1e-6):
+    """The generalised gravity forces -dV/dq, V = -sum_j m_j g_b . c_j(q), by central
+    differences of the centres of mass alone."""
+    def V(x):
+        return -sum(m * np.dot(g_b, c) for m, c in zip(P.mass, TAIL.kinematics(x)["coms"]))
+
+    e = np.eye(TAIL.nq)
+    return np.array([-(V(q + h * e[a]) - V(q - h * e[a])) / (2 * h) for a in range(TAIL.nq)])
+
+
+def test_a_tilted_base_solves_the_statics_under_gravity_in_base_axes():
+    tilt = usrt.BaseMotion.still(rpy=(0.4, -0.3, 0.2))
+    g_b = tilt.at(0.0).rotation.T @ [-9.81, 0.0, 0.0]
+    q_level = np.r_[np.full(6, 0.05), np.full(6, 0.1)]
+    # the differences hold the engine's gravity rows on the level base: the sign and the size
+    np.testing.assert_allclose(gravity_rows(q_level, np.array([-9.81, 0, 0])), TAIL.gravity_forces(q_level),
+                               atol=1e-6)
+    for kind, target in (("tip", tip_of(q_level)), ("directions", directions_of(q_level))):
+        r = TAIL.solve_task(**{kind: target}, base=tilt)
+        level = TAIL.solve_task(**{kind: target})
+        assert r.converged and r.reachable and level.converged
+        achieved = tip_of(r.q) if kind == "tip" else directions_of(r.q)
+        np.testing.assert_allclose(achieved, target, atol=1e-9)
+        # in equilibrium with gravity along g_b: springs, cables and the weight in base axes
+        rows = TAIL.spring_forces(r.q) + TAIL.cable_forces(r.q, r.T) + gravity_rows(r.q, g_b)
+        np.testing.assert_allclose(rows, 0.0, atol=1e-6)
+        assert np.abs(TAIL.spring_forces(r.q) + TAIL.cable_forces(r.q, r.T) + TAIL.gravity_forces(r.q)).max() > 0.01
+        assert np.abs(r.q - level.q).max() > 1e-3  # the tilt moved the shape
+        # the solved displacements hold the shape on that base (forward statics)
+        f = TAIL.solve_static(r.delta, q0=r.q, base=tilt)
+        np.testing.assert_allclose(f.q, r.q, atol=1e-8)
+    # along a path, each step as its own solve on the base; the base a pose as well
+    tips = np.array([tip_of(q_level * s) for s in (0.8, 1.0)])
+    path = TAIL.task_trajectory(tips=tips, base=tilt.at(0.0))
+    for s in range(2):
+        np.testing.assert_allclose(path.q[s], TAIL.solve_task(tip=tips[s], base=tilt).q, atol=1e-7)
+    moving = usrt.BaseMotion(np.array([0.0, 1.0]), rpy=np.array([[0.0, 0, 0], [0.5, 0, 0]]))
+    with pytest.raises(ValueError, match="statics takes a still base"):
+        TAIL.solve_task(tip=tips[0], base=moving)
+    with pytest.raises(ValueError, match="statics takes a still base"):
+        TAIL.task_trajectory(tips=tips, base=moving)

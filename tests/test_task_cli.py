@@ -185,3 +185,30 @@ def test_usrt_workspace_refuses_bad_options(args, words, tmp_path):
     r = run_main(usrt_workspace, *args, cwd=tmp_path)
     assert r.returncode == 2 and words in r.stderr, r.stderr
     assert not list(tmp_path.iterdir())
+
+
+def test_a_task_target_on_a_tilted_base_is_solved_on_it_and_a_moving_one_refused(tmp_path):
+    rpy = (0.4, -0.3, 0.2)
+    tilt = usrt.BaseMotion.still(rpy=rpy)
+    circle = np.loadtxt(TIP_CIRCLE, delimiter=",", skiprows=2)[:21]
+    t, tips = circle[:, 0], circle[:, 1:]
+    trajectory = write_csv(tmp_path / "tips.csv", ["t", "tip_x", "tip_y", "tip_z"], circle)
+    base = ["t", "base_x", "base_y", "base_z", "base_roll", "base_pitch", "base_yaw"]
+    still = write_csv(tmp_path / "tilt.csv", base, [(t[0], 0, 0, 0, *rpy), (t[-1], 0, 0, 0, *rpy)])
+    r = run_main(usrt_run, "--trajectory", trajectory, "--base", still, "--out", tmp_path / "static")
+    assert r.returncode == 0, r.stderr
+    rows = csv_rows(tmp_path / "static" / "solution.csv")
+    joints = [f"{a}{i}" for a in ("phi", "theta") for i in range(1, 7)]
+    q = np.stack([column(rows, c) for c in joints], axis=1)
+    np.testing.assert_allclose(q, TAIL.task_trajectory(tips=tips, base=tilt).q, atol=1e-9)
+    assert np.abs(q - TAIL.task_trajectory(tips=tips).q).max() > 1e-3  # the tilt moved the shapes
+    assert column(rows, "task_error").max() < 1e-9
+    # the body wrench is the weight along gravity in base axes
+    g_b = tilt.at(0.0).rotation.T @ [-9.81, 0, 0]
+    np.testing.assert_allclose(np.stack([column(rows, f"Fb_{x}") for x in "xyz"], axis=1),
+                               np.tile(TAIL.params.mass.sum() * g_b, (len(t), 1)), atol=1e-9)
+    moving = write_csv(tmp_path / "roll.csv", base, [(t[0], 0, 0, 0, 0, 0, 0), (t[-1], 0, 0, 0, 0.5, 0, 0)])
+    r = run_main(usrt_run, "--trajectory", trajectory, "--base", moving, "--model", "dynamic", "--out", tmp_path / "m")
+    assert r.returncode == 2 and "roll.csv: the base moves, and a task-space target is solved by inverse statics" \
+        in r.stderr
+    assert not (tmp_path / "m").exists()

@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 
 #include "convert.hpp"
+#include "py_mount.hpp"
 #include "py_tail.hpp"
 #include "usrt/workspace.hpp"
 
@@ -277,20 +278,23 @@ never returns its last iterate.
       });
   tail.def(
       "solve_task",
-      [](PyTail& t, const py::object& tip, const py::object& directions, const py::object& q0) {
+      [](PyTail& t, const py::object& tip, const py::object& directions, const py::object& q0,
+         const py::object& base) {
         const auto [kind, target] = target_of(t, tip, directions);
+        const BaseState ground = py_mount::still_base(*t.model, base);
         const bool has_q0 = !q0.is_none();
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", t.model->nq) : VectorX();
         PyTaskResult out{TaskResult(), kind, t.model->n_segments};
         {
           py::gil_scoped_release release;
           std::lock_guard<std::mutex> lock(t.task_mutex);
+          t.task_solver.set_base(ground);
           out.result = t.task_solver.solve(kind, target, has_q0 ? &vq0 : nullptr);
         }
         return out;
       },
       py::kw_only(), py::arg("tip") = py::none(), py::arg("directions") = py::none(), py::arg("q0") = py::none(),
-      R"doc(
+      py::arg("base") = py::none(), R"doc(
 Inverse statics (docs/model.md section 9): the static shape, tensions and cable
 displacements whose task quantity meets the target -- tip (3,) m, the last disk's centre,
 or directions (n_segments, 3), the axes z_k = R_end_k e_z of each segment's end disk (unit
@@ -299,33 +303,39 @@ the least sum of squared tensions of the taut cables. Every joint stays within i
 (beta <= beta_lim): a target out of reach gets the nearest reachable task quantity, with
 reachable False and residual its distance. q0 (nq,) starts from the static shape of its
 cable displacements; without it the solve starts from the workspace samples nearest the
-target and keeps the best answer.
+target and keeps the best answer. base: a still, tilted base (a BasePose or
+BaseMotion.still), as in solve_static: the statics see its gravity direction, and the
+targets are in its frame; a base that moves is refused.
 )doc");
   tail.def(
       "task_trajectory",
-      [](PyTail& t, const py::object& tips, const py::object& directions, const py::object& q0) {
+      [](PyTail& t, const py::object& tips, const py::object& directions, const py::object& q0,
+         const py::object& base) {
         if (tips.is_none() == directions.is_none())
           throw py::value_error("give exactly one of tips (steps, 3) and directions (steps, n_segments, 3)");
         const int S = t.model->n_segments;
         const TaskKind kind = tips.is_none() ? TaskKind::directions : TaskKind::tip;
         const MatrixX targets = kind == TaskKind::tip ? cv::steps(tips, "tips", {3})
                                                       : cv::steps(directions, "directions", {S, 3});
+        const BaseState ground = py_mount::still_base(*t.model, base);
         const bool has_q0 = !q0.is_none();
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", t.model->nq) : VectorX();
         PyTaskTrajectory out{TaskTrajectory(), kind, S};
         {
           py::gil_scoped_release release;
           std::lock_guard<std::mutex> lock(t.task_mutex);
+          t.task_solver.set_base(ground);
           out.traj = t.task_solver.solve_trajectory(kind, targets, has_q0 ? &vq0 : nullptr);
         }
         return out;
       },
       py::kw_only(), py::arg("tips") = py::none(), py::arg("directions") = py::none(), py::arg("q0") = py::none(),
-      R"doc(
+      py::arg("base") = py::none(), R"doc(
 solve_task along a path: tips (steps, 3) or directions (steps, n_segments, 3). Each step
 starts from the last converged one (its taut cables and stops too), so the shape follows the
 path continuously and the taut sets switch where the tensions ask; a step that does not
 converge from there is solved again from its approach. Failed steps are NaN with their status.
+base: a still, tilted base, as in solve_task.
 )doc");
   tail.def(
       "workspace_samples",

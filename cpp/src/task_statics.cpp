@@ -148,6 +148,12 @@ TaskSolver::TaskSolver(const TailModel& model, TaskOptions options)
   length0_ = angle0_ * length;
 }
 
+void TaskSolver::set_base(const BaseState& base) {
+  statics_.set_base(base);  // refuses a base that moves
+  if (base.gravity != data_.base.gravity) seeded_ = false;
+  data_.base = base;
+}
+
 TaskSolver::Problem TaskSolver::problem(TaskKind kind, const Eigen::Ref<const MatrixX>& target, bool constrained) const {
   Problem pb;
   pb.kind = kind;

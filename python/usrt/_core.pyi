@@ -517,7 +517,7 @@ class Tail:
         BasePose or BaseMotion.still): statics sees its gravity direction; a base that moves is
         refused (ValueError).
         """
-    def solve_task(self, *, tip: typing.Any = None, directions: typing.Any = None, q0: typing.Any = None) -> TaskResult:
+    def solve_task(self, *, tip: typing.Any = None, directions: typing.Any = None, q0: typing.Any = None, base: typing.Any = None) -> TaskResult:
         """
         Inverse statics (docs/model.md section 9): the static shape, tensions and cable
         displacements whose task quantity meets the target -- tip (3,) m, the last disk's centre,
@@ -527,7 +527,9 @@ class Tail:
         (beta <= beta_lim): a target out of reach gets the nearest reachable task quantity, with
         reachable False and residual its distance. q0 (nq,) starts from the static shape of its
         cable displacements; without it the solve starts from the workspace samples nearest the
-        target and keeps the best answer.
+        target and keeps the best answer. base: a still, tilted base (a BasePose or
+        BaseMotion.still), as in solve_static: the statics see its gravity direction, and the
+        targets are in its frame; a base that moves is refused.
         """
     def solve_unloaded(self, q0: typing.Any = None, base: typing.Any = None) -> StaticResult:
         """
@@ -554,12 +556,13 @@ class Tail:
         earlier call) continue a trajectory without a new search. base: a still, tilted base, as
         in solve_static.
         """
-    def task_trajectory(self, *, tips: typing.Any = None, directions: typing.Any = None, q0: typing.Any = None) -> TaskTrajectory:
+    def task_trajectory(self, *, tips: typing.Any = None, directions: typing.Any = None, q0: typing.Any = None, base: typing.Any = None) -> TaskTrajectory:
         """
         solve_task along a path: tips (steps, 3) or directions (steps, n_segments, 3). Each step
         starts from the last converged one (its taut cables and stops too), so the shape follows the
         path continuously and the taut sets switch where the tensions ask; a step that does not
         converge from there is solved again from its approach. Failed steps are NaN with their status.
+        base: a still, tilted base, as in solve_task.
         """
     def workspace_samples(self, rays: typing.SupportsInt | typing.SupportsIndex, points_per_ray: typing.SupportsInt | typing.SupportsIndex) -> dict:
         """

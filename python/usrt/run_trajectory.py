@@ -131,14 +131,16 @@ def run(trajectory, model="static", params=None, springs=None, module=None, rtol
         raise InputError(f"{traj.label}: the dynamic model needs joint angles or all six cable columns")
     _check_reachable(tail, traj)
     motion, base_file = _base_motion(base, traj, model)
-    if motion is not None and traj.kind in task_targets.UNITS:
-        raise InputError(f"{traj.label}: a task-space target is solved on the level base; base is not taken with it")
+    if motion is not None and traj.kind in task_targets.UNITS and not motion.is_still:
+        where = "base" if base_file is None else "<stdin>" if base_file == "-" else os.path.basename(base_file)
+        raise InputError(f"{where}: the base moves, and a task-space target is solved by inverse statics, which "
+                         "takes a still base (its tilt alone); give joint angles or cable displacements on a moving base")
 
     solve = {"kinematic": _kinematic, "static": _static, "dynamic": _dynamic}[model]
     solved = traj
     if traj.kind in task_targets.UNITS:
         # inverse statics along the path; the dynamic model then follows its cable displacements
-        plan, plan_stats = task_targets.solve(tail, traj)
+        plan, plan_stats = task_targets.solve(tail, traj, motion)
         report("solve", len(traj.t) if model == "static" else 0, len(traj.t))
         if model == "static":
             solve = lambda *args: (plan, plan_stats)

@@ -14,18 +14,20 @@ def targets(traj):
     return {"tips": traj.tip_des} if traj.kind == "tip" else {"directions": traj.directions_des}
 
 
-def solve(tail, traj):
-    """The static answers along the file's targets: the arrays of a static Solution, and
-    the solver statistics. A step out of reach has the nearest reachable shape (status
-    ``unreachable``); a step that failed is NaN with the solver's status."""
-    sol = tail.task_trajectory(**targets(traj))
+def solve(tail, traj, base=None):
+    """The static answers along the file's targets on ``base`` (a still BaseMotion, None:
+    the level base): the arrays of a static Solution, and the solver statistics. A step out
+    of reach has the nearest reachable shape (status ``unreachable``); a step that failed is
+    NaN with the solver's status."""
+    sol = tail.task_trajectory(**targets(traj), base=base)
     status = np.array(sol.status, dtype=object)
     ok = np.asarray(sol.converged)
     q, T = np.array(sol.q), np.array(sol.T)
     q[~ok], T[~ok] = np.nan, np.nan
     wrench = np.full((len(q), 6), np.nan)
     if ok.any():
-        wrench[ok] = tail.body_wrench(q[ok])  # the static wrench: the tail's weight on the base
+        # the static wrench: the tail's weight and its moment on the base
+        wrench[ok] = tail.body_wrench(q[ok]) if base is None else tail.body_wrench(q[ok], base=base, t=traj.t[ok])
     iterations = np.asarray(sol.iterations)
     stats = {"newton_iterations_total": int(iterations.sum()), "newton_iterations_max": int(iterations.max()),
              "task_failed_steps": int(sol.failed_steps), "task_unreachable_steps": int(sol.unreachable_steps)}

@@ -31,7 +31,8 @@
 // static shape of q0's displacements; a trajectory step, from the last step's answer, goes
 // straight to the Newton iteration. Derivatives of the answer in the target follow from the
 // implicit function theorem on the final KKT system. An unconverged solve reports its status
-// and returns NaN, never its last iterate.
+// and returns NaN, never its last iterate. On a tilted base (docs/model.md section 8) every
+// static row, forward solve and workspace sample sees gravity in the base frame, g_b.
 #pragma once
 
 #include <Eigen/LU>
@@ -109,6 +110,12 @@ class TaskSolver {
   // step warm-started from the last converged one (a step that fails warm is reached along a
   // path from there); q0 as in solve for the first step.
   TaskTrajectory solve_trajectory(TaskKind kind, const Eigen::Ref<const MatrixX>& targets, const VectorX* q0 = nullptr);
+
+  // The base the tail stands on: its gravity g_b (a tilted base), as StaticSolver::set_base,
+  // which refuses one that moves. The workspace samples a cold solve starts from are drawn
+  // again on a base of another gravity.
+  void set_base(const BaseState& base);
+  const BaseState& base() const { return data_.base; }
 
   const TaskOptions& options() const { return options_; }
   void set_options(const TaskOptions& options) {
