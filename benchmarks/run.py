@@ -227,7 +227,12 @@ def main():
               f"{e['warm_static_solve_us_p90']:.3f} (target <= 25)")
         print(f"sweep, 501 steps       {e['sweep_501_steps_ms']:8.3f} ms   C++ (target <= 15), "
               f"{e['sweep_mean_newton_iterations']:.2f} Newton iterations a step")
-    if e:
+        ratio = e["warm_task_step_us"] / e["warm_static_solve_us_median"]
+        print(f"warm task step (tip)   {e['warm_task_step_us']:8.3f} us   a step of the tip circle, "
+              f"{ratio:.1f} x the warm static solve (target <= 2 x)")
+        print(f"tip circle, 501 steps  {e['tip_circle_501_steps_ms']:8.3f} ms   C++ (target <= 30), of which the "
+              f"first (cold) step {e['tip_circle_first_step_ms']:.3f} ms; {e['tip_circle_mean_iterations']:.2f} "
+              f"iterations a step, {e['tip_circle_failed_steps']} failed")
         statics = e["static_body_wrench_us"] / e["warm_static_solve_us_median"]
         extra = e["output_pass_us"] - e["output_pass_before_us"]
         dynamics = extra * e["dynamic_sweep_outputs"] / (e["dynamic_sweep_ms"] * 1e3)

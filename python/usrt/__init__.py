@@ -20,12 +20,16 @@ from usrt._core import (
     StaticOptions,
     StaticResult,
     StaticTrajectory,
+    TaskOptions,
+    TaskResult,
+    TaskTrajectory,
     Trajectory,
     __version__,
 )
 from usrt import springs
 from usrt.tail import Tail
 from usrt.solution import Solution
+from usrt.workspace import Workspace
 from usrt.run_trajectory import run
 from usrt.capability import envelope, linearize
 from usrt.viewer import view
@@ -55,10 +59,14 @@ __all__ = [
     "StaticResult",
     "StaticTrajectory",
     "Tail",
+    "TaskOptions",
+    "TaskResult",
+    "TaskTrajectory",
     "Trajectory",
     "run",
     "springs",
     "view",
+    "Workspace",
     "__version__",
     "envelope",
     "linearize",

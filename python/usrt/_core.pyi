@@ -1,11 +1,11 @@
 """
-USRT engine: kinematics, loads, mass matrix, statics, spring design, dynamics, the elastic-cable plant.
+USRT engine: kinematics, loads, mass matrix, the tail on a robot body, statics, inverse statics, spring design, dynamics, the elastic-cable plant.
 """
 from __future__ import annotations
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DEFAULT_K_CP', 'ElasticPlant', 'Parameters', 'ReadOnlyParameters', 'SimulationOptions', 'SimulationResult', 'SingularBalanceError', 'StaticOptions', 'StaticResult', 'StaticTrajectory', 'Tail', 'Trajectory', 'prescribed_tensions', 'sundials_version', 'zero_actuation']
+__all__: list[str] = ['BaseMotion', 'BasePose', 'Body', 'BodyState', 'DEFAULT_K_CP', 'ElasticPlant', 'Parameters', 'ReadOnlyParameters', 'SimulationOptions', 'SimulationResult', 'SingularBalanceError', 'StaticOptions', 'StaticResult', 'StaticTrajectory', 'Tail', 'TaskOptions', 'TaskResult', 'TaskTrajectory', 'Trajectory', 'prescribed_tensions', 'sundials_version', 'zero_actuation']
 class Parameters:
     """
     Physical parameters of a USRT (docs/model.md section 4), SI units, with its defaults.
@@ -419,6 +419,7 @@ class Tail:
     ordered cable 1..3 of segment 1, then segment 2 (delta.T.ravel() order).
     """
     static_options: StaticOptions
+    task_options: TaskOptions
     def __init__(self, params: Parameters = ...) -> None:
         ...
     def __repr__(self) -> str:
@@ -426,6 +427,14 @@ class Tail:
     def bias_forces(self, q: typing.Any, qd: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
         h(q, qd), (nq,), N m: the inertia rows are -(M qdd + h).
+        """
+    def body_wrench(self, q: typing.Any, v: typing.Any = None, vdot: typing.Any = None, base: typing.Any = None, t: typing.Any = None) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The force and moment the tail exerts on the body that carries it (docs/model.md section 8),
+        [F_x, F_y, F_z, M_x, M_y, M_z] in N and N m, about o_1 in base axes: (6,) for q (nq,), or
+        (n, 6) for q (n, nq). v and vdot (rad/s, rad/s^2; default zero: statics, the weight and its
+        moment) are the joint velocities and accelerations. base: a BasePose, or a BaseMotion taken
+        at t (s; one time per row of q); default the still, level base.
         """
     def cable_displacements(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
@@ -455,9 +464,9 @@ class Tail:
         """
         Gravity rows (nq,), N m.
         """
-    def joint_equations(self, q: typing.Any, qd: typing.Any, qdd: typing.Any, T: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+    def joint_equations(self, q: typing.Any, qd: typing.Any, qdd: typing.Any, T: typing.Any, base: typing.Any = None) -> numpy.typing.NDArray[numpy.float64]:
         """
-        Residual of the joint equations (nq,), N m: gravity + springs + damping + stop + cables + inertia, projected on the pitch and yaw axes (rows ordered like q). T (3, n_segments), N.
+        Residual of the joint equations (nq,), N m: gravity + springs + damping + stop + cables + inertia, projected on the pitch and yaw axes (rows ordered like q). T (3, n_segments), N. base: the BasePose of a moving or tilted base (default the still, level one): its gravity and motion enter gravity and inertia.
         """
     def kinematics(self, q: typing.Any) -> dict:
         """
@@ -475,18 +484,23 @@ class Tail:
         """
         Gravity + extension + compression spring + stop potential, J.
         """
-    def simulate(self, trajectory: Trajectory, t_out: typing.Any, q0: typing.Any = None, v0: typing.Any = None, options: typing.Any = None, progress: typing.Any = None) -> typing.Any:
+    def simulate(self, trajectory: Trajectory, t_out: typing.Any, q0: typing.Any = None, v0: typing.Any = None, options: typing.Any = None, progress: typing.Any = None, base: typing.Any = None, body: typing.Any = None, body_state: typing.Any = None) -> typing.Any:
         """
         Dynamic response to a prescribed Trajectory, output at t_out (within the trajectory).
         Without q0 the run starts from the static solution at t_out[0] at rest (v0 = 0 unless
         given). progress(done, total) is called after each output time. Raises SimulationError
         (with .t, .flag, .partial) if IDA fails.
+        
+        The tail stands on the fixed, level base unless base (a BaseMotion covering t_out) moves it
+        as prescribed, or body (a Body) carries it in flight from body_state (a BodyState; default
+        level and at rest at the origin). The static start then sees gravity in the base's
+        orientation at t_out[0].
         """
-    def simulate_passive(self, q0: typing.Any, v0: typing.Any, t_end: typing.SupportsFloat | typing.SupportsIndex, t_out: typing.Any = None, options: typing.Any = None) -> typing.Any:
+    def simulate_passive(self, q0: typing.Any, v0: typing.Any, t_end: typing.SupportsFloat | typing.SupportsIndex, t_out: typing.Any = None, options: typing.Any = None, base: typing.Any = None, body: typing.Any = None, body_state: typing.Any = None) -> typing.Any:
         """
-        The tail without cables from (q0, v0) at t = 0, output at t_out (default 101 times up to t_end).
+        The tail without cables from (q0, v0) at t = 0, output at t_out (default 101 times up to t_end); base, body and body_state as in simulate.
         """
-    def solve_static(self, delta_des: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None) -> StaticResult:
+    def solve_static(self, delta_des: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None, base: typing.Any = None) -> StaticResult:
         """
         Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
         
@@ -499,11 +513,27 @@ class Tail:
         (delta(q) <= delta_des). With taut (one tuple of cable numbers per
         segment, e.g. ((1, 2), (2, 3)); (3,), () or (1, 2, 3) too) only that choice is solved and
         result.physical says whether it holds.
-        q0 (nq,) and T0 (3, n_segments) are the initial guess.
+        q0 (nq,) and T0 (3, n_segments) are the initial guess. base: a still, tilted base (a
+        BasePose or BaseMotion.still): statics sees its gravity direction; a base that moves is
+        refused (ValueError).
         """
-    def solve_unloaded(self, q0: typing.Any = None) -> StaticResult:
+    def solve_task(self, *, tip: typing.Any = None, directions: typing.Any = None, q0: typing.Any = None, base: typing.Any = None) -> TaskResult:
         """
-        Equilibrium with all tensions zero: the 2n joint rows in q.
+        Inverse statics (docs/model.md section 9): the static shape, tensions and cable
+        displacements whose task quantity meets the target -- tip (3,) m, the last disk's centre,
+        or directions (n_segments, 3), the axes z_k = R_end_k e_z of each segment's end disk (unit
+        vectors; normalised). Directions fix the shape; a tip leaves one degree of freedom, given to
+        the least sum of squared tensions of the taut cables. Every joint stays within its stop
+        (beta <= beta_lim): a target out of reach gets the nearest reachable task quantity, with
+        reachable False and residual its distance. q0 (nq,) starts from the static shape of its
+        cable displacements; without it the solve starts from the workspace samples nearest the
+        target and keeps the best answer. base: a still, tilted base (a BasePose or
+        BaseMotion.still), as in solve_static: the statics see its gravity direction, and the
+        targets are in its frame; a base that moves is refused.
+        """
+    def solve_unloaded(self, q0: typing.Any = None, base: typing.Any = None) -> StaticResult:
+        """
+        Equilibrium with all tensions zero: the 2n joint rows in q; base a still, tilted base as in solve_static.
         """
     def spring_forces(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
@@ -517,13 +547,31 @@ class Tail:
         """
         d(static_forces)/dq at fixed T, (nq, nq): the Newton Jacobian block.
         """
-    def static_trajectory(self, delta_des_seq: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None) -> StaticTrajectory:
+    def static_trajectory(self, delta_des_seq: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None, base: typing.Any = None) -> StaticTrajectory:
         """
         Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches the
         taut sets; each later step starts from the previous converged one and changes the set
         where a taut cable would push (it hands over to the slack one) or a slack one would
         stretch. Failed steps are NaN with their status. q0, T0 and taut (the last step of an
-        earlier call) continue a trajectory without a new search.
+        earlier call) continue a trajectory without a new search. base: a still, tilted base, as
+        in solve_static.
+        """
+    def task_trajectory(self, *, tips: typing.Any = None, directions: typing.Any = None, q0: typing.Any = None, base: typing.Any = None) -> TaskTrajectory:
+        """
+        solve_task along a path: tips (steps, 3) or directions (steps, n_segments, 3). Each step
+        starts from the last converged one (its taut cables and stops too), so the shape follows the
+        path continuously and the taut sets switch where the tensions ask; a step that does not
+        converge from there is solved again from its approach. Failed steps are NaN with their status.
+        base: a still, tilted base, as in solve_task.
+        """
+    def workspace_samples(self, rays: typing.SupportsInt | typing.SupportsIndex, points_per_ray: typing.SupportsInt | typing.SupportsIndex) -> dict:
+        """
+        Static shapes sampled over the cable displacements up to the stops (docs/model.md section 9):
+        the unloaded shape, then per ray (each segment commanded to bend alike along one direction,
+        scaled until a joint of the static shape reaches its stop) points_per_ray shapes, the last
+        with a joint at beta_lim. A dict of arrays: tip (N, 3) m, q (N, nq), T and delta (N, 3,
+        n_segments), taut (per sample), stop (N,) the joint at its stop (0: inside), ray (N,).
+        Tail.workspace wraps it.
         """
     @property
     def n_links(self) -> int:
@@ -539,6 +587,138 @@ class Tail:
         """
         A copy of the parameters, read-only (ReadOnlyParameters): to change one, build a new tail from a changed copy, p = tail.params.copy(); p.g = 0.0; usrt.Tail(p).
         """
+class BasePose:
+    """
+    The base's pose and motion at one instant (docs/model.md section 8): orientation R_b
+    (world <- base) as a unit quaternion (w, x, y, z) -- or rpy, the robot's roll, pitch,
+    yaw in rad, R_b = Rx(yaw) Ry(pitch) Rz(roll) -- position and velocity of o_1 (m, m/s,
+    world axes), and in base axes its acceleration A = R_b^T p_b'' (m/s^2), angular velocity
+    Omega (rad/s) and angular acceleration (rad/s^2). All zero (and level) by default.
+    """
+    def __init__(self, *, orientation: typing.Any = None, rpy: typing.Any = None, position: typing.Any = None, velocity: typing.Any = None, acceleration: typing.Any = None, angular_velocity: typing.Any = None, angular_acceleration: typing.Any = None) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def acceleration(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) m/s^2, A = R_b^T p_b'', base axes
+        """
+    @property
+    def angular_acceleration(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) rad/s^2, base axes
+        """
+    @property
+    def angular_velocity(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) rad/s, Omega, base axes
+        """
+    @property
+    def orientation(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (4,) unit quaternion w, x, y, z of R_b (world <- base)
+        """
+    @property
+    def position(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) m, o_1 in the world
+        """
+    @property
+    def rotation(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, 3) R_b, world <- base
+        """
+    @property
+    def rpy(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) rad, the orientation's roll, pitch, yaw (pitch within +-90 degrees)
+        """
+    @property
+    def velocity(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) m/s, world axes
+        """
+class BaseMotion:
+    """
+    A prescribed motion of the base (docs/model.md section 8): samples at t (s, increasing) of
+    the position of o_1 (n, 3) m in the world (default: the origin throughout) and the
+    orientation, as unit quaternions w, x, y, z (n, 4), sign-continuous, or as roll, pitch,
+    yaw (n, 3) rad (see BasePose). Interpolated C2: each position coordinate and each
+    quaternion component by a not-a-knot cubic spline, the quaternion projected back onto the
+    unit sphere; Omega, Omega' and A are that interpolant's derivatives in closed form.
+    Consecutive orientations may differ by at most 90 degrees.
+    """
+    @staticmethod
+    def still(*, rpy: typing.Any = None, orientation: typing.Any = None, position: typing.Any = None) -> BaseMotion:
+        """
+        A base held still (tilted by rpy or orientation) at any time.
+        """
+    def __init__(self, t: typing.Any, *, position: typing.Any = None, orientation: typing.Any = None, rpy: typing.Any = None) -> None:
+        ...
+    def at(self, t: typing.SupportsFloat | typing.SupportsIndex) -> BasePose:
+        """
+        The BasePose at t (s).
+        """
+    @property
+    def is_still(self) -> bool:
+        """
+        no rotation and no acceleration (held still, or moving uniformly): what statics takes
+        """
+    @property
+    def t_begin(self) -> float:
+        """
+        s; -inf for a still base
+        """
+    @property
+    def t_end(self) -> float:
+        """
+        s; inf for a still base
+        """
+class Body:
+    """
+    A rigid body carrying the tail (docs/model.md section 8): mass (kg), inertia (3, 3) about
+    its centre of mass in base axes (kg m^2; a (3,) array is the diagonal), com (3,) the
+    centre of mass in base axes from o_1 (m).
+    """
+    def __init__(self, mass: typing.SupportsFloat | typing.SupportsIndex, inertia: typing.Any, com: typing.Any = None) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def com(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def inertia(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def mass(self) -> float:
+        ...
+class BodyState:
+    """
+    A floating body's pose and twist, those of the base frame: position of o_1 (m, world),
+    orientation (unit quaternion w, x, y, z, or rpy as in BasePose), velocity of o_1 (m/s,
+    world axes; MuJoCo's free-joint convention) and angular velocity (rad/s, base axes).
+    """
+    def __init__(self, *, position: typing.Any = None, orientation: typing.Any = None, rpy: typing.Any = None, velocity: typing.Any = None, angular_velocity: typing.Any = None) -> None:
+        ...
+    @property
+    def angular_velocity(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def orientation(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def position(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def rpy(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) rad, the orientation's roll, pitch, yaw (as BasePose.rpy)
+        """
+    @property
+    def velocity(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
 class StaticOptions:
     """
     Newton settings of the static solver.
@@ -581,7 +761,7 @@ class StaticResult:
     Answer of a static solve. q, T and delta are NaN unless converged: an unconverged
     iterate is never returned as an answer; status, residual and message say what happened.
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], float, list[int], bool, int, int, int, float, str, bool]:
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], float, list[int], bool, int, int, int, float, str, bool, numpy.typing.NDArray[numpy.float64]]:
         ...
     def __repr__(self) -> str:
         ...
@@ -591,6 +771,11 @@ class StaticResult:
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         (3, n_segments) cable tensions, N; 0 for slack cables
+        """
+    @property
+    def body_wrench(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (6,) the tail's force (N) and moment (N m) on the base about o_1, base axes: its weight and the weight's moment (docs/model.md section 8); NaN unless converged
         """
     @property
     def converged(self) -> bool:
@@ -648,7 +833,7 @@ class StaticTrajectory:
     """
     Per-step answers of Tail.static_trajectory; NaN on failed steps.
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list[int], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], int, int]:
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list[int], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
         ...
     def __len__(self) -> int:
         ...
@@ -660,6 +845,11 @@ class StaticTrajectory:
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         (steps, 3, n_segments) N
+        """
+    @property
+    def body_wrench(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps, 6) the tail's force (N) and moment (N m) on the base, as StaticResult.body_wrench
         """
     @property
     def converged(self) -> numpy.typing.NDArray[numpy.bool]:
@@ -686,6 +876,230 @@ class StaticTrajectory:
         """
         per step, the taut cables of each segment as in StaticResult.taut (None on failed steps)
         """
+class TaskOptions:
+    """
+    Settings of the inverse-statics solver (docs/model.md section 9).
+    """
+    def __getstate__(self) -> tuple[float, float, int, float, float, float, float, int]:
+        ...
+    def __init__(self, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-10, optimality_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, max_iterations: typing.SupportsInt | typing.SupportsIndex = 50, max_step: typing.SupportsFloat | typing.SupportsIndex = 0.25, tension_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, stop_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-12, reach_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, max_working_sets: typing.SupportsInt | typing.SupportsIndex = 40) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def max_iterations(self) -> int:
+        """
+        Newton iterations per working set
+        """
+    @property
+    def max_step(self) -> float:
+        """
+        rad; largest angle change of one Newton step
+        """
+    @property
+    def max_working_sets(self) -> int:
+        """
+        working sets tried per solve
+        """
+    @property
+    def optimality_tolerance(self) -> float:
+        """
+        stationarity, relative to the objective's natural size
+        """
+    @property
+    def reach_tolerance(self) -> float:
+        """
+        m or rad; a least-squares residual up to this is reachable
+        """
+    @property
+    def stop_tolerance(self) -> float:
+        """
+        rad; a bend up to beta_lim + this is within
+        """
+    @property
+    def tension_tolerance(self) -> float:
+        """
+        N; tensions >= -this count as >= 0
+        """
+    @property
+    def tolerance(self) -> float:
+        """
+        max |row|: N m joint rows, m tip rows, rad direction rows
+        """
+class TaskResult:
+    """
+    Answer of Tail.solve_task. A reachable target is met exactly (to tolerance); one out of
+    reach gets the nearest reachable task quantity (reachable False, residual its distance:
+    m for a tip, rad for directions). q, T and delta are NaN unless converged: a failed solve
+    never returns its last iterate.
+    """
+    def __getstate__(self) -> tuple[int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], list[int], list[int], bool, bool, int, float, float, int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], str]:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def T(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments) cable tensions, N; 0 for slack cables
+        """
+    @property
+    def converged(self) -> bool:
+        """
+        an answer: the target, or the nearest reachable task quantity
+        """
+    @property
+    def dT_dtarget(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments, m) d T / d target
+        """
+    @property
+    def ddelta_dtarget(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments, m) d delta / d target
+        """
+    @property
+    def delta(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments) cable displacements of the shape, m: the followers paid out to it
+        """
+    @property
+    def directions(self) -> typing.Any:
+        """
+        (n_segments, 3): the segment-end directions reached (direction targets)
+        """
+    @property
+    def dq_dtarget(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (nq, m) d q / d target: m = 3 (tip) or 3 n_segments (directions, segment by segment; a direction's radial part changes nothing); empty unless converged
+        """
+    @property
+    def effort(self) -> float:
+        """
+        sum of squared tensions, N^2
+        """
+    @property
+    def iterations(self) -> int:
+        ...
+    @property
+    def kind(self) -> str:
+        """
+        'tip' or 'directions'
+        """
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (nq,) rad
+        """
+    @property
+    def reachable(self) -> bool:
+        ...
+    @property
+    def residual(self) -> float:
+        """
+        |tip - target| (m) or sqrt(sum of squared direction angles) (rad)
+        """
+    @property
+    def status(self) -> str:
+        """
+        converged, unreachable, or why the solve failed
+        """
+    @property
+    def stops(self) -> tuple:
+        """
+        joints (1..n) held at their stop angle (beta = beta_lim)
+        """
+    @property
+    def taut(self) -> tuple:
+        """
+        the taut cables of each segment, e.g. ((2, 3), (1, 2))
+        """
+    @property
+    def tip(self) -> typing.Any:
+        """
+        (3,) m: the tip reached (tip targets)
+        """
+    @property
+    def working_sets(self) -> int:
+        """
+        working sets (taut sets and stops) solved
+        """
+class TaskTrajectory:
+    """
+    Per-step answers of Tail.task_trajectory; NaN on failed steps.
+    """
+    def __getstate__(self) -> tuple[int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list[int], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], int, int]:
+        ...
+    def __len__(self) -> int:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: tuple) -> None:
+        ...
+    @property
+    def T(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps, 3, n_segments) N
+        """
+    @property
+    def achieved(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        the task quantity reached: (steps, 3) tips or (steps, n_segments, 3) directions
+        """
+    @property
+    def converged(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        (steps,) bool: an answer (the target or the nearest reachable one)
+        """
+    @property
+    def delta(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps, 3, n_segments) m, the followers paid out to the shape
+        """
+    @property
+    def failed_steps(self) -> int:
+        ...
+    @property
+    def iterations(self) -> numpy.typing.NDArray[numpy.int32]:
+        ...
+    @property
+    def kind(self) -> str:
+        ...
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps, nq) rad
+        """
+    @property
+    def reachable(self) -> numpy.typing.NDArray[numpy.bool]:
+        ...
+    @property
+    def residual(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps,) m (tips) or rad (directions); NaN on failed steps
+        """
+    @property
+    def status(self) -> list[str]:
+        ...
+    @property
+    def stops(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        (steps, n_links) bool: the joints held at their stop
+        """
+    @property
+    def taut(self) -> list:
+        """
+        per step, the taut cables of each segment (None on failed steps)
+        """
+    @property
+    def unreachable_steps(self) -> int:
+        ...
 class SingularBalanceError(ValueError):
     pass
 class Trajectory:
@@ -703,6 +1117,10 @@ class Trajectory:
         ...
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def evaluate(self, t: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+        """
+        The interpolant and its first two time derivatives at t: three (len(t), channels) arrays (q_des, its rate and acceleration; or delta_des, flattened [segment][cable], and its derivatives).
+        """
     @property
     def delta_des(self) -> typing.Any:
         """
@@ -761,12 +1179,16 @@ class SimulationOptions:
         ...
 class SimulationResult:
     """
-    Output of a dynamic run at the requested times: t (N,), q and v (N, nq), T and delta
+    Output of a dynamic run at the requested times: t (N,), q, v and vdot (N, nq), T and delta
     (N, 3, n_segments; T = 0 on slack cables), taut (per output, the taut cables of each
-    segment as in StaticResult.taut), events (switches), stats. partial is True on the result carried
-    by a SimulationError: only the rows reached are present.
+    segment as in StaticResult.taut), body_wrench (N, 6: the tail's force and moment on the
+    body, as Tail.body_wrench), events (switches), stats. On a moving base or a floating body,
+    body_position (N, 3), body_orientation (N, 4; w, x, y, z), body_velocity (N, 3) and
+    body_angular_velocity (N, 3) are its pose and twist (BodyState's conventions; None on the
+    fixed base). partial is True on the result carried by a SimulationError: only the rows
+    reached are present.
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list, tuple, int, int, bool]:
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list, tuple, int, int, bool, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
         ...
     def __len__(self) -> int:
         ...
@@ -777,6 +1199,31 @@ class SimulationResult:
     @property
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
+    @property
+    def body_angular_velocity(self) -> typing.Any:
+        """
+        (N, 3) rad/s, base axes; None on the fixed base
+        """
+    @property
+    def body_orientation(self) -> typing.Any:
+        """
+        (N, 4) unit quaternions w, x, y, z of R_b; None on the fixed base
+        """
+    @property
+    def body_position(self) -> typing.Any:
+        """
+        (N, 3) m, o_1 in the world; None on the fixed base
+        """
+    @property
+    def body_velocity(self) -> typing.Any:
+        """
+        (N, 3) m/s, of o_1, world axes; None on the fixed base
+        """
+    @property
+    def body_wrench(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (N, 6) [F_b; M_b], N and N m, about o_1 in base axes
+        """
     @property
     def delta(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
@@ -803,6 +1250,11 @@ class SimulationResult:
     @property
     def v(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
+    @property
+    def vdot(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (N, nq) rad/s^2, the joint accelerations
+        """
 class ElasticPlant:
     """
     The tail behind elastic, unilateral cables: u, the length each motor has paid out (m),

@@ -18,7 +18,6 @@ from usrt.solution import SOLUTION_CSV, Solution
 from usrt.trajectory_file import joint_columns
 
 PLANT_CSV, CAN_LOG_CSV = "plant.csv", "can_log.csv"
-TASK_ERROR_COLUMN = "task_error"
 # a plant cable pulls when its tension is above this (N); the elastic law gives 0 when slack
 PLANT_TAUT_TENSION = 1e-9
 
@@ -75,10 +74,14 @@ class ViewedRun:
     @classmethod
     def of(cls, solution, plant=None, can_log=None, body_wrench=None, task_error=None):
         """A solution in memory; ``plant`` and ``can_log`` may be the paths of a
-        plant.csv and a can_log.csv; the body wrench defaults to the solution's."""
+        plant.csv and a can_log.csv; the body wrench defaults to the solution's, the task
+        error to ``solution.task_error`` (a task-space run)."""
         if body_wrench is None:
             body_wrench = known_wrench(solution)
-        run = cls(solution, body_wrench, task_error)
+        unit = ""
+        if task_error is None:
+            task_error, unit = getattr(solution, "task_error", None), getattr(solution, "task_unit", None) or ""
+        run = cls(solution, body_wrench, task_error, task_error_unit=unit)
         if plant is not None and not isinstance(plant, PlantTrace):
             plant = read_plant(plant, solution.params)
         if can_log is not None and not isinstance(can_log, CanLog):
@@ -124,9 +127,9 @@ def read_folder(folder):
     if not os.path.isfile(os.path.join(folder, SOLUTION_CSV)):
         raise InputError(f"{folder}: no {SOLUTION_CSV}: not a usrt-run output folder")
     solution = Solution.read(folder)
-    task_error, unit = _task_error(os.path.join(folder, SOLUTION_CSV))
     name = solution.summary.get("name") or os.path.basename(os.path.abspath(folder))
-    run = ViewedRun(solution, known_wrench(solution), task_error, name=name, task_error_unit=unit,
+    run = ViewedRun(solution, known_wrench(solution), solution.task_error, name=name,
+                    task_error_unit=solution.task_unit or "",
                     source=os.path.join(folder, SOLUTION_CSV))
     plant_path, log_path = os.path.join(folder, PLANT_CSV), os.path.join(folder, CAN_LOG_CSV)
     if os.path.exists(plant_path):
@@ -141,18 +144,6 @@ def known_wrench(solution):
     Solution without one (a folder written before usrt-run wrote them) holds NaN throughout."""
     w = getattr(solution, "body_wrench", None)
     return w if w is not None and np.isfinite(w).any() else None
-
-
-def _task_error(path):
-    """The task error column of solution.csv and its unit, when it has one (only then is
-    the table read a second time)."""
-    with open(path, encoding="utf-8-sig") as f:
-        header = next((line for line in f if not line.startswith("#")), "").strip().split(",")
-    if TASK_ERROR_COLUMN not in header:
-        return None, ""
-    _, units, header, cells = read_checked(path)
-    unit = units[header.index(TASK_ERROR_COLUMN)] if units and len(units) == len(header) else ""
-    return column_numbers(path, TASK_ERROR_COLUMN, cells[TASK_ERROR_COLUMN]), unit
 
 
 def _table(path, required):
