@@ -47,6 +47,7 @@ add_library(usrt_engine STATIC
   cpp/src/compression_spring.cpp
   cpp/src/joint_stop.cpp
   cpp/src/damping.cpp
+  cpp/src/cable_friction.cpp
   cpp/src/cables.cpp
   cpp/src/inertia.cpp
   cpp/src/inertia_derivatives.cpp
@@ -81,6 +82,7 @@ if(SKBUILD)
     cpp/bindings/expose_springs.cpp
     cpp/bindings/expose_dynamics.cpp
     cpp/bindings/expose_plant.cpp
+    cpp/bindings/expose_friction.cpp
     cpp/bindings/convert.cpp)
   target_link_libraries(_core PRIVATE usrt_engine)
   target_compile_definitions(_core PRIVATE USRT_VERSION="${PROJECT_VERSION}")

@@ -59,7 +59,30 @@ cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
       .def_property_readonly("t_end", &Trajectory::t_end)
       .def_property_readonly("kind", [](const Trajectory& t) {
         return t.kind() == Trajectory::Kind::joint_angles ? "joint_angles" : "cable_displacements";
-      });
+      })
+      .def("cable_rates",
+           [](const Trajectory& tr, PyTail& tail, const py::handle& t) {
+             const TailModel& mdl = *tail.model;
+             const cv::CArray ta = cv::CArray::ensure(t);
+             if (!ta || ta.ndim() != 1) throw py::value_error("t: expected a 1-D array of times");
+             const VectorX tv = cv::vector(t, "t", ta.shape(0));
+             const int nc = kCablesPerSegment * mdl.n_segments;
+             if (tr.channels() != (tr.kind() == Trajectory::Kind::joint_angles ? mdl.nq : nc))
+               throw py::value_error("trajectory: its channels do not match this tail");
+             for (Eigen::Index s = 0; s < tv.size(); ++s)
+               if (!(tv[s] >= tr.t_begin() && tv[s] <= tr.t_end()))
+                 throw py::value_error("t[" + std::to_string(s) + "]: outside the trajectory's time range");
+             MatrixX out(tv.size(), nc);
+             CableTargets targets;
+             for (Eigen::Index s = 0; s < tv.size(); ++s) {
+               tr.cable_targets(mdl, tail.data, tv[s], targets);
+               out.row(s) = Eigen::Map<const VectorX>(targets.rate.data(), nc).transpose();
+             }
+             return cv::to_numpy_stack(out, kCablesPerSegment, mdl.n_segments);
+           },
+           py::arg("tail"), py::arg("t"),
+           "The commanded cable rates delta_des' (len(t), 3, n_segments), m/s, at times t: J q_des' of the "
+           "joint angles' interpolant, or the displacements' own derivative.");
 
   py::class_<SimulationOptions>(m, "SimulationOptions", "IDA settings of the dynamic model.")
       .def(py::init([](double rtol, double atol, long max_steps, int max_events, double tension_tolerance,
@@ -79,7 +102,7 @@ cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
 
   py::class_<PySimulation>(m, "SimulationResult", R"doc(
 Output of a dynamic run at the requested times: t (N,), q and v (N, nq), T and delta
-(N, 3, n_segments; T = 0 on slack cables), taut (per output, the taut cables of each
+(N, 3, n_segments; T = 0 on slack cables; T at the tie-off, motor_tensions at the motors), taut (per output, the taut cables of each
 segment as in StaticResult.taut), events (switches), stats. partial is True on the result carried
 by a SimulationError: only the rows reached are present.
 )doc")
@@ -89,6 +112,10 @@ by a SimulationError: only the rows reached are present.
       .def_property_readonly("T", [](const PySimulation& s) {
         return cv::to_numpy_stack(first_rows(s.r.T, s.r.outputs), kCablesPerSegment, s.n_segments);
       })
+      .def_property_readonly("motor_tensions", [](const PySimulation& s) {
+        return cv::to_numpy_stack(first_rows(s.r.motor_T, s.r.outputs), kCablesPerSegment, s.n_segments);
+      }, "(N, 3, n_segments) N: the tensions the motors pull, T through the holes' capstan friction at the "
+         "cables' rates (T itself when mu_cable = 0)")
       .def_property_readonly("delta", [](const PySimulation& s) {
         return cv::to_numpy_stack(first_rows(s.r.delta, s.r.outputs), kCablesPerSegment, s.n_segments);
       })

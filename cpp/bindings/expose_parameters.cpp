@@ -97,6 +97,10 @@ const std::vector<Field>& fields() {
       scalar("c1", "joint-stop damping slope, N m s/rad^2", &Parameters::c1),
       scalar("kp", "constraint stabilisation gain on position, 1/s^2", &Parameters::kp),
       scalar("kv", "constraint stabilisation gain on velocity, 1/s", &Parameters::kv),
+      scalar("mu_cable", "friction coefficient of the cables in their routing holes (capstan; 0: frictionless)",
+             &Parameters::mu_cable),
+      scalar("v_eps", "cable speed over which the friction's sliding direction turns (tanh), m/s",
+             &Parameters::v_eps),
       {"tie_off", "disk (1-based) at which each segment's three cables end",
        [](const Parameters& p) { return py::object(py::cast(p.tie_off)); },
        [](Parameters& p, const py::handle& v) {

@@ -5,6 +5,7 @@
 
 #include "convert.hpp"
 #include "py_tail.hpp"
+#include "usrt/trajectory.hpp"
 
 namespace usrt {
 
@@ -47,7 +48,10 @@ iterate is never returned as an answer; status, residual and message say what ha
 )doc")
       .def_property_readonly("q", [](const StaticResult& r) { return cv::to_numpy(r.q); }, "(nq,) rad")
       .def_property_readonly("T", [](const StaticResult& r) { return cv::to_numpy(r.T); },
-                             "(3, n_segments) cable tensions, N; 0 for slack cables")
+                             "(3, n_segments) cable tensions at the tie-off, N; 0 for slack cables")
+      .def_property_readonly("motor_tensions", [](const StaticResult& r) { return cv::to_numpy(r.motor_tensions); },
+                             "(3, n_segments) the tensions the motors pull, N: T through the holes' capstan "
+                             "friction at the commanded rates (T itself when mu_cable = 0)")
       .def_property_readonly("delta", [](const StaticResult& r) { return cv::to_numpy(r.delta); },
                              "(3, n_segments) geometric cable displacements at q, m")
       .def_property_readonly("taut", [](const StaticResult& r) { return cv::taut_tuple(r.taut); },
@@ -77,7 +81,12 @@ iterate is never returned as an answer; status, residual and message say what ha
                              [](const PyTrajectory& r) {
                                return cv::to_numpy_stack(r.traj.T, kCablesPerSegment, r.n_segments);
                              },
-                             "(steps, 3, n_segments) N")
+                             "(steps, 3, n_segments) N, at the tie-off")
+      .def_property_readonly("motor_tensions",
+                             [](const PyTrajectory& r) {
+                               return cv::to_numpy_stack(r.traj.motor_T, kCablesPerSegment, r.n_segments);
+                             },
+                             "(steps, 3, n_segments) N, at the motors (T when mu_cable = 0)")
       .def_property_readonly("taut", [](const PyTrajectory& r) { return cv::taut_rows(r.traj.taut); },
                              "per step, the taut cables of each segment as in StaticResult.taut (None on failed steps)")
       .def_property_readonly("converged",
@@ -113,19 +122,25 @@ iterate is never returned as an answer; status, residual and message say what ha
       });
   tail.def(
       "solve_static",
-      [](PyTail& t, const py::handle& delta_des, const py::object& q0, const py::object& T0, const py::object& taut) {
+      [](PyTail& t, const py::handle& delta_des, const py::object& q0, const py::object& T0, const py::object& taut,
+         const py::object& delta_rate) {
         const TailModel& mdl = *t.model;
         const MatrixX d = cv::matrix(delta_des, "delta_des", kCablesPerSegment, mdl.n_segments);
+        const bool has_rate = !delta_rate.is_none();
+        const MatrixX rate =
+            has_rate ? cv::matrix(delta_rate, "delta_rate", kCablesPerSegment, mdl.n_segments) : MatrixX();
         const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_taut = !taut.is_none();
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
         const MatrixX mT0 = has_T0 ? cv::matrix(T0, "T0", kCablesPerSegment, mdl.n_segments) : MatrixX();
         const std::vector<int> f = has_taut ? cv::taut_masks(taut, mdl.n_segments, "taut") : std::vector<int>();
         py::gil_scoped_release release;
         std::lock_guard<std::mutex> lock(t.solver_mutex);
-        if (has_taut) return t.solver.solve_fixed(d, f, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
-        return t.solver.solve(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
+        if (has_taut)
+          return t.solver.solve_fixed(d, f, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr, has_rate ? &rate : nullptr);
+        return t.solver.solve(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr, nullptr, has_rate ? &rate : nullptr);
       },
       py::arg("delta_des"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("taut") = py::none(),
+      py::arg("delta_rate") = py::none(),
       R"doc(
 Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
 
@@ -138,7 +153,9 @@ a segment hangs on one cable or none, its slack cables not stretched
 (delta(q) <= delta_des). With taut (one tuple of cable numbers per
 segment, e.g. ((1, 2), (2, 3)); (3,), () or (1, 2, 3) too) only that choice is solved and
 result.physical says whether it holds.
-q0 (nq,) and T0 (3, n_segments) are the initial guess.
+q0 (nq,) and T0 (3, n_segments) are the initial guess. delta_rate (3, n_segments), m/s:
+the commanded cable rates, which set the direction of the cables' friction in their holes
+(mu_cable > 0; None: still cables, whose tensions are the frictionless ones).
 )doc");
   tail.def(
       "solve_unloaded",
@@ -152,9 +169,35 @@ q0 (nq,) and T0 (3, n_segments) are the initial guess.
       py::arg("q0") = py::none(), "Equilibrium with all tensions zero: the 2n joint rows in q.");
   tail.def(
       "static_trajectory",
-      [](PyTail& t, const py::handle& seq, const py::object& q0, const py::object& T0, const py::object& taut) {
+      [](PyTail& t, const py::handle& seq, const py::object& q0, const py::object& T0, const py::object& taut,
+         const py::object& times, const py::object& rate_seq) {
         const TailModel& mdl = *t.model;
         const MatrixX d = cv::stack(seq, "delta_des_seq", kCablesPerSegment, mdl.n_segments);
+        if (!times.is_none() && !rate_seq.is_none()) throw py::value_error("t and delta_rate_seq: give one or neither");
+        MatrixX rates;
+        if (!rate_seq.is_none()) {
+          rates = cv::stack(rate_seq, "delta_rate_seq", kCablesPerSegment, mdl.n_segments);
+          if (rates.rows() != d.rows())
+            throw py::value_error("delta_rate_seq: expected " + std::to_string(d.rows()) + " steps, got " +
+                                  std::to_string(rates.rows()));
+        } else if (!times.is_none()) {
+          // the rates of the C2 interpolant of the displacements over t
+          const VectorX tv = cv::vector(times, "t", d.rows());
+          for (Eigen::Index s = 1; s < tv.size(); ++s)
+            if (!(tv[s] > tv[s - 1])) throw py::value_error("t[" + std::to_string(s) + "] does not increase");
+          rates = MatrixX::Zero(d.rows(), d.cols());
+          if (d.rows() > 1) {
+            const Trajectory spline = Trajectory::cable_displacements(tv, d);
+            TailData scratch(mdl);
+            CableTargets targets;
+            for (Eigen::Index s = 0; s < tv.size(); ++s) {
+              spline.cable_targets(mdl, scratch, tv[s], targets);
+              rates.row(s) = Eigen::Map<const VectorX>(targets.rate.data(), d.cols()).transpose();
+            }
+          }
+        }
+        const bool has_rates = rates.size() > 0;
+        const Eigen::Ref<const MatrixX> rates_ref(rates);
         const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_taut = !taut.is_none();
         if (has_T0 != has_taut) throw py::value_error("T0 and taut: give both or neither");
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
@@ -165,17 +208,20 @@ q0 (nq,) and T0 (3, n_segments) are the initial guess.
           py::gil_scoped_release release;
           std::lock_guard<std::mutex> lock(t.solver_mutex);
           out.traj = t.solver.solve_trajectory(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr,
-                                               has_taut ? &taut0 : nullptr);
+                                               has_taut ? &taut0 : nullptr, has_rates ? &rates_ref : nullptr);
         }
         return out;
       },
       py::arg("delta_des_seq"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("taut") = py::none(),
-      R"doc(
+      py::arg("t") = py::none(), py::arg("delta_rate_seq") = py::none(), R"doc(
 Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches the
 taut sets; each later step starts from the previous converged one and changes the set
 where a taut cable would push (it hands over to the slack one) or a slack one would
 stretch. Failed steps are NaN with their status. q0, T0 and taut (the last step of an
-earlier call) continue a trajectory without a new search.
+earlier call) continue a trajectory without a new search. For the cables' friction
+(mu_cable > 0) each step needs the commanded cable rates: with t (steps,), s, they are
+the time derivative of the C2 cubic interpolant of delta_des_seq over t; delta_rate_seq
+(steps, 3, n_segments), m/s, gives them outright; with neither the cables are still.
 )doc");
 }
 

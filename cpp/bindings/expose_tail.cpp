@@ -23,6 +23,10 @@ VectorX configuration(const PyTail& t, const py::handle& q, const char* name = "
 MatrixX tensions(const PyTail& t, const py::handle& T) {
   return cv::matrix(T, "T", kCablesPerSegment, t.model->n_segments);
 }
+// cable rates (3 x n_segments), empty for None
+MatrixX rates(const PyTail& t, const py::object& delta_rate) {
+  return delta_rate.is_none() ? MatrixX() : cv::matrix(delta_rate, "delta_rate", kCablesPerSegment, t.model->n_segments);
+}
 // kinematics and the local subsegment pass, at q
 void at(PyTail& t, const VectorX& q, bool with_derivatives = false) {
   forward_position(*t.model, t.data, q, with_derivatives);
@@ -141,20 +145,27 @@ ordered cable 1..3 of segment 1, then segment 2 (delta.T.ravel() order).
            "Residual of the joint equations (nq,), N m: gravity + springs + damping + stop + cables + inertia, "
            "projected on the pitch and yaw axes (rows ordered like q). T (3, n_segments), N.")
       .def("static_forces",
-           [](PyTail& t, const py::handle& q, const py::handle& T) {
+           [](PyTail& t, const py::handle& q, const py::handle& T, const py::object& delta_rate) {
              VectorX out(t.model->nq);
-             static_forces(*t.model, t.data, configuration(t, q), tensions(t, T), out, nullptr);
+             const MatrixX rate = rates(t, delta_rate);
+             static_forces(*t.model, t.data, configuration(t, q), tensions(t, T), out, nullptr,
+                           rate.size() ? &rate : nullptr);
              return cv::to_numpy(out);
            },
-           py::arg("q"), py::arg("T"), "Static joint rows (nq,): gravity + springs + stop - J^T T.")
+           py::arg("q"), py::arg("T"), py::arg("delta_rate") = py::none(),
+           "Static joint rows (nq,): gravity + springs + stop - J^T T; with mu_cable > 0 the cables' rows "
+           "carry the chord tensions at the cable rates delta_rate (3, n_segments), m/s (None: still).")
       .def("static_stiffness",
-           [](PyTail& t, const py::handle& q, const py::handle& T) {
+           [](PyTail& t, const py::handle& q, const py::handle& T, const py::object& delta_rate) {
              VectorX out(t.model->nq);
              MatrixX K(t.model->nq, t.model->nq);
-             static_forces(*t.model, t.data, configuration(t, q), tensions(t, T), out, &K);
+             const MatrixX rate = rates(t, delta_rate);
+             static_forces(*t.model, t.data, configuration(t, q), tensions(t, T), out, &K,
+                           rate.size() ? &rate : nullptr);
              return cv::to_numpy(K);
            },
-           py::arg("q"), py::arg("T"), "d(static_forces)/dq at fixed T, (nq, nq): the Newton Jacobian block.")
+           py::arg("q"), py::arg("T"), py::arg("delta_rate") = py::none(),
+           "d(static_forces)/dq at fixed T and rates, (nq, nq): the Newton Jacobian block.")
       .def("gravity_forces",
            [](PyTail& t, const py::handle& q) {
              forward_kinematics(*t.model, t.data, configuration(t, q));

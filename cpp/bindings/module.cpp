@@ -12,6 +12,7 @@ void expose_statics(py::module_& m);
 void expose_springs(py::module_& m);
 void expose_dynamics(py::module_& m);
 void expose_plant(py::module_& m);
+void expose_friction(py::module_& m);
 }  // namespace usrt
 
 PYBIND11_MODULE(_core, m) {
@@ -22,6 +23,7 @@ PYBIND11_MODULE(_core, m) {
   usrt::expose_springs(m);
   usrt::expose_dynamics(m);
   usrt::expose_plant(m);
+  usrt::expose_friction(m);
   m.attr("__version__") = USRT_VERSION;
   m.attr("sundials_version") = SUNDIALS_VERSION;  // the SUNDIALS the engine was built against
 }

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "usrt/cable_acceleration.hpp"
+#include "usrt/cable_friction.hpp"
 #include "usrt/cables.hpp"
 #include "usrt/damping.hpp"
 #include "usrt/forward.hpp"
@@ -34,6 +35,7 @@ DaeModel::DaeModel(const TailModel& model)
       dae_(model),
       M_(model.nq, model.nq),
       J_(kCablesPerSegment * model.n_segments, model.nq),
+      Jf_(kCablesPerSegment * model.n_segments, model.nq),
       delta_(kCablesPerSegment, model.n_segments),
       rate_(kCablesPerSegment, model.n_segments),
       accel_(kCablesPerSegment, model.n_segments) {}
@@ -119,11 +121,18 @@ bool DaeModel::impact(const CableTargets& targets, const TautSets& taut, const V
   forward_position(model_, data, q);
   mass_matrix(model_, data, M_);
   cable_jacobian(model_, data, J_);
+  // with friction the impulse spreads over the chords as a tension does, the cables moving at
+  // their commanded rates
+  const bool friction = has_cable_friction(model_);
+  if (friction) {
+    forward_cable_friction(model_, data, targets.rate);
+    friction_cable_jacobian(model_, data, Jf_);
+  }
   VectorX bottom(rows.size());
   for (std::size_t c = 0; c < rows.size(); ++c)
     bottom[c] = targets.rate(rows[c] % kCablesPerSegment, rows[c] / kCablesPerSegment) - J_.row(rows[c]).dot(v);
   VectorX dv, lambda;
-  if (!solve_constrained(M_, J_, rows, VectorX::Zero(nq), bottom, dv, lambda)) return false;
+  if (!solve_constrained(M_, J_, rows, VectorX::Zero(nq), bottom, dv, lambda, friction ? &Jf_ : nullptr)) return false;
   v += dv;
   impulse = tensions_of(rows, lambda, S);
   return true;
@@ -155,8 +164,15 @@ bool DaeModel::consistent_rates(const CableTargets* targets, const TautSets& tau
     bottom[c] = targets->accel(j, k) - jdqd[row] + p.kp * (targets->delta(j, k) - delta(j, k)) +
                 p.kv * (targets->rate(j, k) - J_.row(row).dot(v));
   }
+  const bool friction = has_cable_friction(model_);
+  if (friction) {
+    MatrixX rate(kCablesPerSegment, S);
+    cable_rates(model_, data, v, rate);
+    forward_cable_friction(model_, data, rate);
+    friction_cable_jacobian(model_, data, Jf_);
+  }
   VectorX tensions;
-  if (!solve_constrained(M_, J_, rows, Q - h, bottom, vdot, tensions)) return false;
+  if (!solve_constrained(M_, J_, rows, Q - h, bottom, vdot, tensions, friction ? &Jf_ : nullptr)) return false;
   T = tensions_of(rows, tensions, S);
   return true;
 }

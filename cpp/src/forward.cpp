@@ -1,5 +1,6 @@
 #include "usrt/forward.hpp"
 
+#include "usrt/cable_friction.hpp"
 #include "usrt/cables.hpp"
 #include "usrt/compression_spring.hpp"
 #include "usrt/damping.hpp"
@@ -88,23 +89,39 @@ void joint_equations(const TailModel& model, TailData& data, const Eigen::Ref<co
   add_gravity_forces(model, data, out);
   add_spring_and_stop_forces(model, data, out);
   add_damping_forces(model, data, out);
-  add_cable_forces(model, data, T, out);
+  if (has_cable_friction(model)) {
+    cable_rates(model, data, qd, data.friction.rate);
+    forward_cable_friction(model, data, data.friction.rate);
+    add_friction_cable_forces(model, data, T, out);
+  } else {
+    add_cable_forces(model, data, T, out);
+  }
   add_inertia_forces(model, data, out);
 }
 
 void static_forces(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
-                   const Eigen::Ref<const MatrixX>& T, Eigen::Ref<VectorX> out, MatrixX* dforces_dq) {
+                   const Eigen::Ref<const MatrixX>& T, Eigen::Ref<VectorX> out, MatrixX* dforces_dq,
+                   const MatrixX* cable_rate) {
   forward_position(model, data, q, dforces_dq != nullptr);
   out.setZero();
   add_gravity_forces(model, data, out);
   add_spring_and_stop_forces(model, data, out);
-  add_cable_forces(model, data, T, out);
+  const bool friction = has_cable_friction(model);
+  if (friction) {
+    if (cable_rate != nullptr) data.friction.rate = *cable_rate;
+    else data.friction.rate.setZero();
+    forward_cable_friction(model, data, data.friction.rate);
+    add_friction_cable_forces(model, data, T, out);
+  } else {
+    add_cable_forces(model, data, T, out);
+  }
   if (dforces_dq == nullptr) return;
   MatrixX& K = *dforces_dq;
   K.setZero();
   add_gravity_stiffness(model, data, K);
   add_spring_and_stop_stiffness(model, data, K);
-  add_cable_stiffness(model, data, T, K);
+  if (friction) add_friction_cable_stiffness(model, data, T, K);
+  else add_cable_stiffness(model, data, T, K);
 }
 
 double potential_energy(const TailModel& model, const TailData& data) {

@@ -64,14 +64,22 @@ TailData::TailData(const TailModel& m)
       inertia_force(Eigen::Vector3d::Zero()),
       inertia_moment(Eigen::Vector3d::Zero()),
       subtree_second(m.n + 2, Eigen::Matrix3d::Zero()),
-      subtree_rot(m.n + 2, Eigen::Matrix3d::Zero()) {}
+      subtree_rot(m.n + 2, Eigen::Matrix3d::Zero()) {
+  CableFrictionState& f = friction;
+  f.psi.assign(m.n, {0.0, 0.0, 0.0});
+  f.dpsi_below.assign(m.n, {Vector2::Zero(), Vector2::Zero(), Vector2::Zero()});
+  f.dpsi_above = f.dpsi_below;
+  f.rate = f.sliding = f.dsliding = MatrixX::Zero(kCablesPerSegment, m.n_segments);
+  f.wrap = MatrixX::Zero(kCablesPerSegment * m.n_segments, m.n + 1);
+  f.gain = MatrixX::Ones(kCablesPerSegment * m.n_segments, m.n + 1);
+}
 
 void stage_error(const TailData& data, unsigned needed, const char* who) {
   static const char* const names[] = {"joint_trig",       "forward_kinematics", "forward_position",
                                       "forward_position with derivatives", "forward_velocity",
-                                      "forward_acceleration"};
+                                      "forward_acceleration", "forward_cable_friction"};
   std::string missing;
-  for (int b = 0; b < 6; ++b)
+  for (int b = 0; b < 7; ++b)
     if ((needed >> b & 1) && !(data.valid >> b & 1)) missing += std::string(missing.empty() ? "" : ", ") + names[b];
   throw std::logic_error(std::string(who) + ": needs " + missing + " first");
 }

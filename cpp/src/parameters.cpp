@@ -86,6 +86,9 @@ void Parameters::validate() const {
   check_nonnegative("kp", kp);
   check_nonnegative("kv", kv);
 
+  check_nonnegative("mu_cable", mu_cable);
+  check_positive("v_eps", v_eps);
+
   if (tie_off.empty()) fail("tie_off", "needs at least one segment");
   for (std::size_t k = 0; k < tie_off.size(); ++k) {
     const int prev = k == 0 ? 0 : tie_off[k - 1];

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <limits>
 
+#include "usrt/cable_friction.hpp"
 #include "usrt/cables.hpp"
+#include "usrt/forward.hpp"
 #include "usrt/kinematics.hpp"
 #include "usrt/statics.hpp"
 
@@ -132,7 +134,7 @@ SimulationResult Simulator::simulate(const Trajectory& trajectory, const VectorX
     StaticSolver statics(model_);
     const VectorX guess = trajectory.kind() == Trajectory::Kind::joint_angles ? trajectory.joint_angles_at(t_out[0])
                                                                              : VectorX::Zero(model_.nq);
-    const StaticResult r = statics.solve(targets_.delta, &guess);
+    const StaticResult r = statics.solve(targets_.delta, &guess, nullptr, nullptr, &targets_.rate);
     if (!r.converged) throw std::runtime_error("simulate: the static start did not solve: " + r.message);
     q = r.q;
     taut = r.taut;
@@ -217,6 +219,17 @@ void Simulator::record(SimulationResult& res, int i, const Eigen::Ref<const Vect
   res.q.row(i) = state.head(nq).transpose();
   res.v.row(i) = state.segment(nq, nq).transpose();
   res.T.row(i) = state.tail(nc).transpose();
+  if (has_cable_friction(model_)) {
+    const Eigen::Map<const MatrixX> T(state.data() + 2 * nq, kCablesPerSegment, model_.n_segments);
+    MatrixX motor(kCablesPerSegment, model_.n_segments);
+    forward_position(model_, root_data_, state.head(nq));
+    cable_rates(model_, root_data_, state.segment(nq, nq), root_data_.friction.rate);
+    forward_cable_friction(model_, root_data_, root_data_.friction.rate);
+    motor_tensions(model_, root_data_, T, motor);
+    res.motor_T.row(i) = Eigen::Map<const VectorX>(motor.data(), nc).transpose();
+  } else {
+    res.motor_T.row(i) = res.T.row(i);
+  }
   const MatrixX& d = displacements(state.head(nq));
   res.delta.row(i) = Eigen::Map<const VectorX>(d.data(), nc).transpose();
   for (int k = 0; k < model_.n_segments; ++k) res.taut(i, k) = taut_[k];
@@ -277,6 +290,7 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
   res.v = res.q;
   res.T.setConstant(outputs, nc, std::numeric_limits<double>::quiet_NaN());
   res.delta = res.T;
+  res.motor_T = res.T;
   res.taut.setConstant(outputs, S, -1);
   taut_ = taut;
   slack_.assign(S, 0);

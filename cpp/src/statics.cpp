@@ -8,6 +8,7 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "usrt/cable_friction.hpp"
 #include "usrt/cables.hpp"
 #include "usrt/forward.hpp"
 #include "usrt/kinematics.hpp"
@@ -52,6 +53,7 @@ StaticSolver::StaticSolver(const TailModel& model, StaticOptions options)
     : model_(model), options_(options), data_(model) {
   options_.validate();
   T_ = MatrixX::Zero(kCablesPerSegment, model.n_segments);
+  Jf_ = MatrixX::Zero(kCablesPerSegment * model.n_segments, model.nq);
   dfdq_ = MatrixX::Zero(model.nq, model.nq);
   forces_ = VectorX::Zero(model.nq);
   row_ = VectorX::Zero(model.nq);
@@ -69,13 +71,15 @@ void StaticSolver::evaluate(const Eigen::Ref<const MatrixX>* delta_des, const st
     for (int k = 0, r = nq; k < model_.n_segments; ++k)
       for (int j = 0; j < kCablesPerSegment; ++j)
         if (taut[k] >> j & 1) T_(j, k) = x[r++];
-  static_forces(model_, data_, x.head(nq), T_, forces_, with_jacobian ? &dfdq_ : nullptr);
+  static_forces(model_, data_, x.head(nq), T_, forces_, with_jacobian ? &dfdq_ : nullptr, rate_);
   F_.head(nq) = forces_;
   if (with_jacobian) {
     jac_.setZero(m, m);
     jac_.topLeftCorner(nq, nq) = dfdq_;
   }
   if (delta_des == nullptr) return;
+  const bool friction = has_cable_friction(model_);
+  if (friction && with_jacobian) friction_cable_jacobian(model_, data_, Jf_);
   const double l0 = model_.params.l_h2h0;
   for (int k = 0, r = nq; k < model_.n_segments; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j) {
@@ -85,7 +89,8 @@ void StaticSolver::evaluate(const Eigen::Ref<const MatrixX>* delta_des, const st
       F_[r] = delta - (*delta_des)(j, k);
       if (with_jacobian) {
         cable_jacobian_row(model_, data_, j, k, row_);
-        jac_.block(0, r, nq, 1) = -row_;
+        if (friction) jac_.block(0, r, nq, 1) = -Jf_.row(kCablesPerSegment * k + j).transpose();
+        else jac_.block(0, r, nq, 1) = -row_;
         jac_.block(r, 0, 1, nq) = row_.transpose();
       }
       ++r;
@@ -108,7 +113,7 @@ StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delt
     } else {
       // least-squares tensions balancing the joint rows at q0
       evaluate(delta_des, taut, a.x, true);
-      const MatrixX Jt = jac_.bottomLeftCorner(nt, nq);
+      const MatrixX Jt = -jac_.topRightCorner(nq, nt).transpose();  // minus the rows' derivative in T
       a.x.tail(nt) = (Jt * Jt.transpose()).ldlt().solve(Jt * F_.head(nq));
     }
   }
@@ -170,6 +175,7 @@ StaticResult StaticSolver::finish(const Attempt& a, const Eigen::Ref<const Matri
   r.taut = taut;
   r.q = VectorX::Constant(nq, kNaN);
   r.T = MatrixX::Constant(kCablesPerSegment, S, kNaN);
+  r.motor_tensions = r.T;
   r.delta = MatrixX::Constant(kCablesPerSegment, S, kNaN);
   r.stretch = MatrixX::Constant(kCablesPerSegment, delta_des != nullptr ? S : 0, kNaN);
   if (!r.converged) {
@@ -202,6 +208,8 @@ StaticResult StaticSolver::finish(const Attempt& a, const Eigen::Ref<const Matri
     }
   }
   if (!std::isfinite(r.follower_stretch)) r.follower_stretch = 0.0;  // no pair
+  if (has_cable_friction(model_) && delta_des != nullptr) motor_tensions(model_, data_, r.T, r.motor_tensions);
+  else r.motor_tensions = r.T;
   r.message = r.physical ? "converged" : "converged, but a taut cable pushes or a slack one is stretched";
   return r;
 }
@@ -221,6 +229,11 @@ void check_taut(const TailModel& model, const std::vector<int>& taut) {
     throw std::invalid_argument("taut: expected one set per segment (" + std::to_string(model.n_segments) + ")");
   for (int m : taut)
     if (m < 0 || m > 0b111) throw std::invalid_argument("taut: set mask out of range 0..7");
+}
+void check_rate(const TailModel& model, const MatrixX* rate) {
+  if (rate == nullptr) return;
+  if (rate->rows() != kCablesPerSegment || rate->cols() != model.n_segments || !rate->allFinite())
+    throw std::invalid_argument("delta_rate: expected finite shape (3, " + std::to_string(model.n_segments) + ")");
 }
 void check_tensions(const TailModel& model, const MatrixX* T0) {
   if (T0 == nullptr) return;
@@ -275,14 +288,17 @@ std::vector<std::vector<int>> proposals(const StaticResult& r, double tension_to
 }  // namespace
 
 StaticResult StaticSolver::solve_fixed(const Eigen::Ref<const MatrixX>& delta_des, const std::vector<int>& taut,
-                                       const VectorX* q0, const MatrixX* T0) {
+                                       const VectorX* q0, const MatrixX* T0, const MatrixX* delta_rate) {
   check_delta(model_, delta_des);
   check_taut(model_, taut);
+  check_rate(model_, delta_rate);
+  rate_ = delta_rate;
   if (q0 != nullptr) check_configuration(model_, *q0, "q0");
   check_tensions(model_, T0);
   const VectorX start = q0 != nullptr ? *q0 : VectorX::Zero(model_.nq);
   StaticResult r = finish(newton(&delta_des, taut, start, T0), &delta_des, taut);
   r.taut_choices = 1;
+  rate_ = nullptr;
   return r;
 }
 
@@ -300,8 +316,10 @@ struct StaticSolver::Search {
 };
 
 StaticResult StaticSolver::solve(const Eigen::Ref<const MatrixX>& delta_des, const VectorX* q0, const MatrixX* T0,
-                                 const std::vector<int>* taut0) {
+                                 const std::vector<int>* taut0, const MatrixX* delta_rate) {
   check_delta(model_, delta_des);
+  check_rate(model_, delta_rate);
+  rate_ = delta_rate;
   if (q0 != nullptr) check_configuration(model_, *q0, "q0");
   check_tensions(model_, T0);
   if (taut0 != nullptr) check_taut(model_, *taut0);
@@ -320,11 +338,13 @@ StaticResult StaticSolver::solve(const Eigen::Ref<const MatrixX>& delta_des, con
     r.physical = false;
     r.q.setConstant(kNaN);
     r.T.setConstant(kNaN);
+    r.motor_tensions.setConstant(kNaN);
     r.delta.setConstant(kNaN);
     r.stretch.setConstant(kNaN);
   }
   r.iterations = search.iterations;
   r.taut_choices = search.choices;
+  rate_ = nullptr;
   return r;
 }
 
@@ -394,13 +414,15 @@ StaticResult StaticSolver::solve_unloaded(const VectorX* q0) {
   if (q0 != nullptr) check_configuration(model_, *q0, "q0");
   const VectorX start = q0 != nullptr ? *q0 : VectorX::Zero(model_.nq);
   const std::vector<int> none;
+  rate_ = nullptr;
   StaticResult r = finish(newton(nullptr, none, start, nullptr), nullptr, none);
   r.taut_choices = 0;
   return r;
 }
 
 StaticTrajectory StaticSolver::solve_trajectory(const Eigen::Ref<const MatrixX>& delta_seq, const VectorX* q0,
-                                                const MatrixX* T0, const std::vector<int>* taut0) {
+                                                const MatrixX* T0, const std::vector<int>* taut0,
+                                                const Eigen::Ref<const MatrixX>* rate_seq) {
   const int S = model_.n_segments, steps = static_cast<int>(delta_seq.rows());
   if (delta_seq.cols() != kCablesPerSegment * S)
     throw std::invalid_argument("delta_des_seq: expected " + std::to_string(kCablesPerSegment * S) +
@@ -413,24 +435,31 @@ StaticTrajectory StaticSolver::solve_trajectory(const Eigen::Ref<const MatrixX>&
   check_tensions(model_, T0);
   if (taut0 != nullptr) check_taut(model_, *taut0);
   if ((T0 == nullptr) != (taut0 == nullptr)) throw std::invalid_argument("T0 and taut0: give both or neither");
+  if (rate_seq != nullptr && (rate_seq->rows() != steps || rate_seq->cols() != delta_seq.cols() || !rate_seq->allFinite()))
+    throw std::invalid_argument("delta_rate_seq: expected finite rates of the shape of delta_des_seq");
 
   StaticTrajectory out;
   out.q.setConstant(steps, model_.nq, kNaN);
   out.T.setConstant(steps, kCablesPerSegment * S, kNaN);
+  out.motor_T = out.T;
   out.taut.setConstant(steps, S, -1);
   out.status.assign(steps, StaticStatus::max_iterations);
   out.iterations.setZero(steps);
   out.residual.setConstant(steps, kNaN);
 
-  MatrixX delta(kCablesPerSegment, S);
+  MatrixX delta(kCablesPerSegment, S), rate(kCablesPerSegment, S);
   VectorX q_warm = q0 != nullptr ? *q0 : VectorX::Zero(model_.nq);
   MatrixX T_warm = T0 != nullptr ? *T0 : MatrixX();
   std::vector<int> taut_warm = taut0 != nullptr ? *taut0 : std::vector<int>();
   for (int s = 0; s < steps; ++s) {
     for (int k = 0; k < S; ++k)
-      for (int j = 0; j < kCablesPerSegment; ++j) delta(j, k) = delta_seq(s, kCablesPerSegment * k + j);
+      for (int j = 0; j < kCablesPerSegment; ++j) {
+        delta(j, k) = delta_seq(s, kCablesPerSegment * k + j);
+        if (rate_seq != nullptr) rate(j, k) = (*rate_seq)(s, kCablesPerSegment * k + j);
+      }
     const bool warm = !taut_warm.empty();
-    const StaticResult r = solve(delta, &q_warm, warm ? &T_warm : nullptr, warm ? &taut_warm : nullptr);
+    const StaticResult r = solve(delta, &q_warm, warm ? &T_warm : nullptr, warm ? &taut_warm : nullptr,
+                                 rate_seq != nullptr ? &rate : nullptr);
     out.status[s] = r.status;
     out.iterations[s] = r.iterations;
     out.residual[s] = r.residual;
@@ -441,7 +470,10 @@ StaticTrajectory StaticSolver::solve_trajectory(const Eigen::Ref<const MatrixX>&
     out.q.row(s) = r.q.transpose();
     for (int k = 0; k < S; ++k) {
       out.taut(s, k) = r.taut[k];
-      for (int j = 0; j < kCablesPerSegment; ++j) out.T(s, kCablesPerSegment * k + j) = r.T(j, k);
+      for (int j = 0; j < kCablesPerSegment; ++j) {
+        out.T(s, kCablesPerSegment * k + j) = r.T(j, k);
+        out.motor_T(s, kCablesPerSegment * k + j) = r.motor_tensions(j, k);
+      }
     }
     q_warm = r.q;
     T_warm = r.T;

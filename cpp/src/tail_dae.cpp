@@ -2,6 +2,7 @@
 
 #include <Eigen/LU>
 
+#include "usrt/cable_friction.hpp"
 #include "usrt/cables.hpp"
 #include "usrt/damping.hpp"
 #include "usrt/forward.hpp"
@@ -18,6 +19,7 @@ TailDae::TailDae(const TailModel& model)
       K_(model.nq, model.nq),
       M_(model.nq, model.nq),
       J_(kCablesPerSegment * model.n_segments, model.nq),
+      Jf_(kCablesPerSegment * model.n_segments, model.nq),
       d_dq_(model.nq, model.nq),
       d_dv_(model.nq, model.nq) {}
 
@@ -40,11 +42,17 @@ void TailDae::jacobian(const VectorX& y, const VectorX& yp, double cj, Eigen::Re
 
   forward_position(model_, data_, q, true);
   forward_velocity(model_, data_, v);
+  const bool friction = has_cable_friction(model_);
+  if (friction) {
+    cable_rates(model_, data_, v, data_.friction.rate);
+    forward_cable_friction(model_, data_, data_.friction.rate);
+  }
   // joint rows: gravity, springs, stop and cables at fixed T ...
   K_.setZero();
   add_gravity_stiffness(model_, data_, K_);
   add_spring_and_stop_stiffness(model_, data_, K_);
-  add_cable_stiffness(model_, data_, T, K_);
+  if (friction) add_friction_cable_stiffness(model_, data_, T, K_);
+  else add_cable_stiffness(model_, data_, T, K_);
   jac.block(nq, 0, nq, nq) = K_;
   // ... damping, local to each joint ...
   add_damping_derivatives(model_, data_, jac.block(nq, 0, nq, nq), jac.block(nq, iv, nq, nq));
@@ -53,9 +61,12 @@ void TailDae::jacobian(const VectorX& y, const VectorX& yp, double cj, Eigen::Re
   inertia_row_derivatives(model_, data_, v, vdot, d_dq_, d_dv_);
   jac.block(nq, 0, nq, nq) += d_dq_;
   jac.block(nq, iv, nq, nq) += d_dv_ - cj * M_;
-  // tension columns: -J^T
+  // ... the friction's sliding directions at the rates J(q) v ...
+  if (friction) add_friction_rate_derivatives(model_, data_, T, jac.block(nq, 0, nq, nq), jac.block(nq, iv, nq, nq));
+  // tension columns: -J^T (-J_f^T with friction)
   usrt::cable_jacobian(model_, data_, J_);
-  jac.block(nq, iT, nq, cables()) = -J_.transpose();
+  if (friction) friction_cable_jacobian(model_, data_, Jf_);
+  jac.block(nq, iT, nq, cables()) = friction ? -Jf_.transpose() : -J_.transpose();
 }
 
 IdaSettings tail_ida_settings(const TailModel& model, double rtol, double atol, long max_steps) {
@@ -70,7 +81,8 @@ IdaSettings tail_ida_settings(const TailModel& model, double rtol, double atol, 
 }
 
 bool solve_constrained(const MatrixX& M, const MatrixX& J, const std::vector<int>& rows, const VectorX& top,
-                       const VectorX& bottom, VectorX& x, VectorX& lambda) {
+                       const VectorX& bottom, VectorX& x, VectorX& lambda, const MatrixX* J_top) {
+  const MatrixX& Jt = J_top != nullptr ? *J_top : J;
   const Eigen::Index nq = M.rows();
   const int nt = static_cast<int>(rows.size());
   MatrixX A = MatrixX::Zero(nq + nt, nq + nt);
@@ -78,7 +90,7 @@ bool solve_constrained(const MatrixX& M, const MatrixX& J, const std::vector<int
   A.topLeftCorner(nq, nq) = M;
   rhs.head(nq) = top;
   for (int c = 0; c < nt; ++c) {
-    A.block(0, nq + c, nq, 1) = J.row(rows[c]).transpose();
+    A.block(0, nq + c, nq, 1) = Jt.row(rows[c]).transpose();
     A.block(nq + c, 0, 1, nq) = J.row(rows[c]);
     rhs[nq + c] = bottom[c];
   }

@@ -35,7 +35,8 @@ class DaeModel {
   void reform_jacobian(double cj, Eigen::Ref<MatrixX> jac) const;
 
   // v' and T (3 x n_segments) consistent with (q, v): the block system
-  // [M J_t^T; J_t 0] [v'; T_t] = [Q - h; stabilised cable accelerations]. False if singular.
+  // [M J_t^T; J_t 0] [v'; T_t] = [Q - h; stabilised cable accelerations] (J_f^T in the top
+  // right block with cable friction, at the rates J v). False if singular.
   bool consistent_rates(const CableTargets* targets, const TautSets& taut, const VectorX& q, const VectorX& v,
                         VectorX& vdot, MatrixX& T);
 
@@ -47,7 +48,7 @@ class DaeModel {
  private:
   const TailModel& model_;
   TailDae dae_;
-  MatrixX M_, J_;
+  MatrixX M_, J_, Jf_;
   MatrixX delta_, rate_, accel_;  // the taut cables' motion at the last residual()
   MatrixX last_jac_, d_dyp_;      // the last jacobian() and its dF/dy'
   double last_cj_ = 0;

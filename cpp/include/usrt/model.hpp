@@ -47,6 +47,7 @@ constexpr unsigned position = 1u << 2;      // forward_position: the subsegments
 constexpr unsigned derivatives = 1u << 3;   // forward_position with derivatives: their 2 x 2 Hessians
 constexpr unsigned velocity = 1u << 4;      // forward_velocity: qd and the body angular velocities
 constexpr unsigned acceleration = 1u << 5;  // forward_acceleration: qdd, Newton-Euler, the inertia rows
+constexpr unsigned friction = 1u << 6;      // forward_cable_friction: wrap angles and chord-tension gains
 }  // namespace stage
 
 // The three cable chords of a subsegment (cables.hpp), cable j = 0..2.
@@ -78,6 +79,19 @@ struct SubsegmentState {
   LocalLoad stop;                   // joint_stop.hpp, the elastic part (its damping is in damping.hpp)
 };
 
+// The capstan friction of the cables (cable_friction.hpp), at a shape and the cables' rates.
+// A chord's gain is its tension over the cable's tie-off tension.
+struct CableFrictionState {
+  std::vector<std::array<double, 3>> psi;          // [0..n-1] rad, wrap angle of cable j at disk i
+  std::vector<std::array<Vector2, 3>> dpsi_below;  // [0..n-1] d psi_{i,j} / d(phi_i, theta_i) (0 at disk 0)
+  std::vector<std::array<Vector2, 3>> dpsi_above;  // [0..n-1] d psi_{i,j} / d(phi_{i+1}, theta_{i+1})
+  MatrixX rate;      // 3 x n_segments, m/s, the cable rates the sliding directions come from
+  MatrixX sliding;   // 3 x n_segments, s_{j,k} = -tanh(rate / v_eps)
+  MatrixX dsliding;  // 3 x n_segments, s/m, d s / d rate
+  MatrixX wrap;      // (3 n_segments) x (n+1), rad, column i: sum of the wrap angles from disk i to the tie-off
+  MatrixX gain;      // (3 n_segments) x (n+1), column i >= 1: subsegment i's chord, column 0: the motor
+};
+
 struct TailData {
   explicit TailData(const TailModel& model);
 
@@ -103,6 +117,9 @@ struct TailData {
   // [velocity] forward_velocity
   VectorX qd;                          // nq, rad/s
   std::vector<Eigen::Vector3d> omega;  // [0..n] rad/s, body angular velocities (omega[0]: the base's, 0 at rest)
+
+  // [friction] forward_cable_friction (cable_friction.hpp), after [position]
+  CableFrictionState friction;
 
   // [acceleration] forward_acceleration (recursive Newton-Euler, inertia.hpp)
   VectorX qdd;                          // nq, rad/s^2

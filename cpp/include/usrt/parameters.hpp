@@ -44,6 +44,10 @@ struct Parameters {
   // cable routing: segment k's three cables end at disk tie_off[k] (1-based, increasing)
   std::vector<int> tie_off{3, 6};
 
+  // capstan friction of the cables in their routing holes (MODEL.md section 10)
+  double mu_cable = 0.0;  // friction coefficient; 0: the frictionless cables of section 3
+  double v_eps = 1e-3;    // m/s, cable speed over which the sliding direction turns (tanh)
+
   int n_links() const { return static_cast<int>(mass.size()); }
   int n_segments() const { return static_cast<int>(tie_off.size()); }
 

@@ -39,6 +39,7 @@ struct SimulationResult {
   VectorX t;                  // outputs x 1
   MatrixX q, v;               // outputs x nq
   MatrixX T, delta;           // outputs x 3 n_segments, [segment][cable]; T = 0 on slack cables
+  MatrixX motor_T;            // outputs x 3 n_segments, N, at the motors (= T without cable friction)
   Eigen::MatrixXi taut;       // outputs x n_segments masks
   std::vector<SwitchEvent> events;
   IntegratorStats stats;

@@ -6,7 +6,9 @@
 // slack cables must not be stretched, delta(q) <= delta_des. The solver chooses the
 // taut set of each segment so that these hold (taut_sets.hpp), by Newton with the analytic
 // Jacobian, a step limit and Armijo backtracking. An unconverged solve reports its status and
-// residual and returns NaN, never its last iterate.
+// residual and returns NaN, never its last iterate. With cable friction (MODEL.md section 10)
+// the joint rows use the chord tensions at the commanded cable rates delta_rate (none:
+// still cables, the frictionless distribution); T stays the tie-off tension.
 #pragma once
 
 #include <Eigen/LU>
@@ -34,6 +36,7 @@ const char* to_string(StaticStatus s);
 struct StaticResult {
   VectorX q;                  // nq; NaN unless converged
   MatrixX T;                  // 3 x n_segments, N; 0 for slack cables; NaN unless converged
+  MatrixX motor_tensions;     // 3 x n_segments, N, at the motors (= T without cable friction)
   MatrixX delta;              // 3 x n_segments geometric displacements at q; NaN unless converged
   MatrixX stretch;            // 3 x n_segments delta(q) - delta_des (> 0: longer than commanded)
   double follower_stretch = 0;  // largest stretch of a pair's follower (paid out by its motor)
@@ -51,6 +54,7 @@ struct StaticResult {
 struct StaticTrajectory {
   MatrixX q;                        // steps x nq
   MatrixX T;                        // steps x 3 n_segments
+  MatrixX motor_T;                  // steps x 3 n_segments, at the motors
   Eigen::MatrixXi taut;             // steps x n_segments taut-set masks (-1 on failed steps)
   std::vector<StaticStatus> status; // per step
   Eigen::VectorXi iterations;
@@ -69,21 +73,26 @@ class StaticSolver {
   // of the all-pairs ones ahead of the first with a segment on one cable or none, the
   // physical one whose followers are least stretched is kept; failing that, the first
   // physical choice. All three taut is outside the model and only solved by solve_fixed.
+  // delta_rate (3 x n_segments, m/s): the commanded cable rates, for cable friction.
   StaticResult solve(const Eigen::Ref<const MatrixX>& delta_des, const VectorX* q0 = nullptr,
-                     const MatrixX* T0 = nullptr, const std::vector<int>* taut0 = nullptr);
+                     const MatrixX* T0 = nullptr, const std::vector<int>* taut0 = nullptr,
+                     const MatrixX* delta_rate = nullptr);
 
   // Only the given taut sets: no switching; result.physical says whether they hold.
   StaticResult solve_fixed(const Eigen::Ref<const MatrixX>& delta_des, const std::vector<int>& taut,
-                           const VectorX* q0 = nullptr, const MatrixX* T0 = nullptr);
+                           const VectorX* q0 = nullptr, const MatrixX* T0 = nullptr,
+                           const MatrixX* delta_rate = nullptr);
 
   // All tensions zero, no cable constraints: the 2n joint rows in q.
   StaticResult solve_unloaded(const VectorX* q0 = nullptr);
 
   // Step-by-step, each step warm-started from the last converged one. delta_seq: steps x
   // 3 n_segments, row layout [segment][cable]. q0, T0 and taut0 warm-start the first step
-  // (to continue an earlier trajectory); without taut0 the first step searches.
+  // (to continue an earlier trajectory); without taut0 the first step searches. rate_seq
+  // (steps x 3 n_segments, like delta_seq): the commanded cable rates, for cable friction.
   StaticTrajectory solve_trajectory(const Eigen::Ref<const MatrixX>& delta_seq, const VectorX* q0 = nullptr,
-                                    const MatrixX* T0 = nullptr, const std::vector<int>* taut0 = nullptr);
+                                    const MatrixX* T0 = nullptr, const std::vector<int>* taut0 = nullptr,
+                                    const Eigen::Ref<const MatrixX>* rate_seq = nullptr);
 
   const StaticOptions& options() const { return options_; }
   void set_options(const StaticOptions& options) {
@@ -107,7 +116,8 @@ class StaticSolver {
   StaticOptions options_;
   TailData data_;
   // workspace, sized once
-  MatrixX T_, dfdq_, jac_;
+  MatrixX T_, dfdq_, jac_, Jf_;
+  const MatrixX* rate_ = nullptr;  // the commanded cable rates of the solve under way
   VectorX F_, forces_, row_;
   Eigen::PartialPivLU<MatrixX> lu_;
   std::vector<TautSets> search_order_;  // every combination of taut sets, in the search order

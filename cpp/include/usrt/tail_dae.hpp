@@ -38,7 +38,7 @@ class TailDae {
   const TailModel& model_;
   TailData data_;
   VectorX rows_;
-  MatrixX K_, M_, J_, d_dq_, d_dv_;
+  MatrixX K_, M_, J_, Jf_, d_dq_, d_dv_;
 };
 
 // IDA's settings for the DAE of `model`: its size, q and v differential and the tensions
@@ -47,8 +47,9 @@ IdaSettings tail_ida_settings(const TailModel& model, double rtol, double atol, 
 
 // The block system of the taut cables `rows` (indices 3k + j into J's rows)
 //   [M J_t^T; J_t 0] [x; lambda] = [top; bottom]
-// (no rows: M x = top). False if singular or not finite.
+// (no rows: M x = top). With J_top, its rows in the top right block (the chord tensions'
+// J_f of cable friction). False if singular or not finite.
 bool solve_constrained(const MatrixX& M, const MatrixX& J, const std::vector<int>& rows, const VectorX& top,
-                       const VectorX& bottom, VectorX& x, VectorX& lambda);
+                       const VectorX& bottom, VectorX& x, VectorX& lambda, const MatrixX* J_top = nullptr);
 
 }  // namespace usrt

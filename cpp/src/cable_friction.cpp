@@ -1,0 +1,219 @@
+#include "usrt/cable_friction.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace usrt {
+
+namespace {
+using Vector3 = Eigen::Vector3d;
+
+// The angle between chords a and c, and the vectors whose dot products with da and dc give
+// -d psi: psi = atan2(|a^ x c^|, a^ . c^), d psi = -(na . da + nc . dc).
+struct Wrap {
+  double psi = 0;
+  Vector3 na = Vector3::Zero(), nc = Vector3::Zero();
+};
+Wrap wrap_between(const Vector3& a, const Vector3& c) {
+  const double la = a.norm(), lc = c.norm();
+  const Vector3 ah = a / la, ch = c / lc;
+  const double cos_psi = ah.dot(ch), sin_psi = ah.cross(ch).norm();
+  Wrap w;
+  w.psi = std::atan2(sin_psi, cos_psi);
+  if (sin_psi > 1e-14) {  // else the cone's tip: gradient 0
+    w.na = (ch - cos_psi * ah) / (sin_psi * la);
+    w.nc = (ah - cos_psi * ch) / (sin_psi * lc);
+  }
+  return w;
+}
+
+// d(chord)/d(phi_i, theta_i) of u = hole_lower - Q p: minus the rotations of p about e_y and Q e_x
+struct ChordTurn {
+  Vector3 d_phi, d_theta;
+};
+ChordTurn chord_turn(const Vector3& p, const Vector3& yaw_axis) {
+  return {-Vector3::UnitY().cross(p), -yaw_axis.cross(p)};
+}
+
+void add_block(Eigen::Ref<MatrixX> out, const TailModel& model, int i, int l, const Matrix2& B) {
+  const int a = model.phi(i), b = model.theta(i), c = model.phi(l), d = model.theta(l);
+  out(a, c) -= B(0, 0);
+  out(a, d) -= B(0, 1);
+  out(b, c) -= B(1, 0);
+  out(b, d) -= B(1, 1);
+}
+}  // namespace
+
+void cable_rates(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
+                 Eigen::Ref<MatrixX> rate) {
+  require(data, stage::position, "cable_rates");
+  for (int k = 0; k < model.n_segments; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      double s = 0.0;
+      for (int i = 1; i <= model.seg_end[k]; ++i)
+        s += data.sub[i].chords.dell[j].dot(Vector2(qd[model.phi(i)], qd[model.theta(i)]));
+      rate(j, k) = s;
+    }
+}
+
+void forward_cable_friction(const TailModel& model, TailData& data, const Eigen::Ref<const MatrixX>& rate) {
+  require(data, stage::position, "forward_cable_friction");
+  CableFrictionState& f = data.friction;
+  const Parameters& p = model.params;
+  const int last = model.seg_end.back();  // the wrap angles of disks 0..last-1 are needed
+  for (int i = 0; i < last; ++i) {
+    // frame i-1 (for disk 0 the base frame): the chord below disk i, towards the motor,
+    // and the one above it; at disk 0 the lead to the motor
+    const SubsegmentGeometry& above_g = model.sub[i + 1];
+    const ChordState& above = data.sub[i + 1].chords;
+    const Eigen::Matrix3d Q_above = joint_rotation(data.trig[i + 1]);
+    if (i == 0) {
+      for (int j = 0; j < kCablesPerSegment; ++j) {
+        const Vector3 c = above_g.hole_lower[j] - above.hole_rotated[j];
+        const Wrap w = wrap_between(-Vector3::UnitZ(), c);
+        const ChordTurn t = chord_turn(above.hole_rotated[j], Q_above.col(0));
+        f.psi[0][j] = w.psi;
+        f.dpsi_below[0][j].setZero();
+        f.dpsi_above[0][j] << -w.nc.dot(t.d_phi), -w.nc.dot(t.d_theta);
+      }
+      continue;
+    }
+    const SubsegmentGeometry& below_g = model.sub[i];
+    const ChordState& below = data.sub[i].chords;
+    const Eigen::Matrix3d Q = joint_rotation(data.trig[i]);
+    const Vector3 yaw = Q.col(0);
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      const Vector3 a = below_g.hole_lower[j] - below.hole_rotated[j];
+      const Vector3 b = above_g.hole_lower[j] - above.hole_rotated[j];  // frame i
+      const Vector3 c = Q * b;
+      const Wrap w = wrap_between(a, c);
+      const ChordTurn ta = chord_turn(below.hole_rotated[j], yaw);
+      // c = Q b turns with joint i about e_y and Q e_x; b with joint i+1
+      const Vector3 dc_phi = Vector3::UnitY().cross(c), dc_theta = yaw.cross(c);
+      const ChordTurn tb = chord_turn(above.hole_rotated[j], Q_above.col(0));
+      const Vector3 nb = Q.transpose() * w.nc;
+      f.psi[i][j] = w.psi;
+      f.dpsi_below[i][j] << -(w.na.dot(ta.d_phi) + w.nc.dot(dc_phi)), -(w.na.dot(ta.d_theta) + w.nc.dot(dc_theta));
+      f.dpsi_above[i][j] << -nb.dot(tb.d_phi), -nb.dot(tb.d_theta);
+    }
+  }
+
+  f.rate = rate;
+  for (int k = 0; k < model.n_segments; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      const double th = std::tanh(rate(j, k) / p.v_eps);
+      f.sliding(j, k) = -th;
+      f.dsliding(j, k) = -(1.0 - th * th) / p.v_eps;
+      const int r = kCablesPerSegment * k + j, end = model.seg_end[k];
+      const double exponent = f.sliding(j, k) * p.mu_cable;
+      double wrap = 0.0;
+      f.wrap.row(r).setZero();
+      f.gain.row(r).setZero();
+      f.gain(r, end) = 1.0;
+      for (int i = end - 1; i >= 0; --i) {
+        wrap += f.psi[i][j];
+        f.wrap(r, i) = wrap;
+        f.gain(r, i) = std::exp(exponent * wrap);
+      }
+    }
+  data.valid |= stage::friction;
+}
+
+void add_friction_cable_forces(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
+                               Eigen::Ref<VectorX> out) {
+  require(data, stage::position | stage::friction, "add_friction_cable_forces");
+  const MatrixX& gain = data.friction.gain;
+  for (int i = 1; i <= model.n; ++i) {
+    Vector2 f = Vector2::Zero();
+    for (int k = 0; k < model.n_segments; ++k) {
+      if (model.seg_end[k] < i) continue;
+      for (int j = 0; j < kCablesPerSegment; ++j)
+        f -= T(j, k) * gain(kCablesPerSegment * k + j, i) * data.sub[i].chords.dell[j];
+    }
+    out[model.phi(i)] += f[0];
+    out[model.theta(i)] += f[1];
+  }
+}
+
+void add_friction_cable_stiffness(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
+                                  Eigen::Ref<MatrixX> out) {
+  require(data, stage::position | stage::derivatives | stage::friction, "add_friction_cable_stiffness");
+  const CableFrictionState& f = data.friction;
+  std::vector<Vector2> grad(model.n + 2);  // d Psi_i / d(phi_l, theta_l), l = 1..end
+  for (int k = 0; k < model.n_segments; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      if (T(j, k) == 0.0) continue;
+      const int r = kCablesPerSegment * k + j, end = model.seg_end[k];
+      const double exponent = f.sliding(j, k) * model.params.mu_cable;
+      for (int l = 1; l <= end; ++l) grad[l].setZero();
+      for (int i = end; i >= 1; --i) {
+        if (i < end) {
+          grad[i] += f.dpsi_below[i][j];
+          grad[i + 1] += f.dpsi_above[i][j];
+        }
+        const double tension = T(j, k) * f.gain(r, i);
+        const ChordState& ch = data.sub[i].chords;
+        add_block(out, model, i, i, tension * ch.hell[j]);
+        for (int l = i; l <= end; ++l) add_block(out, model, i, l, (tension * exponent) * ch.dell[j] * grad[l].transpose());
+      }
+    }
+}
+
+void add_friction_rate_derivatives(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
+                                   Eigen::Ref<MatrixX> dq, Eigen::Ref<MatrixX> dv) {
+  require(data, stage::position | stage::derivatives | stage::velocity | stage::friction,
+          "add_friction_rate_derivatives");
+  const CableFrictionState& f = data.friction;
+  for (int k = 0; k < model.n_segments; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      if (T(j, k) == 0.0) continue;
+      const int r = kCablesPerSegment * k + j, end = model.seg_end[k];
+      for (int i = 1; i <= end; ++i) {
+        // d(chord tension)/d rate, then rate = sum_l d ell_l . v_l
+        const double d_rate = T(j, k) * f.gain(r, i) * model.params.mu_cable * f.wrap(r, i) * f.dsliding(j, k);
+        if (d_rate == 0.0) continue;
+        const Vector2 g = d_rate * data.sub[i].chords.dell[j];
+        for (int l = 1; l <= end; ++l) {
+          const ChordState& cl = data.sub[l].chords;
+          const Vector2 vl(data.qd[model.phi(l)], data.qd[model.theta(l)]);
+          add_block(dq, model, i, l, g * (cl.hell[j] * vl).transpose());
+          add_block(dv, model, i, l, g * cl.dell[j].transpose());
+        }
+      }
+    }
+}
+
+void friction_cable_jacobian(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> Jf) {
+  require(data, stage::position | stage::friction, "friction_cable_jacobian");
+  Jf.setZero();
+  for (int k = 0; k < model.n_segments; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      const int r = kCablesPerSegment * k + j;
+      for (int i = 1; i <= model.seg_end[k]; ++i) {
+        const Vector2 g = data.friction.gain(r, i) * data.sub[i].chords.dell[j];
+        Jf(r, model.phi(i)) = g[0];
+        Jf(r, model.theta(i)) = g[1];
+      }
+    }
+}
+
+void motor_tensions(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
+                    Eigen::Ref<MatrixX> out) {
+  require(data, stage::friction, "motor_tensions");
+  for (int k = 0; k < model.n_segments; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) out(j, k) = T(j, k) * data.friction.gain(kCablesPerSegment * k + j, 0);
+}
+
+void chord_tensions(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
+                    Eigen::Ref<MatrixX> out) {
+  require(data, stage::friction, "chord_tensions");
+  for (int k = 0; k < model.n_segments; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      const int r = kCablesPerSegment * k + j;
+      for (int i = 1; i <= model.n; ++i)
+        out(r, i - 1) = i <= model.seg_end[k] ? T(j, k) * data.friction.gain(r, i)
+                                               : std::numeric_limits<double>::quiet_NaN();
+    }
+}
+
+}  // namespace usrt

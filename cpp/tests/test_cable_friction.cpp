@@ -1,0 +1,314 @@
+// Capstan friction of the cables (MODEL.md section 10): wrap angles recomputed from the hole
+// positions, the capstan law, the joint rows against virtual work, every derivative against
+// central differences, and mu = 0 as the frictionless model bit for bit.
+#include <cmath>
+
+#include "fixture.hpp"
+#include "usrt/cable_friction.hpp"
+#include "usrt/simulator.hpp"
+#include "usrt/statics.hpp"
+#include "usrt/tail_dae.hpp"
+
+using namespace usrt;
+using namespace usrt::test;
+
+namespace {
+
+Parameters with_friction(double mu) {
+  Parameters p;
+  p.mu_cable = mu;
+  return p;
+}
+
+// the holes h_{i,j} = d_i + R_i r_hl (cos a_j, sin a_j, 0) in the global frame, from the chain
+Eigen::Vector3d hole(const TailModel& m, const TailData& d, int i, int j) {
+  return d.d[i] + d.R[i] * (m.params.r_hl * m.hole_dir[j]);
+}
+
+// psi_{i,j}, i = 0..n-1, from the hole positions alone
+std::vector<std::array<double, 3>> wrap_angles_from_holes(const TailModel& m, const TailData& d) {
+  std::vector<std::array<double, 3>> psi(m.n);
+  for (int j = 0; j < 3; ++j) {
+    std::vector<Eigen::Vector3d> u(m.n + 1);  // u[i] = (h_{i-1} - h_i) / |.|
+    for (int i = 1; i <= m.n; ++i) u[i] = (hole(m, d, i - 1, j) - hole(m, d, i, j)).normalized();
+    psi[0][j] = std::acos(std::clamp(u[1].dot(-Eigen::Vector3d::UnitZ()), -1.0, 1.0));
+    for (int i = 1; i < m.n; ++i) psi[i][j] = std::acos(std::clamp(u[i + 1].dot(u[i]), -1.0, 1.0));
+  }
+  return psi;
+}
+
+MatrixX rates_of(double pitch, double yaw) {
+  MatrixX r(3, 2);
+  r << pitch, -yaw, yaw, 0.5 * pitch, -pitch, 2.0 * yaw;
+  return r;
+}
+
+}  // namespace
+
+TEST(CableFriction, WrapAnglesAndCapstanLawFromTheHoles) {
+  const TailModel m{with_friction(0.15)};
+  TailData d(m);
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 5; ++trial) {
+    const VectorX q = random_q(rng, m.nq, 0.4);
+    forward_position(m, d, q);
+    const MatrixX rate = rates_of(-3e-3, 1.5e-3);
+    forward_cable_friction(m, d, rate);
+    const auto psi = wrap_angles_from_holes(m, d);
+    for (int i = 0; i < m.n; ++i)
+      for (int j = 0; j < 3; ++j) EXPECT_NEAR(d.friction.psi[i][j], psi[i][j], 1e-12) << "disk " << i << " cable " << j;
+    MatrixX T(3, 2);
+    T << 3.0, 1.0, 0.5, 7.0, 2.0, 4.0;
+    MatrixX motor(3, 2), chord(6, m.n);
+    motor_tensions(m, d, T, motor);
+    chord_tensions(m, d, T, chord);
+    for (int k = 0; k < 2; ++k)
+      for (int j = 0; j < 3; ++j) {
+        const double s = -std::tanh(rate(j, k) / m.params.v_eps);
+        double sum = 0.0;
+        for (int i = m.seg_end[k] - 1; i >= 0; --i) {
+          sum += psi[i][j];
+          const double expected = T(j, k) * std::exp(s * 0.15 * sum);
+          if (i == 0) EXPECT_NEAR(motor(j, k), expected, 1e-12 * expected) << "cable " << j << " segment " << k;
+          else EXPECT_NEAR(chord(3 * k + j, i - 1), expected, 1e-12 * expected) << "chord " << i;
+        }
+        EXPECT_EQ(chord(3 * k + j, m.seg_end[k] - 1), T(j, k)) << "the tie-off chord carries T";
+        for (int i = m.seg_end[k] + 1; i <= m.n; ++i) EXPECT_TRUE(std::isnan(chord(3 * k + j, i - 1)));
+      }
+  }
+}
+
+TEST(CableFriction, SingleWrapIsTheCapstanEquation) {
+  // one link, one segment: the cable bends only where it leaves disk 0 for its motor
+  Parameters p;
+  p.mass = {0.075};
+  p.inertia = {p.inertia[0]};
+  p.k_ex = {700.8};
+  p.k_cp = {p.k_cp[0]};
+  p.c_dmp = {0.1};
+  p.tie_off = {1};
+  p.mu_cable = 0.2;
+  const TailModel m{p};
+  TailData d(m);
+  VectorX q(2);
+  q << 0.3, -0.2;
+  forward_position(m, d, q);
+  double theta[3];
+  for (int j = 0; j < 3; ++j) theta[j] = std::acos(-(hole(m, d, 0, j) - hole(m, d, 1, j)).normalized().z());
+  MatrixX rate(3, 1), T(3, 1), motor(3, 1);
+  rate << 0.0, -1.0, 1.0;  // still, pulled in, paid out (1000 v_eps: tanh = 1 to double precision)
+  T << 5.0, 5.0, 5.0;
+  forward_cable_friction(m, d, rate);
+  motor_tensions(m, d, T, motor);
+  EXPECT_EQ(motor(0), 5.0);
+  EXPECT_NEAR(motor(1), 5.0 * std::exp(0.2 * theta[1]), 1e-13);
+  EXPECT_NEAR(motor(2), 5.0 * std::exp(-0.2 * theta[2]), 1e-13);
+  EXPECT_GT(theta[1], 0.05);
+  EXPECT_GT(theta[2], 0.05);
+}
+
+TEST(CableFriction, RowsBreakVirtualWorkByExactlyTheChordTensions) {
+  const TailModel m{with_friction(0.12)}, m0{Parameters()};
+  TailData d(m), d0(m0);
+  std::mt19937 rng(5);
+  const VectorX q = random_q(rng, m.nq, 0.3);
+  MatrixX T(3, 2);
+  T << 4.0, 0.0, 1.0, 6.0, 0.0, 2.5;
+  const MatrixX rate = rates_of(-2e-3, 4e-4);
+  VectorX f(m.nq), f0(m0.nq);
+  static_forces(m, d, q, T, f, nullptr, &rate);
+  static_forces(m0, d0, q, T, f0, nullptr);
+  // frictionless: -J^T T (virtual work); with friction the difference is the chords' extra
+  // tensions, T_i - T, on their own chord gradients, T_i from the holes' wrap angles
+  VectorX unloaded(m0.nq);
+  static_forces(m0, d0, q, MatrixX::Zero(3, 2), unloaded, nullptr);
+  MatrixX J(6, m.nq);
+  cable_jacobian(m0, d0, J);
+  EXPECT_TRUE(near(f0 - unloaded, -J.transpose() * Eigen::Map<const VectorX>(T.data(), 6), 1e-12));
+  const auto psi = wrap_angles_from_holes(m0, d0);
+  VectorX extra = VectorX::Zero(m.nq);
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 3; ++j) {
+      const double s = -std::tanh(rate(j, k) / m.params.v_eps);
+      double sum = 0.0;
+      for (int i = m.seg_end[k]; i >= 1; --i) {
+        if (i < m.seg_end[k]) sum += psi[i][j];
+        const double Ti = T(j, k) * std::exp(s * 0.12 * sum);
+        const Vector2& g = d0.sub[i].chords.dell[j];
+        extra[m.phi(i)] -= (Ti - T(j, k)) * g[0];
+        extra[m.theta(i)] -= (Ti - T(j, k)) * g[1];
+      }
+    }
+  EXPECT_TRUE(near(f, f0 + extra, 1e-12));
+  EXPECT_GT(extra.cwiseAbs().maxCoeff(), 1e-3) << "the friction terms are not negligible here";
+}
+
+TEST(CableFriction, StaticStiffnessAndTensionColumnsMatchFiniteDifferences) {
+  const TailModel m{with_friction(0.18)};
+  TailData d(m);
+  std::mt19937 rng(7);
+  MatrixX T(3, 2);
+  T << 2.0, 3.0, 0.0, 1.5, 4.0, 0.7;
+  for (int trial = 0; trial < 4; ++trial) {
+    const VectorX q = random_q(rng, m.nq, 0.35);
+    const MatrixX rate = rates_of(trial % 2 ? -8e-4 : 5e-4, 3e-4);
+    VectorX f(m.nq);
+    MatrixX K(m.nq, m.nq);
+    static_forces(m, d, q, T, f, &K, &rate);
+    auto rows = [&](const VectorX& x) {
+      VectorX out(m.nq);
+      static_forces(m, d, x, T, out, nullptr, &rate);
+      return out;
+    };
+    EXPECT_TRUE(near(K, central_difference(rows, q), 1e-6)) << "trial " << trial;
+    // minus the rows' derivative in T is J_f
+    static_forces(m, d, q, T, f, nullptr, &rate);
+    MatrixX Jf(6, m.nq);
+    friction_cable_jacobian(m, d, Jf);
+    VectorX t0 = Eigen::Map<const VectorX>(T.data(), 6);
+    auto in_T = [&](const VectorX& t) {
+      VectorX out(m.nq);
+      static_forces(m, d, q, Eigen::Map<const MatrixX>(t.data(), 3, 2), out, nullptr, &rate);
+      return out;
+    };
+    EXPECT_TRUE(near(-Jf.transpose(), central_difference(in_T, t0), 1e-7));
+  }
+}
+
+TEST(CableFriction, DaeJacobianMatchesFiniteDifferencesThroughTheSlidingDirection) {
+  const TailModel m{with_friction(0.15)};
+  TailDae dae(m);
+  std::mt19937 rng(3);
+  const int n = dae.size(), nq = m.nq;
+  VectorX y(n), yp(n);
+  y.head(nq) = random_q(rng, nq, 0.3);
+  y.segment(nq, nq) = random_q(rng, nq, 0.02);  // cable rates ~ v_eps: the tanh's steep part
+  y.tail(6) << 3.0, 0.0, 2.0, 1.0, 4.0, 0.0;
+  yp = random_q(rng, n, 1.0);
+  const double cj = 37.0;
+  MatrixX jac(n, n);
+  dae.jacobian(y, yp, cj, jac);
+  MatrixX rate(3, 2);
+  cable_rates(m, dae.data(), y.segment(nq, nq), rate);
+  EXPECT_GT(rate.cwiseAbs().maxCoeff(), 0.2 * m.params.v_eps);
+  auto F = [&](const VectorX& x) {
+    VectorX out(n);
+    dae.residual(x, yp, out);
+    return VectorX(out.head(2 * nq));
+  };
+  auto Fp = [&](const VectorX& x) {
+    VectorX out(n);
+    dae.residual(y, x, out);
+    return VectorX(out.head(2 * nq));
+  };
+  const MatrixX expected = central_difference(F, y, 1e-7) + cj * central_difference(Fp, yp, 1e-7);
+  EXPECT_TRUE(near(jac.topRows(2 * nq), expected, 1e-5));
+}
+
+TEST(CableFriction, StillCablesTakeTheFrictionlessDistribution) {
+  const TailModel m{with_friction(0.2)}, m0{Parameters()};
+  StaticSolver s(m), s0(m0);
+  VectorX q = VectorX::Zero(m.nq);
+  for (int i = 1; i <= m.n; ++i) q[m.theta(i)] = 0.2;
+  const MatrixX delta = displacements(m0, q);
+  const StaticResult r = s.solve(delta, &q), r0 = s0.solve(delta, &q);
+  ASSERT_TRUE(r.physical && r0.physical);
+  EXPECT_TRUE(near(r.q, r0.q, 1e-10));
+  EXPECT_TRUE(near(r.T, r0.T, 1e-8));
+  EXPECT_TRUE(near(r.motor_tensions, r.T, 0.0));
+}
+
+TEST(CableFriction, SolvedShapesFollowTheCapstanLawPulledAndPaidOut) {
+  const TailModel m{with_friction(0.15)};
+  StaticSolver s(m);
+  VectorX q = VectorX::Zero(m.nq);
+  for (int i = 1; i <= m.n; ++i) q[m.theta(i)] = 0.25;
+  const MatrixX delta = displacements(m, q);
+  TailData d(m);
+  for (const double sign : {-1.0, 1.0}) {  // pulled in, paid out: s = +1, -1
+    const MatrixX rate = MatrixX::Constant(3, 2, sign * 0.05);
+    const StaticResult r = s.solve(delta, &q, nullptr, nullptr, &rate);
+    ASSERT_TRUE(r.physical);
+    forward_position(m, d, r.q);
+    const auto psi = wrap_angles_from_holes(m, d);
+    int checked = 0;
+    for (int k = 0; k < 2; ++k)
+      for (int j = 0; j < 3; ++j) {
+        if (!(r.taut[k] >> j & 1) || r.T(j, k) < 1e-6) continue;
+        double sum = 0.0;
+        for (int i = 0; i < m.seg_end[k]; ++i) sum += psi[i][j];
+        EXPECT_NEAR(r.motor_tensions(j, k) / r.T(j, k), std::exp(-sign * 0.15 * sum), 1e-12);
+        ++checked;
+      }
+    EXPECT_EQ(checked, 4);
+  }
+}
+
+// a bend from 5 to 20 deg of yaw per joint and back, statically, with the commanded rates
+struct BendAndReturn {
+  MatrixX delta, rate;  // steps x 6
+};
+BendAndReturn bend_and_return(const TailModel& m, int steps) {
+  BendAndReturn b{MatrixX(steps, 6), MatrixX(steps, 6)};
+  TailData d(m);
+  MatrixX J(6, m.nq);
+  for (int s = 0; s < steps; ++s) {
+    const double t = double(s) / (steps - 1), deg = M_PI / 180.0;
+    VectorX q = VectorX::Zero(m.nq), qd = VectorX::Zero(m.nq);
+    for (int i = 1; i <= m.n; ++i) {
+      q[m.theta(i)] = deg * (5.0 + 15.0 * std::pow(std::sin(M_PI * t), 2));
+      qd[m.theta(i)] = deg * 15.0 * M_PI * std::sin(2.0 * M_PI * t);
+    }
+    const MatrixX delta = displacements(m, d, q);
+    cable_jacobian(m, d, J);
+    b.delta.row(s) = Eigen::Map<const VectorX>(delta.data(), 6).transpose();
+    b.rate.row(s) = (J * qd).transpose();
+  }
+  return b;
+}
+
+// -sum T_mot d delta over the cycle (trapezoids): the work the motors do on the tail
+double motor_work(const StaticTrajectory& tr, const MatrixX& delta) {
+  double w = 0.0;
+  for (Eigen::Index s = 1; s < delta.rows(); ++s)
+    w -= 0.5 * (tr.motor_T.row(s) + tr.motor_T.row(s - 1)).dot(delta.row(s) - delta.row(s - 1));
+  return w;
+}
+
+TEST(CableFriction, AClosedCycleDissipatesWithFrictionOnly) {
+  const TailModel m0{Parameters()}, m{with_friction(0.15)};
+  const BendAndReturn path = bend_and_return(m0, 401);
+  StaticSolver s0(m0), s(m);
+  const Eigen::Ref<const MatrixX> rate(path.rate);
+  const StaticTrajectory frictionless = s0.solve_trajectory(path.delta, nullptr, nullptr, nullptr, &rate);
+  const StaticTrajectory friction = s.solve_trajectory(path.delta, nullptr, nullptr, nullptr, &rate);
+  ASSERT_EQ(frictionless.failed_steps, 0);
+  ASSERT_EQ(friction.failed_steps, 0);
+  double pulled = 0.0;  // the scale: the work the motors put in on the way out
+  for (Eigen::Index st = 1; st <= path.delta.rows() / 2; ++st)
+    pulled -= 0.5 * (frictionless.motor_T.row(st) + frictionless.motor_T.row(st - 1))
+                        .dot(path.delta.row(st) - path.delta.row(st - 1));
+  EXPECT_GT(pulled, 1e-3);
+  EXPECT_LT(std::abs(motor_work(frictionless, path.delta)), 1e-3 * pulled) << "conservative without friction";
+  EXPECT_GT(motor_work(friction, path.delta), 0.05 * pulled) << "friction dissipates";
+  // hysteresis: at the same shape on the way out and back the motors pull harder going out
+  const Eigen::Index a = 100, b = path.delta.rows() - 1 - a;  // mirror instants, the same commanded shape
+  EXPECT_LT((path.delta.row(a) - path.delta.row(b)).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GT(friction.motor_T.row(a).sum(), friction.motor_T.row(b).sum());
+  EXPECT_NEAR(frictionless.motor_T.row(a).sum(), frictionless.motor_T.row(b).sum(), 1e-9);
+}
+
+TEST(CableFriction, ZeroFrictionIsTheFrictionlessModelBitForBit) {
+  const TailModel m{Parameters()};
+  StaticSolver s(m);
+  VectorX q = VectorX::Zero(m.nq);
+  for (int i = 1; i <= m.n; ++i) q[m.theta(i)] = 0.2;
+  const MatrixX delta = displacements(m, q);
+  const MatrixX rate = MatrixX::Constant(3, 2, -0.05);
+  const StaticResult a = s.solve(delta), b = s.solve(delta, nullptr, nullptr, nullptr, &rate);
+  ASSERT_TRUE(a.physical);
+  EXPECT_EQ(a.q, b.q);
+  EXPECT_EQ(a.T, b.T);
+  EXPECT_EQ(a.motor_tensions, a.T);
+  EXPECT_EQ(a.iterations, b.iterations);
+}
