@@ -5,6 +5,9 @@
 * pitch_nod.csv -- the whole tail nodding up and down: phi_i = 10 deg sin(2 pi t / 1 s).
 * s_curve.csv -- a spatial S: both segments pitch up by 8 deg per joint while segment 1
   yaws towards -y and segment 2 towards +y, 12 deg per joint at the peak.
+* hysteresis.csv -- a bend and return: theta_i = 5 deg + 15 deg sin^2(pi t / 1 s), the
+  cables pulled in and then paid out through the same shapes; with cable friction
+  (mu_cable > 0) the motor tensions loop against the displacements (README, cable friction).
 """
 
 import os
@@ -40,6 +43,11 @@ def main():
     theta = np.radians(12.0) * ramp[:, None] * np.array([1, 1, 1, -1, -1, -1])[None, :]
     write("s_curve.csv", t, phi, theta,
           "spatial S: phi_i = 8 deg, theta = +12 deg (segment 1) / -12 deg (segment 2) at the peak, sin^2 ramp")
+
+    t = np.linspace(0.0, 1.0, 1001)
+    theta = np.repeat((np.radians(5.0) + np.radians(15.0) * np.sin(np.pi * t) ** 2)[:, None], N, axis=1)
+    write("hysteresis.csv", t, np.zeros_like(theta), theta,
+          "bend and return: theta_i = 5 deg + 15 deg sin^2(pi t / 1 s), 1 kHz (cable friction's hysteresis)")
 
 
 if __name__ == "__main__":

@@ -17,7 +17,8 @@ SWEEP = os.path.join(EXAMPLES, "sweep.csv")
 JOINTS = [f"phi{i}" for i in range(1, 7)] + [f"theta{i}" for i in range(1, 7)]
 CABLES = [f"d{j}_{k}" for k in (1, 2) for j in (1, 2, 3)]
 TENSIONS = [f"T{j}_{k}" for k in (1, 2) for j in (1, 2, 3)]
-HEADER = ["t"] + JOINTS + TENSIONS + CABLES + ["tip_x", "tip_y", "tip_z", "angle_error", "pair_1", "pair_2",
+MOTOR_TENSIONS = [f"Tm{j}_{k}" for k in (1, 2) for j in (1, 2, 3)]
+HEADER = ["t"] + JOINTS + TENSIONS + MOTOR_TENSIONS + CABLES + ["tip_x", "tip_y", "tip_z", "angle_error", "pair_1", "pair_2",
                                                "status"]
 
 
@@ -55,6 +56,8 @@ def test_examples_end_to_end(example, tmp_path, capsys):
     assert all(r["status"] == "converged" for r in rows)
     tensions = np.stack([column(rows, c) for c in TENSIONS])
     assert np.isfinite(tensions).all() and tensions.min() >= -1e-9
+    # without cable friction the motors pull what the tie-offs hold
+    assert (np.stack([column(rows, c) for c in MOTOR_TENSIONS]) == tensions).all()
     # units: the CSV angles are the input's radians, displacements metres (10 significant digits)
     tail = usrt.Tail()
     q = np.stack([column(rows, c) for c in JOINTS], axis=1)

@@ -2,11 +2,21 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace usrt {
 
 namespace {
 using Vector3 = Eigen::Vector3d;
+
+// atan2(sin, cos) for sin >= 0, by atan (a third of atan2's cost; the residual evaluates
+// one a hole)
+double angle_from(double sin_psi, double cos_psi) {
+  constexpr double half_pi = 1.57079632679489661923;
+  if (cos_psi > 0.0) return std::atan(sin_psi / cos_psi);
+  if (sin_psi > 0.0) return half_pi + std::atan(-cos_psi / sin_psi);
+  return cos_psi < 0.0 ? 2.0 * half_pi : 0.0;
+}
 
 // The angle between chords a and c, and the vectors whose dot products with da and dc give
 // -d psi: psi = atan2(|a^ x c^|, a^ . c^), d psi = -(na . da + nc . dc).
@@ -19,7 +29,7 @@ Wrap wrap_between(const Vector3& a, const Vector3& c) {
   const Vector3 ah = a / la, ch = c / lc;
   const double cos_psi = ah.dot(ch), sin_psi = ah.cross(ch).norm();
   Wrap w;
-  w.psi = std::atan2(sin_psi, cos_psi);
+  w.psi = angle_from(sin_psi, cos_psi);
   if (sin_psi > 1e-14) {  // else the cone's tip: gradient 0
     w.na = (ch - cos_psi * ah) / (sin_psi * la);
     w.nc = (ah - cos_psi * ch) / (sin_psi * lc);
@@ -56,47 +66,48 @@ void cable_rates(const TailModel& model, const TailData& data, const Eigen::Ref<
     }
 }
 
-void forward_cable_friction(const TailModel& model, TailData& data, const Eigen::Ref<const MatrixX>& rate) {
+void forward_cable_friction(const TailModel& model, TailData& data, const Eigen::Ref<const MatrixX>& rate,
+                            bool with_gradients) {
   require(data, stage::position, "forward_cable_friction");
   CableFrictionState& f = data.friction;
   const Parameters& p = model.params;
   const int last = model.seg_end.back();  // the wrap angles of disks 0..last-1 are needed
+  Eigen::Matrix3d Q_above = joint_rotation(data.trig[1]), Q;
   for (int i = 0; i < last; ++i) {
     // frame i-1 (for disk 0 the base frame): the chord below disk i, towards the motor,
     // and the one above it; at disk 0 the lead to the motor
     const SubsegmentGeometry& above_g = model.sub[i + 1];
     const ChordState& above = data.sub[i + 1].chords;
-    const Eigen::Matrix3d Q_above = joint_rotation(data.trig[i + 1]);
-    if (i == 0) {
-      for (int j = 0; j < kCablesPerSegment; ++j) {
-        const Vector3 c = above_g.hole_lower[j] - above.hole_rotated[j];
-        const Wrap w = wrap_between(-Vector3::UnitZ(), c);
-        const ChordTurn t = chord_turn(above.hole_rotated[j], Q_above.col(0));
-        f.psi[0][j] = w.psi;
-        f.dpsi_below[0][j].setZero();
-        f.dpsi_above[0][j] << -w.nc.dot(t.d_phi), -w.nc.dot(t.d_theta);
-      }
-      continue;
+    if (i > 0) {
+      Q = Q_above;
+      Q_above = joint_rotation(data.trig[i + 1]);
     }
-    const SubsegmentGeometry& below_g = model.sub[i];
-    const ChordState& below = data.sub[i].chords;
-    const Eigen::Matrix3d Q = joint_rotation(data.trig[i]);
-    const Vector3 yaw = Q.col(0);
     for (int j = 0; j < kCablesPerSegment; ++j) {
-      const Vector3 a = below_g.hole_lower[j] - below.hole_rotated[j];
       const Vector3 b = above_g.hole_lower[j] - above.hole_rotated[j];  // frame i
-      const Vector3 c = Q * b;
+      const Vector3 a = i == 0 ? Vector3(-Vector3::UnitZ()) : Vector3(model.sub[i].hole_lower[j] - data.sub[i].chords.hole_rotated[j]);
+      const Vector3 c = i == 0 ? b : Vector3(Q * b);
+      if (!with_gradients) {
+        f.psi[i][j] = angle_from(a.cross(c).norm(), a.dot(c));  // scale-free
+        continue;
+      }
       const Wrap w = wrap_between(a, c);
-      const ChordTurn ta = chord_turn(below.hole_rotated[j], yaw);
-      // c = Q b turns with joint i about e_y and Q e_x; b with joint i+1
-      const Vector3 dc_phi = Vector3::UnitY().cross(c), dc_theta = yaw.cross(c);
-      const ChordTurn tb = chord_turn(above.hole_rotated[j], Q_above.col(0));
-      const Vector3 nb = Q.transpose() * w.nc;
       f.psi[i][j] = w.psi;
+      // b turns with joint i+1; a and c = Q b with joint i, about e_y and Q e_x
+      const ChordTurn tb = chord_turn(above.hole_rotated[j], Q_above.col(0));
+      if (i == 0) {
+        f.dpsi_below[0][j].setZero();
+        f.dpsi_above[0][j] << -w.nc.dot(tb.d_phi), -w.nc.dot(tb.d_theta);
+        continue;
+      }
+      const Vector3 yaw = Q.col(0);
+      const ChordTurn ta = chord_turn(data.sub[i].chords.hole_rotated[j], yaw);
+      const Vector3 dc_phi = Vector3::UnitY().cross(c), dc_theta = yaw.cross(c);
+      const Vector3 nb = Q.transpose() * w.nc;
       f.dpsi_below[i][j] << -(w.na.dot(ta.d_phi) + w.nc.dot(dc_phi)), -(w.na.dot(ta.d_theta) + w.nc.dot(dc_theta));
       f.dpsi_above[i][j] << -nb.dot(tb.d_phi), -nb.dot(tb.d_theta);
     }
   }
+  f.gradients = with_gradients;
 
   f.rate = rate;
   for (int k = 0; k < model.n_segments; ++k)
@@ -106,14 +117,14 @@ void forward_cable_friction(const TailModel& model, TailData& data, const Eigen:
       f.dsliding(j, k) = -(1.0 - th * th) / p.v_eps;
       const int r = kCablesPerSegment * k + j, end = model.seg_end[k];
       const double exponent = f.sliding(j, k) * p.mu_cable;
-      double wrap = 0.0;
-      f.wrap.row(r).setZero();
-      f.gain.row(r).setZero();
+      double wrap = 0.0, gain = 1.0;
+      f.wrap(r, end) = 0.0;
       f.gain(r, end) = 1.0;
       for (int i = end - 1; i >= 0; --i) {
         wrap += f.psi[i][j];
+        gain *= std::exp(exponent * f.psi[i][j]);
         f.wrap(r, i) = wrap;
-        f.gain(r, i) = std::exp(exponent * wrap);
+        f.gain(r, i) = gain;
       }
     }
   data.valid |= stage::friction;
@@ -139,6 +150,7 @@ void add_friction_cable_stiffness(const TailModel& model, const TailData& data, 
                                   Eigen::Ref<MatrixX> out) {
   require(data, stage::position | stage::derivatives | stage::friction, "add_friction_cable_stiffness");
   const CableFrictionState& f = data.friction;
+  if (!f.gradients) throw std::logic_error("add_friction_cable_stiffness: needs forward_cable_friction with gradients");
   std::vector<Vector2> grad(model.n + 2);  // d Psi_i / d(phi_l, theta_l), l = 1..end
   for (int k = 0; k < model.n_segments; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j) {

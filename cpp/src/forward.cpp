@@ -110,7 +110,7 @@ void static_forces(const TailModel& model, TailData& data, const Eigen::Ref<cons
   if (friction) {
     if (cable_rate != nullptr) data.friction.rate = *cable_rate;
     else data.friction.rate.setZero();
-    forward_cable_friction(model, data, data.friction.rate);
+    forward_cable_friction(model, data, data.friction.rate, dforces_dq != nullptr);
     add_friction_cable_forces(model, data, T, out);
   } else {
     add_cable_forces(model, data, T, out);

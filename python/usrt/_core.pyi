@@ -15,7 +15,7 @@ class Parameters:
     the number of links, pass all per-link fields at once: Parameters(mass=..., inertia=...,
     k_ex=..., k_cp=..., c_dmp=..., tie_off=...).
     """
-    field_names: typing.ClassVar[tuple] = ('l_j2j', 'l_h2h0', 'l_j2d', 'l_j2c', 'l_d2j0', 'r_hl', 'mass', 'inertia', 'g', 'p1', 'p2', 'l_spg0', 'f_spg0', 'k_ex', 'k_cp', 'c_dmp', 'beta_lim', 'k0', 'c1', 'kp', 'kv', 'tie_off')
+    field_names: typing.ClassVar[tuple] = ('l_j2j', 'l_h2h0', 'l_j2d', 'l_j2c', 'l_d2j0', 'r_hl', 'mass', 'inertia', 'g', 'p1', 'p2', 'l_spg0', 'f_spg0', 'k_ex', 'k_cp', 'c_dmp', 'beta_lim', 'k0', 'c1', 'kp', 'kv', 'mu_cable', 'v_eps', 'tie_off')
     def __copy__(self) -> Parameters:
         ...
     def __deepcopy__(self, arg0: dict) -> Parameters:
@@ -177,6 +177,14 @@ class Parameters:
     def mass(self, arg1: typing.Any) -> None:
         ...
     @property
+    def mu_cable(self) -> typing.Any:
+        """
+        friction coefficient of the cables in their routing holes (capstan; 0: frictionless)
+        """
+    @mu_cable.setter
+    def mu_cable(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def n_links(self) -> int:
         ...
     @property
@@ -214,6 +222,14 @@ class Parameters:
     @tie_off.setter
     def tie_off(self, arg1: typing.Any) -> None:
         ...
+    @property
+    def v_eps(self) -> typing.Any:
+        """
+        cable speed over which the friction's sliding direction turns (tanh), m/s
+        """
+    @v_eps.setter
+    def v_eps(self, arg1: typing.Any) -> None:
+        ...
 class Tail:
     """
     A USRT built from Parameters. q is (phi_1..phi_n, theta_1..theta_n), rad; cable
@@ -242,6 +258,16 @@ class Tail:
     def cable_jacobian_dot_qdot(self, q: typing.Any, qd: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
         (dJ/dt) qd, (3 n_segments,), m/s^2: delta'' = J qdd + this.
+        """
+    def cable_tensions(self, q: typing.Any, T: typing.Any, delta_rate: typing.Any = None) -> dict:
+        """
+        The tensions along the cables for tie-off tensions T (3, n_segments), N, at shape q and
+        cable rates delta_rate (3, n_segments), m/s (None: still cables), with this tail's
+        mu_cable. A dict: chords (n_links, 3, n_segments), the tension of each cable in subsegment
+        i (row i - 1; NaN beyond the cable's tie-off disk); motor (3, n_segments), the tension the
+        motor pulls; wrap_angles (n_links, 3), rad, the bend of cable j through the hole of disk i
+        (row i, disk 0 the module); sliding (3, n_segments), -tanh(delta_rate / v_eps).
+        Without friction every chord and every motor carries T.
         """
     def damping_forces(self, q: typing.Any, qd: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
@@ -286,7 +312,7 @@ class Tail:
         """
         The tail without cables from (q0, v0) at t = 0, output at t_out (default 101 times up to t_end).
         """
-    def solve_static(self, delta_des: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None) -> StaticResult:
+    def solve_static(self, delta_des: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None, delta_rate: typing.Any = None) -> StaticResult:
         """
         Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
         
@@ -299,7 +325,9 @@ class Tail:
         (delta(q) <= delta_des). With taut (one tuple of cable numbers per
         segment, e.g. ((1, 2), (2, 3)); (3,), () or (1, 2, 3) too) only that choice is solved and
         result.physical says whether it holds.
-        q0 (nq,) and T0 (3, n_segments) are the initial guess.
+        q0 (nq,) and T0 (3, n_segments) are the initial guess. delta_rate (3, n_segments), m/s:
+        the commanded cable rates, which set the direction of the cables' friction in their holes
+        (mu_cable > 0; None: still cables, whose tensions are the frictionless ones).
         """
     def solve_unloaded(self, q0: typing.Any = None) -> StaticResult:
         """
@@ -309,21 +337,24 @@ class Tail:
         """
         Extension-spring, compression-spring and stop rows (nq,), N m.
         """
-    def static_forces(self, q: typing.Any, T: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+    def static_forces(self, q: typing.Any, T: typing.Any, delta_rate: typing.Any = None) -> numpy.typing.NDArray[numpy.float64]:
         """
-        Static joint rows (nq,): gravity + springs + stop - J^T T.
+        Static joint rows (nq,): gravity + springs + stop - J^T T; with mu_cable > 0 the cables' rows carry the chord tensions at the cable rates delta_rate (3, n_segments), m/s (None: still).
         """
-    def static_stiffness(self, q: typing.Any, T: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+    def static_stiffness(self, q: typing.Any, T: typing.Any, delta_rate: typing.Any = None) -> numpy.typing.NDArray[numpy.float64]:
         """
-        d(static_forces)/dq at fixed T, (nq, nq): the Newton Jacobian block.
+        d(static_forces)/dq at fixed T and rates, (nq, nq): the Newton Jacobian block.
         """
-    def static_trajectory(self, delta_des_seq: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None) -> StaticTrajectory:
+    def static_trajectory(self, delta_des_seq: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None, t: typing.Any = None, delta_rate_seq: typing.Any = None) -> StaticTrajectory:
         """
         Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches the
         taut sets; each later step starts from the previous converged one and changes the set
         where a taut cable would push (it hands over to the slack one) or a slack one would
         stretch. Failed steps are NaN with their status. q0, T0 and taut (the last step of an
-        earlier call) continue a trajectory without a new search.
+        earlier call) continue a trajectory without a new search. For the cables' friction
+        (mu_cable > 0) each step needs the commanded cable rates: with t (steps,), s, they are
+        the time derivative of the C2 cubic interpolant of delta_des_seq over t; delta_rate_seq
+        (steps, 3, n_segments), m/s, gives them outright; with neither the cables are still.
         """
     @property
     def n_links(self) -> int:
@@ -382,7 +413,7 @@ class StaticResult:
     @property
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
         """
-        (3, n_segments) cable tensions, N; 0 for slack cables
+        (3, n_segments) cable tensions at the tie-off, N; 0 for slack cables
         """
     @property
     def converged(self) -> bool:
@@ -403,6 +434,11 @@ class StaticResult:
     @property
     def message(self) -> str:
         ...
+    @property
+    def motor_tensions(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments) the tensions the motors pull, N: T through the holes' capstan friction at the commanded rates (T itself when mu_cable = 0)
+        """
     @property
     def physical(self) -> bool:
         """
@@ -445,7 +481,7 @@ class StaticTrajectory:
     @property
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
         """
-        (steps, 3, n_segments) N
+        (steps, 3, n_segments) N, at the tie-off
         """
     @property
     def converged(self) -> numpy.typing.NDArray[numpy.bool]:
@@ -456,6 +492,11 @@ class StaticTrajectory:
     @property
     def iterations(self) -> numpy.typing.NDArray[numpy.int32]:
         ...
+    @property
+    def motor_tensions(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps, 3, n_segments) N, at the motors (T when mu_cable = 0)
+        """
     @property
     def q(self) -> numpy.typing.NDArray[numpy.float64]:
         """
@@ -483,6 +524,10 @@ class Trajectory:
     """
     def __init__(self, t: typing.Any, q_des: typing.Any = None, delta_des: typing.Any = None) -> None:
         ...
+    def cable_rates(self, tail: Tail, t: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The commanded cable rates delta_des' (len(t), 3, n_segments), m/s, at times t: J q_des' of the joint angles' interpolant, or the displacements' own derivative.
+        """
     @property
     def kind(self) -> str:
         ...
@@ -521,7 +566,7 @@ class SimulationOptions:
 class SimulationResult:
     """
     Output of a dynamic run at the requested times: t (N,), q and v (N, nq), T and delta
-    (N, 3, n_segments; T = 0 on slack cables), taut (per output, the taut cables of each
+    (N, 3, n_segments; T = 0 on slack cables; T at the tie-off, motor_tensions at the motors), taut (per output, the taut cables of each
     segment as in StaticResult.taut), events (switches), stats. partial is True on the result carried
     by a SimulationError: only the rows reached are present.
     """
@@ -537,6 +582,11 @@ class SimulationResult:
     def events(self) -> list:
         """
         switches: dicts of t, segment (1-based), from, to (the segment's taut cables), reason
+        """
+    @property
+    def motor_tensions(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (N, 3, n_segments) N: the tensions the motors pull, T through the holes' capstan friction at the cables' rates (T itself when mu_cable = 0)
         """
     @property
     def partial(self) -> bool:

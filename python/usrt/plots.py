@@ -79,7 +79,8 @@ def _failure_note(fig, solution):
 
 def time_histories(path_prefix, solution, title):
     """Writes <prefix>joint_angles.png (commanded angles dashed, when the input was joint
-    angles), <prefix>tensions.png, <prefix>displacements.png; returns their paths."""
+    angles), <prefix>tensions.png (with cable friction the motor tensions dashed beside the
+    tie-off ones), <prefix>displacements.png; returns their paths."""
     plt = _pyplot()
     params = solution.params
     n, segs = params.n_links, _segments(params.n_links, params.tie_off)
@@ -108,6 +109,8 @@ def time_histories(path_prefix, solution, title):
     plt.close(fig)
 
     for name, data, unit, scale in (("tensions", solution.T, "N", 1.0), ("displacements", solution.delta, "mm", 1e3)):
+        # with the holes' friction the motors pull more or less than the tie-off holds
+        motor = name == "tensions" and solution.params.mu_cable > 0
         fig, axes = plt.subplots(1, len(segs), figsize=(5 * len(segs), 3.4), squeeze=False)
         for s in range(len(segs)):
             ax = axes[0, s]
@@ -117,10 +120,13 @@ def time_histories(path_prefix, solution, title):
                 _empty(ax, "no sample solved")
             else:
                 for j in range(3):
-                    _draw_series(ax, t, scale * data[:, j, s], label=f"cable {j + 1}")
+                    _draw_series(ax, t, scale * data[:, j, s], color=f"C{j}", label=f"cable {j + 1}")
+                    if motor:
+                        _draw_series(ax, t, solution.motor_tensions[:, j, s], color=f"C{j}", ls="--", lw=0.9)
                 ax.legend(fontsize=7)
             _mark_failures(ax, solution, label=False)
-            ax.set_title(f"segment {s + 1}: cable {name}", fontsize=10)
+            ax.set_title(f"segment {s + 1}: cable {name}" + (" (solid: tie-off, dashed: motor)" if motor else ""),
+                         fontsize=10)
             ax.set_xlabel("t, s")
             ax.set_ylabel(unit)
         fig.suptitle(title)
@@ -352,6 +358,34 @@ def can_timing(path, series, title):
     ax.bar(names, [series["missed"][m] for m in names])
     ax.set_title(f"missed RPDO windows of {series['syncs']} SYNCs", fontsize=9)
     ax.set_ylabel("windows")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def motor_tension_loops(path, solutions, title):
+    """Motor tension against cable displacement, one panel per segment, for each
+    (label, Solution) of ``solutions``: with cable friction a motion pulled in and paid
+    back out through the same shapes loops, without it the curve retraces itself. Only the
+    cables taut somewhere in the run are drawn."""
+    plt = _pyplot()
+    S = solutions[0][1].params.n_segments
+    fig, axes = plt.subplots(1, S, figsize=(5 * S, 3.8), squeeze=False)
+    for s in range(S):
+        ax = axes[0, s]
+        for c, (label, sol) in enumerate(solutions):
+            for j in range(3):
+                Tm = sol.motor_tensions[:, j, s]
+                if not (np.isfinite(Tm).any() and np.nanmax(Tm) > 1e-9):
+                    continue
+                style = ("-", "--", ":")[j]
+                ax.plot(1e3 * sol.delta[:, j, s], Tm, style, color=f"C{c}", lw=1.1, label=f"{label}, cable {j + 1}")
+        ax.set_title(f"segment {s + 1}: motor tension against displacement", fontsize=10)
+        ax.set_xlabel("cable displacement, mm (negative: pulled in)")
+        ax.set_ylabel("motor tension, N")
+        ax.legend(fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -151,12 +151,29 @@ def _cable_displacements(tail, q):
     return out
 
 
+def _trajectory(traj):
+    """The engine's C2 interpolant of the trajectory's samples."""
+    return _core.Trajectory(traj.t, q_des=traj.q_des) if traj.kind == "q" else \
+        _core.Trajectory(traj.t, delta_des=traj.delta_des)
+
+
+def _commanded_rates(tail, traj):
+    """(steps, 3, n_segments) commanded cable rates, m/s, for the cables' friction (MODEL.md
+    section 10); None without friction (the static model does not need them)."""
+    if tail.params.mu_cable == 0:
+        return None
+    if len(traj.t) < 2:
+        return np.zeros((len(traj.t), 3, tail.n_segments))
+    return _trajectory(traj).cable_rates(tail, traj.t)
+
+
 def _kinematic(tail, traj, rtol, atol, progress):
     steps = len(traj.t)
     delta = _cable_displacements(tail, traj.q_des)
     progress(steps)
     # no tensions, so no taut sets: the setpoints pay every cable out by the slack margin
-    return dict(q=traj.q_des.copy(), T=np.full((steps, 3, tail.n_segments), np.nan), delta=delta, taut=None,
+    none = np.full((steps, 3, tail.n_segments), np.nan)
+    return dict(q=traj.q_des.copy(), T=none, motor_tensions=none.copy(), delta=delta, taut=None,
                 status=np.full(steps, "kinematic", dtype=object)), {}
 
 
@@ -164,6 +181,8 @@ def _static(tail, traj, rtol, atol, progress):
     delta_des = traj.delta_des if traj.kind == "delta" else _cable_displacements(tail, traj.q_des)
     steps = len(traj.t)
     fixed = traj.taut()
+    rates = _commanded_rates(tail, traj)
+    Tm = np.full((steps, 3, tail.n_segments), np.nan)
     if fixed is None:
         # in chunks, each continuing from the last converged step, for the progress bar
         q = np.full((steps, tail.nq), np.nan)
@@ -174,8 +193,9 @@ def _static(tail, traj, rtol, atol, progress):
         warm = {}
         for start in range(0, steps, _CHUNK):
             part = slice(start, min(start + _CHUNK, steps))
-            sol = tail.static_trajectory(delta_des[part], **warm)
-            q[part], T[part], sets[part] = sol.q, sol.T, sol.taut
+            sol = tail.static_trajectory(delta_des[part], delta_rate_seq=None if rates is None else rates[part],
+                                         **warm)
+            q[part], T[part], Tm[part], sets[part] = sol.q, sol.T, sol.motor_tensions, sol.taut
             status[part], iterations[part] = sol.status, sol.iterations
             ok = np.nonzero(sol.converged)[0]
             if ok.size:
@@ -190,24 +210,25 @@ def _static(tail, traj, rtol, atol, progress):
         status, iterations = np.empty(steps, dtype=object), np.zeros(steps, int)
         q0 = T0 = None
         for s in range(steps):
-            r = tail.solve_static(delta_des[s], q0=q0, T0=T0, taut=fixed)
+            r = tail.solve_static(delta_des[s], q0=q0, T0=T0, taut=fixed,
+                                  delta_rate=None if rates is None else rates[s])
             iterations[s] = r.iterations
             status[s] = "negative_tension" if r.converged and not r.physical else r.status
             if r.converged:
-                q[s], T[s], sets[s] = r.q, r.T, r.taut
+                q[s], T[s], Tm[s], sets[s] = r.q, r.T, r.motor_tensions, r.taut
                 q0, T0 = r.q, r.T
             if s % _CHUNK == _CHUNK - 1 or s == steps - 1:
                 progress(s + 1)
     ok = np.isin(status, SOLVED)
-    q[~ok], T[~ok] = np.nan, np.nan  # an unconverged sample has no shape
+    q[~ok], T[~ok], Tm[~ok] = np.nan, np.nan, np.nan  # an unconverged sample has no shape
     delta = _cable_displacements(tail, q)
     stats = {"newton_iterations_total": int(np.sum(iterations)), "newton_iterations_max": int(np.max(iterations))}
-    return dict(q=q, T=T, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments), status=status), stats
+    return dict(q=q, T=T, motor_tensions=Tm, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments),
+                status=status), stats
 
 
 def _dynamic(tail, traj, rtol, atol, progress):
-    trajectory = _core.Trajectory(traj.t, q_des=traj.q_des) if traj.kind == "q" else \
-        _core.Trajectory(traj.t, delta_des=traj.delta_des)
+    trajectory = _trajectory(traj)
     options = _core.SimulationOptions(rtol=rtol, atol=atol)
     steps = len(traj.t)
     failure = None
@@ -219,17 +240,19 @@ def _dynamic(tail, traj, rtol, atol, progress):
     q = np.full((steps, tail.nq), np.nan)
     v = np.full_like(q, np.nan)
     T = np.full((steps, 3, tail.n_segments), np.nan)
-    delta = np.full_like(T, np.nan)
+    delta, Tm = np.full_like(T, np.nan), np.full_like(T, np.nan)
     sets = [None] * steps
     if n:
         q[:n], v[:n], T[:n], delta[:n], sets[:n] = res.q, res.v, res.T, res.delta, res.taut
+        Tm[:n] = res.motor_tensions
     status = np.array(["dynamic"] * n + ["not_reached"] * (steps - n), dtype=object)
     stats = dict(res.stats) if n else {}
     stats["switch_events"] = [{"t": e["t"], "segment": e["segment"], "from": taut_sets.set_text(e["from"]),
                                "to": taut_sets.set_text(e["to"])} for e in (res.events if n else [])]
     if failure is not None:
         stats["failure"] = {"t": failure.t, "flag": failure.flag, "message": str(failure)}
-    return dict(q=q, v=v, T=T, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments), status=status), stats
+    return dict(q=q, v=v, T=T, motor_tensions=Tm, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments),
+                status=status), stats
 
 
 def _derived(tail, solution):
@@ -250,9 +273,12 @@ def _summary(solution, traj, stats, params, springs, module, module_path, runtim
     switches = stats.pop("switch_events", None)
     if switches is None:
         switches = solution.pair_switches()
-    with np.errstate(all="ignore"):
-        peak = {f"T{j + 1}_{k + 1}": (float(np.nanmax(solution.T[:, j, k])) if np.isfinite(solution.T[:, j, k]).any()
-                                      else None) for k in range(S) for j in range(3)}
+    def peaks(T, name):
+        with np.errstate(all="ignore"):
+            return {f"{name}{j + 1}_{k + 1}": (float(np.nanmax(T[:, j, k])) if np.isfinite(T[:, j, k]).any() else None)
+                    for k in range(S) for j in range(3)}
+
+    peak = peaks(solution.T, "T")
     summary = {
         "run_id": new_run_id(),
         "usrt_version": __version__,
@@ -264,6 +290,7 @@ def _summary(solution, traj, stats, params, springs, module, module_path, runtim
         "first_failed_line": int(traj.lines[failed[0]]) if len(failed) else None,
         "solver": stats,
         "peak_tension_N": peak,
+        "peak_motor_tension_N": peaks(solution.motor_tensions, "Tm"),
         "pair_switches": switches,
         "runtime_s": runtime,
         "springs": springs,

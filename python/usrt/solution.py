@@ -1,8 +1,10 @@
 """A solved trajectory: what :func:`usrt.run` returns, ``usrt-run`` writes and
 :meth:`Solution.read` reads back.
 
-Per sample: the shape ``q`` (rad), the cable tensions ``T`` (N) and displacements
-``delta`` (m) as ``(samples, 3, n_segments)`` arrays [cable j, segment k], the taut sets
+Per sample: the shape ``q`` (rad), the cable tensions ``T`` (N, at the tie-off), the
+tensions the motors pull ``motor_tensions`` (N: ``T`` through the routing holes' capstan
+friction, ``T`` itself when ``mu_cable`` is 0) and the displacements ``delta`` (m) as
+``(samples, 3, n_segments)`` arrays [cable j, segment k], the taut sets
 (:mod:`usrt.taut_sets`), the status, the tail tip's position (m), for the dynamic model
 the joint velocities ``v`` (rad/s), and against what was commanded the angle error
 (rad). The ``summary`` dict is what ``summary.json`` holds.
@@ -39,6 +41,7 @@ def solution_units(n_links, n_segments, dynamic):
         rows += [("d" + c, "rad/s", "joint velocity (dynamic model)") for c in joints]
     rows += [(f"T{j}_{k}", "N", f"tension of cable j of segment k") for k in range(1, n_segments + 1)
              for j in range(1, 4)]
+    rows += motor_tension_units(n_segments)
     rows += [(c, "m", "cable displacement (positive: paid out)") for c in cable_columns(n_segments)]
     rows += [(f"tip_{x}", "m", "tail tip (last disk centre), base frame") for x in "xyz"]
     rows += [("angle_error", "rad", "largest |solved - commanded| joint angle (joint-angle input)")]
@@ -48,17 +51,26 @@ def solution_units(n_links, n_segments, dynamic):
     return rows
 
 
+def motor_tension_units(n_segments):
+    """The motor-tension columns of solution.csv (usrt 0.2: older files have none)."""
+    return [(f"Tm{j}_{k}", "N", "tension at the motor of cable j of segment k (T{j}_{k} through the holes' "
+             "friction)") for k in range(1, n_segments + 1) for j in range(1, 4)]
+
+
 class Solution:
     """One solved trajectory (see the module's documentation for the arrays)."""
 
     def __init__(self, model, t, q, T, delta, taut, status, *, params, tip=None, v=None, q_des=None,
-                 delta_des=None, angle_error=None, module=None, lines=None, source=None, summary=None):
+                 delta_des=None, angle_error=None, module=None, lines=None, source=None, summary=None,
+                 motor_tensions=None):
         if model not in MODELS:
             raise ValueError(f"model {model!r}: expected one of {', '.join(MODELS)}")
         self.model, self.params, self.module = model, params, module
         self.t = np.asarray(t, float)
         self.q = np.asarray(q, float)
         self.T = np.asarray(T, float)
+        # None: the tie-off tensions (frictionless cables)
+        self.motor_tensions = self.T.copy() if motor_tensions is None else np.asarray(motor_tensions, float)
         self.delta = np.asarray(delta, float)
         # None: the model has no taut sets (kinematic): no cable is known taut
         self.has_taut = taut is not None
@@ -111,7 +123,9 @@ class Solution:
 
         :raises SetpointLimitError: a setpoint beyond a motor limit, naming the line."""
         if self._setpoints is None and self.module is not None and len(self) and self.solved.all():
-            tension = np.where(np.isfinite(self.T), self.T, 0.0)  # the kinematic model has none
+            # the motors hold what they pull: the tension at the motor, not at the tie-off
+            Tm = self.motor_tensions
+            tension = np.where(np.isfinite(Tm), Tm, 0.0)  # the kinematic model has none
             self._setpoints = self.module.setpoints(self.t, self.delta, tension, self.taut_sets, lines=list(self.lines))
         return self._setpoints
 
@@ -136,6 +150,7 @@ class Solution:
         if self.v is not None:
             cols += list(self.v.T)
         cols += [self.T[:, j, k] for k in range(S) for j in range(3)]
+        cols += [self.motor_tensions[:, j, k] for k in range(S) for j in range(3)]
         cols += [self.delta[:, j, k] for k in range(S) for j in range(3)]
         cols += list(self.tip.T) + [self.angle_error]
         text = taut_sets.to_text(self.taut, self.solved & self.has_taut)
@@ -238,18 +253,24 @@ class Solution:
         _, _, header, cells = read_checked(csv_path)
         n, S = params.n_links, params.n_segments
         joints = joint_columns(n)
-        check_columns(csv_path, cells, [u[0] for u in solution_units(n, S, "d" + joints[0] in cells)])
+        expected = [u[0] for u in solution_units(n, S, "d" + joints[0] in cells)]
+        has_motor = "Tm1_1" in cells
+        if not has_motor:  # written before the motor tensions
+            expected = [c for c in expected if c not in {u[0] for u in motor_tension_units(S)}]
+        check_columns(csv_path, cells, expected)
         get = lambda name: column_numbers(csv_path, name, cells[name])
         q = np.stack([get(c) for c in joints], axis=1)
         v = np.stack([get("d" + c) for c in joints], axis=1) if "d" + joints[0] in cells else None
         T = np.stack([np.stack([get(f"T{j}_{k}") for j in (1, 2, 3)]) for k in range(1, S + 1)], axis=-1)
+        Tm = np.stack([np.stack([get(f"Tm{j}_{k}") for j in (1, 2, 3)]) for k in range(1, S + 1)], axis=-1) \
+            if has_motor else T
         delta = np.stack([np.stack([get(f"d{j}_{k}") for j in (1, 2, 3)]) for k in range(1, S + 1)], axis=-1)
         taut_text = np.stack([cells[f"pair_{k}"] for k in range(1, S + 1)], axis=1)
         taut = taut_sets.from_text(taut_text) if summary["model"] != "kinematic" else None
         tip = np.stack([get(f"tip_{x}") for x in "xyz"], axis=1)
         return cls(summary["model"], get("t"), q, np.moveaxis(T, 0, 1), np.moveaxis(delta, 0, 1), taut,
                    cells["status"], params=params, tip=tip, v=v, angle_error=get("angle_error"),
-                   source=summary.get("trajectory"), summary=summary)
+                   source=summary.get("trajectory"), summary=summary, motor_tensions=np.moveaxis(Tm, 0, 1))
 
 
 def default_instants(t):

@@ -34,7 +34,7 @@ def cycle_setpoints(solution, rate=None):
     if rate is not None:
         module.can.rate_hz = rate
         module.can.validate()
-    tension = np.where(np.isfinite(solution.T), solution.T, 0.0)
+    tension = np.where(np.isfinite(solution.motor_tensions), solution.motor_tensions, 0.0)  # what the motors hold
     return module.setpoints(*module.resample(solution.t, solution.delta, tension, solution.taut_sets))
 
 

@@ -28,9 +28,11 @@ inline bool has_cable_friction(const TailModel& model) { return model.params.mu_
 void cable_rates(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
                  Eigen::Ref<MatrixX> rate);
 
-// [friction]: wrap angles, their gradients and the gains at the cable rates `rate`
-// (3 x n_segments); needs forward_position.
-void forward_cable_friction(const TailModel& model, TailData& data, const Eigen::Ref<const MatrixX>& rate);
+// [friction]: wrap angles, the gains at the cable rates `rate` (3 x n_segments) and, with
+// gradients, the wrap angles' gradients (what the derivatives below need); needs
+// forward_position.
+void forward_cable_friction(const TailModel& model, TailData& data, const Eigen::Ref<const MatrixX>& rate,
+                            bool with_gradients = false);
 
 // Joint rows of the chord tensions of tie-off tensions T (3 x n_segments) added to out;
 // needs [friction].
@@ -38,7 +40,7 @@ void add_friction_cable_forces(const TailModel& model, const TailData& data, con
                                Eigen::Ref<VectorX> out);
 
 // Their derivative in q at fixed T and fixed rates added to out (nq x nq); needs [friction]
-// and forward_position with derivatives.
+// with gradients and forward_position with derivatives.
 void add_friction_cable_stiffness(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
                                   Eigen::Ref<MatrixX> out);
 

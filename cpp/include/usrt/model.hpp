@@ -83,13 +83,14 @@ struct SubsegmentState {
 // A chord's gain is its tension over the cable's tie-off tension.
 struct CableFrictionState {
   std::vector<std::array<double, 3>> psi;          // [0..n-1] rad, wrap angle of cable j at disk i
-  std::vector<std::array<Vector2, 3>> dpsi_below;  // [0..n-1] d psi_{i,j} / d(phi_i, theta_i) (0 at disk 0)
+  std::vector<std::array<Vector2, 3>> dpsi_below;  // [0..n-1] d psi_{i,j} / d(phi_i, theta_i) (0 at disk 0) [gradients]
   std::vector<std::array<Vector2, 3>> dpsi_above;  // [0..n-1] d psi_{i,j} / d(phi_{i+1}, theta_{i+1})
   MatrixX rate;      // 3 x n_segments, m/s, the cable rates the sliding directions come from
   MatrixX sliding;   // 3 x n_segments, s_{j,k} = -tanh(rate / v_eps)
   MatrixX dsliding;  // 3 x n_segments, s/m, d s / d rate
   MatrixX wrap;      // (3 n_segments) x (n+1), rad, column i: sum of the wrap angles from disk i to the tie-off
   MatrixX gain;      // (3 n_segments) x (n+1), column i >= 1: subsegment i's chord, column 0: the motor
+  bool gradients = false;  // dpsi_below and dpsi_above hold for psi
 };
 
 struct TailData {

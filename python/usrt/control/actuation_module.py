@@ -14,7 +14,9 @@ Conventions (SI; angles of the motor shaft):
   before it is taut again (the whole trajectory is known) along a quintic smoothstep, so
   that neither the position nor the speed nor the acceleration setpoint jumps;
 * torque feed-forward = -direction * T * spool_radius / gear_ratio: a tension unwinds the
-  spool, so the motor holds against it.
+  spool, so the motor holds against it. T is the tension at the motor: with friction in the
+  routing holes (``mu_cable``, MODEL.md section 10) that is the tie-off tension through the
+  capstan gain (``Solution.motor_tensions``).
 
 On the bus (:mod:`usrt.control.controller`) each motor is a CiA 402 drive with a CANopen
 node id; the ``[can]`` table of a module file holds the bus and cycle settings.
@@ -315,7 +317,7 @@ class ActuationModule:
         """Setpoints for a solved trajectory.
 
         t (samples,), delta and T (samples, 3, n_segments) -- the solved geometric cable
-        displacements (m) and tensions (N) -- and taut, per sample the taut cables of each
+        displacements (m) and the tensions at the motors (N) -- and taut, per sample the taut cables of each
         segment (e.g. ((2, 3), (1, 2)), as ``StaticResult.taut``; None: none known, all slack).
         Velocities are central differences of the commanded displacement, accelerations
         central differences of the velocities.
