@@ -10,7 +10,9 @@ baselines measured in the same run:
   bare ``python -c "import numpy, scipy.optimize"``;
 * the dynamic model on IDA: 1 s passive from a bent rest state and the 0.5 s reference
   sweep at rtol 1e-6, against scipy.integrate.solve_ivp (Radau) on the same passive model
-  (usrt's mass matrix, bias and loads) at the same tolerance.
+  (usrt's mass matrix, bias and loads) at the same tolerance;
+* cable friction (benchmarks/cable_friction.py): static and dynamic runs with mu_cable =
+  0.15 against the frictionless ones on the same motions.
 """
 
 import argparse
@@ -124,6 +126,10 @@ def main():
     report["ida_sweep_ms"] = median_time(lambda: tail.simulate(traj, ts), 11) * 1e3
     report["ida_sweep_stats"] = sweep.stats
 
+    from cable_friction import measure as friction_costs, print_report as print_friction
+
+    report["cable_friction"] = friction_costs()
+
     if args.json:
         print(json.dumps(report, indent=2))
         return
@@ -155,6 +161,7 @@ def main():
     print(f"dynamic, sweep 0.5 s   {report['ida_sweep_ms']:8.3f} ms   IDA rtol 1e-6 (target <= 10): {ss['steps']} steps, "
           f"{ss['residual_evals']} residuals, {ss['jacobian_evals']} Jacobians ({ss['matrix_setups']} Newton matrices), "
           f"{ss['events']} switches")
+    print_friction(report["cable_friction"])
 
 
 if __name__ == "__main__":

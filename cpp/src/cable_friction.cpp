@@ -1,5 +1,6 @@
 #include "usrt/cable_friction.hpp"
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -73,6 +74,9 @@ void forward_cable_friction(const TailModel& model, TailData& data, const Eigen:
   const Parameters& p = model.params;
   const int last = model.seg_end.back();  // the wrap angles of disks 0..last-1 are needed
   Eigen::Matrix3d Q_above = joint_rotation(data.trig[1]), Q;
+  // chord i+1 in frame i and its turn with joint i+1 are chord i and its turn at the next disk
+  std::array<Vector3, 3> chord_below;
+  std::array<ChordTurn, 3> turn_below;
   for (int i = 0; i < last; ++i) {
     // frame i-1 (for disk 0 the base frame): the chord below disk i, towards the motor,
     // and the one above it; at disk 0 the lead to the motor
@@ -84,8 +88,9 @@ void forward_cable_friction(const TailModel& model, TailData& data, const Eigen:
     }
     for (int j = 0; j < kCablesPerSegment; ++j) {
       const Vector3 b = above_g.hole_lower[j] - above.hole_rotated[j];  // frame i
-      const Vector3 a = i == 0 ? Vector3(-Vector3::UnitZ()) : Vector3(model.sub[i].hole_lower[j] - data.sub[i].chords.hole_rotated[j]);
+      const Vector3 a = i == 0 ? Vector3(-Vector3::UnitZ()) : chord_below[j];
       const Vector3 c = i == 0 ? b : Vector3(Q * b);
+      chord_below[j] = b;
       if (!with_gradients) {
         f.psi[i][j] = angle_from(a.cross(c).norm(), a.dot(c));  // scale-free
         continue;
@@ -97,14 +102,16 @@ void forward_cable_friction(const TailModel& model, TailData& data, const Eigen:
       if (i == 0) {
         f.dpsi_below[0][j].setZero();
         f.dpsi_above[0][j] << -w.nc.dot(tb.d_phi), -w.nc.dot(tb.d_theta);
+        turn_below[j] = tb;
         continue;
       }
       const Vector3 yaw = Q.col(0);
-      const ChordTurn ta = chord_turn(data.sub[i].chords.hole_rotated[j], yaw);
+      const ChordTurn& ta = turn_below[j];
       const Vector3 dc_phi = Vector3::UnitY().cross(c), dc_theta = yaw.cross(c);
       const Vector3 nb = Q.transpose() * w.nc;
       f.dpsi_below[i][j] << -(w.na.dot(ta.d_phi) + w.nc.dot(dc_phi)), -(w.na.dot(ta.d_theta) + w.nc.dot(dc_theta));
       f.dpsi_above[i][j] << -nb.dot(tb.d_phi), -nb.dot(tb.d_theta);
+      turn_below[j] = tb;
     }
   }
   f.gradients = with_gradients;
@@ -151,22 +158,23 @@ void add_friction_cable_stiffness(const TailModel& model, const TailData& data, 
   require(data, stage::position | stage::derivatives | stage::friction, "add_friction_cable_stiffness");
   const CableFrictionState& f = data.friction;
   if (!f.gradients) throw std::logic_error("add_friction_cable_stiffness: needs forward_cable_friction with gradients");
-  std::vector<Vector2> grad(model.n + 2);  // d Psi_i / d(phi_l, theta_l), l = 1..end
   for (int k = 0; k < model.n_segments; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j) {
       if (T(j, k) == 0.0) continue;
       const int r = kCablesPerSegment * k + j, end = model.seg_end[k];
       const double exponent = f.sliding(j, k) * model.params.mu_cable;
-      for (int l = 1; l <= end; ++l) grad[l].setZero();
-      for (int i = end; i >= 1; --i) {
-        if (i < end) {
-          grad[i] += f.dpsi_below[i][j];
-          grad[i + 1] += f.dpsi_above[i][j];
-        }
+      for (int i = 1; i <= end; ++i) {
         const double tension = T(j, k) * f.gain(r, i);
         const ChordState& ch = data.sub[i].chords;
         add_block(out, model, i, i, tension * ch.hell[j]);
-        for (int l = i; l <= end; ++l) add_block(out, model, i, l, (tension * exponent) * ch.dell[j] * grad[l].transpose());
+        // d Psi_i / d(phi_l, theta_l), Psi_i = sum_{m=i}^{end-1} psi_m: psi_l's own joint, and
+        // psi_{l-1}'s joint above its disk
+        for (int l = i; l <= end; ++l) {
+          Vector2 g = Vector2::Zero();
+          if (l < end) g += f.dpsi_below[l][j];
+          if (l > i) g += f.dpsi_above[l - 1][j];
+          add_block(out, model, i, l, (tension * exponent) * ch.dell[j] * g.transpose());
+        }
       }
     }
 }

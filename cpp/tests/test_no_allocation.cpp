@@ -70,40 +70,48 @@ TEST(NoAllocation, CountingSeesAllocations) {
 }
 
 TEST(NoAllocation, PipelineAndLoads) {
-  const TailModel m{Parameters()};
-  TailData d(m);
-  std::mt19937 rng(3);
-  const VectorX q = test::random_q(rng, m.nq, 0.8), qd = test::random_q(rng, m.nq, 3.0),
-                qdd = test::random_q(rng, m.nq, 30.0);
-  const MatrixX T = MatrixX::Constant(3, 2, 2.0);
-  VectorX rows(m.nq);
-  MatrixX K(m.nq, m.nq);
-  EXPECT_EQ(allocations_of([&] { joint_equations(m, d, q, qd, qdd, T, rows); }), 0);
-  EXPECT_EQ(allocations_of([&] { static_forces(m, d, q, T, rows, nullptr); }), 0);
-  EXPECT_EQ(allocations_of([&] { static_forces(m, d, q, T, rows, &K); }), 0);
+  Parameters with_friction;
+  with_friction.mu_cable = 0.15;
+  for (const Parameters& p : {Parameters(), with_friction}) {
+    const TailModel m{p};
+    TailData d(m);
+    std::mt19937 rng(3);
+    const VectorX q = test::random_q(rng, m.nq, 0.8), qd = test::random_q(rng, m.nq, 3.0),
+                  qdd = test::random_q(rng, m.nq, 30.0);
+    const MatrixX T = MatrixX::Constant(3, 2, 2.0);
+    VectorX rows(m.nq);
+    MatrixX K(m.nq, m.nq);
+    EXPECT_EQ(allocations_of([&] { joint_equations(m, d, q, qd, qdd, T, rows); }), 0);
+    EXPECT_EQ(allocations_of([&] { static_forces(m, d, q, T, rows, nullptr); }), 0);
+    EXPECT_EQ(allocations_of([&] { static_forces(m, d, q, T, rows, &K); }), 0);
+  }
 }
 
 TEST(NoAllocation, DaeResidualAndTargets) {
-  const TailModel m{Parameters()};
-  DaeModel dae(m);
-  std::mt19937 rng(5);
-  const int n = dae.size(), nq = m.nq;
-  VectorX y(n), yp(n), F(n);
-  y << test::random_q(rng, nq, 0.5), test::random_q(rng, nq, 2.0), test::random_q(rng, 6, 5.0);
-  yp << test::random_q(rng, nq, 2.0), test::random_q(rng, nq, 20.0), VectorX::Zero(6);
-  const VectorX t = VectorX::LinSpaced(11, 0.0, 0.5);
-  MatrixX q_des(11, nq);
-  for (int s = 0; s < 11; ++s) q_des.row(s) = (0.2 * std::cos(6.0 * t[s])) * VectorX::Ones(nq).transpose();
-  const Trajectory trajectory = Trajectory::joint_angles(t, q_des);
-  TailData scratch(m);
-  CableTargets targets;
-  for (const TautSets& taut : {TautSets{0b011, 0b110}, TautSets{0b001, 0b000}, TautSets{0, 0}}) {
-    EXPECT_EQ(allocations_of([&] {
-                trajectory.cable_targets(m, scratch, 0.123, targets);
-                dae.residual(&targets, taut, y, yp, F);
-              }),
-              0)
-        << taut[0] << "," << taut[1];
+  Parameters with_friction;
+  with_friction.mu_cable = 0.15;
+  for (const Parameters& p : {Parameters(), with_friction}) {
+    const TailModel m{p};
+    DaeModel dae(m);
+    std::mt19937 rng(5);
+    const int n = dae.size(), nq = m.nq;
+    VectorX y(n), yp(n), F(n);
+    y << test::random_q(rng, nq, 0.5), test::random_q(rng, nq, 2.0), test::random_q(rng, 6, 5.0);
+    yp << test::random_q(rng, nq, 2.0), test::random_q(rng, nq, 20.0), VectorX::Zero(6);
+    const VectorX t = VectorX::LinSpaced(11, 0.0, 0.5);
+    MatrixX q_des(11, nq);
+    for (int s = 0; s < 11; ++s) q_des.row(s) = (0.2 * std::cos(6.0 * t[s])) * VectorX::Ones(nq).transpose();
+    const Trajectory trajectory = Trajectory::joint_angles(t, q_des);
+    TailData scratch(m);
+    CableTargets targets;
+    for (const TautSets& taut : {TautSets{0b011, 0b110}, TautSets{0b001, 0b000}, TautSets{0, 0}}) {
+      EXPECT_EQ(allocations_of([&] {
+                  trajectory.cable_targets(m, scratch, 0.123, targets);
+                  dae.residual(&targets, taut, y, yp, F);
+                }),
+                0)
+          << taut[0] << "," << taut[1];
+    }
   }
 }
 
