@@ -18,14 +18,14 @@ MU = 0.15
 
 
 def _medians(fs, repeats):
-    """Median times of the callables fs, interleaved repeat by repeat (a shared machine's
-    load then weighs on each alike)."""
+    """Median CPU times of the callables fs, interleaved repeat by repeat: on a shared
+    machine its load then weighs on each alike, and CPU time leaves out the waits."""
     times = [[] for _ in fs]
     for _ in range(repeats):
         for f, ts in zip(fs, times):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             f()
-            ts.append(time.perf_counter() - t0)
+            ts.append(time.process_time() - t0)
     return [statistics.median(ts) for ts in times]
 
 
@@ -37,7 +37,7 @@ def motions(n_links):
     return {"sweep": (ts, qs), "hysteresis": (h.t, h.q_des)}
 
 
-def measure(repeats=11):
+def measure(repeats=21):
     """{motion: {static_ms, dynamic_ms, ..., ratios}} with and without friction."""
     out = {}
     for name, (t, q) in motions(6).items():
