@@ -169,3 +169,38 @@ def test_the_figures_draw_the_motor_tensions(tmp_path):
     assert os.path.getsize(tmp_path / "tensions.png") > 0 and str(tmp_path / "tensions.png") in written
     path = plots.motor_tension_loops(str(tmp_path / "loops.png"), solutions, "hysteresis")
     assert os.path.getsize(path) > 0
+
+
+def test_a_solution_written_before_the_motor_tensions_reads_back(tmp_path):
+    traj = read_trajectory(HYSTERESIS, 6, 2)
+    traj.t, traj.q_des, traj.lines = traj.t[::50], traj.q_des[::50], traj.lines[::50]
+    folder = tmp_path / "run"
+    run(traj, "static").write(str(folder))
+    path = folder / "solution.csv"
+    lines = path.read_text().splitlines()
+    header = lines[2].split(",")
+    keep = [i for i, name in enumerate(header) if not name.startswith("Tm")]
+    units = lines[1][len("# units: "):].split(",")
+    old = [lines[0], "# units: " + ",".join(units[i] for i in keep)]
+    old += [",".join(row.split(",")[i] for i in keep) for row in lines[2:]]
+    path.write_text("\n".join(old) + "\n")
+    sol = usrt.Solution.read(str(folder))
+    assert np.array_equal(sol.motor_tensions, sol.T, equal_nan=True)
+
+
+def test_with_friction_a_cable_goes_slack_when_its_tie_off_tension_reaches_zero():
+    traj = read_trajectory(HYSTERESIS, 6, 2)
+    tail = usrt.Tail(_core.Parameters(mu_cable=MU))
+    trajectory = _core.Trajectory(traj.t, q_des=traj.q_des)
+    res = tail.simulate(trajectory, traj.t)
+    released = [e for e in res.events if e["reason"] == "tension"]
+    assert released, "the bend and return hands segment 1 over between pairs"
+    for e in released:
+        # the released cable's tie-off tension, extrapolated from the two outputs before the
+        # event to its time, is zero to a tenth of one output's change
+        s = np.searchsorted(res.t, e["t"]) - 1
+        for cable in set(e["from"]) - set(e["to"]):
+            T = res.T[:, cable - 1, e["segment"] - 1]
+            slope = (T[s] - T[s - 1]) / (res.t[s] - res.t[s - 1])
+            assert slope < 0
+            assert abs(T[s] + slope * (e["t"] - res.t[s])) < 0.1 * (T[s - 1] - T[s])
