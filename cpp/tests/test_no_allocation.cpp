@@ -65,14 +65,19 @@ long allocations_of(F f) {
   return allocations;
 }
 
+// the frictionless cables and those with friction in the holes (cable_friction.hpp)
+std::vector<Parameters> without_and_with_cable_friction() {
+  Parameters with_friction;
+  with_friction.mu_cable = 0.15;
+  return {Parameters(), with_friction};
+}
+
 TEST(NoAllocation, CountingSeesAllocations) {
   EXPECT_GT(allocations_of([] { VectorX x = VectorX::Random(40); EXPECT_TRUE(x.allFinite()); }), 0);
 }
 
 TEST(NoAllocation, PipelineAndLoads) {
-  Parameters with_friction;
-  with_friction.mu_cable = 0.15;
-  for (const Parameters& p : {Parameters(), with_friction}) {
+  for (const Parameters& p : without_and_with_cable_friction()) {
     const TailModel m{p};
     TailData d(m);
     std::mt19937 rng(3);
@@ -88,9 +93,7 @@ TEST(NoAllocation, PipelineAndLoads) {
 }
 
 TEST(NoAllocation, DaeResidualAndTargets) {
-  Parameters with_friction;
-  with_friction.mu_cable = 0.15;
-  for (const Parameters& p : {Parameters(), with_friction}) {
+  for (const Parameters& p : without_and_with_cable_friction()) {
     const TailModel m{p};
     DaeModel dae(m);
     std::mt19937 rng(5);
