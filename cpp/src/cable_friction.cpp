@@ -5,6 +5,9 @@
 #include <limits>
 #include <stdexcept>
 
+#include "usrt/cables.hpp"
+#include "usrt/kinematics.hpp"
+
 namespace usrt {
 
 namespace {
@@ -26,14 +29,15 @@ struct Wrap {
   Vector3 na = Vector3::Zero(), nc = Vector3::Zero();
 };
 Wrap wrap_between(const Vector3& a, const Vector3& c) {
-  const double la = a.norm(), lc = c.norm();
-  const Vector3 ah = a / la, ch = c / lc;
-  const double cos_psi = ah.dot(ch), sin_psi = ah.cross(ch).norm();
+  // with S = |a x c| = |a||c| sin psi and D = a . c: na = (c - (D / |a|^2) a) / S,
+  // nc = (a - (D / |c|^2) c) / S
+  const double S = a.cross(c).norm(), D = a.dot(c);
   Wrap w;
-  w.psi = angle_from(sin_psi, cos_psi);
-  if (sin_psi > 1e-14) {  // else the cone's tip: gradient 0
-    w.na = (ch - cos_psi * ah) / (sin_psi * la);
-    w.nc = (ah - cos_psi * ch) / (sin_psi * lc);
+  w.psi = angle_from(S, D);
+  const double la2 = a.squaredNorm(), lc2 = c.squaredNorm();
+  if (S > 1e-14 * std::sqrt(la2 * lc2)) {  // else the cone's tip: gradient 0
+    w.na = (c - (D / la2) * a) / S;
+    w.nc = (a - (D / lc2) * c) / S;
   }
   return w;
 }
@@ -67,9 +71,10 @@ void cable_rates(const TailModel& model, const TailData& data, const Eigen::Ref<
     }
 }
 
-void forward_cable_friction(const TailModel& model, TailData& data, const Eigen::Ref<const MatrixX>& rate,
-                            bool with_gradients) {
-  require(data, stage::position, "forward_cable_friction");
+namespace {
+// [friction] from the chords of data.sub (forward_position's, or motor_tensions_at's own)
+void friction_from_chords(const TailModel& model, TailData& data, const Eigen::Ref<const MatrixX>& rate,
+                          bool with_gradients) {
   CableFrictionState& f = data.friction;
   const Parameters& p = model.params;
   const int last = model.seg_end.back();  // the wrap angles of disks 0..last-1 are needed
@@ -135,6 +140,32 @@ void forward_cable_friction(const TailModel& model, TailData& data, const Eigen:
       }
     }
   data.valid |= stage::friction;
+}
+}  // namespace
+
+void forward_cable_friction(const TailModel& model, TailData& data, const Eigen::Ref<const MatrixX>& rate,
+                            bool with_gradients) {
+  require(data, stage::position, "forward_cable_friction");
+  friction_from_chords(model, data, rate, with_gradients);
+}
+
+void motor_tensions_at(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
+                       const Eigen::Ref<const VectorX>& qd, const Eigen::Ref<const MatrixX>& T, Eigen::Ref<MatrixX> out) {
+  joint_trig(model, data, q);
+  for (int i = 1; i <= model.n; ++i) {
+    const JointTrig& t = data.trig[i];
+    evaluate_cable_chords(model.sub[i], joint_frame(t.cp, t.sp, t.ct, t.st), data.sub[i].chords);
+  }
+  // the chords hold; the rest of [position] does not
+  for (int k = 0; k < model.n_segments; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      double s = 0.0;
+      for (int i = 1; i <= model.seg_end[k]; ++i)
+        s += data.sub[i].chords.dell[j].dot(Vector2(qd[model.phi(i)], qd[model.theta(i)]));
+      data.friction.rate(j, k) = s;
+    }
+  friction_from_chords(model, data, data.friction.rate, false);
+  motor_tensions(model, data, T, out);
 }
 
 void add_friction_cable_forces(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,

@@ -6,7 +6,6 @@
 
 #include "usrt/cable_friction.hpp"
 #include "usrt/cables.hpp"
-#include "usrt/forward.hpp"
 #include "usrt/kinematics.hpp"
 #include "usrt/statics.hpp"
 
@@ -222,10 +221,7 @@ void Simulator::record(SimulationResult& res, int i, const Eigen::Ref<const Vect
   if (has_cable_friction(model_)) {
     const Eigen::Map<const MatrixX> T(state.data() + 2 * nq, kCablesPerSegment, model_.n_segments);
     MatrixX motor(kCablesPerSegment, model_.n_segments);
-    forward_position(model_, root_data_, state.head(nq));
-    cable_rates(model_, root_data_, state.segment(nq, nq), root_data_.friction.rate);
-    forward_cable_friction(model_, root_data_, root_data_.friction.rate);
-    motor_tensions(model_, root_data_, T, motor);
+    motor_tensions_at(model_, root_data_, state.head(nq), state.segment(nq, nq), T, motor);
     res.motor_T.row(i) = Eigen::Map<const VectorX>(motor.data(), nc).transpose();
   } else {
     res.motor_T.row(i) = res.T.row(i);

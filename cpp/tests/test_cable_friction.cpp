@@ -78,6 +78,22 @@ TEST(CableFriction, WrapAnglesAndCapstanLawFromTheHoles) {
   }
 }
 
+TEST(CableFriction, OutputsMotorTensionsFromTheChordsAlone) {
+  const TailModel m{with_friction(0.15)};
+  TailData d(m), light(m);
+  std::mt19937 rng(9);
+  const VectorX q = random_q(rng, m.nq, 0.4), qd = random_q(rng, m.nq, 0.05);
+  MatrixX T(3, 2), rate(3, 2), full(3, 2), fast(3, 2);
+  T << 3.0, 1.0, 0.5, 6.0, 2.0, 4.0;
+  forward_position(m, d, q);
+  cable_rates(m, d, qd, rate);
+  forward_cable_friction(m, d, rate);
+  motor_tensions(m, d, T, full);
+  motor_tensions_at(m, light, q, qd, T, fast);
+  EXPECT_TRUE(near(fast, full, 1e-14));
+  EXPECT_GT((full - T).cwiseAbs().maxCoeff(), 1e-3);
+}
+
 TEST(CableFriction, SingleWrapIsTheCapstanEquation) {
   // one link, one segment: the cable bends only where it leaves disk 0 for its motor
   Parameters p;

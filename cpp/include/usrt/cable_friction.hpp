@@ -57,6 +57,11 @@ void friction_cable_jacobian(const TailModel& model, const TailData& data, Eigen
 void motor_tensions(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
                     Eigen::Ref<MatrixX> out);
 
+// T_mot at (q, qd) straight from the joints' trig values and the chords, for outputs (the
+// rest of forward_position is not run: data holds [angles] and [friction] after it).
+void motor_tensions_at(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
+                       const Eigen::Ref<const VectorX>& qd, const Eigen::Ref<const MatrixX>& T, Eigen::Ref<MatrixX> out);
+
 // Chord tensions ((3 n_segments) x n, row 3k + j, column i - 1: subsegment i; NaN beyond the
 // cable's tie-off); needs [friction].
 void chord_tensions(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
