@@ -1,4 +1,4 @@
-"""The cost of cable friction (MODEL.md section 10; issue 16's goals: a static solve within
+"""The cost of cable friction (docs/model.md section 10; issue 16's goals: a static solve within
 1.3 x and a dynamic run within 1.5 x the frictionless cost), measured in one run against
 mu_cable = 0 on the same motions: the 501-step reference sweep and examples/hysteresis.csv
 (a bend and return, 1001 samples), statically with the commanded rates and dynamically

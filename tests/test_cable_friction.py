@@ -1,4 +1,4 @@
-"""Cable friction in the routing holes (MODEL.md section 10) from Python: the parameters,
+"""Cable friction in the routing holes (docs/model.md section 10) from Python: the parameters,
 the capstan law against wrap angles recomputed from the holes, mu = 0 as the frictionless
 model bit for bit (statics and a dynamic run), the motor work over a closed cycle (static
 and dynamic, against the energy balance), and usrt-run's motor-tension columns and

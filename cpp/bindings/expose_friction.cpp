@@ -1,4 +1,4 @@
-// Cable friction on usrt.Tail (MODEL.md section 10): the wrap angles and the tensions along
+// Cable friction on usrt.Tail (docs/model.md section 10): the wrap angles and the tensions along
 // each cable, on request, for any shape, tie-off tensions and cable rates.
 #include "convert.hpp"
 #include "py_tail.hpp"

@@ -1,4 +1,4 @@
-// Capstan friction of the cables (MODEL.md section 10): wrap angles recomputed from the hole
+// Capstan friction of the cables (docs/model.md section 10): wrap angles recomputed from the hole
 // positions, the capstan law, the joint rows against virtual work, every derivative against
 // central differences, and mu = 0 as the frictionless model bit for bit.
 #include <cmath>

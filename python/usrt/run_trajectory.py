@@ -158,8 +158,8 @@ def _trajectory(traj):
 
 
 def _commanded_rates(tail, traj):
-    """(steps, 3, n_segments) commanded cable rates, m/s, for the cables' friction (MODEL.md
-    section 10); None without friction (the static model does not need them)."""
+    """(steps, 3, n_segments) commanded cable rates, m/s, for the cables' friction
+    (docs/model.md section 10); None without friction (the static model does not need them)."""
     if tail.params.mu_cable == 0:
         return None
     if len(traj.t) < 2:

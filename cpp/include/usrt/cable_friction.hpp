@@ -1,4 +1,4 @@
-// Capstan friction of the cables in their routing holes (MODEL.md section 10). Cable j bends
+// Capstan friction of the cables in their routing holes (docs/model.md section 10). Cable j bends
 // through the hole of disk i by the wrap angle psi_{i,j} between its chords on either side,
 // both pointing towards the motor (at disk 0 the cable leaves along -e_z to its motor). From
 // the tie-off, where the chord carries the cable's tension T_{j,k}, the tension grows (or

@@ -1,4 +1,4 @@
-// Physical parameters of a USRT (MODEL.md section 4). Plain value type: every
+// Physical parameters of a USRT (docs/model.md section 4). Plain value type: every
 // quantity is settable, per link where the spec says per link; validate() is the
 // single place that decides what a usable parameter set is.
 #pragma once
@@ -9,7 +9,7 @@
 namespace usrt {
 
 struct Parameters {
-  // geometry (MODEL.md section 2), metres
+  // geometry (docs/model.md section 2), metres
   double l_j2j = 0.080;   // joint i to joint i+1
   double l_h2h0 = 0.080;  // hole-to-hole distance at q = 0 (reference of delta)
   double l_j2d = 0.075;   // joint i to disk i centre
@@ -44,7 +44,7 @@ struct Parameters {
   // cable routing: segment k's three cables end at disk tie_off[k] (1-based, increasing)
   std::vector<int> tie_off{3, 6};
 
-  // capstan friction of the cables in their routing holes (MODEL.md section 10)
+  // capstan friction of the cables in their routing holes (docs/model.md section 10)
   double mu_cable = 0.0;  // friction coefficient; 0: the frictionless cables of section 3
   double v_eps = 1e-3;    // m/s, cable speed over which the sliding direction turns (tanh)
 

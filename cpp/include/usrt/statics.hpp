@@ -1,4 +1,4 @@
-// Static model (MODEL.md section 5): unknowns q and the tensions of the taut cables;
+// Static model (docs/model.md section 5): unknowns q and the tensions of the taut cables;
 // equations the static joint rows and delta_{j,k}(q) = delta_des for the taut cables.
 // In the usual case two cables of a segment are taut (the tensioned pair, T >= 0) and
 // the third follows: its motor pays out to whatever the shape gives. Where no pair can
@@ -6,7 +6,7 @@
 // slack cables must not be stretched, delta(q) <= delta_des. The solver chooses the
 // taut set of each segment so that these hold (taut_sets.hpp), by Newton with the analytic
 // Jacobian, a step limit and Armijo backtracking. An unconverged solve reports its status and
-// residual and returns NaN, never its last iterate. With cable friction (MODEL.md section 10)
+// residual and returns NaN, never its last iterate. With cable friction (docs/model.md section 10)
 // the joint rows use the chord tensions at the commanded cable rates delta_rate (none:
 // still cables, the frictionless distribution); T stays the tie-off tension.
 #pragma once
