@@ -98,6 +98,34 @@ def test_bad_can_options(args, message, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_the_dynamic_feed_forward_and_the_feedback_from_the_command_line(tmp_path):
+    """--dynamic-feed-forward through the plant: the tip's error against the plan well
+    below the open-loop run's (the benchmark's figure, in summary.json's plant section);
+    the control section says what ran."""
+    open_loop = run("--can", "--sim", "--plant", "--out", str(tmp_path / "open"), "--quiet")
+    tracked = run("--can", "--sim", "--plant", "--dynamic-feed-forward", "--feedback-gain", "0.02", "--estimator",
+                  "kalman", "--out", str(tmp_path / "tracked"), "--quiet")
+    assert open_loop.returncode == 0 and tracked.returncode == 0, tracked.stderr
+    s0, s1 = (json.loads((tmp_path / f / "summary.json").read_text())["can"] for f in ("open", "tracked"))
+    assert s0["control"] == {"feedback_gain": 0.0, "estimator": None, "cable_stiffness_N_per_m": 2e4,
+                             "dynamic_feed_forward": None}
+    ff = s1["control"]["dynamic_feed_forward"]
+    assert s1["control"]["feedback_gain"] == 0.02 and s1["control"]["estimator"] == "kalman"
+    assert ff["model_tip_rms_m"]["kept"] < 0.2 * ff["model_tip_rms_m"]["static_plan"]
+    assert s1["plant"]["rms_tip_error_m"] < 0.25 * s0["plant"]["rms_tip_error_m"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--feedback-gain", "0.1"], "--feedback-gain: only with --can"),
+    (["--can", "--sim", "--feedback-gain", "2"], "--feedback-gain 2.0: must be a number in [0, 1]"),
+    (["--can", "--sim", "--dynamic-feed-forward"], "--dynamic-feed-forward needs the cables' stiffness"),
+])
+def test_bad_tracking_options(args, message, tmp_path):
+    p = run(*args, "--out", str(tmp_path / "out"))
+    assert p.returncode == 2 and message in p.stderr, p.stderr
+    assert not (tmp_path / "out").exists()
+
+
 def test_a_realtime_run_reports_its_timing_and_draws_it(tmp_path):
     """summary.json's can.timing, against the run's own log and bus: one SYNC source, the
     missed windows per motor, the SYNC period measured, the histograms summing to the
@@ -282,19 +310,32 @@ def saturated(log_rows, limit_nm=0.5):
     for r in log_rows:
         if r["phase"] == "stream":
             counts.setdefault(r["motor"], 0)
-            if r["torque_actual_Nm"] and abs(float(r["torque_actual_Nm"])) >= limit_nm - 0.5e-3:
+            if r["torque_actual_Nm"] and abs(float(r["torque_actual_Nm"])) >= limit_nm - 0.25e-3:
                 counts[r["motor"]] += 1
     return counts
 
 
+# motors whose torque limit the sweep's accelerations reach (its feed-forward peaks at 0.026 N m, the
+# drives' torque at 0.06 N m); saturated, a drive falls 2 100 counts behind: the following-error
+# limit out of the way
+LOW_TORQUE_LIMIT = 0.04
+
+
+def low_torque_module(folder):
+    path = folder / "low_torque.toml"
+    path.write_text(f"[defaults]\ntorque_limit = {LOW_TORQUE_LIMIT}\nfollowing_error_limit = 100000\n")
+    return str(path)
+
+
 def test_torque_saturation_is_counted_and_reported(tmp_path, capsys):
-    assert in_process("--can", "--sim", "--out", str(tmp_path)) == 0
+    assert in_process("--can", "--sim", "--module", low_torque_module(tmp_path), "--out", str(tmp_path / "out")) == 0
+    tmp_path = tmp_path / "out"
     out = capsys.readouterr().out
     c = json.loads((tmp_path / "summary.json").read_text())["can"]
     with open(tmp_path / "can_log.csv") as f:
-        from_log = saturated(list(csv.DictReader(f)))
+        from_log = saturated(list(csv.DictReader(f)), LOW_TORQUE_LIMIT)
     sat = c["torque_saturation"]
-    assert sat["torque_actual"] == from_log and sum(from_log.values()) > 300  # the fast sweep saturates
+    assert sat["torque_actual"] == from_log and sum(from_log.values()) > 60  # the fast sweep saturates
     assert sat["streamed_samples"] == 126 and sat["refused"] is False
     assert sat["feed_forward"] == {f"m{i}": 0 for i in range(1, 7)}
     total = sum(from_log.values())
@@ -303,16 +344,18 @@ def test_torque_saturation_is_counted_and_reported(tmp_path, capsys):
 
 
 def test_refused_saturation_stops_the_run_at_the_first_saturated_sample(tmp_path, capsys):
-    assert in_process("--can", "--sim", "--refuse-saturation", "--out", str(tmp_path), "--quiet") == 1
+    assert in_process("--can", "--sim", "--module", low_torque_module(tmp_path), "--refuse-saturation", "--out",
+                      str(tmp_path / "out"), "--quiet") == 1
+    tmp_path = tmp_path / "out"
     err = capsys.readouterr().err
-    assert re.search(r"drive \d \(m\d\): torque actual -?0.5 N m at its limit 0.5 N m \(\[can\] refuse_torque_saturation\)",
-                     err)
+    assert re.search(r"drive \d \(m\d\): torque actual -?0.04 N m at its limit 0.04 N m "
+                     r"\(\[can\] refuse_torque_saturation\)", err)
     c = json.loads((tmp_path / "summary.json").read_text())["can"]
     assert set(c["drive_states"].values()) == {"SWITCH ON DISABLED"}
     with open(tmp_path / "can_log.csv") as f:
         rows = list(csv.DictReader(f))
     # the cycle that read the first torque at the limit quick-stopped (its row's phase is "stopping")
-    at_limit = lambda r: r["torque_actual_Nm"] and abs(float(r["torque_actual_Nm"])) >= 0.4995
+    at_limit = lambda r: r["torque_actual_Nm"] and abs(float(r["torque_actual_Nm"])) >= LOW_TORQUE_LIMIT - 0.25e-3
     assert not any(at_limit(r) for r in rows if r["phase"] == "stream")
     stopped = [r for r in rows if int(r["cycle"]) == c["fault"]["cycle"]]
     assert any(at_limit(r) and int(r["node"]) == c["fault"]["node"] for r in stopped)

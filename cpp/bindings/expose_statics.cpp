@@ -6,6 +6,7 @@
 #include <pybind11/stl.h>
 
 #include "convert.hpp"
+#include "py_mount.hpp"
 #include "py_tail.hpp"
 #include "usrt/trajectory.hpp"
 
@@ -85,6 +86,9 @@ iterate is never returned as an answer; status, residual and message say what ha
       .def_readonly("taut_choices", &StaticResult::taut_choices, "combinations of taut sets solved")
       .def_readonly("residual", &StaticResult::residual, "max |residual| at the answer (or the best failed attempt)")
       .def_readonly("message", &StaticResult::message)
+      .def_property_readonly("body_wrench", [](const StaticResult& r) { return cv::to_numpy(VectorX(r.body_wrench)); },
+                             "(6,) the tail's force (N) and moment (N m) on the base about o_1, base axes: its weight and "
+                             "the weight's moment (docs/model.md section 8); NaN unless converged")
       .def("__repr__",
            [](const StaticResult& r) {
              return py::str("usrt.StaticResult(status='{}', physical={}, taut={}, q={}, T={}, iterations={}, "
@@ -98,10 +102,10 @@ iterate is never returned as an answer; status, residual and message say what ha
           [](const StaticResult& r) {
             return py::make_tuple(r.q, r.T, r.delta, r.stretch, r.follower_stretch, r.taut, r.converged,
                                   static_cast<int>(r.status), r.iterations, r.taut_choices, r.residual, r.message,
-                                  r.physical, r.motor_tensions);
+                                  r.physical, cv::to_numpy(VectorX(r.body_wrench)), r.motor_tensions);
           },
           [](const py::tuple& t) {
-            cv::check_state(t, 14, "StaticResult");
+            cv::check_state(t, 15, "StaticResult");
             StaticResult r;
             r.q = t[0].cast<VectorX>(), r.T = t[1].cast<MatrixX>(), r.delta = t[2].cast<MatrixX>();
             r.stretch = t[3].cast<MatrixX>(), r.follower_stretch = t[4].cast<double>();
@@ -109,7 +113,8 @@ iterate is never returned as an answer; status, residual and message say what ha
             r.status = static_cast<StaticStatus>(t[7].cast<int>());
             r.iterations = t[8].cast<int>(), r.taut_choices = t[9].cast<int>(), r.residual = t[10].cast<double>();
             r.message = t[11].cast<std::string>(), r.physical = t[12].cast<bool>();
-            r.motor_tensions = t[13].cast<MatrixX>();
+            r.body_wrench = t[13].cast<VectorX>();
+            r.motor_tensions = t[14].cast<MatrixX>();
             return r;
           }));
 
@@ -148,6 +153,8 @@ iterate is never returned as an answer; status, residual and message say what ha
                                return a;
                              })
       .def_property_readonly("residual", [](const PyTrajectory& r) { return cv::to_numpy(r.traj.residual); })
+      .def_property_readonly("body_wrench", [](const PyTrajectory& r) { return cv::to_numpy(r.traj.body_wrench); },
+                             "(steps, 6) the tail's force (N) and moment (N m) on the base, as StaticResult.body_wrench")
       .def_property_readonly("failed_steps", [](const PyTrajectory& r) { return r.traj.failed_steps; })
       .def("__len__", [](const PyTrajectory& r) { return r.traj.q.rows(); })
       .def("__repr__",
@@ -161,17 +168,17 @@ iterate is never returned as an answer; status, residual and message say what ha
             std::vector<int> status;
             for (StaticStatus x : r.traj.status) status.push_back(static_cast<int>(x));
             return py::make_tuple(r.traj.q, r.traj.T, r.traj.taut, status, r.traj.iterations, r.traj.residual,
-                                  r.traj.failed_steps, r.n_segments, r.traj.motor_T);
+                                  r.traj.failed_steps, r.n_segments, r.traj.body_wrench, r.traj.motor_T);
           },
           [](const py::tuple& t) {
-            cv::check_state(t, 9, "StaticTrajectory");
+            cv::check_state(t, 10, "StaticTrajectory");
             PyTrajectory r{StaticTrajectory(), t[7].cast<int>()};
             r.traj.q = t[0].cast<MatrixX>(), r.traj.T = t[1].cast<MatrixX>();
             r.traj.taut = t[2].cast<Eigen::MatrixXi>();
             for (int x : t[3].cast<std::vector<int>>()) r.traj.status.push_back(static_cast<StaticStatus>(x));
             r.traj.iterations = t[4].cast<Eigen::VectorXi>(), r.traj.residual = t[5].cast<VectorX>();
-            r.traj.failed_steps = t[6].cast<int>();
-            r.traj.motor_T = t[8].cast<MatrixX>();
+            r.traj.failed_steps = t[6].cast<int>(), r.traj.body_wrench = t[8].cast<MatrixX>();
+            r.traj.motor_T = t[9].cast<MatrixX>();
             return r;
           }));
 
@@ -185,9 +192,10 @@ iterate is never returned as an answer; status, residual and message say what ha
   tail.def(
       "solve_static",
       [](PyTail& t, const py::handle& delta_des, const py::object& q0, const py::object& T0, const py::object& taut,
-         const py::object& delta_rate) {
+         const py::object& base, const py::object& delta_rate) {
         const TailModel& mdl = *t.model;
         const MatrixX d = cv::matrix(delta_des, "delta_des", kCablesPerSegment, mdl.n_segments);
+        const BaseState ground = py_mount::still_base(mdl, base);
         const bool has_rate = !delta_rate.is_none();
         const MatrixX rate =
             has_rate ? cv::matrix(delta_rate, "delta_rate", kCablesPerSegment, mdl.n_segments) : MatrixX();
@@ -197,13 +205,13 @@ iterate is never returned as an answer; status, residual and message say what ha
         const std::vector<int> f = has_taut ? cv::taut_masks(taut, mdl.n_segments, "taut") : std::vector<int>();
         py::gil_scoped_release release;
         std::lock_guard<std::mutex> lock(t.solver_mutex);
+        t.solver.set_base(ground);
         if (has_taut)
           return t.solver.solve_fixed(d, f, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr, has_rate ? &rate : nullptr);
         return t.solver.solve(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr, nullptr, has_rate ? &rate : nullptr);
       },
       py::arg("delta_des"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("taut") = py::none(),
-      py::arg("delta_rate") = py::none(),
-      R"doc(
+      py::arg("base") = py::none(), py::arg("delta_rate") = py::none(), R"doc(
 Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
 
 Usually two cables of each segment are taut (T >= 0, delta(q) = delta_des) and the
@@ -215,26 +223,32 @@ a segment hangs on one cable or none, its slack cables not stretched
 (delta(q) <= delta_des). With taut (one tuple of cable numbers per
 segment, e.g. ((1, 2), (2, 3)); (3,), () or (1, 2, 3) too) only that choice is solved and
 result.physical says whether it holds.
-q0 (nq,) and T0 (3, n_segments) are the initial guess. delta_rate (3, n_segments), m/s:
-the commanded cable rates, which set the direction of the cables' friction in their holes
-(mu_cable > 0; None: still cables, whose tensions are the frictionless ones).
+q0 (nq,) and T0 (3, n_segments) are the initial guess. base: a still, tilted base (a
+BasePose or BaseMotion.still): statics sees its gravity direction; a base that moves is
+refused (ValueError). delta_rate (3, n_segments), m/s: the commanded cable rates, which set
+the direction of the cables' friction in their holes (mu_cable > 0; None: still cables,
+whose tensions are the frictionless ones).
 )doc");
   tail.def(
       "solve_unloaded",
-      [](PyTail& t, const py::object& q0) {
+      [](PyTail& t, const py::object& q0, const py::object& base) {
+        const BaseState ground = py_mount::still_base(*t.model, base);
         const bool has_q0 = !q0.is_none();
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", t.model->nq) : VectorX();
         py::gil_scoped_release release;
         std::lock_guard<std::mutex> lock(t.solver_mutex);
+        t.solver.set_base(ground);
         return t.solver.solve_unloaded(has_q0 ? &vq0 : nullptr);
       },
-      py::arg("q0") = py::none(), "Equilibrium with all tensions zero: the 2n joint rows in q.");
+      py::arg("q0") = py::none(), py::arg("base") = py::none(),
+      "Equilibrium with all tensions zero: the 2n joint rows in q; base a still, tilted base as in solve_static.");
   tail.def(
       "static_trajectory",
       [](PyTail& t, const py::handle& seq, const py::object& q0, const py::object& T0, const py::object& taut,
-         const py::object& times, const py::object& rate_seq) {
+         const py::object& base, const py::object& times, const py::object& rate_seq) {
         const TailModel& mdl = *t.model;
         const MatrixX d = cv::stack(seq, "delta_des_seq", kCablesPerSegment, mdl.n_segments);
+        const BaseState ground = py_mount::still_base(mdl, base);
         if (!times.is_none() && !rate_seq.is_none()) throw py::value_error("t and delta_rate_seq: give one or neither");
         MatrixX rates;
         if (!rate_seq.is_none()) {
@@ -269,21 +283,23 @@ the commanded cable rates, which set the direction of the cables' friction in th
         {
           py::gil_scoped_release release;
           std::lock_guard<std::mutex> lock(t.solver_mutex);
+          t.solver.set_base(ground);
           out.traj = t.solver.solve_trajectory(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr,
                                                has_taut ? &taut0 : nullptr, has_rates ? &rates_ref : nullptr);
         }
         return out;
       },
       py::arg("delta_des_seq"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("taut") = py::none(),
-      py::arg("t") = py::none(), py::arg("delta_rate_seq") = py::none(), R"doc(
+      py::arg("base") = py::none(), py::arg("t") = py::none(), py::arg("delta_rate_seq") = py::none(), R"doc(
 Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches the
 taut sets; each later step starts from the previous converged one and changes the set
 where a taut cable would push (it hands over to the slack one) or a slack one would
 stretch. Failed steps are NaN with their status. q0, T0 and taut (the last step of an
-earlier call) continue a trajectory without a new search. For the cables' friction
-(mu_cable > 0) each step needs the commanded cable rates: with t (steps,), s, they are
-the time derivative of the C2 cubic interpolant of delta_des_seq over t; delta_rate_seq
-(steps, 3, n_segments), m/s, gives them outright; with neither the cables are still.
+earlier call) continue a trajectory without a new search. base: a still, tilted base, as
+in solve_static. For the cables' friction (mu_cable > 0) each step needs the commanded
+cable rates: with t (steps,), s, they are the time derivative of the C2 cubic interpolant of
+delta_des_seq over t; delta_rate_seq (steps, 3, n_segments), m/s, gives them outright; with
+neither the cables are still.
 )doc");
 }
 

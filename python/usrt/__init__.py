@@ -2,12 +2,17 @@
 
 The C++ engine lives in :mod:`usrt._core`; this package re-exports it, with
 :class:`usrt.Tail` its Python face (errors, pickling), and adds :func:`usrt.run`, which
-solves a trajectory into a :class:`usrt.Solution`, and :func:`usrt.view`, which shows
-one in the browser.
+solves a trajectory into a :class:`usrt.Solution`, :func:`usrt.view`, which shows one in
+the browser, :func:`usrt.envelope` (what the tail can do at each frequency and direction)
+and :func:`usrt.linearize` (its small-signal model).
 """
 
 from usrt._core import (
     DEFAULT_K_CP,
+    BaseMotion,
+    BasePose,
+    Body,
+    BodyState,
     ElasticPlant,
     Parameters,
     SimulationOptions,
@@ -22,11 +27,16 @@ from usrt import springs
 from usrt.tail import Tail
 from usrt.solution import Solution
 from usrt.run_trajectory import run
+from usrt.capability import envelope, linearize
 from usrt.viewer import view
 from usrt.errors import (BringUpError, ControlError, DriveFault, InputError, Interrupted, SimulationError, SolverError,
                          UsrtError)
 
 __all__ = [
+    "BaseMotion",
+    "BasePose",
+    "Body",
+    "BodyState",
     "BringUpError",
     "ControlError",
     "DEFAULT_K_CP",
@@ -50,4 +60,6 @@ __all__ = [
     "springs",
     "view",
     "__version__",
+    "envelope",
+    "linearize",
 ]
