@@ -17,7 +17,9 @@ baselines measured in the same run:
   time step) whose largest joint-angle error against IDA at rtol 1e-10 is within 1e-4 rad.
 * the body wrench (C++ harness): its cost in statics against a warm static solve, and at
   the dynamic outputs against the sweep's run; and the sweep on a trotting base against the
-  same sweep on the fixed base.
+  same sweep on the fixed base;
+* cable friction (benchmarks/cable_friction.py): static and dynamic runs with mu_cable =
+  0.15 against the frictionless ones on the same motions.
 """
 
 import argparse
@@ -215,6 +217,10 @@ def main():
     report["sweep_over_passive_per_simulated_second"] = statistics.median(ratios)
     report["sweep_over_passive_range"] = [min(ratios), max(ratios)]
 
+    from cable_friction import measure as friction_costs, print_report as print_friction
+
+    report["cable_friction"] = friction_costs()
+
     if args.json:
         print(json.dumps(report, indent=2))
         return
@@ -275,6 +281,7 @@ def main():
           f"MuJoCo RK4 at {ma['timestep_s'] * 1e3:g} ms with the exact passive callback {ma['ms']:.1f} ms "
           f"({ma['error_rad']:.1e} rad): IDA {report['speedup_ida_vs_mujoco_rk4']:.0f} x faster (goal >= 20); "
           f"MuJoCo's own stepping at that step (native loads, no callback) {ma['native_loads_ms']:.1f} ms")
+    print_friction(report["cable_friction"])
 
 
 if __name__ == "__main__":

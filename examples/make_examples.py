@@ -7,6 +7,9 @@
   yaws towards -y and segment 2 towards +y, 12 deg per joint at the peak.
 * tip_circle.csv -- a task-space target (docs/model.md section 9): the tip drawing a
   circle of radius 0.1 m about the tail's axis, 0.42 m out, once in 2 s (501 samples).
+* hysteresis.csv -- a bend and return: theta_i = 5 deg + 15 deg sin^2(pi t / 1 s), the
+  cables pulled in and then paid out through the same shapes; with cable friction
+  (mu_cable > 0) the motor tensions loop against the displacements (README, cable friction).
 """
 
 import os
@@ -50,6 +53,11 @@ def main():
         f.write("t,tip_x,tip_y,tip_z\n")
         for s in range(len(t)):
             f.write(",".join(f"{v:.12g}" for v in (t[s], 0.1 * np.cos(a[s]), 0.1 * np.sin(a[s]), 0.42)) + "\n")
+
+    t = np.linspace(0.0, 1.0, 1001)
+    theta = np.repeat((np.radians(5.0) + np.radians(15.0) * np.sin(np.pi * t) ** 2)[:, None], N, axis=1)
+    write("hysteresis.csv", t, np.zeros_like(theta), theta,
+          "bend and return: theta_i = 5 deg + 15 deg sin^2(pi t / 1 s), 1 kHz (cable friction's hysteresis)")
 
 
 if __name__ == "__main__":

@@ -70,6 +70,23 @@ def test_a_cell_reports_the_runs_own_figures(tight):
     assert run.rms_moment <= run.peak_moment <= 1.5 * run.rms_moment
 
 
+def test_with_cable_friction_the_torque_is_the_motors_tension():
+    # mu_cable > 0: the motor pulls the tie-off tension through the holes' friction, and the
+    # torque fraction is that tension's (recomputed here from each output's q, T and J v
+    # through Tail.cable_tensions, not the simulator's record)
+    tail, amplitude = usrt.Tail(usrt.Parameters(mu_cable=0.15)), math.radians(10.0)
+    options = usrt.SimulationOptions(rtol=1e-8, atol=1e-10)
+    run = sinusoid.simulate(tail, module(0.025), 0.5, YAW, amplitude, QUICK, options)
+    t = np.linspace(0.0, QUICK.total / 0.5, int(round(QUICK.total * QUICK.samples)) + 1)
+    _, delta, _, _ = sinusoid.commanded(tail, 0.5, YAW, amplitude, QUICK, t)
+    res = tail.simulate(usrt.Trajectory(t, delta_des=delta), t, options=options)
+    S = tail.n_segments
+    motor = np.array([tail.cable_tensions(q, T, delta_rate=(tail.cable_jacobian(q) @ v).reshape(S, 3).T)["motor"]
+                      for q, v, T in zip(res.q, res.v, res.T)])
+    assert run.usage["torque"]["fraction"] == pytest.approx(np.abs(motor).max() * 0.010 / 10.0 / 0.025, rel=1e-9)
+    assert abs(np.abs(motor).max() - res.T.max()) > 1e-3 * res.T.max()  # friction changes what the motors hold
+
+
 def test_the_commanded_rates_are_the_displacements_derivatives():
     tail = usrt.Tail()
     t = np.linspace(0.0, 2.0, 4001)

@@ -38,8 +38,8 @@ void drop_first_output(SimulationResult& r) {
     if (m.rows() > 0) m = m.bottomRows(m.rows() - 1).eval();
   };
   r.t = r.t.tail(r.t.size() - 1).eval();
-  for (MatrixX* m : {&r.q, &r.v, &r.vdot, &r.T, &r.delta, &r.body_wrench, &r.body_position, &r.body_orientation,
-                     &r.body_velocity, &r.body_angular_velocity})
+  for (MatrixX* m : {&r.q, &r.v, &r.vdot, &r.T, &r.motor_T, &r.delta, &r.body_wrench, &r.body_position,
+                     &r.body_orientation, &r.body_velocity, &r.body_angular_velocity})
     drop(*m);
   r.taut = r.taut.bottomRows(r.taut.rows() - 1).eval();
   r.outputs = k;
@@ -153,7 +153,30 @@ cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
             const MatrixX samples = s[2].cast<MatrixX>();
             return s[0].cast<bool>() ? Trajectory::joint_angles(times, samples)
                                      : Trajectory::cable_displacements(times, samples);
-          }));
+          }))
+      .def("cable_rates",
+           [](const Trajectory& tr, PyTail& tail, const py::handle& t) {
+             const TailModel& mdl = *tail.model;
+             const cv::CArray ta = cv::CArray::ensure(t);
+             if (!ta || ta.ndim() != 1) throw py::value_error("t: expected a 1-D array of times");
+             const VectorX tv = cv::vector(t, "t", ta.shape(0));
+             const int nc = kCablesPerSegment * mdl.n_segments;
+             if (tr.channels() != (tr.kind() == Trajectory::Kind::joint_angles ? mdl.nq : nc))
+               throw py::value_error("trajectory: its channels do not match this tail");
+             for (Eigen::Index s = 0; s < tv.size(); ++s)
+               if (!(tv[s] >= tr.t_begin() && tv[s] <= tr.t_end()))
+                 throw py::value_error("t[" + std::to_string(s) + "]: outside the trajectory's time range");
+             MatrixX out(tv.size(), nc);
+             CableTargets targets;
+             for (Eigen::Index s = 0; s < tv.size(); ++s) {
+               tr.cable_targets(mdl, tail.data, tv[s], targets);
+               out.row(s) = Eigen::Map<const VectorX>(targets.rate.data(), nc).transpose();
+             }
+             return cv::to_numpy_stack(out, kCablesPerSegment, mdl.n_segments);
+           },
+           py::arg("tail"), py::arg("t"),
+           "The commanded cable rates delta_des' (len(t), 3, n_segments), m/s, at times t: J q_des' of the "
+           "joint angles' interpolant, or the displacements' own derivative.");
 
   py::class_<SimulationOptions>(m, "SimulationOptions", "IDA settings of the dynamic model.")
       .def(py::init([](double rtol, double atol, long max_steps, int max_events, double tension_tolerance,
@@ -190,10 +213,10 @@ cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
           }));
 
   py::class_<PySimulation>(m, "SimulationResult", R"doc(
-Output of a dynamic run at the requested times: t (N,), q, v and vdot (N, nq), T and delta
-(N, 3, n_segments; T = 0 on slack cables), taut (per output, the taut cables of each
-segment as in StaticResult.taut), body_wrench (N, 6: the tail's force and moment on the
-body, as Tail.body_wrench), events (switches), stats. On a moving base or a floating body,
+Output of a dynamic run at the requested times: t (N,), q, v and vdot (N, nq), T, motor_tensions
+and delta (N, 3, n_segments; T = 0 on slack cables; T at the tie-off, motor_tensions at the
+motors), taut (per output, the taut cables of each segment as in StaticResult.taut),
+body_wrench (N, 6: the tail's force and moment on the body, as Tail.body_wrench), events (switches), stats. On a moving base or a floating body,
 body_position (N, 3), body_orientation (N, 4; w, x, y, z), body_velocity (N, 3) and
 body_angular_velocity (N, 3) are its pose and twist (BodyState's conventions; None on the
 fixed base). partial is True on the result carried by a SimulationError: only the rows
@@ -219,6 +242,10 @@ reached are present.
       .def_property_readonly("T", [](const PySimulation& s) {
         return cv::to_numpy_stack(first_rows(s.r.T, s.r.outputs), kCablesPerSegment, s.n_segments);
       })
+      .def_property_readonly("motor_tensions", [](const PySimulation& s) {
+        return cv::to_numpy_stack(first_rows(s.r.motor_T, s.r.outputs), kCablesPerSegment, s.n_segments);
+      }, "(N, 3, n_segments) N: the tensions the motors pull, T through the holes' capstan friction at the "
+         "cables' rates (T itself when mu_cable = 0)")
       .def_property_readonly("delta", [](const PySimulation& s) {
         return cv::to_numpy_stack(first_rows(s.r.delta, s.r.outputs), kCablesPerSegment, s.n_segments);
       })
@@ -265,10 +292,11 @@ reached are present.
             for (const SwitchEvent& e : s.r.events) events.append(py::make_tuple(e.t, e.segment, e.from, e.to, e.reason));
             return py::make_tuple(s.r.t, s.r.q, s.r.v, s.r.T, s.r.delta, s.r.taut, events, stats_tuple(s.r.stats),
                                   s.r.outputs, s.n_segments, s.partial, s.r.body_wrench, s.r.body_position,
-                                  s.r.body_orientation, s.r.body_velocity, s.r.body_angular_velocity, s.r.vdot);
+                                  s.r.body_orientation, s.r.body_velocity, s.r.body_angular_velocity, s.r.motor_T,
+                                  s.r.vdot);
           },
           [](const py::tuple& t) {
-            cv::check_state(t, 17, "SimulationResult");
+            cv::check_state(t, 18, "SimulationResult");
             PySimulation s{SimulationResult(), t[9].cast<int>(), t[10].cast<bool>()};
             s.r.t = t[0].cast<VectorX>(), s.r.q = t[1].cast<MatrixX>(), s.r.v = t[2].cast<MatrixX>();
             s.r.T = t[3].cast<MatrixX>(), s.r.delta = t[4].cast<MatrixX>(), s.r.taut = t[5].cast<Eigen::MatrixXi>();
@@ -280,7 +308,8 @@ reached are present.
             s.r.stats = stats_of(t[7].cast<py::tuple>()), s.r.outputs = t[8].cast<int>();
             s.r.body_wrench = t[11].cast<MatrixX>(), s.r.body_position = t[12].cast<MatrixX>();
             s.r.body_orientation = t[13].cast<MatrixX>(), s.r.body_velocity = t[14].cast<MatrixX>();
-            s.r.body_angular_velocity = t[15].cast<MatrixX>(), s.r.vdot = t[16].cast<MatrixX>();
+            s.r.body_angular_velocity = t[15].cast<MatrixX>();
+            s.r.motor_T = t[16].cast<MatrixX>(), s.r.vdot = t[17].cast<MatrixX>();
             return s;
           }));
 

@@ -8,6 +8,7 @@
 #include "convert.hpp"
 #include "py_mount.hpp"
 #include "py_tail.hpp"
+#include "usrt/trajectory.hpp"
 
 namespace usrt {
 
@@ -64,7 +65,10 @@ iterate is never returned as an answer; status, residual and message say what ha
 )doc")
       .def_property_readonly("q", [](const StaticResult& r) { return cv::to_numpy(r.q); }, "(nq,) rad")
       .def_property_readonly("T", [](const StaticResult& r) { return cv::to_numpy(r.T); },
-                             "(3, n_segments) cable tensions, N; 0 for slack cables")
+                             "(3, n_segments) cable tensions at the tie-off, N; 0 for slack cables")
+      .def_property_readonly("motor_tensions", [](const StaticResult& r) { return cv::to_numpy(r.motor_tensions); },
+                             "(3, n_segments) the tensions the motors pull, N: T through the holes' capstan "
+                             "friction at the commanded rates (T itself when mu_cable = 0)")
       .def_property_readonly("delta", [](const StaticResult& r) { return cv::to_numpy(r.delta); },
                              "(3, n_segments) geometric cable displacements at q, m")
       .def_property_readonly("taut", [](const StaticResult& r) { return cv::taut_tuple(r.taut); },
@@ -98,10 +102,10 @@ iterate is never returned as an answer; status, residual and message say what ha
           [](const StaticResult& r) {
             return py::make_tuple(r.q, r.T, r.delta, r.stretch, r.follower_stretch, r.taut, r.converged,
                                   static_cast<int>(r.status), r.iterations, r.taut_choices, r.residual, r.message,
-                                  r.physical, cv::to_numpy(VectorX(r.body_wrench)));
+                                  r.physical, cv::to_numpy(VectorX(r.body_wrench)), r.motor_tensions);
           },
           [](const py::tuple& t) {
-            cv::check_state(t, 14, "StaticResult");
+            cv::check_state(t, 15, "StaticResult");
             StaticResult r;
             r.q = t[0].cast<VectorX>(), r.T = t[1].cast<MatrixX>(), r.delta = t[2].cast<MatrixX>();
             r.stretch = t[3].cast<MatrixX>(), r.follower_stretch = t[4].cast<double>();
@@ -110,6 +114,7 @@ iterate is never returned as an answer; status, residual and message say what ha
             r.iterations = t[8].cast<int>(), r.taut_choices = t[9].cast<int>(), r.residual = t[10].cast<double>();
             r.message = t[11].cast<std::string>(), r.physical = t[12].cast<bool>();
             r.body_wrench = t[13].cast<VectorX>();
+            r.motor_tensions = t[14].cast<MatrixX>();
             return r;
           }));
 
@@ -119,7 +124,12 @@ iterate is never returned as an answer; status, residual and message say what ha
                              [](const PyTrajectory& r) {
                                return cv::to_numpy_stack(r.traj.T, kCablesPerSegment, r.n_segments);
                              },
-                             "(steps, 3, n_segments) N")
+                             "(steps, 3, n_segments) N, at the tie-off")
+      .def_property_readonly("motor_tensions",
+                             [](const PyTrajectory& r) {
+                               return cv::to_numpy_stack(r.traj.motor_T, kCablesPerSegment, r.n_segments);
+                             },
+                             "(steps, 3, n_segments) N, at the motors (T when mu_cable = 0)")
       .def_property_readonly("taut", [](const PyTrajectory& r) { return cv::taut_rows(r.traj.taut); },
                              "per step, the taut cables of each segment as in StaticResult.taut (None on failed steps)")
       .def_property_readonly("converged",
@@ -158,16 +168,17 @@ iterate is never returned as an answer; status, residual and message say what ha
             std::vector<int> status;
             for (StaticStatus x : r.traj.status) status.push_back(static_cast<int>(x));
             return py::make_tuple(r.traj.q, r.traj.T, r.traj.taut, status, r.traj.iterations, r.traj.residual,
-                                  r.traj.failed_steps, r.n_segments, r.traj.body_wrench);
+                                  r.traj.failed_steps, r.n_segments, r.traj.body_wrench, r.traj.motor_T);
           },
           [](const py::tuple& t) {
-            cv::check_state(t, 9, "StaticTrajectory");
+            cv::check_state(t, 10, "StaticTrajectory");
             PyTrajectory r{StaticTrajectory(), t[7].cast<int>()};
             r.traj.q = t[0].cast<MatrixX>(), r.traj.T = t[1].cast<MatrixX>();
             r.traj.taut = t[2].cast<Eigen::MatrixXi>();
             for (int x : t[3].cast<std::vector<int>>()) r.traj.status.push_back(static_cast<StaticStatus>(x));
             r.traj.iterations = t[4].cast<Eigen::VectorXi>(), r.traj.residual = t[5].cast<VectorX>();
             r.traj.failed_steps = t[6].cast<int>(), r.traj.body_wrench = t[8].cast<MatrixX>();
+            r.traj.motor_T = t[9].cast<MatrixX>();
             return r;
           }));
 
@@ -181,10 +192,13 @@ iterate is never returned as an answer; status, residual and message say what ha
   tail.def(
       "solve_static",
       [](PyTail& t, const py::handle& delta_des, const py::object& q0, const py::object& T0, const py::object& taut,
-         const py::object& base) {
+         const py::object& base, const py::object& delta_rate) {
         const TailModel& mdl = *t.model;
         const MatrixX d = cv::matrix(delta_des, "delta_des", kCablesPerSegment, mdl.n_segments);
         const BaseState ground = py_mount::still_base(mdl, base);
+        const bool has_rate = !delta_rate.is_none();
+        const MatrixX rate =
+            has_rate ? cv::matrix(delta_rate, "delta_rate", kCablesPerSegment, mdl.n_segments) : MatrixX();
         const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_taut = !taut.is_none();
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
         const MatrixX mT0 = has_T0 ? cv::matrix(T0, "T0", kCablesPerSegment, mdl.n_segments) : MatrixX();
@@ -192,11 +206,12 @@ iterate is never returned as an answer; status, residual and message say what ha
         py::gil_scoped_release release;
         std::lock_guard<std::mutex> lock(t.solver_mutex);
         t.solver.set_base(ground);
-        if (has_taut) return t.solver.solve_fixed(d, f, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
-        return t.solver.solve(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr);
+        if (has_taut)
+          return t.solver.solve_fixed(d, f, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr, has_rate ? &rate : nullptr);
+        return t.solver.solve(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr, nullptr, has_rate ? &rate : nullptr);
       },
       py::arg("delta_des"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("taut") = py::none(),
-      py::arg("base") = py::none(), R"doc(
+      py::arg("base") = py::none(), py::arg("delta_rate") = py::none(), R"doc(
 Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
 
 Usually two cables of each segment are taut (T >= 0, delta(q) = delta_des) and the
@@ -210,7 +225,9 @@ segment, e.g. ((1, 2), (2, 3)); (3,), () or (1, 2, 3) too) only that choice is s
 result.physical says whether it holds.
 q0 (nq,) and T0 (3, n_segments) are the initial guess. base: a still, tilted base (a
 BasePose or BaseMotion.still): statics sees its gravity direction; a base that moves is
-refused (ValueError).
+refused (ValueError). delta_rate (3, n_segments), m/s: the commanded cable rates, which set
+the direction of the cables' friction in their holes (mu_cable > 0; None: still cables,
+whose tensions are the frictionless ones).
 )doc");
   tail.def(
       "solve_unloaded",
@@ -228,10 +245,35 @@ refused (ValueError).
   tail.def(
       "static_trajectory",
       [](PyTail& t, const py::handle& seq, const py::object& q0, const py::object& T0, const py::object& taut,
-         const py::object& base) {
+         const py::object& base, const py::object& times, const py::object& rate_seq) {
         const TailModel& mdl = *t.model;
         const MatrixX d = cv::stack(seq, "delta_des_seq", kCablesPerSegment, mdl.n_segments);
         const BaseState ground = py_mount::still_base(mdl, base);
+        if (!times.is_none() && !rate_seq.is_none()) throw py::value_error("t and delta_rate_seq: give one or neither");
+        MatrixX rates;
+        if (!rate_seq.is_none()) {
+          rates = cv::stack(rate_seq, "delta_rate_seq", kCablesPerSegment, mdl.n_segments);
+          if (rates.rows() != d.rows())
+            throw py::value_error("delta_rate_seq: expected " + std::to_string(d.rows()) + " steps, got " +
+                                  std::to_string(rates.rows()));
+        } else if (!times.is_none()) {
+          // the rates of the C2 interpolant of the displacements over t
+          const VectorX tv = cv::vector(times, "t", d.rows());
+          for (Eigen::Index s = 1; s < tv.size(); ++s)
+            if (!(tv[s] > tv[s - 1])) throw py::value_error("t[" + std::to_string(s) + "] does not increase");
+          rates = MatrixX::Zero(d.rows(), d.cols());
+          if (d.rows() > 1) {
+            const Trajectory spline = Trajectory::cable_displacements(tv, d);
+            TailData scratch(mdl);
+            CableTargets targets;
+            for (Eigen::Index s = 0; s < tv.size(); ++s) {
+              spline.cable_targets(mdl, scratch, tv[s], targets);
+              rates.row(s) = Eigen::Map<const VectorX>(targets.rate.data(), d.cols()).transpose();
+            }
+          }
+        }
+        const bool has_rates = rates.size() > 0;
+        const Eigen::Ref<const MatrixX> rates_ref(rates);
         const bool has_q0 = !q0.is_none(), has_T0 = !T0.is_none(), has_taut = !taut.is_none();
         if (has_T0 != has_taut) throw py::value_error("T0 and taut: give both or neither");
         const VectorX vq0 = has_q0 ? cv::vector(q0, "q0", mdl.nq) : VectorX();
@@ -243,18 +285,21 @@ refused (ValueError).
           std::lock_guard<std::mutex> lock(t.solver_mutex);
           t.solver.set_base(ground);
           out.traj = t.solver.solve_trajectory(d, has_q0 ? &vq0 : nullptr, has_T0 ? &mT0 : nullptr,
-                                               has_taut ? &taut0 : nullptr);
+                                               has_taut ? &taut0 : nullptr, has_rates ? &rates_ref : nullptr);
         }
         return out;
       },
       py::arg("delta_des_seq"), py::arg("q0") = py::none(), py::arg("T0") = py::none(), py::arg("taut") = py::none(),
-      py::arg("base") = py::none(), R"doc(
+      py::arg("base") = py::none(), py::arg("t") = py::none(), py::arg("delta_rate_seq") = py::none(), R"doc(
 Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches the
 taut sets; each later step starts from the previous converged one and changes the set
 where a taut cable would push (it hands over to the slack one) or a slack one would
 stretch. Failed steps are NaN with their status. q0, T0 and taut (the last step of an
 earlier call) continue a trajectory without a new search. base: a still, tilted base, as
-in solve_static.
+in solve_static. For the cables' friction (mu_cable > 0) each step needs the commanded
+cable rates: with t (steps,), s, they are the time derivative of the C2 cubic interpolant of
+delta_des_seq over t; delta_rate_seq (steps, 3, n_segments), m/s, gives them outright; with
+neither the cables are still.
 )doc");
 }
 

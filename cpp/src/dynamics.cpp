@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "usrt/cable_acceleration.hpp"
+#include "usrt/cable_friction.hpp"
 #include "usrt/cables.hpp"
 #include "usrt/damping.hpp"
 #include "usrt/forward.hpp"
@@ -35,6 +36,7 @@ DaeModel::DaeModel(const TailModel& model)
       dae_(model),
       M_(model.nq, model.nq),
       J_(kCablesPerSegment * model.n_segments, model.nq),
+      Jf_(kCablesPerSegment * model.n_segments, model.nq),
       delta_(kCablesPerSegment, model.n_segments),
       rate_(kCablesPerSegment, model.n_segments),
       accel_(kCablesPerSegment, model.n_segments) {}
@@ -157,6 +159,17 @@ void DaeModel::system_matrices(MatrixX& M, MatrixX& J) {
   J.leftCols(model_.nq) = J_;
 }
 
+const MatrixX* DaeModel::friction_jacobian(const MatrixX& rate) {
+  if (!has_cable_friction(model_)) return nullptr;
+  TailData& data = dae_.data();
+  forward_cable_friction(model_, data, rate);
+  friction_cable_jacobian(model_, data, Jf_);
+  if (!body_) return &Jf_;
+  Jf_system_ = MatrixX::Zero(Jf_.rows(), model_.nq + 6);
+  Jf_system_.leftCols(model_.nq) = Jf_;
+  return &Jf_system_;
+}
+
 bool DaeModel::impact(const CableTargets& targets, const TautSets& taut, VectorX& y, MatrixX& impulse) {
   const int nq = model_.nq, S = model_.n_segments;
   const std::vector<int> rows = taut_rows(taut);
@@ -168,12 +181,15 @@ bool DaeModel::impact(const CableTargets& targets, const TautSets& taut, VectorX
   forward_velocity(model_, data, y.segment(nq, nq));
   system_matrices(M_system_, J_system_);
   const Eigen::Index nv = M_system_.rows();
+  // with friction the impulse spreads over the chords as a tension does, the cables moving at
+  // their commanded rates
+  const MatrixX* Jf = friction_jacobian(targets.rate);
   VectorX bottom(rows.size());
   for (std::size_t c = 0; c < rows.size(); ++c)
     bottom[c] = targets.rate(rows[c] % kCablesPerSegment, rows[c] / kCablesPerSegment) -
                 J_system_.row(rows[c]).head(nq).dot(y.segment(nq, nq));
   VectorX dv, lambda;
-  if (!solve_constrained(M_system_, J_system_, rows, VectorX::Zero(nv), bottom, dv, lambda)) return false;
+  if (!solve_constrained(M_system_, J_system_, rows, VectorX::Zero(nv), bottom, dv, lambda, Jf)) return false;
   y.segment(nq, nq) += dv.head(nq);
   if (body_) {  // the base's twist [Omega; velocity of o_1] jumps with the tail's
     const int o = body_->offset();
@@ -214,8 +230,14 @@ bool DaeModel::consistent_state(const CableTargets* targets, const TautSets& tau
     bottom[c] = targets->accel(j, k) - jdqd[row] + p.kp * (targets->delta(j, k) - delta(j, k)) +
                 p.kv * (targets->rate(j, k) - J_.row(row).dot(v));
   }
+  const MatrixX* Jf = nullptr;
+  if (has_cable_friction(model_)) {  // the chords' tensions at the cables' rates J v
+    MatrixX rate(kCablesPerSegment, S);
+    cable_rates(model_, data, v, rate);
+    Jf = friction_jacobian(rate);
+  }
   VectorX accel, tensions;
-  if (!solve_constrained(M_system_, J_system_, rows, top, bottom, accel, tensions)) return false;
+  if (!solve_constrained(M_system_, J_system_, rows, top, bottom, accel, tensions, Jf)) return false;
   y.segment(2 * nq, nc) = Eigen::Map<const VectorX>(tensions_of(rows, tensions, S).data(), nc);
   yp.setZero(size());
   yp.head(nq) = v;

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "usrt/body_wrench.hpp"
+#include "usrt/cable_friction.hpp"
 #include "usrt/cables.hpp"
 #include "usrt/forward.hpp"
 #include "usrt/kinematics.hpp"
@@ -178,7 +179,7 @@ SimulationResult Simulator::simulate(const Trajectory& trajectory, const VectorX
     statics.set_base(start_gravity(t_out[0]));
     const VectorX guess = trajectory.kind() == Trajectory::Kind::joint_angles ? trajectory.joint_angles_at(t_out[0])
                                                                              : VectorX::Zero(model_.nq);
-    const StaticResult r = statics.solve(targets_.delta, &guess);
+    const StaticResult r = statics.solve(targets_.delta, &guess, nullptr, nullptr, &targets_.rate);
     if (!r.converged) throw std::runtime_error("simulate: the static start did not solve: " + r.message);
     q = r.q;
     taut = r.taut;
@@ -313,6 +314,14 @@ void Simulator::record(SimulationResult& res, int i, double t, const Eigen::Ref<
   res.v.row(i) = v.transpose();
   res.vdot.row(i) = vdot.transpose();
   res.T.row(i) = state.segment(2 * nq, nc).transpose();
+  if (has_cable_friction(model_)) {
+    const Eigen::Map<const MatrixX> T(state.data() + 2 * nq, kCablesPerSegment, model_.n_segments);
+    MatrixX motor(kCablesPerSegment, model_.n_segments);
+    motor_tensions_at(model_, root_data_, q, v, T, motor);
+    res.motor_T.row(i) = Eigen::Map<const VectorX>(motor.data(), nc).transpose();
+  } else {
+    res.motor_T.row(i) = res.T.row(i);
+  }
   // one kinematic pass for the displacements and the Newton-Euler pass of the body wrench
   TailData& d = output_data_;
   BodyState body;
@@ -397,6 +406,7 @@ SimulationResult Simulator::run(const Trajectory* trajectory, const VectorX& t_o
   res.v = res.vdot = res.q;
   res.T.setConstant(outputs, nc, nan);
   res.delta = res.T;
+  res.motor_T = res.T;
   res.taut.setConstant(outputs, S, -1);
   res.body_wrench.setConstant(outputs, 6, nan);
   const int posed = mount_.base != nullptr || mount_.body != nullptr ? outputs : 0;

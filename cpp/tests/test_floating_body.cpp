@@ -161,78 +161,89 @@ TEST(FloatingBody, JacobianWithABodyMatchesFiniteDifferences) {
 }
 
 TEST(FloatingBody, ConsistentStatesSolveTheResidual) {
-  const TailModel m{Parameters()};
-  DaeModel dae(m);
-  const Body body = robot_body();
-  CableTargets targets;
-  targets.delta = MatrixX::Random(3, 2) * 0.01;
-  targets.rate = MatrixX::Random(3, 2) * 0.1;
-  targets.accel = MatrixX::Random(3, 2);
-  std::mt19937 rng(83);
-  for (const bool floating : {false, true}) {
-    dae.set_body(floating ? &body : nullptr);
-    if (!floating) dae.set_base(random_base(rng));
-    for (const std::vector<int>& taut : {std::vector<int>{0b110, 0b011}, std::vector<int>{0b001, 0}}) {
-      const int n = dae.size(), nq = m.nq;
-      VectorX y, yp;
-      if (floating) {
-        random_body_state(rng, dae, y, yp);
-        y.segment<4>(dae.body()->offset()).normalize();
-      } else {
-        y = VectorX::Zero(n);
-        y.head(2 * nq) << random_q(rng, nq, 0.5), random_q(rng, nq, 2.0);
+  // with and without cable friction (its chord tensions in the joint rows at the rates J v)
+  for (const double mu : {0.0, 0.15}) {
+    Parameters params;
+    params.mu_cable = mu;
+    const TailModel m{params};
+    DaeModel dae(m);
+    const Body body = robot_body();
+    CableTargets targets;
+    targets.delta = MatrixX::Random(3, 2) * 0.01;
+    targets.rate = MatrixX::Random(3, 2) * 0.1;
+    targets.accel = MatrixX::Random(3, 2);
+    std::mt19937 rng(83);
+    for (const bool floating : {false, true}) {
+      dae.set_body(floating ? &body : nullptr);
+      if (!floating) dae.set_base(random_base(rng));
+      for (const std::vector<int>& taut : {std::vector<int>{0b110, 0b011}, std::vector<int>{0b001, 0}}) {
+        const int n = dae.size(), nq = m.nq;
+        VectorX y, yp;
+        if (floating) {
+          random_body_state(rng, dae, y, yp);
+          y.segment<4>(dae.body()->offset()).normalize();
+        } else {
+          y = VectorX::Zero(n);
+          y.head(2 * nq) << random_q(rng, nq, 0.5), random_q(rng, nq, 2.0);
+        }
+        ASSERT_TRUE(dae.consistent_state(&targets, taut, y, yp));
+        VectorX F(n);
+        dae.residual(&targets, taut, y, yp, F);
+        Eigen::Index worst;
+        F.cwiseAbs().maxCoeff(&worst);
+        EXPECT_LT(F.lpNorm<Eigen::Infinity>(), 1e-9) << (floating ? "body" : "moving base") << ", mu " << mu
+                                                     << ", row " << worst;
       }
-      ASSERT_TRUE(dae.consistent_state(&targets, taut, y, yp));
-      VectorX F(n);
-      dae.residual(&targets, taut, y, yp, F);
-      Eigen::Index worst;
-      F.cwiseAbs().maxCoeff(&worst);
-      EXPECT_LT(F.lpNorm<Eigen::Infinity>(), 1e-9) << (floating ? "body" : "moving base") << ", row " << worst;
     }
   }
 }
 
 TEST(FloatingBody, AnImpactKeepsTheSystemsMomentum) {
   // the cables' impulse is internal: the spatial momentum of tail and body about o_1 is the
-  // same before and after (I_0 V_0 + sum_i I_i V_i, from the links' velocities)
-  const TailModel m{Parameters()};
-  DaeModel dae(m);
-  const Body body = robot_body();
-  dae.set_body(&body);
-  CableTargets targets;
-  targets.delta = MatrixX::Zero(3, 2);
-  targets.rate = MatrixX::Constant(3, 2, -0.2);  // the cables pulled in fast
-  targets.accel = MatrixX::Zero(3, 2);
-  std::mt19937 rng(89);
-  VectorX y, yp;
-  random_body_state(rng, dae, y, yp);
-  y.segment<4>(dae.body()->offset()).normalize();
-  const int nq = m.nq, o = dae.body()->offset();
-  auto momentum = [&](const VectorX& s) {
-    TailData d(m);
-    forward_kinematics(m, d, s.head(nq));
-    d.base.angular_velocity = s.segment<3>(o + FloatingBody::kOmega);
-    forward_velocity(m, d, s.segment(nq, nq));
-    // the base's linear velocity in base axes, then each link's COM velocity
-    const Eigen::Vector3d u = dae.body()->get(s).orientation.conjugate() * Eigen::Vector3d(s.segment<3>(o + FloatingBody::kVelocity));
-    const Eigen::Vector3d w0 = d.base.angular_velocity;
-    Eigen::Matrix<double, 6, 1> h;
-    h << body.inertia * w0 + body.com.cross(body.mass * (u + w0.cross(body.com))), body.mass * (u + w0.cross(body.com));
-    Eigen::Vector3d v_o = u;
-    for (int i = 1; i <= m.n; ++i) {
-      if (i > 1) v_o += d.omega[i - 1].cross(d.o[i] - d.o[i - 1]);
-      const Eigen::Vector3d v_c = v_o + d.omega[i].cross(d.c[i] - d.o[i]);
-      const Eigen::Matrix3d I = d.R[i] * m.inertia_body[i] * d.R[i].transpose();
-      h.head<3>() += I * d.omega[i] + d.c[i].cross(m.params.mass[i - 1] * v_c);
-      h.tail<3>() += m.params.mass[i - 1] * v_c;
-    }
-    return h;
-  };
-  const Eigen::Matrix<double, 6, 1> before = momentum(y);
-  MatrixX impulse;
-  ASSERT_TRUE(dae.impact(targets, {0b011, 0b110}, y, impulse));
-  EXPECT_GT(impulse.maxCoeff(), 1e-3);  // it did pull
-  EXPECT_TRUE(near(momentum(y), before, 1e-12));
+  // same before and after (I_0 V_0 + sum_i I_i V_i, from the links' velocities); so is the
+  // cables' friction between them and the disks
+  for (const double mu : {0.0, 0.15}) {
+    Parameters params;
+    params.mu_cable = mu;
+    const TailModel m{params};
+    DaeModel dae(m);
+    const Body body = robot_body();
+    dae.set_body(&body);
+    CableTargets targets;
+    targets.delta = MatrixX::Zero(3, 2);
+    targets.rate = MatrixX::Constant(3, 2, -0.2);  // the cables pulled in fast
+    targets.accel = MatrixX::Zero(3, 2);
+    std::mt19937 rng(89);
+    VectorX y, yp;
+    random_body_state(rng, dae, y, yp);
+    y.segment<4>(dae.body()->offset()).normalize();
+    const int nq = m.nq, o = dae.body()->offset();
+    auto momentum = [&](const VectorX& s) {
+      TailData d(m);
+      forward_kinematics(m, d, s.head(nq));
+      d.base.angular_velocity = s.segment<3>(o + FloatingBody::kOmega);
+      forward_velocity(m, d, s.segment(nq, nq));
+      // the base's linear velocity in base axes, then each link's COM velocity
+      const Eigen::Vector3d u = dae.body()->get(s).orientation.conjugate() * Eigen::Vector3d(s.segment<3>(o + FloatingBody::kVelocity));
+      const Eigen::Vector3d w0 = d.base.angular_velocity;
+      Eigen::Matrix<double, 6, 1> h;
+      h << body.inertia * w0 + body.com.cross(body.mass * (u + w0.cross(body.com))), body.mass * (u + w0.cross(body.com));
+      Eigen::Vector3d v_o = u;
+      for (int i = 1; i <= m.n; ++i) {
+        if (i > 1) v_o += d.omega[i - 1].cross(d.o[i] - d.o[i - 1]);
+        const Eigen::Vector3d v_c = v_o + d.omega[i].cross(d.c[i] - d.o[i]);
+        const Eigen::Matrix3d I = d.R[i] * m.inertia_body[i] * d.R[i].transpose();
+        h.head<3>() += I * d.omega[i] + d.c[i].cross(m.params.mass[i - 1] * v_c);
+        h.tail<3>() += m.params.mass[i - 1] * v_c;
+      }
+      return h;
+    };
+    const Eigen::Matrix<double, 6, 1> before = momentum(y);
+    MatrixX impulse;
+    ASSERT_TRUE(dae.impact(targets, {0b011, 0b110}, y, impulse));
+    EXPECT_GT(impulse.maxCoeff(), 1e-3);  // it did pull
+    EXPECT_TRUE(near(momentum(y), before, 1e-12)) << "mu " << mu;
+  }
 }
 
 TEST(FloatingBody, RefusesABodyThatIsNotRigid) {

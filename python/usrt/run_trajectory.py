@@ -212,6 +212,22 @@ def _cable_displacements(tail, q):
     return out
 
 
+def _trajectory(traj):
+    """The engine's C2 interpolant of the trajectory's samples."""
+    return _core.Trajectory(traj.t, q_des=traj.q_des) if traj.kind == "q" else \
+        _core.Trajectory(traj.t, delta_des=traj.delta_des)
+
+
+def _commanded_rates(tail, traj):
+    """(steps, 3, n_segments) commanded cable rates, m/s, for the cables' friction
+    (docs/model.md section 10); None without friction (the static model does not need them)."""
+    if tail.params.mu_cable == 0:
+        return None
+    if len(traj.t) < 2:
+        return np.zeros((len(traj.t), 3, tail.n_segments))
+    return _trajectory(traj).cable_rates(tail, traj.t)
+
+
 def _kinematic(tail, traj, rtol, atol, progress, base):
     steps = len(traj.t)
     delta = _cable_displacements(tail, traj.q_des)
@@ -223,7 +239,8 @@ def _kinematic(tail, traj, rtol, atol, progress, base):
     wrench = tail.body_wrench(q, v, vdot, base=base, t=None if base is None else traj.t)
     progress(steps)
     # no tensions, so no taut sets: the setpoints pay every cable out by the slack margin
-    return dict(q=traj.q_des.copy(), T=np.full((steps, 3, tail.n_segments), np.nan), delta=delta, taut=None,
+    none = np.full((steps, 3, tail.n_segments), np.nan)
+    return dict(q=traj.q_des.copy(), T=none, motor_tensions=none.copy(), delta=delta, taut=None,
                 status=np.full(steps, "kinematic", dtype=object), body_wrench=wrench), {}
 
 
@@ -231,6 +248,8 @@ def _static(tail, traj, rtol, atol, progress, base):
     delta_des = traj.delta_des if traj.kind == "delta" else _cable_displacements(tail, traj.q_des)
     steps = len(traj.t)
     fixed = traj.taut()
+    rates = _commanded_rates(tail, traj)
+    Tm = np.full((steps, 3, tail.n_segments), np.nan)
     if fixed is None:
         # in chunks, each continuing from the last converged step, for the progress bar
         q = np.full((steps, tail.nq), np.nan)
@@ -242,8 +261,9 @@ def _static(tail, traj, rtol, atol, progress, base):
         warm = {}
         for start in range(0, steps, _CHUNK):
             part = slice(start, min(start + _CHUNK, steps))
-            sol = tail.static_trajectory(delta_des[part], base=base, **warm)
-            q[part], T[part], sets[part] = sol.q, sol.T, sol.taut
+            sol = tail.static_trajectory(delta_des[part], base=base,
+                                         delta_rate_seq=None if rates is None else rates[part], **warm)
+            q[part], T[part], Tm[part], sets[part] = sol.q, sol.T, sol.motor_tensions, sol.taut
             status[part], iterations[part], wrench[part] = sol.status, sol.iterations, sol.body_wrench
             ok = np.nonzero(sol.converged)[0]
             if ok.size:
@@ -259,25 +279,25 @@ def _static(tail, traj, rtol, atol, progress, base):
         wrench = np.full((steps, 6), np.nan)
         q0 = T0 = None
         for s in range(steps):
-            r = tail.solve_static(delta_des[s], q0=q0, T0=T0, taut=fixed, base=base)
+            r = tail.solve_static(delta_des[s], q0=q0, T0=T0, taut=fixed, base=base,
+                                  delta_rate=None if rates is None else rates[s])
             iterations[s] = r.iterations
             status[s] = "negative_tension" if r.converged and not r.physical else r.status
             if r.converged:
-                q[s], T[s], sets[s], wrench[s] = r.q, r.T, r.taut, r.body_wrench
+                q[s], T[s], Tm[s], sets[s], wrench[s] = r.q, r.T, r.motor_tensions, r.taut, r.body_wrench
                 q0, T0 = r.q, r.T
             if s % _CHUNK == _CHUNK - 1 or s == steps - 1:
                 progress(s + 1)
     ok = np.isin(status, SOLVED)
-    q[~ok], T[~ok], wrench[~ok] = np.nan, np.nan, np.nan  # an unconverged sample has no shape
+    q[~ok], T[~ok], Tm[~ok], wrench[~ok] = np.nan, np.nan, np.nan, np.nan  # an unconverged sample has no shape
     delta = _cable_displacements(tail, q)
     stats = {"newton_iterations_total": int(np.sum(iterations)), "newton_iterations_max": int(np.max(iterations))}
-    return dict(q=q, T=T, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments), status=status,
-                body_wrench=wrench), stats
+    return dict(q=q, T=T, motor_tensions=Tm, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments),
+                status=status, body_wrench=wrench), stats
 
 
 def _dynamic(tail, traj, rtol, atol, progress, base):
-    trajectory = _core.Trajectory(traj.t, q_des=traj.q_des) if traj.kind == "q" else \
-        _core.Trajectory(traj.t, delta_des=traj.delta_des)
+    trajectory = _trajectory(traj)
     options = _core.SimulationOptions(rtol=rtol, atol=atol)
     steps = len(traj.t)
     failure = None
@@ -289,20 +309,20 @@ def _dynamic(tail, traj, rtol, atol, progress, base):
     q = np.full((steps, tail.nq), np.nan)
     v = np.full_like(q, np.nan)
     T = np.full((steps, 3, tail.n_segments), np.nan)
-    delta = np.full_like(T, np.nan)
+    delta, Tm = np.full_like(T, np.nan), np.full_like(T, np.nan)
     wrench = np.full((steps, 6), np.nan)
     sets = [None] * steps
     if n:
         q[:n], v[:n], T[:n], delta[:n], sets[:n] = res.q, res.v, res.T, res.delta, res.taut
-        wrench[:n] = res.body_wrench
+        Tm[:n], wrench[:n] = res.motor_tensions, res.body_wrench
     status = np.array(["dynamic"] * n + ["not_reached"] * (steps - n), dtype=object)
     stats = dict(res.stats) if n else {}
     stats["switch_events"] = [{"t": e["t"], "segment": e["segment"], "from": taut_sets.set_text(e["from"]),
                                "to": taut_sets.set_text(e["to"])} for e in (res.events if n else [])]
     if failure is not None:
         stats["failure"] = {"t": failure.t, "flag": failure.flag, "message": str(failure)}
-    return dict(q=q, v=v, T=T, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments), status=status,
-                body_wrench=wrench), stats
+    return dict(q=q, v=v, T=T, motor_tensions=Tm, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments),
+                status=status, body_wrench=wrench), stats
 
 
 def _derived(tail, solution):
@@ -336,9 +356,12 @@ def _summary(solution, traj, stats, params, springs, module, module_path, runtim
     switches = stats.pop("switch_events", None)
     if switches is None:
         switches = solution.pair_switches()
-    with np.errstate(all="ignore"):
-        peak = {f"T{j + 1}_{k + 1}": (float(np.nanmax(solution.T[:, j, k])) if np.isfinite(solution.T[:, j, k]).any()
-                                      else None) for k in range(S) for j in range(3)}
+    def peaks(T, name):
+        with np.errstate(all="ignore"):
+            return {f"{name}{j + 1}_{k + 1}": (float(np.nanmax(T[:, j, k])) if np.isfinite(T[:, j, k]).any() else None)
+                    for k in range(S) for j in range(3)}
+
+    peak = peaks(solution.T, "T")
     summary = {
         "run_id": new_run_id(),
         "usrt_version": __version__,
@@ -350,6 +373,7 @@ def _summary(solution, traj, stats, params, springs, module, module_path, runtim
         "first_failed_line": int(traj.lines[failed[0]]) if len(failed) else None,
         "solver": stats,
         "peak_tension_N": peak,
+        "peak_motor_tension_N": peaks(solution.motor_tensions, "Tm"),
         "pair_switches": switches,
         "runtime_s": runtime,
         "springs": springs,

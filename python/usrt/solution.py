@@ -1,8 +1,10 @@
 """A solved trajectory: what :func:`usrt.run` returns, ``usrt-run`` writes and
 :meth:`Solution.read` reads back.
 
-Per sample: the shape ``q`` (rad), the cable tensions ``T`` (N) and displacements
-``delta`` (m) as ``(samples, 3, n_segments)`` arrays [cable j, segment k], the taut sets
+Per sample: the shape ``q`` (rad), the cable tensions ``T`` (N, at the tie-off), the
+tensions the motors pull ``motor_tensions`` (N: ``T`` through the routing holes' capstan
+friction, ``T`` itself when ``mu_cable`` is 0) and the displacements ``delta`` (m) as
+``(samples, 3, n_segments)`` arrays [cable j, segment k], the taut sets
 (:mod:`usrt.taut_sets`), the status, the tail tip's position (m), the body wrench
 ``body_wrench`` ``(samples, 6)`` -- the tail's force (N) and moment (N m) on the body
 carrying it, about o_1 in base axes (docs/model.md section 8; NaN throughout when read
@@ -46,6 +48,7 @@ def solution_units(n_links, n_segments, dynamic, task_unit=None):
         rows += [("d" + c, "rad/s", "joint velocity (dynamic model)") for c in joints]
     rows += [(f"T{j}_{k}", "N", f"tension of cable j of segment k") for k in range(1, n_segments + 1)
              for j in range(1, 4)]
+    rows += motor_tension_units(n_segments)
     rows += [(c, "m", "cable displacement (positive: paid out)") for c in cable_columns(n_segments)]
     rows += [(f"tip_{x}", "m", "tail tip (last disk centre), base frame") for x in "xyz"]
     rows += [(c, "N" if c.startswith("F") else "N m", "the tail's force / moment on the body about o_1, base axes")
@@ -60,18 +63,26 @@ def solution_units(n_links, n_segments, dynamic, task_unit=None):
     return rows
 
 
+def motor_tension_units(n_segments):
+    """The motor-tension columns of solution.csv (usrt 0.2: older files have none)."""
+    return [(f"Tm{j}_{k}", "N", "tension at the motor of cable j of segment k (T{j}_{k} through the holes' "
+             "friction)") for k in range(1, n_segments + 1) for j in range(1, 4)]
+
+
 class Solution:
     """One solved trajectory (see the module's documentation for the arrays)."""
 
     def __init__(self, model, t, q, T, delta, taut, status, *, params, tip=None, v=None, q_des=None,
                  delta_des=None, angle_error=None, task_error=None, task_unit=None, body_wrench=None,
-                 module=None, lines=None, source=None, summary=None):
+                 module=None, lines=None, source=None, summary=None, motor_tensions=None):
         if model not in MODELS:
             raise ValueError(f"model {model!r}: expected one of {', '.join(MODELS)}")
         self.model, self.params, self.module = model, params, module
         self.t = np.asarray(t, float)
         self.q = np.asarray(q, float)
         self.T = np.asarray(T, float)
+        # None: the tie-off tensions (frictionless cables)
+        self.motor_tensions = self.T.copy() if motor_tensions is None else np.asarray(motor_tensions, float)
         self.delta = np.asarray(delta, float)
         # None: the model has no taut sets (kinematic): no cable is known taut
         self.has_taut = taut is not None
@@ -128,7 +139,9 @@ class Solution:
 
         :raises SetpointLimitError: a setpoint beyond a motor limit, naming the line."""
         if self._setpoints is None and self.module is not None and len(self) and self.solved.all():
-            tension = np.where(np.isfinite(self.T), self.T, 0.0)  # the kinematic model has none
+            # the motors hold what they pull: the tension at the motor, not at the tie-off
+            Tm = self.motor_tensions
+            tension = np.where(np.isfinite(Tm), Tm, 0.0)  # the kinematic model has none
             self._setpoints = self.module.setpoints(self.t, self.delta, tension, self.taut_sets, lines=list(self.lines))
         return self._setpoints
 
@@ -153,6 +166,7 @@ class Solution:
         if self.v is not None:
             cols += list(self.v.T)
         cols += [self.T[:, j, k] for k in range(S) for j in range(3)]
+        cols += [self.motor_tensions[:, j, k] for k in range(S) for j in range(3)]
         cols += [self.delta[:, j, k] for k in range(S) for j in range(3)]
         cols += list(self.tip.T) + list(self.body_wrench.T) + [self.angle_error]
         if self.task_error is not None:
@@ -260,13 +274,18 @@ class Solution:
         task_unit = None
         if "task_error" in cells:
             task_unit = units[header.index("task_error")] if units and len(units) == len(header) else ""
-        # the body wrench's columns are optional: a folder written before them has none
+        # optional columns: the body wrench's and the motor tensions' (a folder written before
+        # them has none)
+        has_motor = "Tm1_1" in cells
+        optional = set(WRENCH_COLUMNS) | (set() if has_motor else {u[0] for u in motor_tension_units(S)})
         check_columns(csv_path, cells, [u[0] for u in solution_units(n, S, "d" + joints[0] in cells, task_unit)
-                                        if u[0] not in WRENCH_COLUMNS])
+                                        if u[0] not in optional])
         get = lambda name: column_numbers(csv_path, name, cells[name])
         q = np.stack([get(c) for c in joints], axis=1)
         v = np.stack([get("d" + c) for c in joints], axis=1) if "d" + joints[0] in cells else None
         T = np.stack([np.stack([get(f"T{j}_{k}") for j in (1, 2, 3)]) for k in range(1, S + 1)], axis=-1)
+        Tm = np.stack([np.stack([get(f"Tm{j}_{k}") for j in (1, 2, 3)]) for k in range(1, S + 1)], axis=-1) \
+            if has_motor else T
         delta = np.stack([np.stack([get(f"d{j}_{k}") for j in (1, 2, 3)]) for k in range(1, S + 1)], axis=-1)
         taut_text = np.stack([cells[f"pair_{k}"] for k in range(1, S + 1)], axis=1)
         taut = taut_sets.from_text(taut_text) if summary["model"] != "kinematic" else None
@@ -281,7 +300,8 @@ class Solution:
         return cls(summary["model"], get("t"), q, np.moveaxis(T, 0, 1), np.moveaxis(delta, 0, 1), taut,
                    cells["status"], params=params, tip=tip, v=v, angle_error=get("angle_error"),
                    task_error=get("task_error") if task_unit is not None else None, task_unit=task_unit,
-                   body_wrench=wrench, source=summary.get("trajectory"), summary=summary)
+                   body_wrench=wrench, source=summary.get("trajectory"), summary=summary,
+                   motor_tensions=np.moveaxis(Tm, 0, 1))
 
 
 def default_instants(t):

@@ -35,7 +35,7 @@ def cycle_setpoints(solution, rate=None, with_taut=False):
     if rate is not None:
         module.can.rate_hz = rate
         module.can.validate()
-    tension = np.where(np.isfinite(solution.T), solution.T, 0.0)
+    tension = np.where(np.isfinite(solution.motor_tensions), solution.motor_tensions, 0.0)  # what the motors hold
     t, delta, T, taut = module.resample(solution.t, solution.delta, tension, solution.taut_sets)
     setpoints = module.setpoints(t, delta, T, taut)
     return (setpoints, taut) if with_taut else setpoints

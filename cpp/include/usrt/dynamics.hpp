@@ -51,7 +51,8 @@ class DaeModel {
   // The state made consistent with its differential part (q, v and the body's pose and
   // twist): the tensions (and the body's acceleration) in y, and y', from the block system
   // [M J_t^T; J_t 0] [v'; T_t] = [Q - h; stabilised cable accelerations] (with a floating
-  // body, M and the unknowns extended by the base's acceleration). False if singular.
+  // body, M and the unknowns extended by the base's acceleration; with cable friction, J_f^T
+  // in the top right block, at the rates J v). False if singular.
   bool consistent_state(const CableTargets* targets, const TautSets& taut, VectorX& y, VectorX& yp);
 
   // Velocity after the taut cables snap to their commanded rates (a plastic impact of
@@ -68,12 +69,16 @@ class DaeModel {
   void system_matrices(MatrixX& M, MatrixX& J);
   // the floating body's twist in data()'s base, its accelerations zero
   void moving_body(const VectorX& y);
+  // with cable friction, J_f (the chord tensions' joint rows) over the system's velocities at
+  // the cable rates `rate`, its base columns zero (the cables' forces on the base are internal);
+  // nullptr without. Needs forward_position.
+  const MatrixX* friction_jacobian(const MatrixX& rate);
 
   const TailModel& model_;
   TailDae dae_;
   std::optional<FloatingBody> body_;
   BaseDerivatives base_derivatives_;
-  MatrixX M_, J_, M_system_, J_system_;
+  MatrixX M_, J_, Jf_, M_system_, J_system_, Jf_system_;
   MatrixX delta_, rate_, accel_;  // the taut cables' motion at the last residual()
   MatrixX last_jac_, d_dyp_;      // the last jacobian() and its dF/dy'
   double last_cj_ = 0;

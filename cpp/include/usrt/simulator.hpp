@@ -51,6 +51,7 @@ struct SimulationResult {
   VectorX t;                  // outputs x 1
   MatrixX q, v, vdot;         // outputs x nq
   MatrixX T, delta;           // outputs x 3 n_segments, [segment][cable]; T = 0 on slack cables
+  MatrixX motor_T;            // outputs x 3 n_segments, N, at the motors (= T without cable friction)
   Eigen::MatrixXi taut;       // outputs x n_segments masks
   MatrixX body_wrench;        // outputs x 6, the tail's [F_b; M_b] on the body (body_wrench.hpp)
   // the body's (or the moving base's) pose and twist, BodyState's conventions: outputs x 3,

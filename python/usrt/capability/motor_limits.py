@@ -8,12 +8,6 @@ import numpy as np
 CONSTRAINTS = ("torque", "speed", "acceleration", "position", "stop")
 
 
-def motor_tension(T):
-    """The tension each motor holds, (samples, 3, n_segments) N, from the cables' tie-off
-    tensions T: without friction along the routing holes the two are equal."""
-    return T
-
-
 def _per_motor(module, a):
     """(samples, motors) of a (samples, 3, n_segments) cable array, in the module's motor order."""
     return np.stack([a[:, m.cable - 1, m.segment - 1] for m in module.motors], axis=1)
@@ -25,17 +19,18 @@ def bend_angles(q, n_links):
     return np.arccos(np.clip(np.cos(q[:, :n_links]) * np.cos(q[:, n_links:]), -1.0, 1.0))
 
 
-def usage(module, beta_lim, delta, delta_rate, delta_acc, T, q):
+def usage(module, beta_lim, delta, delta_rate, delta_acc, motor_T, q):
     """Per constraint, ``{"fraction": largest value / limit, "motor": its motor's name or
     the joint "joint N", "value": the value, "limit": the limit, "unit"}``.
 
     delta, delta_rate, delta_acc: the commanded cable displacements (m) and their rates
-    (m/s, m/s^2), T the tie-off tensions (N), all (samples, 3, n_segments); q (samples,
-    nq) the achieved joint angles.
+    (m/s, m/s^2), motor_T the tensions the motors pull (N: the tie-off tensions through the
+    routing holes' friction, a run's ``motor_tensions``), all (samples, 3, n_segments); q
+    (samples, nq) the achieved joint angles.
     """
     radius = np.array([m.spool_radius for m in module.motors])
     gear = np.array([m.gear_ratio for m in module.motors])
-    torque = np.abs(_per_motor(module, motor_tension(T))) * radius / gear
+    torque = np.abs(_per_motor(module, motor_T)) * radius / gear
     speed = np.abs(_per_motor(module, delta_rate)) * gear / radius
     acceleration = np.abs(_per_motor(module, delta_acc)) * gear / radius
     position = np.abs(_per_motor(module, delta) * np.array([m.counts_per_metre() for m in module.motors]))

@@ -81,7 +81,8 @@ def simulate(tail, module, frequency_hz, direction, amplitude, cycles=Cycles(), 
     q_des, delta, rate, acc = commanded(tail, frequency_hz, direction, amplitude, cycles, t)
     trajectory = _core.Trajectory(t, delta_des=delta)
     res = tail.simulate(trajectory, t, options=options)
-    used = motor_limits.usage(module, tail.params.beta_lim, delta, rate, acc, np.asarray(res.T), np.asarray(res.q))
+    used = motor_limits.usage(module, tail.params.beta_lim, delta, rate, acc, np.asarray(res.motor_tensions),
+                              np.asarray(res.q))
     window = t >= t[-1] - cycles.measure * period - 1e-12
     W = np.asarray(res.body_wrench)[window]
     dM = W[:, 3:] - W[:, 3:].mean(axis=0)
