@@ -5,7 +5,8 @@ import pytest
 
 import usrt
 from usrt.control import ActuationModule
-from usrt.control.dynamic_plan import dynamic_setpoints, model_response, plan_dynamic_feed_forward
+from usrt.control.actuation_module import SetpointLimitError
+from usrt.control.dynamic_plan import DynamicPlan, dynamic_setpoints, limited_step, model_response, plan_dynamic_feed_forward
 from usrt.control.shape_feedback import ShapeFeedback
 from usrt.errors import InputError
 
@@ -54,3 +55,25 @@ def test_a_rigid_model_is_refused(tail):
     tc, qc, fb, u0 = static_plan(tail, module)
     with pytest.raises(InputError, match=r"\[control\] cable_stiffness"):
         plan_dynamic_feed_forward(fb, tc, u0, None)
+
+
+def test_a_step_beyond_an_acceleration_limit_is_eased_only_where_it_breaks_it(tail):
+    module = ActuationModule().validate()
+    tc, qc, fb, u0 = static_plan(tail, module)
+    T = np.zeros_like(u0)
+    # a uniform pay-out everywhere (no speed or acceleration) and one sharp kink at sample 60
+    # of segment 1's cable 1: alone it takes that motor beyond its acceleration limit
+    step = np.full_like(u0, 1e-4)
+    step[60, 0, 0] += 0.05
+    plan = DynamicPlan(tc, u0, T, qc)
+    with pytest.raises(SetpointLimitError):
+        dynamic_setpoints(module, DynamicPlan(tc, u0 + step, T, qc))
+    trial = limited_step(module, plan, step, width=21)
+    dynamic_setpoints(module, DynamicPlan(tc, trial, T, qc))  # within every limit
+    done = trial - u0
+    # every other cable, and this one away from the kink, takes the whole step (the kink's
+    # acceleration, a central difference of a central difference, reaches two samples either side)
+    assert np.allclose(np.delete(done.reshape(len(tc), -1), 0, axis=1), 1e-4, rtol=1e-12, atol=0)
+    far = np.abs(np.arange(len(tc)) - 60) >= 21 + 2
+    assert np.allclose(done[far, 0, 0], step[far, 0, 0], rtol=1e-12, atol=0)
+    assert 0 < done[60, 0, 0] < 0.5 * step[60, 0, 0]

@@ -108,18 +108,36 @@ def plan_dynamic_feed_forward(feedback, t, u0, stiffness, damping=50.0, toe_tens
         half = smoothing // 2
         padded = np.pad(step, ((half, half), (0, 0), (0, 0)), mode="edge")
         step = np.apply_along_axis(lambda x: np.convolve(x, kernel, mode="valid"), 0, padded)
-        # the step, halved until the commands stay within the motors' limits (at most six times: the
-        # learning goes on from commands beyond them, which are never kept, and may come back within)
-        for _ in range(6):
-            trial = u + gain * step
-            if within_limits(feedback.module, DynamicPlan(t, trial, T, q)):
-                break
-            step *= 0.5
-        u = trial
+        u = limited_step(feedback.module, DynamicPlan(t, u, T, q), gain * step, smoothing)
     if plan is None:
         raise InputError("dynamic plan: the static plan's commands are beyond a motor's limits already")
     plan.tip_rms = history
     return plan
+
+
+def limited_step(module, plan, step, width, passes=40):
+    """plan.u + step, the step eased out around each sample and motor where it would take
+    a command beyond a motor's limit (halved there over a cosine bump of ``width`` samples
+    either side, pass after pass) -- halving it everywhere for a limit at one sample would
+    stall the learning on every other. Where it cannot be brought within the limits (a
+    torque limit, or commands beyond them already), the learning goes on from commands
+    beyond them: they are never kept, and may come back within."""
+    scale = np.ones_like(step)
+    index = {m.name: m for m in module.motors}
+    n = np.arange(len(plan.t))
+    for _ in range(passes):
+        trial = plan.u + scale * step
+        try:
+            dynamic_setpoints(module, DynamicPlan(plan.t, trial, plan.T, plan.q))
+            return trial
+        except SetpointLimitError as e:
+            if e.sample is None or e.motor not in index:
+                scale *= 0.5
+                continue
+            m = index[e.motor]
+            bump = 0.5 * (1 + np.cos(np.pi * np.clip((n - e.sample) / width, -1, 1)))
+            scale[:, m.cable - 1, m.segment - 1] *= 1 - 0.5 * bump
+    return trial
 
 
 def within_limits(module, plan):
