@@ -76,3 +76,16 @@ def realtime_priority():
 
 RT_PRIORITY = realtime_priority()
 RT_ARGS = ["--rt-priority", str(RT_PRIORITY)] if RT_PRIORITY is not None else []
+
+
+def assert_cables_hold(tail, q_des, res, tol=1e-6):
+    """At every output of a run along q_des (outputs at its samples): each taut cable at its
+    prescribed displacement and pulling, each slack one paid out (not stretched) and without
+    tension; displacements from the kinematics of the run's shapes."""
+    S = tail.n_segments
+    des = np.array([tail.cable_displacements(x) for x in q_des])
+    act = np.array([tail.cable_displacements(x) for x in res.q])
+    taut = np.array([[[j + 1 in sets[k] for k in range(S)] for j in range(3)] for sets in res.taut])
+    assert np.abs(act - des)[taut].max() < tol
+    assert (act - des)[~taut].max() < tol
+    assert res.T[taut].min() > -tol and np.abs(res.T[~taut]).max() == 0.0

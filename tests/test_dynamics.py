@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import usrt
-from helpers import EXAMPLES, sweep_q
+from helpers import EXAMPLES, assert_cables_hold, sweep_q
 
 
 def no_damping(**kw):
@@ -231,6 +231,20 @@ def test_one_switch_at_the_right_time():
     slope = (T1[-1] - T1[-2]) / (dense[-1] - dense[-2])
     crossing = dense[-1] - T1[-1] / slope
     assert abs(crossing - te) < 1e-4
+
+
+def test_gravity_taken_away_at_once_releases_and_takes_up_cables():
+    """On a fixed base without gravity, started from the shape at rest under gravity: the
+    load changes at once, cables release and take up again (impacts) and every switch is
+    judged after its impact, so the run goes on to the end with every cable pulling or paid out."""
+    t, q = sweep_q()
+    rest = usrt.Tail().solve_static(usrt.Tail().cable_displacements(q[0]))
+    weightless = usrt.Tail(usrt.Parameters(g=0.0))
+    res = weightless.simulate(usrt.Trajectory(t, q_des=q), t, q0=rest.q)
+    assert res.t[-1] == t[-1]
+    reasons = [e["reason"] for e in res.events if e["t"] < 0.03]
+    assert "tension" in reasons and "stretch" in reasons
+    assert_cables_hold(weightless, q, res)
 
 
 def test_progress_callback_reports_every_output():

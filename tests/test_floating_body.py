@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import usrt
+from helpers import assert_cables_hold, sweep_q
 from momentum import system
 
 BENT = np.r_[np.full(6, 0.25), np.full(6, -0.1)]
@@ -121,3 +122,16 @@ def test_bad_bodies_are_refused(tail):
         tail.simulate_passive(BENT, np.zeros(12), 0.1, body=robot(), base=usrt.BaseMotion.still())
     with pytest.raises(ValueError, match="not a unit quaternion"):
         usrt.BodyState(orientation=[1.0, 0.1, 0, 0])
+
+
+def test_the_reference_sweep_on_a_body_released_rolled(tail):
+    """Released rolled 0.3 rad, the tail's load changes at once: within 13 ms segment 1
+    releases its cables (all of them once) and takes them up again (impacts), one switch
+    after another; every switch is judged after its impact, so the run goes on to the end
+    with every cable pulling or paid out."""
+    t, q = sweep_q()
+    res = tail.simulate(usrt.Trajectory(t, q_des=q), t, body=robot(), body_state=usrt.BodyState(rpy=(0.3, 0, 0)))
+    assert res.t[-1] == t[-1]
+    early = [(e["reason"], e["to"]) for e in res.events if e["t"] < 0.013 and e["segment"] == 1]
+    assert len(early) >= 4 and ("tension", ()) in early and ("stretch", (1,)) in early
+    assert_cables_hold(tail, q, res)
