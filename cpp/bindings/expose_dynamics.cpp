@@ -265,10 +265,10 @@ reached are present.
             for (const SwitchEvent& e : s.r.events) events.append(py::make_tuple(e.t, e.segment, e.from, e.to, e.reason));
             return py::make_tuple(s.r.t, s.r.q, s.r.v, s.r.T, s.r.delta, s.r.taut, events, stats_tuple(s.r.stats),
                                   s.r.outputs, s.n_segments, s.partial, s.r.body_wrench, s.r.body_position,
-                                  s.r.body_orientation, s.r.body_velocity, s.r.body_angular_velocity);
+                                  s.r.body_orientation, s.r.body_velocity, s.r.body_angular_velocity, s.r.vdot);
           },
           [](const py::tuple& t) {
-            cv::check_state(t, 16, "SimulationResult");
+            cv::check_state(t, 17, "SimulationResult");
             PySimulation s{SimulationResult(), t[9].cast<int>(), t[10].cast<bool>()};
             s.r.t = t[0].cast<VectorX>(), s.r.q = t[1].cast<MatrixX>(), s.r.v = t[2].cast<MatrixX>();
             s.r.T = t[3].cast<MatrixX>(), s.r.delta = t[4].cast<MatrixX>(), s.r.taut = t[5].cast<Eigen::MatrixXi>();
@@ -280,7 +280,7 @@ reached are present.
             s.r.stats = stats_of(t[7].cast<py::tuple>()), s.r.outputs = t[8].cast<int>();
             s.r.body_wrench = t[11].cast<MatrixX>(), s.r.body_position = t[12].cast<MatrixX>();
             s.r.body_orientation = t[13].cast<MatrixX>(), s.r.body_velocity = t[14].cast<MatrixX>();
-            s.r.body_angular_velocity = t[15].cast<MatrixX>();
+            s.r.body_angular_velocity = t[15].cast<MatrixX>(), s.r.vdot = t[16].cast<MatrixX>();
             return s;
           }));
 
