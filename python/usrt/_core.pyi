@@ -1,11 +1,11 @@
 """
-USRT engine: kinematics, loads, mass matrix, statics, spring design, dynamics, the elastic-cable plant.
+USRT engine: kinematics, loads, mass matrix, the tail on a robot body, statics, spring design, dynamics, the elastic-cable plant.
 """
 from __future__ import annotations
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DEFAULT_K_CP', 'ElasticPlant', 'Parameters', 'ReadOnlyParameters', 'SimulationOptions', 'SimulationResult', 'SingularBalanceError', 'StaticOptions', 'StaticResult', 'StaticTrajectory', 'Tail', 'Trajectory', 'prescribed_tensions', 'sundials_version', 'zero_actuation']
+__all__: list[str] = ['BaseMotion', 'BasePose', 'Body', 'BodyState', 'DEFAULT_K_CP', 'ElasticPlant', 'Parameters', 'ReadOnlyParameters', 'SimulationOptions', 'SimulationResult', 'SingularBalanceError', 'StaticOptions', 'StaticResult', 'StaticTrajectory', 'Tail', 'Trajectory', 'prescribed_tensions', 'sundials_version', 'zero_actuation']
 class Parameters:
     """
     Physical parameters of a USRT (docs/model.md section 4), SI units, with its defaults.
@@ -427,6 +427,14 @@ class Tail:
         """
         h(q, qd), (nq,), N m: the inertia rows are -(M qdd + h).
         """
+    def body_wrench(self, q: typing.Any, v: typing.Any = None, vdot: typing.Any = None, base: typing.Any = None, t: typing.Any = None) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The force and moment the tail exerts on the body that carries it (docs/model.md section 8),
+        [F_x, F_y, F_z, M_x, M_y, M_z] in N and N m, about o_1 in base axes: (6,) for q (nq,), or
+        (n, 6) for q (n, nq). v and vdot (rad/s, rad/s^2; default zero: statics, the weight and its
+        moment) are the joint velocities and accelerations. base: a BasePose, or a BaseMotion taken
+        at t (s; one time per row of q); default the still, level base.
+        """
     def cable_displacements(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
         delta (3, n_segments), m: growth of each cable's path (> 0: the motor pays out).
@@ -455,9 +463,9 @@ class Tail:
         """
         Gravity rows (nq,), N m.
         """
-    def joint_equations(self, q: typing.Any, qd: typing.Any, qdd: typing.Any, T: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+    def joint_equations(self, q: typing.Any, qd: typing.Any, qdd: typing.Any, T: typing.Any, base: typing.Any = None) -> numpy.typing.NDArray[numpy.float64]:
         """
-        Residual of the joint equations (nq,), N m: gravity + springs + damping + stop + cables + inertia, projected on the pitch and yaw axes (rows ordered like q). T (3, n_segments), N.
+        Residual of the joint equations (nq,), N m: gravity + springs + damping + stop + cables + inertia, projected on the pitch and yaw axes (rows ordered like q). T (3, n_segments), N. base: the BasePose of a moving or tilted base (default the still, level one): its gravity and motion enter gravity and inertia.
         """
     def kinematics(self, q: typing.Any) -> dict:
         """
@@ -475,18 +483,23 @@ class Tail:
         """
         Gravity + extension + compression spring + stop potential, J.
         """
-    def simulate(self, trajectory: Trajectory, t_out: typing.Any, q0: typing.Any = None, v0: typing.Any = None, options: typing.Any = None, progress: typing.Any = None) -> typing.Any:
+    def simulate(self, trajectory: Trajectory, t_out: typing.Any, q0: typing.Any = None, v0: typing.Any = None, options: typing.Any = None, progress: typing.Any = None, base: typing.Any = None, body: typing.Any = None, body_state: typing.Any = None) -> typing.Any:
         """
         Dynamic response to a prescribed Trajectory, output at t_out (within the trajectory).
         Without q0 the run starts from the static solution at t_out[0] at rest (v0 = 0 unless
         given). progress(done, total) is called after each output time. Raises SimulationError
         (with .t, .flag, .partial) if IDA fails.
+        
+        The tail stands on the fixed, level base unless base (a BaseMotion covering t_out) moves it
+        as prescribed, or body (a Body) carries it in flight from body_state (a BodyState; default
+        level and at rest at the origin). The static start then sees gravity in the base's
+        orientation at t_out[0].
         """
-    def simulate_passive(self, q0: typing.Any, v0: typing.Any, t_end: typing.SupportsFloat | typing.SupportsIndex, t_out: typing.Any = None, options: typing.Any = None) -> typing.Any:
+    def simulate_passive(self, q0: typing.Any, v0: typing.Any, t_end: typing.SupportsFloat | typing.SupportsIndex, t_out: typing.Any = None, options: typing.Any = None, base: typing.Any = None, body: typing.Any = None, body_state: typing.Any = None) -> typing.Any:
         """
-        The tail without cables from (q0, v0) at t = 0, output at t_out (default 101 times up to t_end).
+        The tail without cables from (q0, v0) at t = 0, output at t_out (default 101 times up to t_end); base, body and body_state as in simulate.
         """
-    def solve_static(self, delta_des: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None) -> StaticResult:
+    def solve_static(self, delta_des: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None, base: typing.Any = None) -> StaticResult:
         """
         Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
         
@@ -499,11 +512,13 @@ class Tail:
         (delta(q) <= delta_des). With taut (one tuple of cable numbers per
         segment, e.g. ((1, 2), (2, 3)); (3,), () or (1, 2, 3) too) only that choice is solved and
         result.physical says whether it holds.
-        q0 (nq,) and T0 (3, n_segments) are the initial guess.
+        q0 (nq,) and T0 (3, n_segments) are the initial guess. base: a still, tilted base (a
+        BasePose or BaseMotion.still): statics sees its gravity direction; a base that moves is
+        refused (ValueError).
         """
-    def solve_unloaded(self, q0: typing.Any = None) -> StaticResult:
+    def solve_unloaded(self, q0: typing.Any = None, base: typing.Any = None) -> StaticResult:
         """
-        Equilibrium with all tensions zero: the 2n joint rows in q.
+        Equilibrium with all tensions zero: the 2n joint rows in q; base a still, tilted base as in solve_static.
         """
     def spring_forces(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
@@ -517,13 +532,14 @@ class Tail:
         """
         d(static_forces)/dq at fixed T, (nq, nq): the Newton Jacobian block.
         """
-    def static_trajectory(self, delta_des_seq: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None) -> StaticTrajectory:
+    def static_trajectory(self, delta_des_seq: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None, base: typing.Any = None) -> StaticTrajectory:
         """
         Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches the
         taut sets; each later step starts from the previous converged one and changes the set
         where a taut cable would push (it hands over to the slack one) or a slack one would
         stretch. Failed steps are NaN with their status. q0, T0 and taut (the last step of an
-        earlier call) continue a trajectory without a new search.
+        earlier call) continue a trajectory without a new search. base: a still, tilted base, as
+        in solve_static.
         """
     @property
     def n_links(self) -> int:
@@ -539,6 +555,138 @@ class Tail:
         """
         A copy of the parameters, read-only (ReadOnlyParameters): to change one, build a new tail from a changed copy, p = tail.params.copy(); p.g = 0.0; usrt.Tail(p).
         """
+class BasePose:
+    """
+    The base's pose and motion at one instant (docs/model.md section 8): orientation R_b
+    (world <- base) as a unit quaternion (w, x, y, z) -- or rpy, the robot's roll, pitch,
+    yaw in rad, R_b = Rx(yaw) Ry(pitch) Rz(roll) -- position and velocity of o_1 (m, m/s,
+    world axes), and in base axes its acceleration A = R_b^T p_b'' (m/s^2), angular velocity
+    Omega (rad/s) and angular acceleration (rad/s^2). All zero (and level) by default.
+    """
+    def __init__(self, *, orientation: typing.Any = None, rpy: typing.Any = None, position: typing.Any = None, velocity: typing.Any = None, acceleration: typing.Any = None, angular_velocity: typing.Any = None, angular_acceleration: typing.Any = None) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def acceleration(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) m/s^2, A = R_b^T p_b'', base axes
+        """
+    @property
+    def angular_acceleration(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) rad/s^2, base axes
+        """
+    @property
+    def angular_velocity(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) rad/s, Omega, base axes
+        """
+    @property
+    def orientation(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (4,) unit quaternion w, x, y, z of R_b (world <- base)
+        """
+    @property
+    def position(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) m, o_1 in the world
+        """
+    @property
+    def rotation(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, 3) R_b, world <- base
+        """
+    @property
+    def rpy(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) rad, the orientation's roll, pitch, yaw (pitch within +-90 degrees)
+        """
+    @property
+    def velocity(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) m/s, world axes
+        """
+class BaseMotion:
+    """
+    A prescribed motion of the base (docs/model.md section 8): samples at t (s, increasing) of
+    the position of o_1 (n, 3) m in the world (default: the origin throughout) and the
+    orientation, as unit quaternions w, x, y, z (n, 4), sign-continuous, or as roll, pitch,
+    yaw (n, 3) rad (see BasePose). Interpolated C2: each position coordinate and each
+    quaternion component by a not-a-knot cubic spline, the quaternion projected back onto the
+    unit sphere; Omega, Omega' and A are that interpolant's derivatives in closed form.
+    Consecutive orientations may differ by at most 90 degrees.
+    """
+    @staticmethod
+    def still(*, rpy: typing.Any = None, orientation: typing.Any = None, position: typing.Any = None) -> BaseMotion:
+        """
+        A base held still (tilted by rpy or orientation) at any time.
+        """
+    def __init__(self, t: typing.Any, *, position: typing.Any = None, orientation: typing.Any = None, rpy: typing.Any = None) -> None:
+        ...
+    def at(self, t: typing.SupportsFloat | typing.SupportsIndex) -> BasePose:
+        """
+        The BasePose at t (s).
+        """
+    @property
+    def is_still(self) -> bool:
+        """
+        no rotation and no acceleration (held still, or moving uniformly): what statics takes
+        """
+    @property
+    def t_begin(self) -> float:
+        """
+        s; -inf for a still base
+        """
+    @property
+    def t_end(self) -> float:
+        """
+        s; inf for a still base
+        """
+class Body:
+    """
+    A rigid body carrying the tail (docs/model.md section 8): mass (kg), inertia (3, 3) about
+    its centre of mass in base axes (kg m^2; a (3,) array is the diagonal), com (3,) the
+    centre of mass in base axes from o_1 (m).
+    """
+    def __init__(self, mass: typing.SupportsFloat | typing.SupportsIndex, inertia: typing.Any, com: typing.Any = None) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def com(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def inertia(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def mass(self) -> float:
+        ...
+class BodyState:
+    """
+    A floating body's pose and twist, those of the base frame: position of o_1 (m, world),
+    orientation (unit quaternion w, x, y, z, or rpy as in BasePose), velocity of o_1 (m/s,
+    world axes; MuJoCo's free-joint convention) and angular velocity (rad/s, base axes).
+    """
+    def __init__(self, *, position: typing.Any = None, orientation: typing.Any = None, rpy: typing.Any = None, velocity: typing.Any = None, angular_velocity: typing.Any = None) -> None:
+        ...
+    @property
+    def angular_velocity(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def orientation(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def position(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def rpy(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) rad, the orientation's roll, pitch, yaw (as BasePose.rpy)
+        """
+    @property
+    def velocity(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
 class StaticOptions:
     """
     Newton settings of the static solver.
@@ -581,7 +729,7 @@ class StaticResult:
     Answer of a static solve. q, T and delta are NaN unless converged: an unconverged
     iterate is never returned as an answer; status, residual and message say what happened.
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], float, list[int], bool, int, int, int, float, str, bool]:
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], float, list[int], bool, int, int, int, float, str, bool, numpy.typing.NDArray[numpy.float64]]:
         ...
     def __repr__(self) -> str:
         ...
@@ -591,6 +739,11 @@ class StaticResult:
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         (3, n_segments) cable tensions, N; 0 for slack cables
+        """
+    @property
+    def body_wrench(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (6,) the tail's force (N) and moment (N m) on the base about o_1, base axes: its weight and the weight's moment (docs/model.md section 8); NaN unless converged
         """
     @property
     def converged(self) -> bool:
@@ -648,7 +801,7 @@ class StaticTrajectory:
     """
     Per-step answers of Tail.static_trajectory; NaN on failed steps.
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list[int], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], int, int]:
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list[int], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
         ...
     def __len__(self) -> int:
         ...
@@ -660,6 +813,11 @@ class StaticTrajectory:
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         (steps, 3, n_segments) N
+        """
+    @property
+    def body_wrench(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps, 6) the tail's force (N) and moment (N m) on the base, as StaticResult.body_wrench
         """
     @property
     def converged(self) -> numpy.typing.NDArray[numpy.bool]:
@@ -703,6 +861,10 @@ class Trajectory:
         ...
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def evaluate(self, t: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+        """
+        The interpolant and its first two time derivatives at t: three (len(t), channels) arrays (q_des, its rate and acceleration; or delta_des, flattened [segment][cable], and its derivatives).
+        """
     @property
     def delta_des(self) -> typing.Any:
         """
@@ -761,12 +923,16 @@ class SimulationOptions:
         ...
 class SimulationResult:
     """
-    Output of a dynamic run at the requested times: t (N,), q and v (N, nq), T and delta
+    Output of a dynamic run at the requested times: t (N,), q, v and vdot (N, nq), T and delta
     (N, 3, n_segments; T = 0 on slack cables), taut (per output, the taut cables of each
-    segment as in StaticResult.taut), events (switches), stats. partial is True on the result carried
-    by a SimulationError: only the rows reached are present.
+    segment as in StaticResult.taut), body_wrench (N, 6: the tail's force and moment on the
+    body, as Tail.body_wrench), events (switches), stats. On a moving base or a floating body,
+    body_position (N, 3), body_orientation (N, 4; w, x, y, z), body_velocity (N, 3) and
+    body_angular_velocity (N, 3) are its pose and twist (BodyState's conventions; None on the
+    fixed base). partial is True on the result carried by a SimulationError: only the rows
+    reached are present.
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list, tuple, int, int, bool]:
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list, tuple, int, int, bool, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
         ...
     def __len__(self) -> int:
         ...
@@ -777,6 +943,31 @@ class SimulationResult:
     @property
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
+    @property
+    def body_angular_velocity(self) -> typing.Any:
+        """
+        (N, 3) rad/s, base axes; None on the fixed base
+        """
+    @property
+    def body_orientation(self) -> typing.Any:
+        """
+        (N, 4) unit quaternions w, x, y, z of R_b; None on the fixed base
+        """
+    @property
+    def body_position(self) -> typing.Any:
+        """
+        (N, 3) m, o_1 in the world; None on the fixed base
+        """
+    @property
+    def body_velocity(self) -> typing.Any:
+        """
+        (N, 3) m/s, of o_1, world axes; None on the fixed base
+        """
+    @property
+    def body_wrench(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (N, 6) [F_b; M_b], N and N m, about o_1 in base axes
+        """
     @property
     def delta(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
@@ -803,6 +994,11 @@ class SimulationResult:
     @property
     def v(self) -> numpy.typing.NDArray[numpy.float64]:
         ...
+    @property
+    def vdot(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (N, nq) rad/s^2, the joint accelerations
+        """
 class ElasticPlant:
     """
     The tail behind elastic, unilateral cables: u, the length each motor has paid out (m),
