@@ -59,11 +59,13 @@ def _client(workers, scheduler):
 
 def local_cluster(workers=None):
     """The LocalCluster the runs go to without a scheduler: ``workers`` processes (default
-    one per core) of one thread each (the engine runs a task on one core), no dashboard."""
+    one per core) of one thread each (the engine runs a task on one core), no dashboard. The
+    scheduler's HTTP server (health, metrics) still starts: on a free local port, since its
+    default, 8787, may be another cluster's (Dask then warns and moves)."""
     from dask.distributed import LocalCluster
 
     return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                        dashboard_address=None)
+                        dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
 
 
 def run_all(fn, tasks, workers=None, scheduler=None, progress=None):
