@@ -104,6 +104,11 @@ class TailPlant:
         return (["t", "t_trajectory"] + [f"phi{i}" for i in range(1, n + 1)] + [f"theta{i}" for i in range(1, n + 1)] +
                 [f"T{j}_{k}" for k in range(1, self.tail.n_segments + 1) for j in (1, 2, 3)])
 
+    def units(self):
+        """The unit of each :meth:`header` column (plant.csv's units row)."""
+        n = self.tail.n_links
+        return ["s", "s"] + ["rad"] * (2 * n) + ["N"] * (3 * self.tail.n_segments)
+
     def rows(self, t_offset=None):
         """plant.csv rows; ``t_trajectory`` is the module time less ``t_offset`` (the time
         the first streamed sample was reached), blank without one."""

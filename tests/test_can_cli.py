@@ -1,7 +1,6 @@
 """usrt-run --can and usrt-firmware-sim from the command line (in-process, except where
 the process itself -- its signals, another process on the bus -- is what is tested)."""
 
-import csv
 import json
 import math
 import os
@@ -47,8 +46,7 @@ def test_streams_the_sweep_to_the_simulated_module(tmp_path):
     assert summary["interface"] == "virtual" and "fault" not in summary
     assert summary["bus_load_percent"] == pytest.approx(42.265)
     assert summary["max_following_error_counts"] < 150
-    with open(tmp_path / "can_log.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = csv_rows(tmp_path / "can_log.csv")
     assert len(rows) == 6 * summary["cycles"]
     streamed = [r for r in rows if r["phase"] == "stream"]
     assert len(streamed) == 6 * 126  # 0.5 s at 250 Hz, both ends
@@ -64,8 +62,7 @@ def test_a_fault_stops_the_run_and_keeps_the_log(tmp_path):
     assert "drive 2 (m2): EMCY 0x2310" in p.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())["can"]
     assert summary["fault"]["node"] == 2 and summary["fault"]["cycle"] == 250
-    with open(tmp_path / "can_log.csv") as f:
-        cycles = {int(r["cycle"]) for r in csv.DictReader(f)}
+    cycles = {int(r["cycle"]) for r in csv_rows(tmp_path / "can_log.csv")}
     assert cycles == set(range(summary["cycles"])) and 250 in cycles
 
 
@@ -332,8 +329,7 @@ def test_torque_saturation_is_counted_and_reported(tmp_path, capsys):
     tmp_path = tmp_path / "out"
     out = capsys.readouterr().out
     c = json.loads((tmp_path / "summary.json").read_text())["can"]
-    with open(tmp_path / "can_log.csv") as f:
-        from_log = saturated(list(csv.DictReader(f)), LOW_TORQUE_LIMIT)
+    from_log = saturated(csv_rows(tmp_path / "can_log.csv"), LOW_TORQUE_LIMIT)
     sat = c["torque_saturation"]
     assert sat["torque_actual"] == from_log and sum(from_log.values()) > 60  # the fast sweep saturates
     assert sat["streamed_samples"] == 126 and sat["refused"] is False
@@ -352,8 +348,7 @@ def test_refused_saturation_stops_the_run_at_the_first_saturated_sample(tmp_path
                      r"\(\[can\] refuse_torque_saturation\)", err)
     c = json.loads((tmp_path / "summary.json").read_text())["can"]
     assert set(c["drive_states"].values()) == {"SWITCH ON DISABLED"}
-    with open(tmp_path / "can_log.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = csv_rows(tmp_path / "can_log.csv")
     # the cycle that read the first torque at the limit quick-stopped (its row's phase is "stopping")
     at_limit = lambda r: r["torque_actual_Nm"] and abs(float(r["torque_actual_Nm"])) >= LOW_TORQUE_LIMIT - 0.25e-3
     assert not any(at_limit(r) for r in rows if r["phase"] == "stream")
@@ -446,8 +441,7 @@ def test_a_signal_while_streaming_stops_and_disables_every_drive(signals, code, 
     fault = summary["fault"]
     assert fault["signal"] == signals[0] and fault["node"] is None
     assert set(summary["drive_states"].values()) == {"SWITCH ON DISABLED"}
-    with open(out / "can_log.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = csv_rows(out / "can_log.csv")
     assert not (out / "can_log.partial.csv").exists() and staged_log(out) is None
     last = {r["motor"]: r for r in rows}  # each node's last row: what it was last sent and last said
     assert {r["controlword"] for r in last.values()} == {"0x0000"}
@@ -472,8 +466,7 @@ def test_a_killed_run_keeps_its_log_up_to_the_last_cycle(tmp_path):
     p.communicate(timeout=30)
     assert p.returncode == -signal.SIGKILL
     assert not out.exists()
-    with open(staged_log(out)) as f:
-        rows = list(csv.DictReader(f))
+    rows = csv_rows(staged_log(out))
     cycles = [int(r["cycle"]) for r in rows]
     assert cycles == [k for k in range(cycles[-1] + 1) for _ in range(6)]  # every cycle, every motor, in order
     assert all(r["state"] for r in rows) and "stream" in {r["phase"] for r in rows}
@@ -526,8 +519,7 @@ def test_the_max_following_error_counts_the_faulting_sample(tmp_path, capsys):
     assert in_process("--can", "--sim", "--module", str(tmp_path / "m.toml"), "--out", str(tmp_path / "o"),
                       "--quiet") == 1
     c = json.loads((tmp_path / "o" / "summary.json").read_text())["can"]
-    with open(tmp_path / "o" / "can_log.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = csv_rows(tmp_path / "o" / "can_log.csv")
     at_fault = [abs(int(r["following_error_counts"])) for r in rows
                 if int(r["cycle"]) == c["fault"]["cycle"] and r["following_error_counts"]]
     streamed = [abs(int(r["following_error_counts"])) for r in rows
@@ -577,8 +569,7 @@ def test_a_solution_streams_from_python(tmp_path):
     finally:
         stream.close()
     assert failure is None and section["cycles"] > 126 and section["mode"] == "lockstep"
-    with open(tmp_path / "can_log.csv") as f:
-        assert sum(r["phase"] == "stream" for r in csv.DictReader(f)) == 6 * 126
+    assert sum(r["phase"] == "stream" for r in csv_rows(tmp_path / "can_log.csv")) == 6 * 126
 
 
 def main_in_process(*args):

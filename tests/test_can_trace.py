@@ -1,16 +1,15 @@
 """--can-trace records every frame of a CAN run in a standard trace file (python-can's
 Logger, the format by the extension); usrt-can-replay plays it back into the controller
-with the run's setpoints: the same can_log.csv, byte for byte from a lockstep run, every
-column but the times from a real-time one; a controller that parts ways with the trace
-is stopped at the first frame that differs, named."""
+with the run's setpoints: the same can_log.csv, byte for byte but for the run line from
+a lockstep run, every column but the times from a real-time one; a controller that
+parts ways with the trace is stopped at the first frame that differs, named."""
 
-import csv
 import json
 
 import can
 import pytest
 
-from helpers import EXAMPLES, RT_ARGS
+from helpers import EXAMPLES, RT_ARGS, csv_comments, csv_rows
 
 SWEEP = f"{EXAMPLES}/sweep.csv"
 
@@ -42,7 +41,12 @@ def test_a_lockstep_trace_replays_to_the_same_log(tmp_path, name, capsys):
     assert ids.count(0x80) == summary["cycles"] and ids.count(0x201) == ids.count(0x181) + 1 >= summary["cycles"]
     code, out = replay(tmp_path, run / name)
     assert code == 0, capsys.readouterr().err
-    assert (out / "can_log.csv").read_bytes() == (run / "can_log.csv").read_bytes()
+    # the same log byte for byte, but for the run line: the replay is a run of its own
+    replayed, recorded = (out / "can_log.csv").read_bytes(), (run / "can_log.csv").read_bytes()
+    assert replayed.split(b"\n", 1)[1] == recorded.split(b"\n", 1)[1]
+    run_id = json.loads((run / "summary.json").read_text())["run_id"]
+    assert run_id in csv_comments(run / "can_log.csv")[0] and run_id not in csv_comments(out / "can_log.csv")[0]
+    assert csv_comments(out / "can_log.csv")[0].endswith(f": replay of {name}")
     assert f"usrt-can-replay: {len(frames)} frames (lockstep), {summary['cycles']} cycles" in capsys.readouterr().out
 
 
@@ -53,8 +57,7 @@ def test_a_real_time_trace_replays_to_the_same_log_but_the_times(tmp_path, capsy
     code, out = replay(tmp_path, run / "trace.asc", *module)
     assert code == 0, capsys.readouterr().err
     assert "(real time: the SYNC read off the trace)" in capsys.readouterr().out
-    with open(run / "can_log.csv") as f, open(out / "can_log.csv") as g:
-        a, b = list(csv.DictReader(f)), list(csv.DictReader(g))
+    a, b = csv_rows(run / "can_log.csv"), csv_rows(out / "can_log.csv")
     assert len(a) == len(b) > 0
     assert [{k: v for k, v in r.items() if k != "t"} for r in a] == [{k: v for k, v in r.items() if k != "t"} for r in b]
     period = 1 / 250

@@ -271,7 +271,7 @@ def test_the_can_log_is_set_on_the_trajectory_s_time_axis(plant_folder):
     plant = np.genfromtxt(plant_folder / "plant.csv", delimiter=",", skip_header=3)
     # plant.csv's own module time less trajectory time is the same offset
     np.testing.assert_allclose(log.offset, plant[0, 0] - plant[0, 1], atol=1e-9)
-    rows = np.genfromtxt(plant_folder / "can_log.csv", delimiter=",", skip_header=1, dtype=None, encoding="utf-8")
+    rows = np.genfromtxt(plant_folder / "can_log.csv", delimiter=",", skip_header=3, dtype=None, encoding="utf-8")
     m3 = [r for r in rows if r[3] == "m3"]
     np.testing.assert_array_equal(log.commanded[:, 2], [r[6] for r in m3])
     assert len(log.t) == len(m3)

@@ -2,7 +2,6 @@
 temporary name in its directory and renamed over the target when complete, and a run's
 folder is staged beside the output folder and takes its place when complete."""
 
-import csv
 import json
 import os
 import shutil
@@ -27,13 +26,6 @@ def atomic_open(path, mode="w", newline=""):
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
-
-
-def write_csv(path, header, rows):
-    with atomic_open(path) as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(header)
-        w.writerows(rows)
 
 
 def write_json(path, obj):

@@ -1,9 +1,10 @@
-"""The CSV tables usrt writes and reads back (solution.csv, setpoints.csv), column by
-column with NumPy rather than cell by cell.
+"""The CSV tables usrt writes and reads back (solution.csv, setpoints.csv, column by
+column with NumPy rather than cell by cell; plant.csv and can_log.csv row by row), and
+the lines every one of them starts with.
 
-A table is a few ``#`` comment lines (the run that wrote it, then ``# units:`` and one
-unit per column, comma-separated like the header), the header row, then one row per
-sample. Numbers carry ``digits`` significant digits (10 by default: far below any
+A table is a few ``#`` comment lines (the run that wrote it, :func:`run_comments`, then
+``# units:`` and one unit per column, comma-separated like the header), the header row,
+then one row per sample. Numbers carry ``digits`` significant digits (10 by default: far below any
 solver tolerance, 17 round-trips a float64 exactly); a value that is not finite is an
 empty cell. Readers that skip ``#`` lines (usrt's own, ``pandas.read_csv(...,
 comment="#")``, ``numpy.loadtxt``) see a plain CSV.
@@ -17,6 +18,23 @@ from usrt.errors import InputError
 
 DEFAULT_DIGITS = 10
 _CHUNK = 8192  # rows formatted at a time: the text of one chunk is all the writer holds
+
+
+def run_comments(summary, what):
+    """The line that ties a file to its run, ``usrt <version> run <id>: <what>``, from
+    the run's summary (summary.json); none for a summary without a run id."""
+    run = summary.get("run_id")
+    return [f"usrt {summary.get('usrt_version', '')} run {run}: {what}"] if run else []
+
+
+def write_preamble(f, header, units, comments=()):
+    """The ``#`` lines (``comments``, then the units row) and the header, into ``f``."""
+    if len(header) != len(units):
+        raise ValueError("write_preamble: header and units differ in length")
+    for line in comments:
+        f.write(f"# {line}\n")
+    f.write("# units: " + ",".join(units) + "\n")
+    f.write(",".join(header) + "\n")
 
 
 def check_digits(digits):
@@ -33,10 +51,7 @@ def write_table(f, header, units, columns, digits=DEFAULT_DIGITS, comments=(), i
     check_digits(digits)
     if not (len(header) == len(units) == len(columns)):
         raise ValueError("write_table: header, units and columns differ in length")
-    for line in comments:
-        f.write(f"# {line}\n")
-    f.write("# units: " + ",".join(units) + "\n")
-    f.write(",".join(header) + "\n")
+    write_preamble(f, header, units, comments)
     n = len(columns[0]) if columns else 0
     numeric = [not (np.asarray(c).dtype == object) for c in columns]
     formats = ["%d" if name in integer else f"%.{digits}g" if is_num else "%s"

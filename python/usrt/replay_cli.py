@@ -72,9 +72,11 @@ def main(argv=None):
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
     from usrt.control.replay import replay
+    from usrt.csv_table import run_comments
 
     try:
-        report, unsent, unread = replay(controller, os.path.join(out, "can_log.csv"))
+        report, unsent, unread = replay(controller, os.path.join(out, "can_log.csv"),
+                                        run_comments(solution.summary, f"replay of {os.path.basename(args.trace)}"))
     except ControlError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 1

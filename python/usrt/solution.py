@@ -23,7 +23,7 @@ import numpy as np
 
 from usrt import taut_sets
 from usrt.atomic_files import atomic_open, staged_folder, write_json
-from usrt.csv_table import DEFAULT_DIGITS, check_columns, column_numbers, read_checked, write_table
+from usrt.csv_table import DEFAULT_DIGITS, check_columns, column_numbers, read_checked, run_comments, write_table
 from usrt.errors import InputError
 from usrt.trajectory_file import cable_columns, joint_columns
 
@@ -152,10 +152,8 @@ class Solution:
         return [u[0] for u in units], [u[1] for u in units], cols
 
     def _comment(self):
-        run = self.summary.get("run_id")
         source = self.summary.get("trajectory")
-        return [f"usrt {self.summary.get('usrt_version', '')} run {run}: {self.model} model"
-                + (f", {os.path.basename(source)}" if source else "")] if run else []
+        return run_comments(self.summary, f"{self.model} model" + (f", {os.path.basename(source)}" if source else ""))
 
     def write_solution_csv(self, path, digits=DEFAULT_DIGITS, progress=None):
         header, units, cols = self.columns()

@@ -16,7 +16,7 @@ import signal
 
 import numpy as np
 
-from usrt.atomic_files import atomic_open
+from usrt.csv_table import run_comments
 from usrt.errors import ControlError, InputError
 
 CAN_LOG_CSV, PLANT_CSV = "can_log.csv", "plant.csv"
@@ -124,7 +124,8 @@ class SolutionStream:
             trace = self.can_trace
             if trace is not None and not os.path.dirname(trace):
                 trace = os.path.join(folder, trace)
-            report = stream.run(realtime=realtime, log_path=log_path, trace_path=trace)
+            report = stream.run(realtime=realtime, log_path=log_path, trace_path=trace,
+                                comments=run_comments(self.solution.summary, "the drives, cycle by cycle"))
             if trace is not None:
                 section["trace"] = {"file": self.can_trace, "frames": stream.tracer.frames}
             failure = report.fault
@@ -170,16 +171,9 @@ class SolutionStream:
         return self._timing
 
     def _write_plant_csv(self, path, offset):
-        """plant.csv: the run and units rows (as solution.csv's), then the plant's rows."""
-        header = self.plant.header()
-        units = ["s", "s"] + ["rad" if h.startswith(("phi", "theta")) else "N" for h in header[2:]]
-        run = self.solution.summary.get("run_id")
-        with atomic_open(path) as f:
-            f.write(f"# usrt {self.solution.summary.get('usrt_version', '')} run {run}: the plant behind the drives\n"
-                    f"# units: {','.join(units)}\n")
-            w = csv.writer(f, lineterminator="\n")
-            w.writerow(header)
-            w.writerows(self.plant.rows(offset))
+        from usrt.control.streaming import write_plant_csv
+
+        write_plant_csv(path, self.plant, offset, run_comments(self.solution.summary, "the plant behind the drives"))
 
     def plant_summary(self):
         """Achieved against planned over the streamed window: joint angles, tensions (not
@@ -255,7 +249,7 @@ def _max_following_error(log_path, failure):
     cycle = getattr(failure, "cycle", None)
     largest = None
     with open(log_path, newline="") as f:
-        for r in csv.DictReader(f):
+        for r in csv.DictReader(line for line in f if not line.startswith("#")):
             if r["following_error_counts"] and (r["phase"] == "stream" or (cycle is not None and
                                                                             int(r["cycle"]) == cycle)):
                 e = abs(int(r["following_error_counts"]))

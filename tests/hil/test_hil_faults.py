@@ -2,7 +2,6 @@
 end de-energised (SWITCH ON DISABLED, or FAULT), by their own state and by the last
 controlwords on the bus; the log is complete up to the end, on disk too."""
 
-import csv
 import math
 
 import pytest
@@ -10,6 +9,7 @@ import pytest
 from firmware_sim import ConstantLoad
 from usrt.control import ActuationModule, Phase
 
+from helpers import csv_rows
 from hil_rig import STATE_AFTER_STOP, assert_left_de_energised, faults, log_is_complete, smooth_move
 
 
@@ -21,8 +21,7 @@ def run_with(make_run, tmp_path, *specs, seed=0, **kw):
     assert report.fault is c.fault is not None
     assert c.phase is Phase.STOPPED
     assert log_is_complete(c)
-    with open(path) as f:
-        cycles = sorted({int(row["cycle"]) for row in csv.DictReader(f)})
+    cycles = sorted({int(row["cycle"]) for row in csv_rows(path)})
     assert cycles == list(range(c.cycle))  # the file holds every cycle, the fault's and after
     assert c.fault.cycle in cycles
     # the quick stop went out in the cycle the fault was found

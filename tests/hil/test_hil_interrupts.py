@@ -4,7 +4,6 @@ phase, and every drive ends disabled; a bring-up interrupted or failed leaves no
 energised; the log streams to disk as the run goes."""
 
 import copy
-import csv
 import os
 import signal
 
@@ -17,15 +16,11 @@ from usrt.control.cycle_log import partial_path
 from usrt.control.interrupts import StopOnSignals
 from usrt.errors import BringUpError, Interrupted
 
+from helpers import csv_rows
 from hil_rig import assert_left_de_energised, log_is_complete
 
 DISABLED = {"SWITCH ON DISABLED"}
 QUICK_STOP_ACTIVE = STATE_CODE["QUICK STOP ACTIVE"]
-
-
-def read_log(path):
-    with open(path) as f:
-        return list(csv.DictReader(f))
 
 
 def when(phase, then, cycles_into=0):
@@ -99,7 +94,7 @@ def test_sigint_while_streaming_stops_then_raises_after_the_log(make_run, tmp_pa
     assert c.fault.reason == "SIGINT" and c.fault.cycle == sent[0]
     check_quick_stopped_from(c, sent[0])
     assert_left_de_energised(run)
-    rows = read_log(path)
+    rows = csv_rows(path)
     assert len(rows) == 6 * c.cycle and {r["controlword"] for r in rows[-6:]} == {"0x0000"}
     assert not os.path.exists(partial_path(path))
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
@@ -130,7 +125,7 @@ def test_an_exception_in_the_cycle_loop_quick_stops_before_it_is_raised(make_run
     assert isinstance(c.fault, Interrupted) and "RuntimeError in the cycle loop" in c.fault.reason
     check_quick_stopped_from(c, hook.at[0])
     assert_left_de_energised(run)
-    assert len(read_log(path)) == 6 * c.cycle
+    assert len(csv_rows(path)) == 6 * c.cycle
 
 
 def test_cycles_that_keep_failing_still_stop_and_disable(make_run):
@@ -229,7 +224,7 @@ def test_the_log_streams_to_disk_as_the_run_goes(make_run, tmp_path):
 
     def on_cycle(c):
         if c.cycle == 100:
-            rows = read_log(partial_path(path))
+            rows = csv_rows(partial_path(path))
             seen.append(len(rows))
             assert [int(r["cycle"]) for r in rows[::6]] == list(range(100))
             assert not path.exists()
@@ -238,4 +233,4 @@ def test_the_log_streams_to_disk_as_the_run_goes(make_run, tmp_path):
     assert report.fault is None and seen == [600]
     assert_left_de_energised(run)  # the normal end
     assert run.controller.log.cycles == []  # nothing held in memory
-    assert len(read_log(path)) == 6 * report.cycles and not os.path.exists(partial_path(path))
+    assert len(csv_rows(path)) == 6 * report.cycles and not os.path.exists(partial_path(path))

@@ -1,7 +1,6 @@
 """The closed loop through the physics: the controller, the simulated drives and the tail
 itself on elastic cables (firmware_sim.TailPlant)."""
 
-import csv
 
 import numpy as np
 import pytest
@@ -10,6 +9,7 @@ import usrt
 from firmware_sim import MotorModel
 from usrt.control import ActuationModule
 
+from helpers import csv_rows
 from hil_rig import faults, log_is_complete, solved_sweep
 
 
@@ -87,8 +87,7 @@ def test_a_drive_fault_mid_sweep_brings_the_tail_to_rest(make_run, tail, tmp_pat
     assert energy[-1] < energy[0]
     assert np.abs(run.plant.v[-1]).max() < 0.05
     # both logs hold everything: every cycle, and the plant to the end of the settling
-    with open(tmp_path / "plant.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = csv_rows(tmp_path / "plant.csv")
     assert len(rows) == len(t) and float(rows[-1]["t"]) == pytest.approx(t[-1])
     assert t[-1] == pytest.approx(c.cycle * c.period + 1.5, abs=c.period)
 

@@ -8,15 +8,20 @@ on a fault, a signal or an exception -- :meth:`CycleLog.close` syncs the file an
 it to the log's path: ``can_log.csv`` is always a whole run, and a ``.partial.csv`` left
 behind is a run that was killed. Kept in memory only on request (``keep=True``: tests,
 short interactive runs).
+
+The file starts as every CSV of a run does (:mod:`usrt.csv_table`): the run's ``#``
+line when given one, the ``# units:`` row, then the header.
 """
 
 import csv
 import os
 
 from usrt.control.cia402 import STATES
+from usrt.csv_table import write_preamble
 
 HEADER = ["cycle", "t", "phase", "motor", "node", "controlword", "commanded_counts", "actual_counts",
           "following_error_counts", "torque_offset_Nm", "torque_actual_Nm", "state"]
+UNITS = ["-", "s", "-", "-", "-", "-", "counts", "counts", "counts", "N m", "N m", "-"]
 
 
 def partial_path(path):
@@ -39,13 +44,15 @@ class CycleLog:
         self.count = 0
         self.path = self._file = self._writer = None
 
-    def open(self, path):
-        """Stream from now on into :func:`partial_path` of ``path`` (renamed on :meth:`close`)."""
+    def open(self, path, comments=()):
+        """Stream from now on into :func:`partial_path` of ``path`` (renamed on
+        :meth:`close`), after the ``#`` lines ``comments`` (the run's, see
+        :func:`usrt.csv_table.run_comments`) and the units row."""
         self.close()
         self.path = os.fspath(path)
         self._file = open(partial_path(self.path), "w", newline="")
         self._writer = csv.writer(self._file, lineterminator="\n")
-        self._writer.writerow(HEADER)
+        write_preamble(self._file, HEADER, UNITS, comments)
         self._file.flush()
         return self
 

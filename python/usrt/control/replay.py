@@ -9,10 +9,10 @@ runs on a :class:`ReplayBus`: what it reads is the drives' frames, in the trace'
 each once the master frames before it have been sent; what it sends must be the
 master's next frame in the trace, byte for byte -- the first that is not ends the replay
 with a :class:`ReplayError` naming both (a different controller, module file or
-trajectory). A lockstep trace replays exactly, to a byte-identical log. A real-time
-trace replays with the SYNC read off the trace (as from the kernel's broadcast
-manager) and the controller's clock on the trace's timestamps, so its log's times are
-the trace's.
+trajectory). A lockstep trace replays exactly, to a log identical but for its run line
+(the replay is a run of its own). A real-time trace replays with the SYNC read off the
+trace (as from the kernel's broadcast manager) and the controller's clock on the
+trace's timestamps, so its log's times are the trace's.
 """
 
 import threading
@@ -133,17 +133,18 @@ def is_lockstep(frames, period):
     return len(times) < 2 or float(np.median(np.diff(times))) < 0.5 * period
 
 
-def replay(controller, log_path=None):
+def replay(controller, log_path=None, comments=()):
     """Bring up, run the cycles and finish ``controller``, made on a :class:`ReplayBus`
-    (``sync_read`` for a real-time trace: :func:`is_lockstep`), as the trace says;
-    returns (RunReport, master frames not sent, frames not read).
+    (``sync_read`` for a real-time trace: :func:`is_lockstep`), as the trace says, the
+    log into ``log_path`` after the ``#`` lines ``comments``; returns (RunReport, master
+    frames not sent, frames not read).
 
     :raises ReplayError: where the controller and the trace part ways."""
     bus = controller.bus
     if bus.sync_read:
         controller.wall = bus.clock
     if log_path is not None:
-        controller.log.open(log_path)
+        controller.log.open(log_path, comments)
     try:
         controller.bring_up()  # on the controller's own clock, as the run's
         if bus.sync_read:

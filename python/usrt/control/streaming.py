@@ -9,7 +9,9 @@ then they take their usual effect (KeyboardInterrupt, the end of the process) --
 an outer :class:`~usrt.control.interrupts.StopOnSignals` holds them longer, as
 ``usrt-run`` does to write its summary and exit with 128 + the signal's number."""
 
-from usrt.atomic_files import write_csv
+import csv
+
+from usrt.atomic_files import atomic_open
 from usrt.control import simulated_modules
 from usrt.control.can_bus import open_bus
 from usrt.control.can_trace import TracingBus
@@ -17,6 +19,7 @@ from usrt.control.controller import Controller
 from usrt.control.interrupts import StopOnSignals
 from usrt.control.runners import run_lockstep, run_realtime
 from usrt.control.scheduling import check_realtime
+from usrt.csv_table import write_preamble
 
 
 class StreamRun:
@@ -81,10 +84,12 @@ class StreamRun:
         self.brought_up = True
         return self
 
-    def run(self, realtime=False, log_path=None, plant_path=None, settle_s=1.0, on_cycle=None, trace_path=None):
+    def run(self, realtime=False, log_path=None, plant_path=None, settle_s=1.0, on_cycle=None, trace_path=None,
+            comments=()):
         """Bring up (unless done), run the cycles, stream the log into ``log_path`` (see
-        :mod:`usrt.control.cycle_log`) and write, with a plant, ``plant_path``, on every
-        way out, and with ``trace_path`` (``tracing`` given) every frame from the
+        :mod:`usrt.control.cycle_log`) and write, with a plant, ``plant_path``
+        (:func:`write_plant_csv`), on every way out, both after the ``#`` lines
+        ``comments`` (the run's: :func:`usrt.csv_table.run_comments`), and with ``trace_path`` (``tracing`` given) every frame from the
         bring-up on into that trace (:mod:`usrt.control.can_trace`); then every drive is
         confirmed de-energised (:meth:`finish`). After a
         quick stop the plant goes on for ``settle_s`` with the drives braked, to show
@@ -105,7 +110,7 @@ class StreamRun:
         with StopOnSignals(c):
             try:
                 if log_path is not None:
-                    c.log.open(log_path)
+                    c.log.open(log_path, comments)
                 if trace_path is not None:
                     if self.tracer is None:
                         raise TypeError("trace_path: the StreamRun was made without tracing")
@@ -131,7 +136,7 @@ class StreamRun:
                 if self.tracer is not None:
                     self.tracer.stop()
                 if plant_path is not None and self.plant is not None:
-                    write_csv(plant_path, self.plant.header(), self.plant.rows(self.stream_reached()))
+                    write_plant_csv(plant_path, self.plant, self.stream_reached(), comments)
 
     def finish(self):
         """The controller's end of the cycles (:meth:`Controller.finish`), the simulated
@@ -150,3 +155,12 @@ class StreamRun:
         if self.sim is not None:
             self.sim.close()
         self.bus.shutdown()
+
+
+def write_plant_csv(path, plant, t_offset, comments=()):
+    """plant.csv of ``plant`` (firmware_sim's TailPlant): the ``#`` lines ``comments``,
+    the units row, the header, a row per cycle (``t_trajectory``: the module time less
+    ``t_offset``, blank without one)."""
+    with atomic_open(path) as f:
+        write_preamble(f, plant.header(), plant.units(), comments)
+        csv.writer(f, lineterminator="\n").writerows(plant.rows(t_offset))
