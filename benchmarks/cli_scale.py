@@ -6,8 +6,9 @@ against baselines measured in the same run:
   displacements, or ``tail.simulate``) in this process -- the ratio is what reading,
   checking, writing and the rest of usrt-run cost on top;
 * memory: the peak resident size of ``python -c "import usrt"`` plus the bytes of the
-  arrays a Solution holds -- the ratio is how far above "the arrays and the interpreter"
-  the command peaks.
+  arrays the run holds (every array of the Solution and of its setpoints, counted on the
+  Solution ``usrt.run`` returns in this process) -- the ratio is how far above "the arrays
+  and the interpreter" the command peaks.
 
     python benchmarks/cli_scale.py [--rows 200000] [--model static|dynamic|both]
 """
@@ -48,6 +49,17 @@ def child_run(args):
     return wall, rss
 
 
+def array_bytes(path, model):
+    """MiB of every array a Solution of ``path`` and its setpoints hold (an object array
+    counted by its references: its strings are shared)."""
+    solution = usrt.run(path, model=model)
+    arrays = [v for v in vars(solution).values() if isinstance(v, np.ndarray)]
+    sp = solution.setpoints()
+    if sp is not None:
+        arrays += [sp.t, sp.position, sp.velocity, sp.torque]
+    return sum(a.nbytes for a in arrays) / 2**20
+
+
 def engine_time(model, t, q):
     tail = usrt.Tail()
     started = time.perf_counter()
@@ -76,12 +88,12 @@ def main():
             wall, rss = child_run([sys.executable, "-m", "usrt", "--trajectory", path, "--model", model,
                                    "--out", out, "--quiet"])
             solve = engine_time(model, t, q)
-            columns = 12 * (2 if model == "dynamic" else 1) + 6 + 6 + 3 + 1
-            arrays = args.rows * (columns + 12) * 8 / 2**20  # the Solution's columns and q_des, float64
+            arrays = array_bytes(path, model)
             written = sum(os.path.getsize(os.path.join(out, f)) for f in os.listdir(out)) / 2**20
             print(f"{model:>8}: usrt-run {wall:.2f} s, engine solve alone {solve:.2f} s (ratio {wall / solve:.2f}); "
                   f"peak {rss:.0f} MiB against {import_rss:.0f} MiB + {arrays:.0f} MiB of arrays "
-                  f"(ratio {rss / (import_rss + arrays):.2f}); wrote {written:.1f} MiB")
+                  f"(ratio {rss / (import_rss + arrays):.2f}; above the interpreter {rss - import_rss:.0f} MiB, "
+                  f"{(rss - import_rss) / arrays:.2f} times the arrays); wrote {written:.1f} MiB")
 
 
 if __name__ == "__main__":

@@ -205,7 +205,7 @@ def _static(tail, traj, rtol, atol, progress, base):
         # in chunks, each continuing from the last converged step, for the progress bar
         q = np.full((steps, tail.nq), np.nan)
         T = np.full((steps, 3, tail.n_segments), np.nan)
-        sets = [None] * steps
+        taut = np.zeros((steps, tail.n_segments, taut_sets.CABLES), dtype=bool)  # (the engine's tuples a chunk at a time)
         status = np.empty(steps, dtype=object)
         iterations = np.zeros(steps, int)
         wrench = np.full((steps, 6), np.nan)
@@ -213,7 +213,7 @@ def _static(tail, traj, rtol, atol, progress, base):
         for start in range(0, steps, _CHUNK):
             part = slice(start, min(start + _CHUNK, steps))
             sol = tail.static_trajectory(delta_des[part], base=base, **warm)
-            q[part], T[part], sets[part] = sol.q, sol.T, sol.taut
+            q[part], T[part], taut[part] = sol.q, sol.T, taut_sets.from_engine(sol.taut, tail.n_segments)
             status[part], iterations[part], wrench[part] = sol.status, sol.iterations, sol.body_wrench
             ok = np.nonzero(sol.converged)[0]
             if ok.size:
@@ -224,7 +224,7 @@ def _static(tail, traj, rtol, atol, progress, base):
         # two cables per segment prescribed: those are tensioned throughout
         q = np.full((steps, tail.nq), np.nan)
         T = np.full((steps, 3, tail.n_segments), np.nan)
-        sets = [None] * steps
+        taut = np.zeros((steps, tail.n_segments, taut_sets.CABLES), dtype=bool)
         status, iterations = np.empty(steps, dtype=object), np.zeros(steps, int)
         wrench = np.full((steps, 6), np.nan)
         q0 = T0 = None
@@ -233,7 +233,8 @@ def _static(tail, traj, rtol, atol, progress, base):
             iterations[s] = r.iterations
             status[s] = "negative_tension" if r.converged and not r.physical else r.status
             if r.converged:
-                q[s], T[s], sets[s], wrench[s] = r.q, r.T, r.taut, r.body_wrench
+                q[s], T[s], taut[s], wrench[s] = r.q, r.T, taut_sets.from_engine([r.taut], tail.n_segments)[0], \
+                    r.body_wrench
                 q0, T0 = r.q, r.T
             if s % _CHUNK == _CHUNK - 1 or s == steps - 1:
                 progress(s + 1)
@@ -241,8 +242,7 @@ def _static(tail, traj, rtol, atol, progress, base):
     q[~ok], T[~ok], wrench[~ok] = np.nan, np.nan, np.nan  # an unconverged sample has no shape
     delta = _cable_displacements(tail, q)
     stats = {"newton_iterations_total": int(np.sum(iterations)), "newton_iterations_max": int(np.max(iterations))}
-    return dict(q=q, T=T, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments), status=status,
-                body_wrench=wrench), stats
+    return dict(q=q, T=T, delta=delta, taut=taut, status=status, body_wrench=wrench), stats
 
 
 def _dynamic(tail, traj, rtol, atol, progress, base):

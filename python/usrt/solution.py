@@ -121,7 +121,7 @@ class Solution:
         :raises SetpointLimitError: a setpoint beyond a motor limit, naming the line."""
         if self._setpoints is None and self.module is not None and len(self) and self.solved.all():
             tension = np.where(np.isfinite(self.T), self.T, 0.0)  # the kinematic model has none
-            self._setpoints = self.module.setpoints(self.t, self.delta, tension, self.taut_sets, lines=list(self.lines))
+            self._setpoints = self.module.setpoints(self.t, self.delta, tension, self.taut_sets, lines=self.lines)
         return self._setpoints
 
     def stream(self, config, **options):

@@ -30,8 +30,17 @@ def to_engine(mask, solved=None):
     numbers, None where the sample is not ``solved``."""
     mask = np.asarray(mask, dtype=bool)
     ok = np.ones(len(mask), dtype=bool) if solved is None else np.asarray(solved, dtype=bool)
-    return [tuple(tuple(int(j) + 1 for j in np.nonzero(segment)[0]) for segment in sample) if good else None
-            for sample, good in zip(mask, ok)]
+    # one tuple per distinct sample, shared by every sample with it: a long trajectory has a
+    # handful, and a tuple of its own per sample would outweigh the arrays
+    flat = mask.reshape(len(mask), int(np.prod(mask.shape[1:])))
+    codes = np.zeros(len(mask), dtype=np.int64)
+    for bit in range(flat.shape[1]):
+        codes[flat[:, bit]] += 1 << bit
+    codes[~ok] = -1
+    distinct = {int(c): None if c < 0 else tuple(tuple(j + 1 for j in range(CABLES) if c >> (CABLES * k + j) & 1)
+                                                 for k in range(mask.shape[1]))
+                for c in np.unique(codes)}
+    return [distinct[c] for c in codes.tolist()]
 
 
 def set_text(cables):

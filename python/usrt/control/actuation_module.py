@@ -340,13 +340,16 @@ class ActuationModule:
         t = np.asarray(t, float)
         n = len(t)
         label = (lambda s: f"line {lines[s]}") if lines is not None else (lambda s: f"sample {s}")
+        # one motor (column) at a time where it can be, in place where it can be: a long
+        # trajectory's setpoints are the largest arrays of a run, and their intermediates more
         cmd = np.empty((n, len(self.motors)))
-        tension, margin = np.empty_like(cmd), np.empty_like(cmd)
+        tension, easing = np.empty_like(cmd), np.empty(cmd.shape, dtype=bool)
         for i, m in enumerate(self.motors):
             k, j = m.segment - 1, m.cable - 1
             pulled = np.array([sets is not None and m.cable in sets[k] for sets in taut], dtype=bool)
-            margin[:, i] = self._margin(t, pulled)
-            cmd[:, i] = delta[:, j, k] + margin[:, i]
+            margin = self._margin(t, pulled)
+            easing[:, i] = (0 < margin) & (margin < self.slack_margin)
+            cmd[:, i] = delta[:, j, k] + margin
             tension[:, i] = np.where(pulled, T[:, j, k], 0.0)
         bad = ~np.isfinite(cmd) | ~np.isfinite(tension)
         if bad.any():
@@ -354,26 +357,37 @@ class ActuationModule:
             raise SetpointLimitError(f"{label(s)}: motor {self.motors[i].name} has no finite setpoint "
                                      f"(the solution failed there)", s, self.motors[i].name)
         scale = np.array([m.counts_per_metre() for m in self.motors])
-        position = np.rint(cmd * scale + np.array([m.zero_counts for m in self.motors])).astype(np.int64)
-        rate = np.gradient(cmd, t, axis=0) if n > 1 else np.zeros_like(cmd)
-        velocity = rate * scale * 2 * math.pi / np.array([m.counts_per_rev for m in self.motors])
-        acceleration = np.gradient(velocity, t, axis=0) if n > 1 else np.zeros_like(cmd)
-        torque = -tension * np.array([m.direction * m.spool_radius / m.gear_ratio for m in self.motors])
-        for what, values, limit, unit in (
-            ("position", np.abs(position - np.array([m.zero_counts for m in self.motors])),
-             [m.position_limit for m in self.motors], "counts"),
-            ("speed", np.abs(velocity), [m.velocity_limit for m in self.motors], "rad/s"),
-            ("acceleration", np.abs(acceleration), [m.acceleration_limit for m in self.motors], "rad/s^2"),
-            ("torque", np.abs(torque), [m.torque_limit for m in self.motors], "N m"),
+        zero = np.array([m.zero_counts for m in self.motors])
+        counts = cmd * scale
+        counts += zero
+        position = np.rint(counts, out=counts).astype(np.int64)
+        del counts
+        velocity = cmd  # (the commanded displacements, turned into the motors' speeds in place)
+        if n > 1:
+            for i in range(len(self.motors)):
+                velocity[:, i] = np.gradient(cmd[:, i], t)
+        else:
+            velocity[:] = 0.0
+        velocity *= scale
+        velocity *= 2 * math.pi
+        velocity /= np.array([m.counts_per_rev for m in self.motors])
+        torque = np.multiply(tension, [-m.direction * m.spool_radius / m.gear_ratio for m in self.motors], out=tension)
+        acceleration = (lambda i: np.gradient(velocity[:, i], t)) if n > 1 else (lambda i: np.zeros(n))
+        for what, magnitude, limit, unit in (
+            ("position", lambda i: np.abs(position[:, i] - zero[i]), [m.position_limit for m in self.motors], "counts"),
+            ("speed", lambda i: np.abs(velocity[:, i]), [m.velocity_limit for m in self.motors], "rad/s"),
+            ("acceleration", lambda i: np.abs(acceleration(i)), [m.acceleration_limit for m in self.motors], "rad/s^2"),
+            ("torque", lambda i: np.abs(torque[:, i]), [m.torque_limit for m in self.motors], "N m"),
         ):
-            over = values > np.array(limit)
+            over = np.empty(cmd.shape, dtype=bool)
+            for i in range(len(self.motors)):
+                over[:, i] = magnitude(i) > limit[i]
             if over.any():
                 s, i = np.argwhere(over)[0]
                 m = self.motors[i]
-                easing = 0 < margin[s, i] < self.slack_margin
                 hint = (f" (its slack margin eases in or out there over slack_ramp = {self.slack_ramp:g} s: a longer "
-                        f"ramp or a smaller slack_margin lowers it)") if easing and what in ("speed", "acceleration") else ""
+                        f"ramp or a smaller slack_margin lowers it)") if easing[s, i] and what in ("speed", "acceleration") else ""
                 raise SetpointLimitError(
                     f"{label(s)}: motor {m.name} (cable {m.cable} of segment {m.segment}) {what} "
-                    f"{values[s, i]:.4g} {unit} exceeds its limit {limit[i]:.4g} {unit}{hint}", s, m.name)
+                    f"{magnitude(i)[s]:.4g} {unit} exceeds its limit {limit[i]:.4g} {unit}{hint}", s, m.name)
         return Setpoints(t=t, position=position, velocity=velocity, torque=torque, motors=self.motors)
