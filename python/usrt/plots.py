@@ -429,6 +429,9 @@ def workspace(path, ws, title, shapes=4):
     axes[0].legend(fontsize=7, loc="best")
     fig.suptitle(title, fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.95))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def motor_tension_loops(path, solutions, title):
