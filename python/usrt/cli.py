@@ -27,6 +27,7 @@ import numpy as np
 
 from usrt import __version__
 from usrt.atomic_files import check_output_folder, staged_folder
+from usrt.closed_pipe import EXIT_BROKEN_PIPE
 from usrt.control.can_bus import add_bus_arguments, bus_config
 from usrt.control.interrupts import StopOnSignals
 from usrt.csv_table import DEFAULT_DIGITS
@@ -38,7 +39,6 @@ from usrt.trajectory_file import read_trajectory
 PROG = "usrt-run"
 DEFAULT_STIFFNESS, DEFAULT_DAMPING = 2.0e4, 50.0  # --plant's cables: N/m, N s/m
 DEFAULT_FPS, MAX_FPS = 20.0, 50.0  # GIF delays are hundredths of a second; viewers slow those under 20 ms
-EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE
 
 
 class Progress:

@@ -9,12 +9,12 @@ checks (the table says which), 141 when standard output was closed (``| head``).
 import argparse
 import json
 import os
-import signal
 import sys
 
 import numpy as np
 
 from usrt import __version__, _core
+from usrt.closed_pipe import run_to_closed_pipe
 from usrt.errors import InputError
 from usrt.parameter_file import load_parameters
 from usrt.springs import METHODS, RULES, SpringDesignError, design
@@ -179,14 +179,7 @@ def check_plot_path(path):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    try:
-        code = _main(args)
-        sys.stdout.flush()  # a closed pipe shows here, not at the interpreter's exit
-        return code
-    except BrokenPipeError:
-        # stdout closed by the reader (| head): nothing more to say, and nobody to say it to
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 128 + signal.SIGPIPE
+    return run_to_closed_pipe(_main, args)
 
 
 def _main(args):

@@ -8,10 +8,10 @@ found no point, 141 when standard output was closed (``| head``).
 import argparse
 import json
 import os
-import signal
 import sys
 
 from usrt import __version__
+from usrt.closed_pipe import run_to_closed_pipe
 from usrt.errors import InputError
 from usrt.run_trajectory import SPRING_CHOICES, parameters
 from usrt.springs_cli import check_plot_path
@@ -66,13 +66,7 @@ def text(summary):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    try:
-        code = _main(args)
-        sys.stdout.flush()  # a closed pipe shows here, not at the interpreter's exit
-        return code
-    except BrokenPipeError:
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 128 + signal.SIGPIPE
+    return run_to_closed_pipe(_main, args)
 
 
 def _main(args):
