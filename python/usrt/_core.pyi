@@ -17,7 +17,7 @@ class Parameters:
     is; they pickle (multiprocessing, Dask) as their fields.
     """
     __hash__: typing.ClassVar[None] = None
-    field_names: typing.ClassVar[tuple] = ('l_j2j', 'l_h2h0', 'l_j2d', 'l_j2c', 'l_d2j0', 'r_hl', 'mass', 'inertia', 'g', 'p1', 'p2', 'l_spg0', 'f_spg0', 'k_ex', 'k_cp', 'c_dmp', 'beta_lim', 'k0', 'c1', 'kp', 'kv', 'tie_off')
+    field_names: typing.ClassVar[tuple] = ('l_j2j', 'l_h2h0', 'l_j2d', 'l_j2c', 'l_d2j0', 'r_hl', 'mass', 'inertia', 'g', 'p1', 'p2', 'l_spg0', 'f_spg0', 'k_ex', 'k_cp', 'c_dmp', 'beta_lim', 'k0', 'c1', 'kp', 'kv', 'mu_cable', 'v_eps', 'tie_off')
     def __copy__(self) -> Parameters:
         ...
     def __deepcopy__(self, arg0: dict) -> Parameters:
@@ -189,6 +189,14 @@ class Parameters:
     def mass(self, arg1: typing.Any) -> None:
         ...
     @property
+    def mu_cable(self) -> typing.Any:
+        """
+        friction coefficient of the cables in their routing holes (capstan; 0: frictionless)
+        """
+    @mu_cable.setter
+    def mu_cable(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def n_links(self) -> int:
         ...
     @property
@@ -225,6 +233,14 @@ class Parameters:
         """
     @tie_off.setter
     def tie_off(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def v_eps(self) -> typing.Any:
+        """
+        cable speed over which the friction's sliding direction turns (tanh), m/s
+        """
+    @v_eps.setter
+    def v_eps(self, arg1: typing.Any) -> None:
         ...
 class ReadOnlyParameters(Parameters):
     """
@@ -381,6 +397,14 @@ class ReadOnlyParameters(Parameters):
     def mass(self, arg1: typing.Any) -> None:
         ...
     @property
+    def mu_cable(self) -> typing.Any:
+        """
+        friction coefficient of the cables in their routing holes (capstan; 0: frictionless)
+        """
+    @mu_cable.setter
+    def mu_cable(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def p1(self) -> typing.Any:
         """
         extension-spring anchor on disk i-1 (disk i-1 frame), m
@@ -411,6 +435,14 @@ class ReadOnlyParameters(Parameters):
         """
     @tie_off.setter
     def tie_off(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def v_eps(self) -> typing.Any:
+        """
+        cable speed over which the friction's sliding direction turns (tanh), m/s
+        """
+    @v_eps.setter
+    def v_eps(self, arg1: typing.Any) -> None:
         ...
 class Tail:
     """
@@ -451,6 +483,16 @@ class Tail:
     def cable_jacobian_dot_qdot(self, q: typing.Any, qd: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
         (dJ/dt) qd, (3 n_segments,), m/s^2: delta'' = J qdd + this.
+        """
+    def cable_tensions(self, q: typing.Any, T: typing.Any, delta_rate: typing.Any = None) -> dict:
+        """
+        The tensions along the cables for tie-off tensions T (3, n_segments), N, at shape q and
+        cable rates delta_rate (3, n_segments), m/s (None: still cables), with this tail's
+        mu_cable. A dict: chords (n_links, 3, n_segments), the tension of each cable in subsegment
+        i (row i - 1; NaN beyond the cable's tie-off disk); motor (3, n_segments), the tension the
+        motor pulls; wrap_angles (n_links, 3), rad, the bend of cable j through the hole of disk i
+        (row i, disk 0 the module); sliding (3, n_segments), -tanh(delta_rate / v_eps).
+        Without friction every chord and every motor carries T.
         """
     def damping_forces(self, q: typing.Any, qd: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
@@ -500,7 +542,7 @@ class Tail:
         """
         The tail without cables from (q0, v0) at t = 0, output at t_out (default 101 times up to t_end); base, body and body_state as in simulate.
         """
-    def solve_static(self, delta_des: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None, base: typing.Any = None) -> StaticResult:
+    def solve_static(self, delta_des: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None, base: typing.Any = None, delta_rate: typing.Any = None) -> StaticResult:
         """
         Static shape and tensions for prescribed cable displacements delta_des (3, n_segments), m.
         
@@ -515,7 +557,9 @@ class Tail:
         result.physical says whether it holds.
         q0 (nq,) and T0 (3, n_segments) are the initial guess. base: a still, tilted base (a
         BasePose or BaseMotion.still): statics sees its gravity direction; a base that moves is
-        refused (ValueError).
+        refused (ValueError). delta_rate (3, n_segments), m/s: the commanded cable rates, which set
+        the direction of the cables' friction in their holes (mu_cable > 0; None: still cables,
+        whose tensions are the frictionless ones).
         """
     def solve_task(self, *, tip: typing.Any = None, directions: typing.Any = None, q0: typing.Any = None, base: typing.Any = None) -> TaskResult:
         """
@@ -539,22 +583,25 @@ class Tail:
         """
         Extension-spring, compression-spring and stop rows (nq,), N m.
         """
-    def static_forces(self, q: typing.Any, T: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+    def static_forces(self, q: typing.Any, T: typing.Any, delta_rate: typing.Any = None) -> numpy.typing.NDArray[numpy.float64]:
         """
-        Static joint rows (nq,): gravity + springs + stop - J^T T.
+        Static joint rows (nq,): gravity + springs + stop - J^T T; with mu_cable > 0 the cables' rows carry the chord tensions at the cable rates delta_rate (3, n_segments), m/s (None: still).
         """
-    def static_stiffness(self, q: typing.Any, T: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+    def static_stiffness(self, q: typing.Any, T: typing.Any, delta_rate: typing.Any = None) -> numpy.typing.NDArray[numpy.float64]:
         """
-        d(static_forces)/dq at fixed T, (nq, nq): the Newton Jacobian block.
+        d(static_forces)/dq at fixed T and rates, (nq, nq): the Newton Jacobian block.
         """
-    def static_trajectory(self, delta_des_seq: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None, base: typing.Any = None) -> StaticTrajectory:
+    def static_trajectory(self, delta_des_seq: typing.Any, q0: typing.Any = None, T0: typing.Any = None, taut: typing.Any = None, base: typing.Any = None, t: typing.Any = None, delta_rate_seq: typing.Any = None) -> StaticTrajectory:
         """
         Static solves along delta_des_seq (steps, 3, n_segments), m. The first step searches the
         taut sets; each later step starts from the previous converged one and changes the set
         where a taut cable would push (it hands over to the slack one) or a slack one would
         stretch. Failed steps are NaN with their status. q0, T0 and taut (the last step of an
         earlier call) continue a trajectory without a new search. base: a still, tilted base, as
-        in solve_static.
+        in solve_static. For the cables' friction (mu_cable > 0) each step needs the commanded
+        cable rates: with t (steps,), s, they are the time derivative of the C2 cubic interpolant of
+        delta_des_seq over t; delta_rate_seq (steps, 3, n_segments), m/s, gives them outright; with
+        neither the cables are still.
         """
     def task_trajectory(self, *, tips: typing.Any = None, directions: typing.Any = None, q0: typing.Any = None, base: typing.Any = None) -> TaskTrajectory:
         """
@@ -761,7 +808,7 @@ class StaticResult:
     Answer of a static solve. q, T and delta are NaN unless converged: an unconverged
     iterate is never returned as an answer; status, residual and message say what happened.
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], float, list[int], bool, int, int, int, float, str, bool, numpy.typing.NDArray[numpy.float64]]:
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], float, list[int], bool, int, int, int, float, str, bool, numpy.typing.NDArray[numpy.float64], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
         ...
     def __repr__(self) -> str:
         ...
@@ -770,7 +817,7 @@ class StaticResult:
     @property
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
         """
-        (3, n_segments) cable tensions, N; 0 for slack cables
+        (3, n_segments) cable tensions at the tie-off, N; 0 for slack cables
         """
     @property
     def body_wrench(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -796,6 +843,11 @@ class StaticResult:
     @property
     def message(self) -> str:
         ...
+    @property
+    def motor_tensions(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments) the tensions the motors pull, N: T through the holes' capstan friction at the commanded rates (T itself when mu_cable = 0)
+        """
     @property
     def physical(self) -> bool:
         """
@@ -833,7 +885,7 @@ class StaticTrajectory:
     """
     Per-step answers of Tail.static_trajectory; NaN on failed steps.
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list[int], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list[int], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
         ...
     def __len__(self) -> int:
         ...
@@ -844,7 +896,7 @@ class StaticTrajectory:
     @property
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
         """
-        (steps, 3, n_segments) N
+        (steps, 3, n_segments) N, at the tie-off
         """
     @property
     def body_wrench(self) -> numpy.typing.NDArray[numpy.float64]:
@@ -860,6 +912,11 @@ class StaticTrajectory:
     @property
     def iterations(self) -> numpy.typing.NDArray[numpy.int32]:
         ...
+    @property
+    def motor_tensions(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (steps, 3, n_segments) N, at the motors (T when mu_cable = 0)
+        """
     @property
     def q(self) -> numpy.typing.NDArray[numpy.float64]:
         """
@@ -1117,6 +1174,10 @@ class Trajectory:
         ...
     def __setstate__(self, arg0: tuple) -> None:
         ...
+    def cable_rates(self, tail: Tail, t: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The commanded cable rates delta_des' (len(t), 3, n_segments), m/s, at times t: J q_des' of the joint angles' interpolant, or the displacements' own derivative.
+        """
     def evaluate(self, t: typing.Any) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
         """
         The interpolant and its first two time derivatives at t: three (len(t), channels) arrays (q_des, its rate and acceleration; or delta_des, flattened [segment][cable], and its derivatives).
@@ -1179,16 +1240,16 @@ class SimulationOptions:
         ...
 class SimulationResult:
     """
-    Output of a dynamic run at the requested times: t (N,), q, v and vdot (N, nq), T and delta
-    (N, 3, n_segments; T = 0 on slack cables), taut (per output, the taut cables of each
-    segment as in StaticResult.taut), body_wrench (N, 6: the tail's force and moment on the
-    body, as Tail.body_wrench), events (switches), stats. On a moving base or a floating body,
+    Output of a dynamic run at the requested times: t (N,), q, v and vdot (N, nq), T, motor_tensions
+    and delta (N, 3, n_segments; T = 0 on slack cables; T at the tie-off, motor_tensions at the
+    motors), taut (per output, the taut cables of each segment as in StaticResult.taut),
+    body_wrench (N, 6: the tail's force and moment on the body, as Tail.body_wrench), events (switches), stats. On a moving base or a floating body,
     body_position (N, 3), body_orientation (N, 4; w, x, y, z), body_velocity (N, 3) and
     body_angular_velocity (N, 3) are its pose and twist (BodyState's conventions; None on the
     fixed base). partial is True on the result carried by a SimulationError: only the rows
     reached are present.
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list, tuple, int, int, bool, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list, tuple, int, int, bool, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
         ...
     def __len__(self) -> int:
         ...
@@ -1231,6 +1292,11 @@ class SimulationResult:
     def events(self) -> list:
         """
         switches: dicts of t, segment (1-based), from, to (the segment's taut cables), reason
+        """
+    @property
+    def motor_tensions(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (N, 3, n_segments) N: the tensions the motors pull, T through the holes' capstan friction at the cables' rates (T itself when mu_cable = 0)
         """
     @property
     def partial(self) -> bool:
