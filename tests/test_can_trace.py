@@ -60,8 +60,11 @@ def test_a_real_time_trace_replays_to_the_same_log_but_the_times(tmp_path, capsy
     a, b = csv_rows(run / "can_log.csv"), csv_rows(out / "can_log.csv")
     assert len(a) == len(b) > 0
     assert [{k: v for k, v in r.items() if k != "t"} for r in a] == [{k: v for k, v in r.items() if k != "t"} for r in b]
-    period = 1 / 250
-    assert max(abs(float(r["t"]) - float(s["t"])) for r, s in zip(a, b)) < period
+    # the log's times are the cycles', the replay's the SYNCs' on the trace: apart by at most a
+    # period plus how late this run's loop woke, worked and saw its SYNC (as it measured them)
+    timing = json.loads((run / "summary.json").read_text())["can"]["timing"]
+    late = 1e-6 * sum(timing[k]["max"] for k in ("wake_latency_us", "work_us", "sync_jitter_us"))
+    assert max(abs(float(r["t"]) - float(s["t"])) for r, s in zip(a, b)) < 1 / 250 + late
 
 
 def test_a_controller_that_parts_ways_with_the_trace_is_named(tmp_path, capsys):
