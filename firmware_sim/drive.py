@@ -163,12 +163,15 @@ class SimulatedDrive:
         window.append(on_time)
         self._intervals.append(interval)
         self._on_time_count += on_time
-        # locks on with most of the window on time; lets go only when none of it is (a wrong
-        # period, not a late SYNC and the burst after it)
+        # locks on with most of the window on time, or a full window whose median interval is
+        # (a jittery producer's period is still the period, as a drive's PLL averages it);
+        # lets go only when none of it is (a wrong period, not a late SYNC and the burst after it)
         if self.sm.synchronised:
             self.sm.synchronised = self._on_time_count > 0 or len(window) < SYNC_WINDOW
         else:
-            self.sm.synchronised = self._on_time_count > SYNC_WINDOW // 2
+            median = self.measured_sync_period() if len(window) == SYNC_WINDOW else None
+            self.sm.synchronised = self._on_time_count > SYNC_WINDOW // 2 or (
+                median is not None and abs(median - period) <= SYNC_TOLERANCE * period)
 
     def _may_enter(self, state):
         """CSP enables only synchronised: until a window of SYNCs is in, the transition
