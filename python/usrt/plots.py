@@ -32,6 +32,15 @@ def _pyplot():
     return plt
 
 
+def _save(fig, path):
+    """The figure written to path and closed: path."""
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _segments(n_links, tie_off):
     ends = [0] + list(tie_off)
     return [list(range(ends[s] + 1, ends[s + 1] + 1)) for s in range(len(tie_off))]
@@ -105,8 +114,7 @@ def time_histories(path_prefix, solution, title):
     _failure_note(fig, solution)
     fig.tight_layout(rect=(0, 0.02, 1, 1))
     written.append(path_prefix + "joint_angles.png")
-    fig.savefig(written[-1], dpi=110)
-    plt.close(fig)
+    _save(fig, written[-1])
 
     for name, data, unit, scale in (("tensions", solution.T, "N", 1.0), ("displacements", solution.delta, "mm", 1e3)):
         # with the holes' friction the motors pull more or less than the tie-off holds
@@ -133,8 +141,7 @@ def time_histories(path_prefix, solution, title):
         _failure_note(fig, solution)
         fig.tight_layout(rect=(0, 0.03, 1, 1))
         written.append(path_prefix + f"{name}.png")
-        fig.savefig(written[-1], dpi=110)
-        plt.close(fig)
+        _save(fig, written[-1])
     written.append(body_wrench(path_prefix + "body_wrench.png", solution, title))
     return written
 
@@ -159,9 +166,7 @@ def body_wrench(path, solution, title):
     fig.suptitle(title)
     _failure_note(fig, solution)
     fig.tight_layout(rect=(0, 0.03, 1, 1))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 # plot axes: the tail's z (along it) to the right, y into the page, x (up) up
@@ -262,9 +267,7 @@ def snapshots(path, solution, instants, title):
     fig.suptitle(title + f" ({LEGEND})", fontsize=9)
     _failure_note(fig, solution)
     fig.tight_layout(rect=(0, 0.02, 1, 0.97))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def frame_samples(t, fps):
@@ -346,9 +349,7 @@ def plan_and_plant(path, solution, t_plant, q_plant, T_plant, title):
         ax.legend(fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def can_timing(path, series, title):
@@ -386,9 +387,7 @@ def can_timing(path, series, title):
     ax.set_ylabel("windows")
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def workspace(path, ws, title, shapes=4):
@@ -429,9 +428,7 @@ def workspace(path, ws, title, shapes=4):
     axes[0].legend(fontsize=7, loc="best")
     fig.suptitle(title, fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.95))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def motor_tension_loops(path, solutions, title):
@@ -457,6 +454,4 @@ def motor_tension_loops(path, solutions, title):
         ax.legend(fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
