@@ -100,7 +100,8 @@ def test_the_exported_page_replays_offline(run, tmp_path):
         browser.evaluate(HIDE_NOTICES)
         for _ in range(2):
             first = browser.wait_for(f"document.querySelector('input') && {clock} > 0 && {clock}", timeout=30)
-            browser.wait_for(f"{clock} >= {first} + 0.3", timeout=30)  # it plays by itself
+            # it plays by itself; the player loops, so the clock may come round past its start
+            browser.wait_for(f"Math.abs({clock} - {first}) >= 0.3", timeout=30)
             browser.evaluate(space)  # pause, for a still picture
             browser.next_frames()
             images.append(pixels(browser.screenshot()))
