@@ -58,34 +58,10 @@ def coarsest(settings, error, limit):
 def mujoco_passive(tail, q0, t_out, exact=True):
     """A runner of the passive release in MuJoCo (RK4; the exact passive callback, or the
     native approximation of the loads): run(timestep) returns q at t_out, (outputs, nq)."""
-    import mujoco
+    from usrt.export.free_motion import FreeMotion
 
-    from usrt.export import TailCoordinates, mjcf
-    from usrt.export.passive import passive_callback
-
-    model = mujoco.MjModel.from_xml_string(mjcf(tail.params, actuators="none"))
-    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    data = mujoco.MjData(model)
-    coords = TailCoordinates(model, tail.n_links)
-
-    def run(timestep):
-        model.opt.timestep = timestep
-        mujoco.mj_resetData(model, data)
-        coords.set_state(data, q0, np.zeros(tail.nq))
-        per_output = int(round((t_out[1] - t_out[0]) / timestep))
-        out = [coords.q(data)]
-        callback = passive_callback(model, tail.params) if exact else None
-        try:
-            for _ in range(len(t_out) - 1):
-                for _ in range(per_output):
-                    mujoco.mj_step(model, data)
-                out.append(coords.q(data))
-        finally:
-            if callback is not None:
-                callback.uninstall()
-        return np.array(out)
-
-    return run
+    motion = FreeMotion(tail.params, exact=exact)
+    return lambda timestep: motion.run(q0, np.zeros(tail.nq), t_out, timestep)
 
 
 def cpu_time(f):

@@ -12,31 +12,17 @@ import usrt
 from helpers import ROOT
 from usrt.export import TailCoordinates, mjcf
 from usrt.export.attach import attach
+from usrt.export.free_motion import FreeMotion
 from usrt.export.passive import passive_callback
 from usrt.export.reaction import base_reaction
 
 RELEASE_Q0 = np.radians([10, -8, 12, 6, -10, 9, -12, 9, 7, -11, 8, 10])
 
 
-def release(params, timestep, exact, integrator=mujoco.mjtIntegrator.mjINT_RK4, t_end=1.0, every=0.01):
+def release(params, timestep, exact, t_end=1.0, every=0.01):
     """MuJoCo's passive release from RELEASE_Q0 at rest: q every ``every`` s, (samples, 12)."""
-    model = mujoco.MjModel.from_xml_string(mjcf(params, actuators="none"))
-    model.opt.timestep, model.opt.integrator = timestep, integrator
-    data = mujoco.MjData(model)
-    coords = TailCoordinates(model, params.n_links)
-    coords.set_state(data, RELEASE_Q0, np.zeros(12))
-    callback = passive_callback(model, params) if exact else None
-    out = [coords.q(data)]
-    steps = int(round(every / timestep))
-    try:
-        for _ in range(int(round(t_end / every))):
-            for _ in range(steps):
-                mujoco.mj_step(model, data)
-            out.append(coords.q(data))
-    finally:
-        if callback is not None:
-            callback.uninstall()
-    return np.array(out)
+    t_out = np.linspace(0.0, t_end, int(round(t_end / every)) + 1)
+    return FreeMotion(params, exact=exact).run(RELEASE_Q0, np.zeros(12), t_out, timestep)
 
 
 def test_passive_release_agrees_with_the_engine(capsys):
@@ -61,6 +47,16 @@ def test_passive_release_agrees_with_the_engine(capsys):
     assert step_change < 1e-5
     assert np.abs(ref.q).max() > 0.1                    # the tail did swing
     assert native_difference > 10 * error               # the native approximation is visible
+
+
+def test_free_motion_refuses_output_times_it_cannot_step_to():
+    motion = FreeMotion(usrt.Parameters())
+    with pytest.raises(ValueError, match="does not divide"):
+        motion.run(RELEASE_Q0, np.zeros(12), np.linspace(0.0, 0.1, 11), 3e-3)
+    with pytest.raises(ValueError, match="uniform output times from 0"):
+        motion.run(RELEASE_Q0, np.zeros(12), [0.0, 0.01, 0.03], 1e-3)
+    with pytest.raises(ValueError, match="uniform output times from 0"):
+        motion.run(RELEASE_Q0, np.zeros(12), [0.01, 0.02], 1e-3)
 
 
 def _dalembert(tail, q, v, vdot, g_base, h=1e-4):

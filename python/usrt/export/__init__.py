@@ -7,9 +7,10 @@ a robot model, and MuJoCo's view of the tail's load on its base.
 
 from usrt.export.attach import AttachError, attach
 from usrt.export.coordinates import TailCoordinates
+from usrt.export.free_motion import FreeMotion
 from usrt.export.mjcf import Keyframe, build, mjcf, names
 from usrt.export.passive import ExactPassive, passive_callback, suspended
 from usrt.export.reaction import base_reaction
 
-__all__ = ["AttachError", "ExactPassive", "Keyframe", "TailCoordinates", "attach", "base_reaction", "build", "mjcf",
+__all__ = ["AttachError", "ExactPassive", "FreeMotion", "Keyframe", "TailCoordinates", "attach", "base_reaction", "build", "mjcf",
            "names", "passive_callback", "suspended"]
