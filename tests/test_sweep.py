@@ -210,3 +210,51 @@ def test_sigint_stops_usrt_sweep_keeping_its_rows_and_the_next_run_finishes_the_
     r = run_main(sweep_main, path, "--out", out, "--workers", "0")
     assert r.returncode == 0 and f"8 runs ({len(kept)} already done)" in r.stdout
     assert rows(out / "results.csv")[:len(kept)] == kept
+
+
+def test_a_parquet_table_holds_the_csvs_values_typed_and_resumes(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet", reason="pyarrow (the sweep extra) writes Parquet")
+    path = write_design(str(tmp_path), GRID)
+    a = run_main(sweep_main, path, "--out", tmp_path / "csv", "--workers", "0", "--quiet")
+    assert a.returncode == 0, a.stderr
+    want = rows(tmp_path / "csv" / "results.csv")
+    design = load_design(path)
+    out = tmp_path / "pq" / "results.parquet"
+
+    def stop_after_three(done, total):
+        if done == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sweep(design, str(out), workers=0, progress=stop_after_three)
+    assert [r["run"] for r in pq.read_table(out).to_pylist()] == [0, 1, 2]
+    b = run_main(sweep_main, path, "--out", out, "--workers", "0")
+    assert b.returncode == 0 and "8 runs (3 already done)" in b.stdout, b.stderr
+    assert os.listdir(tmp_path / "pq") == ["results.parquet"]      # written whole: no temporaries left
+    t = pq.read_table(out)
+    assert t.column_names == list(want[0])
+    types = {f.name: str(f.type) for f in t.schema}
+    assert types["run"] == types["failed_samples"] == "int64" and types["feasible"] == "bool"
+    assert types["mass"] == types["spool_radius"] == types["peak_tension_N"] == "double"
+    assert types["springs"] == types["reason"] == "string"
+    got = t.to_pylist()
+    assert len(got) == 8
+    for g, w in zip(got, want):
+        for c in t.column_names:
+            if c == "runtime_s":
+                continue
+            kind = types[c]
+            expected = (w[c] if kind == "string" else w[c] == "true" if kind == "bool"
+                        else int(w[c]) if kind == "int64" else float(w[c]))
+            assert g[c] == expected or (kind == "double" and math.isnan(g[c]) and math.isnan(expected)), (c, g[c], w[c])
+
+
+def test_a_parquet_table_without_pyarrow_is_refused_before_anything_runs(tmp_path, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pyarrow", None)      # import pyarrow now raises ImportError
+    monkeypatch.setitem(sys.modules, "pyarrow.parquet", None)
+    path = write_design(str(tmp_path), GRID)
+    r = run_main(sweep_main, path, "--out", tmp_path / "out" / "results.parquet", "--workers", "0", "--quiet")
+    assert r.returncode == 2 and "writing Parquet needs pyarrow: pip install 'usrt[sweep]'" in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()

@@ -1,6 +1,7 @@
 """``usrt-sweep DESIGN.toml``: every design of the design file on every trajectory, one
-row each in ``results.csv`` (the inputs, then the outcome), written as runs complete;
-run again with the same design and output folder it skips the runs already there.
+row each in ``results.csv`` (the inputs, then the outcome) -- or the .csv or .parquet
+table ``--out`` names -- written as runs complete; run again with the same design and
+table it skips the runs already there.
 
 Exit status: 0 when every run ran (feasible or not), 1 when some run failed (its row has
 the error), 2 for bad input or options, 130/143 when SIGINT/SIGTERM stopped it (the
@@ -15,6 +16,7 @@ from usrt.batch_cli import add_fan_out_arguments, check_fan_out, fail, run_stopp
 from usrt.design_sweep.design_file import load_design
 from usrt.design_sweep.sweep import RESULTS_CSV, sweep
 from usrt.errors import InputError
+from usrt.result_table import FORMATS, table_file, table_format
 
 PROG = "usrt-sweep"
 
@@ -26,8 +28,9 @@ def build_parser():
                                 "trajectories, one usrt.run each, summed up in results.csv.")
     p.add_argument("--version", action="version", version=version_text(PROG))
     p.add_argument("design", metavar="DESIGN.toml", help="the design file (see the README)")
-    p.add_argument("--out", metavar="DIR",
-                   help="output folder (default usrt-out/<design name>/); its results.csv is resumed")
+    p.add_argument("--out", metavar="DIR|TABLE",
+                   help="output folder (default usrt-out/<design name>/) for results.csv, or the table itself: "
+                        "FILE.csv or FILE.parquet (pyarrow); the table is resumed")
     add_fan_out_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no summary on stdout, no progress bar")
     return p
@@ -36,7 +39,7 @@ def build_parser():
 def main(argv=None):
     args = build_parser().parse_args(argv)
     out = args.out or os.path.join("usrt-out", os.path.splitext(os.path.basename(args.design))[0])
-    return run_stoppable(PROG, lambda: _main(args, out), os.path.join(out, RESULTS_CSV))
+    return run_stoppable(PROG, lambda: _main(args, out), table_file(out, RESULTS_CSV))
 
 
 def _main(args, out):
@@ -44,8 +47,13 @@ def _main(args, out):
 
     try:
         check_fan_out(args)
-        if os.path.exists(out) and not os.path.isdir(out):
-            raise InputError(f"--out {out}: exists and is not a folder")
+        path = table_file(out, RESULTS_CSV)
+        table_format(path)
+        folder = os.path.dirname(os.path.abspath(path))
+        if os.path.exists(folder) and not os.path.isdir(folder):
+            raise InputError(f"--out {out}: {folder} exists and is not a folder")
+        if os.path.isdir(path):
+            raise InputError(f"--out {out}: is a folder; a table is a file ({', '.join(FORMATS)})")
         design = load_design(args.design)
         progress = Progress(not args.quiet)
         try:
@@ -60,7 +68,7 @@ def _main(args, out):
     feasible = sum(r["feasible"] == "true" for r in rows)
     if not args.quiet:
         print(f"{PROG}: {len(rows)} runs ({skipped} already done), {feasible} feasible, {len(failed)} failed; "
-              f"{os.path.join(out, RESULTS_CSV)}")
+              f"{table.path}")
     for r in failed:
         print(f"{PROG}: run {r['run']} ({r['trajectory']}, design {r['design']}) failed: {r['error']}",
               file=sys.stderr)

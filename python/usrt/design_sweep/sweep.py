@@ -15,11 +15,14 @@ from usrt.capability.motor_limits import bend_angles
 from usrt.errors import InputError
 from usrt.fan_out import run_all
 from usrt.plain_form import module_fields, module_from, parameters_fields
-from usrt.result_table import ResultTable, digest
+from usrt.result_table import ResultTable, column_type, digest, table_file
 
 OUTCOME_COLUMNS = ["status", "feasible", "reason", "failed_samples", "peak_tension_N", "peak_moment_Nm",
                    "peak_force_N", "tracking_error_rad", "tracking_rms_rad", "runtime_s", "error"]
 RESULTS_CSV = "results.csv"
+# the outcome's types in a Parquet table; the inputs' follow their values (result_table.column_type)
+OUTCOME_TYPES = {"status": "str", "feasible": "bool", "reason": "str", "failed_samples": "int", "error": "str",
+                 **{c: "float" for c in OUTCOME_COLUMNS if c.endswith(("_N", "_Nm", "_rad", "_s"))}}
 
 
 def _input_columns(design):
@@ -28,6 +31,13 @@ def _input_columns(design):
 
 def columns(design):
     return ["run", "key", "design", "trajectory"] + _input_columns(design) + OUTCOME_COLUMNS
+
+
+def column_types(design):
+    """Each column's type in a Parquet table: the inputs' from the values the designs take."""
+    designs = design.designs()
+    inputs = {name: column_type([d[(section, name)] for d in designs]) for section, name in design.fields}
+    return {"run": "int", "key": "str", "design": "int", "trajectory": "str", **inputs, **OUTCOME_TYPES}
 
 
 def _apply(design, choice):
@@ -139,13 +149,16 @@ def _row(task, outcome, error=None):
 
 
 def sweep(design, out, workers=None, scheduler=None, progress=None, flush_every=1.0):
-    """Run ``design`` (a Design), writing ``out``/results.csv as runs complete; runs already
-    in that table with the same inputs are not run again. Returns the ResultTable.
+    """Run ``design`` (a Design), writing the table as runs complete -- ``out`` when it names a
+    .csv or .parquet file, else ``out``/results.csv; runs already in that table with the
+    same inputs are not run again. Returns the ResultTable and how many runs it skipped.
 
-    :raises InputError: a design refused, or a results.csv of another sweep."""
+    :raises InputError: a design refused, a table of another sweep, Parquet without pyarrow."""
+    path = table_file(out, RESULTS_CSV)
+    types = column_types(design)
     work = tasks(design)
-    os.makedirs(out, exist_ok=True)
-    table = ResultTable(os.path.join(out, RESULTS_CSV), columns(design), index="run", flush_every=flush_every)
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    table = ResultTable(path, columns(design), index="run", flush_every=flush_every, types=types)
     done = table.resume([t["key"] for _, t in work])
     by_run = dict(work)
     pending = [(r, t) for r, t in work if t["key"] not in done]
