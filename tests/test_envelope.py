@@ -16,7 +16,7 @@ from usrt.capability.cli import main as envelope_main
 from usrt.control import ActuationModule, Motor
 from usrt.errors import InputError
 
-from helpers import run_main
+from helpers import central_difference, run_main
 
 YAW = math.radians(90.0)
 QUICK = sinusoid.Cycles(ramp=1, settle=1, measure=1, samples=48)
@@ -63,7 +63,7 @@ def test_a_cell_reports_the_runs_own_figures(tight):
     assert slow["peak_moment_Nm"] == run.peak_moment and slow["tip_amplitude_m"] == run.tip_amplitude
     # the motor torque is the largest tension times spool radius over gear ratio (no friction: tie-off tension)
     t = np.linspace(0.0, QUICK.total / 0.5, int(round(QUICK.total * QUICK.samples)) + 1)
-    _, delta, _, _ = sinusoid.commanded(tail, 0.5, YAW, math.radians(slow["amplitude_deg"]), QUICK, t)
+    delta, _, _ = sinusoid.commanded(tail, 0.5, YAW, math.radians(slow["amplitude_deg"]), QUICK, t)
     T = tail.simulate(usrt.Trajectory(t, delta_des=delta), t, options=usrt.SimulationOptions(rtol=1e-8, atol=1e-10)).T
     assert slow["torque_use"] == pytest.approx(T.max() * 0.010 / 10.0 / 0.025, rel=1e-12)
     # the oscillating moment's peak is at least its RMS, and near sqrt(2) of it for a near-sinusoid
@@ -78,7 +78,7 @@ def test_with_cable_friction_the_torque_is_the_motors_tension():
     options = usrt.SimulationOptions(rtol=1e-8, atol=1e-10)
     run = sinusoid.simulate(tail, module(0.025), 0.5, YAW, amplitude, QUICK, options)
     t = np.linspace(0.0, QUICK.total / 0.5, int(round(QUICK.total * QUICK.samples)) + 1)
-    _, delta, _, _ = sinusoid.commanded(tail, 0.5, YAW, amplitude, QUICK, t)
+    delta, _, _ = sinusoid.commanded(tail, 0.5, YAW, amplitude, QUICK, t)
     res = tail.simulate(usrt.Trajectory(t, delta_des=delta), t, options=options)
     S = tail.n_segments
     motor = np.array([tail.cable_tensions(q, T, delta_rate=(tail.cable_jacobian(q) @ v).reshape(S, 3).T)["motor"]
@@ -87,14 +87,35 @@ def test_with_cable_friction_the_torque_is_the_motors_tension():
     assert abs(np.abs(motor).max() - res.T.max()) > 1e-3 * res.T.max()  # friction changes what the motors hold
 
 
-def test_the_commanded_rates_are_the_displacements_derivatives():
+def test_the_motion_is_a_sinusoid_on_every_cable_and_its_rates_its_derivatives():
     tail = usrt.Tail()
     t = np.linspace(0.0, 2.0, 4001)
-    q, delta, rate, acc = sinusoid.commanded(tail, 1.0, math.radians(30.0), math.radians(20.0), sinusoid.Cycles(), t)
+    d, a = math.radians(20.0), math.radians(20.0)
+    delta, rate, acc = sinusoid.commanded(tail, 1.0, d, a, sinusoid.Cycles(), t)
     dt = t[1] - t[0]
     np.testing.assert_allclose(rate[1:-1], (delta[2:] - delta[:-2]) / (2 * dt), atol=1e-6)
     np.testing.assert_allclose(acc[1:-1], (rate[2:] - rate[:-2]) / (2 * dt), atol=1e-4)
-    assert np.abs(q[0]).max() == 0.0 and np.abs(rate[0]).max() == 0.0   # eased in from rest
+    assert np.abs(delta[0]).max() == 0.0 and np.abs(rate[0]).max() == 0.0   # eased in from rest
+    # past the ramp every cable is a sin(w t) u, u the cables' rate along the bend at the straight pose
+    n = usrt.capability.bend_direction(d, 6)
+    u = central_difference(lambda s: tail.cable_displacements(s[0] * n), np.zeros(1))[..., 0]
+    after = t >= 1.0
+    np.testing.assert_allclose(delta[after], a * np.sin(2 * np.pi * t[after])[:, None, None] * u, rtol=0, atol=1e-10)
+    assert (np.abs(u) > 0.01).all()                          # every cable moves, the followers too
+
+
+def test_every_cable_plays_its_sinusoid_and_none_is_stretched_by_the_shape():
+    # a large motion: the pulled cables hold their sinusoid, the others lie slack beyond it
+    tail = usrt.Tail()
+    d, a = math.radians(45.0), math.radians(30.0)
+    t = np.linspace(0.0, QUICK.total, int(round(QUICK.total * QUICK.samples)) + 1)
+    delta, _, _ = sinusoid.commanded(tail, 1.0, d, a, QUICK, t)
+    res = tail.simulate(usrt.Trajectory(t, delta_des=delta), t, options=usrt.SimulationOptions(rtol=1e-8, atol=1e-10))
+    shape = np.array([tail.cable_displacements(q) for q in res.q])
+    assert (shape - delta).max() < 1e-5                        # no cable longer than its motor lets it be
+    taut = np.abs(shape - delta) < 1e-5
+    assert taut.any(axis=0).all() and (~taut).any(axis=0).all()  # each cable pulls for a while and follows slack
+    assert len(res.events) > 4                                 # the pull handed over as the bend turns
 
 
 def test_a_bend_and_its_mirror_image_make_the_mirrored_wrench():
@@ -148,7 +169,7 @@ def test_usrt_envelope_writes_and_resumes(tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (["--amplitudes-deg", "4,2"], "amplitudes: must be strictly increasing"),
-    (["--amplitudes-deg", "2,95"], "bends each joint past 90 degrees"),
+    (["--amplitudes-deg", "2,95"], "is a bend of each joint past 90 degrees"),
     (["--frequencies", "0,1"], "frequencies: every value must be > 0"),
     (["--workers", "-1"], "--workers -1: expected a whole number >= 0"),
     (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "a cluster given by its scheduler has its own workers"),

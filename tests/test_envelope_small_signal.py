@@ -76,15 +76,26 @@ def test_response_matches_the_dynamic_model_at_a_small_amplitude(direction_deg):
     f, a, d = 2.0, np.radians(0.3), np.radians(direction_deg)
     lin = usrt.linearize(tail)
     # a sin(w t) is Re(-i a e^{i w t}): the input's complex amplitude is -i a
-    predicted = lin.response(f, lin.bend_inputs(tail, d))[0] * (-1j * a)
+    # the envelope's motion is a sin(w t) u on every cable: the taut ones' is the model's input
+    predicted = lin.response(f, lin.taut_inputs(sinusoid.pattern(tail, d)))[0] * (-1j * a)
     run = sinusoid.simulate(tail, module, f, d, a, sinusoid.Cycles(ramp=1, settle=2, measure=2, samples=64),
                             usrt.SimulationOptions(rtol=1e-8, atol=1e-10))
     simulated = sinusoid.first_harmonic(run.t, run.body_wrench, f)
     moment, force = slice(3, 6), slice(0, 3)
     scale = np.abs(predicted[moment]).max()
     assert scale > 1e-3                                               # a moment worth comparing, N m
-    np.testing.assert_allclose(simulated[moment], predicted[moment], rtol=0, atol=0.02 * scale)
-    np.testing.assert_allclose(simulated[force], predicted[force], rtol=0, atol=0.02 * np.abs(predicted[force]).max())
+    np.testing.assert_allclose(simulated[moment], predicted[moment], rtol=0, atol=0.005 * scale)
+    np.testing.assert_allclose(simulated[force], predicted[force], rtol=0, atol=0.005 * np.abs(predicted[force]).max())
+
+
+def test_bend_inputs_are_the_taut_cables_rates_along_the_bend_at_q0():
+    tail = usrt.Tail()
+    lin = usrt.linearize(tail)
+    d = np.radians(40.0)
+    n = bend_direction(d, 6)
+    full = central_difference(lambda s: tail.cable_displacements(lin.q0 + s[0] * n).T.ravel(), np.zeros(1))[:, 0]
+    rows = [3 * (k - 1) + j - 1 for k, j in lin.cables]
+    np.testing.assert_allclose(lin.bend_inputs(tail, d), full[rows], rtol=1e-7, atol=1e-12)
 
 
 def test_bend_direction_is_a_unit_bend_per_joint():

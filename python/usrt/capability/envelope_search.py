@@ -1,14 +1,19 @@
 """The capability envelope: for each frequency and bending direction, the largest
-sinusoidal bend (:mod:`usrt.capability.sinusoid`) the motors can follow within their
-torque, speed, acceleration and position limits and the joints within their stops, found
-by dynamic simulation, with the body moment it makes, the tip's amplitude and the
+sinusoidal cable-space motion (:mod:`usrt.capability.sinusoid`) the motors can follow
+within their torque, speed, acceleration and position limits and the joints within their
+stops, found by dynamic simulation, with the body moment it makes, the tip's amplitude and the
 constraint that stops it going further.
 
-The amplitudes are searched by bisection over the given, increasing list: an amplitude is
-feasible when every constraint's fraction of its limit is at most 1 and the simulation
-succeeds; a larger amplitude is taken to ask more of every constraint. The limiting
-constraint is the one the next amplitude up breaks ("none": the largest amplitude given
-is feasible; "simulation": the dynamic model failed there).
+The amplitudes are searched over the given, increasing list (:func:`largest_feasible`): an
+amplitude is feasible when every constraint's fraction of its limit is at most 1 and the
+simulation succeeds. A coarse scan over the whole list (every ``step``-th amplitude and the
+largest) finds the first infeasible one; bisection between it and the feasible scan point
+below it finds the limit. The limit is the top of the run of feasible amplitudes from the
+smallest: where a scanned amplitude above it is feasible again (feasibility is not monotone
+in amplitude there: a resonance, a taut-set change), the row says so in
+``feasible_above_deg`` rather than taking either answer silently. The limiting constraint
+is the one the next amplitude up breaks ("none": the largest amplitude given is feasible;
+"simulation": the dynamic model failed there).
 
 Each (frequency, direction) cell is an independent task (:mod:`usrt.fan_out`)."""
 
@@ -26,7 +31,50 @@ from usrt.result_table import digest
 
 COLUMNS = (["cell", "key", "frequency_hz", "direction_deg", "status", "amplitude_deg", "cable_amplitude_m",
             "peak_moment_Nm", "rms_moment_Nm", "peak_total_moment_Nm", "tip_amplitude_m", "limiting",
-            "limiting_detail"] + [f"{c}_use" for c in motor_limits.CONSTRAINTS] + ["simulations", "error"])
+            "limiting_detail", "feasible_above_deg"] + [f"{c}_use" for c in motor_limits.CONSTRAINTS] +
+           ["simulations", "error"])
+# the columns' types in a Parquet table (:class:`usrt.result_table.ResultTable`); the rest are numbers
+_TEXT = ("key", "status", "limiting", "limiting_detail", "feasible_above_deg", "error")
+TYPES = {c: ("str" if c in _TEXT else "int" if c in ("cell", "simulations") else "float") for c in COLUMNS}
+
+
+@dataclass
+class Search:
+    """Where :func:`largest_feasible` stopped, as indices into the amplitudes."""
+
+    limit: int              # the largest feasible amplitude of the run from the smallest (-1: none)
+    breaks: int             # the first infeasible one, limit + 1 (n: every one is feasible)
+    tried: Dict[int, bool]  # every amplitude tried, feasible or not
+    feasible_above: List[int] = field(default_factory=list)  # tried above ``breaks`` and feasible
+
+
+def largest_feasible(n, feasible, step=None):
+    """Search amplitudes 0..n-1 (increasing) with ``feasible(i)`` (each called at most once):
+    a coarse scan of every ``step``-th one (default about sqrt(n)) and the last, all of them,
+    then bisection between the first infeasible one and the scan point below it. Between two
+    scan points feasibility is taken to be monotone; across the whole list it is checked."""
+    if n < 1:
+        raise ValueError("no amplitudes to search")
+    step = step or max(1, int(round(math.sqrt(n))))
+    tried = {}
+
+    def ok(i):
+        if i not in tried:
+            tried[i] = bool(feasible(i))
+        return tried[i]
+
+    scan = sorted(set(range(step - 1, n, step)) | {n - 1})
+    for i in scan:
+        ok(i)
+    hi = next((i for i in scan if not tried[i]), n)
+    lo = max((i for i in scan if i < hi), default=-1)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    return Search(limit=lo, breaks=hi, tried=tried, feasible_above=sorted(i for i, f in tried.items() if f and i > hi))
 
 
 def envelope_cell(task):
@@ -51,16 +99,12 @@ def envelope_cell(task):
                 tried[i] = (None, "simulation", str(e))
         return tried[i]
 
-    lo, hi = -1, len(amplitudes)   # amplitudes[lo] feasible (none yet), amplitudes[hi] not (none given)
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if attempt(mid)[1] is None:
-            lo = mid
-        else:
-            hi = mid
+    search = largest_feasible(len(amplitudes), lambda i: attempt(i)[1] is None)
+    lo, hi = search.limit, search.breaks
     row = {c: None for c in COLUMNS}
     row.update(cell=task["cell"], key=task["key"], frequency_hz=f, direction_deg=math.degrees(d), status="ok",
-               simulations=len(tried), error="")
+               simulations=len(tried), error="",
+               feasible_above_deg=" ".join(f"{math.degrees(amplitudes[i]):g}" for i in search.feasible_above))
     if hi == len(amplitudes):
         row.update(limiting="none", limiting_detail=f"the largest amplitude given, {math.degrees(amplitudes[-1]):g} "
                    "deg, is feasible")
@@ -128,7 +172,7 @@ def tasks(params, module, frequencies, directions, amplitudes, cycles=None, rtol
         raise InputError(f"cycles: samples must be a whole number of output samples a period >= 8, got "
                          f"{cycles.samples!r}")
     if a[-1] >= math.pi / 2:
-        raise InputError(f"amplitudes: {a[-1]:g} rad bends each joint past 90 degrees")
+        raise InputError(f"amplitudes: {a[-1]:g} rad is a bend of each joint past 90 degrees")
     common = {"params": parameters_fields(params), "module": module_fields(module), "amplitudes": a.tolist(),
               "cycles": asdict(cycles), "rtol": float(rtol), "atol": float(atol)}
     out = []
@@ -147,8 +191,9 @@ def envelope(params=None, module=None, frequencies=(0.5, 1.0, 2.0, 4.0), directi
     """The capability envelope of the tail (``params``: Parameters, default the spec's)
     on ``module`` (an ActuationModule, default six default motors), at ``frequencies``
     (Hz) x bending ``directions`` (rad, from up towards positive theta, see
-    :func:`usrt.capability.small_signal.bend_direction`), searching ``amplitudes`` (rad
-    of bend per joint, increasing; default 1 to 35 degrees by 2).
+    :func:`usrt.capability.small_signal.bend_direction`), searching ``amplitudes`` (a, rad,
+    increasing; default 1 to 33 degrees by 2): the cables' motion a sin(2 pi f t) J(0) n is
+    that of a bend of a per joint to first order (:func:`usrt.capability.sinusoid.pattern`).
 
     ``rtol``, ``atol``: the dynamic model's tolerances, tighter than usrt.run's defaults: the
     taut-set switches of a fast bend continue at them where they stop at 1e-6.
@@ -172,7 +217,7 @@ def envelope(params=None, module=None, frequencies=(0.5, 1.0, 2.0, 4.0), directi
         for cell, task in work:
             if task["key"] in done:
                 table.rows[task["key"]]["cell"] = str(cell)   # (its place in this grid)
-                rows[cell] = _typed(table.rows[task["key"]])
+                rows[cell] = _typed(table.typed(table.rows[task["key"]]))
     pending = [(c, t) for c, t in work if c not in rows]
     by_cell = dict(work)
     try:
@@ -195,21 +240,10 @@ def _failed_row(task, error):
     row = {c: math.nan for c in COLUMNS}
     row.update(cell=task["cell"], key=task["key"], frequency_hz=task["frequency_hz"],
                direction_deg=math.degrees(task["direction"]), status="error", limiting="", limiting_detail="",
-               simulations=0, error=error)
+               feasible_above_deg="", simulations=0, error=error)
     return row
 
 
-_TEXT = ("key", "status", "limiting", "limiting_detail", "error")
-
-
 def _typed(row):
-    """A row read back from the table, its numbers numbers again."""
-    out = {}
-    for c, v in row.items():
-        if c in _TEXT:
-            out[c] = v
-        elif c in ("cell", "simulations"):
-            out[c] = int(v) if v not in ("", "nan") else 0
-        else:
-            out[c] = float(v) if v != "" else math.nan
-    return out
+    """A row as read back from the table (:meth:`ResultTable.typed`), its missing numbers NaN."""
+    return {c: (math.nan if v is None and TYPES[c] == "float" else v) for c, v in row.items()}

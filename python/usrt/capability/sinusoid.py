@@ -1,8 +1,14 @@
-"""One sinusoidal bend of the tail, simulated: the commanded joint angles
-q_des(t) = a s(t) sin(2 pi f t) n(direction) (a uniform bend of every joint, eased in by a
-quintic smoothstep s over the first cycles), mapped by the kinematics into the six cables'
-displacements -- the cable-space motion the motors play -- and run through the dynamic
-model from its static start. What it measures is taken over the last cycles, once the
+"""One sinusoidal cable-space motion of the tail, simulated: the six cables' commanded
+displacements delta_des(t) = a s(t) sin(2 pi f t) u(direction), every cable a sinusoid in
+phase or in antiphase, eased in by a quintic smoothstep s over the first cycles, and run
+through the dynamic model from its static start. The pattern u is the cables' motion per
+radian of a uniform bend at the straight pose, J(0) n(direction): the amplitude a is the
+bend per joint the motion makes to first order, and at small amplitude the motion is the
+input of the small-signal model (:mod:`usrt.capability.small_signal`). Every cable plays
+its sinusoid, the followers too, and the model's taut-set switching decides which of them
+pull: a bend shortens every cable at second order, so a cable the motion pays out lies
+slack beyond the shape the pulled ones make, and at large amplitudes the pulled ones bend
+the tail further than a. What a run measures is taken over the last cycles, once the
 start has died away."""
 
 from dataclasses import dataclass
@@ -28,13 +34,19 @@ class Cycles:
         return self.ramp + self.settle + self.measure
 
 
+def pattern(tail, direction):
+    """u: the cables' displacements per radian of a uniform bend in ``direction`` at the
+    straight pose, J(0) n (:func:`bend_direction`), (3, n_segments) m/rad."""
+    u = tail.cable_jacobian(np.zeros(tail.nq)) @ bend_direction(direction, tail.n_links)
+    return u.reshape(tail.n_segments, 3).T   # the Jacobian's rows are delta.T.ravel() order: [segment][cable]
+
+
 def commanded(tail, frequency_hz, direction, amplitude, cycles, t):
-    """q_des, its rate and acceleration at t (samples,), and the cable displacements
-    delta_des with theirs, (samples, 3, n_segments): exact, not differenced."""
+    """delta_des at t (samples,), its rate and acceleration: (samples, 3, n_segments), m,
+    m/s, m/s^2, exact (not differenced)."""
     from usrt.control.actuation_module import smoothstep  # (the control layer loads python-can: only when run)
 
     w = 2 * np.pi * frequency_hz
-    n = bend_direction(direction, tail.n_links)
     ramp = cycles.ramp / frequency_hz
     x = np.clip(t / ramp, 0.0, 1.0)
     inside = (t < ramp)
@@ -45,22 +57,13 @@ def commanded(tail, frequency_hz, direction, amplitude, cycles, t):
     g = s * sin
     dg = ds * sin + s * w * cos
     ddg = dds * sin + 2 * ds * w * cos - s * w * w * sin
-    q, v, a = (amplitude * np.outer(h, n) for h in (g, dg, ddg))
-    S = tail.n_segments
-    delta = np.empty((len(t), 3, S))
-    rate, acc = np.empty_like(delta), np.empty_like(delta)
-    for i in range(len(t)):
-        J = tail.cable_jacobian(q[i])
-        delta[i] = tail.cable_displacements(q[i])
-        # rows are delta.T.ravel() order: [segment][cable]
-        rate[i] = (J @ v[i]).reshape(S, 3).T
-        acc[i] = (J @ a[i] + tail.cable_jacobian_dot_qdot(q[i], v[i])).reshape(S, 3).T
-    return q, delta, rate, acc
+    u = amplitude * pattern(tail, direction)
+    return tuple(h[:, None, None] * u for h in (g, dg, ddg))
 
 
 @dataclass
 class SinusoidRun:
-    """A simulated sinusoidal bend: the measured window's arrays and figures."""
+    """A simulated sinusoidal cable-space motion: the measured window's arrays and figures."""
 
     t: np.ndarray              # (samples,) s, the measured window
     body_wrench: np.ndarray    # (samples, 6) N, N m
@@ -74,11 +77,11 @@ class SinusoidRun:
 
 
 def simulate(tail, module, frequency_hz, direction, amplitude, cycles=Cycles(), options=None):
-    """Simulate the bend; :raises usrt.SimulationError: when the dynamic model fails."""
+    """Simulate the motion; :raises usrt.SimulationError: when the dynamic model fails."""
     period = 1.0 / frequency_hz
     n = int(round(cycles.total * cycles.samples)) + 1
     t = np.linspace(0.0, cycles.total * period, n)
-    q_des, delta, rate, acc = commanded(tail, frequency_hz, direction, amplitude, cycles, t)
+    delta, rate, acc = commanded(tail, frequency_hz, direction, amplitude, cycles, t)
     trajectory = _core.Trajectory(t, delta_des=delta)
     res = tail.simulate(trajectory, t, options=options)
     used = motor_limits.usage(module, tail.params.beta_lim, delta, rate, acc, np.asarray(res.motor_tensions),

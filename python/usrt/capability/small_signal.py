@@ -106,11 +106,17 @@ class Linearization:
         H = np.array(out)
         return H[:, :, 0] if inputs is not None else H
 
+    def taut_inputs(self, delta):
+        """The taut cables' entries of a cable displacement ``delta`` (3, n_segments), m, in
+        the inputs' order (:attr:`cables`)."""
+        delta = np.asarray(delta, float)
+        return np.array([delta[j - 1, k - 1] for k, j in self.cables])
+
     def bend_inputs(self, tail, direction):
         """The taut cables' displacements (m) per radian of a uniform bend in ``direction``
         about q0 (:func:`bend_direction`)."""
         full = tail.cable_jacobian(self.q0) @ bend_direction(direction, tail.n_links)
-        return np.array([full[3 * (k - 1) + (j - 1)] for k, j in self.cables])
+        return self.taut_inputs(full.reshape(tail.n_segments, 3).T)
 
 
 def _null_space(J):
