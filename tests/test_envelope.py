@@ -104,6 +104,24 @@ def test_the_motion_is_a_sinusoid_on_every_cable_and_its_rates_its_derivatives()
     assert (np.abs(u) > 0.01).all()                          # every cable moves, the followers too
 
 
+def test_the_joint_motion_is_the_bend_mapped_into_the_cables_and_its_rates_its_derivatives():
+    tail = usrt.Tail()
+    t = np.linspace(0.0, 2.0, 4001)
+    d, a = math.radians(30.0), math.radians(20.0)
+    delta, rate, acc = sinusoid.commanded(tail, 1.0, d, a, sinusoid.Cycles(), t, motion="joint")
+    dt = t[1] - t[0]
+    np.testing.assert_allclose(rate[1:-1], (delta[2:] - delta[:-2]) / (2 * dt), atol=1e-6)
+    np.testing.assert_allclose(acc[1:-1], (rate[2:] - rate[:-2]) / (2 * dt), atol=1e-4)
+    n = usrt.capability.bend_direction(d, 6)
+    for i in (0, 1500, 3000):   # ramp and after: s(t) sin(w t) of the bend
+        x = min(t[i], 1.0)
+        s = x ** 3 * (10 - 15 * x + 6 * x * x)
+        np.testing.assert_allclose(delta[i], tail.cable_displacements(a * s * np.sin(2 * np.pi * t[i]) * n),
+                                   atol=1e-12)
+    with pytest.raises(InputError, match="motion 'task': expected one of cable, joint"):
+        usrt.envelope(motion="task")
+
+
 def test_every_cable_plays_its_sinusoid_and_none_is_stretched_by_the_shape():
     # a large motion: the pulled cables hold their sinusoid, the others lie slack beyond it
     tail = usrt.Tail()

@@ -71,7 +71,7 @@ def fake_run(stop_fraction):
              for c in motor_limits.CONSTRAINTS}
     usage["stop"] = {"where": "joint 1", "limit": 1.0, "unit": "rad"}
 
-    def simulate(tail, module, f, d, amplitude, cycles, options):
+    def simulate(tail, module, f, d, amplitude, cycles, options, motion):
         a = math.degrees(amplitude)
         u = {c: dict(v) for c, v in usage.items()}
         u["stop"]["fraction"] = u["stop"]["value"] = stop_fraction(a)

@@ -65,6 +65,9 @@ def build_parser():
     p.add_argument("--amplitudes-deg", type=number_list, default=list(np.arange(1.0, 35.0, 2.0)), metavar="DEG,...",
                    help="amplitudes a to search, degrees, increasing (default 1:33:2): every cable moves "
                         "a sin(2 pi f t) times its rate along a uniform bend, to first order a bend of a per joint")
+    p.add_argument("--motion", choices=sinusoid.MOTIONS, default="cable",
+                   help="cable: every cable a sinusoid (default); joint: the uniform bend itself, mapped into the "
+                        "cables by the kinematics")
     p.add_argument("--cycles", type=cycles_arg, default=sinusoid.Cycles(), metavar="RAMP,SETTLE,MEASURE",
                    help="periods eased in, left to settle and measured (default 1,1,2)")
     p.add_argument("--rtol", type=float, default=1e-8, help="dynamic model's relative tolerance (default 1e-8)")
@@ -134,7 +137,8 @@ def _main(args, argv):
         try:
             env = envelope_search.envelope(p, module, args.frequencies, np.radians(args.directions_deg),
                                            np.radians(args.amplitudes_deg), cycles=args.cycles, rtol=args.rtol,
-                                           atol=args.atol, workers=args.workers, scheduler=args.scheduler,
+                                           atol=args.atol, motion=args.motion, workers=args.workers,
+                                           scheduler=args.scheduler,
                                            progress=lambda done, total: progress.update("solve", done, total),
                                            table=table)
         finally:

@@ -92,7 +92,7 @@ def envelope_cell(task):
     def attempt(i):
         if i not in tried:
             try:
-                run = sinusoid.simulate(tail, module, f, d, amplitudes[i], cycles, options)
+                run = sinusoid.simulate(tail, module, f, d, amplitudes[i], cycles, options, task["motion"])
                 name, broken = motor_limits.binding(run.usage)
                 tried[i] = (run, name if broken else None, None)
             except SimulationError as e:
@@ -157,8 +157,10 @@ def _checked(name, values, positive=True, increasing=False):
     return a
 
 
-def tasks(params, module, frequencies, directions, amplitudes, cycles=None, rtol=1e-8, atol=1e-10):
+def tasks(params, module, frequencies, directions, amplitudes, cycles=None, rtol=1e-8, atol=1e-10, motion="cable"):
     """The cells' tasks, ``[(cell, task)]``: plain values (see :mod:`usrt.fan_out`)."""
+    if motion not in sinusoid.MOTIONS:
+        raise InputError(f"motion {motion!r}: expected one of {', '.join(sinusoid.MOTIONS)}")
     f = _checked("frequencies", frequencies)
     d = _checked("directions", directions, positive=False)
     a = _checked("amplitudes", amplitudes, increasing=True)
@@ -174,7 +176,7 @@ def tasks(params, module, frequencies, directions, amplitudes, cycles=None, rtol
     if a[-1] >= math.pi / 2:
         raise InputError(f"amplitudes: {a[-1]:g} rad is a bend of each joint past 90 degrees")
     common = {"params": parameters_fields(params), "module": module_fields(module), "amplitudes": a.tolist(),
-              "cycles": asdict(cycles), "rtol": float(rtol), "atol": float(atol)}
+              "cycles": asdict(cycles), "rtol": float(rtol), "atol": float(atol), "motion": motion}
     out = []
     for i, fi in enumerate(f):
         for j, dj in enumerate(d):
@@ -187,13 +189,14 @@ def tasks(params, module, frequencies, directions, amplitudes, cycles=None, rtol
 
 def envelope(params=None, module=None, frequencies=(0.5, 1.0, 2.0, 4.0), directions=(0.0, math.pi / 2),
              amplitudes=None, cycles=None, rtol=1e-8, atol=1e-10, workers=0, scheduler=None, progress=None,
-             table=None):
+             table=None, motion="cable"):
     """The capability envelope of the tail (``params``: Parameters, default the spec's)
     on ``module`` (an ActuationModule, default six default motors), at ``frequencies``
     (Hz) x bending ``directions`` (rad, from up towards positive theta, see
     :func:`usrt.capability.small_signal.bend_direction`), searching ``amplitudes`` (a, rad,
     increasing; default 1 to 33 degrees by 2): the cables' motion a sin(2 pi f t) J(0) n is
-    that of a bend of a per joint to first order (:func:`usrt.capability.sinusoid.pattern`).
+    that of a bend of a per joint to first order (:func:`usrt.capability.sinusoid.pattern`);
+    ``motion="joint"`` plays that bend itself, mapped into the cables by the kinematics.
 
     ``rtol``, ``atol``: the dynamic model's tolerances, tighter than usrt.run's defaults: the
     taut-set switches of a fast bend continue at them where they stop at 1e-6.
@@ -210,7 +213,7 @@ def envelope(params=None, module=None, frequencies=(0.5, 1.0, 2.0, 4.0), directi
     module = actuation_module(module, params.n_segments)
     if amplitudes is None:
         amplitudes = np.radians(np.arange(1.0, 35.0, 2.0))
-    work = tasks(params, module, frequencies, directions, amplitudes, cycles, rtol, atol)
+    work = tasks(params, module, frequencies, directions, amplitudes, cycles, rtol, atol, motion)
     done = table.resume([t["key"] for _, t in work]) if table is not None else set()
     rows = {}
     if table is not None:
@@ -232,7 +235,7 @@ def envelope(params=None, module=None, frequencies=(0.5, 1.0, 2.0, 4.0), directi
     settings = {"frequencies_hz": [float(x) for x in np.atleast_1d(frequencies)],
                 "directions_deg": [math.degrees(x) for x in np.atleast_1d(directions)],
                 "amplitudes_deg": [math.degrees(x) for x in np.atleast_1d(amplitudes)],
-                "cycles": asdict(cycles or sinusoid.Cycles()), "rtol": rtol, "atol": atol}
+                "cycles": asdict(cycles or sinusoid.Cycles()), "rtol": rtol, "atol": atol, "motion": motion}
     return Envelope(rows=[rows[c] for c, _ in work], settings=settings)
 
 

@@ -8,8 +8,10 @@ input of the small-signal model (:mod:`usrt.capability.small_signal`). Every cab
 its sinusoid, the followers too, and the model's taut-set switching decides which of them
 pull: a bend shortens every cable at second order, so a cable the motion pays out lies
 slack beyond the shape the pulled ones make, and at large amplitudes the pulled ones bend
-the tail further than a. What a run measures is taken over the last cycles, once the
-start has died away."""
+the tail further than a. ``motion="joint"`` plays the bend itself instead: q_des(t) =
+a s(t) sin(2 pi f t) n mapped by the kinematics into the cables, delta(q_des(t)) (every
+cable at the displacement the bend gives, so not a sinusoid beyond first order). What a
+run measures is taken over the last cycles, once the start has died away."""
 
 from dataclasses import dataclass
 
@@ -41,9 +43,12 @@ def pattern(tail, direction):
     return u.reshape(tail.n_segments, 3).T   # the Jacobian's rows are delta.T.ravel() order: [segment][cable]
 
 
-def commanded(tail, frequency_hz, direction, amplitude, cycles, t):
+MOTIONS = ("cable", "joint")
+
+
+def commanded(tail, frequency_hz, direction, amplitude, cycles, t, motion="cable"):
     """delta_des at t (samples,), its rate and acceleration: (samples, 3, n_segments), m,
-    m/s, m/s^2, exact (not differenced)."""
+    m/s, m/s^2, exact (not differenced); ``motion`` one of MOTIONS (see the module)."""
     from usrt.control.actuation_module import smoothstep  # (the control layer loads python-can: only when run)
 
     w = 2 * np.pi * frequency_hz
@@ -57,8 +62,22 @@ def commanded(tail, frequency_hz, direction, amplitude, cycles, t):
     g = s * sin
     dg = ds * sin + s * w * cos
     ddg = dds * sin + 2 * ds * w * cos - s * w * w * sin
-    u = amplitude * pattern(tail, direction)
-    return tuple(h[:, None, None] * u for h in (g, dg, ddg))
+    if motion == "cable":
+        u = amplitude * pattern(tail, direction)
+        return tuple(h[:, None, None] * u for h in (g, dg, ddg))
+    if motion != "joint":
+        raise ValueError(f"motion {motion!r}: expected one of {', '.join(MOTIONS)}")
+    n = bend_direction(direction, tail.n_links)
+    q, v, a = (amplitude * np.outer(h, n) for h in (g, dg, ddg))
+    S = tail.n_segments
+    delta = np.empty((len(t), 3, S))
+    rate, acc = np.empty_like(delta), np.empty_like(delta)
+    for i in range(len(t)):
+        J = tail.cable_jacobian(q[i])
+        delta[i] = tail.cable_displacements(q[i])
+        rate[i] = (J @ v[i]).reshape(S, 3).T
+        acc[i] = (J @ a[i] + tail.cable_jacobian_dot_qdot(q[i], v[i])).reshape(S, 3).T
+    return delta, rate, acc
 
 
 @dataclass
@@ -76,12 +95,12 @@ class SinusoidRun:
     cable_amplitude: float     # m: largest |delta_des| of any cable over the run
 
 
-def simulate(tail, module, frequency_hz, direction, amplitude, cycles=Cycles(), options=None):
+def simulate(tail, module, frequency_hz, direction, amplitude, cycles=Cycles(), options=None, motion="cable"):
     """Simulate the motion; :raises usrt.SimulationError: when the dynamic model fails."""
     period = 1.0 / frequency_hz
     n = int(round(cycles.total * cycles.samples)) + 1
     t = np.linspace(0.0, cycles.total * period, n)
-    delta, rate, acc = commanded(tail, frequency_hz, direction, amplitude, cycles, t)
+    delta, rate, acc = commanded(tail, frequency_hz, direction, amplitude, cycles, t, motion)
     trajectory = _core.Trajectory(t, delta_des=delta)
     res = tail.simulate(trajectory, t, options=options)
     used = motor_limits.usage(module, tail.params.beta_lim, delta, rate, acc, np.asarray(res.motor_tensions),
