@@ -258,3 +258,14 @@ def test_a_parquet_table_without_pyarrow_is_refused_before_anything_runs(tmp_pat
     r = run_main(sweep_main, path, "--out", tmp_path / "out" / "results.parquet", "--workers", "0", "--quiet")
     assert r.returncode == 2 and "writing Parquet needs pyarrow: pip install 'usrt[sweep]'" in r.stderr, r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_a_table_out_names_is_checked_before_anything_runs(tmp_path):
+    path = write_design(str(tmp_path), GRID)
+    (tmp_path / "t.csv").mkdir()
+    (tmp_path / "plain").write_text("a file")
+    for out, message in ((tmp_path / "t.csv", "is a folder; a table is a file (.csv, .parquet)"),
+                         (tmp_path / "plain" / "r.csv", "exists and is not a folder")):
+        r = run_main(sweep_main, path, "--out", out, "--workers", "0", "--quiet")
+        assert r.returncode == 2 and message in r.stderr, r.stderr
+    assert os.listdir(tmp_path / "t.csv") == []

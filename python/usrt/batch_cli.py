@@ -1,12 +1,14 @@
 """What ``usrt-envelope`` and ``usrt-sweep`` share: the options that say where the runs go
-(:mod:`usrt.fan_out`), the error line, and SIGINT/SIGTERM as a stop that keeps the
-finished rows (both write them as they complete)."""
+(:mod:`usrt.fan_out`), the table ``--out`` names, the error line, and SIGINT/SIGTERM as a
+stop that keeps the finished rows (both write them as they complete)."""
 
+import os
 import signal
 import sys
 import threading
 
 from usrt.errors import InputError
+from usrt.result_table import FORMATS, table_file, table_format
 
 
 def add_fan_out_arguments(p):
@@ -21,6 +23,21 @@ def check_fan_out(args):
         raise InputError(f"--workers {args.workers}: expected a whole number >= 0")
     if args.workers is not None and args.scheduler is not None:
         raise InputError("--workers and --scheduler: a cluster given by its scheduler has its own workers")
+
+
+def checked_table(out, default_name):
+    """The table ``--out`` names (:func:`usrt.result_table.table_file`), checked before
+    anything runs.
+
+    :raises InputError: its folder is a file, it is a folder, or Parquet without pyarrow."""
+    path = table_file(out, default_name)
+    table_format(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    if os.path.exists(folder) and not os.path.isdir(folder):
+        raise InputError(f"--out {out}: {folder} exists and is not a folder")
+    if os.path.isdir(path):
+        raise InputError(f"--out {out}: is a folder; a table is a file ({', '.join(FORMATS)})")
+    return path
 
 
 def fail(prog, message):

@@ -18,10 +18,10 @@ import sys
 import numpy as np
 
 from usrt.atomic_files import write_json
-from usrt.batch_cli import add_fan_out_arguments, check_fan_out, fail, run_stoppable
+from usrt.batch_cli import add_fan_out_arguments, check_fan_out, checked_table, fail, run_stoppable
 from usrt.capability import envelope_search, sinusoid
 from usrt.errors import InputError, SolverError
-from usrt.result_table import FORMATS, ResultTable, table_file, table_format
+from usrt.result_table import ResultTable, table_file
 
 PROG = "usrt-envelope"
 CSV = "envelope.csv"   # with envelope.json and envelope.png beside it
@@ -120,18 +120,12 @@ def _main(args, argv):
             v = getattr(args, name)
             if not (math.isfinite(v) and v > 0):
                 raise InputError(f"--{name} {v!r}: must be a finite number > 0")
-        path = table_file(args.out, CSV)
-        table_format(path)
-        folder = os.path.dirname(os.path.abspath(path))
-        if os.path.exists(folder) and not os.path.isdir(folder):
-            raise InputError(f"--out {args.out}: {folder} exists and is not a folder")
-        if os.path.isdir(path):
-            raise InputError(f"--out {args.out}: is a folder; a table is a file ({', '.join(FORMATS)})")
+        path = checked_table(args.out, CSV)
         if args.plot:
             require_matplotlib("--plot")
         p = parameters(args.params, args.springs)
         module = actuation_module(args.module, p.n_segments)
-        os.makedirs(folder, exist_ok=True)
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         table = ResultTable(path, envelope_search.COLUMNS, index="cell", types=envelope_search.TYPES)
         progress = Progress(not args.quiet)
         try:

@@ -12,11 +12,11 @@ import argparse
 import os
 import sys
 
-from usrt.batch_cli import add_fan_out_arguments, check_fan_out, fail, run_stoppable
+from usrt.batch_cli import add_fan_out_arguments, check_fan_out, checked_table, fail, run_stoppable
 from usrt.design_sweep.design_file import load_design
 from usrt.design_sweep.sweep import RESULTS_CSV, sweep
 from usrt.errors import InputError
-from usrt.result_table import FORMATS, table_file, table_format
+from usrt.result_table import table_file
 
 PROG = "usrt-sweep"
 
@@ -47,13 +47,7 @@ def _main(args, out):
 
     try:
         check_fan_out(args)
-        path = table_file(out, RESULTS_CSV)
-        table_format(path)
-        folder = os.path.dirname(os.path.abspath(path))
-        if os.path.exists(folder) and not os.path.isdir(folder):
-            raise InputError(f"--out {out}: {folder} exists and is not a folder")
-        if os.path.isdir(path):
-            raise InputError(f"--out {out}: is a folder; a table is a file ({', '.join(FORMATS)})")
+        checked_table(out, RESULTS_CSV)
         design = load_design(args.design)
         progress = Progress(not args.quiet)
         try:
