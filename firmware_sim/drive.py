@@ -294,7 +294,7 @@ class SimulatedDrive:
         if f.sync_deaf_at is not None and self.now >= f.sync_deaf_at:
             return
         state = self.node.nmt.state
-        if state != "OPERATIONAL" and state != "PRE-OPERATIONAL" or self.dropped():
+        if state != "OPERATIONAL" and state != "PRE-OPERATIONAL" or self.drop_fraction > 0 and self.dropped():
             return
         self._take_sync(self.now if at is None else at)
         if self.sm.synchronised:
@@ -304,7 +304,7 @@ class SimulatedDrive:
         k = self.syncs
         self.syncs = k + 1
         rx_on, tx_on = self._layout or self.layout()
-        if tx_on and self.may_send(self.tpdo_cob):
+        if tx_on and (f.silent_at is None and self.drop_fraction <= 0 or self.may_send(self.tpdo_cob)):
             self._tpdo_msg.data = self._tx_frame()
             self._bus.send(self._tpdo_msg)
         latched = self.latched
@@ -366,8 +366,11 @@ class SimulatedDrive:
             self._run(steps_before)
             self.fault(f.emcy_code)
             steps -= steps_before
-        lost = self._sync_lost_at() if self.sync_loss_timeout > 0 else None
-        if lost is not None and self.now + steps * h >= lost:
+        # the alarm's conditions looked at only once its time is reached
+        last = self._last_sync
+        lost = self._sync_lost_at() if self.sync_loss_timeout > 0 and last is not None and \
+            self.now + steps * h >= last + self.sync_loss_timeout else None
+        if lost is not None:
             steps_before = max(0, int(round((lost - self.now) / h)))
             self._run(steps_before)
             self.fault(EMCY_SYNC_LOST)

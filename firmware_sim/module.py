@@ -54,6 +54,7 @@ class SimulatedModule:
                 d.drop_fraction, d.drop_from = self.faults.drop_fraction, self.faults.drop_from
                 self.drives[key] = d
                 self._first.setdefault(node, d)
+        self._drive_list = list(self.drives.values())  # the cycle's loops, without a dict view each time
         self._rpdo = {}
         self._booting = {}  # node -> time.monotonic() its boot-up is due (a boot delay)
         self._bus_epoch = None  # standalone: a frame's timestamp less this is its module time
@@ -105,12 +106,13 @@ class SimulatedModule:
 
     def handle(self, msg):
         cid = msg.arbitration_id
-        if cid == SYNC_COB:
+        rpdo = self._rpdo.get(cid)
+        if rpdo is not None:  # the most frequent frame first, with one look-up
+            rpdo.on_rpdo(msg.data)
+        elif cid == SYNC_COB:
             at = self.now if self._bus_epoch is None else msg.timestamp - self._bus_epoch
-            for d in self.drives.values():
+            for d in self._drive_list:
                 d.on_sync(at)
-        elif cid in self._rpdo:
-            self._rpdo[cid].on_rpdo(msg.data)
         elif SDO_REQUEST < cid <= SDO_REQUEST + 0x7F and self._no_sdo(cid - SDO_REQUEST):
             pass
         elif not (msg.is_error_frame or msg.is_remote_frame):
@@ -122,15 +124,16 @@ class SimulatedModule:
         """Handle every frame waiting on the bus (the first waits up to ``timeout`` s)."""
         if self._booting:
             self._boot_due()
-        msg = self.bus.recv(timeout)
+        recv, handle = self.bus.recv, self.handle
+        msg = recv(timeout)
         while msg is not None:
-            self.handle(msg)
-            msg = self.bus.recv(0.0)
+            handle(msg)
+            msg = recv(0.0)
 
     def advance(self, dt):
         """Run every drive for dt seconds of module time; heartbeats fall due."""
         self.now += dt
-        for d in self.drives.values():
+        for d in self._drive_list:
             d.advance(dt)
         self.network.advance_to(self.now)
 

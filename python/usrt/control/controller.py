@@ -152,6 +152,7 @@ class Controller:
         self.phase_start = 0
         self.stream_start_cycle = None
         self._sync = can.Message(arbitration_id=SYNC_COB, data=b"", is_extended_id=False)
+        self._sync.data = b""  # immutable, as the RPDOs' data: Message made a bytearray, slow for the virtual bus to copy
         self.sync = None                     # None: the controller sends the SYNC (lockstep); else a PeriodicSync
         self.syncs = 0                       # SYNCs gone out
         self.sync_times = array("d")         # when each went out: controller time (lockstep), else time.time()
