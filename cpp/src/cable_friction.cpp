@@ -121,22 +121,35 @@ void friction_from_chords(const TailModel& model, TailData& data, const Eigen::R
   }
   f.gradients = with_gradients;
 
-  f.rate = rate;
-  for (int k = 0; k < model.n_segments; ++k)
-    for (int j = 0; j < kCablesPerSegment; ++j) {
-      const double th = std::tanh(rate(j, k) / p.v_eps);
-      f.sliding(j, k) = -th;
-      f.dsliding(j, k) = -(1.0 - th * th) / p.v_eps;
+  // the sliding directions are kept while the rates stay (statics: the commanded rates hold
+  // through a solve); rates written into f.rate itself are new
+  const bool same_rates = rate.data() != f.rate.data() && rate == f.rate;
+  if (!same_rates) f.rate = rate;
+  for (int j = 0; j < kCablesPerSegment; ++j)
+    for (int k = 0; k < model.n_segments; ++k) {
+      if (!same_rates) {
+        const double th = std::tanh(rate(j, k) / p.v_eps);
+        f.sliding(j, k) = -th;
+        f.dsliding(j, k) = -(1.0 - th * th) / p.v_eps;
+      }
       const int r = kCablesPerSegment * k + j, end = model.seg_end[k];
       const double exponent = f.sliding(j, k) * p.mu_cable;
+      // cable j of the segment below runs through the same holes up to its tie-off: with the
+      // same exponent (both sliding at full speed, the common case) its gains there, times
+      // this cable's at that tie-off, are this cable's; a still cable (exponent 0) has gain 1
+      const int below = k > 0 && f.sliding(j, k - 1) == f.sliding(j, k) ? model.seg_end[k - 1] : 0;
       double wrap = 0.0, gain = 1.0;
       f.wrap(r, end) = 0.0;
       f.gain(r, end) = 1.0;
-      for (int i = end - 1; i >= 0; --i) {
+      for (int i = end - 1; i >= below; --i) {
         wrap += f.psi[i][j];
-        gain *= std::exp(exponent * f.psi[i][j]);
+        if (exponent != 0.0) gain *= std::exp(exponent * f.psi[i][j]);
         f.wrap(r, i) = wrap;
         f.gain(r, i) = gain;
+      }
+      for (int i = below - 1, rb = r - kCablesPerSegment; i >= 0; --i) {
+        f.wrap(r, i) = wrap + f.wrap(rb, i);
+        f.gain(r, i) = gain * f.gain(rb, i);
       }
     }
   data.valid |= stage::friction;

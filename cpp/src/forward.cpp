@@ -108,9 +108,11 @@ void static_forces(const TailModel& model, TailData& data, const Eigen::Ref<cons
   add_spring_and_stop_forces(model, data, out);
   const bool friction = has_cable_friction(model);
   if (friction) {
-    if (cable_rate != nullptr) data.friction.rate = *cable_rate;
-    else data.friction.rate.setZero();
-    forward_cable_friction(model, data, data.friction.rate, dforces_dq != nullptr);
+    if (cable_rate == nullptr) data.friction.rate.setZero();
+    // the commanded rates themselves, not a copy: forward_cable_friction keeps the sliding
+    // directions while they stay
+    forward_cable_friction(model, data, cable_rate != nullptr ? *cable_rate : data.friction.rate,
+                           dforces_dq != nullptr);
     add_friction_cable_forces(model, data, T, out);
   } else {
     add_cable_forces(model, data, T, out);

@@ -77,6 +77,10 @@ TailData::TailData(const TailModel& m)
   f.dpsi_below.assign(m.n, {Vector2::Zero(), Vector2::Zero(), Vector2::Zero()});
   f.dpsi_above = f.dpsi_below;
   f.rate = f.sliding = f.dsliding = MatrixX::Zero(kCablesPerSegment, m.n_segments);
+  // the sliding directions at rate 0, as forward_cable_friction would set them (it keeps them
+  // while the rates stay)
+  f.sliding.setConstant(-std::tanh(0.0));
+  f.dsliding.setConstant(-1.0 / m.params.v_eps);
   f.wrap = MatrixX::Zero(kCablesPerSegment * m.n_segments, m.n + 1);
   f.gain = MatrixX::Ones(kCablesPerSegment * m.n_segments, m.n + 1);
 }
