@@ -8,8 +8,9 @@ engine's passive dynamics plus the cable forces of all six cables) is integrated
 over each cycle, with u a cubic between the shaft angles at the cycle's start and end,
 its slopes the mean rates of the last cycle and of this one (u and u' continuous from
 one cycle to the next, so IDA goes on without restarting).
-Its tensions then load the motors for the next cycle: torque = direction * T *
-spool_radius / gear_ratio on the shaft.
+Its motor tensions then load the motors for the next cycle: torque = direction * T_motor *
+spool_radius / gear_ratio on the shaft, T_motor the tie-off tension through the routing
+holes' friction (the tail's ``mu_cable``; the tie-off tension itself without friction).
 
 One cycle, in lockstep: the drives run their position loops for the period under the
 cable torques of the cycle's start, then the plant follows the motors over the same
@@ -56,8 +57,9 @@ class TailPlant:
             q0 = r.q
         self.plant.reset(module.now, q0, None, u0)
         self._apply_tensions()
-        # the record, one entry a cycle: module time, q, v, T (3, n_segments), cable energy
+        # the record, one entry a cycle: module time, q, v, T and T_motor (3, n_segments), cable energy
         self.t, self.q, self.v, self.T = [module.now], [self.plant.q], [self.plant.v], [self.plant.T]
+        self.Tm = [self.plant.motor_tensions]
         self.cable_energy = [self.plant.elastic_energy]
         self.wall_s = 0.0  # spent integrating the plant
 
@@ -69,7 +71,7 @@ class TailPlant:
         return u
 
     def _apply_tensions(self):
-        T = self.plant.T
+        T = self.plant.motor_tensions
         for drive, k, j, _, _, arm in self.cables:
             drive.load.torque = arm * T[j, k]
 
@@ -92,6 +94,7 @@ class TailPlant:
         self.q.append(self.plant.q)
         self.v.append(self.plant.v)
         self.T.append(self.plant.T)
+        self.Tm.append(self.plant.motor_tensions)
         self.cable_energy.append(self.plant.elastic_energy)
 
     def energy(self):
@@ -100,18 +103,18 @@ class TailPlant:
         return np.array([self.tail.energy(q, v) for q, v in zip(self.q, self.v)]) + np.array(self.cable_energy)
 
     def header(self):
-        n = self.tail.n_links
+        n, cables = self.tail.n_links, [f"{j}_{k}" for k in range(1, self.tail.n_segments + 1) for j in (1, 2, 3)]
         return (["t", "t_trajectory"] + [f"phi{i}" for i in range(1, n + 1)] + [f"theta{i}" for i in range(1, n + 1)] +
-                [f"T{j}_{k}" for k in range(1, self.tail.n_segments + 1) for j in (1, 2, 3)])
+                [f"T{c}" for c in cables] + [f"Tm{c}" for c in cables])
 
     def units(self):
         """The unit of each :meth:`header` column (plant.csv's units row)."""
         n = self.tail.n_links
-        return ["s", "s"] + ["rad"] * (2 * n) + ["N"] * (3 * self.tail.n_segments)
+        return ["s", "s"] + ["rad"] * (2 * n) + ["N"] * (6 * self.tail.n_segments)
 
     def rows(self, t_offset=None):
         """plant.csv rows; ``t_trajectory`` is the module time less ``t_offset`` (the time
         the first streamed sample was reached), blank without one."""
-        for t, q, T in zip(self.t, self.q, self.T):
+        for t, q, T, Tm in zip(self.t, self.q, self.T, self.Tm):
             yield ([f"{t:.6f}", "" if t_offset is None else f"{t - t_offset:.6f}"] + [repr(float(x)) for x in q] +
-                   [repr(float(x)) for x in T.T.ravel()])
+                   [repr(float(x)) for x in T.T.ravel()] + [repr(float(x)) for x in Tm.T.ravel()])

@@ -21,6 +21,31 @@ def central_difference(f, x, h=1e-6):
     return np.stack(cols, axis=-1)
 
 
+def wrap_angles(tail, q):
+    """(n_links, 3) psi_{i,j}, the bend of cable j through the hole of disk i (docs/model.md
+    section 10), from the hole positions of tail.kinematics."""
+    holes = tail.kinematics(q)["holes"]  # (n + 1, 3, 3)
+    u = holes[:-1] - holes[1:]  # chord i + 1 (rows 0..n-1), towards the motor
+    u /= np.linalg.norm(u, axis=-1, keepdims=True)
+    below = np.concatenate([np.broadcast_to([0.0, 0.0, -1.0], (1, 3, 3)), u[:-1]])  # at disk 0 the lead to the motor
+    # the angle between the chords on either side of each hole (atan2: exact near 0, where arccos is not)
+    return np.arctan2(np.linalg.norm(np.cross(below, u), axis=-1), np.sum(below * u, axis=-1))
+
+
+def capstan_motor_tensions(tail, q, v, T):
+    """(3, n_segments) N: the tie-off tensions T through every hole to the motor,
+    T exp(s mu sum psi) with s = -tanh(rate / v_eps), the rates J(q) v, the wrap angles from
+    the holes (an implementation of docs/model.md section 10 apart from the engine's)."""
+    p = tail.params
+    psi = wrap_angles(tail, q)
+    rate = (tail.cable_jacobian(q) @ v).reshape(tail.n_segments, 3).T
+    s = -np.tanh(rate / p.v_eps)
+    out = np.empty_like(T)
+    for k, end in enumerate(p.tie_off):
+        out[:, k] = T[:, k] * np.exp(s[:, k] * p.mu_cable * psi[:end].sum(axis=0))
+    return out
+
+
 def run_main(main, *args, cwd=None):
     """A console script's ``main(argv)`` run in this process, its output captured: a
     CompletedProcess like ``subprocess.run`` gives (argparse's exits become return codes)."""

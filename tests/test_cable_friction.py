@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import usrt
-from helpers import EXAMPLES, csv_rows
+from helpers import EXAMPLES, csv_rows, wrap_angles
 from usrt import _core
 from usrt.cli import main
 from usrt.run_trajectory import run
@@ -18,17 +18,6 @@ from usrt.trajectory_file import read_trajectory
 
 HYSTERESIS = os.path.join(EXAMPLES, "hysteresis.csv")
 MU = 0.15
-
-
-def wrap_angles(tail, q):
-    """(n_links, 3) psi_{i,j} from the hole positions of tail.kinematics."""
-    holes = tail.kinematics(q)["holes"]  # (n + 1, 3, 3)
-    u = holes[:-1] - holes[1:]  # chord i + 1 (rows 0..n-1), towards the motor
-    u /= np.linalg.norm(u, axis=-1, keepdims=True)
-    psi = np.empty((tail.n_links, 3))
-    psi[0] = np.arccos(np.clip(-u[0, :, 2], -1, 1))
-    psi[1:] = np.arccos(np.clip(np.sum(u[1:] * u[:-1], axis=-1), -1, 1))
-    return psi
 
 
 def flat(a):
@@ -204,3 +193,35 @@ def test_with_friction_a_cable_goes_slack_when_its_tie_off_tension_reaches_zero(
             slope = (T[s] - T[s - 1]) / (res.t[s] - res.t[s - 1])
             assert slope < 0
             assert abs(T[s] + slope * (e["t"] - res.t[s])) < 0.1 * (T[s - 1] - T[s])
+
+
+def test_the_feedback_s_cable_step_is_the_friction_statics_own():
+    """A shape off by 50 and 25 micrometres on two cables, every cable being pulled in: one
+    step of the shape feedback, through the statics of the cables sliding at those rates,
+    lands the friction statics' tip within a thousandth of its error (what is left is of
+    second order); the frictionless sensitivity, off by the friction's first-order terms,
+    lands it several times further off."""
+    from usrt.control import ActuationModule
+    from usrt.control.shape_feedback import ShapeFeedback
+    from helpers import sweep_q
+
+    tail = usrt.Tail(_core.Parameters(mu_cable=MU))
+    module = ActuationModule().validate()
+    _, q = sweep_q()
+    fb = ShapeFeedback(tail, module, q[:1], [None], "static", gain=1.0)
+    rate = np.full((3, 2), -0.05)  # every cable pulled in at 5 cm/s
+    for s in (0, 250, 400):
+        reference = tail.solve_static(tail.cable_displacements(q[s]), delta_rate=rate)
+        delta = tail.cable_displacements(q[s])
+        delta[1, 0] -= 5e-5
+        delta[2, 1] += 2.5e-5
+        off = tail.solve_static(delta, q0=reference.q, delta_rate=rate)
+        assert off.converged and reference.converged
+        before = np.linalg.norm(fb.tip(off.q) - fb.tip(reference.q))
+        after = {}
+        for name, r in (("friction", rate), ("frictionless", None)):
+            step = fb.estimator.readings.to_cables(fb.cable_step(off.q, off.T, reference.q, reference.taut, r))
+            on = tail.solve_static(delta + step, q0=off.q, T0=off.T, taut=off.taut, delta_rate=rate)
+            after[name] = np.linalg.norm(fb.tip(on.q) - fb.tip(reference.q))
+        assert before > 2e-4 and after["friction"] < 1e-3 * before, (s, before, after)
+        assert after["frictionless"] > 4 * after["friction"], (s, before, after)

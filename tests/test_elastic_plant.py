@@ -1,12 +1,13 @@
 """The elastic-cable plant (usrt.ElasticPlant): its limit as the cables stiffen is the
-displacement-constrained dynamic model; energy with and without damping; slack cables."""
+displacement-constrained dynamic model; energy with and without damping; slack cables; the
+motor tensions through the routing holes' friction."""
 
 import numpy as np
 import pytest
 
 import usrt
 
-from helpers import sweep_q
+from helpers import capstan_motor_tensions, sweep_q
 
 
 def commanded(tail, t, q):
@@ -89,6 +90,39 @@ def test_a_cable_paid_out_beyond_the_shape_carries_nothing(tail):
         plant.advance(0.01 * k, [0.01 * (k - 1), 0.01 * k], np.stack([u, u]))
         assert plant.T[2, 1] == 0.0 and plant.elongations[2, 1] < 0
     assert (plant.T[:, 0] > 0).all()
+
+
+def pull_and_release(tail, steps=60, dt=0.005):
+    """The bent tail's cables pulled in 3 mm, then paid back out (1 - cos, over steps
+    cycles): (q, v, T, T_motor) of the plant each cycle."""
+    q0 = bent_at_rest(tail)
+    u0 = tail.cable_displacements(q0) - 5e-4
+    t = dt * np.arange(steps + 1)
+    u = u0[None] - 1.5e-3 * (1 - np.cos(2 * np.pi * t / t[-1]))[:, None, None]
+    du = np.gradient(u, t, axis=0)
+    plant = usrt.ElasticPlant(tail)
+    plant.reset(0.0, q0, None, u0)
+    out = []
+    for i in range(1, len(t)):
+        plant.advance(t[i], t[i - 1:i + 1], u[i - 1:i + 1], du[i - 1:i + 1])
+        out.append((plant.q, plant.v, plant.T, plant.motor_tensions))
+    return out
+
+
+def test_the_motors_pull_the_tie_off_tensions_through_the_holes_friction():
+    tail = usrt.Tail(usrt.Parameters(mu_cable=0.15))
+    gains = []
+    for q, v, T, Tm in pull_and_release(tail):
+        assert np.allclose(Tm, capstan_motor_tensions(tail, q, v, T), rtol=1e-12, atol=1e-12)
+        gains.append(np.where(T > 1.0, Tm / np.where(T > 1.0, T, 1.0), 1.0))
+    gains = np.array(gains)
+    # pulled in: the motors pull more than the tie-offs hold; paid out: less, by tens of percent
+    assert gains.max() > 1.1 and gains.min() < 0.9
+
+
+def test_without_friction_the_motors_pull_the_tie_off_tensions(tail):
+    for _, _, T, Tm in pull_and_release(tail, steps=20):
+        assert np.array_equal(Tm, T)
 
 
 def test_bad_input_is_named(tail):

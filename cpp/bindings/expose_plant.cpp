@@ -34,7 +34,9 @@ against delta(q), the displacement the shape asks for. For an elongation e = del
 T = max(0, k f(e) + c f'(e) e'), with f the linear law e - b/2 past a toe e^2/2b that ends
 at toe_tension (b = 2 toe_tension / k), and T = 0 for e <= 0; the tail obeys the joint
 equations with those tensions, integrated by IDA. As the stiffness grows the cables
-become the displacement constraints of the dynamic model.
+become the displacement constraints of the dynamic model. With the tail's mu_cable > 0, T
+is the tie-off tension, the joints take the chord tensions of the routing holes' friction
+and motor_tensions what the motors pull.
 
 ElasticPlant(tail, stiffness=2e4 N/m, damping=50 N s/m, toe_tension=1 N, rtol=1e-6, atol=1e-8)
 )doc")
@@ -83,7 +85,11 @@ ElasticPlant(tail, stiffness=2e4 N/m, damping=50 N s/m, toe_tension=1 N, rtol=1e
       .def_property_readonly("q", [](PyPlant& p) { return cv::to_numpy(started(p).plant.q()); })
       .def_property_readonly("v", [](PyPlant& p) { return cv::to_numpy(started(p).plant.v()); })
       .def_property_readonly("T", [](PyPlant& p) { return cv::to_numpy(started(p).plant.tensions()); },
-                             "(3, n_segments) N")
+                             "(3, n_segments) N, the tie-off tensions")
+      .def_property_readonly(
+          "motor_tensions", [](PyPlant& p) { return cv::to_numpy(started(p).plant.motor_tensions()); },
+          "(3, n_segments) N, what each motor pulls: T through the routing holes' friction at the cables' rates "
+          "J(q) v (mu_cable > 0), T itself without friction")
       .def_property_readonly("elongations", [](PyPlant& p) { return cv::to_numpy(started(p).plant.elongations()); },
                              "(3, n_segments) m, delta(q) - u; negative: slack")
       .def_property_readonly("elastic_energy", [](PyPlant& p) { return started(p).plant.elastic_energy(); },

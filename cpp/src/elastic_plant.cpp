@@ -3,6 +3,7 @@
 #include <Eigen/LU>
 #include <cmath>
 
+#include "usrt/cable_friction.hpp"
 #include "usrt/cables.hpp"
 #include "usrt/forward.hpp"
 #include "usrt/inertia.hpp"
@@ -191,6 +192,14 @@ VectorX ElasticCablePlant::v() const { return ida_->y().segment(model_.nq, model
 
 MatrixX ElasticCablePlant::tensions() const {
   return Eigen::Map<const MatrixX>(ida_->y().data() + 2 * model_.nq, kCablesPerSegment, model_.n_segments);
+}
+
+MatrixX ElasticCablePlant::motor_tensions() {
+  MatrixX T = tensions();
+  if (!has_cable_friction(model_)) return T;
+  MatrixX out(kCablesPerSegment, model_.n_segments);
+  motor_tensions_at(model_, data_, q(), v(), T, out);
+  return out;
 }
 
 double ElasticCablePlant::elastic_energy() {

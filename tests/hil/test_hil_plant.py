@@ -127,3 +127,25 @@ def test_the_closed_loop_is_deterministic(make_run, tail, tmp_path):
         run.run(log_path=tmp_path / f"can{k}.csv", plant_path=tmp_path / f"plant{k}.csv")
         logs.append(((tmp_path / f"can{k}.csv").read_bytes(), (tmp_path / f"plant{k}.csv").read_bytes()))
     assert logs[0] == logs[1]
+
+
+def test_with_friction_the_drives_feel_what_the_motors_pull(make_run, tmp_path):
+    """mu_cable > 0: each cycle the plant's motor tensions are its tie-off tensions through
+    the holes' capstan law (recomputed here from the holes and the cables' rates J(q) v),
+    and those load the drives; plant.csv carries both."""
+    from helpers import capstan_motor_tensions
+
+    tail = usrt.Tail(usrt.Parameters(mu_cable=0.15))
+    run = make_run(plant=dict(tail=tail))
+    assert run.run(plant_path=tmp_path / "plant.csv").fault is None
+    p = run.plant
+    gains = []
+    for q, v, T, Tm in zip(p.q, p.v, p.T, p.Tm):
+        assert np.allclose(Tm, capstan_motor_tensions(tail, q, v, T), rtol=1e-12, atol=1e-12)
+        gains.append(Tm[T > 0.5] / T[T > 0.5])
+    gains = np.concatenate(gains)
+    assert gains.max() > 1.02 and gains.min() < 0.98, "the move pulls in and pays out"
+    for drive, k, j, _, _, arm in p.cables:
+        assert drive.load.torque == arm * p.Tm[-1][j, k]
+    rows = csv_rows(tmp_path / "plant.csv")
+    assert float(rows[-1]["Tm2_1"]) == p.Tm[-1][1, 0] and float(rows[-1]["T2_1"]) == p.T[-1][1, 0]

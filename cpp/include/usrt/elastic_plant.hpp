@@ -15,7 +15,10 @@
 // exactly at its length -- does not switch the force on and off at every step.
 //
 // and the tail obeys the joint equations with these tensions (the passive dynamics plus
-// -J^T T, every cable of both segments). As a DAE in the y = (q, v, T) of tail_dae.hpp,
+// -J^T T, every cable of both segments). With cable friction (mu_cable > 0,
+// cable_friction.hpp) T is the tie-off tension: the joint rows carry the chord tensions at
+// the cables' rates J(q) v, and the motor pulls T through the holes' capstan gain
+// (motor_tensions(), what a drive's torque holds). As a DAE in the y = (q, v, T) of tail_dae.hpp,
 // with the tension rows T - T_elastic(q, v, t) = 0 (index 1), integrated by IDA
 // (ida_integrator.hpp) with the analytic Jacobian. As k grows, delta(q) -> u(t) on every
 // taut cable: the displacement-constrained model with delta_des = u.
@@ -66,7 +69,10 @@ class ElasticCablePlant : private DaeSystem {
   double t() const { return t_; }
   VectorX q() const;
   VectorX v() const;
-  MatrixX tensions() const;  // 3 x n_segments, N
+  MatrixX tensions() const;  // 3 x n_segments, N, at the tie-offs
+  // 3 x n_segments, N: what each motor pulls, the tie-off tension through the holes'
+  // friction at the cables' rates J(q) v; tensions() itself without friction
+  MatrixX motor_tensions();
   MatrixX elongations();     // 3 x n_segments, m (negative: slack)
   double elastic_energy();   // J stored in the cables: k times the integral of f(e)
   const IntegratorStats& stats() const { return stats_; }

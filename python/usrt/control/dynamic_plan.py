@@ -13,12 +13,14 @@ cable change through the statics' sensitivity
 (:meth:`~usrt.control.shape_feedback.ShapeFeedback.cable_step`, the taut set the model's
 own), smoothed without phase over ``smoothing`` samples and added at ``gain`` (halved
 until the commands stay within the motors' limits, at most six times). The best iterate
-within the motors' limits (position, speed, acceleration, torque) is kept; its
-tensions are the torque feed-forward.
+within the motors' limits (position, speed, acceleration, torque) is kept; its motor
+tensions are the torque feed-forward: with cable friction in the routing holes
+(``mu_cable > 0``) the model's tie-off tensions through the holes' capstan gain at its
+cable rates (what the motors pull), the tie-off tensions themselves without.
 """
 
 from dataclasses import dataclass, field
-from typing import List
+from typing import List, Optional
 
 import numpy as np
 
@@ -32,9 +34,10 @@ HOLD_CYCLES = 40  # the model held at the first command before the plan: at rest
 @dataclass
 class DynamicPlan:
     """t (N,); u (N, 3, n_segments): the cable commands (m paid out); T (N, 3,
-    n_segments): the model's tensions under them, N; q (N, nq): its shape; ``tip_rms``:
-    the model's tip error against the plan, m, per iteration (the first: the commands it
-    started from); ``best``: the iteration kept."""
+    n_segments): the model's tie-off tensions under them, N; q (N, nq): its shape;
+    ``tip_rms``: the model's tip error against the plan, m, per iteration (the first: the
+    commands it started from); ``best``: the iteration kept; ``motor_tensions`` (N, 3,
+    n_segments), N: what the motors pull (None: T, a model without friction)."""
 
     t: np.ndarray
     u: np.ndarray
@@ -42,6 +45,11 @@ class DynamicPlan:
     q: np.ndarray
     tip_rms: List[float] = field(default_factory=list)
     best: int = 0
+    motor_tensions: Optional[np.ndarray] = None
+
+    def pulled(self):
+        """(N, 3, n_segments) N: the tensions the motors hold, the torque feed-forward's."""
+        return self.T if self.motor_tensions is None else self.motor_tensions
 
     def taut(self):
         """Per sample, the cables the model has taut, as a static solution's taut sets."""
@@ -50,7 +58,9 @@ class DynamicPlan:
 
 def model_response(tail, t, u, stiffness, damping, toe_tension=1.0):
     """The tail behind elastic cables paid out by u (N, 3, n_segments) at the times t,
-    from rest at the static shape of u[0] (held HOLD_CYCLES periods first): (q, T) at t."""
+    from rest at the static shape of u[0] (held HOLD_CYCLES periods first): (q, T, T_motor)
+    at t, T the tie-off tensions and T_motor what the motors pull (T itself without
+    friction)."""
     period = t[1] - t[0]
     first = tail.solve_static(u[0])
     if not first.converged:
@@ -61,12 +71,13 @@ def model_response(tail, t, u, stiffness, damping, toe_tension=1.0):
     plant.reset(-HOLD_CYCLES * period, first.q, None, u[0])
     plant.advance(t[0], [-HOLD_CYCLES * period, t[0]], np.stack([u[0], u[0]]))
     rate = np.gradient(u, t, axis=0)
-    q, T = [plant.q], [plant.T]
+    q, T, Tm = [plant.q], [plant.T], [plant.motor_tensions]
     for i in range(1, len(t)):
         plant.advance(t[i], t[i - 1:i + 1], u[i - 1:i + 1], rate[i - 1:i + 1])
         q.append(plant.q)
         T.append(plant.T)
-    return np.array(q), np.array(T)
+        Tm.append(plant.motor_tensions)
+    return np.array(q), np.array(T), np.array(Tm)
 
 
 def plan_dynamic_feed_forward(feedback, t, u0, stiffness, damping=50.0, toe_tension=1.0, iterations=25, gain=0.3,
@@ -86,14 +97,15 @@ def plan_dynamic_feed_forward(feedback, t, u0, stiffness, damping=50.0, toe_tens
                          f"planned shapes do not match")
     tip_ref = np.array([feedback.tip(x) for x in feedback.q_plan])
     kernel = np.ones(smoothing) / smoothing
+    rate = np.gradient(u, t, axis=0)  # the cables' commanded rates: with friction, their sliding
     plan = None
     history = []
     for it in range(iterations + 1):
-        q, T = model_response(tail, t, u, stiffness, damping, toe_tension)
+        q, T, Tm = model_response(tail, t, u, stiffness, damping, toe_tension)
         tips = np.array([feedback.tip(x) for x in q])
         rms = float(np.sqrt(np.mean(np.sum((tips - tip_ref) ** 2, axis=1))))
         history.append(rms)
-        candidate = DynamicPlan(t, u.copy(), T, q, history, it)
+        candidate = DynamicPlan(t, u.copy(), T, q, history, it, Tm)
         if (plan is None or rms < plan.tip_rms[plan.best]) and within_limits(feedback.module, candidate):
             plan = candidate
         if it == iterations:
@@ -102,13 +114,14 @@ def plan_dynamic_feed_forward(feedback, t, u0, stiffness, damping=50.0, toe_tens
         for s in range(len(t)):
             ahead = min(len(t) - 1, s + lead)
             taut = tuple(tuple(j + 1 for j in range(3) if T[ahead][j, k] > 0) for k in range(tail.n_segments))
-            d = feedback.cable_step(q[ahead], T[ahead], feedback.q_plan[ahead], taut)
+            d = feedback.cable_step(q[ahead], T[ahead], feedback.q_plan[ahead], taut, rate[ahead])
             if d is not None:
                 step[s] = readings.to_cables(d)
         half = smoothing // 2
         padded = np.pad(step, ((half, half), (0, 0), (0, 0)), mode="edge")
         step = np.apply_along_axis(lambda x: np.convolve(x, kernel, mode="valid"), 0, padded)
-        u = limited_step(feedback.module, DynamicPlan(t, u, T, q), gain * step, smoothing)
+        u = limited_step(feedback.module, DynamicPlan(t, u, T, q, motor_tensions=Tm), gain * step, smoothing)
+        rate = np.gradient(u, t, axis=0)
     if plan is None:
         raise InputError("dynamic plan: the static plan's commands are beyond a motor's limits already")
     plan.tip_rms = history
@@ -128,7 +141,7 @@ def limited_step(module, plan, step, width, passes=40):
     for _ in range(passes):
         trial = plan.u + scale * step
         try:
-            dynamic_setpoints(module, DynamicPlan(plan.t, trial, plan.T, plan.q))
+            dynamic_setpoints(module, DynamicPlan(plan.t, trial, plan.T, plan.q, motor_tensions=plan.motor_tensions))
             return trial
         except SetpointLimitError as e:
             if e.sample is None or e.motor not in index:
@@ -150,7 +163,7 @@ def within_limits(module, plan):
 
 def dynamic_setpoints(module, plan, lines=None):
     """The setpoints of a dynamic plan: its commands as positions (the slack margins are in
-    them already), their rates as velocities, its tensions as the torque feed-forward
+    them already), their rates as velocities, its motor tensions as the torque feed-forward
     (zero on the cables the model has slack). Limits checked as for any setpoints."""
     everything = tuple((1, 2, 3) for _ in range(plan.u.shape[2]))
-    return module.setpoints(plan.t, plan.u, plan.T, [everything] * len(plan.t), lines=lines)
+    return module.setpoints(plan.t, plan.u, plan.pulled(), [everything] * len(plan.t), lines=lines)

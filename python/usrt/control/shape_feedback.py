@@ -12,7 +12,11 @@ G = P S, P the tip's Jacobian (forward differences of ``kinematics``: the bindin
 none). d delta_t = G^T (G G^T + lambda^2 I)^-1 e, the damped least-squares step; a
 slack cable follows the changed shape by its own Jacobian row (J_s S d delta_t), keeping
 its margin, so that it never pulls. The taut set is the plan's at that sample: the pairs
-the stream commands.
+the stream commands. With cable friction in the routing holes (``mu_cable > 0``, docs/model.md
+section 10) the statics are those of the cables sliding at the plan's rates there: K holds
+the chord tensions' stiffness and the tension columns are -J_f^T, each chord's row of J
+through its capstan gain (``Tail.cable_tensions``), so that the step is the friction
+statics' own.
 
 The correction integrates, ``gain`` of the step a cycle, each cable's within
 ``max_correction``; in counts it is added to the planned target. The step is low-passed
@@ -55,6 +59,9 @@ class ShapeFeedback:
         readings = self.estimator.readings
         self._place, self._per_metre = readings.place, readings.per_metre
         self.correction = np.zeros(len(module.motors))  # m, by motor
+        # with friction, the plan's cable displacements: their rates slide the cables
+        self._delta_plan = np.array([tail.cable_displacements(x) for x in self.q_plan]) \
+            if tail.params.mu_cable > 0 else None
         self.offsets = (0,) * len(module.motors)        # counts, by motor: what the stream adds to the plan
 
     def on_cycle(self, controller, stream_index):
@@ -69,16 +76,35 @@ class ShapeFeedback:
         if stream_index is None or not est.converged or self.gain == 0.0:
             return
         s = max(0, stream_index - LAG_CYCLES)
-        step = self.cable_step(est.q, est.T, self.q_plan[s], self.taut_plan[s])
+        period = controller.period
+        step = self.cable_step(est.q, est.T, self.q_plan[s], self.taut_plan[s], self.plan_rate(s, period))
         if step is None:
             return
-        period = controller.period
         a = period / (self.filter_s + period)
         self._step = step if self._step is None else self._step + a * (step - self._step)
         change = np.clip(self.gain * self._step, -self.max_rate * period, self.max_rate * period)
         c = np.clip(self.correction + change, -self.max_correction, self.max_correction)
         self.correction = c
         self.offsets = tuple(int(v) for v in np.rint(c * self._per_metre))
+
+    def plan_rate(self, s, period):
+        """The plan's cable rates at sample s (3, n_segments), m/s, central differences at
+        the cycle period; None without friction (they do not enter then)."""
+        d = self._delta_plan
+        if d is None or len(d) < 2:
+            return None
+        a, b = max(0, s - 1), min(len(d) - 1, s + 1)
+        return (d[b] - d[a]) / ((b - a) * period)
+
+    def tension_jacobian(self, q, J, delta_rate):
+        """Minus the static rows' derivative in the tensions, transposed (3 n_segments, nq):
+        J itself without friction, else each chord's row through its capstan gain at the
+        cable rates ``delta_rate``."""
+        if self.tail.params.mu_cable == 0 or delta_rate is None:
+            return J
+        chords = self.tail.cable_tensions(q, np.ones((3, self.tail.n_segments)), delta_rate)["chords"]
+        gain = np.nan_to_num(chords, nan=0.0).transpose(2, 1, 0).reshape(J.shape[0], -1)  # rows 3 k + j
+        return J * np.hstack([gain, gain])  # q: phi_1..phi_n, theta_1..theta_n
 
     def tip(self, q):
         return self.tail.kinematics(q)["disks"][-1]
@@ -92,9 +118,11 @@ class ShapeFeedback:
             P[:, i] = (self.tip(q + e) - p0) / TIP_FD_STEP
         return P, p0
 
-    def cable_step(self, q, T, q_ref, taut):
+    def cable_step(self, q, T, q_ref, taut, delta_rate=None):
         """The change of each motor's cable (m, by motor) that moves the tip from the
-        shape q (tensions T) to q_ref's, with the plan's taut set; None without one."""
+        shape q (tie-off tensions T) to q_ref's, with the plan's taut set; None without
+        one. ``delta_rate`` (3, n_segments), m/s: the cables' rates, through which the
+        routing holes' friction enters (None: still cables, frictionless statics)."""
         if taut is None:
             return None
         S = self.tail.n_segments
@@ -102,11 +130,11 @@ class ShapeFeedback:
         if not rows:
             return None
         J = self.tail.cable_jacobian(q)
-        K = self.tail.static_stiffness(q, T)
+        K = self.tail.static_stiffness(q, T, delta_rate)
         n, r = len(q), len(rows)
-        Jt = J[rows]
-        # [K, -J_t^T; J_t, 0] [dq; dT] = [0; d delta_t]: dq = S d delta_t
-        A = np.block([[K, -Jt.T], [Jt, np.zeros((r, r))]])
+        Jt, Jf = J[rows], self.tension_jacobian(q, J, delta_rate)[rows]
+        # [K, -J_f,t^T; J_t, 0] [dq; dT] = [0; d delta_t]: dq = S d delta_t
+        A = np.block([[K, -Jf.T], [Jt, np.zeros((r, r))]])
         rhs = np.vstack([np.zeros((n, r)), np.eye(r)])
         try:
             sens = np.linalg.solve(A, rhs)[:n]
