@@ -195,6 +195,63 @@ def test_with_friction_a_cable_goes_slack_when_its_tie_off_tension_reaches_zero(
             assert abs(T[s] + slope * (e["t"] - res.t[s])) < 0.1 * (T[s - 1] - T[s])
 
 
+def test_the_small_signal_model_refuses_a_tail_with_friction():
+    from usrt.capability.cli import linear_summary
+    from usrt.capability.small_signal import linearize
+    from usrt.errors import InputError
+
+    tail = usrt.Tail(_core.Parameters(mu_cable=MU))
+    with pytest.raises(InputError, match=r"mu_cable = 0\.15.*frictionless"):
+        linearize(tail)
+    # usrt-envelope's summary says why it has no linear model, and goes on without one
+    assert "mu_cable = 0.15" in linear_summary(tail, [1.0], [0.0])["error"]
+    assert "modes" in linear_summary(usrt.Tail(), [1.0], [0.0])
+
+
+def test_the_mujoco_export_says_it_leaves_the_friction_out(tmp_path):
+    import warnings
+
+    from helpers import run_main
+    from usrt.errors import FrictionIgnoredWarning
+    from usrt.export.cli import main as export_main
+    from usrt.export.mjcf import mjcf
+
+    with pytest.warns(FrictionIgnoredWarning, match="mu_cable = 0.15"):
+        text = mjcf(_core.Parameters(mu_cable=MU))
+    assert "Cable friction: NOT exported" in text
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FrictionIgnoredWarning)
+        frictionless = mjcf(_core.Parameters())
+    assert "Cable friction" not in frictionless
+    # the same model otherwise: only the comment's line differs
+    assert [line for line in text.splitlines() if "Cable friction" not in line] == frictionless.splitlines()
+    params = tmp_path / "friction.toml"
+    params.write_text(f"mu_cable = {MU}\n")
+    r = run_main(export_main, "--mjcf", tmp_path / "tail.xml", "--params", params, "--actuators", "none")
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.count("usrt-export: warning: Cable friction: NOT exported") == 1
+    assert os.path.exists(tmp_path / "tail.xml")
+
+
+def test_the_viewer_panel_shows_what_the_motors_pull():
+    from types import SimpleNamespace
+
+    from usrt.viewer.panel import legend_html, sample_text
+
+    traj = read_trajectory(HYSTERESIS, 6, 2)
+    traj.t, traj.q_des, traj.lines = traj.t[::50], traj.q_des[::50], traj.lines[::50]
+    sol = run(traj, "static", params=_core.Parameters(mu_cable=MU))
+    viewed = SimpleNamespace(solution=sol, plant=None, task_error=None, body_wrench=None, peak_tension=lambda: 1.0)
+    i = int(np.argmax(np.abs(sol.motor_tensions - sol.T).max(axis=(1, 2))))
+    text = sample_text(viewed, i)
+    for k in range(sol.T.shape[2]):
+        assert f"| segment {k + 1} motor | " + " | ".join(f"{x:.2f}" for x in sol.motor_tensions[i, :, k]) in text
+    assert "tie-off tension" in legend_html(viewed)
+    frictionless = run(traj, "static")
+    assert "motor" not in sample_text(SimpleNamespace(solution=frictionless, plant=None, task_error=None,
+                                                      body_wrench=None), i)
+
+
 def test_the_feedback_s_cable_step_is_the_friction_statics_own():
     """A shape off by 50 and 25 micrometres on two cables, every cable being pulled in: one
     step of the shape feedback, through the statics of the cables sliding at those rates,

@@ -42,6 +42,11 @@ class SimulationError(SolverError, RuntimeError):
         self.partial = partial
 
 
+class FrictionIgnoredWarning(UserWarning):
+    """A path that has no cable friction was given a tail with ``mu_cable > 0`` and answers
+    for the frictionless one (the MuJoCo export: spatial tendons slide without friction)."""
+
+
 class ControlError(UsrtError):
     """The control layer could not run the actuation module."""
 

@@ -82,7 +82,7 @@ def linear_summary(tail, frequencies, directions_deg):
 
     try:
         lin = linearize(tail)
-    except SolverError as e:
+    except (SolverError, InputError) as e:  # InputError: a tail with cable friction
         return {"error": str(e)}
     modes = lin.modes()
     response = {}

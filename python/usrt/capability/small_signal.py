@@ -15,6 +15,12 @@ J_S the taut cables' rows of the cable Jacobian. The dynamic model's stabilised 
 DAE, not of its stabilisation. The slack followers stay slack for small motions and do
 not enter. The body wrench linearises the same way, from ``Tail.body_wrench``.
 
+The model is frictionless: the capstan friction of the routing holes (``mu_cable > 0``,
+docs/model.md section 10) has no linearisation at rest -- it turns over with the sign of
+each cable's rate, and its tanh regularisation would read as a viscous damping of
+mu T Psi / v_eps per cable, an artefact of v_eps --, so :func:`linearize` refuses a tail with
+friction rather than answer for the frictionless one.
+
 Derivatives of functions that are linear or quadratic in an argument (v', T; v at rest)
 are central differences, exact up to rounding; the q-derivatives come from the engine's
 analytic stiffness and a central difference of the body wrench.
@@ -25,7 +31,7 @@ from typing import Tuple
 
 import numpy as np
 
-from usrt.errors import SolverError
+from usrt.errors import InputError, SolverError
 
 _STEP = 1e-6  # central-difference step in q (rad); h^2 truncation and rounding both near 1e-12
 
@@ -126,7 +132,12 @@ def linearize(tail, delta=None, taut=None, base=None):
     ``((), ())`` for the tail hanging on its springs, at ``Tail.solve_unloaded``'s shape).
 
     :raises SolverError: when the equilibrium does not converge or a taut cable pushes.
+    :raises InputError: for a tail with cable friction (``mu_cable > 0``).
     """
+    if tail.params.mu_cable > 0:
+        raise InputError(f"linearize: mu_cable = {tail.params.mu_cable:g}: the small-signal model is frictionless "
+                         f"(the holes' friction has no linearisation at rest); linearise the tail with mu_cable = 0, "
+                         f"or run the dynamic model (Tail.simulate), which has it")
     S = tail.n_segments
     unloaded = taut is not None and all(len(c) == 0 for c in taut)
     if unloaded:

@@ -1,17 +1,19 @@
 """``usrt-export``: the tail as a MuJoCo model (MJCF), alone or mounted on a robot.
 
 Exit status: 0 on success, 2 for bad input (a parameter or module file, a robot file that
-does not parse, a site it does not have); nothing is written then.
+does not parse, a site it does not have); nothing is written then. A tail with cable
+friction (``mu_cable > 0``) is written frictionless, with a warning on stderr.
 """
 
 import argparse
 import os
 import sys
+import warnings
 
 from usrt import _core
 from usrt.atomic_files import atomic_open
 from usrt.control import ActuationModule
-from usrt.errors import InputError
+from usrt.errors import FrictionIgnoredWarning, InputError
 from usrt.export.mjcf import ACTUATOR_CHOICES, mjcf
 from usrt.parameter_file import load_parameters
 
@@ -51,6 +53,20 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     if (args.attach is None) != (args.site is None):
         return fail("--attach and --site go together")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", FrictionIgnoredWarning)
+        code = _export(args)
+    said = set()
+    for w in caught:
+        if not issubclass(w.category, FrictionIgnoredWarning):
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+        elif str(w.message) not in said:  # attaching builds the tail twice
+            said.add(str(w.message))
+            print(f"usrt-export: warning: {w.message}", file=sys.stderr)
+    return code
+
+
+def _export(args):
     try:
         params = load_parameters(args.params) if args.params else _core.Parameters()
         module = None

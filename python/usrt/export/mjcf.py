@@ -3,10 +3,15 @@ spring tendons, cable actuators and sensors, from usrt.Parameters (docs/model.md
 
 Writing the XML needs no MuJoCo; compiling, attaching and the exact passive forces do
 (``pip install usrt[mujoco]``). Numbers are written with repr(), which round-trips, so
-the compiled model carries the parameters bit for bit.
+the compiled model carries the parameters bit for bit -- all but the cables' friction in
+the routing holes (``mu_cable``, docs/model.md section 10): MuJoCo's spatial tendons slide
+through their sites without friction, so a tail with ``mu_cable > 0`` is exported
+frictionless, with a :class:`~usrt.errors.FrictionIgnoredWarning` and a line in the file's
+comment saying so.
 """
 
 import math
+import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from typing import Optional, Sequence
@@ -14,6 +19,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from usrt import _core
+from usrt.errors import FrictionIgnoredWarning
 from usrt.export.actuators import cable_servos
 
 ACTUATOR_CHOICES = ("position", "none")
@@ -106,6 +112,8 @@ def _comment(params, prefix, servos, has_pretension):
         "spring, damping and stop moments through mjcb_passive, with these hinges' stiffness and damping",
         "zeroed while it is installed.",
     ]
+    if params.mu_cable > 0:
+        lines += [friction_note(params)]
     if servos:
         s = servos[0]
         lines += [
@@ -121,6 +129,12 @@ def _comment(params, prefix, servos, has_pretension):
     return ET.Comment("\n  " + "\n  ".join(lines) + "\n")
 
 
+def friction_note(params):
+    return (f"Cable friction: NOT exported. usrt's tail has mu_cable = {params.mu_cable!r} in the routing holes; "
+            "MuJoCo's spatial tendons slide through their sites without friction, so this model's cables "
+            "carry one tension from tie-off to motor (usrt's mu_cable = 0).")
+
+
 def _site(parent, name, pos, cls):
     ET.SubElement(parent, "site", name=name, pos=_vec(*pos), **{"class": cls})
 
@@ -134,6 +148,8 @@ def build(params=None, prefix="tail_", actuators="position", module=None, motor_
         raise ValueError(f"actuators must be one of {', '.join(ACTUATOR_CHOICES)}, got {actuators!r}")
     if not isinstance(prefix, str):
         raise ValueError(f"prefix must be a string, got {prefix!r}")
+    if params.mu_cable > 0:
+        warnings.warn(friction_note(params), FrictionIgnoredWarning, stacklevel=3)
     servos = []
     if actuators == "position":
         if module is None:
@@ -261,7 +277,8 @@ def mjcf(params=None, prefix="tail_", actuators="position", module=None, motor_m
     by node id) or "none". ``keyframes``: :class:`Keyframe` states to include.
     ``options=False`` leaves out ``<option>`` (gravity along -x, timestep, integrator),
     for a file that a robot model attaches: MuJoCo keeps the robot's options then, and
-    says so for each one the file sets.
+    says so for each one the file sets. The cables are frictionless whatever ``mu_cable``
+    is: with ``mu_cable > 0`` a :class:`~usrt.errors.FrictionIgnoredWarning` says so.
 
     :raises ValueError: naming the bad argument.
     """

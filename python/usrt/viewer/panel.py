@@ -38,6 +38,8 @@ def sample_text(run, i, plant_index=None):
     rows = []
     if solved and np.isfinite(s.T[i]).any():
         rows += [(f"segment {k + 1}" + (" plan" if p is not None else ""), s.T[i, :, k]) for k in range(s.T.shape[2])]
+        if s.params.mu_cable > 0:  # the cables are drawn by their tie-off tensions; the motors pull these
+            rows += [(f"segment {k + 1} motor", s.motor_tensions[i, :, k]) for k in range(s.T.shape[2])]
     if c is not None:
         rows += [(f"segment {k + 1} plant", p.T[c, :, k]) for k in range(p.T.shape[2])]
     if rows:
@@ -71,7 +73,8 @@ def legend_html(run):
         names = ", ".join(f"<span style='color:rgb{c}'>cable {j + 1}</span>" for j, c in enumerate(scene.CABLE_COLOURS))
         rows.append(f"cables: {names} (a kinematic run has no tensions)")
     else:
-        rows.append("cable tension 0 .. {:.3g} N".format(peak)
+        rows.append(("cable tie-off tension" if run.solution.params.mu_cable > 0 else "cable tension")
+                    + " 0 .. {:.3g} N".format(peak)
                     + f"<div style='height:8px;border-radius:3px;background:{scene.tension_gradient_css()}'></div>")
         rows.append(f"<span style='color:rgb{scene.SLACK_COLOUR}'>grey, dashed</span>: slack")
     rows.append("segment 1's cables wide, segment 2's narrow (they share the holes up to disk "
