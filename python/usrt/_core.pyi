@@ -1328,7 +1328,9 @@ class ElasticPlant:
     T = max(0, k f(e) + c f'(e) e'), with f the linear law e - b/2 past a toe e^2/2b that ends
     at toe_tension (b = 2 toe_tension / k), and T = 0 for e <= 0; the tail obeys the joint
     equations with those tensions, integrated by IDA. As the stiffness grows the cables
-    become the displacement constraints of the dynamic model.
+    become the displacement constraints of the dynamic model. With the tail's mu_cable > 0, T
+    is the tie-off tension, the joints take the chord tensions of the routing holes' friction
+    and motor_tensions what the motors pull.
     
     ElasticPlant(tail, stiffness=2e4 N/m, damping=50 N s/m, toe_tension=1 N, rtol=1e-6, atol=1e-8)
     """
@@ -1348,7 +1350,7 @@ class ElasticPlant:
     @property
     def T(self) -> numpy.typing.NDArray[numpy.float64]:
         """
-        (3, n_segments) N
+        (3, n_segments) N, the tie-off tensions
         """
     @property
     def damping(self) -> float:
@@ -1362,6 +1364,11 @@ class ElasticPlant:
     def elongations(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         (3, n_segments) m, delta(q) - u; negative: slack
+        """
+    @property
+    def motor_tensions(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3, n_segments) N, what each motor pulls: T through the routing holes' friction at the cables' rates J(q) v (mu_cable > 0), T itself without friction
         """
     @property
     def q(self) -> numpy.typing.NDArray[numpy.float64]:
