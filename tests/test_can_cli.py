@@ -241,7 +241,8 @@ def test_the_closed_loop_through_the_plant(tmp_path):
     assert list(rows[0])[:3] == ["t", "t_trajectory", "phi1"] and "T3_2" in rows[0]
     run_line, units = csv_comments(tmp_path / "plant.csv")
     assert json.loads((tmp_path / "summary.json").read_text())["run_id"] in run_line
-    assert units == "units: s,s," + ",".join(["rad"] * 12 + ["N"] * 6)
+    assert units == "units: s,s," + ",".join(["rad"] * 12 + ["N"] * 12)  # tie-off and motor tensions
+    assert all(r[f"Tm{c}"] == r[f"T{c}"] for r in rows for c in ("1_1", "3_2")), "no friction: the motors pull T"
     streamed = [r for r in rows if 0 <= float(r["t_trajectory"]) <= 0.5]
     assert len(streamed) == 126
     assert (tmp_path / "plant_vs_plan.png").stat().st_size > 10_000

@@ -255,7 +255,7 @@ def test_the_plant_is_drawn_solid_beside_its_plan_ghosted(plant_folder, viewer_o
         np.testing.assert_allclose(ghost[-1, 1], plan["disks"][-1], atol=2e-7)  # planned: the ghost
         np.testing.assert_allclose(v.nodes["/plan/cables"].points[0], plan["holes"][:2, 0], atol=2e-7)
         # the achieved cables are coloured by the plant's tensions
-        T = plant[c, 14:].reshape(2, 3)  # T1_1..T3_2: [segment, cable]
+        T = plant[c, 14:20].reshape(2, 3)  # T1_1..T3_2: [segment, cable] (the motor tensions Tm follow)
         for k in range(2):
             for j in range(3):
                 colour = tuple(v.nodes[f"/tail/cables/segment{k + 1}/cable{j + 1}"].colors[0, 0])
