@@ -60,6 +60,7 @@ add_library(usrt_engine STATIC
   cpp/src/workspace.cpp
   cpp/src/springs.cpp
   cpp/src/spline.cpp
+  cpp/src/quintic_spline.cpp
   cpp/src/trajectory.cpp
   cpp/src/base_motion.cpp
   cpp/src/tail_dae.cpp

@@ -84,12 +84,12 @@ BaseMotion::BaseMotion(const Eigen::Ref<const VectorX>& t, const Eigen::Ref<cons
       throw std::invalid_argument(sample(i) + " turns " + std::to_string(2.0 * std::acos(c) * 180.0 / 3.14159265358979323846) +
                                   " deg from the sample before: at most 90 deg between samples");
   }
-  position_ = CubicSpline(t, position);  // checks t
-  orientation_ = CubicSpline(t, orientation);
+  position_ = QuinticSpline(t, position);  // checks t
+  orientation_ = QuinticSpline(t, orientation);
   t_begin_ = position_.t_begin();
   t_end_ = position_.t_end();
-  // still: one orientation throughout and no acceleration at any sample (a cubic spline's
-  // second derivative is piecewise linear between them)
+  // still: one orientation throughout and the positions on a line (uniform motion), which
+  // the spline reproduces exactly, with no acceleration anywhere
   VectorX v(3), d1(3), d2(3);
   still_ = true;
   for (Eigen::Index i = 0; i < n && still_; ++i) {

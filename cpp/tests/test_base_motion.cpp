@@ -1,4 +1,4 @@
-// The prescribed base motion (docs/model.md section 8): C2 through its samples, its rates the
+// The prescribed base motion (docs/model.md section 8): C4 through its samples, its rates the
 // derivatives of its pose, roll-pitch-yaw, the samples it refuses, and a simulator that
 // runs on one and then on the level base.
 #include <cmath>
@@ -98,7 +98,7 @@ TEST(BaseMotion, PassesThroughItsSamplesWithTheirRates) {
   EXPECT_LT((b.pose(t).angular_velocity - expected).norm(), 1e-4 * expected.norm());
 }
 
-TEST(BaseMotion, IsTwiceContinuouslyDifferentiableAtItsKnots) {
+TEST(BaseMotion, ItsAccelerationsAreContinuouslyDifferentiableAtItsKnots) {
   // samples unevenly spaced; at each knot the pose, Omega, Omega' and A from both sides agree
   const int samples = 12;
   VectorX t(samples);
@@ -117,11 +117,21 @@ TEST(BaseMotion, IsTwiceContinuouslyDifferentiableAtItsKnots) {
     EXPECT_TRUE(near(l.angular_acceleration, r.angular_acceleration, 1e-5)) << i;
     EXPECT_TRUE(near(l.acceleration, r.acceleration, 1e-6)) << i;
   }
-  // while the third derivative does jump: continuity is not an artefact of the step e
-  const BasePose a = b.pose(t[5] - 1e-4), c = b.pose(t[5] - 2e-4), d = b.pose(t[5] + 1e-4), f = b.pose(t[5] + 2e-4);
-  const Eigen::Vector3d jerk_left = (a.angular_acceleration - c.angular_acceleration) / 1e-4;
-  const Eigen::Vector3d jerk_right = (f.angular_acceleration - d.angular_acceleration) / 1e-4;
-  EXPECT_GT((jerk_left - jerk_right).norm(), 1e-3);
+  // and so is the jerk, A' and Omega'' (a C2 interpolant's jumps at every knot), by one-sided
+  // second-order differences from each side
+  const double h = 1e-4;
+  const auto one_sided = [&](double t, double side, auto rate) {
+    const BasePose p0 = b.pose(t + side * 1e-12), p1 = b.pose(t + side * h), p2 = b.pose(t + 2 * side * h);
+    return Eigen::Vector3d(side * (-3.0 * rate(p0) + 4.0 * rate(p1) - rate(p2)) / (2 * h));
+  };
+  const auto A = [](const BasePose& p) { return Eigen::Vector3d(p.acceleration); };
+  const auto alpha = [](const BasePose& p) { return Eigen::Vector3d(p.angular_acceleration); };
+  for (int i = 1; i < samples - 1; ++i) {
+    const Eigen::Vector3d jl = one_sided(t[i], -1, A), jr = one_sided(t[i], 1, A);
+    EXPECT_LT((jl - jr).norm(), 1e-4 * (1.0 + jl.norm())) << i;
+    const Eigen::Vector3d al = one_sided(t[i], -1, alpha), ar = one_sided(t[i], 1, alpha);
+    EXPECT_LT((al - ar).norm(), 1e-4 * (1.0 + al.norm())) << i;
+  }
 }
 
 TEST(BaseMotion, StillAndUniformBasesAreStill) {

@@ -1,9 +1,11 @@
 // A prescribed motion of the base (docs/model.md section 8): the pose of the base frame in the
 // world (the base frame at rest: x up, gravity -g e_x), its origin o_1 at p_b and its axes
-// R_b (world <- base, a unit quaternion w, x, y, z), sampled over time and interpolated C2:
-//   position: the not-a-knot cubic spline of each coordinate (spline.hpp), A = R_b^T p_b'';
+// R_b (world <- base, a unit quaternion w, x, y, z), sampled over time and interpolated C4,
+// so that the accelerations the links feel are C2 (a C2 interpolant's are piecewise linear:
+// their kinks at every sample cut the integrator's steps short, a 1 kHz trot's by a third):
+//   position: the quintic spline of each coordinate (quintic_spline.hpp), A = R_b^T p_b'';
 //   orientation: the same spline through the sign-continuous quaternion samples, projected
-//     back onto the unit sphere, q(t) = s(t) / |s(t)|. It passes through every sample, is C2
+//     back onto the unit sphere, q(t) = s(t) / |s(t)|. It passes through every sample, is C4
 //     because s is and |s| stays near 1 (consecutive samples at most 90 degrees apart), and
 //     its rates follow in closed form from q' and q'' of the projection:
 //     (0, Omega) = 2 q* q',  (0, Omega') = 2 q* q''  (base axes; q* q' has no scalar part
@@ -18,7 +20,7 @@
 #include <limits>
 
 #include "usrt/model.hpp"
-#include "usrt/spline.hpp"
+#include "usrt/quintic_spline.hpp"
 
 namespace usrt {
 
@@ -68,7 +70,7 @@ class BaseMotion {
   bool still_ = true;
   BasePose fixed_;  // the pose of a still base
   double t_begin_ = -std::numeric_limits<double>::infinity(), t_end_ = std::numeric_limits<double>::infinity();
-  CubicSpline position_, orientation_;
+  QuinticSpline position_, orientation_;
 };
 
 }  // namespace usrt
