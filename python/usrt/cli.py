@@ -89,6 +89,10 @@ def build_parser():
                    "up) and base_qw..base_qz (unit quaternion of R_b, world <- base) or base_roll, base_pitch, "
                    "base_yaw (rad: about the tail axis z, the lateral y, the up x; R_b = Rx(yaw) Ry(pitch) Rz(roll)); "
                    "covering the trajectory's times. The static model takes a still (tilted) base only")
+    p.add_argument("--body", metavar="FILE.toml",
+                   help="dynamic model: the tail on a floating body in flight (no ground): its mass (kg), inertia "
+                   "(kg m^2 about its COM, base axes), com (m from o_1) and [initial] pose and twist; solution.csv "
+                   "gains its pose and twist (body_x.., body_qw.., body_vx.., body_wx..)")
     p.add_argument("--rtol", type=float, help="dynamic model: relative tolerance (default 1e-6)")
     p.add_argument("--atol", type=float, help="dynamic model: absolute tolerance (default 1e-8)")
     p.add_argument("--out", metavar="DIR",
@@ -105,7 +109,8 @@ def build_parser():
                    help=f"significant digits of the numbers in the CSV files (default {DEFAULT_DIGITS}; 17 "
                    "round-trips exactly)")
     p.add_argument("--plot", action="store_true",
-                   help="write joint_angles.png, tensions.png, displacements.png, body_wrench.png and snapshots.png")
+                   help="write joint_angles.png, tensions.png, displacements.png, body_wrench.png (with --body "
+                   "body.png) and snapshots.png")
     p.add_argument("--snapshots", metavar="T1,T2,...",
                    help="with --plot: times (s) of the views in snapshots.png (default: start, middle, end)")
     p.add_argument("--animate", metavar="OUT.gif", help="write an animation of the tail (GIF)")
@@ -205,6 +210,12 @@ def check_options(args):
         if names and not present:
             shown = ", ".join(BUS_OPTIONS.get(n, "--" + n.replace("_", "-")) for n in names)
             raise InputError(f"{shown}: only with {what}, and it is missing")
+    if args.body is not None and args.model != "dynamic":
+        raise InputError(f"--body: the floating body needs --model dynamic (the {args.model} model does not move it)")
+    if args.body is not None and args.base is not None:
+        raise InputError("--body and --base: the tail rides a prescribed base or a floating body, not both")
+    if args.body is not None and args.plant:
+        raise InputError("--plant with --body: the plant is the tail on a fixed base; it has no floating body")
     if args.model != "dynamic" and given("rtol", "atol"):
         shown = " and ".join("--" + n for n in given("rtol", "atol"))
         raise InputError(f"{shown}: tolerances of the dynamic model; the {args.model} model has none")
@@ -317,7 +328,7 @@ def solve(args, progress):
                            progress=lambda done, total: progress.update("read", done, total), tie_off=params.tie_off)
     instants = snapshot_times(args.snapshots, traj.t)
     solution = run(traj, model=args.model, params=params, module=module, rtol=args.rtol, atol=args.atol,
-                   progress=progress.update, base=args.base)
+                   progress=progress.update, base=args.base, body=args.body)
     solution.summary.update(springs=args.springs,
                             params_file=os.path.abspath(args.params) if args.params else None)
     solution.summary["module"]["file"] = os.path.abspath(args.module) if args.module else None
@@ -417,6 +428,11 @@ def summary_text(solution, out, can, files, figures):
     if wrench.get("peak_force_N") is not None:
         text += (f" Peak force on the body {wrench['peak_force_N']:.2f} N at t = {wrench['peak_force_t']:.3f} s, "
                  f"moment {wrench['peak_moment_Nm']:.3f} N m at t = {wrench['peak_moment_t']:.3f} s.")
+    body = s.get("body")
+    if body is not None and body["start"] is not None:
+        a, b = body["start"], body["end"]
+        text += (f" Floating body: roll {np.degrees(a['rpy_rad'][0]):.1f} -> {np.degrees(b['rpy_rad'][0]):.1f} deg, "
+                 f"tilt {np.degrees(a['tilt_rad']):.1f} -> {np.degrees(b['tilt_rad']):.1f} deg by t = {b['t']:.3f} s.")
     if can is not None:
         text += (f" CAN: {can['cycles']} cycles at {can['rate_hz']:g} Hz ({can['mode']}, bus load "
                  f"{can['bus_load_percent']:.1f} % of {can['bitrate'] / 1e3:g} kbit/s)"

@@ -143,6 +143,8 @@ def time_histories(path_prefix, solution, title):
         written.append(path_prefix + f"{name}.png")
         _save(fig, written[-1])
     written.append(body_wrench(path_prefix + "body_wrench.png", solution, title))
+    if solution.body is not None:
+        written.append(floating_body(path_prefix + "body.png", solution, title))
     return written
 
 
@@ -161,6 +163,42 @@ def body_wrench(path, solution, title):
             ax.legend(fontsize=7, ncol=4)
         _mark_failures(ax, solution, label=False)
         ax.set_title(f"the tail's {name} on the body, base axes", fontsize=10)
+        ax.set_xlabel("t, s")
+        ax.set_ylabel(unit)
+    fig.suptitle(title)
+    _failure_note(fig, solution)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return _save(fig, path)
+
+
+def floating_body(path, solution, title):
+    """A floating body's roll, pitch, yaw and tilt (its up axis from the world's), and its
+    angular velocity in base axes, over time."""
+    from usrt import _core
+
+    plt = _pyplot()
+    t, q = solution.t, solution.body["orientation"]
+    ok = np.isfinite(q).all(axis=1)
+    rpy = np.full((len(t), 3), np.nan)
+    rpy[ok] = [_core.BasePose(orientation=x).rpy for x in q[ok]]
+    tilt = np.arccos(np.clip(1.0 - 2.0 * (q[:, 2] ** 2 + q[:, 3] ** 2), -1.0, 1.0))  # R[0, 0]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), squeeze=False)
+    angles, rates = axes[0]
+    if not ok.any():
+        _empty(angles, "no sample solved")
+        _empty(rates, "no sample solved")
+    else:
+        for c, name in enumerate(("roll (about z)", "pitch (about y)", "yaw (about x, up)")):
+            _draw_series(angles, t, np.degrees(rpy[:, c]), color=f"C{c}", label=name)
+        _draw_series(angles, t, np.degrees(tilt), color="k", lw=0.9, ls="--", label="tilt")
+        angles.legend(fontsize=7)
+        for c, axis in enumerate("xyz"):
+            _draw_series(rates, t, solution.body["angular_velocity"][:, c], color=f"C{c}", label=axis)
+        rates.legend(fontsize=7, ncol=3)
+    for ax, name, unit in ((angles, "the body's orientation", "deg"), (rates, "its angular velocity, base axes",
+                                                                       "rad/s")):
+        _mark_failures(ax, solution, label=False)
+        ax.set_title(f"floating body: {name}" if ax is angles else name, fontsize=10)
         ax.set_xlabel("t, s")
         ax.set_ylabel(unit)
     fig.suptitle(title)

@@ -18,6 +18,7 @@ import numpy as np
 
 from usrt import _core, springs as spring_design, task_targets, taut_sets
 from usrt.base_file import read_base
+from usrt.body_file import read_body
 from usrt.tail import Tail
 from usrt.errors import InputError, SimulationError
 from usrt.parameter_file import load_parameters
@@ -93,7 +94,7 @@ def _check_reachable(tail, traj):
 
 
 def run(trajectory, model="static", params=None, springs=None, module=None, rtol=None, atol=None, progress=None,
-        base=None):
+        base=None, body=None, body_state=None):
     """Solve ``trajectory`` -- a trajectory file (``"-"``: standard input) or a
     :class:`usrt.trajectory_file.TrajectoryFile` -- with ``model`` (kinematic, static or
     dynamic). ``params``: Parameters, a parameter TOML file or None; ``springs``: one of
@@ -102,7 +103,10 @@ def run(trajectory, model="static", params=None, springs=None, module=None, rtol
     model's tolerances; ``progress(phase, done, total)`` is called as the reading,
     solving ("solve") and writing go. ``base``: the base's motion, a base-motion file
     (:mod:`usrt.base_file`) or a :class:`usrt.BaseMotion` covering the trajectory's times;
-    default the still, level base. The static model takes a still base only.
+    default the still, level base. The static model takes a still base only. ``body``:
+    the floating body carrying the tail in flight instead (dynamic model only), a body
+    file (:mod:`usrt.body_file`, its ``[initial]`` state with it) or a :class:`usrt.Body`
+    with ``body_state`` (a :class:`usrt.BodyState`; default at rest, level).
 
     :raises InputError: a malformed file or option, a trajectory out of reach.
     """
@@ -131,6 +135,7 @@ def run(trajectory, model="static", params=None, springs=None, module=None, rtol
         raise InputError(f"{traj.label}: the dynamic model needs joint angles or all six cable columns")
     _check_reachable(tail, traj)
     motion, base_file = _base_motion(base, traj, model)
+    floating, start, body_path = _floating_body(body, body_state, model, base)
     if motion is not None and traj.kind in task_targets.UNITS and not motion.is_still:
         where = "base" if base_file is None else "<stdin>" if base_file == "-" else os.path.basename(base_file)
         raise InputError(f"{where}: the base moves, and a task-space target is solved by inverse statics, which "
@@ -153,7 +158,8 @@ def run(trajectory, model="static", params=None, springs=None, module=None, rtol
                                  f"and needs all of them")
             solved = dataclasses.replace(traj, kind="delta", delta_des=plan["delta"],
                                          prescribed=np.ones((3, p.n_segments), dtype=bool))
-    arrays, stats = solve(tail, solved, rtol, atol, lambda done: report("solve", done, len(traj.t)), motion)
+    arrays, stats = solve(tail, solved, rtol, atol, lambda done: report("solve", done, len(traj.t)), motion,
+                          **({} if floating is None else {"body": floating, "body_state": start}))
     solution = Solution(model, traj.t, params=p, module=module, lines=traj.lines, source=traj.path,
                         q_des=traj.q_des, delta_des=solved.delta_des, **arrays)
     _derived(tail, solution)
@@ -168,7 +174,63 @@ def run(trajectory, model="static", params=None, springs=None, module=None, rtol
         solution.summary["input_warnings"] = list(traj.warnings)
     if base is not None:
         solution.summary["base"] = {"file": base_file, "still": bool(motion.is_still)}
+    if floating is not None:
+        solution.summary["body"] = _body_summary(solution, floating, start, body_path)
     return solution
+
+
+def _floating_body(body, state, model, base):
+    """(Body or None, BodyState or None, its file's absolute path or None), checked against
+    the model and the base."""
+    if body is None:
+        if state is not None:
+            raise InputError("body_state: the state of a floating body, and no body is given")
+        return None, None, None
+    if model != "dynamic":
+        raise InputError(f"body: a floating body moves under the tail's loads, which the {model} model does not "
+                         "compute; solve it with the dynamic model")
+    if base is not None:
+        raise InputError("body: the tail is on a prescribed base or on a floating body, not both (give base or body)")
+    if isinstance(body, _core.Body):
+        if state is not None and not isinstance(state, _core.BodyState):
+            raise InputError(f"body_state: expected a usrt.BodyState, got {type(state).__name__}")
+        return body, state or _core.BodyState(), None
+    if state is not None:
+        raise InputError("body_state: a body file holds its own [initial] state; give body_state with a usrt.Body")
+    path = os.path.abspath(os.fspath(body))
+    floating, start = read_body(path)
+    return floating, start, path
+
+
+def _tilt(orientation):
+    """rad: the angle of the body's up axis (base x) from the world's, per sample."""
+    w, x, y, z = np.moveaxis(orientation, -1, 0)
+    return np.arccos(np.clip(1.0 - 2.0 * (y * y + z * z), -1.0, 1.0))  # R[0, 0] of the unit quaternion
+
+
+def _body_summary(solution, body, start, path):
+    """The floating body and what it did: its pose at the start and the end (roll, pitch,
+    yaw and tilt), the peak angular speed."""
+    pose = solution.body
+    out = {"file": path, "mass_kg": body.mass, "inertia_kgm2": body.inertia.tolist(), "com_m": body.com.tolist(),
+           "initial": {"position_m": start.position.tolist(), "orientation": start.orientation.tolist(),
+                       "velocity_m_s": start.velocity.tolist(),
+                       "angular_velocity_rad_s": start.angular_velocity.tolist()}}
+    solved = np.nonzero(np.isfinite(pose["orientation"]).all(axis=1))[0]
+    ends = {}
+    for name, s in (("start", solved[0] if solved.size else None), ("end", solved[-1] if solved.size else None)):
+        if s is None:
+            ends[name] = None
+            continue
+        rpy = _core.BasePose(orientation=pose["orientation"][s]).rpy
+        ends[name] = {"t": float(solution.t[s]), "rpy_rad": rpy.tolist(),
+                      "tilt_rad": float(_tilt(pose["orientation"][s])), "position_m": pose["position"][s].tolist()}
+    out.update(ends)
+    speed = np.linalg.norm(pose["angular_velocity"], axis=1)
+    s = int(np.nanargmax(speed)) if solved.size else None
+    out["peak_angular_speed_rad_s"] = None if s is None else float(speed[s])
+    out["peak_angular_speed_t"] = None if s is None else float(solution.t[s])
+    return out
 
 
 def _base_motion(base, traj, model):
@@ -297,13 +359,14 @@ def _static(tail, traj, rtol, atol, progress, base):
     return dict(q=q, T=T, motor_tensions=Tm, delta=delta, taut=taut, status=status, body_wrench=wrench), stats
 
 
-def _dynamic(tail, traj, rtol, atol, progress, base):
+def _dynamic(tail, traj, rtol, atol, progress, base, body=None, body_state=None):
     trajectory = _trajectory(traj)
     options = _core.SimulationOptions(rtol=rtol, atol=atol)
     steps = len(traj.t)
     failure = None
     try:
-        res = tail.simulate(trajectory, traj.t, options=options, progress=lambda done, total: progress(done), base=base)
+        res = tail.simulate(trajectory, traj.t, options=options, progress=lambda done, total: progress(done), base=base,
+                            body=body, body_state=body_state)
     except SimulationError as e:
         res, failure = e.partial, e
     n = 0 if res is None else len(res)
@@ -322,8 +385,17 @@ def _dynamic(tail, traj, rtol, atol, progress, base):
                                "to": taut_sets.set_text(e["to"])} for e in (res.events if n else [])]
     if failure is not None:
         stats["failure"] = {"t": failure.t, "flag": failure.flag, "message": str(failure)}
-    return dict(q=q, v=v, T=T, motor_tensions=Tm, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments),
-                status=status, body_wrench=wrench), stats
+    arrays = dict(q=q, v=v, T=T, motor_tensions=Tm, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments),
+                  status=status, body_wrench=wrench)
+    if body is not None:
+        # the floating body's pose and twist (BodyState's conventions); NaN where not reached
+        arrays["body"] = {}
+        for key, width in (("position", 3), ("orientation", 4), ("velocity", 3), ("angular_velocity", 3)):
+            a = np.full((steps, width), np.nan)
+            if n:
+                a[:n] = getattr(res, "body_" + key)
+            arrays["body"][key] = a
+    return arrays, stats
 
 
 def _derived(tail, solution):

@@ -8,7 +8,9 @@ friction, ``T`` itself when ``mu_cable`` is 0) and the displacements ``delta`` (
 (:mod:`usrt.taut_sets`), the status, the tail tip's position (m), the body wrench
 ``body_wrench`` ``(samples, 6)`` -- the tail's force (N) and moment (N m) on the body
 carrying it, about o_1 in base axes (docs/model.md section 8; NaN throughout when read
-from a folder written before solution.csv had it) --, for the dynamic model
+from a folder written before solution.csv had it) --, on a floating body ``body``: its
+``position`` ``(samples, 3)``, ``orientation`` ``(samples, 4)``, ``velocity`` and
+``angular_velocity`` (:class:`usrt.BodyState`'s conventions; None otherwise), for the dynamic model
 the joint velocities ``v`` (rad/s), and against what was commanded the angle error
 (rad) or, for a task-space target, the task error ``task_error`` (m for a tip, rad for
 directions; unit ``task_unit``). The ``summary`` dict is what ``summary.json`` holds.
@@ -36,11 +38,20 @@ MODELS = ("kinematic", "static", "dynamic")
 
 SOLUTION_CSV, SETPOINTS_CSV, SUMMARY_JSON = "solution.csv", "setpoints.csv", "summary.json"
 WRENCH_COLUMNS = ("Fb_x", "Fb_y", "Fb_z", "Mb_x", "Mb_y", "Mb_z")
+# a floating body's pose and twist (usrt.BodyState's conventions), key: columns, unit, meaning
+BODY_COLUMNS = {
+    "position": (("body_x", "body_y", "body_z"), "m", "floating body: o_1 in the world (x up)"),
+    "orientation": (("body_qw", "body_qx", "body_qy", "body_qz"), "-",
+                    "floating body: unit quaternion of R_b (world <- base), w x y z"),
+    "velocity": (("body_vx", "body_vy", "body_vz"), "m/s", "floating body: velocity of o_1, world axes"),
+    "angular_velocity": (("body_wx", "body_wy", "body_wz"), "rad/s", "floating body: angular velocity, base axes"),
+}
 
 
-def solution_units(n_links, n_segments, dynamic, task_unit=None):
+def solution_units(n_links, n_segments, dynamic, task_unit=None, floating=False):
     """(column, unit, meaning) of every solution.csv column, in file order; task_error
-    only for a task-space target (``task_unit`` m or rad)."""
+    only for a task-space target (``task_unit`` m or rad), the body's pose and twist only
+    on a floating body."""
     joints = joint_columns(n_links)
     rows = [("t", "s", "time")]
     rows += [(c, "rad", "joint angle (pitch phi, yaw theta)") for c in joints]
@@ -53,6 +64,8 @@ def solution_units(n_links, n_segments, dynamic, task_unit=None):
     rows += [(f"tip_{x}", "m", "tail tip (last disk centre), base frame") for x in "xyz"]
     rows += [(c, "N" if c.startswith("F") else "N m", "the tail's force / moment on the body about o_1, base axes")
              for c in WRENCH_COLUMNS]
+    if floating:
+        rows += [(c, unit, meaning) for columns, unit, meaning in BODY_COLUMNS.values() for c in columns]
     rows += [("angle_error", "rad", "largest |solved - commanded| joint angle (joint-angle input)")]
     if task_unit is not None:
         rows += [("task_error", task_unit, "distance of the achieved tip (m) or directions (rad, root sum of the "
@@ -74,7 +87,7 @@ class Solution:
 
     def __init__(self, model, t, q, T, delta, taut, status, *, params, tip=None, v=None, q_des=None,
                  delta_des=None, angle_error=None, task_error=None, task_unit=None, body_wrench=None,
-                 module=None, lines=None, source=None, summary=None, motor_tensions=None):
+                 module=None, lines=None, source=None, summary=None, motor_tensions=None, body=None):
         if model not in MODELS:
             raise ValueError(f"model {model!r}: expected one of {', '.join(MODELS)}")
         self.model, self.params, self.module = model, params, module
@@ -93,6 +106,7 @@ class Solution:
         self.tip = np.full((len(self.t), 3), np.nan) if tip is None else np.asarray(tip, float)
         self.body_wrench = np.full((len(self.t), 6), np.nan) if body_wrench is None else \
             np.asarray(body_wrench, float)
+        self.body = None if body is None else {k: np.asarray(body[k], float) for k in BODY_COLUMNS}
         self.q_des = None if q_des is None else np.asarray(q_des, float)
         self.delta_des = None if delta_des is None else np.asarray(delta_des, float)
         self.angle_error = np.full(len(self.t), np.nan) if angle_error is None else np.asarray(angle_error, float)
@@ -161,14 +175,17 @@ class Solution:
     def columns(self):
         """(header, units, columns) of solution.csv."""
         S = self.T.shape[2]
-        units = solution_units(self.params.n_links, S, self.v is not None, self.task_unit)
+        units = solution_units(self.params.n_links, S, self.v is not None, self.task_unit, self.body is not None)
         cols = [self.t] + list(self.q.T)
         if self.v is not None:
             cols += list(self.v.T)
         cols += [self.T[:, j, k] for k in range(S) for j in range(3)]
         cols += [self.motor_tensions[:, j, k] for k in range(S) for j in range(3)]
         cols += [self.delta[:, j, k] for k in range(S) for j in range(3)]
-        cols += list(self.tip.T) + list(self.body_wrench.T) + [self.angle_error]
+        cols += list(self.tip.T) + list(self.body_wrench.T)
+        if self.body is not None:
+            cols += [c for key in BODY_COLUMNS for c in self.body[key].T]
+        cols.append(self.angle_error)
         if self.task_error is not None:
             cols.append(self.task_error)
         text = taut_sets.to_text(self.taut, self.solved & self.has_taut)
@@ -276,8 +293,9 @@ class Solution:
         # them has none)
         has_motor = "Tm1_1" in cells
         optional = set(WRENCH_COLUMNS) | (set() if has_motor else {u[0] for u in motor_tension_units(S)})
-        check_columns(csv_path, cells, [u[0] for u in solution_units(n, S, "d" + joints[0] in cells, task_unit)
-                                        if u[0] not in optional])
+        floating = BODY_COLUMNS["position"][0][0] in cells
+        check_columns(csv_path, cells, [u[0] for u in solution_units(n, S, "d" + joints[0] in cells, task_unit,
+                                                                     floating) if u[0] not in optional])
         get = lambda name: column_numbers(csv_path, name, cells[name])
         q = np.stack([get(c) for c in joints], axis=1)
         v = np.stack([get("d" + c) for c in joints], axis=1) if "d" + joints[0] in cells else None
@@ -295,11 +313,13 @@ class Solution:
                 raise InputError(f"{csv_path}: the body wrench lacks column {missing[0]} (it has "
                                  f"{', '.join(c for c in WRENCH_COLUMNS if c in cells)})")
             wrench = np.stack([get(c) for c in WRENCH_COLUMNS], axis=1)
+        body = {key: np.stack([get(c) for c in columns], axis=1) for key, (columns, _, _) in BODY_COLUMNS.items()} \
+            if floating else None
         return cls(summary["model"], get("t"), q, np.moveaxis(T, 0, 1), np.moveaxis(delta, 0, 1), taut,
                    cells["status"], params=params, tip=tip, v=v, angle_error=get("angle_error"),
                    task_error=get("task_error") if task_unit is not None else None, task_unit=task_unit,
                    body_wrench=wrench, source=summary.get("trajectory"), summary=summary,
-                   motor_tensions=np.moveaxis(Tm, 0, 1))
+                   motor_tensions=np.moveaxis(Tm, 0, 1), body=body)
 
 
 def default_instants(t):
