@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <functional>
 #include <random>
 #include <vector>
@@ -36,6 +37,13 @@ double median_us(const std::function<void()>& f, int inner, int repeats) {
 }
 
 volatile double sink = 0;
+
+// this process's CPU time, ms: what the neighbours on a shared machine do not move
+double cpu_ms() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
 
 }  // namespace
 
@@ -133,7 +141,8 @@ int main() {
       5000, 31);
 
   // the dynamic sweep on the fixed base and on a trotting one (1 cm heave and 3 degrees of
-  // roll at 2 Hz, sampled with the trajectory at 1 kHz), alternated, medians
+  // roll at 2 Hz, sampled with the trajectory at 1 kHz), alternated, on CPU time: the medians
+  // and the median of the pairs' ratios
   VectorX ts = VectorX::LinSpaced(steps, 0.0, 0.5);
   MatrixX q_des = MatrixX::Zero(steps, model.nq), base_x(steps, 3), base_rpy = MatrixX::Zero(steps, 3);
   for (int s = 0; s < steps; ++s) {
@@ -145,17 +154,18 @@ int main() {
   const BaseMotion trot(ts, base_x, BaseMotion::quaternions_from_rpy(base_rpy));
   Mount on_trot;
   on_trot.base = &trot;
-  std::vector<double> fixed_ms, trot_ms;
+  std::vector<double> fixed_ms, trot_ms, trot_ratio;
   SimulationResult fixed_run, trot_run;
   for (int r = 0; r < 15; ++r) {
     Simulator sim(model);
-    auto t0 = Clock::now();
+    double t0 = cpu_ms();
     fixed_run = sim.simulate(sweep, ts);
-    fixed_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    fixed_ms.push_back(cpu_ms() - t0);
     Simulator fresh(model);
-    t0 = Clock::now();
+    t0 = cpu_ms();
     trot_run = fresh.simulate(sweep, ts, nullptr, nullptr, on_trot);
-    trot_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    trot_ms.push_back(cpu_ms() - t0);
+    trot_ratio.push_back(trot_ms.back() / fixed_ms.back());
   }
   auto median = [](std::vector<double> v) {
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
@@ -169,10 +179,11 @@ int main() {
       "\"warm_task_step_us\": %.3f, \"tip_circle_failed_steps\": %d, \"tip_circle_mean_iterations\": %.3f, "
       "\"static_body_wrench_us\": %.4f, \"output_pass_before_us\": %.4f, "
       "\"output_pass_us\": %.4f, \"dynamic_sweep_ms\": %.3f, \"dynamic_sweep_steps\": %ld, "
-      "\"dynamic_sweep_outputs\": %d, \"trot_sweep_ms\": %.3f, \"trot_sweep_steps\": %ld}\n",
+      "\"dynamic_sweep_outputs\": %d, \"trot_sweep_ms\": %.3f, \"trot_sweep_steps\": %ld, "
+      "\"trot_ratio_median\": %.3f}\n",
       t_joint, t_mass, warm[warm.size() / 2], warm[warm.size() * 9 / 10], t_sweep / 1000.0, iterations,
       tr.failed_steps, t_circle / 1000.0, t_first / 1000.0, t_task_step, circle_tr.failed_steps,
       circle_tr.iterations.cast<double>().mean(), t_static_wrench, t_output_before, t_output_now, median(fixed_ms),
-      fixed_run.stats.steps, steps, median(trot_ms), trot_run.stats.steps);
+      fixed_run.stats.steps, steps, median(trot_ms), trot_run.stats.steps, median(trot_ratio));
   return 0;
 }

@@ -247,10 +247,11 @@ def main():
         print(f"body wrench, dynamics  {extra:8.3f} us   added per output ({e['output_pass_us']:.3f} against "
               f"{e['output_pass_before_us']:.3f} us without it); over {e['dynamic_sweep_outputs']} outputs "
               f"{100 * dynamics:.1f} % of the {e['dynamic_sweep_ms']:.2f} ms dynamic sweep (goal < 5 %)")
-        ratio = e["trot_sweep_ms"] / e["dynamic_sweep_ms"]
+        ratio = e["trot_ratio_median"]
         per_step = ratio * e["dynamic_sweep_steps"] / e["trot_sweep_steps"]
-        print(f"moving base            {e['trot_sweep_ms']:8.3f} ms   the sweep on a trotting base (1 cm, 3 deg at 2 Hz): "
-              f"{ratio:.2f} x the fixed base (goal <= 1.3 x); {e['trot_sweep_steps']} steps against "
+        print(f"moving base            {e['trot_sweep_ms']:8.3f} ms   the sweep on a trotting base (1 cm, 3 deg at 2 Hz, "
+              f"sampled at 1 kHz), CPU time: {ratio:.2f} x the fixed base's {e['dynamic_sweep_ms']:.3f} ms (the median "
+              f"of 15 pairs' ratios; goal <= 1.3 x); {e['trot_sweep_steps']} steps against "
               f"{e['dynamic_sweep_steps']}, {per_step:.2f} x per step")
     print(f"sweep, 501 steps       {report['python_sweep_501_steps_ms']:8.3f} ms   through usrt.Tail.static_trajectory")
     print(f"NumPy/SciPy baseline   {report['numpy_scipy_per_step_us'] / 1e3:8.3f} ms   a step "
