@@ -1,6 +1,7 @@
 """The README's Python snippets run as pasted: each ```python block, on its own, in a
 fresh namespace and an empty working folder."""
 
+import math
 import os
 import re
 
@@ -47,8 +48,8 @@ def toml_blocks():
 
 @pytest.mark.parametrize("text", toml_blocks())
 def test_module_file_examples_load(text, tmp_path):
-    """Every TOML example is a module file usrt-run accepts as it stands, or a design file
-    usrt-sweep does (beside the example trajectories it names)."""
+    """Every TOML example is a module file usrt-run accepts as it stands, a body file, or a
+    design file usrt-sweep does (beside the example trajectories it names)."""
     from usrt.control import ActuationModule
 
     if text.startswith("model") or "trajectories" in text:
@@ -60,6 +61,13 @@ def test_module_file_examples_load(text, tmp_path):
             shutil.copy(os.path.join(ROOT, "examples", name), tmp_path / name)
         (tmp_path / "design.toml").write_text(text)
         assert load_design(str(tmp_path / "design.toml")).designs()
+        return
+    if text.startswith("mass"):  # a floating body (usrt-run --body)
+        from usrt.body_file import read_body
+
+        (tmp_path / "body.toml").write_text(text)
+        body, state = read_body(str(tmp_path / "body.toml"))
+        assert body.mass > 0 and state.rpy[0] == pytest.approx(math.radians(45.0))
         return
     path = tmp_path / "module.toml"
     path.write_text(text)
