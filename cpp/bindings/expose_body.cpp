@@ -139,9 +139,9 @@ Omega (rad/s) and angular acceleration (rad/s^2). All zero (and level) by defaul
 A prescribed motion of the base (docs/model.md section 8): samples at t (s, increasing) of
 the position of o_1 (n, 3) m in the world (default: the origin throughout) and the
 orientation, as unit quaternions w, x, y, z (n, 4), sign-continuous, or as roll, pitch,
-yaw (n, 3) rad (see BasePose). Interpolated C2: each position coordinate and each
-quaternion component by a not-a-knot cubic spline, the quaternion projected back onto the
-unit sphere; Omega, Omega' and A are that interpolant's derivatives in closed form.
+yaw (n, 3) rad (see BasePose). Interpolated C4: each position coordinate and each
+quaternion component by a quintic spline, the quaternion projected back onto the unit
+sphere; Omega, Omega' and A are that interpolant's derivatives in closed form (C2).
 Consecutive orientations may differ by at most 90 degrees.
 )doc")
       .def(py::init([](const py::handle& t, const py::object& position, const py::object& orientation,
