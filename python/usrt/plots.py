@@ -175,13 +175,14 @@ def floating_body(path, solution, title):
     """A floating body's roll, pitch, yaw and tilt (its up axis from the world's), and its
     angular velocity in base axes, over time."""
     from usrt import _core
+    from usrt.solution import body_tilt
 
     plt = _pyplot()
     t, q = solution.t, solution.body["orientation"]
     ok = np.isfinite(q).all(axis=1)
     rpy = np.full((len(t), 3), np.nan)
     rpy[ok] = [_core.BasePose(orientation=x).rpy for x in q[ok]]
-    tilt = np.arccos(np.clip(1.0 - 2.0 * (q[:, 2] ** 2 + q[:, 3] ** 2), -1.0, 1.0))  # R[0, 0]
+    tilt = body_tilt(q)
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), squeeze=False)
     angles, rates = axes[0]
     if not ok.any():

@@ -23,7 +23,7 @@ from usrt.tail import Tail
 from usrt.errors import InputError, SimulationError
 from usrt.parameter_file import load_parameters
 from usrt.reachable import displacement_bounds, first_displacement_beyond, first_row_beyond_stops
-from usrt.solution import MODELS, SOLVED, Solution
+from usrt.solution import MODELS, SOLVED, Solution, body_tilt
 from usrt.trajectory_file import TrajectoryFile, read_trajectory
 
 SPRING_CHOICES = ("zero", "vertical", "horizontal", "vertical-unconstrained", "horizontal-unconstrained", "paper")
@@ -202,12 +202,6 @@ def _floating_body(body, state, model, base):
     return floating, start, path
 
 
-def _tilt(orientation):
-    """rad: the angle of the body's up axis (base x) from the world's, per sample."""
-    w, x, y, z = np.moveaxis(orientation, -1, 0)
-    return np.arccos(np.clip(1.0 - 2.0 * (y * y + z * z), -1.0, 1.0))  # R[0, 0] of the unit quaternion
-
-
 def _body_summary(solution, body, start, path):
     """The floating body and what it did: its pose at the start and the end (roll, pitch,
     yaw and tilt), the peak angular speed."""
@@ -224,7 +218,7 @@ def _body_summary(solution, body, start, path):
             continue
         rpy = _core.BasePose(orientation=pose["orientation"][s]).rpy
         ends[name] = {"t": float(solution.t[s]), "rpy_rad": rpy.tolist(),
-                      "tilt_rad": float(_tilt(pose["orientation"][s])), "position_m": pose["position"][s].tolist()}
+                      "tilt_rad": float(body_tilt(pose["orientation"][s])), "position_m": pose["position"][s].tolist()}
     out.update(ends)
     speed = np.linalg.norm(pose["angular_velocity"], axis=1)
     s = int(np.nanargmax(speed)) if solved.size else None

@@ -48,6 +48,13 @@ BODY_COLUMNS = {
 }
 
 
+def body_tilt(orientation):
+    """rad: the angle of a floating body's up axis (base x) from the world's, per unit
+    quaternion w, x, y, z (the last axis): R[0, 0] = 1 - 2 (y^2 + z^2)."""
+    y, z = orientation[..., 2], orientation[..., 3]
+    return np.arccos(np.clip(1.0 - 2.0 * (y * y + z * z), -1.0, 1.0))
+
+
 def solution_units(n_links, n_segments, dynamic, task_unit=None, floating=False):
     """(column, unit, meaning) of every solution.csv column, in file order; task_error
     only for a task-space target (``task_unit`` m or rad), the body's pose and twist only
