@@ -1,12 +1,13 @@
 #include "usrt/quintic_spline.hpp"
 
+#include "usrt/spline.hpp"
+
 #include <Eigen/LU>
 #include <Eigen/SparseCore>
 #include <Eigen/SparseLU>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-#include <string>
 #include <vector>
 
 namespace usrt {
@@ -20,17 +21,8 @@ constexpr Eigen::Index kSplineSamples = 6;  // fewer: the interpolating polynomi
 
 QuinticSpline::QuinticSpline(const Eigen::Ref<const Eigen::VectorXd>& t, const Eigen::Ref<const Eigen::MatrixXd>& y)
     : t_(t), y_(y) {
+  check_samples(t, y);
   const Eigen::Index n = t.size(), channels = y.cols();
-  if (n < 2) throw std::invalid_argument("trajectory: needs at least 2 samples, got " + std::to_string(n));
-  if (y.rows() != n)
-    throw std::invalid_argument("trajectory: " + std::to_string(y.rows()) + " rows of values for " +
-                                std::to_string(n) + " times");
-  for (Eigen::Index i = 0; i < n; ++i) {
-    if (!std::isfinite(t[i])) throw std::invalid_argument("trajectory: t[" + std::to_string(i) + "] is not finite");
-    if (i > 0 && !(t[i] > t[i - 1]))
-      throw std::invalid_argument("trajectory: t[" + std::to_string(i) + "] does not increase");
-  }
-  if (!y.allFinite()) throw std::invalid_argument("trajectory: values are not all finite");
 
   if (n < kSplineSamples) {  // Vandermonde in the scaled time (t - t_0) / span, then unscaled
     const double span = t[n - 1] - t[0];

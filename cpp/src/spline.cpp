@@ -7,8 +7,7 @@
 
 namespace usrt {
 
-CubicSpline::CubicSpline(const Eigen::Ref<const Eigen::VectorXd>& t, const Eigen::Ref<const Eigen::MatrixXd>& y)
-    : t_(t), y_(y) {
+void check_samples(const Eigen::Ref<const Eigen::VectorXd>& t, const Eigen::Ref<const Eigen::MatrixXd>& y) {
   const Eigen::Index n = t.size();
   if (n < 2) throw std::invalid_argument("trajectory: needs at least 2 samples, got " + std::to_string(n));
   if (y.rows() != n)
@@ -20,6 +19,12 @@ CubicSpline::CubicSpline(const Eigen::Ref<const Eigen::VectorXd>& t, const Eigen
       throw std::invalid_argument("trajectory: t[" + std::to_string(i) + "] does not increase");
   }
   if (!y.allFinite()) throw std::invalid_argument("trajectory: values are not all finite");
+}
+
+CubicSpline::CubicSpline(const Eigen::Ref<const Eigen::VectorXd>& t, const Eigen::Ref<const Eigen::MatrixXd>& y)
+    : t_(t), y_(y) {
+  check_samples(t, y);
+  const Eigen::Index n = t.size();
   m_.setZero(n, y.cols());
   if (n == 2) return;  // a straight line
   Eigen::VectorXd h = t.tail(n - 1) - t.head(n - 1);

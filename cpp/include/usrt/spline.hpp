@@ -7,6 +7,10 @@
 
 namespace usrt {
 
+// Throws std::invalid_argument unless t has >= 2 finite, strictly increasing samples and y a
+// finite row for each (what every interpolant here takes).
+void check_samples(const Eigen::Ref<const Eigen::VectorXd>& t, const Eigen::Ref<const Eigen::MatrixXd>& y);
+
 class CubicSpline {
  public:
   CubicSpline() = default;
