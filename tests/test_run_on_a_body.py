@@ -85,8 +85,8 @@ def test_the_body_in_solution_csv_conserves_the_momenta(files):
     M = totals[0][0]
     P = np.array([x[2] for x in totals])
     H = np.array([x[3] for x in totals])
-    assert np.abs(P - P[0]).max() < 1e-6 * np.abs(P[0]).max()
-    assert np.abs(H - H[0]).max() < 1e-6 * np.abs(H[0]).max()
+    assert np.abs(P - P[0]).max() < 1e-8 * np.abs(P[0]).max()   # (2e-9 measured at rtol 1e-9)
+    assert np.abs(H - H[0]).max() < 3e-7 * np.abs(H[0]).max()   # (5e-8)
     # the centre of mass coasts on its line
     com = np.array([x[1] for x in totals]) + pose["position"]
     np.testing.assert_allclose(com, com[0] + P[0] / M * t[:, None], atol=1e-8)
