@@ -1,5 +1,8 @@
-// Engine timings without Python in the way: medians over repeated runs, in
-// microseconds, printed as JSON for benchmarks/run.py.
+// Engine timings without Python in the way: medians over repeated runs of the thread's CPU
+// time (a neighbour's load on a shared machine does not count), in microseconds, printed as
+// JSON for benchmarks/run.py.
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -19,7 +22,19 @@
 #include "usrt/task_statics.hpp"
 
 using namespace usrt;
-using Clock = std::chrono::steady_clock;
+// the calling thread's CPU time as a std::chrono clock
+struct Clock {
+  using duration = std::chrono::nanoseconds;
+  using rep = duration::rep;
+  using period = duration::period;
+  using time_point = std::chrono::time_point<Clock>;
+  static constexpr bool is_steady = true;
+  static time_point now() {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return time_point(duration(static_cast<rep>(ts.tv_sec) * 1000000000 + ts.tv_nsec));
+  }
+};
 
 namespace {
 

@@ -387,16 +387,11 @@ double TaskSolver::objective_scale(const Problem& pb) const {
   return pb.kind == TaskKind::tip ? length0_ * length0_ : angle0_ * angle0_;
 }
 
-TaskSolver::Attempt TaskSolver::newton(const Problem& pb, State& st) {
-  const int nq = model_.nq;
-  VectorX z;
-  pack(pb, st, z);
-  const int N = evaluate(pb, st, z, true);
-  const int nx = nq + taut_cables(st.taut), ne = pb.task_rows();
-  const bool kkt = pb.objective();
-  const int m = kkt ? N - nx : N;  // constraint rows
+void TaskSolver::row_scales(const Problem& pb, int nx, int N) {
   // each row's natural size (the merits weigh rows by it) and its tolerance
-  const int ns = m - nq - ne;
+  const int nq = model_.nq, ne = pb.task_rows();
+  const bool kkt = pb.objective();
+  const int m = kkt ? N - nx : N, ns = m - nq - ne;
   const double f0 = objective_scale(pb);
   const double e0 = pb.kind == TaskKind::tip ? length0_ : angle0_;
   natural_.resize(N);
@@ -411,6 +406,18 @@ TaskSolver::Attempt TaskSolver::newton(const Problem& pb, State& st) {
   natural_.tail(ns).setConstant(angle0_);
   tol_.tail(m).head(nq + ne).setConstant(options_.tolerance);
   tol_.tail(ns).setConstant(options_.stop_tolerance);
+}
+
+TaskSolver::Attempt TaskSolver::newton(const Problem& pb, State& st) {
+  const int nq = model_.nq;
+  VectorX z;
+  pack(pb, st, z);
+  const int N = evaluate(pb, st, z, true);
+  const int nx = nq + taut_cables(st.taut);
+  const bool kkt = pb.objective();
+  const int m = kkt ? N - nx : N;  // constraint rows
+  const double f0 = objective_scale(pb);
+  row_scales(pb, nx, N);
   auto residual_merit = [&]() { return 0.5 * (R_.array() / natural_.array()).square().sum(); };
   // with an objective, the exact penalty f / f0 + rho sum |c_i| / natural_i
   double rho = 0.0;
@@ -934,15 +941,13 @@ TaskSolver::State TaskSolver::start_state(const VectorX* q0) {
   return st;
 }
 
-void TaskSolver::derivatives(const Problem& pb, const State& st, TaskResult& out) {
+MatrixX TaskSolver::target_derivative(const Problem& pb, const State& st, int N) {
+  // d rows / d target at the point evaluate saw last
   const int nq = model_.nq, S = model_.n_segments;
-  VectorX z;
-  pack(pb, st, z);
-  const int N = evaluate(pb, st, z, true);
   const int m = pb.kind == TaskKind::tip ? 3 : 3 * S;
   const int nt = taut_cables(st.taut), nx = nq + nt;
   const int rE = pb.objective() ? nx + nq : nq;
-  MatrixX B = MatrixX::Zero(N, m);  // d rows / d target
+  MatrixX B = MatrixX::Zero(N, m);
   if (pb.kind == TaskKind::tip) {
     tip_jacobian(model_, data_, D_);
     if (pb.constrained) B.block(rE, 0, 3, 3) = -Eigen::Matrix3d::Identity();
@@ -962,6 +967,16 @@ void TaskSolver::derivatives(const Problem& pb, const State& st, TaskResult& out
       }
     }
   }
+  return B;
+}
+
+void TaskSolver::derivatives(const Problem& pb, const State& st, TaskResult& out) {
+  const int nq = model_.nq, S = model_.n_segments;
+  VectorX z;
+  pack(pb, st, z);
+  const int N = evaluate(pb, st, z, true);
+  const int m = pb.kind == TaskKind::tip ? 3 : 3 * S;
+  const MatrixX B = target_derivative(pb, st, N);
   lu_.compute(M_);
   const MatrixX dz = lu_.solve(-B);
   out.dq_dtarget = dz.topRows(nq);
@@ -1053,6 +1068,133 @@ TaskResult TaskSolver::solve(TaskKind kind, const Eigen::Ref<const MatrixX>& tar
   return out;
 }
 
+void TaskSolver::prime_chord(const Problem& pb, const State& st) {
+  // the KKT matrix of the answer factored, and the answer's tangent along the target
+  chord_valid_ = false;
+  if (!pb.constrained) return;
+  VectorX z;
+  pack(pb, st, z);
+  const int N = evaluate(pb, st, z, true);
+  const MatrixX B = target_derivative(pb, st, N);
+  row_scales(pb, model_.nq + taut_cables(st.taut), N);
+  chord_tol_ = tol_;
+  chord_lu_.compute(M_);
+  chord_tangent_ = chord_lu_.solve(-B);
+  chord_valid_ = chord_tangent_.allFinite() && chord_lu_.rcond() > 1e-14;
+  chord_kind_ = pb.kind;
+  chord_taut_ = st.taut;
+  chord_stops_ = st.stops;
+}
+
+bool TaskSolver::within_bounds(const Problem& pb, const State& st) {
+  // what active_set asks of a candidate: no pushing cable, no joint past its stop, and with an
+  // objective no multiplier asking to release a stop or take up a slack cable
+  const int n = model_.n, S = model_.n_segments;
+  for (int k = 0; k < S; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j)
+      if ((st.taut[k] >> j & 1) && st.T(j, k) < -options_.tension_tolerance) return false;
+  forward_position(model_, data_, st.q);
+  for (int i = 1; i <= n; ++i)
+    if (!(st.stops >> (i - 1) & 1) && bend_derivatives(data_, i).beta > model_.params.beta_lim + options_.stop_tolerance)
+      return false;
+  if (!pb.objective()) return true;
+  const double f0 = objective_scale(pb);
+  const double stop_tol = 10 * options_.optimality_tolerance * f0 / angle0_;
+  const double cable_tol = 10 * options_.optimality_tolerance * f0 / tension0_;
+  for (int i = 0; i < n; ++i)
+    if ((st.stops >> i & 1) && st.nu[i] < -stop_tol) return false;
+  for (int k = 0; k < S; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      if (st.taut[k] >> j & 1) continue;
+      cable_jacobian_row(model_, data_, j, k, row_);
+      if (-row_.dot(st.lambda) < -cable_tol) return false;
+    }
+  return true;
+}
+
+void TaskSolver::predict(const VectorX& target, const VectorX& previous, VectorX& z) const {
+  // Along a smooth path the last three answers of this working set extrapolated quadratically
+  // in the targets' arc length, corrected along the tangent by where the targets' own
+  // extrapolation misses: third order in the step. Else, and where the targets turn a corner
+  // (their extrapolation further off than the step), the tangent from the last answer.
+  const double step = (target - previous).norm();
+  if (path_count_ == 3 && path_z_[2].size() == z.size()) {
+    const double s1 = (path_p_[1] - path_p_[0]).norm(), s2 = s1 + (path_p_[2] - path_p_[1]).norm(), s = s2 + step;
+    if (s1 > 0 && s2 > s1 && step > 0) {
+      const double w0 = (s - s1) * (s - s2) / (s1 * s2), w1 = s * (s - s2) / (s1 * (s1 - s2)),
+                   w2 = s * (s - s1) / (s2 * (s2 - s1));
+      const VectorX p = w0 * path_p_[0] + w1 * path_p_[1] + w2 * path_p_[2];
+      if ((target - p).norm() <= 0.5 * step) {
+        z = w0 * path_z_[0] + w1 * path_z_[1] + w2 * path_z_[2] + chord_tangent_ * (target - p);
+        return;
+      }
+    }
+  }
+  z += chord_tangent_ * (target - previous);
+}
+
+void TaskSolver::remember(const Problem& pb, const State& st, const Eigen::Ref<const MatrixX>& target) {
+  // the answers a path step extrapolates from: the last three of one working set
+  if (!pb.constrained || st.least_squares) {
+    path_count_ = 0;
+    return;
+  }
+  VectorX z;
+  pack(pb, st, z);
+  if (path_count_ > 0 && (path_taut_ != st.taut || path_stops_ != st.stops || path_z_[path_count_ - 1].size() != z.size()))
+    path_count_ = 0;
+  if (path_count_ == 3) {
+    std::swap(path_z_[0], path_z_[1]);
+    std::swap(path_z_[1], path_z_[2]);
+    std::swap(path_p_[0], path_p_[1]);
+    std::swap(path_p_[1], path_p_[2]);
+    path_count_ = 2;
+  }
+  path_z_[path_count_] = z;
+  path_p_[path_count_] = Eigen::Map<const VectorX>(target.data(), target.size());
+  ++path_count_;
+  path_taut_ = st.taut;
+  path_stops_ = st.stops;
+}
+
+bool TaskSolver::continue_step(TaskKind kind, const Eigen::Ref<const MatrixX>& target, const MatrixX& previous,
+                               State& st, TaskResult& out) {
+  // A step along a path in the last answer's working set: the tangent predictor, then chord
+  // iterations on the KKT system with the matrix factored at an earlier answer (its rows and
+  // their Jacobian are the target problem's, so the fixed point is the Newton answer). False
+  // (nothing changed) where the working set changes, a bound breaks, or the chord does not
+  // contract fourfold a step: the full active-set step takes over.
+  if (!chord_valid_ || st.least_squares || !st.has_multipliers || chord_kind_ != kind || chord_taut_ != st.taut ||
+      chord_stops_ != st.stops)
+    return false;
+  const Problem pb = problem(kind, target, true);
+  if (pb.objective() && st.mu.size() != pb.task_rows()) return false;
+  State trial = st;
+  VectorX z;
+  pack(pb, trial, z);
+  if (z.size() != chord_tangent_.rows()) return false;
+  const Eigen::Map<const VectorX> now(target.data(), target.size()), before(previous.data(), previous.size());
+  predict(now, before, z);
+  double last = std::numeric_limits<double>::infinity();
+  for (int it = 0;; ++it) {
+    evaluate(pb, trial, z, false);
+    if (!R_.allFinite()) return false;
+    const double size = (R_.array() / chord_tol_.array()).abs().maxCoeff();
+    if (size <= 1.0) break;
+    if (it == kChordIterations || size > 0.25 * last) return false;
+    last = size;
+    z -= chord_lu_.solve(R_);
+    ++out.iterations;
+  }
+  unpack(pb, trial, z);
+  if (!within_bounds(pb, trial)) return false;
+  trial.least_squares = false;
+  finish(pb, trial, out);
+  out.working_sets = 1;
+  st = trial;
+  return true;
+}
+
 TaskTrajectory TaskSolver::solve_trajectory(TaskKind kind, const Eigen::Ref<const MatrixX>& targets, const VectorX* q0) {
   const int S = model_.n_segments, steps = static_cast<int>(targets.rows());
   const int width = kind == TaskKind::tip ? 3 : 3 * S;
@@ -1084,13 +1226,16 @@ TaskTrajectory TaskSolver::solve_trajectory(TaskKind kind, const Eigen::Ref<cons
 
   State last = start_state(q0);
   bool warm = false;
-  MatrixX target(3, kind == TaskKind::tip ? 1 : S);
+  chord_valid_ = false;
+  path_count_ = 0;
+  MatrixX target(3, kind == TaskKind::tip ? 1 : S), last_target;
   for (int s = 0; s < steps; ++s) {
     for (int c = 0; c < target.cols(); ++c) target.col(c) = targets.row(s).segment<3>(3 * c).transpose();
     State st = last;
     TaskResult r;
-    bool ok = warm ? solve_step(kind, target, st, r)
-                   : q0 != nullptr ? reach(kind, target, st, r) : solve_cold(kind, target, st, r);
+    const bool chorded = warm && continue_step(kind, target, last_target, st, r);
+    bool ok = chorded || (warm ? solve_step(kind, target, st, r)
+                               : q0 != nullptr ? reach(kind, target, st, r) : solve_cold(kind, target, st, r));
     if (!ok && warm) {  // along a path from the last converged step
       st = last;
       const int spent = r.iterations;
@@ -1105,7 +1250,12 @@ TaskTrajectory TaskSolver::solve_trajectory(TaskKind kind, const Eigen::Ref<cons
       continue;
     }
     last = st;
+    last_target = target;
     warm = true;
+    // a new factorisation where the step did not come by a fast chord
+    const Problem pb = problem(kind, target, !st.least_squares);
+    if (!chorded || r.iterations > kRefactorAfter) prime_chord(pb, st);
+    remember(pb, st, target);
     out.residual[s] = r.residual;
     if (!r.reachable) ++out.unreachable_steps;
     out.q.row(s) = r.q.transpose();

@@ -30,7 +30,11 @@
 // nearest the target (drawn once per solver) and keeps the best answer; with q0, from the
 // static shape of q0's displacements; a trajectory step, from the last step's answer, goes
 // straight to the Newton iteration. Derivatives of the answer in the target follow from the
-// implicit function theorem on the final KKT system. An unconverged solve reports its status
+// implicit function theorem on the final KKT system. Along a trajectory they are the
+// predictor: a step starts from the last answer moved along its tangent and corrects by
+// chord iterations with the KKT matrix factored at an earlier answer of the same working set
+// (factored again when the chord slows), and the full step above takes over where a bound
+// or a multiplier asks for another working set or the chord does not contract. An unconverged solve reports its status
 // and returns NaN, never its last iterate. On a tilted base (docs/model.md section 8) every
 // static row, forward solve and workspace sample sees gravity in the base frame, g_b.
 #pragma once
@@ -121,6 +125,7 @@ class TaskSolver {
   void set_options(const TaskOptions& options) {
     options.validate();
     options_ = options;
+    chord_valid_ = false;
   }
 
  private:
@@ -153,8 +158,19 @@ class TaskSolver {
   bool admissible(const Problem& pb, const TautSets& taut, int stops) const;
   void finish(const Problem& pb, const State& state, TaskResult& out);
   void derivatives(const Problem& pb, const State& state, TaskResult& out);
+  MatrixX target_derivative(const Problem& pb, const State& state, int N);
+  void row_scales(const Problem& pb, int nx, int N);
+  void prime_chord(const Problem& pb, const State& state);
+  bool within_bounds(const Problem& pb, const State& state);
+  void predict(const VectorX& target, const VectorX& previous, VectorX& z) const;
+  void remember(const Problem& pb, const State& state, const Eigen::Ref<const MatrixX>& target);
+  bool continue_step(TaskKind kind, const Eigen::Ref<const MatrixX>& target, const MatrixX& previous, State& state,
+                     TaskResult& out);
 
   static constexpr int kSeedRays = 96, kSeedPointsPerRay = 4, kSeedStarts = 4;
+  // chord steps of a path step before the full step takes over; more than kRefactorAfter
+  // factor the KKT matrix again at the answer
+  static constexpr int kChordIterations = 6, kRefactorAfter = 3;
 
   const TailModel& model_;
   TaskOptions options_;
@@ -168,6 +184,18 @@ class TaskSolver {
   Eigen::HouseholderQR<MatrixX> qr_;
   double f_ = 0;  // the objective at the last evaluation
   bool at_answer_ = false;  // R_ and M_ hold the converged answer of the last newton (no evaluation since)
+  // path continuation (solve_trajectory): the KKT matrix of an earlier answer, factored, with
+  // that answer's tangent d z / d target, its working set and row tolerances
+  Eigen::PartialPivLU<MatrixX> chord_lu_;
+  MatrixX chord_tangent_;
+  VectorX chord_tol_;
+  TaskKind chord_kind_ = TaskKind::tip;
+  TautSets chord_taut_;
+  int chord_stops_ = 0;
+  bool chord_valid_ = false;
+  VectorX path_z_[3], path_p_[3];  // the last answers of one working set (packed) and their targets
+  TautSets path_taut_;
+  int path_stops_ = 0, path_count_ = 0;
   std::vector<WorkspaceSample> seeds_;  // the starts of a solve without a warm start, drawn once
   bool seeded_ = false;
 };
