@@ -299,3 +299,58 @@ def test_a_tilted_base_solves_the_statics_under_gravity_in_base_axes():
         TAIL.solve_task(tip=tips[0], base=moving)
     with pytest.raises(ValueError, match="statics takes a still base"):
         TAIL.task_trajectory(tips=tips, base=moving)
+
+
+def test_the_taut_cables_of_an_answer_are_its_pairs():
+    r = TAIL.solve_task(tip=tip_circle()[0])
+    assert type(r).taut is type(r).pairs  # one property under the statics' name too
+    assert r.converged and all(1 <= len(c) <= 2 for c in r.pairs)
+    for k, cables in enumerate(r.pairs):
+        for j in range(1, 4):
+            assert (r.T[j - 1, k] > 0) if j in cables else (r.T[j - 1, k] == 0)
+    # the pairs hold the shape: the forward statics of the displacements with those cables taut
+    f = TAIL.solve_static(r.delta, q0=r.q, T0=r.T, taut=r.pairs)
+    assert f.converged and f.taut == r.pairs
+    np.testing.assert_allclose(f.q, r.q, atol=1e-8)
+    tr = TAIL.task_trajectory(tips=tip_circle(5))
+    assert type(tr).taut is type(tr).pairs and tr.pairs[0] == TAIL.solve_task(tip=tip_circle(5)[0]).pairs
+
+
+def rotation_x(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def test_the_workspace_on_a_tilted_base_turns_with_the_base_where_gravity_does_not_change():
+    # The base-frame statics see gravity only as g_b = R_b^T g: two bases with the same g_b
+    # have the same base-frame workspace, and in the world the second's is the first's turned
+    # by R_2 R_1^T. Gravity here is along -x (docs/model.md section 8), so a turn about x
+    # (the robot's yaw, R_b = Rx(yaw) Ry(pitch) Rz(roll)) keeps g_b; without gravity any turn does.
+    rpy = np.array([0.4, -0.3, 0.2])
+    first = usrt.BasePose(rpy=rpy, position=[0.1, -0.2, 0.3])
+    turned = usrt.BasePose(rpy=rpy + [0, 0, 0.7], position=[0.1, -0.2, 0.3])
+    a, b = TAIL.workspace(n=41, base=first), TAIL.workspace(n=41, base=usrt.BaseMotion.still(rpy=turned.rpy,
+                                                                                            position=turned.position))
+    level = TAIL.workspace(n=41)
+    np.testing.assert_allclose(b.tip, a.tip, atol=1e-10)
+    x = np.array(first.position)
+    np.testing.assert_allclose(b.tip_world - x, (a.tip_world - x) @ rotation_x(0.7).T, atol=1e-10)
+    np.testing.assert_allclose(a.tip_world, x + a.tip @ np.asarray(first.rotation).T, atol=1e-12)
+    assert np.abs(a.tip - level.tip).max() > 1e-3  # the tilt changed the statics
+    # each point is the forward static shape of its displacements under that base's gravity
+    for s in range(1, len(a), 7):
+        f = TAIL.solve_static(a.delta[s], base=first)
+        np.testing.assert_allclose(tip_of(f.q), a.tip[s], atol=1e-8)
+    # the unloaded tail sags along gravity in the world
+    straight = np.asarray(first.rotation) @ tip_of(np.zeros(TAIL.nq)) + x
+    sag = a.tip_world[0] - straight
+    assert a.ray[0] == -1 and np.dot(sag, [-1.0, 0, 0]) > 0.5 * np.linalg.norm(sag) > 0
+    # without gravity every base gives the level set, turned
+    p = P.copy()
+    p.g = 0.0
+    weightless = usrt.Tail(p)
+    flat, tilted = weightless.workspace(n=41), weightless.workspace(n=41, base=first)
+    np.testing.assert_allclose(tilted.tip_world, x + flat.tip @ np.asarray(first.rotation).T, atol=1e-10)
+    moving = usrt.BaseMotion(np.array([0.0, 1.0]), rpy=np.array([[0.0, 0, 0], [0.5, 0, 0]]))
+    with pytest.raises(ValueError, match="still base"):
+        TAIL.workspace(n=9, base=moving)

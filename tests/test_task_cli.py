@@ -212,3 +212,19 @@ def test_a_task_target_on_a_tilted_base_is_solved_on_it_and_a_moving_one_refused
     assert r.returncode == 2 and "roll.csv: the base moves, and a task-space target is solved by inverse statics" \
         in r.stderr
     assert not (tmp_path / "m").exists()
+
+
+def test_usrt_workspace_on_a_tilted_base(tmp_path):
+    rpy = (20.0, -35.0, 10.0)
+    r = run_main(usrt_workspace, "-n", "17", "--json", "--csv", tmp_path / "w.csv", "--base-rpy", *map(str, rpy))
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    np.testing.assert_allclose(summary["base_rpy_deg"], rpy)
+    rows = csv_rows(tmp_path / "w.csv")
+    tip = np.stack([column(rows, f"tip_{x}") for x in "xyz"], axis=1)
+    ws = TAIL.workspace(n=17, base=usrt.BasePose(rpy=np.radians(rpy)))
+    np.testing.assert_allclose(tip, ws.tip, atol=1e-9)
+    assert np.abs(tip - TAIL.workspace(n=17).tip).max() > 1e-3
+    bad = run_main(usrt_workspace, "--base-rpy", "nan", "0", "0", cwd=tmp_path)
+    assert bad.returncode == 2 and "--base-rpy" in bad.stderr
+

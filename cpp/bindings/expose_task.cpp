@@ -112,8 +112,9 @@ never returns its last iterate.
                              "(3, n_segments) cable tensions, N; 0 for slack cables")
       .def_property_readonly("delta", [](const PyTaskResult& r) { return cv::to_numpy(r.result.delta); },
                              "(3, n_segments) cable displacements of the shape, m: the followers paid out to it")
-      .def_property_readonly("taut", [](const PyTaskResult& r) { return cv::taut_tuple(r.result.taut); },
-                             "the taut cables of each segment, e.g. ((2, 3), (1, 2))")
+      .def_property_readonly("pairs", [](const PyTaskResult& r) { return cv::taut_tuple(r.result.taut); },
+                             "the taut cables of each segment (its tensioned pair, or fewer), e.g. ((2, 3), (1, 2)); "
+                             "taut is the same property, the name StaticResult uses")
       .def_property_readonly("stops",
                              [](const PyTaskResult& r) { return py::tuple(py::cast(r.result.stops)); },
                              "joints (1..n) held at their stop angle (beta = beta_lim)")
@@ -186,8 +187,9 @@ never returns its last iterate.
                              "(steps, 3, n_segments) N")
       .def_property_readonly("delta", [](const PyTaskTrajectory& r) { return cv::to_numpy_stack(r.traj.delta, kCablesPerSegment, r.n_segments); },
                              "(steps, 3, n_segments) m, the followers paid out to the shape")
-      .def_property_readonly("taut", [](const PyTaskTrajectory& r) { return cv::taut_rows(r.traj.taut); },
-                             "per step, the taut cables of each segment (None on failed steps)")
+      .def_property_readonly("pairs", [](const PyTaskTrajectory& r) { return cv::taut_rows(r.traj.taut); },
+                             "per step, the taut cables of each segment (None on failed steps); taut is the same "
+                             "property, the name StaticTrajectory uses")
       .def_property_readonly("stops",
                              [](const PyTaskTrajectory& r) {
                                py::array_t<bool> a({static_cast<int>(r.traj.stops.rows()),
@@ -269,6 +271,12 @@ never returns its last iterate.
             return p;
           }));
 
+  // taut: the pairs property itself under the statics' name
+  for (const char* name : {"TaskResult", "TaskTrajectory"}) {
+    py::object cls = m.attr(name);
+    cls.attr("taut") = cls.attr("__dict__")["pairs"];
+  }
+
   auto tail = py::reinterpret_borrow<py::class_<PyTail>>(m.attr("Tail"));
   tail.def_property(
       "task_options", [](PyTail& t) { return t.task_solver.options(); },
@@ -339,11 +347,13 @@ base: a still, tilted base, as in solve_task.
 )doc");
   tail.def(
       "workspace_samples",
-      [](PyTail& t, int rays, int points_per_ray) {
+      [](PyTail& t, int rays, int points_per_ray, const py::object& base) {
+        const BaseState ground = py_mount::still_base(*t.model, base);
         std::vector<WorkspaceSample> w;
         {
           py::gil_scoped_release release;
           StaticSolver statics(*t.model);
+          statics.set_base(ground);
           w = sample_workspace(*t.model, statics, rays, points_per_ray);
         }
         const int N = static_cast<int>(w.size()), nq = t.model->nq, S = t.model->n_segments;
@@ -373,14 +383,15 @@ base: a still, tilted base, as in solve_task.
         out["ray"] = ray;
         return out;
       },
-      py::arg("rays"), py::arg("points_per_ray"),
+      py::arg("rays"), py::arg("points_per_ray"), py::kw_only(), py::arg("base") = py::none(),
       R"doc(
 Static shapes sampled over the cable displacements up to the stops (docs/model.md section 9):
 the unloaded shape, then per ray (each segment commanded to bend alike along one direction,
 scaled until a joint of the static shape reaches its stop) points_per_ray shapes, the last
 with a joint at beta_lim. A dict of arrays: tip (N, 3) m, q (N, nq), T and delta (N, 3,
 n_segments), taut (per sample), stop (N,) the joint at its stop (0: inside), ray (N,).
-Tail.workspace wraps it.
+base: a still, tilted base (a BasePose or BaseMotion.still), as in solve_task: the statics
+see its gravity direction and the tips are in its frame. Tail.workspace wraps it.
 )doc");
 }
 

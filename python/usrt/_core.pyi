@@ -611,14 +611,15 @@ class Tail:
         converge from there is solved again from its approach. Failed steps are NaN with their status.
         base: a still, tilted base, as in solve_task.
         """
-    def workspace_samples(self, rays: typing.SupportsInt | typing.SupportsIndex, points_per_ray: typing.SupportsInt | typing.SupportsIndex) -> dict:
+    def workspace_samples(self, rays: typing.SupportsInt | typing.SupportsIndex, points_per_ray: typing.SupportsInt | typing.SupportsIndex, *, base: typing.Any = None) -> dict:
         """
         Static shapes sampled over the cable displacements up to the stops (docs/model.md section 9):
         the unloaded shape, then per ray (each segment commanded to bend alike along one direction,
         scaled until a joint of the static shape reaches its stop) points_per_ray shapes, the last
         with a joint at beta_lim. A dict of arrays: tip (N, 3) m, q (N, nq), T and delta (N, 3,
         n_segments), taut (per sample), stop (N,) the joint at its stop (0: inside), ray (N,).
-        Tail.workspace wraps it.
+        base: a still, tilted base (a BasePose or BaseMotion.still), as in solve_task: the statics
+        see its gravity direction and the tips are in its frame. Tail.workspace wraps it.
         """
     @property
     def n_links(self) -> int:
@@ -1050,6 +1051,11 @@ class TaskResult:
     def message(self) -> str:
         ...
     @property
+    def pairs(self) -> tuple:
+        """
+        the taut cables of each segment (its tensioned pair, or fewer), e.g. ((2, 3), (1, 2)); taut is the same property, the name StaticResult uses
+        """
+    @property
     def q(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         (nq,) rad
@@ -1075,7 +1081,7 @@ class TaskResult:
     @property
     def taut(self) -> tuple:
         """
-        the taut cables of each segment, e.g. ((2, 3), (1, 2))
+        the taut cables of each segment (its tensioned pair, or fewer), e.g. ((2, 3), (1, 2)); taut is the same property, the name StaticResult uses
         """
     @property
     def tip(self) -> typing.Any:
@@ -1129,6 +1135,11 @@ class TaskTrajectory:
     def kind(self) -> str:
         ...
     @property
+    def pairs(self) -> list:
+        """
+        per step, the taut cables of each segment (None on failed steps); taut is the same property, the name StaticTrajectory uses
+        """
+    @property
     def q(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         (steps, nq) rad
@@ -1152,7 +1163,7 @@ class TaskTrajectory:
     @property
     def taut(self) -> list:
         """
-        per step, the taut cables of each segment (None on failed steps)
+        per step, the taut cables of each segment (None on failed steps); taut is the same property, the name StaticTrajectory uses
         """
     @property
     def unreachable_steps(self) -> int:

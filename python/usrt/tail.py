@@ -40,13 +40,15 @@ class Tail(_core.Tail):
 
     simulate_passive.__doc__ = _core.Tail.simulate_passive.__doc__
 
-    def workspace(self, n=2000, points_per_ray=8):
+    def workspace(self, n=2000, points_per_ray=8, base=None):
         """About ``n`` reachable tip points of the static model, sampled over the cable
         displacements up to the stops, with the boundary (a joint at its stop):
-        a :class:`usrt.workspace.Workspace`. usrt-workspace draws and writes it."""
+        a :class:`usrt.workspace.Workspace`. ``base``: a still, tilted base (a BasePose or
+        BaseMotion.still; None: level), whose gravity the statics see. usrt-workspace draws
+        and writes it."""
         from usrt.workspace import workspace
 
-        return workspace(self, n, points_per_ray)
+        return workspace(self, n, points_per_ray, base=base)
 
     def __reduce__(self):
         return _rebuild_tail, (self.params, self.static_options, self.task_options)

@@ -31,7 +31,7 @@ def solve(tail, traj, base=None):
     iterations = np.asarray(sol.iterations)
     stats = {"newton_iterations_total": int(iterations.sum()), "newton_iterations_max": int(iterations.max()),
              "task_failed_steps": int(sol.failed_steps), "task_unreachable_steps": int(sol.unreachable_steps)}
-    return dict(q=q, T=T, delta=np.array(sol.delta), taut=taut_sets.from_engine(sol.taut, tail.n_segments),
+    return dict(q=q, T=T, delta=np.array(sol.delta), taut=taut_sets.from_engine(sol.pairs, tail.n_segments),
                 status=status, body_wrench=wrench), stats
 
 

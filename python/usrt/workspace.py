@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from usrt import taut_sets
+from usrt import _core, taut_sets
 from usrt.atomic_files import atomic_open
 from usrt.csv_table import DEFAULT_DIGITS, write_table
 from usrt.errors import InputError
@@ -18,13 +18,14 @@ DEFAULT_POINTS_PER_RAY = 8
 
 
 class Workspace:
-    """Sampled static shapes: ``tip`` (N, 3) m, ``q`` (N, nq) rad, ``T`` and ``delta``
-    (N, 3, n_segments) N and m (the commanded displacements), ``taut`` (N, n_segments, 3)
-    bool, ``stop`` (N,) the joint at its stop on a boundary point (0 inside), ``ray``
-    (N,) the ray (-1: the unloaded shape, first)."""
+    """Sampled static shapes: ``tip`` (N, 3) m in the base frame, ``q`` (N, nq) rad,
+    ``T`` and ``delta`` (N, 3, n_segments) N and m (the commanded displacements), ``taut``
+    (N, n_segments, 3) bool, ``stop`` (N,) the joint at its stop on a boundary point (0
+    inside), ``ray`` (N,) the ray (-1: the unloaded shape, first). ``base``: the still
+    base pose they were solved on (a BasePose; None: level, at the origin)."""
 
-    def __init__(self, params, samples, rays, points_per_ray):
-        self.params, self.rays, self.points_per_ray = params, rays, points_per_ray
+    def __init__(self, params, samples, rays, points_per_ray, base=None):
+        self.params, self.rays, self.points_per_ray, self.base = params, rays, points_per_ray, base
         self.tip = np.asarray(samples["tip"], float)
         self.q = np.asarray(samples["q"], float)
         self.T = np.asarray(samples["T"], float)
@@ -39,6 +40,14 @@ class Workspace:
     def __repr__(self):
         return (f"usrt.Workspace({len(self)} tip points, {int(self.boundary.sum())} on the boundary, "
                 f"{self.rays} rays)")
+
+    @property
+    def tip_world(self):
+        """(N, 3) m: the tips in the world, position + R_b tip (the tips themselves on a level
+        base at the origin)."""
+        if self.base is None:
+            return self.tip.copy()
+        return self.base.position + self.tip @ np.asarray(self.base.rotation).T
 
     @property
     def boundary(self):
@@ -60,6 +69,7 @@ class Workspace:
             "reach_m": {"min": float(reach.min()), "max": float(reach.max())},
             "unloaded_tip_m": self.tip[0].tolist() if len(self) and self.ray[0] == -1 else None,
             "beta_lim_rad": self.params.beta_lim,
+            "base_rpy_deg": None if self.base is None else np.degrees(self.base.rpy).tolist(),
         }
 
     def columns(self):
@@ -89,14 +99,32 @@ class Workspace:
         return path
 
 
-def workspace(tail, n=DEFAULT_POINTS, points_per_ray=DEFAULT_POINTS_PER_RAY):
+def still_pose(base):
+    """The BasePose of a still base: a BasePose, a still BaseMotion, or None (level).
+
+    :raises ValueError: a BaseMotion that moves; TypeError: anything else."""
+    if base is None or isinstance(base, _core.BasePose):
+        return base
+    if isinstance(base, _core.BaseMotion):
+        if not base.is_still:
+            raise ValueError("base: this BaseMotion moves (it rotates or accelerates); the workspace is static and "
+                             "takes a still base (BaseMotion.still)")
+        return base.at(base.t_begin if math.isfinite(base.t_begin) else 0.0)
+    raise TypeError("base: expected a usrt.BasePose or a still usrt.BaseMotion")
+
+
+def workspace(tail, n=DEFAULT_POINTS, points_per_ray=DEFAULT_POINTS_PER_RAY, base=None):
     """About ``n`` reachable tip points of ``tail``'s static model: ceil((n - 1) /
     points_per_ray) rays of displacements, points_per_ray shapes along each, the last
-    with a joint at its stop; the unloaded shape first.
+    with a joint at its stop; the unloaded shape first. ``base``: a still, tilted base
+    (BasePose or BaseMotion.still; None: level): the statics see its gravity direction,
+    the tips are in its frame (``Workspace.tip_world`` in the world's).
 
     :raises InputError: n or points_per_ray not a whole number >= 1."""
     for name, v in (("n", n), ("points_per_ray", points_per_ray)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
             raise InputError(f"{name} {v!r}: expected a whole number >= 1")
+    pose = still_pose(base)
     rays = max(1, math.ceil((n - 1) / points_per_ray))
-    return Workspace(tail.params, tail.workspace_samples(rays, points_per_ray), rays, points_per_ray)
+    return Workspace(tail.params, tail.workspace_samples(rays, points_per_ray, base=pose), rays, points_per_ray,
+                     base=pose)

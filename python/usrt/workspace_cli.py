@@ -7,10 +7,12 @@ found no point, 141 when standard output was closed (``| head``).
 
 import argparse
 import json
+import math
 import os
 import sys
 
 from usrt import __version__
+from usrt._core import BasePose
 from usrt.closed_pipe import run_to_closed_pipe
 from usrt.errors import InputError
 from usrt.run_trajectory import SPRING_CHOICES, parameters
@@ -35,6 +37,9 @@ def build_parser():
                    f"(default {DEFAULT_POINTS_PER_RAY})")
     p.add_argument("--params", metavar="FILE.toml", help="override any usrt.Parameters field")
     p.add_argument("--springs", choices=SPRING_CHOICES, help="extension springs k_ex, as usrt-run's --springs")
+    p.add_argument("--base-rpy", nargs=3, type=float, metavar=("ROLL", "PITCH", "YAW"),
+                   help="a still base tilted by the robot's roll, pitch, yaw (degrees; usrt.BasePose's convention): "
+                   "the statics see its gravity direction, and the points are in the base frame")
     p.add_argument("--plot", metavar="OUT.png", help="the points in three views, with the straight tail and a few "
                    "shapes at their stops drawn in")
     p.add_argument("--csv", metavar="POINTS.csv", help="every point: tip, boundary, stop joint, ray, the cable "
@@ -75,6 +80,11 @@ def _main(args):
             if getattr(args, name) < 1:
                 raise InputError(f"--{name.replace('_', '-')} {getattr(args, name)}: expected a whole number >= 1")
         params = parameters(args.params, args.springs)
+        base = None
+        if args.base_rpy is not None:
+            if not all(math.isfinite(a) for a in args.base_rpy):
+                raise InputError(f"--base-rpy {' '.join(map(str, args.base_rpy))}: expected three finite angles")
+            base = BasePose(rpy=[math.radians(a) for a in args.base_rpy])
         check_plot_path(args.plot)
         check_file_path(args.csv, "--csv")
         if args.plot:
@@ -84,7 +94,7 @@ def _main(args):
     except (InputError, ValueError) as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
-    ws = workspace(Tail(params), args.points, args.points_per_ray)
+    ws = workspace(Tail(params), args.points, args.points_per_ray, base=base)
     if not len(ws):
         print(f"{PROG}: no static shape within the stops was found (not even the unloaded one)", file=sys.stderr)
         return 1
@@ -95,6 +105,7 @@ def _main(args):
         from usrt import plots
 
         plots.workspace(args.plot, ws, f"workspace: {len(ws)} reachable tip points, boundary where a joint reaches "
-                        f"its stop")
+                        f"its stop" + ("" if base is None else f" (base frame, base tilted by roll, pitch, yaw "
+                        f"{', '.join(f'{a:g}' for a in args.base_rpy)} deg)"))
     print(json.dumps(summary, indent=2) if args.json else text(summary))
     return 0
