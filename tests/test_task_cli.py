@@ -136,7 +136,7 @@ def test_the_kinematic_model_refuses_task_targets(tmp_path):
 
 
 def test_the_dynamic_model_follows_the_solved_displacements(tmp_path):
-    tips = np.loadtxt(TIP_CIRCLE, delimiter=",", skiprows=2)[:21]
+    tips = np.loadtxt(TIP_CIRCLE, delimiter=",", skiprows=2)[:51]
     path = write_csv(tmp_path / "c.csv", ["t", "tip_x", "tip_y", "tip_z"], tips)
     for model in ("static", "dynamic"):
         r = run_main(usrt_run, "--trajectory", path, "--model", model, "--out", tmp_path / model)
@@ -144,11 +144,15 @@ def test_the_dynamic_model_follows_the_solved_displacements(tmp_path):
     plan, out = (csv_rows(tmp_path / m / "solution.csv") for m in ("static", "dynamic"))
     assert all(x["status"] == "dynamic" for x in out)
     assert column(out, "task_error")[0] < 1e-9  # it starts from the static answer
-    # its tensioned cables keep the static plan's displacements (the dynamic model's constraint)
+    # its tensioned cables keep the static plan's displacements (the dynamic model's constraint,
+    # held at the acceleration level with Baumgarte's Kp, Kv: from rest at the start, a
+    # transient that settles over ten of its time constants 1 / sqrt(Kp))
+    settled = 10 / np.sqrt(TAIL.params.kp)
     for a, b in zip(plan, out):
         for k in (1, 2):
             for j in b[f"pair_{k}"]:
-                assert abs(float(a[f"d{j}_{k}"]) - float(b[f"d{j}_{k}"])) < 1e-6
+                gap = abs(float(a[f"d{j}_{k}"]) - float(b[f"d{j}_{k}"]))
+                assert gap < (1e-6 if float(b["t"]) - tips[0, 0] >= settled else 1e-3)
 
 
 def test_usrt_workspace_points_are_static_shapes_with_the_boundary_at_the_stops(tmp_path):
@@ -228,3 +232,21 @@ def test_usrt_workspace_on_a_tilted_base(tmp_path):
     bad = run_main(usrt_workspace, "--base-rpy", "nan", "0", "0", cwd=tmp_path)
     assert bad.returncode == 2 and "--base-rpy" in bad.stderr
 
+
+def test_a_dynamic_run_of_a_plan_on_one_cable_starts_slack_and_holds_the_plans_taut_set():
+    # the tip circle's least-effort plan hangs segment 1 on cable 1 alone throughout; its idle
+    # cables commanded exactly to their solved displacements started the DAE on their
+    # tension-zero boundary (a pair at zero tension chosen at t = 0, no taut set consistent
+    # after the next switch). Commanded as the setpoints pay them out, they start slack.
+    plan = usrt.run(TIP_CIRCLE)
+    assert plan.taut[:, 0].all(axis=0).tolist() == [True, False, False]
+    assert not plan.taut[:, 0, 1:].any()
+    run = usrt.run(TIP_CIRCLE, model="dynamic")
+    assert run.solved.all() and run.summary["pair_switches"] == []
+    assert (run.taut == plan.taut).all()
+    margin = run.module.slack_margin
+    np.testing.assert_allclose(run.delta_des[:, 0, 0], plan.delta[:, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(run.delta_des[:, 1:, 0], plan.delta[:, 1:, 0] + margin, atol=1e-12)
+    np.testing.assert_allclose(run.delta_des[:, 0, 1], plan.delta[:, 0, 1] + margin, atol=1e-12)  # the follower
+    assert (run.delta[:, 1:, 0] < run.delta_des[:, 1:, 0]).all()  # slack: shorter than paid out
+    assert run.task_error[0] < 1e-9  # it starts on the static answer

@@ -139,7 +139,7 @@ def run(trajectory, model="static", params=None, springs=None, module=None, rtol
     solve = {"kinematic": _kinematic, "static": _static, "dynamic": _dynamic}[model]
     solved = traj
     if traj.kind in task_targets.UNITS:
-        # inverse statics along the path; the dynamic model then follows its cable displacements
+        # inverse statics along the path; the dynamic model then follows its motors' setpoints (slack cables paid out)
         plan, plan_stats = task_targets.solve(tail, traj, motion)
         report("solve", len(traj.t) if model == "static" else 0, len(traj.t))
         if model == "static":
@@ -151,7 +151,7 @@ def run(trajectory, model="static", params=None, springs=None, module=None, rtol
                 raise InputError(f"{traj.label}:{traj.lines[s]}: the task target did not solve "
                                  f"({plan['status'][s]}); the dynamic model follows the solved cable displacements "
                                  f"and needs all of them")
-            solved = dataclasses.replace(traj, kind="delta", delta_des=plan["delta"],
+            solved = dataclasses.replace(traj, kind="delta", delta_des=task_targets.dynamic_commands(plan, traj.t, module),
                                          prescribed=np.ones((3, p.n_segments), dtype=bool))
     arrays, stats = solve(tail, solved, rtol, atol, lambda done: report("solve", done, len(traj.t)), motion)
     solution = Solution(model, traj.t, params=p, module=module, lines=traj.lines, source=traj.path,

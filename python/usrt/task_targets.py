@@ -35,6 +35,22 @@ def solve(tail, traj, base=None):
                 status=status, body_wrench=wrench), stats
 
 
+def dynamic_commands(plan, t, module):
+    """(steps, 3, n_segments) the cable displacements the dynamic model follows from a static
+    plan: its motors' setpoints. A taut cable is commanded its solved displacement; a slack
+    one (a pair's follower, the idle cables of a segment on one cable) is paid out beyond it
+    by the module's slack margin, eased in and out over its slack ramp where a cable changes
+    between taut and slack, as the setpoints pay it out. Commanded exactly to its solved
+    displacement, a slack cable would start the DAE on its tension-zero boundary, where the
+    taut set is undecided between hanging on one cable and a pair at zero tension."""
+    delta = np.array(plan["delta"], float)
+    taut = plan["taut"]
+    for k in range(delta.shape[2]):
+        for j in range(delta.shape[1]):
+            delta[:, j, k] += module._margin(t, taut[:, k, j])  # the setpoints' margin, the same function
+    return delta
+
+
 def errors(tail, traj, q):
     """(steps,) the achieved task quantity's distance from the target: |tip - target| (m),
     or the root sum over the segments of the squared angle between z_k and its target
