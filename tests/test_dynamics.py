@@ -97,6 +97,31 @@ def test_sweep_tracks_the_taut_cables(sweep_run):
     assert_physical(tail, q, r, t >= 0.05)  # past the start-up transient
 
 
+def test_the_results_arrays_are_the_engines_in_c_order(sweep_run):
+    """The arrays are the engine's buffers handed over without a copy (a long run's result
+    is held once): C-contiguous float64 of the documented shapes, the same array at every
+    access, laid out as the kinematics and the body wrench computed here from q say; the
+    taut sets once per distinct set, and as a mask."""
+    tail, t, q, r = sweep_run
+    N = len(t)
+    shapes = {"t": (N,), "q": (N, 12), "v": (N, 12), "vdot": (N, 12), "T": (N, 3, 2), "motor_tensions": (N, 3, 2),
+              "delta": (N, 3, 2), "body_wrench": (N, 6)}
+    for name, shape in shapes.items():
+        a = getattr(r, name)
+        assert a.shape == shape and a.dtype == np.float64 and a.flags["C_CONTIGUOUS"], name
+        assert getattr(r, name) is a, name
+    np.testing.assert_array_equal(r.t, t)
+    np.testing.assert_allclose(r.delta, [tail.cable_displacements(x) for x in r.q], atol=1e-12)
+    np.testing.assert_allclose(r.body_wrench, tail.body_wrench(r.q, r.v, r.vdot), rtol=1e-9, atol=1e-9)
+    mask = np.zeros((N, 2, 3), dtype=bool)
+    for s, sets in enumerate(r.taut):
+        for k, cables in enumerate(sets):
+            mask[s, k, [c - 1 for c in cables]] = True
+    np.testing.assert_array_equal(r.taut_mask, mask)
+    assert (np.moveaxis(r.T, 1, 2)[~mask] == 0).all() and (np.moveaxis(r.T, 1, 2)[mask] > 0).any()
+    assert len({id(sets) for sets in r.taut}) == len(set(r.taut))  # one tuple per distinct set
+
+
 @pytest.mark.parametrize("rtol, tol", [(1e-4, 1e-4), (1e-6, 1e-6), (1e-8, 1e-6)])
 def test_a_start_inside_the_moving_sweep(rtol, tol):
     """From the static shape at rest at t = 0.05 s, with the cables already moving: the
@@ -275,6 +300,9 @@ def test_failures_raise_with_the_time_flag_and_partial_result():
     assert e.flag == "IDA_TOO_MUCH_WORK" and 0 < e.t < 1.0
     assert e.partial.partial and 1 <= len(e.partial) < 11
     assert np.isfinite(e.partial.q).all()
+    n = len(e.partial)  # only the rows reached
+    assert e.partial.t.shape == (n,) and e.partial.q.shape == e.partial.vdot.shape == (n, 12)
+    assert e.partial.T.shape == (n, 3, 2) and e.partial.taut_mask.shape == (n, 2, 3) and len(e.partial.taut) == n
 
 
 @pytest.mark.parametrize(

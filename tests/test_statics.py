@@ -104,6 +104,11 @@ def test_unconverged_solves_return_nan_and_say_so(tail):
     sol = tail.static_trajectory(np.stack([np.zeros((3, 2)), impossible, np.zeros((3, 2))]))
     assert list(sol.converged) == [True, False, True] and sol.failed_steps == 1
     assert np.isnan(sol.q[1]).all() and sol.taut[1] is None and sol.taut[0] is not None
+    # as a mask: the converged steps' tuples, no cable on the failed one
+    assert sol.taut_mask.shape == (3, 2, 3) and sol.taut_mask.dtype == bool
+    for s in (0, 2):
+        assert [tuple(j + 1 for j in range(3) if sol.taut_mask[s, k, j]) for k in range(2)] == list(sol.taut[s])
+    assert not sol.taut_mask[1].any()
 
 
 def test_fixed_pairs_report_whether_they_are_physical(tail):

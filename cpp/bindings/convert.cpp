@@ -1,6 +1,8 @@
 #include "convert.hpp"
 
 #include <cmath>
+#include <map>
+#include <memory>
 #include <sstream>
 
 namespace usrt::py_convert {
@@ -134,6 +136,53 @@ py::array_t<double> to_numpy_stack(const Eigen::MatrixXd& m, Eigen::Index rows, 
   return a;
 }
 
+namespace {
+// The buffer of `m` moved into a capsule and viewed as a C-order array of `shape`: element i
+// of the buffer (column-major) goes to flat index to(i), by following the permutation's
+// cycles in place (one bit per element marks those placed).
+template <class Matrix, class Destination>
+py::array_t<double> take(Matrix&& m, const std::vector<py::ssize_t>& shape, Destination to) {
+  if (m.size() == 0) return py::array_t<double>(shape);
+  auto owned = std::make_unique<Matrix>(std::move(m));
+  double* a = owned->data();
+  const Eigen::Index n = owned->size();
+  std::vector<bool> placed(static_cast<std::size_t>(n));
+  for (Eigen::Index start = 0; start < n; ++start) {
+    if (placed[start]) continue;
+    double carried = a[start];
+    Eigen::Index from = start;
+    do {
+      const Eigen::Index dest = to(from);
+      std::swap(carried, a[dest]);
+      placed[dest] = true;
+      from = dest;
+    } while (from != start);
+  }
+  py::capsule owner(owned.get(), [](void* p) { delete static_cast<Matrix*>(p); });
+  owned.release();
+  return py::array_t<double>(shape, a, owner);
+}
+}  // namespace
+
+py::array_t<double> take_numpy(Eigen::MatrixXd&& m) {
+  const Eigen::Index rows = m.rows(), cols = m.cols();
+  return take(std::move(m), {rows, cols}, [rows, cols](Eigen::Index i) { return (i % rows) * cols + i / rows; });
+}
+
+py::array_t<double> take_numpy(Eigen::VectorXd&& v) {
+  const Eigen::Index n = v.size();
+  return take(std::move(v), {n}, [](Eigen::Index i) { return i; });
+}
+
+py::array_t<double> take_numpy_stack(Eigen::MatrixXd&& m, Eigen::Index rows, Eigen::Index cols) {
+  const Eigen::Index steps = m.rows();
+  // column c rows + r of step s is element (s, r, c)
+  return take(std::move(m), {steps, rows, cols}, [steps, rows, cols](Eigen::Index i) {
+    const Eigen::Index s = i % steps, column = i / steps;
+    return (s * rows + column % rows) * cols + column / rows;
+  });
+}
+
 void check_state(const py::tuple& state, std::size_t size, const char* type) {
   if (state.size() != size)
     throw py::value_error(std::string(type) + ": unpickled state has " + std::to_string(state.size()) +
@@ -154,17 +203,29 @@ py::tuple taut_tuple(const std::vector<int>& masks) {
 }
 
 py::list taut_rows(const Eigen::MatrixXi& masks) {
-  py::list rows;
+  py::list rows(masks.rows());
+  std::map<std::vector<int>, py::object> distinct;
+  std::vector<int> row(static_cast<std::size_t>(masks.cols()));
   for (Eigen::Index s = 0; s < masks.rows(); ++s) {
-    if (masks.row(s).minCoeff() < 0) {
-      rows.append(py::none());
-      continue;
-    }
-    py::list sets;
-    for (Eigen::Index k = 0; k < masks.cols(); ++k) sets.append(taut_tuple(masks(s, k)));
-    rows.append(py::tuple(sets));
+    const bool failed = masks.cols() > 0 && masks.row(s).minCoeff() < 0;
+    for (Eigen::Index k = 0; k < masks.cols(); ++k) row[k] = failed ? -1 : masks(s, k);
+    py::object& sets = distinct[row];
+    if (!sets) sets = failed ? py::object(py::none()) : py::object(taut_tuple(row));
+    rows[s] = sets;
   }
   return rows;
+}
+
+py::array_t<bool> taut_mask(const Eigen::MatrixXi& masks) {
+  const Eigen::Index steps = masks.rows(), S = masks.cols();
+  py::array_t<bool> out({steps, S, Eigen::Index(3)});
+  bool* p = out.mutable_data();
+  for (Eigen::Index s = 0; s < steps; ++s) {
+    const bool failed = S > 0 && masks.row(s).minCoeff() < 0;
+    for (Eigen::Index k = 0; k < S; ++k)
+      for (int j = 0; j < 3; ++j) *p++ = !failed && (masks(s, k) >> j & 1);
+  }
+  return out;
 }
 
 std::vector<int> taut_masks(const py::handle& sets, int n_segments, const char* name) {

@@ -35,6 +35,13 @@ py::array_t<double> to_numpy(const Eigen::MatrixXd& m);
 // steps x (rows cols) back to (steps, rows, cols)
 py::array_t<double> to_numpy_stack(const Eigen::MatrixXd& m, Eigen::Index rows, Eigen::Index cols);
 
+// As to_numpy and to_numpy_stack, without a copy: the array takes the matrix's buffer
+// (reordered in place into C order) and frees it when it goes; `m` is left empty. A long
+// run's result then exists once, not once in the engine's matrices and once in NumPy's.
+py::array_t<double> take_numpy(Eigen::MatrixXd&& m);
+py::array_t<double> take_numpy(Eigen::VectorXd&& v);
+py::array_t<double> take_numpy_stack(Eigen::MatrixXd&& m, Eigen::Index rows, Eigen::Index cols);
+
 // An unpickled state tuple of `size` entries; ValueError naming `type` otherwise.
 void check_state(const py::tuple& state, std::size_t size, const char* type);
 
@@ -42,8 +49,12 @@ void check_state(const py::tuple& state, std::size_t size, const char* type);
 // numbers in ascending order -- (1, 2), (3,), () for none.
 py::tuple taut_tuple(int mask);
 py::tuple taut_tuple(const std::vector<int>& masks);  // one per segment
-// per row of `masks` (rows x n_segments, -1 on a failed row): the row's tuple, None where it failed
+// per row of `masks` (rows x n_segments, -1 on a failed row): the row's tuple, None where it
+// failed; rows with the same sets share one tuple (a long run has a handful of distinct rows)
 py::list taut_rows(const Eigen::MatrixXi& masks);
+// the same as a (rows, n_segments, 3) bool array, True where cable j + 1 of segment k + 1 is
+// taut (none on a failed row): the form usrt.taut_sets and a Solution hold
+py::array_t<bool> taut_mask(const Eigen::MatrixXi& masks);
 // from one sequence of cable numbers (1..3) per segment; ValueError naming `name` otherwise
 std::vector<int> taut_masks(const py::handle& sets, int n_segments, const char* name);
 

@@ -17,19 +17,18 @@ namespace cv = py_convert;
 
 namespace {
 
+// A result as Python holds it: the engine's arrays moved into NumPy ones (no copy, each
+// freed when the last reference to it goes), the rest as the engine gave it.
 struct PySimulation {
-  SimulationResult r;
+  py::array_t<double> t, q, v, vdot, T, motor_T, delta, body_wrench;
+  py::object body_position, body_orientation, body_velocity, body_angular_velocity;  // None on the fixed base
+  Eigen::MatrixXi taut;  // outputs x n_segments masks
+  std::vector<SwitchEvent> events;
+  IntegratorStats stats;
+  int outputs;
   int n_segments;
   bool partial;
 };
-
-MatrixX first_rows(const MatrixX& m, int rows) { return m.topRows(rows); }
-
-// the body's pose arrays, None on the fixed base
-py::object body_rows(const PySimulation& s, const MatrixX& m) {
-  if (m.rows() == 0) return py::none();
-  return cv::to_numpy(first_rows(m, s.r.outputs));
-}
 
 // every per-output array without its first row
 void drop_first_output(SimulationResult& r) {
@@ -46,7 +45,43 @@ void drop_first_output(SimulationResult& r) {
 }
 
 py::object simulation_object(SimulationResult r, int n_segments, bool partial) {
-  return py::cast(PySimulation{std::move(r), n_segments, partial});
+  const int n = r.outputs;
+  // a run that stopped early: only the rows it reached
+  auto reached = [n](MatrixX& m) -> MatrixX&& {
+    if (m.rows() > n) m.conservativeResize(n, Eigen::NoChange);
+    return std::move(m);
+  };
+  auto posed = [&](MatrixX& m) -> py::object {
+    if (m.rows() == 0) return py::none();
+    return cv::take_numpy(reached(m));
+  };
+  PySimulation s;
+  if (r.t.size() > n) r.t.conservativeResize(n);
+  s.t = cv::take_numpy(std::move(r.t));
+  s.q = cv::take_numpy(reached(r.q)), s.v = cv::take_numpy(reached(r.v)), s.vdot = cv::take_numpy(reached(r.vdot));
+  s.T = cv::take_numpy_stack(reached(r.T), kCablesPerSegment, n_segments);
+  s.motor_T = cv::take_numpy_stack(reached(r.motor_T), kCablesPerSegment, n_segments);
+  s.delta = cv::take_numpy_stack(reached(r.delta), kCablesPerSegment, n_segments);
+  s.body_wrench = cv::take_numpy(reached(r.body_wrench));
+  s.body_position = posed(r.body_position), s.body_orientation = posed(r.body_orientation);
+  s.body_velocity = posed(r.body_velocity), s.body_angular_velocity = posed(r.body_angular_velocity);
+  s.taut = r.taut.topRows(std::min<Eigen::Index>(n, r.taut.rows()));
+  s.events = std::move(r.events), s.stats = r.stats;
+  s.outputs = n, s.n_segments = n_segments, s.partial = partial;
+  return py::cast(std::move(s));
+}
+
+// an unpickled array, C-contiguous float64
+py::array_t<double> state_array(const py::handle& a) {
+  const cv::CArray c = cv::CArray::ensure(a);
+  if (!c) throw py::value_error("SimulationResult: unpickled state holds a non-array");
+  return c;
+}
+
+// a pose array, None on the fixed base
+py::object state_posed(const py::handle& a) {
+  if (a.is_none()) return py::none();
+  return state_array(a);
 }
 
 const char* kind_name(const Trajectory& t) {
@@ -220,41 +255,32 @@ body_wrench (N, 6: the tail's force and moment on the body, as Tail.body_wrench)
 body_position (N, 3), body_orientation (N, 4; w, x, y, z), body_velocity (N, 3) and
 body_angular_velocity (N, 3) are its pose and twist (BodyState's conventions; None on the
 fixed base). partial is True on the result carried by a SimulationError: only the rows
-reached are present.
+reached are present. The arrays are the engine's own buffers, handed over without a copy:
+every access gives the same array (copy it to change it).
 )doc")
-      .def_property_readonly("t", [](const PySimulation& s) { return cv::to_numpy(VectorX(s.r.t.head(s.r.outputs))); })
-      .def_property_readonly("q", [](const PySimulation& s) { return cv::to_numpy(first_rows(s.r.q, s.r.outputs)); })
-      .def_property_readonly("v", [](const PySimulation& s) { return cv::to_numpy(first_rows(s.r.v, s.r.outputs)); })
-      .def_property_readonly("vdot", [](const PySimulation& s) { return cv::to_numpy(first_rows(s.r.vdot, s.r.outputs)); },
-                             "(N, nq) rad/s^2, the joint accelerations")
-      .def_property_readonly("body_wrench",
-                             [](const PySimulation& s) { return cv::to_numpy(first_rows(s.r.body_wrench, s.r.outputs)); },
-                             "(N, 6) [F_b; M_b], N and N m, about o_1 in base axes")
-      .def_property_readonly("body_position", [](const PySimulation& s) { return body_rows(s, s.r.body_position); },
-                             "(N, 3) m, o_1 in the world; None on the fixed base")
-      .def_property_readonly("body_orientation", [](const PySimulation& s) { return body_rows(s, s.r.body_orientation); },
-                             "(N, 4) unit quaternions w, x, y, z of R_b; None on the fixed base")
-      .def_property_readonly("body_velocity", [](const PySimulation& s) { return body_rows(s, s.r.body_velocity); },
-                             "(N, 3) m/s, of o_1, world axes; None on the fixed base")
-      .def_property_readonly("body_angular_velocity",
-                             [](const PySimulation& s) { return body_rows(s, s.r.body_angular_velocity); },
-                             "(N, 3) rad/s, base axes; None on the fixed base")
-      .def_property_readonly("T", [](const PySimulation& s) {
-        return cv::to_numpy_stack(first_rows(s.r.T, s.r.outputs), kCablesPerSegment, s.n_segments);
-      })
-      .def_property_readonly("motor_tensions", [](const PySimulation& s) {
-        return cv::to_numpy_stack(first_rows(s.r.motor_T, s.r.outputs), kCablesPerSegment, s.n_segments);
-      }, "(N, 3, n_segments) N: the tensions the motors pull, T through the holes' capstan friction at the "
-         "cables' rates (T itself when mu_cable = 0)")
-      .def_property_readonly("delta", [](const PySimulation& s) {
-        return cv::to_numpy_stack(first_rows(s.r.delta, s.r.outputs), kCablesPerSegment, s.n_segments);
-      })
-      .def_property_readonly("taut", [](const PySimulation& s) {
-        return cv::taut_rows(s.r.taut.topRows(s.r.outputs));
-      })
+      .def_readonly("t", &PySimulation::t)
+      .def_readonly("q", &PySimulation::q)
+      .def_readonly("v", &PySimulation::v)
+      .def_readonly("vdot", &PySimulation::vdot, "(N, nq) rad/s^2, the joint accelerations")
+      .def_readonly("body_wrench", &PySimulation::body_wrench, "(N, 6) [F_b; M_b], N and N m, about o_1 in base axes")
+      .def_readonly("body_position", &PySimulation::body_position, "(N, 3) m, o_1 in the world; None on the fixed base")
+      .def_readonly("body_orientation", &PySimulation::body_orientation,
+                    "(N, 4) unit quaternions w, x, y, z of R_b; None on the fixed base")
+      .def_readonly("body_velocity", &PySimulation::body_velocity, "(N, 3) m/s, of o_1, world axes; None on the fixed base")
+      .def_readonly("body_angular_velocity", &PySimulation::body_angular_velocity,
+                    "(N, 3) rad/s, base axes; None on the fixed base")
+      .def_readonly("T", &PySimulation::T)
+      .def_readonly("motor_tensions", &PySimulation::motor_T,
+                    "(N, 3, n_segments) N: the tensions the motors pull, T through the holes' capstan friction at the "
+                    "cables' rates (T itself when mu_cable = 0)")
+      .def_readonly("delta", &PySimulation::delta)
+      .def_property_readonly("taut", [](const PySimulation& s) { return cv::taut_rows(s.taut); })
+      .def_property_readonly("taut_mask", [](const PySimulation& s) { return cv::taut_mask(s.taut); },
+                             "(N, n_segments, 3) bool, True where cable j + 1 of segment k + 1 is taut: taut as "
+                             "an array (usrt.taut_sets)")
       .def_property_readonly("events", [](const PySimulation& s) {
         py::list out;
-        for (const SwitchEvent& e : s.r.events) {
+        for (const SwitchEvent& e : s.events) {
           py::dict d;
           d["t"] = e.t;
           d["segment"] = e.segment + 1;
@@ -267,59 +293,62 @@ reached are present.
       }, "switches: dicts of t, segment (1-based), from, to (the segment's taut cables), reason")
       .def_property_readonly("stats", [](const PySimulation& s) {
         py::dict d;
-        const py::tuple values = stats_tuple(s.r.stats);
+        const py::tuple values = stats_tuple(s.stats);
         const char* names[] = {"steps", "residual_evals", "jacobian_evals", "nonlinear_iterations",
                                "error_test_failures", "nonlinear_failures", "matrix_setups"};
         for (std::size_t k = 0; k < values.size(); ++k) d[names[k]] = values[k];
-        d["events"] = s.r.events.size();
+        d["events"] = s.events.size();
         return d;
       })
       .def_readonly("partial", &PySimulation::partial)
-      .def("__len__", [](const PySimulation& s) { return s.r.outputs; })
+      .def("__len__", [](const PySimulation& s) { return s.outputs; })
       .def("__repr__",
            [](const PySimulation& s) {
-             const VectorX t = s.r.t.head(s.r.outputs);
+             auto time = [&s](int i) -> py::object {
+               if (s.outputs == 0) return py::none();
+               return py::float_(s.t[py::int_(i)].cast<double>());
+             };
              return py::str("usrt.SimulationResult(outputs={}, t_begin={!r}, t_end={!r}, events={}, steps={}, "
                             "partial={})")
-                 .format(s.r.outputs, t.size() ? py::object(py::float_(t[0])) : py::object(py::none()),
-                         t.size() ? py::object(py::float_(t[t.size() - 1])) : py::object(py::none()),
-                         s.r.events.size(), s.r.stats.steps, s.partial)
+                 .format(s.outputs, time(0), time(s.outputs - 1),
+                         s.events.size(), s.stats.steps, s.partial)
                  .cast<std::string>();
            })
       .def(py::pickle(
           [](const PySimulation& s) {
             py::list events;
-            for (const SwitchEvent& e : s.r.events) events.append(py::make_tuple(e.t, e.segment, e.from, e.to, e.reason));
-            return py::make_tuple(s.r.t, s.r.q, s.r.v, s.r.T, s.r.delta, s.r.taut, events, stats_tuple(s.r.stats),
-                                  s.r.outputs, s.n_segments, s.partial, s.r.body_wrench, s.r.body_position,
-                                  s.r.body_orientation, s.r.body_velocity, s.r.body_angular_velocity, s.r.motor_T,
-                                  s.r.vdot);
+            for (const SwitchEvent& e : s.events) events.append(py::make_tuple(e.t, e.segment, e.from, e.to, e.reason));
+            return py::make_tuple(s.t, s.q, s.v, s.T, s.delta, s.taut, events, stats_tuple(s.stats), s.outputs,
+                                  s.n_segments, s.partial, s.body_wrench, s.body_position, s.body_orientation,
+                                  s.body_velocity, s.body_angular_velocity, s.motor_T, s.vdot);
           },
           [](const py::tuple& t) {
             cv::check_state(t, 18, "SimulationResult");
-            PySimulation s{SimulationResult(), t[9].cast<int>(), t[10].cast<bool>()};
-            s.r.t = t[0].cast<VectorX>(), s.r.q = t[1].cast<MatrixX>(), s.r.v = t[2].cast<MatrixX>();
-            s.r.T = t[3].cast<MatrixX>(), s.r.delta = t[4].cast<MatrixX>(), s.r.taut = t[5].cast<Eigen::MatrixXi>();
+            PySimulation s;
+            s.t = state_array(t[0]), s.q = state_array(t[1]), s.v = state_array(t[2]), s.T = state_array(t[3]);
+            s.delta = state_array(t[4]), s.taut = t[5].cast<Eigen::MatrixXi>();
             for (const py::handle e : t[6].cast<py::list>()) {
               const py::tuple f = e.cast<py::tuple>();
-              s.r.events.push_back({f[0].cast<double>(), f[1].cast<int>(), f[2].cast<int>(), f[3].cast<int>(),
-                                    f[4].cast<std::string>()});
+              s.events.push_back({f[0].cast<double>(), f[1].cast<int>(), f[2].cast<int>(), f[3].cast<int>(),
+                                  f[4].cast<std::string>()});
             }
-            s.r.stats = stats_of(t[7].cast<py::tuple>()), s.r.outputs = t[8].cast<int>();
-            s.r.body_wrench = t[11].cast<MatrixX>(), s.r.body_position = t[12].cast<MatrixX>();
-            s.r.body_orientation = t[13].cast<MatrixX>(), s.r.body_velocity = t[14].cast<MatrixX>();
-            s.r.body_angular_velocity = t[15].cast<MatrixX>();
-            s.r.motor_T = t[16].cast<MatrixX>(), s.r.vdot = t[17].cast<MatrixX>();
+            s.stats = stats_of(t[7].cast<py::tuple>()), s.outputs = t[8].cast<int>();
+            s.n_segments = t[9].cast<int>(), s.partial = t[10].cast<bool>();
+            s.body_wrench = state_array(t[11]), s.body_position = state_posed(t[12]);
+            s.body_orientation = state_posed(t[13]), s.body_velocity = state_posed(t[14]);
+            s.body_angular_velocity = state_posed(t[15]);
+            s.motor_T = state_array(t[16]), s.vdot = state_array(t[17]);
             return s;
           }));
 
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
-    } catch (const SimulationError& e) {
+    } catch (SimulationError& e) {
       const py::object cls = py::module_::import("usrt.errors").attr("SimulationError");
       const int S = static_cast<int>(e.partial.T.cols()) / kCablesPerSegment;
-      const py::object exc = cls(e.what(), e.t, e.flag, simulation_object(e.partial, S, true));
+      // (the partial result moved, not copied: it may be most of a long run)
+      const py::object exc = cls(e.what(), e.t, e.flag, simulation_object(std::move(e.partial), S, true));
       PyErr_SetObject(cls.ptr(), exc.ptr());
     }
   });

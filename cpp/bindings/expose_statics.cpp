@@ -132,6 +132,9 @@ iterate is never returned as an answer; status, residual and message say what ha
                              "(steps, 3, n_segments) N, at the motors (T when mu_cable = 0)")
       .def_property_readonly("taut", [](const PyTrajectory& r) { return cv::taut_rows(r.traj.taut); },
                              "per step, the taut cables of each segment as in StaticResult.taut (None on failed steps)")
+      .def_property_readonly("taut_mask", [](const PyTrajectory& r) { return cv::taut_mask(r.traj.taut); },
+                             "(steps, n_segments, 3) bool, True where cable j + 1 of segment k + 1 is taut (none on "
+                             "failed steps): taut as an array (usrt.taut_sets)")
       .def_property_readonly("converged",
                              [](const PyTrajectory& r) {
                                py::array_t<bool> a(static_cast<py::ssize_t>(r.traj.status.size()));

@@ -933,6 +933,11 @@ class StaticTrajectory:
         """
         per step, the taut cables of each segment as in StaticResult.taut (None on failed steps)
         """
+    @property
+    def taut_mask(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        (steps, n_segments, 3) bool, True where cable j + 1 of segment k + 1 is taut (none on failed steps): taut as an array (usrt.taut_sets)
+        """
 class TaskOptions:
     """
     Settings of the inverse-statics solver (docs/model.md section 9).
@@ -1247,9 +1252,10 @@ class SimulationResult:
     body_position (N, 3), body_orientation (N, 4; w, x, y, z), body_velocity (N, 3) and
     body_angular_velocity (N, 3) are its pose and twist (BodyState's conventions; None on the
     fixed base). partial is True on the result carried by a SimulationError: only the rows
-    reached are present.
+    reached are present. The arrays are the engine's own buffers, handed over without a copy:
+    every access gives the same array (copy it to change it).
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list, tuple, int, int, bool, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+    def __getstate__(self) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list, tuple, int, int, bool, numpy.typing.NDArray[numpy.float64], typing.Any, typing.Any, typing.Any, typing.Any, numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
         ...
     def __len__(self) -> int:
         ...
@@ -1313,6 +1319,11 @@ class SimulationResult:
     @property
     def taut(self) -> list:
         ...
+    @property
+    def taut_mask(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        (N, n_segments, 3) bool, True where cable j + 1 of segment k + 1 is taut: taut as an array (usrt.taut_sets)
+        """
     @property
     def v(self) -> numpy.typing.NDArray[numpy.float64]:
         ...

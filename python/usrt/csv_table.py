@@ -17,7 +17,7 @@ import numpy as np
 from usrt.errors import InputError
 
 DEFAULT_DIGITS = 10
-_CHUNK = 8192  # rows formatted at a time: the text of one chunk is all the writer holds
+_CHUNK = 1024  # rows formatted at a time: the text of one chunk (and its floats) is all the writer holds
 
 
 def run_comments(summary, what):

@@ -254,7 +254,7 @@ def _static(tail, traj, rtol, atol, progress, base):
         # in chunks, each continuing from the last converged step, for the progress bar
         q = np.full((steps, tail.nq), np.nan)
         T = np.full((steps, 3, tail.n_segments), np.nan)
-        taut = np.zeros((steps, tail.n_segments, taut_sets.CABLES), dtype=bool)  # (the engine's tuples a chunk at a time)
+        taut = np.zeros((steps, tail.n_segments, taut_sets.CABLES), dtype=bool)
         status = np.empty(steps, dtype=object)
         iterations = np.zeros(steps, int)
         wrench = np.full((steps, 6), np.nan)
@@ -264,7 +264,7 @@ def _static(tail, traj, rtol, atol, progress, base):
             sol = tail.static_trajectory(delta_des[part], base=base,
                                          delta_rate_seq=None if rates is None else rates[part], **warm)
             q[part], T[part], Tm[part] = sol.q, sol.T, sol.motor_tensions
-            taut[part] = taut_sets.from_engine(sol.taut, tail.n_segments)
+            taut[part] = sol.taut_mask
             status[part], iterations[part], wrench[part] = sol.status, sol.iterations, sol.body_wrench
             ok = np.nonzero(sol.converged)[0]
             if ok.size:
@@ -306,24 +306,33 @@ def _dynamic(tail, traj, rtol, atol, progress, base):
         res = tail.simulate(trajectory, traj.t, options=options, progress=lambda done, total: progress(done), base=base)
     except SimulationError as e:
         res, failure = e.partial, e
+    del trajectory  # (its spline is as large as the samples)
     n = 0 if res is None else len(res)
-    q = np.full((steps, tail.nq), np.nan)
-    v = np.full_like(q, np.nan)
-    T = np.full((steps, 3, tail.n_segments), np.nan)
-    delta, Tm = np.full_like(T, np.nan), np.full_like(T, np.nan)
-    wrench = np.full((steps, 6), np.nan)
-    sets = [None] * steps
-    if n:
-        q[:n], v[:n], T[:n], delta[:n], sets[:n] = res.q, res.v, res.T, res.delta, res.taut
-        Tm[:n], wrench[:n] = res.motor_tensions, res.body_wrench
-    status = np.array(["dynamic"] * n + ["not_reached"] * (steps - n), dtype=object)
+    # the engine's arrays themselves (no copy: a long run's result is held once), padded
+    # past the time a failed run reached with NaN, and with no taut cable
+    cables = (3, tail.n_segments)
+    shapes = {"q": (tail.nq,), "v": (tail.nq,), "T": cables, "motor_tensions": cables, "delta": cables,
+              "body_wrench": (6,)}
+    arrays = {name: _padded(getattr(res, name) if n else None, steps, shape, np.nan) for name, shape in shapes.items()}
+    arrays["taut"] = _padded(res.taut_mask if n else None, steps, (tail.n_segments, taut_sets.CABLES), False)
+    arrays["status"] = np.array(["dynamic"] * n + ["not_reached"] * (steps - n), dtype=object)
     stats = dict(res.stats) if n else {}
     stats["switch_events"] = [{"t": e["t"], "segment": e["segment"], "from": taut_sets.set_text(e["from"]),
                                "to": taut_sets.set_text(e["to"])} for e in (res.events if n else [])]
     if failure is not None:
         stats["failure"] = {"t": failure.t, "flag": failure.flag, "message": str(failure)}
-    return dict(q=q, v=v, T=T, motor_tensions=Tm, delta=delta, taut=taut_sets.from_engine(sets, tail.n_segments),
-                status=status, body_wrench=wrench), stats
+    return arrays, stats
+
+
+def _padded(a, steps, shape, blank):
+    """``a`` (its first rows, or None for none) as ``steps`` rows of ``shape``: ``a`` itself
+    when it has them all, else a copy with ``blank`` (NaN, or False) past its end."""
+    if a is not None and len(a) == steps:
+        return a
+    out = np.full((steps,) + shape, blank, dtype=type(blank))
+    if a is not None:
+        out[:len(a)] = a
+    return out
 
 
 def _derived(tail, solution):
