@@ -5,6 +5,7 @@ the project's controller brings up and streams to a drive it did not write: a mi
 CiA 402 responder written here from the standard (its own object dictionary, state
 machine, statusword and PDO mapping), on canopen's LocalNode."""
 
+import math
 import os
 import threading
 import time
@@ -44,6 +45,15 @@ def test_canopen_basenode402_enables_a_simulated_drive_in_csp(served_module):
     network.notifier = can.Notifier(bus, network.listeners, 0.01)
     node = canopen.BaseNode402(1, EDS)
     network.add_node(node)
+    # the master's waits, from the module's SDO settings as the project's own bring-up takes them
+    # (canopen's defaults, 0.3 s an SDO and 0.4 s a state, are shorter than a busy machine may
+    # keep the drive's thread waiting): an SDO exchange with its retries, a state change two of
+    # them (the controlword written, the statusword read), the way to OPERATION ENABLED four
+    settings = ActuationModule().validate().can
+    node.sdo.RESPONSE_TIMEOUT, node.sdo.MAX_RETRIES = settings.sdo_timeout_s, settings.sdo_retries
+    exchange = settings.sdo_timeout_s * (settings.sdo_retries + 1)
+    node.TIMEOUT_SWITCH_STATE_SINGLE = node.TIMEOUT_SWITCH_OP_MODE = 2 * exchange
+    node.TIMEOUT_SWITCH_STATE_FINAL = 4 * node.TIMEOUT_SWITCH_STATE_SINGLE
     try:
         # commissioning by SDO: the PDOs off, so that controlword and statusword go by SDO
         node.nmt.state = "PRE-OPERATIONAL"
@@ -230,7 +240,9 @@ def test_the_controller_streams_to_a_cia402_drive_it_did_not_write():
     responders = [Responder(network, n) for n in range(1, 7)]
     notifier = can.Notifier(device, network.listeners, 0.005)
     module = ActuationModule().validate()
-    module.can.tpdo_timeout_cycles = 50  # the responders' thread is not real-time: room for the busy test machine
+    # the responders' thread is not real-time: a TPDO may be as late as the bring-up lets a drive
+    # take to answer an SDO (an exchange and its retries), not later
+    module.can.tpdo_timeout_cycles = math.ceil(module.can.sdo_timeout_s * (module.can.sdo_retries + 1) * module.can.rate_hz)
     sp = smooth_move(module, seconds=0.3)
     run = StreamRun(module, sp, {"interface": "virtual", "channel": channel}, keep_log=True, rt_priority=RT_PRIORITY)
     try:
@@ -238,6 +250,11 @@ def test_the_controller_streams_to_a_cia402_drive_it_did_not_write():
     finally:
         run.close()
         notifier.stop()
+        # the last frames the controller sent (Disable Voltage, the NMT stop) may still wait on the
+        # responders' bus: every one is answered, on a busy machine too
+        while (frame := device.recv(0)) is not None:
+            for listener in network.listeners:
+                listener.on_message_received(frame)
         for r in responders:
             r.node.nmt.stop_heartbeat()
         device.shutdown()
@@ -247,13 +264,22 @@ def test_the_controller_streams_to_a_cia402_drive_it_did_not_write():
     assert {tuple(r.mapping(0x1600)) for r in responders} == {((0x6040, 0, 2), (0x607A, 0, 4), (0x60B2, 0, 2))}
     rows = [cycle for cycle in c.log.cycles if cycle[2] == "stream"]
     assert len(rows) == len(sp.t)
-    errors = np.array([r[5] for r in rows], dtype=float)
-    # the ideal drive is exactly where its last target put it; a TPDO the busy machine delayed past
-    # the next SYNC is read as that SYNC's, off by one cycle's motion for each period it was late
-    # (measured: the responders' longest delay in answering a SYNC)
-    step = np.abs(np.diff(sp.position, axis=0)).max()
+    # the ideal drive is exactly where its last target put it: the following error the controller
+    # logs at cycle k is the target of cycle k - 2 against the position read at k, which is that
+    # target's -- or, when the busy machine delayed the responders' SYNC or TPDO by a period or
+    # more, an error taken from an earlier TPDO, against a target sent before or after it: a
+    # difference of two targets within that many cycles (measured: the responders' longest delay
+    # answering a SYNC), never a position no target put the drive at
     late = max(max(r.sync_delays) for r in responders)
-    assert np.mean(errors == 0) > 0.9 and np.abs(errors).max() <= step * max(1, np.ceil(late / c.period)), late
+    back = int(max(1, np.ceil(late / c.period)))
+    commanded = {row[0]: np.array(row[3], dtype=float) for row in c.log.cycles}
+    for k, _, _, _, _, error, *_ in rows:
+        window = [commanded[j] for j in range(k - 2 - back, k + 1) if j in commanded]
+        explained = np.zeros(6, dtype=bool)
+        for x in window:
+            for y in window:
+                explained |= np.array(error, dtype=float) == x - y
+        assert explained.all(), (k, error, late)
     for i, r in enumerate(responders):  # what each drive applied is what was streamed to it
         assert set(int(p) for p in sp.position[:, i]) <= {target for _, target in r.applied}
         assert r.state == "SWITCH ON DISABLED" and r.node.nmt.state == "PRE-OPERATIONAL"
