@@ -4,13 +4,18 @@ loop.
 
 Cycle (SYNC-driven, cyclic synchronous position): on SYNC the drive transmits its TPDO
 (statusword, position actual, torque actual, sampled at the SYNC), then applies the
-RPDO it latched (controlword, target position, torque offset); over the next
-interpolation period the position reference moves linearly from the last target to the
-new one, so the drive is one cycle behind its target, as a CSP drive is.
+RPDO it latched (controlword, target position, torque offset) and the velocity offset
+0x60B1 from whichever other RPDO maps it; over the next interpolation period the position
+reference moves linearly from the last target to the new one, so the drive is one cycle
+behind its target, as a CSP drive is.
 
 Motor (SI, at the motor shaft): J w' = tau + tau_cable(theta, w, t) - b w, with
 tau = clamp(Kp (theta_ref - theta) + Kd (w_ref - w) + tau_offset, +-tau_max),
-Kp = J (2 pi f)^2, Kd = 2 zeta J (2 pi f), integrated semi-implicitly at the loop rate.
+Kp = J (2 pi f)^2, Kd = 2 zeta J (2 pi f), integrated semi-implicitly at the loop rate:
+the cascade of CiA 402's CSP (position loop Kp / Kd, its output plus the velocity offset
+into the velocity loop Kd, its output plus the torque offset), w_ref = c r + w_offset with
+r the interpolated reference's rate and c the drive's own velocity feed-forward 0x2101
+(per mille; the master that streams 0x60B1 sets it to 0).
 The encoder reports round(theta * counts_per_rev / 2 pi). With the power stage off
 (every state but OPERATION ENABLED and QUICK STOP ACTIVE) the holding brake holds the
 shaft and the motor makes no torque. QUICK STOP ACTIVE ramps the reference speed to zero
@@ -27,9 +32,9 @@ import canopen
 from firmware_sim.cia402_drive import Cia402StateMachine
 from firmware_sim.faults import DriveFaults
 from firmware_sim.loads import ConstantLoad, TorqueProfile
-from usrt.control.cia402 import (AXIS_OFFSET, CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED, STATUSWORD,
-                                 SYNC_LOSS_TIMEOUT, TARGET_POSITION, TORQUE_ACTUAL, TORQUE_OFFSET,
-                                 interpolation_period)
+from usrt.control.cia402 import (AXIS_OFFSET, CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED,
+                                 STATUSWORD, SYNC_LOSS_TIMEOUT, TARGET_POSITION, TORQUE_ACTUAL,
+                                 TORQUE_OFFSET, VELOCITY_FEED_FORWARD, VELOCITY_OFFSET, interpolation_period)
 from usrt.control.motor_model import MotorModel
 from usrt.control.pdo_layout import pdo_struct
 
@@ -73,6 +78,9 @@ class SimulatedDrive:
         self.kp, self.kd = m.rotor_inertia * w * w, 2 * m.damping_ratio * m.rotor_inertia * w
         self.h = 1.0 / m.loop_rate_hz
         self.tau = self.tau_offset = 0.0
+        self.velocity_offset = 0.0  # rad/s, 0x60B1 as last applied
+        self.velocity_latched = None
+        self.velocity_cob = None    # the COB-ID of the RPDO mapping this axis's velocity offset, if any
         self.now = 0.0
         self._pending = 0.0
         self.error_code = 0
@@ -114,6 +122,7 @@ class SimulatedDrive:
         fixed = self.faults.interpolation_s
         self.period = fixed if fixed is not None else self._setting(0x60C2, 1) * 10.0 ** self._setting(0x60C2, 2)
         self.sync_loss_timeout = self._setting(SYNC_LOSS_TIMEOUT) * 1e-3  # s, 0: off
+        self.velocity_feed_forward = self._setting(VELOCITY_FEED_FORWARD) * 1e-3
         self._tau_max = min(self.motor.peak_torque, self.max_torque)
 
     def _on_write(self, index, subindex, od, data):
@@ -124,7 +133,7 @@ class SimulatedDrive:
             before = self.sm.state
             self.sm.command(int.from_bytes(data, "little"))
             self._apply(before, self._ref_to)
-        elif local is not None or index == SYNC_LOSS_TIMEOUT:
+        elif local is not None or index in (SYNC_LOSS_TIMEOUT, VELOCITY_FEED_FORWARD):
             self.node.data_store.setdefault(index, {})[subindex] = bytes(data)
             self._load_settings()
 
@@ -234,6 +243,15 @@ class SimulatedDrive:
         self._bus = self.node.network.bus
         self._tpdo_msg = can.Message(arbitration_id=tpdo.cob_id, data=bytes(self._tx.size), is_extended_id=False)
         self.rpdo_cob, self.tpdo_cob = rpdo.cob_id, tpdo.cob_id
+        self.velocity_cob = self._vx = None
+        for number, other in self.node.rpdo.map.items():
+            if number == self.axis or not other.enabled or not other.map:
+                continue
+            vx, keys = pdo_struct(other)
+            keys = [(self._own(i), sub) for i, sub in keys]
+            if VELOCITY_OFFSET in keys:
+                self._vx, self._vx_at, self.velocity_cob = vx, keys.index(VELOCITY_OFFSET), other.cob_id
+        self.velocity_latched = None
         self._layout = (rpdo.enabled, tpdo.enabled)
 
     def layout(self):
@@ -286,6 +304,10 @@ class SimulatedDrive:
         if self.node.nmt.state == "OPERATIONAL" and not (self.drop_fraction > 0 and self.dropped()):
             self.latched = data
 
+    def on_velocity_rpdo(self, data):
+        if self.node.nmt.state == "OPERATIONAL" and not (self.drop_fraction > 0 and self.dropped()):
+            self.velocity_latched = data
+
     def on_sync(self, at=None):
         """A SYNC, at module time ``at`` (default: now): timed in PRE-OPERATIONAL and
         OPERATIONAL (CiA 301: SYNC works in both), answered and applied (the PDOs) only in
@@ -320,6 +342,11 @@ class SimulatedDrive:
             target = values[target_at] * self.rad_per_count if target_at is not None else self._ref_to
             self.tau_offset = values[torque_at] * 1e-3 * self.rated_torque if torque_at is not None else 0.0
             self._apply(before, target)
+        velocity = self.velocity_latched
+        if velocity is not None and self.sm.state == "OPERATION ENABLED" and self.mode == MODE_CSP:
+            self.velocity_offset = self._vx.unpack(velocity)[self._vx_at] * self.rad_per_count
+        else:
+            self.velocity_offset = 0.0
 
     def _apply(self, before, target):
         state = self.sm.state
@@ -408,6 +435,7 @@ class SimulatedDrive:
         window, fe_time, fe_timeout = self.fe_window * self.rad_per_count, self._fe_time, self.fe_timeout
         segment_t, period, ref_from, ref_to, rate = self._segment_t, self.period, self._ref_from, self._ref_to, \
             self._ref_rate
+        feed, offset = self.velocity_feed_forward, self.velocity_offset
         quick_stop, dv = state == "QUICK STOP ACTIVE", self.qs_decel * h
         tau, end = 0.0, now + steps * h
         for _ in range(steps):
@@ -417,9 +445,9 @@ class SimulatedDrive:
                 # the segment's last substep ends on the next SYNC (to rounding): its rate holds to
                 # there, or the reference speed would drop to zero for one substep each cycle
                 if segment_t < period + 0.5 * h:
-                    ref, r = ref_from + rate * segment_t, rate
+                    ref, r = ref_from + rate * segment_t, feed * rate + offset
                 else:
-                    ref, r = ref_to, 0.0
+                    ref, r = ref_to, offset
             else:  # the reference speed ramps to zero, then holds
                 rate = rate - dv if rate > dv else rate + dv if rate < -dv else 0.0
                 ref_to += rate * h

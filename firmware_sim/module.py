@@ -94,7 +94,9 @@ class SimulatedModule:
         for d in self.drives.values():
             if d.operational:
                 d.layout()
-                self._rpdo[d.rpdo_cob] = d
+                self._rpdo[d.rpdo_cob] = d.on_rpdo
+                if d.velocity_cob is not None:
+                    self._rpdo[d.velocity_cob] = d.on_velocity_rpdo
 
     def _boot_due(self):
         now = time.monotonic()
@@ -110,7 +112,7 @@ class SimulatedModule:
             for d in self.drives.values():
                 d.on_sync(at)
         elif cid in self._rpdo:
-            self._rpdo[cid].on_rpdo(msg.data)
+            self._rpdo[cid](msg.data)
         elif SDO_REQUEST < cid <= SDO_REQUEST + 0x7F and self._no_sdo(cid - SDO_REQUEST):
             pass
         elif not (msg.is_error_frame or msg.is_remote_frame):

@@ -191,7 +191,7 @@ def test_a_recorded_log_is_estimated(tmp_path, module, tail):
     rated = np.array([m.rated_torque * 1e-3 for m in module.motors])
     for c in range(5):
         log.record(c, 0.004 * c, "stream", [0] * 6, [int(round(x)) for x in counts], [0] * 6, [0] * 6,
-                   [int(round(x)) for x in torque / rated], [5] * 6, [15] * 6)
+                   [int(round(x)) for x in torque / rated], [5] * 6, [15] * 6, [0] * 6)
     log.close()
     reports = read_drive_reports(tmp_path / "can_log.csv", module)
     assert len(reports[0]) == 5 and np.allclose(reports[1][0], np.rint(counts))

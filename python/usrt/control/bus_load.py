@@ -6,9 +6,9 @@ one bit per four after the first of the 34 + 8n bits from start-of-frame to the 
 the CRC, so the worst case is 47 + 8n + floor((34 + 8n - 1) / 4) bits: 135 for 8 bytes,
 55 for an empty SYNC.
 
-Per cycle: one RPDO and one TPDO per axis (8 bytes each) and one SYNC; the heartbeats
-(1 byte per node per heartbeat period: a multi-axis drive is one node) are added as
-their average share.
+Per cycle: one RPDO and one TPDO per axis (8 bytes each), the RPDO of each streamed
+velocity offset (0x60B1, 4 bytes: 95 bits) and one SYNC; the heartbeats (1 byte per node
+per heartbeat period: a multi-axis drive is one node) are added as their average share.
 """
 
 import math
@@ -18,6 +18,7 @@ from usrt.errors import InputError
 
 DEFAULT_BITRATE = 1_000_000  # bit/s, when neither the command line, the module file nor python-can's config sets one
 PDO_BYTES = 8
+VELOCITY_PDO_BYTES = 4
 SYNC_BYTES = 0
 HEARTBEAT_BYTES = 1
 
@@ -38,6 +39,7 @@ class BusLoad:
     bits_per_cycle: float   # PDOs and SYNC, plus the heartbeats' share of a cycle
     bits_per_second: float
     nodes: int = 0          # heartbeats: one a node
+    velocity_pdos: int = 0  # axes whose velocity offset has an RPDO of its own
 
     @property
     def fraction(self):
@@ -45,7 +47,7 @@ class BusLoad:
 
     def max_rate_hz(self, limit):
         """The highest cycle rate under ``limit`` at this bitrate."""
-        per_cycle = self.drives * 2 * frame_bits(PDO_BYTES) + frame_bits(SYNC_BYTES)
+        per_cycle = _cyclic_bits(self.drives, self.velocity_pdos)
         heartbeat = self.nodes * frame_bits(HEARTBEAT_BYTES) * 1000.0 / self.heartbeat_ms if self.heartbeat_ms else 0
         return max(0.0, (limit * self.bitrate - heartbeat) / per_cycle)
 
@@ -55,14 +57,21 @@ class BusLoad:
                 f"{self.bits_per_cycle:.0f} bits a cycle, {100 * self.fraction:.1f} % bus load (worst-case stuffing)")
 
 
-def bus_load(drives, rate_hz, bitrate, heartbeat_ms=100, nodes=None):
+def _cyclic_bits(drives, velocity_pdos):
+    return drives * 2 * frame_bits(PDO_BYTES) + velocity_pdos * frame_bits(VELOCITY_PDO_BYTES) + \
+        frame_bits(SYNC_BYTES)
+
+
+def bus_load(drives, rate_hz, bitrate, heartbeat_ms=100, nodes=None, velocity_pdos=0):
     """``drives``: axes (a PDO pair each); ``nodes``: CANopen nodes (a heartbeat each;
-    default one an axis)."""
+    default one an axis); ``velocity_pdos``: axes with a velocity-offset RPDO as well."""
     nodes = drives if nodes is None else nodes
-    per_cycle = drives * 2 * frame_bits(PDO_BYTES) + frame_bits(SYNC_BYTES)
+    if not 0 <= velocity_pdos <= drives:
+        raise ValueError(f"velocity_pdos: {velocity_pdos} for {drives} axes")
+    per_cycle = _cyclic_bits(drives, velocity_pdos)
     if heartbeat_ms:
         per_cycle += nodes * frame_bits(HEARTBEAT_BYTES) * (1000.0 / heartbeat_ms) / rate_hz
-    return BusLoad(drives, rate_hz, bitrate, heartbeat_ms, per_cycle, per_cycle * rate_hz, nodes)
+    return BusLoad(drives, rate_hz, bitrate, heartbeat_ms, per_cycle, per_cycle * rate_hz, nodes, velocity_pdos)
 
 
 def check_bus_load(load, limit):

@@ -28,6 +28,8 @@ MULTIPLE_DEVICES = 0xFFFF << 16
 CONTROLWORD, STATUSWORD = (0x6040, 0), (0x6041, 0)
 TARGET_POSITION, POSITION_ACTUAL = (0x607A, 0), (0x6064, 0)
 TORQUE_OFFSET, TORQUE_ACTUAL = (0x60B2, 0), (0x6077, 0)
+#: 0x60B1, counts/s: added to the velocity loop's input (the position loop's output) in CSP
+VELOCITY_OFFSET = (0x60B1, 0)
 
 #: the state names, in a fixed order: the index is the state code in logs
 STATES = tuple(State402.SW_MASK)
@@ -58,6 +60,12 @@ SW_WARNING = 1 << 7
 
 #: 0x2100 of the project's drive (manufacturer-specific): SYNC loss timeout, ms (0: off)
 SYNC_LOSS_TIMEOUT = 0x2100
+#: 0x2101 of the project's drive (manufacturer-specific, every axis of the node): the velocity
+#: feed-forward it derives from its own interpolated reference, per mille; 0 when the master
+#: streams the velocity offset 0x60B1 instead (both would feed the velocity forward twice)
+VELOCITY_FEED_FORWARD = 0x2101
+#: the RPDOs with a predefined COB-ID (CiA 301): RPDO n at 0x100 (n + 1) + node id
+PREDEFINED_RPDOS = 4
 
 #: EMCY error codes the drives send (CiA 301, CiA 402), as the controller names them
 EMCY_CODES = {
@@ -171,6 +179,15 @@ def interpolation_period(period):
     return 255, -3
 
 
+def velocity_rpdo(axes, axis):
+    """The number of the RPDO that carries ``axis``'s velocity offset on a node with
+    ``axes`` axes: ``axes + axis`` (RPDO2 on a single-axis drive, after every axis's
+    RPDO of controlword, target and torque offset), or None where it would have no
+    predefined COB-ID (more than two axes)."""
+    number = axes + axis
+    return number if 2 * axes <= PREDEFINED_RPDOS else None
+
+
 def axis_index(index, axis):
     """The index of a profile object (0x6000..0x67FF) for ``axis`` (from 1)."""
     return index + AXIS_OFFSET * (axis - 1)
@@ -182,7 +199,8 @@ def object_dictionary(node_id, axes=1, eds=EDS):
     repeated for axis k at +0x800 (k - 1), each axis's device type at 0x67FF + 0x800 (k - 1),
     0x1000 marked 0xFFFF in its high word, and RPDO k / TPDO k (predefined COB-IDs,
     synchronous) mapping axis k's controlword, target and torque offset / statusword,
-    position and torque actual.
+    position and torque actual; the RPDO :func:`velocity_rpdo` numbers maps axis k's
+    velocity offset (none on a node of more than two axes).
 
     :raises ValueError: for more axes than :data:`MAX_AXES`."""
     od = canopen.import_od(eds, node_id)
@@ -194,7 +212,17 @@ def object_dictionary(node_id, axes=1, eds=EDS):
     profile = [obj for index, obj in od.items() if 0x6000 <= index < 0x6000 + AXIS_OFFSET]
     device_type = od[0x1000].default
     od[0x1000].default = MULTIPLE_DEVICES | device_type & 0xFFFF
+    velocity = od[0x1401], od[0x1601]  # the single axis's RPDO2: axis 2's main RPDO takes its place
     for axis in range(1, axes + 1):
+        number = velocity_rpdo(axes, axis)
+        if number is not None:
+            communication = _moved(velocity[0], 0x1400 + number - 1, f"{velocity[0].name} (axis {axis})")
+            communication[1].default = 0x100 * number + 0x100 + node_id
+            od.add_object(communication)
+            mapping = _moved(velocity[1], 0x1600 + number - 1, f"{velocity[1].name} (axis {axis})")
+            index, subindex = VELOCITY_OFFSET
+            mapping[1].default = axis_index(index, axis) << 16 | subindex << 8 | (mapping[1].default & 0xFF)
+            od.add_object(mapping)
         if axis > 1:
             for obj in profile:
                 od.add_object(_moved(obj, axis_index(obj.index, axis), f"{obj.name} (axis {axis})"))

@@ -3,15 +3,16 @@ position mode, one SYNC a cycle.
 
 ``bring_up()`` (blocking, once): NMT reset, boot-up of every drive, SDO configuration
 (mode 8, rated and maximum torque, following-error window, quick-stop behaviour,
-interpolation period, heartbeat, one RPDO and one TPDO mapped), NMT start.
+interpolation period, heartbeat, the RPDOs -- controlword, target and torque offset;
+velocity offset -- and the TPDO mapped), NMT start.
 
 ``step()`` (non-blocking, once a cycle):
 
 1. read every frame waiting: the TPDOs answering the last SYNC, heartbeats, EMCYs;
 2. check EMCY, heartbeat age and NMT state, TPDO age and the following error -- a
    failure quick-stops every drive in this same cycle;
-3. move to the phase due (:class:`Phase`) and choose each drive's controlword, target
-   and torque offset for it: ``enable`` (the CiA 402 sequence, targets held at the
+3. move to the phase due (:class:`Phase`) and choose each drive's controlword, target,
+   torque offset and velocity offset for it: ``enable`` (the CiA 402 sequence, targets held at the
    actual positions), ``approach`` (a cosine move to the first setpoint), ``stream``
    (the setpoints, one a cycle), ``settle`` (the last setpoint held until every drive
    is at rest), or ``stopping`` (quick stop, until every drive has confirmed it and
@@ -62,6 +63,8 @@ SECURE_SDO_TIMEOUT = 0.1  # s per SDO attempt when securing drives outside the c
 SDO_POLL_S = 0.01       # between SDO reads while waiting for a drive to come to rest
 INT32 = (-2 ** 31, 2 ** 31 - 1)
 INT16 = (-2 ** 15, 2 ** 15 - 1)
+# SDO aborts of a drive that has not the object, the sub-index, or the mapping asked for
+NO_SUCH_OBJECT = frozenset((0x06020000, 0x06090011, 0x06040041, 0x06040042))
 
 ENABLED = cia402.STATE_CODE["OPERATION ENABLED"]
 QUICK_STOP_ACTIVE = cia402.STATE_CODE["QUICK STOP ACTIVE"]
@@ -116,31 +119,37 @@ class Controller:
         self.motors = module.motors
         self.period = 1.0 / self.settings.rate_hz
         nodes = sorted({m.node_id for m in self.motors})
+        # one node a drive; its axes (CiA 301 logical devices) share it
+        axes = {n: max(m.axis for m in self.motors if m.node_id == n) for n in nodes}
+        velocity_pdos = [cia402.velocity_rpdo(axes[m.node_id], m.axis) for m in self.motors]
         self.load = check_bus_load(bus_load(len(self.motors), self.settings.rate_hz,
                                             bitrate or self.settings.bitrate or DEFAULT_BITRATE,
-                                            self.settings.heartbeat_ms, len(nodes)), self.settings.bus_load_limit)
+                                            self.settings.heartbeat_ms, len(nodes),
+                                            velocity_pdos=sum(p is not None for p in velocity_pdos)),
+                                   self.settings.bus_load_limit)
         self._check_setpoints(setpoints)
         self.setpoints = setpoints
         self.positions = [tuple(int(v) for v in row) for row in setpoints.position]
         rated = np.array([m.rated_torque for m in self.motors])
         per_mille = np.rint(1000.0 * setpoints.torque / rated)
         self.torque_per_mille = [tuple(int(v) for v in row) for row in per_mille]
+        counts_per_rad = np.array([m.counts_per_rev / (2 * math.pi) for m in self.motors])
+        self.velocity_counts = [tuple(int(v) for v in row) for row in np.rint(setpoints.velocity * counts_per_rad)]
         self.cycle = 0
         self.clock = clock or (lambda: self.cycle * self.period)
         self.wall = time.time  # the clock of the frames' timestamps (a replay's is the trace's)
         self.network = canopen.Network(bus)
-        # one node a drive; its axes (CiA 301 logical devices) share it
-        axes = {n: max(m.axis for m in self.motors if m.node_id == n) for n in nodes}
         remote = {n: self.network.add_node(n, eds or cia402.object_dictionary(n, axes[n])) for n in nodes}
         for node in remote.values():
             node.sdo.RESPONSE_TIMEOUT = self.settings.sdo_timeout_s
         # the drives' 0x6072, per mille of the rated torque: the torque they saturate at
-        self.drives = [Drive(m, remote[m.node_id], min(0xFFFF, round(1000 * m.torque_limit / m.rated_torque)))
-                       for m in self.motors]
+        self.drives = [Drive(m, remote[m.node_id], min(0xFFFF, round(1000 * m.torque_limit / m.rated_torque)),
+                             velocity_pdo=p) for m, p in zip(self.motors, velocity_pdos)]
         self._axes = axes
         self._check_feed_forward(setpoints, per_mille)
         self._sent = deque(maxlen=2)         # (cycle, targets) of the last two cycles
         self.torque_sent = (0,) * len(self.drives)
+        self.velocity_sent = (0,) * len(self.drives)  # counts/s, 0x60B1
         self._emcy = []
         self.emcy_log = []                   # every EMCY: (cycle, Drive, code, register, data)
         self.boot_s = {}                     # node id -> s from the NMT reset to its boot-up
@@ -178,6 +187,9 @@ class Controller:
             raise InputError("setpoints hold NaN or inf; nothing was sent")
         if sp.position.min() < INT32[0] or sp.position.max() > INT32[1]:
             raise InputError("a target position does not fit 0x607A (32-bit counts); nothing was sent")
+        counts_per_rad = np.array([m.counts_per_rev / (2 * math.pi) for m in self.motors])
+        if np.abs(sp.velocity * counts_per_rad).max() > INT32[1]:
+            raise InputError("a velocity offset does not fit 0x60B1 (32-bit counts/s); nothing was sent")
         rated = np.array([m.rated_torque for m in self.motors])
         per_mille = np.abs(1000.0 * sp.torque / rated)
         if per_mille.max() > INT16[1]:
@@ -254,6 +266,7 @@ class Controller:
                     self._configure(i, d, d.motor.node_id not in configured)
                     configured.add(d.motor.node_id)
                 self._interrupt_bring_up()
+                self._count_velocity_pdos()
                 self.network.nmt.send_command(0x01)  # start every node
             except BaseException as e:
                 answering = [d for d in self.drives if d.motor.node_id not in silent]
@@ -390,17 +403,29 @@ class Controller:
             self.sync_loss_monitored[m.node_id] = self._optional_sdo(node, cia402.SYNC_LOSS_TIMEOUT, s.sync_loss_ms,
                                                                      m)
         d.project_drive = self.sync_loss_monitored[m.node_id]
-        for pdo, variables in ((node.rpdo[d.axis], d.rpdo_map()), (node.tpdo[d.axis], d.tpdo_map())):
-            def map_pdo(pdo=pdo, variables=variables):  # every step again on a retry: it starts from the OD
+        pdos = [(node.rpdo[d.axis], d.rpdo_map(), False), (node.tpdo[d.axis], d.tpdo_map(), False)]
+        if d.velocity_pdo is not None:
+            pdos.append((node.rpdo[d.velocity_pdo], d.velocity_rpdo_map(), True))
+        for pdo, variables, optional in pdos:
+            def map_pdo(pdo=pdo, variables=variables, optional=optional):  # every step again on a retry
                 pdo.read(from_od=True)
                 pdo.clear()
                 for index, sub in variables:
                     pdo.add_variable(index, sub)
                 pdo.trans_type = 1   # synchronous, every SYNC
                 pdo.enabled = True
-                pdo.save()
+                try:
+                    pdo.save()
+                except canopen.SdoAbortedError as e:
+                    if optional and e.code in NO_SUCH_OBJECT:
+                        return False  # a drive without the PDO or 0x60B1: its own velocity feed-forward
+                    raise
+                return True
 
-            self._bring_up_sdo(m, f"PDO mapping of {pdo.name}", map_pdo)
+            if not self._bring_up_sdo(m, f"PDO mapping of {pdo.name}", map_pdo):
+                d.velocity_pdo = None
+        if first_of_node and d.velocity_pdo is not None:  # the velocity is fed forward by 0x60B1, not twice
+            self._optional_sdo(node, cia402.VELOCITY_FEED_FORWARD, 0, m)
         try:
             d.compile_pdos()
         except ValueError as e:
@@ -409,6 +434,12 @@ class Controller:
         d.actual = sdo("position actual", 0x6064)
         d.statusword = sdo("statusword", 0x6041)
         d.state = cia402.code_of(d.statusword)
+
+    def _count_velocity_pdos(self):
+        """The bus load as configured: a drive without the velocity RPDO sends one frame less."""
+        load = self.load
+        self.load = bus_load(load.drives, load.rate_hz, load.bitrate, load.heartbeat_ms, load.nodes,
+                             velocity_pdos=sum(d.velocity_pdo is not None for d in self.drives))
 
     def _optional_sdo(self, node, index, value, m):
         """Write a manufacturer-specific object the drive may not have: False when it has
@@ -474,7 +505,7 @@ class Controller:
         self._begin_phase(now)
         if self.feedback is not None and self.phase in (Phase.APPROACH, Phase.STREAM):
             self.feedback.on_cycle(self, self.cycle - self.phase_start if self.phase is Phase.STREAM else None)
-        controlword, target, torque = self._transmit(now)
+        controlword, target, torque, velocity = self._transmit(now)
         self._conclude_phase()
         drives, log = self.drives, self.log
         if self.phase is Phase.STREAM:
@@ -483,7 +514,7 @@ class Controller:
         if log.active:
             log.record(self.cycle, now, self.phase.value, target, [d.actual for d in drives],
                        [d.following_error for d in drives], torque, [d.torque_actual for d in drives],
-                       [d.state for d in drives], controlword)
+                       [d.state for d in drives], controlword, velocity)
         else:
             log.count += 1
         self.cycle += 1
@@ -692,7 +723,9 @@ class Controller:
         return self._disable_from is not None and d.tpdo_cycle > self._disable_from and d.state in DE_ENERGISED
 
     def _command(self):
-        """This cycle's (controlwords, targets, torque offsets) for the phase."""
+        """This cycle's (controlwords, targets, torque offsets, velocity offsets) for the
+        phase; velocity offsets in counts/s: the planned velocity while streaming, the
+        approach's own, else zero (a quick stop ramps the drive's reference itself)."""
         n = len(self.drives)
         k = self.cycle - self.phase_start
         phase = self.phase
@@ -700,21 +733,25 @@ class Controller:
             target = self.positions[k]
             if self.feedback is not None:
                 target = tuple(p + c for p, c in zip(target, self.feedback.offsets))
-            return (cia402.CW_ENABLE_OPERATION,) * n, target, self.torque_per_mille[k]
+            return (cia402.CW_ENABLE_OPERATION,) * n, target, self.torque_per_mille[k], self.velocity_counts[k]
+        still = (0,) * n
         if phase is Phase.ENABLE:
             cw = tuple(cia402.controlword_towards_enabled(cia402.STATES[d.state], d.controlword)
                        if d.state >= 0 else cia402.CW_DISABLE_VOLTAGE for d in self.drives)
-            return cw, self._hold(), (0,) * n
+            return cw, self._hold(), still, still
         if phase is Phase.APPROACH:
-            s = 0.5 * (1 - math.cos(math.pi * k / self._approach_cycles))
+            cycles = self._approach_cycles
+            s = 0.5 * (1 - math.cos(math.pi * k / cycles))
+            rate = 0.5 * math.pi * math.sin(math.pi * k / cycles) / (cycles * self.period)  # ds/dt
             target = tuple(round(a + (b - a) * s) for a, b in zip(self._approach_from, self.positions[0]))
             torque = tuple(round(s * t) for t in self.torque_per_mille[0])
-            return (cia402.CW_ENABLE_OPERATION,) * n, target, torque
+            velocity = tuple(round((b - a) * rate) for a, b in zip(self._approach_from, self.positions[0]))
+            return (cia402.CW_ENABLE_OPERATION,) * n, target, torque, velocity
         if phase is Phase.SETTLE:
-            return (cia402.CW_ENABLE_OPERATION,) * n, self.last_sent, self.torque_sent
+            return (cia402.CW_ENABLE_OPERATION,) * n, self.last_sent, self.torque_sent, still
         if phase is Phase.STOPPING:
-            return (cia402.CW_QUICK_STOP,) * n, self.last_sent or self._hold(), self.torque_sent
-        return (cia402.CW_DISABLE_VOLTAGE,) * n, self.last_sent or self._hold(), (0,) * n
+            return (cia402.CW_QUICK_STOP,) * n, self.last_sent or self._hold(), self.torque_sent, still
+        return (cia402.CW_DISABLE_VOLTAGE,) * n, self.last_sent or self._hold(), still, still
 
     def _hold(self):
         return tuple(d.actual if d.actual is not None else 0 for d in self.drives)
@@ -750,22 +787,26 @@ class Controller:
                 self.stop_send_errors += 1
         return command
 
-    def _send(self, controlword, target, torque):
+    def _send(self, controlword, target, torque, velocity):
         sent = self._sent
         if sent and sent[-1][0] == self.cycle:  # a retry within the cycle replaces what it tried
             sent.pop()
         sent.append((self.cycle, target))
-        self.torque_sent = torque
+        self.torque_sent, self.velocity_sent = torque, velocity
         bus = self.bus
         if self.sync is None:
             send = bus.send
-            for d, cw, position, tq in zip(self.drives, controlword, target, torque):
+            for d, cw, position, tq, v in zip(self.drives, controlword, target, torque, velocity):
                 self._sending = d
                 d.controlword = cw
                 # one Message a drive, refilled: the bus copies or transmits it within send()
                 msg = d.rpdo_msg
                 msg.data = d.rpdo_data(cw, position, tq)
                 send(msg)
+                msg = d.velocity_msg
+                if msg is not None:
+                    msg.data = d.velocity_data(v)
+                    send(msg)
             self._sending = None
             bus.send(self._sync)
             self.sync_times.append(self.clock())
@@ -774,11 +815,14 @@ class Controller:
         sent = []
         with self.sync.lock:  # no SYNC goes out between these sends and their stamp
             try:
-                for d, cw, position, tq in zip(self.drives, controlword, target, torque):
+                for d, cw, position, tq, v in zip(self.drives, controlword, target, torque, velocity):
                     self._sending = d
                     d.controlword = cw
                     d.rpdo_msg.data = d.rpdo_data(cw, position, tq)
                     bus.send(d.rpdo_msg)
+                    if d.velocity_msg is not None:
+                        d.velocity_msg.data = d.velocity_data(v)
+                        bus.send(d.velocity_msg)
                     sent.append((d, position))
             finally:
                 stamp = self.wall()
@@ -813,6 +857,9 @@ class Controller:
             try:
                 self.bus.send(can.Message(arbitration_id=d.rpdo_msg.arbitration_id, is_extended_id=False,
                                           data=d.rpdo_data(controlword, position, tq)))
+                if d.velocity_msg is not None:
+                    self.bus.send(can.Message(arbitration_id=d.velocity_msg.arbitration_id, is_extended_id=False,
+                                              data=d.velocity_data(0)))
             except can.CanError:
                 pass
         try:

@@ -20,8 +20,8 @@ from usrt.control.cia402 import STATES
 from usrt.csv_table import write_preamble
 
 HEADER = ["cycle", "t", "phase", "motor", "node", "controlword", "commanded_counts", "actual_counts",
-          "following_error_counts", "torque_offset_Nm", "torque_actual_Nm", "state"]
-UNITS = ["-", "s", "-", "-", "-", "-", "counts", "counts", "counts", "N m", "N m", "-"]
+          "following_error_counts", "torque_offset_Nm", "torque_actual_Nm", "state", "velocity_offset_counts_s"]
+UNITS = ["-", "s", "-", "-", "-", "-", "counts", "counts", "counts", "N m", "N m", "-", "counts/s"]
 
 
 def partial_path(path):
@@ -61,25 +61,28 @@ class CycleLog:
         """Anything to keep or write a cycle into: without, :meth:`record` only counts."""
         return self.keep or self._writer is not None
 
-    def record(self, cycle, t, phase, commanded, actual, following_error, torque, torque_actual, state, controlword):
-        """One cycle; ``torque`` and ``torque_actual`` per mille of the rated torque."""
+    def record(self, cycle, t, phase, commanded, actual, following_error, torque, torque_actual, state, controlword,
+               velocity):
+        """One cycle; ``torque`` and ``torque_actual`` per mille of the rated torque,
+        ``velocity`` (the velocity offset) counts/s."""
         self.count += 1
         if self.keep:
             self.cycles.append((cycle, t, phase, tuple(commanded), tuple(actual), tuple(following_error),
-                                tuple(torque), tuple(torque_actual), tuple(state), tuple(controlword)))
+                                tuple(torque), tuple(torque_actual), tuple(state), tuple(controlword),
+                                tuple(velocity)))
         if self._writer is not None:
             self._writer.writerows(self._rows(cycle, t, phase, commanded, actual, following_error, torque,
-                                              torque_actual, state, controlword))
+                                              torque_actual, state, controlword, velocity))
             self._file.flush()
 
-    def _rows(self, cycle, t, phase, cmd, act, fe, tq, tqa, st, cw):
+    def _rows(self, cycle, t, phase, cmd, act, fe, tq, tqa, st, cw, v):
         fmt = lambda v: "" if v is None else str(v)
         cycle, t = str(cycle), f"{t:.6f}"
         for i, (name, node) in enumerate(self._labels):
             r = self.rated[i]
             yield [cycle, t, phase, name, node, f"0x{cw[i]:04X}", str(cmd[i]), fmt(act[i]), fmt(fe[i]),
                    f"{tq[i] * r:.6g}", "" if tqa[i] is None else f"{tqa[i] * r:.6g}",
-                   STATES[st[i]] if st[i] >= 0 else "UNKNOWN"]
+                   STATES[st[i]] if st[i] >= 0 else "UNKNOWN", str(v[i])]
 
     def close(self):
         """End the file: synced and renamed to the log's path; with no cycle in it, removed
@@ -107,7 +110,7 @@ class CycleLog:
         if not self.keep:
             raise ValueError("the cycles were not kept in memory (CycleLog(keep=True)); read the log file")
         at = {"commanded": 3, "actual": 4, "following_error": 5, "torque": 6, "torque_actual": 7, "state": 8,
-              "controlword": 9}[name]
+              "controlword": 9, "velocity": 10}[name]
         if at in (6, 7):
             return [tuple(None if v is None else v * r for v, r in zip(c[at], self.rated)) for c in self.cycles]
         return [c[at] for c in self.cycles]

@@ -13,6 +13,7 @@ from usrt.control import cia402
 from usrt.control.pdo_layout import pdo_struct
 
 RPDO_MAP = (cia402.CONTROLWORD, cia402.TARGET_POSITION, cia402.TORQUE_OFFSET)  # axis 1's
+VELOCITY_RPDO_MAP = (cia402.VELOCITY_OFFSET,)  # the axis's second RPDO (cia402.velocity_rpdo)
 TPDO_MAP = (cia402.STATUSWORD, cia402.POSITION_ACTUAL, cia402.TORQUE_ACTUAL)
 NMT_OPERATIONAL = 5
 STANDSTILL_COUNTS = 2  # the most a drive at rest moves between two TPDOs (encoder and loop jitter)
@@ -53,6 +54,8 @@ class Drive:
     torque_saturated: int = 0               # cycles in which the reported torque was at the limit
     # the PDO layouts, from bring-up (compile_pdos)
     rpdo_msg: Optional[can.Message] = field(default=None, repr=False)
+    velocity_msg: Optional[can.Message] = field(default=None, repr=False)  # None: no velocity offset streamed
+    velocity_pdo: Optional[int] = None      # the number of the RPDO carrying the velocity offset, if any
     tpdo_cob: Optional[int] = None
     _rx: Any = field(default=None, repr=False)
     _rx_order: Any = field(default=None, repr=False)
@@ -89,12 +92,15 @@ class Drive:
     def rpdo_map(self):
         return tuple((self.index(i), s) for i, s in RPDO_MAP)
 
+    def velocity_rpdo_map(self):
+        return tuple((self.index(i), s) for i, s in VELOCITY_RPDO_MAP)
+
     def tpdo_map(self):
         return tuple((self.index(i), s) for i, s in TPDO_MAP)
 
     def compile_pdos(self):
-        """The frame layouts of the axis's RPDO and TPDO (number = axis), as the cycle packs
-        them.
+        """The frame layouts of the axis's RPDO and TPDO (number = axis), and of the RPDO of
+        its velocity offset (number ``velocity_pdo``, if any), as the cycle packs them.
 
         :raises ValueError: for a PDO longer than a frame or not byte-aligned."""
         rpdo, tpdo = self.node.rpdo[self.axis], self.node.tpdo[self.axis]
@@ -111,6 +117,13 @@ class Drive:
         self._tx, self._tx_at = tx, None if at == list(range(len(tx_map))) else at
         self.rpdo_msg = can.Message(arbitration_id=rpdo.cob_id, data=bytes(rx.size), is_extended_id=False)
         self.tpdo_cob = tpdo.cob_id
+        if self.velocity_pdo is not None:
+            velocity = self.node.rpdo[self.velocity_pdo]
+            vx, vx_keys = pdo_struct(velocity)
+            if vx_keys != list(self.velocity_rpdo_map()):
+                raise ValueError(f"{velocity.name} maps {vx_keys}, not the velocity offset alone")
+            self.velocity_data = vx.pack
+            self.velocity_msg = can.Message(arbitration_id=velocity.cob_id, data=bytes(vx.size), is_extended_id=False)
 
     def rpdo_data(self, controlword, target, torque):
         """The RPDO's bytes for a controlword, target position (counts) and torque offset."""
