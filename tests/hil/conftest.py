@@ -1,13 +1,15 @@
 """Hardware-in-the-loop fixtures: the controller and the simulated module on one python-can
-virtual bus (a fresh channel per test), as ``usrt-run --can --sim`` runs them."""
+virtual bus (a fresh channel per test), as ``usrt-run --can --sim`` runs them; and one
+simulated drive served on the wall clock, for stock masters."""
 
 import itertools
 import os
+import threading
 
 import can
 import pytest
 
-from firmware_sim import FaultPlan
+from firmware_sim import FaultPlan, SimulatedModule
 from usrt.control import ActuationModule
 from usrt.control.streaming import StreamRun
 
@@ -51,3 +53,18 @@ def channel_pair():
 
 
 _pairs = itertools.count()
+
+
+@pytest.fixture
+def served_module(channel_pair):
+    """A simulated drive, node 1, on the wall clock in its own thread, and the master's bus."""
+    master, device = channel_pair
+    sim = SimulatedModule(device, [1])
+    stop = threading.Event()
+    thread = threading.Thread(target=sim.serve_forever, args=(stop,), daemon=True)
+    thread.start()
+    yield sim, master
+    stop.set()
+    thread.join()
+    sim.shutdown()
+

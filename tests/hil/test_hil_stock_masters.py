@@ -6,7 +6,6 @@ CiA 402 responder written here from the standard (its own object dictionary, sta
 machine, statusword and PDO mapping), on canopen's LocalNode."""
 
 import os
-import threading
 import time
 
 import can
@@ -15,27 +14,12 @@ import numpy as np
 import pytest
 from canopen import objectdictionary as od
 
-from firmware_sim import SimulatedModule
 from usrt.control import ActuationModule, Phase
 from usrt.control.cia402 import EDS
 from usrt.control.streaming import StreamRun
 
 from helpers import RT_PRIORITY
 from hil_rig import smooth_move
-
-
-@pytest.fixture
-def served_module(channel_pair):
-    """A simulated drive, node 1, on the wall clock in its own thread, and the master's bus."""
-    master, device = channel_pair
-    sim = SimulatedModule(device, [1])
-    stop = threading.Event()
-    thread = threading.Thread(target=sim.serve_forever, args=(stop,), daemon=True)
-    thread.start()
-    yield sim, master
-    stop.set()
-    thread.join()
-    sim.shutdown()
 
 
 def test_canopen_basenode402_enables_a_simulated_drive_in_csp(served_module):

@@ -6,7 +6,6 @@ from the EDS."""
 import configparser
 import math
 import os
-import threading
 import time
 
 import can
@@ -14,7 +13,6 @@ import canopen
 import numpy as np
 import pytest
 
-from firmware_sim import SimulatedModule
 from usrt.control import ActuationModule, Phase
 from usrt.control.cia402 import EDS, object_dictionary
 from usrt.control.streaming import StreamRun
@@ -64,17 +62,22 @@ class FrameTap:
         self.bus.shutdown()
 
 
-def test_rpdo2_carries_the_planned_velocity_every_stream_cycle(make_run):
-    module = ActuationModule().validate()
-    sp = solved_sweep(module)
-    channel = f"usrt-test-{os.getpid()}-velocity-frames"
-    run = make_run(sp, module=module, channel=channel)
+def tapped_run(make_run, module, name, setpoints=None):
+    """A run, and every frame its channel carried."""
+    channel = f"usrt-test-{os.getpid()}-{name}"
+    run = make_run(setpoints, module=module, channel=channel)
     tap = FrameTap(channel)
     try:
         report = run.run()
-        frames = tap.take()
+        return run, report, tap.take()
     finally:
         tap.close()
+
+
+def test_rpdo2_carries_the_planned_velocity_every_stream_cycle(make_run):
+    module = ActuationModule().validate()
+    sp = solved_sweep(module)
+    run, report, frames = tapped_run(make_run, module, "velocity-frames", sp)
     c = run.controller
     assert report.fault is None and c.phase is Phase.DONE, report.fault
     expected = np.rint(sp.velocity * np.array([m.counts_per_rev for m in module.motors]) / (2 * math.pi))
@@ -133,14 +136,7 @@ def test_the_velocity_offset_shrinks_the_following_error_on_the_same_plan(make_r
 
 def test_the_bus_load_counts_the_velocity_frames_on_the_bus(make_run):
     module = ActuationModule().validate()
-    channel = f"usrt-test-{os.getpid()}-velocity-load"
-    run = make_run(module=module, channel=channel)
-    tap = FrameTap(channel)
-    try:
-        report = run.run()
-        frames = tap.take()
-    finally:
-        tap.close()
+    run, report, frames = tapped_run(make_run, module, "velocity-load")
     assert report.fault is None
     c = run.controller
     # the cyclic frames between two SYNCs of the stream, by data length, counted off the bus
@@ -186,20 +182,6 @@ def test_a_dual_axis_node_numbers_its_velocity_rpdos_after_its_axes():
     od = object_dictionary(5, 3)
     assert all(od[0x1600 + k][1].default >> 16 == 0x6040 + 0x800 * k for k in range(3))
     assert 0x1403 not in od
-
-
-@pytest.fixture
-def served_module(channel_pair):
-    """A simulated drive, node 1, on the wall clock in its own thread, and the master's bus."""
-    master, device = channel_pair
-    sim = SimulatedModule(device, [1])
-    stop = threading.Event()
-    thread = threading.Thread(target=sim.serve_forever, args=(stop,), daemon=True)
-    thread.start()
-    yield sim, master
-    stop.set()
-    thread.join()
-    sim.shutdown()
 
 
 def test_a_stock_canopen_master_configures_rpdo2_from_the_eds(served_module):
