@@ -242,7 +242,7 @@ def body_moment_setpoints(tail, module, t, target, stiffness, damping=50.0, toe_
     margins and limits checked; each cable reeled in by its elongation under the static
     tension), and the tail on elastic cables
     (:func:`~usrt.control.dynamic_plan.model_response`, the dynamic feed-forward's model)
-    run under them for their tensions and the moment it makes.
+    run under them for the motors' tensions and the moment it makes.
 
     :raises InputError: for a plan beyond a motor's limits (SetpointLimitError) or a
         static shape that does not converge."""
@@ -263,7 +263,7 @@ def body_moment_setpoints(tail, module, t, target, stiffness, damping=50.0, toe_
     readings = CableReadings(module, tail.n_segments)
     u = np.array([readings.paid_out(p) for p in sp.position.astype(float)]) - \
         CableElasticity(stiffness, toe_tension).elongation(tension)
-    q, T = model_response(tail, sp.t, u, stiffness, damping, toe_tension)
+    q, T, pulled = model_response(tail, sp.t, u, stiffness, damping, toe_tension)
     moment = body_moment(tail, sp.t, q)
-    streamed = dynamic_setpoints(module, DynamicPlan(sp.t, u, T, q))
+    streamed = dynamic_setpoints(module, DynamicPlan(sp.t, u, T, q, motor_tensions=pulled))
     return BodyMomentTracking(streamed, plan, moment, tracking_error(cycles, wanted, sp.t, moment)[1])
