@@ -95,7 +95,9 @@ class SimulatedModule:
         for d in self.drives.values():
             if d.operational:
                 d.layout()
-                self._rpdo[d.rpdo_cob] = d
+                self._rpdo[d.rpdo_cob] = d.on_rpdo
+                if d.velocity_cob is not None:
+                    self._rpdo[d.velocity_cob] = d.on_velocity_rpdo
 
     def _boot_due(self):
         now = time.monotonic()
@@ -107,8 +109,8 @@ class SimulatedModule:
     def handle(self, msg):
         cid = msg.arbitration_id
         rpdo = self._rpdo.get(cid)
-        if rpdo is not None:  # the most frequent frame first, with one look-up
-            rpdo.on_rpdo(msg.data)
+        if rpdo is not None:  # the most frequent frame first, with one look-up: the drive's handler
+            rpdo(msg.data)
         elif cid == SYNC_COB:
             at = self.now if self._bus_epoch is None else msg.timestamp - self._bus_epoch
             for d in self._drive_list:
