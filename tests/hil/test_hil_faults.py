@@ -134,6 +134,51 @@ def test_a_drive_leaving_nmt_operational_is_caught(make_run, tpdo_timeout):
     assert_left_de_energised(run)
 
 
+def stopped_and_losing_answers(kept_every, lost):
+    """A breakage: drive 6 leaves NMT OPERATIONAL on its own (no PDO reaches it any more)
+    and its SDO server sends only every ``kept_every``-th answer (None: none), as on a
+    loaded bus or with a broken transmitter; the lost answers go to ``lost``."""
+    def breakage(sim):
+        drive = sim.drives[6]
+        drive.node.nmt.send_command(0x02)
+        send, answers = drive.node.sdo.send_response, iter(range(10 ** 6))
+
+        def send_response(response):
+            if kept_every is None or next(answers) % kept_every != kept_every - 1:
+                lost.append(response)
+            else:
+                send(response)
+        drive.node.sdo.send_response = send_response
+    return breakage
+
+
+def test_a_drive_whose_sdo_answers_go_missing_is_still_secured(make_run):
+    """Two answers of every three go missing: the end of the run asks again, up to
+    [can] sdo_retries times a transfer, and the drive is disabled and says so."""
+    module = ActuationModule().validate()
+    module.can.sdo_retries = 2
+    run, lost = make_run(module=module), []
+    c = run_breaking_at(run, 100, stopped_and_losing_answers(3, lost))
+    assert run.sim.drives[6].sm.state == "OPERATION ENABLED" and run.sim.drives[6].energised
+    run.finish()
+    assert lost
+    assert run.sim.drives[6].sm.state == "SWITCH ON DISABLED" and not run.sim.drives[6].energised
+    assert c.not_disabled == {} and c.drives[5].state_name == "SWITCH ON DISABLED"
+    assert_left_de_energised(run)
+
+
+def test_a_drive_that_hears_but_cannot_answer_is_stopped_blind(make_run):
+    """No answer at all: its state is unknown, so it gets the quick stop, the stop's time
+    and Disable Voltage all the same, and the run reports it as not confirmed."""
+    run, lost = make_run(), []
+    c = run_breaking_at(run, 100, stopped_and_losing_answers(None, lost))
+    run.finish()
+    assert lost
+    assert run.sim.drives[6].sm.state == "SWITCH ON DISABLED" and not run.sim.drives[6].energised
+    assert c.not_disabled == {"m6": "OPERATION ENABLED"}
+    assert c.fault is not None and c.fault.node == 6
+
+
 def test_a_statusword_matching_no_state_is_caught(make_run):
     def garble(sim):
         sim.drives[2].sm.statusword = lambda: 0x0001  # no CiA 402 state has it

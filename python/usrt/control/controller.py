@@ -294,38 +294,44 @@ class Controller:
             raise Interrupted(reason, signal, phase="bring-up", sent=sent)
 
     def _secure_by_sdo(self, drives):
-        """Outside the cycle: each of ``drives`` that answers is brought to SWITCH ON
-        DISABLED by SDO -- the quick stop if it is OPERATION ENABLED, the quick stop's time
-        to come to rest, Disable Voltage -- and its state read back. Returns {drive: state
+        """Outside the cycle: each of ``drives`` is brought to SWITCH ON DISABLED by SDO --
+        the quick stop if it is OPERATION ENABLED or its state cannot be read, the quick
+        stop's time to come to rest, Disable Voltage -- and its state read back. Returns {drive: state
         code, or None for one that did not answer}."""
         states = {d: self._sdo(d, 0x6041) for d in drives}
         moving = []
         for d, sw in states.items():
             state = None if sw is None else cia402.code_of(sw)
-            if state == ENABLED:
+            # a drive whose state could not be read may be enabled: it is stopped as if it were
+            if state in (ENABLED, None):
                 self._sdo(d, 0x6040, cia402.CW_QUICK_STOP)
-            if state in POWERED:
+            if state in POWERED or state is None:
                 moving.append(d)
         self._rest_by_sdo(moving)
-        for d, sw in states.items():
-            if sw is not None:
-                self._sdo(d, 0x6040, cia402.CW_DISABLE_VOLTAGE)
-                sw = self._sdo(d, 0x6041)
+        for d in states:
+            self._sdo(d, 0x6040, cia402.CW_DISABLE_VOLTAGE)
+            sw = self._sdo(d, 0x6041)
             states[d] = None if sw is None else cia402.code_of(sw)
         return states
 
     def _sdo(self, d, index, value=None):
-        """One SDO transfer outside the cycle, with a short timeout: the value read (or
-        written), None if it failed."""
+        """One SDO transfer outside the cycle, with a short timeout, sent again up to
+        ``[can] sdo_retries`` times while no answer comes (a missed answer on a loaded bus
+        must not leave a drive unsecured): the value read (or written), None if it failed."""
         sdo = d.node.sdo
         index = d.index(index)
         timeout, sdo.RESPONSE_TIMEOUT = sdo.RESPONSE_TIMEOUT, SECURE_SDO_TIMEOUT
         try:
-            if value is None:
-                return sdo[index].raw
-            sdo[index].raw = value
-            return value
-        except (canopen.SdoCommunicationError, canopen.SdoAbortedError, can.CanError):
+            for _ in range(self.settings.sdo_retries + 1):
+                try:
+                    if value is None:
+                        return sdo[index].raw
+                    sdo[index].raw = value
+                    return value
+                except canopen.SdoCommunicationError:
+                    continue  # no answer: ask again
+                except (canopen.SdoAbortedError, can.CanError):
+                    return None  # an abort is an answer; a bus that fails to send is not retried
             return None
         finally:
             sdo.RESPONSE_TIMEOUT = timeout
@@ -333,14 +339,16 @@ class Controller:
     def _rest_by_sdo(self, drives):
         """Wait, at most the quick stop's time from the speed limit, until each drive has
         its power stage off, reports the end of its quick stop (bit 10), or holds still
-        between two reads."""
+        between two reads; one that does not answer is waited for the whole time."""
         deadline = time.monotonic() + self._rest_cycles * self.period
         waiting = {d: None for d in drives}  # drive -> the position it last read
         while waiting and time.monotonic() < deadline:
             for d, last in list(waiting.items()):
                 sw, position = self._sdo(d, 0x6041), self._sdo(d, 0x6064)
                 state = None if sw is None else cia402.code_of(sw)
-                if state is None or state not in POWERED or sw & cia402.SW_TARGET_REACHED or \
+                if state is None:
+                    continue  # not read: it may still be stopping, so it gets the whole time
+                if state not in POWERED or sw & cia402.SW_TARGET_REACHED or \
                         (None not in (last, position) and abs(position - last) <= STANDSTILL_COUNTS):
                     del waiting[d]
                 else:
