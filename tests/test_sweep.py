@@ -189,7 +189,9 @@ def test_sigint_stops_usrt_sweep_keeping_its_rows_and_the_next_run_finishes_the_
     import sys
     import time
 
-    path = write_design(str(tmp_path), GRID)
+    # 96 runs: the signal must come while they run, not after the last (then nothing is left to stop)
+    masses = ", ".join(f"{0.05 + 0.002 * i:.3f}" for i in range(24))
+    path = write_design(str(tmp_path), GRID.replace("mass = [0.06, 0.09]", f"mass = [{masses}]"))
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "usrt.design_sweep.cli", path, "--out", str(out), "--workers", "0", "--quiet"]
     child = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -206,9 +208,9 @@ def test_sigint_stops_usrt_sweep_keeping_its_rows_and_the_next_run_finishes_the_
             child.wait()
     kept = rows(out / "results.csv")
     assert child.returncode == 130 and "SIGINT: stopped; the finished rows are in" in err, err
-    assert 1 <= len(kept) < 8
+    assert 1 <= len(kept) < 96
     r = run_main(sweep_main, path, "--out", out, "--workers", "0")
-    assert r.returncode == 0 and f"8 runs ({len(kept)} already done)" in r.stdout
+    assert r.returncode == 0 and f"96 runs ({len(kept)} already done)" in r.stdout
     assert rows(out / "results.csv")[:len(kept)] == kept
 
 
