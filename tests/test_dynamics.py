@@ -138,8 +138,10 @@ def test_sweep_passes_segment_two_through_the_static_pairs(sweep_run, capsys):
     statics = tail.static_trajectory(np.array([tail.cable_displacements(x) for x in q]))
     seg2 = [e for e in r.events if e["segment"] == 2]
     # the same passage as the static model (12 -> 23 -> 13), possibly through one-cable sets
+    # (at 0.213 s segment 1's take-up would make segment 2 push: it dips to (3,) and back)
     sets = [seg2[0]["from"]] + [e["to"] for e in seg2]
-    assert [p for p in sets if len(p) == 2] == [(1, 2), (2, 3), (1, 3)]
+    pairs = [p for p in sets if len(p) == 2]
+    assert [p for i, p in enumerate(pairs) if i == 0 or p != pairs[i - 1]] == [(1, 2), (2, 3), (1, 3)]
     static_seg2 = [s[1] for s in statics.taut]
     static_switch = t[[s for s in range(1, len(t)) if static_seg2[s] != static_seg2[s - 1]]]
     dyn_into_23 = next(e["t"] for e in seg2 if e["to"] == (2, 3))

@@ -36,6 +36,18 @@ void check_times(const VectorX& t_out, double t_begin, double t_end) {
                                 std::to_string(t_end) + "]");
 }
 
+// taut sets as the CSV files write them (docs/model.md section 5a): (12, 3), 0 for none
+std::string describe(const TautSets& taut) {
+  std::string out = "(";
+  for (std::size_t k = 0; k < taut.size(); ++k) {
+    if (k > 0) out += ", ";
+    if (taut[k] == 0) out += "0";
+    for (int j = 0; j < kCablesPerSegment; ++j)
+      if (taut[k] >> j & 1) out += std::to_string(j + 1);
+  }
+  return out + ")";
+}
+
 void add(IntegratorStats& into, const IntegratorStats& s) {
   into.steps += s.steps;
   into.residual_evals += s.residual_evals;
@@ -212,12 +224,29 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, VectorX& y, Vect
   // on its constraint, up to the integration error: it is released as it is); judged at
   // the velocity before the switch, or (after_impact) after the impact of the cables the
   // set draws taut where one of them was found stretched (DaeModel::impact)
+  tried_.clear();
+  std::vector<int> rules(S, 0);  // each segment's set by the switching rule (filled below)
+  const double rate_tol = 1e-9 + kRelativeTolerance * targets_.rate.cwiseAbs().maxCoeff();
+  auto reject = [&](const TautSets& taut, const char* condition, int k, int j, double value) {
+    if (tried_.size() < kTriedReported / 2) tried_.push_back(describe(taut) + ": " + condition + " of segment " +
+                                                         std::to_string(k + 1) + " cable " + std::to_string(j + 1) +
+                                                         " " + std::to_string(value));
+    return false;
+  };
   auto physical = [&](const TautSets& taut, bool after_impact, bool released_slacken) {
     bool contact = false;  // a cable found stretched is drawn taut
     for (int k = 0; k < S; ++k)
       for (int j = 0; j < kCablesPerSegment; ++j)
         contact |= found[kCablesPerSegment * k + j] && !(taut_[k] >> j & 1) && (taut[k] >> j & 1);
     if (after_impact && !contact) return false;  // judged so already
+    // besides the follower taking over in a pair (the switching rule), a cable is drawn taut
+    // only at its constraint (found stretched, or within the root's tolerance of it): one
+    // slack by more would be jerked onto it by the stabilisation
+    for (int k = 0; k < S; ++k)
+      for (int j = 0; j < kCablesPerSegment; ++j)
+        if (taut[k] != rules[k] && (taut[k] >> j & 1) && !(taut_[k] >> j & 1) && !found[kCablesPerSegment * k + j] &&
+            targets_.delta(j, k) - delta(j, k) > 2.0 * options_.slack_tolerance)
+          return reject(taut, "slack of a cable drawn taut (m)", k, j, targets_.delta(j, k) - delta(j, k));
     trial = y;
     if (after_impact && !dae_.impact(targets_, taut, trial, impulse)) return false;
     if (!dae_.consistent_state(&targets_, taut, trial, trial_rates)) return false;
@@ -225,27 +254,38 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, VectorX& y, Vect
     for (int k = 0; k < S; ++k)
       for (int j = 0; j < kCablesPerSegment; ++j) {
         if (taut[k] >> j & 1) {
-          if (trial[2 * nq + kCablesPerSegment * k + j] < -options_.tension_tolerance) return false;
+          if (trial[2 * nq + kCablesPerSegment * k + j] < -options_.tension_tolerance)
+            return reject(taut, "tension (N)", k, j, trial[2 * nq + kCablesPerSegment * k + j]);
         } else if (taut_[k] >> j & 1) {
           released = true;
         } else if (targets_.delta(j, k) - delta(j, k) < -options_.slack_tolerance) {
-          return false;
+          return reject(taut, "slack (m)", k, j, targets_.delta(j, k) - delta(j, k));
         }
       }
-    if (!released || !released_slacken) return true;
-    // a released cable leaves its constraint with zero tension and no relative rate: only
-    // where it slackens, its stabilised constraint row (as if taut) >= 0 at the new v' --
-    // else it would be stretched at once (a tension root answered by a stretch root)
+    if (!released) return true;
     joint_trig(model_, root_data_, trial.head(nq));
     cable_motion(model_, root_data_, trial.segment(nq, nq), trial_rates.segment(nq, nq), root_delta_, released_rate_,
                  released_accel_);
+    // after an impact, a released cable leaves its constraint at a rate >= 0: else it is
+    // stretched at once, past its root function's zero where no root is found
+    if (after_impact)
+      for (int k = 0; k < S; ++k)
+        for (int j = 0; j < kCablesPerSegment; ++j)
+          if ((taut_[k] >> j & 1) && !(taut[k] >> j & 1) && targets_.rate(j, k) - released_rate_(j, k) < -rate_tol)
+            return reject(taut, "slack rate after the impact (m/s)", k, j, targets_.rate(j, k) - released_rate_(j, k));
+    if (!released_slacken) return true;
+    // a released cable leaves its constraint with zero tension and no relative rate: only
+    // where it slackens, its stabilised constraint row (as if taut) >= 0 at the new v' --
+    // else it would be stretched at once (a tension root answered by a stretch root)
     const Parameters& p = model_.params;
     for (int k = 0; k < S; ++k)
-      for (int j = 0; j < kCablesPerSegment; ++j)
-        if ((taut_[k] >> j & 1) && !(taut[k] >> j & 1) &&
-            targets_.accel(j, k) - released_accel_(j, k) + p.kp * (targets_.delta(j, k) - root_delta_(j, k)) +
-                    p.kv * (targets_.rate(j, k) - released_rate_(j, k)) < -kReleaseTolerance)
-          return false;
+      for (int j = 0; j < kCablesPerSegment; ++j) {
+        const double row = targets_.accel(j, k) - released_accel_(j, k) +
+                           p.kp * (targets_.delta(j, k) - root_delta_(j, k)) +
+                           p.kv * (targets_.rate(j, k) - released_rate_(j, k));
+        if ((taut_[k] >> j & 1) && !(taut[k] >> j & 1) && row < -kReleaseTolerance)
+          return reject(taut, "slack acceleration (m/s^2)", k, j, row);
+      }
     return true;
   };
   // candidates per segment, most likely first: the switching rule (docs/model.md section 5),
@@ -273,6 +313,7 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, VectorX& y, Vect
         plain |= 1 << j;
       }
     }
+    rules[k] = rule;
     std::vector<int>& o = candidates[k];
     o.push_back(m);  // unchanged, for segments without a root
     if (rule != m) o.insert(o.begin(), rule);
@@ -294,15 +335,127 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, VectorX& y, Vect
         if (!physical(taut, after_impact, released_slacken)) continue;
         bool taken_up = false;
         for (int k = 0; k < S; ++k) taken_up |= (taut[k] & ~taut_[k]) != 0;
-        if (!after_impact && taken_up &&
-            (!dae_.impact(targets_, taut, trial, impulse) ||
-             !dae_.consistent_state(&targets_, taut, trial, trial_rates)))
-          continue;
+        if (!after_impact && taken_up) {
+          if (!dae_.impact(targets_, taut, trial, impulse) || !dae_.consistent_state(&targets_, taut, trial, trial_rates))
+            continue;
+          // the tensions after the impact are those the run starts from: none may push
+          bool pushes = false;
+          for (int r = 0; r < nc; ++r) pushes |= trial[2 * nq + r] < -options_.tension_tolerance;
+          if (pushes) {
+            reject(taut, "a tension after the impact (N)", 0, 0, trial.segment(2 * nq, nc).minCoeff());
+            continue;
+          }
+        }
         taut_ = taut;
         y = trial;
         yp = trial_rates;
         return true;
       }
+  return complementary_switch(found, y, yp);
+}
+
+bool Simulator::complementary_switch(const std::vector<int>& found, VectorX& y, VectorX& yp) {
+  // The switch's own complementarity (docs/model.md section 5), where no set of the search
+  // above holds: several cables at their constraint at once (a take-up as another releases,
+  // both cables of a pair). The cables at their constraint -- taut, found, or slack within
+  // the root's tolerance -- first meet an impact: those in the impact set I snap to their
+  // commanded rates with impulses >= 0, the others leave at a rate >= 0. Then the cables of
+  // I split into the taut set A (tensions >= 0) and the slack rest, whose stabilised rows
+  // (as if taut) are >= 0. A cable drawn in by the impact may so go slack at once.
+  const int nq = model_.nq, S = model_.n_segments, nc = kCablesPerSegment * S;
+  const Parameters& p = model_.params;
+  const MatrixX delta = displacements(y.head(nq));
+  std::vector<int> boundary(S, 0), newly(S, 0);
+  for (int k = 0; k < S; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      const bool at = (taut_[k] >> j & 1) || found[kCablesPerSegment * k + j] ||
+                      targets_.delta(j, k) - delta(j, k) <= 2.0 * options_.slack_tolerance;
+      if (at) boundary[k] |= 1 << j;
+      if (at && !(taut_[k] >> j & 1)) newly[k] |= 1 << j;
+    }
+  // the subsets of each segment's boundary, in the search order; all three cables last (a
+  // segment whose three cables are all commanded can have them all drawn in at once)
+  auto subsets = [](const std::vector<int>& of) {
+    std::vector<std::vector<int>> out(of.size());
+    for (std::size_t k = 0; k < of.size(); ++k) {
+      for (int x : kSegmentTautSets)
+        if ((x & ~of[k]) == 0) out[k].push_back(x);
+      if (of[k] == 0b111) out[k].push_back(0b111);
+    }
+    return in_search_order(out);
+  };
+  // tolerances from the problem's own scales: the root's slack tolerance through the
+  // stabilisation, and a relative one on the impulses, rates and tensions
+  const double rate_tol = 1e-9 + kRelativeTolerance * targets_.rate.cwiseAbs().maxCoeff();
+  const double accel_tol = kReleaseTolerance + p.kp * 2.0 * options_.slack_tolerance + p.kv * rate_tol;
+  VectorX after, settled, settled_rates;
+  MatrixX impulse;
+  for (const TautSets& impact_set : subsets(boundary)) {
+    after = y;
+    if (!dae_.impact(targets_, impact_set, after, impulse)) continue;
+    const double impulse_tol = kRelativeTolerance * std::max(1e-6, impulse.cwiseAbs().maxCoeff());
+    joint_trig(model_, root_data_, after.head(nq));
+    cable_motion(model_, root_data_, after.segment(nq, nq), VectorX::Zero(nq), root_delta_, released_rate_,
+                 released_accel_);
+    const char* violated = nullptr;
+    int vk = 0, vj = 0;
+    double value = 0;
+    for (int k = 0; k < S && !violated; ++k)
+      for (int j = 0; j < kCablesPerSegment && !violated; ++j) {
+        vk = k;
+        vj = j;
+        if (impact_set[k] >> j & 1) {
+          value = impulse(j, k);
+          if (value < -impulse_tol) violated = "impulse (N s)";
+        } else if (boundary[k] >> j & 1) {
+          value = targets_.rate(j, k) - released_rate_(j, k);
+          if (value < -rate_tol) violated = "slack rate (m/s)";
+        }
+      }
+    if (violated) {
+      if (tried_.size() < kTriedReported)
+        tried_.push_back("impact of " + describe(impact_set) + ": " + violated + " of segment " + std::to_string(vk + 1) +
+                         " cable " + std::to_string(vj + 1) + " " + std::to_string(value));
+      continue;
+    }
+    for (const TautSets& taut : subsets(impact_set)) {
+      bool drawn = false;  // something happens: a set changes, or a slack cable is drawn in
+      for (int k = 0; k < S; ++k) drawn |= taut[k] != taut_[k] || (impact_set[k] & newly[k]) != 0;
+      if (!drawn) continue;
+      settled = after;
+      if (!dae_.consistent_state(&targets_, taut, settled, settled_rates)) continue;
+      const double tension_tol =
+          options_.tension_tolerance + kRelativeTolerance * settled.segment(2 * nq, nc).cwiseAbs().maxCoeff();
+      joint_trig(model_, root_data_, settled.head(nq));
+      cable_motion(model_, root_data_, settled.segment(nq, nq), settled_rates.segment(nq, nq), root_delta_,
+                   released_rate_, released_accel_);
+      violated = nullptr;
+      for (int k = 0; k < S && !violated; ++k)
+        for (int j = 0; j < kCablesPerSegment && !violated; ++j) {
+          vk = k;
+          vj = j;
+          if (taut[k] >> j & 1) {
+            value = settled[2 * nq + kCablesPerSegment * k + j];
+            if (value < -tension_tol) violated = "tension (N)";
+          } else if (impact_set[k] >> j & 1) {
+            value = targets_.accel(j, k) - released_accel_(j, k) + p.kp * (targets_.delta(j, k) - root_delta_(j, k)) +
+                    p.kv * (targets_.rate(j, k) - released_rate_(j, k));
+            if (value < -accel_tol) violated = "slack acceleration (m/s^2)";
+          }
+        }
+      if (violated) {
+        if (tried_.size() < kTriedReported)
+          tried_.push_back("impact of " + describe(impact_set) + ", then " + describe(taut) + ": " + violated +
+                           " of segment " + std::to_string(vk + 1) + " cable " + std::to_string(vj + 1) + " " +
+                           std::to_string(value));
+        continue;
+      }
+      taut_ = taut;
+      y = settled;
+      yp = settled_rates;
+      return true;
+    }
+  }
   return false;
 }
 
@@ -368,8 +521,17 @@ void Simulator::switch_at_root(SimulationResult& res, double t) {
   update_base(t);
   VectorX y = ida_->y(), yp(y.size());
   normalise_body(y);
-  if (!switch_taut_sets(found, y, yp))
-    fail(res, "no taut set is consistent after a switch at t = " + std::to_string(t), t, "NO_PHYSICAL_TAUT_SET");
+  if (!switch_taut_sets(found, y, yp)) {
+    std::string what = "no taut set is consistent after a switch at t = " + std::to_string(t) + " from " +
+                       describe(before) + " (cable root:";
+    for (int r = 0; r < static_cast<int>(found.size()); ++r)
+      if (found[r])
+        what += " segment " + std::to_string(r / kCablesPerSegment + 1) + " cable " +
+                std::to_string(r % kCablesPerSegment + 1);
+    what += "); tried, with the first condition each violates:";
+    for (const std::string& x : tried_) what += "\n  " + x;
+    fail(res, what, t, "NO_PHYSICAL_TAUT_SET");
+  }
   for (int k = 0; k < S; ++k)
     if (taut_[k] != before[k]) {
       bool released = false;

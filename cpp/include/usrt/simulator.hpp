@@ -122,6 +122,9 @@ class Simulator : private DaeSystem {
   // after roots `found`: the next taut sets (taut_), with y (the velocity after the impact of
   // the cables they draw taut, the tensions) and yp consistent; false if none
   bool switch_taut_sets(const std::vector<int>& found, VectorX& y, VectorX& yp);
+  // where no set of that search holds: the complementarity of the switch, an impact set and
+  // the taut sets within it (simulator.cpp); the same outputs
+  bool complementary_switch(const std::vector<int>& found, VectorX& y, VectorX& yp);
 
   const TailModel& model_;
   SimulationOptions options_;
@@ -147,6 +150,12 @@ class Simulator : private DaeSystem {
   static constexpr long kJacobianReuseSteps = 20;
   // m/s^2: how far a released cable's stabilised row may fall below zero
   static constexpr double kReleaseTolerance = 1e-6;
+  // of the largest impulse, cable rate or tension: how far the switch's complementarity may
+  // miss zero (the block solves' rounding)
+  static constexpr double kRelativeTolerance = 1e-8;
+  // the sets a failed switch tried, each with the first condition it violates (the error's text)
+  std::vector<std::string> tried_;
+  static constexpr std::size_t kTriedReported = 12;
 };
 
 }  // namespace usrt
