@@ -339,10 +339,11 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, VectorX& y, Vect
           if (!dae_.impact(targets_, taut, trial, impulse) || !dae_.consistent_state(&targets_, taut, trial, trial_rates))
             continue;
           // the tensions after the impact are those the run starts from: none may push
-          bool pushes = false;
-          for (int r = 0; r < nc; ++r) pushes |= trial[2 * nq + r] < -options_.tension_tolerance;
-          if (pushes) {
-            reject(taut, "a tension after the impact (N)", 0, 0, trial.segment(2 * nq, nc).minCoeff());
+          Eigen::Index r = 0;
+          const double least = trial.segment(2 * nq, nc).minCoeff(&r);
+          if (least < -options_.tension_tolerance) {
+            reject(taut, "tension after the impact (N)", static_cast<int>(r) / kCablesPerSegment,
+                   static_cast<int>(r) % kCablesPerSegment, least);
             continue;
           }
         }
