@@ -78,12 +78,15 @@ def _draw_series(ax, t, y, **kw):
     ax.plot(t, y, marker="o" if len(t) == 1 else None, **kw)
 
 
-def _failure_note(fig, solution):
+def _titled(fig, solution, title, rect=(0, 0.03, 1, 1), **title_style):
+    """The figure's title, the note of the samples that did not solve, and its layout."""
+    fig.suptitle(title, **title_style)
     failed = len(solution.failed)
     if failed:
         fig.text(0.01, 0.005, f"{failed} of {len(solution)} samples did not solve (shaded; first at "
                  f"t = {solution.t[solution.failed[0]]:.4g} s, {solution.status[solution.failed[0]]})",
                  fontsize=8, color=FAILED_COLOUR, ha="left", va="bottom")
+    fig.tight_layout(rect=rect)
 
 
 def time_histories(path_prefix, solution, title):
@@ -110,9 +113,7 @@ def time_histories(path_prefix, solution, title):
             ax.set_ylabel("deg")
             ax.legend(fontsize=7)
         axes[1, s].set_xlabel("t, s")
-    fig.suptitle(title)
-    _failure_note(fig, solution)
-    fig.tight_layout(rect=(0, 0.02, 1, 1))
+    _titled(fig, solution, title, rect=(0, 0.02, 1, 1))
     written.append(path_prefix + "joint_angles.png")
     _save(fig, written[-1])
 
@@ -137,9 +138,7 @@ def time_histories(path_prefix, solution, title):
                          fontsize=10)
             ax.set_xlabel("t, s")
             ax.set_ylabel(unit)
-        fig.suptitle(title)
-        _failure_note(fig, solution)
-        fig.tight_layout(rect=(0, 0.03, 1, 1))
+        _titled(fig, solution, title)
         written.append(path_prefix + f"{name}.png")
         _save(fig, written[-1])
     written.append(body_wrench(path_prefix + "body_wrench.png", solution, title))
@@ -165,9 +164,7 @@ def body_wrench(path, solution, title):
         ax.set_title(f"the tail's {name} on the body, base axes", fontsize=10)
         ax.set_xlabel("t, s")
         ax.set_ylabel(unit)
-    fig.suptitle(title)
-    _failure_note(fig, solution)
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    _titled(fig, solution, title)
     return _save(fig, path)
 
 
@@ -202,9 +199,7 @@ def floating_body(path, solution, title):
         ax.set_title(f"floating body: {name}" if ax is angles else name, fontsize=10)
         ax.set_xlabel("t, s")
         ax.set_ylabel(unit)
-    fig.suptitle(title)
-    _failure_note(fig, solution)
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    _titled(fig, solution, title)
     return _save(fig, path)
 
 
@@ -303,9 +298,7 @@ def snapshots(path, solution, instants, title):
                       ha="center", color=FAILED_COLOUR)
             for a in tops:
                 a.axis("off")
-    fig.suptitle(title + f" ({LEGEND})", fontsize=9)
-    _failure_note(fig, solution)
-    fig.tight_layout(rect=(0, 0.02, 1, 0.97))
+    _titled(fig, solution, title + f" ({LEGEND})", rect=(0, 0.02, 1, 0.97), fontsize=9)
     return _save(fig, path)
 
 

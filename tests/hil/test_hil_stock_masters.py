@@ -12,55 +12,35 @@ import time
 import can
 import canopen
 import numpy as np
-import pytest
 from canopen import objectdictionary as od
 
 from usrt.control import ActuationModule, Phase
-from usrt.control.cia402 import EDS
 from usrt.control.streaming import StreamRun
 
 from helpers import RT_PRIORITY
 from hil_rig import smooth_move
 
 
-def test_canopen_basenode402_enables_a_simulated_drive_in_csp(served_module):
-    sim, bus = served_module
-    network = canopen.Network(bus)
-    network.notifier = can.Notifier(bus, network.listeners, 0.01)
-    node = canopen.BaseNode402(1, EDS)
-    network.add_node(node)
-    # the master's waits, from the module's SDO settings as the project's own bring-up takes them
-    # (canopen's defaults, 0.3 s an SDO and 0.4 s a state, are shorter than a busy machine may
-    # keep the drive's thread waiting): an SDO exchange with its retries, a state change two of
-    # them (the controlword written, the statusword read), the way to OPERATION ENABLED four
-    settings = ActuationModule().validate().can
-    node.sdo.RESPONSE_TIMEOUT, node.sdo.MAX_RETRIES = settings.sdo_timeout_s, settings.sdo_retries
-    exchange = settings.sdo_timeout_s * (settings.sdo_retries + 1)
-    node.TIMEOUT_SWITCH_STATE_SINGLE = node.TIMEOUT_SWITCH_OP_MODE = 2 * exchange
-    node.TIMEOUT_SWITCH_STATE_FINAL = 4 * node.TIMEOUT_SWITCH_STATE_SINGLE
-    try:
-        # commissioning by SDO: the PDOs off, so that controlword and statusword go by SDO
-        node.nmt.state = "PRE-OPERATIONAL"
-        node.tpdo.read()
-        node.rpdo.read()
-        node.tpdo[1].enabled = node.rpdo[1].enabled = False
-        node.tpdo.save()
-        node.rpdo.save()
-        node.setup_402_state_machine()
-        node.sdo[0x60C2][1].raw, node.sdo[0x60C2][2].raw = 10, -3  # 10 ms
-        node.op_mode = "CYCLIC SYNCHRONOUS POSITION"
-        network.sync.start(0.010)  # CSP enables only with SYNC at the interpolation period
-        node.state = "OPERATION ENABLED"
-        drive = sim.drives[1]
-        assert drive.sm.state == "OPERATION ENABLED" and drive.energised
-        assert node.op_mode == "CYCLIC SYNCHRONOUS POSITION" and drive.mode == 8
-        assert node.statusword & (1 << 12)  # CSP: the target position is followed
-        node.state = "SWITCH ON DISABLED"
-        assert drive.sm.state == "SWITCH ON DISABLED" and not drive.energised
-    finally:
-        network.sync.stop()
-        network.notifier.stop()
-        network.disconnect()
+def test_canopen_basenode402_enables_a_simulated_drive_in_csp(stock_master):
+    sim, node, network = stock_master
+    # commissioning by SDO: the PDOs off, so that controlword and statusword go by SDO
+    node.nmt.state = "PRE-OPERATIONAL"
+    node.tpdo.read()
+    node.rpdo.read()
+    node.tpdo[1].enabled = node.rpdo[1].enabled = False
+    node.tpdo.save()
+    node.rpdo.save()
+    node.setup_402_state_machine()
+    node.sdo[0x60C2][1].raw, node.sdo[0x60C2][2].raw = 10, -3  # 10 ms
+    node.op_mode = "CYCLIC SYNCHRONOUS POSITION"
+    network.sync.start(0.010)  # CSP enables only with SYNC at the interpolation period
+    node.state = "OPERATION ENABLED"
+    drive = sim.drives[1]
+    assert drive.sm.state == "OPERATION ENABLED" and drive.energised
+    assert node.op_mode == "CYCLIC SYNCHRONOUS POSITION" and drive.mode == 8
+    assert node.statusword & (1 << 12)  # CSP: the target position is followed
+    node.state = "SWITCH ON DISABLED"
+    assert drive.sm.state == "SWITCH ON DISABLED" and not drive.energised
 
 
 # --- a CiA 402 drive from the standard, not from this project --------------------------

@@ -9,7 +9,6 @@ import os
 import time
 
 import can
-import canopen
 import numpy as np
 import pytest
 
@@ -184,44 +183,35 @@ def test_a_dual_axis_node_numbers_its_velocity_rpdos_after_its_axes():
     assert 0x1403 not in od
 
 
-def test_a_stock_canopen_master_configures_rpdo2_from_the_eds(served_module):
-    sim, bus = served_module
-    network = canopen.Network(bus)
-    network.notifier = can.Notifier(bus, network.listeners, 0.01)
-    node = canopen.BaseNode402(1, EDS)
-    network.add_node(node)
+def test_a_stock_canopen_master_configures_rpdo2_from_the_eds(stock_master):
+    sim, node, network = stock_master
     drive = sim.drives[1]
-    try:
-        node.nmt.state = "PRE-OPERATIONAL"
-        node.tpdo.read()
-        node.rpdo.read()  # from the drive, by SDO
-        assert node.rpdo[2].cob_id == 0x301 and [(v.index, v.subindex) for v in node.rpdo[2].map] == [(0x60B1, 0)]
-        node.tpdo[1].enabled = node.rpdo[1].enabled = False  # controlword and statusword by SDO
-        node.rpdo[2].clear()
-        node.rpdo[2].add_variable(0x60B1)
-        node.rpdo[2].trans_type = 1
-        node.rpdo[2].enabled = True
-        node.tpdo.save()
-        node.rpdo.save()
-        assert node.sdo[0x1601][0].raw == 1 and node.sdo[0x1601][1].raw == 0x60B10020
-        assert node.sdo[0x1401][1].raw == 0x301
-        node.sdo[0x2101].raw = 0
-        node.setup_402_state_machine()
-        node.sdo[0x60C2][1].raw, node.sdo[0x60C2][2].raw = 10, -3
-        node.op_mode = "CYCLIC SYNCHRONOUS POSITION"
-        network.sync.start(0.010)
-        node.state = "OPERATION ENABLED"
-        node.nmt.state = "OPERATIONAL"
-        time.sleep(0.05)
-        node.rpdo[2]["Velocity offset"].raw = 2048  # counts/s: half a revolution a second
-        node.rpdo[2].transmit()
-        deadline = time.monotonic() + 2.0
-        while drive.velocity_offset == 0.0 and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert drive.velocity_offset == pytest.approx(2048 * 2 * math.pi / 4096)
-        node.state = "SWITCH ON DISABLED"
-        assert not drive.energised
-    finally:
-        network.sync.stop()
-        network.notifier.stop()
-        network.disconnect()
+    node.nmt.state = "PRE-OPERATIONAL"
+    node.tpdo.read()
+    node.rpdo.read()  # from the drive, by SDO
+    assert node.rpdo[2].cob_id == 0x301 and [(v.index, v.subindex) for v in node.rpdo[2].map] == [(0x60B1, 0)]
+    node.tpdo[1].enabled = node.rpdo[1].enabled = False  # controlword and statusword by SDO
+    node.rpdo[2].clear()
+    node.rpdo[2].add_variable(0x60B1)
+    node.rpdo[2].trans_type = 1
+    node.rpdo[2].enabled = True
+    node.tpdo.save()
+    node.rpdo.save()
+    assert node.sdo[0x1601][0].raw == 1 and node.sdo[0x1601][1].raw == 0x60B10020
+    assert node.sdo[0x1401][1].raw == 0x301
+    node.sdo[0x2101].raw = 0
+    node.setup_402_state_machine()
+    node.sdo[0x60C2][1].raw, node.sdo[0x60C2][2].raw = 10, -3
+    node.op_mode = "CYCLIC SYNCHRONOUS POSITION"
+    network.sync.start(0.010)
+    node.state = "OPERATION ENABLED"
+    node.nmt.state = "OPERATIONAL"
+    time.sleep(0.05)
+    node.rpdo[2]["Velocity offset"].raw = 2048  # counts/s: half a revolution a second
+    node.rpdo[2].transmit()
+    deadline = time.monotonic() + 2.0
+    while drive.velocity_offset == 0.0 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert drive.velocity_offset == pytest.approx(2048 * 2 * math.pi / 4096)
+    node.state = "SWITCH ON DISABLED"
+    assert not drive.energised
