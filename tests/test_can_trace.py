@@ -51,7 +51,10 @@ def test_a_lockstep_trace_replays_to_the_same_log(tmp_path, name, capsys):
 
 
 def test_a_real_time_trace_replays_to_the_same_log_but_the_times(tmp_path, capsys):
-    (tmp_path / "m.toml").write_text("[defaults]\nfollowing_error_limit = 5000\n")
+    # about the trace, not the host's timing: limits wide enough for a shared machine's stalls
+    # (a process held 110 ms is a SYNC loss at the default 100 ms)
+    (tmp_path / "m.toml").write_text("[defaults]\nfollowing_error_limit = 5000\n"
+                                     "[can]\nsync_loss_ms = 1000\ntpdo_timeout_cycles = 250\n")
     module = ["--module", str(tmp_path / "m.toml")]
     run = record(tmp_path, "trace.asc", "--realtime", *RT_ARGS, *module)
     code, out = replay(tmp_path, run / "trace.asc", *module)
