@@ -2,7 +2,9 @@
 // chord acceleration, the DAE Jacobian against finite differences, and energy in a passive
 // IDA run.
 #include <cmath>
+#include <string>
 
+#include "dae_checks.hpp"
 #include "fixture.hpp"
 #include "inertia_ad.hpp"
 #include "usrt/cable_acceleration.hpp"
@@ -181,22 +183,10 @@ TEST(Dynamics, JacobianMatchesFiniteDifferencesOfTheResidual) {
       VectorX y(n), yp(n);
       y << random_q(rng, nq, 0.8), random_q(rng, nq, 3.0), random_q(rng, 6, 5.0);
       yp << random_q(rng, nq, 3.0), random_q(rng, nq, 30.0), random_q(rng, 6, 1.0);
-      const double cj = 123.0;
-      MatrixX jac(n, n);
-      dae.jacobian(taut, y, yp, cj, jac);
-      auto F = [&](const VectorX& yy, const VectorX& ypp) {
-        VectorX out(n);
-        dae.residual(&targets, taut, yy, ypp, out);
-        return out;
-      };
-      const MatrixX dy = central_difference([&](const VectorX& x) { return F(x, yp); }, y);
-      const MatrixX dyp = central_difference([&](const VectorX& x) { return F(y, x); }, yp);
-      EXPECT_TRUE(near(jac, dy + cj * dyp, 1e-6)) << "taut " << taut[0] << "," << taut[1];
+      const std::string what = "taut " + std::to_string(taut[0]) + "," + std::to_string(taut[1]);
+      expect_jacobian_matches_differences(dae, targets, taut, y, yp, 123.0, what);
       // re-formed for another cj at the same state: the matrix jacobian() gives there
-      MatrixX reformed(n, n), direct(n, n);
-      dae.reform_jacobian(4.5e3, reformed);
-      dae.jacobian(taut, y, yp, 4.5e3, direct);
-      EXPECT_TRUE(near(reformed, direct, 1e-9)) << "taut " << taut[0] << "," << taut[1];
+      expect_reformed_jacobian_is_direct(dae, taut, y, yp, 4.5e3, what);
     }
   }
 }

@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "dae_checks.hpp"
 #include "fixture.hpp"
 #include "inertia_ad.hpp"
 #include "usrt/body_wrench.hpp"
@@ -35,22 +36,6 @@ Body robot_body() {
   b.com = Eigen::Vector3d(0.01, -0.005, -0.25);
   b.inertia << 0.067, 0.002, -0.001, 0.002, 0.058, 0.003, -0.001, 0.003, 0.018;
   return b;
-}
-
-// dF/dy + cj dF/dy' of the DAE at (y, y') against central differences of its residual
-void expect_jacobian_matches_differences(DaeModel& dae, const CableTargets& targets, const std::vector<int>& taut,
-                                         const VectorX& y, const VectorX& yp, double cj, const std::string& what) {
-  const int n = dae.size();
-  MatrixX jac(n, n);
-  dae.jacobian(taut, y, yp, cj, jac);
-  auto F = [&](const VectorX& yy, const VectorX& ypp) {
-    VectorX out(n);
-    dae.residual(&targets, taut, yy, ypp, out);
-    return out;
-  };
-  const MatrixX dy = central_difference([&](const VectorX& x) { return F(x, yp); }, y);
-  const MatrixX dyp = central_difference([&](const VectorX& x) { return F(y, x); }, yp);
-  EXPECT_TRUE(near(jac, dy + cj * dyp, 1e-6)) << what;
 }
 
 // y and y' of the tail with a body, at random, the quaternion near unit length
@@ -149,13 +134,10 @@ TEST(FloatingBody, JacobianWithABodyMatchesFiniteDifferences) {
     for (int trial = 0; trial < 3; ++trial) {
       VectorX y, yp;
       random_body_state(rng, dae, y, yp);
-      expect_jacobian_matches_differences(dae, targets, taut, y, yp, 250.0,
-                                          "taut " + std::to_string(taut[0]) + "," + std::to_string(taut[1]) +
-                                              ", trial " + std::to_string(trial));
-      MatrixX reformed(n, n), direct(n, n);
-      dae.reform_jacobian(3.1e3, reformed);
-      dae.jacobian(taut, y, yp, 3.1e3, direct);
-      EXPECT_TRUE(near(reformed, direct, 1e-9));
+      const std::string what = "taut " + std::to_string(taut[0]) + "," + std::to_string(taut[1]) + ", trial " +
+                               std::to_string(trial);
+      expect_jacobian_matches_differences(dae, targets, taut, y, yp, 250.0, what);
+      expect_reformed_jacobian_is_direct(dae, taut, y, yp, 3.1e3, what);
     }
   }
 }
