@@ -1,11 +1,9 @@
 """What ``usrt-envelope`` and ``usrt-sweep`` share: the options that say where the runs go
-(:mod:`usrt.fan_out`), the table ``--out`` names, the error line, and SIGINT/SIGTERM as a
-stop that keeps the finished rows (both write them as they complete)."""
+(:mod:`usrt.fan_out`), the table ``--out`` names and the error line. Both write their rows
+as they complete, so a stop by SIGINT or SIGTERM (:mod:`usrt.stop_signals`) keeps them."""
 
 import os
-import signal
 import sys
-import threading
 
 from usrt.errors import InputError
 from usrt.result_table import FORMATS, table_file, table_format
@@ -43,27 +41,3 @@ def checked_table(out, default_name):
 def fail(prog, message):
     print(f"{prog}: error: {message}", file=sys.stderr)
     return 2
-
-
-class _Terminated(Exception):
-    pass
-
-
-def _terminate(signum, frame):
-    raise _Terminated()
-
-
-def run_stoppable(prog, body, where):
-    """body() with SIGTERM unwinding like Ctrl-C; either one ends it with one line naming
-    ``where`` the finished rows are, and 128 + the signal's number."""
-    main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _terminate) if main else None
-    try:
-        return body()
-    except (KeyboardInterrupt, _Terminated) as e:
-        signum = signal.SIGINT if isinstance(e, KeyboardInterrupt) else signal.SIGTERM
-        print(f"{prog}: {signal.Signals(signum).name}: stopped; the finished rows are in {where}", file=sys.stderr)
-        return 128 + signum
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)

@@ -34,6 +34,7 @@ from usrt.csv_table import DEFAULT_DIGITS
 from usrt.errors import InputError, Interrupted
 from usrt.run_trajectory import ANGLE_ERROR_WARNING, SPRING_CHOICES, actuation_module, parameters, run
 from usrt.solution import MODELS
+from usrt.stop_signals import run_stoppable
 from usrt.trajectory_file import read_trajectory
 
 PROG = "usrt-run"
@@ -509,32 +510,9 @@ def interrupted_line(received, failure, out, files):
             + shown[-1] + f" in {out}")
 
 
-class _Terminated(BaseException):
-    """SIGTERM outside a CAN run: unwinds like Ctrl-C, so that no staging folder is left."""
-
-
-def _terminate(signum, frame):
-    raise _Terminated()
-
-
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    previous = signal.signal(signal.SIGTERM, _terminate) if _main_thread() else None
-    try:
-        return _main(args, argv)
-    except (KeyboardInterrupt, _Terminated) as e:
-        signum = signal.SIGINT if isinstance(e, KeyboardInterrupt) else signal.SIGTERM
-        print(f"{PROG}: {signal.Signals(signum).name}: stopped; the output folder is as it was", file=sys.stderr)
-        return 128 + signum
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
-
-
-def _main_thread():
-    import threading
-
-    return threading.current_thread() is threading.main_thread()
+    return run_stoppable(PROG, lambda: _main(args, argv), "the output folder is as it was")
 
 
 def _main(args, argv):

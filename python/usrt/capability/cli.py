@@ -18,10 +18,11 @@ import sys
 import numpy as np
 
 from usrt.atomic_files import write_json
-from usrt.batch_cli import add_fan_out_arguments, check_fan_out, checked_table, fail, run_stoppable
+from usrt.batch_cli import add_fan_out_arguments, check_fan_out, checked_table, fail
 from usrt.capability import envelope_search, sinusoid
 from usrt.errors import InputError, SolverError
 from usrt.result_table import ResultTable, table_file
+from usrt.stop_signals import run_stoppable
 
 PROG = "usrt-envelope"
 CSV = "envelope.csv"   # with envelope.json and envelope.png beside it
@@ -105,7 +106,7 @@ def linear_summary(tail, frequencies, directions_deg):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    return run_stoppable(PROG, lambda: _main(args, argv), table_file(args.out, CSV))
+    return run_stoppable(PROG, lambda: _main(args, argv), f"the finished rows are in {table_file(args.out, CSV)}")
 
 
 def _main(args, argv):

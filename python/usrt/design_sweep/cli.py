@@ -12,11 +12,12 @@ import argparse
 import os
 import sys
 
-from usrt.batch_cli import add_fan_out_arguments, check_fan_out, checked_table, fail, run_stoppable
+from usrt.batch_cli import add_fan_out_arguments, check_fan_out, checked_table, fail
 from usrt.design_sweep.design_file import load_design
 from usrt.design_sweep.sweep import RESULTS_CSV, sweep
 from usrt.errors import InputError
 from usrt.result_table import table_file
+from usrt.stop_signals import run_stoppable
 
 PROG = "usrt-sweep"
 
@@ -39,7 +40,7 @@ def build_parser():
 def main(argv=None):
     args = build_parser().parse_args(argv)
     out = args.out or os.path.join("usrt-out", os.path.splitext(os.path.basename(args.design))[0])
-    return run_stoppable(PROG, lambda: _main(args, out), table_file(out, RESULTS_CSV))
+    return run_stoppable(PROG, lambda: _main(args, out), f"the finished rows are in {table_file(out, RESULTS_CSV)}")
 
 
 def _main(args, out):
