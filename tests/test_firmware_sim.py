@@ -264,6 +264,10 @@ def test_a_late_sync_and_its_burst_keep_the_drive_synchronised(drive_and_ear):
         syncs(d, early, 1)
         syncs(d, 0.004, 2)
     assert d.sm.statusword() & cia402.SW_FOLLOWS_TARGET
+    for _ in range(4):  # a stalled host: every interval off, early and late, the period kept on average
+        syncs(d, 0.0035, 1)
+        syncs(d, 0.0045, 1)
+    assert d.sm.statusword() & cia402.SW_FOLLOWS_TARGET
     syncs(d, 0.002, 8)  # every interval off: the period has changed
     assert not d.sm.statusword() & (cia402.SW_SYNCHRONISED | cia402.SW_FOLLOWS_TARGET)
 
