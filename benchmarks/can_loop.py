@@ -2,28 +2,31 @@
 drives of firmware_sim on python-can's virtual bus.
 
 * lockstep: cycles per second of CPU time over a streamed move (bring-up excluded),
-  against the floor measured just before and after each repeat: the same 13 frames a
-  cycle (six RPDOs, a SYNC, six TPDOs) sent and received on the bare virtual bus, no
-  CANopen and no drives; the median of the repeats' ratios (CPU time, since both are one
-  thread and the machine is shared: the wall clock would measure the neighbours);
+  against the floor measured just before and after each repeat: the frames the loop
+  moves a cycle -- its RPDOs (six of controlword, target and torque offset, six of the
+  velocity offset), a SYNC, six TPDOs: 19, counted from the controller's drives -- sent
+  and received on the bare virtual bus, no CANopen and no drives; the median of the
+  repeats' ratios (CPU time, since both are one thread and the machine is shared: the
+  wall clock would measure the neighbours);
 * closed loop: the reference sweep (static plan) through the tail itself on elastic
   cables (firmware_sim.TailPlant), lockstep at 250 Hz: times faster than real time, on
   the loop's CPU time (one thread, the plant's IDA in it: the goal's figure, which the
   neighbours on a shared machine do not move) and on the wall clock, the plant's share of
   the wall time and its IDA steps a cycle;
 * wall clock, the SYNC from python-can's periodic sending: 250 Hz idle and with one core
-  kept busy by another process, and 500 Hz idle (which needs the bus-load limit raised to
-  90 %: six drives at 500 Hz load 1 Mbit/s to 84 %), with SCHED_FIFO when this process
-  may have it (and 250 Hz idle without, for comparison): the RPDO windows missed (all
-  drives' over all their windows, and the worst drive's), slots skipped, the SYNC's
-  jitter (|interval - period|), the loop's wake-up latency and work, p50/p99/max, and the
-  work's parts; against the floor measured in the same run: a loop that only sleeps to
+  kept busy by another process, and idle at the fastest whole rate the bus carries under a
+  90 % load limit (six drives with their velocity-offset RPDOs: 399 Hz on 1 Mbit/s), with
+  SCHED_FIFO when this process may have it (and 250 Hz idle without, for comparison):
+  the RPDO windows missed (all drives' over all their windows, and the worst drive's),
+  slots skipped, the SYNC's jitter (|interval - period|), the loop's wake-up latency and
+  work, p50/p99/max, and the work's parts; against the floor measured in the same run: a loop that only sleeps to
   the same deadlines, and how often it wakes too late to leave the median cycle its work.
 """
 
 import argparse
 import cProfile
 import json
+import math
 import os
 import platform
 import pstats
@@ -80,12 +83,21 @@ WHERE = (("the virtual bus (python-can)", ("can/interfaces/virtual", "can/bus.py
 
 
 def time_split(profile):
+    """The share of each part of WHERE; a built-in's time (a lock, dict.get, struct) goes
+    to the Python functions that called it, by what each call cost."""
     stats = pstats.Stats(profile)
     split = dict.fromkeys([name for name, _ in WHERE], 0.0)
-    for (path, _, _), (_, _, own, _, _) in stats.stats.items():
+
+    def part(path):
         path = path.replace(os.sep, "/")
-        name = next(name for name, parts in WHERE if any(p in path for p in parts))
-        split[name] += own
+        return next(name for name, parts in WHERE if any(p in path for p in parts))
+
+    for (path, _, _), (_, _, own, _, callers) in stats.stats.items():
+        if path == "~" and callers:
+            for (caller, _, _), (_, _, t, _) in callers.items():
+                split[part(caller)] += t
+        else:
+            split[part(path)] += own
     total = sum(split.values())
     return {name: v / total for name, v in split.items()}
 
@@ -104,6 +116,9 @@ def timer_floor(period, budget, seconds, priority):
     return {"late_percent": 100 * float((late > budget).mean()),
             "latency_us": {k: 1e6 * float(np.percentile(late, q)) for k, q in (("p50", 50), ("p99", 99))} |
             {"max": 1e6 * float(late.max())}}
+
+
+FAST_LIMIT = 0.90  # the bus-load limit of the fastest wall-clock run
 
 
 def busy_core():
@@ -137,7 +152,17 @@ def wall_clock(hz, seconds, limit, priority, busy):
             "cycle_offset_us": t["cycle_offset_us"], "timer_floor": floor, "bus_load_limit": limit}
 
 
-def bare_bus_cycles_per_s(cycles=3000):
+def frames_per_cycle(controller):
+    """What the lockstep loop moves a cycle: the master's frames (each drive's RPDO, its
+    velocity offset's RPDO if it streams one, the SYNC) and the drives' TPDOs."""
+    drives = controller.drives
+    return len(drives) + sum(d.velocity_msg is not None for d in drives) + 1, len(drives)
+
+
+def bare_bus_cycles_per_s(frames, cycles=3000):
+    """The floor: ``frames`` = (master's, drives') sent and received a cycle on the bare
+    virtual bus, the master's before the drives' as in the loop."""
+    master, drives = frames
     a = can.Bus(interface="virtual", channel="usrt-bench-floor")
     b = can.Bus(interface="virtual", channel="usrt-bench-floor")
     msg = can.Message(arbitration_id=0x201, data=bytes(8), is_extended_id=False)
@@ -145,11 +170,11 @@ def bare_bus_cycles_per_s(cycles=3000):
     try:
         t0 = time.process_time()
         for _ in range(cycles):
-            for _ in range(7):
+            for _ in range(master):
                 a.send(msg)
             while b.recv(0) is not None:
                 pass
-            for _ in range(6):
+            for _ in range(drives):
                 b.send(msg)
             while a.recv(0) is not None:
                 pass
@@ -163,7 +188,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--realtime-seconds", type=float, default=20.0, help="length of each 250 Hz wall-clock run")
-    ap.add_argument("--fast-seconds", type=float, default=10.0, help="length of the 500 Hz wall-clock run")
+    ap.add_argument("--fast-seconds", type=float, default=10.0, help="length of the fastest wall-clock run")
     ap.add_argument("--rt-priority", type=int, default=50, help="SCHED_FIFO priority of the wall-clock runs, when "
                     "permitted (default 50)")
     ap.add_argument("--json", action="store_true")
@@ -172,11 +197,15 @@ def main():
 
     module = ActuationModule().validate()
     sp = move(module, 10.0)
+    warm_up = stream(module, sp, False, "usrt-bench-warm-up").controller
+    frames = frames_per_cycle(warm_up)
+    # the fastest wall-clock run: the fastest whole rate the bus carries, as the controller counts its load
+    fastest = float(math.floor(warm_up.load.max_rate_hz(FAST_LIMIT)))
     rates, floors, ratios = [], [], []
     for k in range(args.repeats):
-        before = bare_bus_cycles_per_s()
+        before = bare_bus_cycles_per_s(frames)
         r = stream(module, sp, False, f"usrt-bench-{k}")
-        floor = 0.5 * (before + bare_bus_cycles_per_s())
+        floor = 0.5 * (before + bare_bus_cycles_per_s(frames))
         rates.append(r.cycles / r.cpu_s)
         floors.append(floor)
         ratios.append(rates[-1] / floor)
@@ -184,6 +213,7 @@ def main():
     profile = cProfile.Profile()
     stream(module, sp, False, "usrt-bench-profile", profile=profile)
     report["lockstep"] = {"cycles": r.cycles, "cycles_per_s_median": lockstep, "x_real_time_at_250Hz": lockstep / 250,
+                          "frames_per_cycle": {"master": frames[0], "drives": frames[1]},
                           "bare_bus_cycles_per_s": statistics.median(floors),
                           "fraction_of_bare_bus": statistics.median(ratios),
                           "fraction_of_bare_bus_range": [min(ratios), max(ratios)],
@@ -219,7 +249,7 @@ def main():
         report["rt_priority_refused"] = str(e)
     runs = [(250.0, args.realtime_seconds, 0.70, priority, False, 0.1), (250.0, args.realtime_seconds, 0.70, priority,
                                                                           True, 1.0),
-            (500.0, args.fast_seconds, 0.90, priority, False, 1.0)]
+            (fastest, args.fast_seconds, FAST_LIMIT, priority, False, 1.0)]
     if priority is not None:
         runs.append((250.0, args.realtime_seconds, 0.70, None, False, None))
     report["wall_clock"] = []
@@ -235,7 +265,8 @@ def main():
     ls = report["lockstep"]
     lo, hi = ls["fraction_of_bare_bus_range"]
     print(f"  lockstep, six drives: {ls['cycles_per_s_median']:.0f} cycles per CPU second, median of {args.repeats} "
-          f"({ls['x_real_time_at_250Hz']:.1f}x real time at 250 Hz); the bare virtual bus moving the same 13 frames: "
+          f"({ls['x_real_time_at_250Hz']:.1f}x real time at 250 Hz); the bare virtual bus moving the same "
+          f"{sum(frames)} frames ({frames[0]} from the master, RPDOs and SYNC, {frames[1]} TPDOs): "
           f"{ls['bare_bus_cycles_per_s']:.0f}; the loop runs at {100 * ls['fraction_of_bare_bus']:.0f} % of it "
           f"(repeats {100 * lo:.0f}-{100 * hi:.0f} %; goal >= {100 * ls['goal_fraction_of_bare_bus']:.0f} %)")
     cl = report["closed_loop"]
