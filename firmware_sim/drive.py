@@ -177,9 +177,9 @@ class SimulatedDrive:
         # lets go only when none of it is and its mean interval is not the period either (a
         # wrong period, not a late SYNC and the burst after it, nor a stalled host's jitter)
         if self.sm.synchronised:
-            mean = sum(self._intervals) / len(self._intervals)
-            self.sm.synchronised = self._on_time_count > 0 or len(window) < SYNC_WINDOW or \
-                abs(mean - period) <= SYNC_TOLERANCE * period
+            if self._on_time_count == 0 and len(window) == SYNC_WINDOW:
+                mean = sum(self._intervals) / SYNC_WINDOW
+                self.sm.synchronised = abs(mean - period) <= SYNC_TOLERANCE * period
         else:
             median = self.measured_sync_period() if len(window) == SYNC_WINDOW else None
             self.sm.synchronised = self._on_time_count > SYNC_WINDOW // 2 or (
