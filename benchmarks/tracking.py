@@ -37,7 +37,8 @@ import numpy as np
 
 import usrt
 from usrt.control import ActuationModule, CableElasticity, ControlSettings, ShapeEstimator, ShapeFeedback
-from usrt.control.body_moment import body_moment, body_moment_setpoints, segment_angles_to_q, tracking_error
+from usrt.control.body_moment import body_moment, body_moment_setpoints, tracking_error
+from usrt.control.moment_plan import segment_angles_to_q
 from usrt.control.streaming import StreamRun
 from usrt.control.tracking import prepare_tracking
 

@@ -10,6 +10,10 @@
 * hysteresis.csv -- a bend and return: theta_i = 5 deg + 15 deg sin^2(pi t / 1 s), the
   cables pulled in and then paid out through the same shapes; with cable friction
   (mu_cable > 0) the motor tensions loop against the displacements (README, cable friction).
+* yaw_turn_moment.csv -- a body-moment target for usrt-body-moment: a yaw-turn moment Mx
+  (about the up axis) of 0.3 N m at 1 Hz, two periods after 0.25 s at rest, eased in over
+  the first by a quintic smoothstep (the envelope: 1.68-2.37 N m of oscillating moment is
+  feasible at 1 Hz).
 """
 
 import os
@@ -30,6 +34,7 @@ def write(name, t, phi, theta, comment):
 
 
 def main():
+    write_yaw_turn_moment()
     t = np.linspace(0.0, 0.5, 501)
     theta = np.repeat((np.radians(15.0) * np.cos(np.pi * t / 0.5))[:, None], N, axis=1)
     write("sweep.csv", t, np.zeros_like(theta), theta,
@@ -58,6 +63,17 @@ def main():
     theta = np.repeat((np.radians(5.0) + np.radians(15.0) * np.sin(np.pi * t) ** 2)[:, None], N, axis=1)
     write("hysteresis.csv", t, np.zeros_like(theta), theta,
           "bend and return: theta_i = 5 deg + 15 deg sin^2(pi t / 1 s), 1 kHz (cable friction's hysteresis)")
+
+
+def write_yaw_turn_moment():
+    f, amplitude = 1.0, 0.3
+    t = np.round(np.arange(0.0, 2.5 + 1e-9, 0.01), 3)
+    s = np.clip((t - 0.25) * f, 0, 1)
+    m = amplitude * s ** 3 * (10 - 15 * s + 6 * s * s) * np.sin(2 * np.pi * f * np.maximum(t - 0.25, 0))
+    with open(os.path.join(HERE, "yaw_turn_moment.csv"), "w") as out:
+        out.write("# a yaw-turn moment on the body: Mx (about the up axis), 0.3 N m at 1 Hz, eased in over its "
+                  "first period\n# units: s,N m\nt,Mx\n")
+        out.writelines(f"{a:g},{b:.6f}\n" for a, b in zip(t, m))
 
 
 if __name__ == "__main__":

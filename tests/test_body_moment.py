@@ -1,23 +1,27 @@
-"""Body-moment tracking: a target built from a known motion's own body moment (from its
-momentum, written out in the test from the kinematics) is planned back within a few per
-cent, and tracked through the plant -- the drives and the tail on elastic cables -- within
-what the model predicts plus the drives' lag."""
+"""Body-moment tracking: a roll-rejection moment (Mz at 1 Hz, inside the envelope) planned on
+the dynamic model is reproduced by an independent run -- the cables' commands re-simulated
+at tighter tolerances, its moment from the momentum balance written out in the test from
+the kinematics -- and tracked through the plant; a target beyond the envelope is reported
+with the limits it reaches, not planned silently."""
+
+import json
 
 import numpy as np
 import pytest
 
 import usrt
-from usrt.control import ActuationModule
-from usrt.control.body_moment import (body_moment, body_moment_setpoints, plan_body_moment, read_body_moment,
-                                      rms_norm, segment_angles_to_q, tracking_error)
-from usrt.control.streaming import StreamRun
+from usrt.body_moment_cli import main as body_moment_main
+from usrt.control import ActuationModule, plan_moment
+from usrt.control.body_moment import (body_moment, body_moment_setpoints, closed_loop, read_body_moment,
+                                      tracking_error)
+from usrt.control.moment_plan import rms_norm, segment_angles_to_q
 from usrt.errors import InputError
 
 from momentum import tail_momentum
 
-SECONDS = 1.2
 STIFFNESS, DAMPING = 2.0e4, 50.0
 G = np.array([-9.81, 0.0, 0.0])
+PERIOD = 0.004
 
 
 @pytest.fixture(scope="module")
@@ -25,15 +29,19 @@ def tail():
     return usrt.Tail(usrt.Parameters())
 
 
-def known_motion(tail, t):
-    """Each segment, bent in theta (never straight: the taut sets hold), swung out and back
-    (1 - cos) by its own phi and theta amplitudes: (q, v) in closed form."""
-    bias = np.radians([0.0, 0.0, 8.0, 8.0])       # phi_1, phi_2, theta_1, theta_2
-    amplitude = np.radians([8.0, -5.0, -4.0, 5.0])
-    w = 2 * np.pi / SECONDS
-    b, b_dot = 0.5 * (1 - np.cos(w * t)), 0.5 * w * np.sin(w * t)
-    return segment_angles_to_q(tail, bias + b[:, None] * amplitude), \
-        segment_angles_to_q(tail, b_dot[:, None] * amplitude)
+@pytest.fixture(scope="module")
+def module():
+    return ActuationModule().validate()
+
+
+def roll_target(amplitude, f=1.0, rest_s=0.2):
+    """Mz, ``amplitude`` N m at ``f`` Hz for one period after ``rest_s`` at rest, eased in by
+    a quintic smoothstep over it; the other components free (NaN)."""
+    t = np.arange(0.0, rest_s + 1.0 / f + 1e-9, PERIOD)
+    s = np.clip((t - rest_s) * f, 0, 1)
+    target = np.full((len(t), 3), np.nan)
+    target[:, 2] = amplitude * s ** 3 * (10 - 15 * s + 6 * s * s) * np.sin(2 * np.pi * f * np.maximum(t - rest_s, 0))
+    return t, target
 
 
 def moment_from_momentum(tail, t, q, v):
@@ -46,79 +54,112 @@ def moment_from_momentum(tail, t, q, v):
 
 
 @pytest.fixture(scope="module")
-def target(tail):
-    t = np.arange(0.0, SECONDS + 1e-9, 0.004)
-    q, v = known_motion(tail, t)
-    return t, moment_from_momentum(tail, t, q, v), q
+def feasible(tail, module):
+    t, target = roll_target(0.3)
+    return t, target, body_moment_setpoints(tail, module, t, target, STIFFNESS, components=(2,), damping=DAMPING,
+                                            max_iterations=8)
 
 
-def test_the_body_moment_is_the_engines_of_the_motion(tail, target):
-    t, M, q = target
+def test_a_feasible_target_is_reproduced_by_an_independent_run(tail, feasible):
+    t, target, tracking = feasible
+    plan = tracking.plan
+    assert plan.components == (2,) and not plan.binding, [str(b) for b in plan.binding]
+    assert plan.relative_error < 0.03, plan.status
+    # the planned cables (not the planner's joint-angle trajectory) at 100x tighter tolerances
+    res = tail.simulate(usrt.Trajectory(plan.t, delta_des=plan.delta), plan.t,
+                        options=usrt.SimulationOptions(rtol=1e-8, atol=1e-10))
+    again = moment_from_momentum(tail, plan.t, np.asarray(res.q), np.asarray(res.v))
     inner = slice(2, -2)  # the ends' one-sided differences
+    error = rms_norm(again[inner, 2:] - target[inner, 2:]) / rms_norm(target[inner, 2:])
+    assert error < 0.05, error
+    # the plan stays at rest until the target moves: the weight's moment of its start
+    start = plan.t < 0.1
+    np.testing.assert_allclose(again[2:np.count_nonzero(start), 2], 0.0, atol=0.02 * np.abs(target[:, 2]).max())
+
+
+def test_the_elastic_model_and_the_closed_loop_track_it(tail, module, feasible):
+    t, target, tracking = feasible
+    assert tracking.model_error < 0.10
+    loop = closed_loop(tail, module, tracking, STIFFNESS, DAMPING, channel="usrt-test-body-moment")
+    assert loop.fault is None, loop.fault
+    assert loop.relative_error < 0.10, loop.relative_error
+    # the plant's moment, recomputed from its own angles alone, agrees with the run's figure
+    error, _ = tracking_error(t, target, loop.t, loop.moment, (2,))
+    assert error == pytest.approx(loop.rms_error)
+
+
+def test_an_infeasible_target_is_flagged_not_clipped(tail, module):
+    # 3 N m of roll at 1 Hz: beyond the envelope's 1.7-2.4 N m of oscillating moment there
+    t, target = roll_target(3.0)
+    plan = plan_moment(tail, t, target, (2,), module=module, max_iterations=4)
+    assert plan.relative_error > 0.2
+    assert not plan.feasible()
+    assert {b.kind for b in plan.binding} & {"stop", "bound"}, [str(b) for b in plan.binding]
+    # the moment reported is the dynamic model's of what is commanded, not the target clipped
+    res = tail.simulate(usrt.Trajectory(plan.t, q_des=plan.q_des), plan.t)
+    np.testing.assert_allclose(plan.moment, res.body_wrench[:, 3:], atol=1e-6)
+
+
+def test_the_body_moment_is_the_momentum_balance(tail):
+    t = np.arange(0.0, 1.0 + 1e-9, PERIOD)
+    w = 2 * np.pi
+    angles = np.radians([8.0, 8.0, 0.0, 0.0]) + np.outer(0.5 * (1 - np.cos(w * t)), np.radians([3.0, -2.0, 6.0, 5.0]))
+    rates = np.outer(0.5 * w * np.sin(w * t), np.radians([3.0, -2.0, 6.0, 5.0]))
+    q, v = segment_angles_to_q(tail, angles), segment_angles_to_q(tail, rates)
+    M = moment_from_momentum(tail, t, q, v)
+    inner = slice(2, -2)
     np.testing.assert_allclose(body_moment(tail, t, q)[inner], M[inner], atol=2e-3 * np.abs(M).max())
-
-
-def test_a_feasible_target_is_planned_back(tail, target):
-    t, M, _ = target
-    plan = plan_body_moment(tail, t, M, knot_s=0.1)
-    straight = tail.body_wrench(np.zeros(tail.nq))[3:]
-    assert rms_norm(M - straight) > 0.15 * rms_norm(M)  # the motion moves the moment, not only the weight does
-    assert plan.converged and plan.relative_error < 0.02, plan.status
-    # against what the bend adds to the straight tail's weight, too
-    assert plan.rms_error < 0.05 * rms_norm(M - straight)
-    # the plan's moment is the engine's of the plan's motion
-    np.testing.assert_allclose(plan.moment, tail.body_wrench(plan.q, plan.v, plan.a)[:, 3:], atol=1e-12)
-    assert np.abs(plan.q).max() <= tail.params.beta_lim
-
-
-def test_an_infeasible_target_is_reported_not_planned(tail, target):
-    t, M, _ = target
-    plan = plan_body_moment(tail, t, 20 * M, knot_s=0.1)  # twenty times: the stops end it
-    assert plan.relative_error > 0.3
-    assert np.abs(plan.q).max() <= tail.params.beta_lim + 1e-12
-
-
-def test_the_target_is_tracked_through_the_plant(tail, target):
-    t, M, _ = target
-    module = ActuationModule().validate()
-    tracking = body_moment_setpoints(tail, module, t, M, STIFFNESS, DAMPING, knot_s=0.1)
-    assert tracking.model_error < 0.12
-    run = StreamRun(module, tracking.setpoints, {"interface": "virtual", "channel": "usrt-test-body-moment"},
-                    sim=True, plant=dict(tail=tail, stiffness=STIFFNESS, damping=DAMPING))
-    try:
-        report = run.run()
-        pt, pq, pv = np.array(run.plant.t), np.array(run.plant.q), np.array(run.plant.v)
-        reached = run.stream_reached()
-    finally:
-        run.close()
-    assert report.fault is None, report.fault
-    achieved = tail.body_wrench(pq, pv, np.gradient(pv, pt, axis=0))[:, 3:]
-    _, relative = tracking_error(t, M, pt - reached + t[0], achieved)
-    # the drives add their lag to the model's: a CSP drive is a cycle behind its target and
-    # its position loop (its bandwidth f) about 1 / (2 pi f) behind that
-    period = 1.0 / module.can.rate_hz
-    lag = period + 1.0 / (2 * np.pi * firmware_bandwidth())
-    late = np.stack([np.interp(t - lag, t, M[:, i]) for i in range(3)], axis=1)
-    lag_error = rms_norm((late - M)[t >= lag]) / rms_norm(M)
-    assert relative <= tracking.model_error + lag_error, (relative, tracking.model_error, lag_error)
-
-
-def firmware_bandwidth():
-    from usrt.control.motor_model import MotorModel
-    return MotorModel().bandwidth_hz
 
 
 def test_a_target_file_is_read_and_its_faults_named(tmp_path):
     path = tmp_path / "target.csv"
+    path.write_text("# units: s,N m,N m\nt,Mx,Mz\n0,0,1\n0.1,0,1.1\n0.2,0,1.2\n0.3,0,1.1\n")
+    t, M, components = read_body_moment(path)
+    assert t.tolist() == [0, 0.1, 0.2, 0.3] and M[:, 2].tolist() == [1, 1.1, 1.2, 1.1] and components == (0, 2)
+    assert np.isnan(M[:, 1]).all()
     path.write_text("t,Mb_x,Mb_y,Mb_z\n0,0,1,0\n0.1,0,1.1,0\n0.2,0,1.2,0\n0.3,0,1.1,0\n")
-    t, M = read_body_moment(path)
-    assert t.tolist() == [0, 0.1, 0.2, 0.3] and M[:, 1].tolist() == [1, 1.1, 1.2, 1.1]
-    path.write_text("t,Mb_x,Mb_y\n0,0,1\n")
-    with pytest.raises(InputError, match="no column Mb_z"):
-        read_body_moment(path)
-    path.write_text("t,Mb_x,Mb_y,Mb_z\n0,0,1,0\n0.1,0,,0\n0.2,0,1.2,0\n0.3,0,1.1,0\n")
-    with pytest.raises(InputError, match="row 2: Mb is empty"):
-        read_body_moment(path)
-    path.write_text("t,Mb_x,Mb_y,Mb_z\n0,0,1,0\n0.2,0,1,0\n0.1,0,1.2,0\n0.3,0,1.1,0\n")
-    with pytest.raises(InputError, match="row 3: t = 0.1 does not increase"):
-        read_body_moment(path)
+    assert read_body_moment(path)[2] == (0, 1, 2)
+    for text, message in (
+            ("t,Fx\n0,1\n", "no moment column"),
+            ("t,Mx,Mq\n0,0,1\n", "column Mq"),
+            ("t,Mx,Mb_x\n0,0,1\n", "both Mx and Mb_x"),
+            ("# units: s,N\nt,Mx\n0,0\n0.1,0\n0.2,0\n0.3,0\n", "column Mx in 'N'"),
+            ("t,Mx\n0,0\n0.1,\n0.2,1\n0.3,0\n", "row 2: Mx is empty"),
+            ("t,Mx\n0,0\n0.1,x\n0.2,1\n0.3,0\n", "column Mx, row 2: 'x' is not a number"),
+            ("t,Mx\n0,0\n0.2,0\n0.1,1\n0.3,0\n", "row 3: t = 0.1 does not increase"),
+            ("t,Mx\n0,0\n0.1,0\n", "2 rows")):
+        path.write_text(text)
+        with pytest.raises(InputError, match=message):
+            read_body_moment(path)
+
+
+@pytest.mark.parametrize("text, argv, message", [
+    ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,x\n", [], "column Mx, row 4"),
+    ("t,My\n0,0\n0.1,0\n0.2,0\n0.1,0\n", [], "row 4: t = 0.1"),
+    ("t,Mx\n0,0\n0.004,0\n0.008,0\n0.010,0\n", [], "under four cycles"),
+    ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--knot-s", "0"], "--knot-s 0.0"),
+    ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--tolerance", "nan"], "--tolerance nan"),
+])
+def test_the_cli_refuses_bad_input_and_writes_nothing(tmp_path, capsys, text, argv, message):
+    path = tmp_path / "m.csv"
+    path.write_text(text)
+    out = tmp_path / "out"
+    assert body_moment_main([str(path), "--out", str(out), "--quiet"] + argv) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_the_cli_plans_and_flags_an_infeasible_target(tmp_path, capsys):
+    t, target = roll_target(3.0, f=2.0, rest_s=0.1)
+    path = tmp_path / "roll.csv"
+    path.write_text("t,Mz\n" + "".join(f"{a:g},{b:.6f}\n" for a, b in zip(t[::5], target[::5, 2])))
+    out = tmp_path / "out"
+    assert body_moment_main([str(path), "--out", str(out), "--quiet", "--iterations", "2"]) == 1
+    assert "not tracked" in capsys.readouterr().err
+    summary = json.loads((out / "summary.json").read_text())
+    assert not summary["tracked"] and summary["plan"]["relative_error"] > 0.1 and summary["reasons"]
+    header = (out / "moment.csv").read_text().splitlines()[1].split(",")
+    assert header[:3] == ["t", "Mz_target", "Mx_plan"]
+    assert (out / "trajectory.csv").exists()
+    # the planned trajectory is a trajectory file usrt.run reads
+    assert usrt.run(str(out / "trajectory.csv"), model="kinematic").solved.all()

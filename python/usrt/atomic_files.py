@@ -43,6 +43,7 @@ def write_json(path, obj):
 
 # what usrt-run may leave in an output folder: a folder holding anything else is not one
 OUTPUT_NAMES = ("solution.csv", "setpoints.csv", "summary.json", "can_log.csv", "can_log.partial.csv", "plant.csv",
+                "trajectory.csv", "moment.csv",
                 "tail.xml")
 OUTPUT_SUFFIXES = (".png", ".gif")
 

@@ -19,15 +19,10 @@ def bend_angles(q, n_links):
     return np.arccos(np.clip(np.cos(q[:, :n_links]) * np.cos(q[:, n_links:]), -1.0, 1.0))
 
 
-def usage(module, beta_lim, delta, delta_rate, delta_acc, motor_T, q):
-    """Per constraint, ``{"fraction": largest value / limit, "motor": its motor's name or
-    the joint "joint N", "value": the value, "limit": the limit, "unit"}``.
-
-    delta, delta_rate, delta_acc: the commanded cable displacements (m) and their rates
-    (m/s, m/s^2), motor_T the tensions the motors pull (N: the tie-off tensions through the
-    routing holes' friction, a run's ``motor_tensions``), all (samples, 3, n_segments); q
-    (samples, nq) the achieved joint angles.
-    """
+def motor_fractions(module, delta, delta_rate, delta_acc, motor_T):
+    """Per motor constraint (torque, speed, acceleration, position), ``(fractions (samples,
+    motors), values (samples, motors), limits (motors,), unit)``: each sample's value over
+    the motor's limit, the arrays as :func:`usage` takes them."""
     radius = np.array([m.spool_radius for m in module.motors])
     gear = np.array([m.gear_ratio for m in module.motors])
     torque = np.abs(_per_motor(module, motor_T)) * radius / gear
@@ -40,7 +35,22 @@ def usage(module, beta_lim, delta, delta_rate, delta_acc, motor_T, q):
             ("speed", speed, [m.velocity_limit for m in module.motors], "rad/s"),
             ("acceleration", acceleration, [m.acceleration_limit for m in module.motors], "rad/s^2"),
             ("position", position, [m.position_limit for m in module.motors], "counts")):
-        frac = values / np.array(limit, float)
+        limit = np.array(limit, float)
+        out[name] = (values / limit, values, limit, unit)
+    return out
+
+
+def usage(module, beta_lim, delta, delta_rate, delta_acc, motor_T, q):
+    """Per constraint, ``{"fraction": largest value / limit, "motor": its motor's name or
+    the joint "joint N", "value": the value, "limit": the limit, "unit"}``.
+
+    delta, delta_rate, delta_acc: the commanded cable displacements (m) and their rates
+    (m/s, m/s^2), motor_T the tensions the motors pull (N: the tie-off tensions through the
+    routing holes' friction, a run's ``motor_tensions``), all (samples, 3, n_segments); q
+    (samples, nq) the achieved joint angles.
+    """
+    out = {}
+    for name, (frac, values, limit, unit) in motor_fractions(module, delta, delta_rate, delta_acc, motor_T).items():
         s, i = np.unravel_index(int(np.argmax(frac)), frac.shape)
         out[name] = {"fraction": float(frac[s, i]), "where": module.motors[i].name, "value": float(values[s, i]),
                      "limit": float(limit[i]), "unit": unit}

@@ -1,0 +1,188 @@
+"""``usrt-body-moment``: plan the tail motion that exerts a body-moment profile on the body
+(a yaw turn, a roll rejection), on the dynamic model within the motors' limits and the
+stops, and optionally track it in the closed loop through the simulated drives and the
+plant (``--sim``).
+
+Writes into ``--out`` (replaced whole, never half-written): ``trajectory.csv``, the
+planned joint angles as a trajectory file (``usrt-run --trajectory`` reads it);
+``moment.csv``, the target, the dynamic model's moment (the plan), the moment of the tail
+on elastic cables under the setpoints (the model) and with ``--sim`` the plant's;
+``setpoints.csv``, the setpoints streamed (positions, velocity offsets, torque
+feed-forward); ``summary.json``, the errors, the plan's status and the limits it reaches.
+
+Exit status: 0 when the target is tracked within ``--tolerance`` (the plan, and with
+``--sim`` the closed loop) with no limit reached; 1 when it is not (the files written, the
+reasons on stderr) or the run stopped on a fault; 2 for bad input (nothing written).
+"""
+
+import argparse
+import math
+import os
+import shlex
+import sys
+
+import numpy as np
+
+from usrt import __version__
+from usrt.atomic_files import atomic_open, staged_folder, write_json
+from usrt.csv_table import write_table
+from usrt.errors import InputError
+from usrt.stop_signals import run_stoppable
+
+PROG = "usrt-body-moment"
+COMPONENTS = ("Mx", "My", "Mz")
+
+
+def build_parser():
+    p = argparse.ArgumentParser(prog=PROG, description="Plan (and track) a body-moment profile: columns t, and any "
+                                "of Mx, My, Mz (N m, about o_1 in base axes, the tail's weight included).")
+    p.add_argument("moments", metavar="MOMENTS.csv", help="the target profile")
+    p.add_argument("--version", action="version", version=f"{PROG} (usrt) {__version__}")
+    p.add_argument("--out", metavar="DIR", help="output folder (default usrt-out/<the file's name>)")
+    p.add_argument("--params", metavar="FILE.toml", help="override any usrt.Parameters field")
+    p.add_argument("--module", metavar="FILE.toml", help="actuation module file (motor limits, the cycle rate)")
+    p.add_argument("--knot-s", type=float, default=0.1, metavar="S", help="the plan's spline knot spacing (default 0.1)")
+    p.add_argument("--iterations", type=int, default=20, metavar="N", help="the plan's Gauss-Newton steps (default 20)")
+    p.add_argument("--tolerance", type=float, default=0.10, metavar="F",
+                   help="relative RMS error within which the target counts as tracked (default 0.10)")
+    p.add_argument("--cable-stiffness", type=float, default=2.0e4, metavar="N/m",
+                   help="the cables' stiffness for the stretch, the feed-forward's model and the plant (default 2e4)")
+    p.add_argument("--cable-damping", type=float, default=50.0, metavar="N s/m", help="(default 50)")
+    p.add_argument("--sim", action="store_true",
+                   help="stream the setpoints through the simulated drives and the plant (virtual bus, lockstep)")
+    p.add_argument("--quiet", action="store_true", help="no summary on stdout")
+    return p
+
+
+def _check(args):
+    for name in ("knot_s", "tolerance", "cable_stiffness", "cable_damping"):
+        v = getattr(args, name)
+        if not (math.isfinite(v) and (v > 0 or name == "cable_damping" and v == 0)):
+            raise InputError(f"--{name.replace('_', '-')} {v!r}: must be a finite number > 0")
+    if args.iterations < 1:
+        raise InputError(f"--iterations {args.iterations}: must be at least 1")
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    return run_stoppable(PROG, lambda: _main(args, argv), "nothing written")
+
+
+def _main(args, argv):
+    from usrt.control.body_moment import closed_loop, cycle_samples, elastic_setpoints, read_body_moment
+    from usrt.control.moment_plan import plan_moment
+    from usrt.run_trajectory import actuation_module, parameters
+    from usrt.tail import Tail
+
+    out = args.out or os.path.join("usrt-out", os.path.splitext(os.path.basename(args.moments))[0])
+    try:
+        _check(args)
+        if not os.path.isfile(args.moments):
+            raise InputError(f"{args.moments}: no such file")
+        t, target, components = read_body_moment(args.moments)
+        p = parameters(args.params)
+        module = actuation_module(args.module, p.n_segments)
+        tail = Tail(p)
+        cycles, wanted = cycle_samples(module, t, target)
+        if len(cycles) < 4:
+            raise InputError(f"{args.moments}: {t[-1] - t[0]:g} s is under four cycles of {module.can.rate_hz:g} Hz")
+        with staged_folder(out) as folder:
+            plan = plan_moment(tail, cycles, wanted, components, module=module, knot_s=args.knot_s,
+                               max_iterations=args.iterations)
+            summary = {"command_line": shlex.join([PROG] + list(sys.argv[1:] if argv is None else argv)),
+                       "usrt_version": __version__, "target": os.path.abspath(args.moments),
+                       "components": [COMPONENTS[k] for k in components], "tolerance": args.tolerance,
+                       "plan": {"status": plan.status, "converged": plan.converged, "simulations": plan.simulations,
+                                "rms_error_Nm": plan.rms_error, "relative_error": plan.relative_error,
+                                "target_rms_Nm": plan.rms_error / plan.relative_error,
+                                "limits_reached": [vars(b) for b in plan.binding]}}
+            reasons = [f"the plan's error is {100 * plan.relative_error:.1f} % of the target's RMS, above "
+                       f"{100 * args.tolerance:g} %"] if plan.relative_error > args.tolerance else []
+            reasons += [f"the plan reaches a limit: {b}" for b in plan.binding]
+            tracking = loop = None
+            if not any(b.kind in ("torque", "speed", "acceleration", "position") for b in plan.binding):
+                tracking = elastic_setpoints(tail, module, plan, args.cable_stiffness, args.cable_damping)
+                summary["model"] = {"relative_error": tracking.model_error}
+                write_setpoints(os.path.join(folder, "setpoints.csv"), tracking.setpoints)
+                if args.sim:
+                    loop = closed_loop(tail, module, tracking, args.cable_stiffness, args.cable_damping,
+                                       channel=f"usrt-body-moment-{os.getpid()}",
+                                       plant_path=os.path.join(folder, "plant.csv"))
+                    summary["closed_loop"] = {"rms_error_Nm": loop.rms_error, "relative_error": loop.relative_error,
+                                              "fault": None if loop.fault is None else str(loop.fault)}
+                    if loop.fault is not None:
+                        reasons.append(f"the closed loop stopped: {loop.fault}")
+                    elif loop.relative_error > args.tolerance:
+                        reasons.append(f"the closed loop's error is {100 * loop.relative_error:.1f} % of the "
+                                       f"target's RMS, above {100 * args.tolerance:g} %")
+            else:
+                reasons.append("no setpoints written: the plan is beyond a motor's limits")
+            summary["tracked"] = not reasons
+            summary["reasons"] = reasons
+            write_trajectory(os.path.join(folder, "trajectory.csv"), tail, plan)
+            write_moments(os.path.join(folder, "moment.csv"), plan, tracking, loop)
+            write_json(os.path.join(folder, "summary.json"), summary)
+    except InputError as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 2
+    if not args.quiet:
+        print(summary_text(summary, out))
+    for r in reasons:
+        print(f"{PROG}: not tracked: {r}", file=sys.stderr)
+    return 0 if not reasons else 1
+
+
+def write_trajectory(path, tail, plan):
+    n = tail.params.n_links
+    header = ["t"] + [f"phi{i}" for i in range(1, n + 1)] + [f"theta{i}" for i in range(1, n + 1)]
+    with atomic_open(path) as f:
+        write_table(f, header, ["s"] + ["rad"] * 2 * n, [plan.t] + list(plan.q_des.T))
+
+
+def write_moments(path, plan, tracking, loop):
+    header, units, cols = ["t"], ["s"], [plan.t]
+    for k in plan.components:
+        header.append(f"{COMPONENTS[k]}_target")
+        cols.append(plan.target[:, k])
+    for what, moment, t in (("plan", plan.moment, plan.t),
+                            ("model", None if tracking is None else tracking.model_moment, plan.t),
+                            ("plant", None if loop is None else loop.moment, None if loop is None else loop.t)):
+        if moment is None:
+            continue
+        for k in range(3):
+            header.append(f"{COMPONENTS[k]}_{what}")
+            cols.append(moment[:, k] if t is plan.t else np.interp(plan.t, t, moment[:, k], left=np.nan,
+                                                                      right=np.nan))
+    units += ["N m"] * (len(header) - 1)
+    with atomic_open(path) as f:
+        write_table(f, header, units, cols)
+
+
+def write_setpoints(path, sp):
+    header, units, cols = ["t"], ["s"], [sp.t]
+    for i, m in enumerate(sp.motors):
+        header += [f"{m.name}_counts", f"{m.name}_velocity", f"{m.name}_torque"]
+        units += ["counts", "rad/s", "N m"]
+        cols += [sp.position[:, i].astype(float), sp.velocity[:, i], sp.torque[:, i]]
+    with atomic_open(path) as f:
+        write_table(f, header, units, cols, integer=[h for h in header if h.endswith("_counts")])
+
+
+def summary_text(summary, out):
+    lines = [f"body moment ({', '.join(summary['components'])}) in {out}:",
+             f"  plan (the dynamic model): {100 * summary['plan']['relative_error']:.2f} % RMS error "
+             f"({summary['plan']['rms_error_Nm']:.4g} N m of {summary['plan']['target_rms_Nm']:.4g}); "
+             f"{summary['plan']['status']}"]
+    if "model" in summary:
+        lines.append(f"  the tail on elastic cables under the setpoints: {100 * summary['model']['relative_error']:.2f} %")
+    if "closed_loop" in summary:
+        lines.append(f"  closed loop through the drives and the plant: "
+                     f"{100 * summary['closed_loop']['relative_error']:.2f} %")
+    for b in summary["plan"]["limits_reached"]:
+        lines.append(f"  limit reached: {b['kind']} at {b['where']}, t = {b['t_from']:.3f}..{b['t_to']:.3f} s")
+    lines.append("  tracked" if summary["tracked"] else "  NOT tracked")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
