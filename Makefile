@@ -28,6 +28,7 @@ bench: $(VENV)/.installed
 	$(PY) benchmarks/run.py --engine $(BUILD)/benchmarks/bench_engine
 	$(PY) benchmarks/can_loop.py
 	$(PY) benchmarks/tracking.py
+	$(PY) benchmarks/body_moment.py
 
 system:
 	scripts/install-system-packages

@@ -12,15 +12,7 @@ joint phi_i = 10 deg sin s, theta_i = 10 deg cos s, s a cycloidal ramp 0 -> 2 pi
   estimator), the dynamic feed-forward, and the dynamic feed-forward with the feedback;
 * the goal: tip RMS error over the sweep >= 5x smaller than the open-loop stream's;
 * what the loop adds to a cycle: the median CPU time of each estimator's update and of the
-  feedback's cable step over the sweep's stream, against the 4 ms cycle;
-* body-moment tracking: targets planned into a tail motion (usrt.control.body_moment) and
-  streamed through the plant -- the tip circle's own body moment over 3 s and over 1 s
-  (feasible by construction: a motion of the tail makes them), and a yaw turn (a full sine
-  of Mb_x over 1 s on the bent tail's weight moment) -- the RMS body-moment error against
-  the target, relative to its RMS, of the plan, of the model under its setpoints and of
-  the closed loop through the plant; the goal: within 10 %. The target's RMS holds the
-  weight's moment, which the tail makes at rest: the plant's error is also given against
-  what varies in the target (its RMS about its mean), the part the motion has to make.
+  feedback's cable step over the sweep's stream, against the 4 ms cycle (body-moment tracking: benchmarks/body_moment.py).
 
 The plant is the engine's own ElasticPlant, and the dynamic feed-forward is learnt on that
 same model (the cables' stiffness known): a real tail's mismatch to its model is not in
@@ -37,8 +29,6 @@ import numpy as np
 
 import usrt
 from usrt.control import ActuationModule, CableElasticity, ControlSettings, ShapeEstimator, ShapeFeedback
-from usrt.control.body_moment import body_moment, body_moment_setpoints, tracking_error
-from usrt.control.moment_plan import segment_angles_to_q
 from usrt.control.streaming import StreamRun
 from usrt.control.tracking import prepare_tracking
 
@@ -47,7 +37,6 @@ SWEEP = os.path.join(HERE, "..", "examples", "sweep.csv")
 STIFFNESS, DAMPING = 2.0e4, 50.0
 GAIN = 0.02
 GOAL = 5.0
-MOMENT_GOAL = 0.10
 
 
 def tip_circle(folder, n_links=6, seconds=1.0, amplitude_deg=10.0):
@@ -183,53 +172,12 @@ def cycle_costs():
     return costs
 
 
-def moment_targets(folder, tail):
-    """{name: (t, target (N, 3))}: the tip circles' own body moments, and the yaw turn."""
-    targets = {}
-    for seconds in (3.0, 1.0):
-        solution = usrt.run(tip_circle(folder, seconds=seconds), model="static")
-        targets[f"tip circle's own moment, {seconds:g} s"] = (solution.t, body_moment(tail, solution.t, solution.q))
-    t = np.arange(0.0, 1.0 + 1e-9, 0.004)
-    bent = segment_angles_to_q(tail, np.radians([[0.0, 0.0, 8.0, 8.0]]))[0]
-    weight = tail.body_wrench(bent)[3:]
-    for amplitude in (0.05, 0.2):
-        target = np.tile(weight, (len(t), 1))
-        target[:, 0] += amplitude * np.sin(2 * np.pi * t)
-        targets[f"yaw turn, Mb_x +-{amplitude:g} N m over 1 s"] = (t, target)
-    return targets
-
-
-def moment_tracking(name, tail, module, t, target):
-    started = time.perf_counter()
-    tracking = body_moment_setpoints(tail, module, t, target, STIFFNESS, DAMPING)
-    plan_s = time.perf_counter() - started
-    run = StreamRun(module, tracking.setpoints, {"interface": "virtual", "channel": f"bench-moment-{name}"}, sim=True,
-                    plant=dict(tail=tail, stiffness=STIFFNESS, damping=DAMPING))
-    try:
-        report = run.run()
-        if report.fault is not None:
-            raise SystemExit(f"{name}: the run stopped: {report.fault}")
-        pt, pv = np.array(run.plant.t), np.array(run.plant.v)
-        achieved = tail.body_wrench(np.array(run.plant.q), pv, np.gradient(pv, pt, axis=0))[:, 3:]
-        error, relative = tracking_error(t, target, pt - run.stream_reached() + t[0], achieved)
-    finally:
-        run.close()
-    # the part of the target the tail's motion has to make: what varies about its mean
-    varying = float(np.sqrt(np.mean(np.sum((target - target.mean(axis=0)) ** 2, axis=1))))
-    return dict(planning_s=plan_s, plan_converged=tracking.plan.converged, plan=tracking.plan.relative_error,
-                model=tracking.model_error, plant=relative, plant_rms_Nm=error, target_varying_rms_Nm=varying,
-                plant_of_varying=error / varying)
-
-
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--json", metavar="FILE", help="write the figures as JSON too")
     args = p.parse_args(argv)
     with tempfile.TemporaryDirectory() as folder:
         results = {"reference sweep": measure("sweep", SWEEP), "tip circle": measure("circle", tip_circle(folder))}
-        tail, module = usrt.Tail(usrt.Parameters()), ActuationModule().validate()
-        moments = {name: moment_tracking(f"m{k}", tail, module, t, target)
-                   for k, (name, (t, target)) in enumerate(moment_targets(folder, tail).items())}
     for what, rows in results.items():
         print(f"\n{what} (closed loop through the plant, 250 Hz lockstep, {STIFFNESS:g} N/m cables)")
         print(f"  {'':58s} {'tip RMS':>9s} {'tip peak':>9s} {'joint RMS':>10s} {'joint peak':>10s}")
@@ -245,14 +193,6 @@ def main(argv=None):
         d = rows["dynamic plan"]
         print(f"  dynamic plan: {d['iterations']} iterations in {d['learning_s']:.1f} s, the model's tip RMS "
               f"{d['model_tip_rms_mm']['static plan']:.2f} mm -> {d['model_tip_rms_mm']['kept']:.2f} mm")
-    print("\nbody moment (RMS error of |M_b| against the target, over the target's RMS; closed loop at 250 Hz)")
-    print(f"  {'':44s} {'plan':>7s} {'model':>7s} {'plant':>7s} {'plant':>9s} {'of what varies':>15s}")
-    for name, f in moments.items():
-        print(f"  {name:44s} {100 * f['plan']:6.2f}% {100 * f['model']:6.2f}% {100 * f['plant']:6.2f}% "
-              f"{f['plant_rms_Nm']:7.4f}Nm {100 * f['plant_of_varying']:13.1f}%  "
-              f"{'within' if f['plant'] <= MOMENT_GOAL else 'NOT within'} {100 * MOMENT_GOAL:g} %, "
-              f"planned in {f['planning_s']:.1f} s")
-    results["body moment"] = moments
     costs = cycle_costs()
     results["cycle costs"] = costs
     print("\nper stream cycle (CPU, median; the cycle is 4 ms):")

@@ -210,3 +210,43 @@ def test_bad_settings_are_named(tail, module):
         ShapeEstimator(tail, module, "ukf")
     with pytest.raises(InputError, match="cable stiffness"):
         CableElasticity(-1.0)
+
+
+def test_with_cable_friction_the_motor_tensions_read_are_tie_off_tensions(module):
+    """A quasi-static pull with mu_cable > 0 on elastic cables: the drives hold the motor
+    tensions (the tie-off tensions through every hole's capstan gain, by the test's own
+    implementation), and the static estimate, which takes the gain back out at the cables'
+    rates, returns the statics with friction at those rates; reading the motor tensions
+    as tie-off ones would misplace the shape by their extra elongation."""
+    from helpers import capstan_motor_tensions
+
+    p = usrt.Parameters()
+    p.mu_cable = 0.15
+    tail = usrt.Tail(p)
+    elasticity = CableElasticity(2.0e4)
+    dt = 0.004
+    t = dt * np.arange(40)
+    q_path = np.zeros((len(t), tail.nq))
+    q_path[:, 6:] = np.radians(4.0 + 100.0 * t)[:, None]       # every theta, 25 deg/s
+    delta = np.array([tail.cable_displacements(x) for x in q_path])
+    rate = np.gradient(delta, t, axis=0)
+    truth = tail.static_trajectory(delta, delta_rate_seq=rate)
+    assert truth.converged.all()
+    est = ShapeEstimator(tail, module, "static", elasticity=elasticity, motor=FRICTIONLESS)
+    gain_seen = []
+    for s in range(len(t)):
+        q, T = truth.q[s], truth.T[s]
+        v = (truth.q[s] - truth.q[s - 1]) / dt if s else np.zeros(tail.nq)
+        pulled = capstan_motor_tensions(tail, q, v, T)
+        u = np.where(T > 0, delta[s] - elasticity.elongation(T), delta[s] + SLACK_MARGIN)
+        e = est.update(t[s], est.readings.counts(u), -est.readings.arm * est.readings.to_motors(pulled))
+        if s >= 2:  # the cables' rates known from two reports
+            assert e.converged and e.taut == truth.taut[s]
+            # the gain is taken at the last shape and the paid-out lengths' backward rates: within
+            # 0.05 N and 5e-4 rad (the motor tensions read as tie-off ones: 1.1 N and 8e-3 rad)
+            assert np.abs(e.T - T).max() < 0.05
+            assert np.abs(e.q - q).max() < 5e-4
+            taut = T > 1.0
+            gain_seen.append(np.abs(pulled[taut] / T[taut] - 1).max())
+    # the friction is large enough to matter: the motor tensions differ from the tie-off's
+    assert min(gain_seen) > 0.05

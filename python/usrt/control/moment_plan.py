@@ -29,7 +29,7 @@ from scipy.interpolate import BSpline
 
 from usrt import _core
 from usrt.capability import motor_limits
-from usrt.errors import InputError
+from usrt.errors import InputError, SimulationError
 
 REST_DEG = 8.0      # the default rest bend: every segment's phi, up (away from the taut-set switches of the straight tail)
 HELD = 3            # the splines' first coefficients held equal: the motion starts at rest
@@ -148,8 +148,8 @@ def rest_angles(n_segments, rest_deg=REST_DEG):
 
 
 def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, knot_s=0.1, memory_s=0.3,
-                angle_weight=1e-3, acceleration_weight=1e-3, max_iterations=20, tolerance=1e-4, step=1e-3,
-                options=None):
+                angle_weight=1e-3, acceleration_weight=1e-3, phi_floor=np.radians(4.0), max_iterations=20, tolerance=1e-4,
+                step=1e-3, options=None):
     """The commanded segment bends whose dynamic solution's body moment is ``target``
     (N, 3), N m, in its ``components`` (indices of Mb_x, Mb_y, Mb_z; the others are free
     and may be NaN), at the times ``t`` (N,): a :class:`MomentPlan`.
@@ -161,7 +161,10 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
     Jacobian's causal window); ``angle_weight``: N m per rad; ``acceleration_weight``: N m
     per rad/s^2; ``max_iterations``: Levenberg-Marquardt steps; ``tolerance``: the relative
     drop of the cost at which the fit ends; ``step``: rad, the finite differences';
-    ``options``: :class:`usrt.SimulationOptions` of the runs.
+    ``phi_floor``: rad, the least upward bend of every segment (default 4 deg: the
+    straight tail's taut sets switch at every crossing, which the fit's differences cannot
+    follow; None: down to the stop); ``options``: :class:`usrt.SimulationOptions` of the
+    runs.
 
     :raises InputError: for samples that do not match, no named component, a named
         component that is not finite, or too few knots."""
@@ -179,6 +182,10 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
     motion = _Motion(tail, t, knot_s)
     rest = rest_angles(tail.params.n_segments) if rest is None else np.asarray(rest, float)
     bound = tail.params.beta_lim / np.sqrt(2)
+    k = tail.params.n_segments
+    floor = -bound if phi_floor is None else min(float(phi_floor), bound)
+    lo = np.tile(np.r_[np.full(k, floor), np.full(k, -bound)], motion.n_free)
+    hi = np.full_like(lo, bound)
     wanted = target[:, list(components)]
     n = motion.n_free * motion.channels
     weight = np.sqrt(angle_weight)
@@ -189,7 +196,7 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
         q_des = motion.q(motion.angles(z))
         try:
             return tail.simulate(_core.Trajectory(t, q_des=q_des), t, options=options)
-        except _core.SimulationError:
+        except SimulationError:
             return None
 
     def residual(z, res):
@@ -207,7 +214,7 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
             for first in range(min(stride, motion.n_free)):
                 free = list(range(first, motion.n_free, stride))
                 columns = [j * motion.channels + ch for j in free]
-                h = np.where(z[columns] + step > bound, -step, step)
+                h = np.where(z[columns] + step > hi[columns], -step, step)
                 trial = z.copy()
                 trial[columns] += h
                 res = run(trial)
@@ -215,14 +222,13 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
                     continue
                 change = residual(trial, res) - here
                 for k, (j, col, hj) in enumerate(zip(free, columns, h)):
-                    lo = motion.starts[j]
-                    hi = motion.starts[free[k + 1]] if k + 1 < len(free) else len(t)
-                    J[lo * len(components):hi * len(components), col] = change[lo * len(components):
-                                                                                hi * len(components)] / hj
+                    first_row = motion.starts[j] * len(components)
+                    end_row = (motion.starts[free[k + 1]] if k + 1 < len(free) else len(t)) * len(components)
+                    J[first_row:end_row, col] = change[first_row:end_row] / hj
                     J[rows:, col] = change[rows:] / hj  # the costs: linear in z, exact
         return J
 
-    z = np.tile(np.clip(rest, -bound, bound), motion.n_free)
+    z = np.clip(np.tile(rest, motion.n_free), lo, hi)
     res = run(z)
     if res is None:
         raise InputError("moment plan: the dynamic model cannot start from the rest bend")
@@ -235,7 +241,7 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
             J, fresh = jacobian(z, r), True
         A, g = J.T @ J, J.T @ r
         diagonal = np.maximum(np.diag(A), 1e-12)
-        trial = np.clip(z - np.linalg.solve(A + mu * np.diag(diagonal), g), -bound, bound)
+        trial = np.clip(z - np.linalg.solve(A + mu * np.diag(diagonal), g), lo, hi)
         trial_res = run(trial)
         r_trial = residual(trial, trial_res)
         cost_trial = r_trial @ r_trial

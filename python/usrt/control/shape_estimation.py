@@ -11,7 +11,10 @@ two models:
   its taut set (a taut cable that would push hands over to the slack one, as along a
   static trajectory); the first report, and one after a failed solve, searches the pair
   sets. Velocities are backward differences of the shapes. No inertia: during fast motion
-  the shape lags what the statics give.
+  the shape lags what the statics give. With cable friction (``mu_cable > 0``) the torque
+  read is the motor's tension, the tie-off's through the routing holes' capstan gain: it is
+  divided out at the last shape and the paid-out lengths' rates, and the statics see the
+  friction at those rates.
 * ``"kalman"`` -- the dynamic model in an extended Kalman filter
   (:class:`~usrt.control.kalman.ShapeKalmanFilter`), started at the first static estimate;
   a cable counts as taut (its constraint measured) where the predicted shape stretches
@@ -90,18 +93,22 @@ class ShapeEstimator:
         self.estimate = None   # the last estimate returned
         self.history = []      # with keep: every estimate since the reset
         self._t = None
+        self._u = None         # the last paid-out lengths, for the cables' rates
 
     def update(self, t, counts, torque):
         """The estimate at controller time ``t`` (s) from positions actual (counts) and
         torques actual (N m), by motor in the module's order."""
-        u, T_read = self.readings.read(t, counts, torque)
+        u, T_motor = self.readings.read(t, counts, torque)
+        rate = np.zeros_like(u) if self._u is None else (u - self._u) / (t - self._t)
+        self._u = u
         if self.filter is None or self.filter.x is None:
-            est = self._static(t, u, T_read)
+            est = self._static(t, u, self._tie_off(T_motor, None if self.last is None else self.last.q, rate), rate)
             if self.filter is not None and est.converged:
                 self.filter.reset(est.q, est.v, est.T)
         else:
             f = self.filter
             f.predict(t - self._t)
+            T_read = self._tie_off(T_motor, f.q, rate)
             # the cables' own law: taut where the predicted shape stretches them (the encoders
             # are far better than the torque readings at telling a slack cable, 2 mm out, apart)
             taut = self.tail.cable_displacements(f.q) - u > -self.slack_gap
@@ -114,13 +121,26 @@ class ShapeEstimator:
             self.history.append(est)
         return est
 
-    def _static(self, t, u, T_read):
+    def _tie_off(self, T_motor, q, rate):
+        """The tie-off tensions of the motors' (3, n_segments): with cable friction
+        (mu_cable > 0) the motor pulls T through the routing holes' capstan gain at the
+        cables' rates (here the paid-out lengths'), which is linear in T, so T is the
+        reading over the gain at the shape ``q`` (None: the straight tail, for a first
+        report); without friction the reading itself."""
+        if self.tail.params.mu_cable == 0.0:
+            return T_motor
+        q = np.zeros(self.tail.nq) if q is None or not np.isfinite(q).all() else q
+        return T_motor / self.tail.cable_tensions(q, np.ones_like(T_motor), rate)["motor"]
+
+    def _static(self, t, u, T_read, rate):
         delta = u + self.elasticity.elongation(T_read)
         last = self.last
+        # with friction the cables' rates set the direction it acts in the statics
+        rates = rate[None] if self.tail.params.mu_cable > 0.0 else None
         if last is None:
-            r = self.tail.static_trajectory(delta[None])
+            r = self.tail.static_trajectory(delta[None], delta_rate_seq=rates)
         else:
-            r = self.tail.static_trajectory(delta[None], q0=last.q, T0=last.T, taut=last.taut)
+            r = self.tail.static_trajectory(delta[None], q0=last.q, T0=last.T, taut=last.taut, delta_rate_seq=rates)
         if not r.converged[0]:
             self.last = None  # the next report searches again
             nan = np.full(self.tail.nq, np.nan)
