@@ -139,6 +139,7 @@ def test_a_target_file_is_read_and_its_faults_named(tmp_path):
     ("t,Mx\n0,0\n0.004,0\n0.008,0\n0.010,0\n", [], "under four cycles"),
     ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--knot-s", "0"], "--knot-s 0.0"),
     ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--tolerance", "nan"], "--tolerance nan"),
+    ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--iterations", "0"], "--iterations 0"),
 ])
 def test_the_cli_refuses_bad_input_and_writes_nothing(tmp_path, capsys, text, argv, message):
     path = tmp_path / "m.csv"
@@ -163,3 +164,30 @@ def test_the_cli_plans_and_flags_an_infeasible_target(tmp_path, capsys):
     assert (out / "trajectory.csv").exists()
     # the planned trajectory is a trajectory file usrt.run reads
     assert usrt.run(str(out / "trajectory.csv"), model="kinematic").solved.all()
+
+
+def test_the_cli_tracks_a_feasible_target_in_the_closed_loop(tmp_path, capsys):
+    t, target = roll_target(0.3)
+    path = tmp_path / "roll.csv"
+    path.write_text("# units: s,N m\nt,Mz\n" + "".join(f"{a:g},{b:.6f}\n" for a, b in zip(t, target[:, 2])))
+    out = tmp_path / "out"
+    argv = [str(path), "--out", str(out), "--sim", "--iterations", "8"]
+    assert body_moment_main(argv) == 0, capsys.readouterr().err
+    assert "tracked" in capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["tracked"] and summary["components"] == ["Mz"]
+    assert summary["closed_loop"]["relative_error"] < 0.10 and summary["closed_loop"]["fault"] is None
+    # the file's figures are its columns': the plant's Mz against the target over the rows
+    _, _, header, cells = usrt.csv_table.read_table(out / "moment.csv")
+    got, want = (usrt.csv_table.numbers(cells[name]) for name in ("Mz_plant", "Mz_target"))
+    inside = np.isfinite(got)
+    assert inside.mean() > 0.9
+    assert np.sqrt(np.mean((got - want)[inside] ** 2)) / np.sqrt(np.mean(want[inside] ** 2)) < 0.10
+    assert {"trajectory.csv", "setpoints.csv", "plant.csv"} <= {p.name for p in out.iterdir()}
+    # the folder is replaced whole by the next run into it
+    assert body_moment_main(argv + ["--quiet"]) == 0
+
+
+def test_the_cli_names_a_missing_file(tmp_path, capsys):
+    assert body_moment_main([str(tmp_path / "none.csv"), "--out", str(tmp_path / "out")]) == 2
+    assert "none.csv: no such file" in capsys.readouterr().err

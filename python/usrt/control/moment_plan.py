@@ -181,6 +181,8 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
         raise InputError(f"knot_s must be > 0 s, got {knot_s!r}")
     motion = _Motion(tail, t, knot_s)
     rest = rest_angles(tail.params.n_segments) if rest is None else np.asarray(rest, float)
+    if rest.shape != (motion.channels,) or not np.isfinite(rest).all():
+        raise InputError(f"rest: expected {motion.channels} finite angles (phi_1..phi_K, theta_1..theta_K), rad")
     bound = tail.params.beta_lim / np.sqrt(2)
     k = tail.params.n_segments
     floor = -bound if phi_floor is None else min(float(phi_floor), bound)
