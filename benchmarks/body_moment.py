@@ -39,9 +39,10 @@ def profile(component, f, rest_s=0.25, periods=2):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--json", metavar="FILE", help="write the figures as JSON too")
+    p.add_argument("--plot", metavar="OUT.png", help="draw each target, the plan's and the plant's moment")
     args = p.parse_args(argv)
     tail, module = usrt.Tail(usrt.Parameters()), ActuationModule().validate()
-    results = {}
+    results, traces = {}, {}
     for name, component in (("yaw turn, Mx", 0), ("roll rejection, Mz", 2)):
         for f in (1.0, 2.0):
             t, target = profile(component, f)
@@ -57,6 +58,7 @@ def main(argv=None):
                 closed_loop_rms_Nm=loop.rms_error, plan_status=tracking.plan.status,
                 limits_reached=[str(b) for b in tracking.plan.binding], planning_s=planning,
                 simulations=tracking.plan.simulations)
+            traces[f"{name}, {f:g} Hz"] = (tracking.plan, component, loop)
     print(f"body moment (RMS error over the target's RMS; closed loop lockstep at 250 Hz, {STIFFNESS:g} N/m cables)")
     print(f"  {'':36s} {'plan':>7s} {'model':>7s} {'closed loop':>12s}")
     for name, r in results.items():
@@ -67,6 +69,33 @@ def main(argv=None):
     if args.json:
         with open(args.json, "w") as out:
             json.dump(results, out, indent=1)
+    if args.plot:
+        plot(args.plot, traces)
+
+
+def plot(path, traces):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6))
+    for ax, (name, (plan, component, loop)) in zip(axes.ravel(), traces.items()):
+        ax.plot(plan.t, plan.target[:, component], "k", lw=2.5, alpha=0.35, label="target")
+        ax.plot(plan.t, plan.moment[:, component], "C0--", label="plan (DAE)")
+        ax.plot(loop.t, loop.moment[:, component], "C3", lw=1, label="closed loop (plant)")
+        ax.set_title(f"{name}: plan {100 * plan.relative_error:.1f} %, closed loop {100 * loop.relative_error:.1f} %",
+                     fontsize=9)
+        ax.set_xlim(plan.t[0], plan.t[-1])
+        ax.set_ylim(-1.5 * AMPLITUDE, 1.5 * AMPLITUDE)  # (the stream's last cycle, where the drives stop, runs off)
+        ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("t (s)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("body moment (N m)")
+    axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
 
 
 if __name__ == "__main__":

@@ -12,7 +12,8 @@ feed-forward); ``summary.json``, the errors, the plan's status and the limits it
 
 Exit status: 0 when the target is tracked within ``--tolerance`` (the plan, and with
 ``--sim`` the closed loop) with no limit reached; 1 when it is not (the files written, the
-reasons on stderr) or the run stopped on a fault; 2 for bad input (nothing written).
+reasons on stderr), the run stopped on a fault, or the dynamic model failed at the plan's
+start (nothing written); 2 for bad input (nothing written).
 """
 
 import argparse
@@ -26,7 +27,7 @@ import numpy as np
 from usrt import __version__
 from usrt.atomic_files import atomic_open, staged_folder, write_json
 from usrt.csv_table import write_table
-from usrt.errors import InputError
+from usrt.errors import InputError, SolverError
 from usrt.stop_signals import run_stoppable
 
 PROG = "usrt-body-moment"
@@ -125,6 +126,9 @@ def _main(args, argv):
     except InputError as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
+    except SolverError as e:  # the dynamic model failed where the plan starts: nothing written
+        print(f"{PROG}: {e}", file=sys.stderr)
+        return 1
     if not args.quiet:
         print(summary_text(summary, out))
     for r in reasons:

@@ -167,7 +167,9 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
     runs.
 
     :raises InputError: for samples that do not match, no named component, a named
-        component that is not finite, or too few knots."""
+        component that is not finite, or too few knots; :raises usrt.SimulationError: when
+        the dynamic model fails on the rest bend itself (a step that fails is refused, the
+        fit goes on)."""
     t = np.asarray(t, float)
     target = np.asarray(target, float)
     components = tuple(sorted(set(int(c) for c in components)))
@@ -223,17 +225,16 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
                 if res is None:
                     continue
                 change = residual(trial, res) - here
-                for k, (j, col, hj) in enumerate(zip(free, columns, h)):
+                for i, (j, col, hj) in enumerate(zip(free, columns, h)):
                     first_row = motion.starts[j] * len(components)
-                    end_row = (motion.starts[free[k + 1]] if k + 1 < len(free) else len(t)) * len(components)
+                    end_row = (motion.starts[free[i + 1]] if i + 1 < len(free) else len(t)) * len(components)
                     J[first_row:end_row, col] = change[first_row:end_row] / hj
                     J[rows:, col] = change[rows:] / hj  # the costs: linear in z, exact
         return J
 
     z = np.clip(np.tile(rest, motion.n_free), lo, hi)
-    res = run(z)
-    if res is None:
-        raise InputError("moment plan: the dynamic model cannot start from the rest bend")
+    counter[0] += 1  # the rest bend's run: a failure there is the plan's, raised
+    res = tail.simulate(_core.Trajectory(t, q_des=motion.q(motion.angles(z))), t, options=options)
     r = residual(z, res)
     cost = r @ r
     mu, J, fresh = 1e-3, None, False
@@ -250,7 +251,7 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
         if trial_res is not None and cost_trial < cost:
             drop = (cost - cost_trial) / cost
             z, res, r, cost = trial, trial_res, r_trial, cost_trial
-            mu = max(mu / 3, 1e-9)
+            mu, fresh = max(mu / 3, 1e-9), False
             if drop < tolerance:
                 status, converged = f"converged: the cost's drop below {tolerance:g} (iteration {iteration + 1})", True
                 break
