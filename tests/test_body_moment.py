@@ -124,6 +124,7 @@ def test_a_target_file_is_read_and_its_faults_named(tmp_path):
             ("t,Mx,Mq\n0,0,1\n", "column Mq"),
             ("t,Mx,Mb_x\n0,0,1\n", "both Mx and Mb_x"),
             ("# units: s,N\nt,Mx\n0,0\n0.1,0\n0.2,0\n0.3,0\n", "column Mx in 'N'"),
+            ("# units: s\nt,Mx\n0,0\n0.1,0\n0.2,0\n0.3,0\n", "1 units for 2 columns"),
             ("t,Mx\n0,0\n0.1,\n0.2,1\n0.3,0\n", "row 2: Mx is empty"),
             ("t,Mx\n0,0\n0.1,x\n0.2,1\n0.3,0\n", "column Mx, row 2: 'x' is not a number"),
             ("t,Mx\n0,0\n0.2,0\n0.1,1\n0.3,0\n", "row 3: t = 0.1 does not increase"),

@@ -52,6 +52,8 @@ def read_body_moment(path):
     if unknown:
         raise InputError(f"{path}: column {unknown[0]}: not t, {', '.join(SHORT_COLUMNS)} or {', '.join(MOMENT_COLUMNS)}")
     if units is not None:
+        if len(units) != len(header):
+            raise InputError(f"{path}: units row: {len(units)} units for {len(header)} columns")
         expected = {"t": "s", **{name: "N m" for name in names.values()}}
         for name, unit in zip(header, units):
             if unit.replace("*", " ").replace("·", " ") != expected[name]:
