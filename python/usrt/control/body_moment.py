@@ -115,7 +115,7 @@ class BodyMomentTracking:
     model_error: float
 
 
-def body_moment_setpoints(tail, module, t, target, stiffness, components=(0, 1, 2), damping=50.0, toe_tension=1.0,
+def body_moment_setpoints(tail, module, t, target, stiffness, damping=50.0, toe_tension=1.0, components=(0, 1, 2),
                           **plan_options):
     """The setpoints that make the tail exert ``target`` (N, 3), N m, in its
     ``components``, at times ``t`` on the body: the commanded bends planned on the dynamic
