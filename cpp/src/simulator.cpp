@@ -233,6 +233,28 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, VectorX& y, Vect
                                                          " " + std::to_string(value));
     return false;
   };
+  // how the cables taut until now that `taut` releases leave their constraints, at the state
+  // (trial, trial_rates): after an impact at a rate >= 0 -- else one is stretched at once,
+  // past its root function's zero where no root is found -- and, where released_slacken,
+  // slackening: a released cable leaves with zero tension and no relative rate, so its
+  // stabilised constraint row (as if taut) >= 0 at the new v' -- else it would be stretched
+  // at once (a tension root answered by a stretch root)
+  auto leave = [&](const TautSets& taut, bool after_impact, bool released_slacken) {
+    joint_trig(model_, root_data_, trial.head(nq));
+    cable_motion(model_, root_data_, trial.segment(nq, nq), trial_rates.segment(nq, nq), root_delta_, released_rate_,
+                 released_accel_);
+    const Parameters& p = model_.params;
+    for (int k = 0; k < S; ++k)
+      for (int j = 0; j < kCablesPerSegment; ++j) {
+        if (!(taut_[k] >> j & 1) || (taut[k] >> j & 1)) continue;
+        const double rate = targets_.rate(j, k) - released_rate_(j, k);
+        if (after_impact && rate < -rate_tol) return reject(taut, "slack rate after the impact (m/s)", k, j, rate);
+        const double row =
+            targets_.accel(j, k) - released_accel_(j, k) + p.kp * (targets_.delta(j, k) - root_delta_(j, k)) + p.kv * rate;
+        if (released_slacken && row < -kReleaseTolerance) return reject(taut, "slack acceleration (m/s^2)", k, j, row);
+      }
+    return true;
+  };
   auto physical = [&](const TautSets& taut, bool after_impact, bool released_slacken) {
     bool contact = false;  // a cable found stretched is drawn taut
     for (int k = 0; k < S; ++k)
@@ -262,31 +284,7 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, VectorX& y, Vect
           return reject(taut, "slack (m)", k, j, targets_.delta(j, k) - delta(j, k));
         }
       }
-    if (!released) return true;
-    joint_trig(model_, root_data_, trial.head(nq));
-    cable_motion(model_, root_data_, trial.segment(nq, nq), trial_rates.segment(nq, nq), root_delta_, released_rate_,
-                 released_accel_);
-    // after an impact, a released cable leaves its constraint at a rate >= 0: else it is
-    // stretched at once, past its root function's zero where no root is found
-    if (after_impact)
-      for (int k = 0; k < S; ++k)
-        for (int j = 0; j < kCablesPerSegment; ++j)
-          if ((taut_[k] >> j & 1) && !(taut[k] >> j & 1) && targets_.rate(j, k) - released_rate_(j, k) < -rate_tol)
-            return reject(taut, "slack rate after the impact (m/s)", k, j, targets_.rate(j, k) - released_rate_(j, k));
-    if (!released_slacken) return true;
-    // a released cable leaves its constraint with zero tension and no relative rate: only
-    // where it slackens, its stabilised constraint row (as if taut) >= 0 at the new v' --
-    // else it would be stretched at once (a tension root answered by a stretch root)
-    const Parameters& p = model_.params;
-    for (int k = 0; k < S; ++k)
-      for (int j = 0; j < kCablesPerSegment; ++j) {
-        const double row = targets_.accel(j, k) - released_accel_(j, k) +
-                           p.kp * (targets_.delta(j, k) - root_delta_(j, k)) +
-                           p.kv * (targets_.rate(j, k) - released_rate_(j, k));
-        if ((taut_[k] >> j & 1) && !(taut[k] >> j & 1) && row < -kReleaseTolerance)
-          return reject(taut, "slack acceleration (m/s^2)", k, j, row);
-      }
-    return true;
+    return !released || leave(taut, after_impact, released_slacken);
   };
   // candidates per segment, most likely first: the switching rule (docs/model.md section 5),
   // the plain release or take-up, then every other set
@@ -346,6 +344,8 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, VectorX& y, Vect
                    static_cast<int>(r) % kCablesPerSegment, least);
             continue;
           }
+          // and the cables it releases leave as after any impact
+          if (!leave(taut, true, released_slacken)) continue;
         }
         taut_ = taut;
         y = trial;

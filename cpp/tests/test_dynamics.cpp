@@ -212,3 +212,34 @@ TEST(Dynamics, PassiveRunConservesEnergyWithoutDamping) {
   EXPECT_LT(drift, 1e-6 * std::abs(e0));
   EXPECT_GT((r.q.row(10) - r.q.row(0)).norm(), 0.01);  // it moved
 }
+
+// The reference sweep's switches are the solution's, not the integrator's: at rtol 1e-6 and
+// 1e-10 the same sets change in the same order, at the same times. A take-up whose impact
+// left a released cable stretching (segment 1's at 0.213 s, releasing segment 2's cable 2)
+// was answered by a take-up of that cable, whose impact unloaded segment 1, and so on: 17
+// switches at rtol 1e-6 to 1e-9, 80 at 1e-10, converging to one instant.
+TEST(Dynamics, SweepSwitchesConvergeWithTheTolerance) {
+  const TailModel m{Parameters()};
+  const int samples = 501;
+  const VectorX t = VectorX::LinSpaced(samples, 0.0, 0.5);
+  MatrixX q_des = MatrixX::Zero(samples, m.nq);
+  for (int s = 0; s < samples; ++s)
+    for (int i = 1; i <= m.n; ++i) q_des(s, m.theta(i)) = 15.0 * M_PI / 180.0 * std::cos(M_PI * t[s] / 0.5);
+  const Trajectory sweep = Trajectory::joint_angles(t, q_des);
+  auto events = [&](double rtol) {
+    SimulationOptions o;
+    o.rtol = rtol;
+    o.atol = 1e-2 * rtol;
+    Simulator sim(m, o);
+    return sim.simulate(sweep, t).events;
+  };
+  const std::vector<SwitchEvent> coarse = events(1e-6), fine = events(1e-10);
+  ASSERT_EQ(coarse.size(), fine.size());
+  for (std::size_t e = 0; e < coarse.size(); ++e) {
+    EXPECT_EQ(coarse[e].segment, fine[e].segment) << "switch " << e;
+    EXPECT_EQ(coarse[e].from, fine[e].from) << "switch " << e;
+    EXPECT_EQ(coarse[e].to, fine[e].to) << "switch " << e;
+    EXPECT_NEAR(coarse[e].t, fine[e].t, 1e-6) << "switch " << e;
+  }
+  EXPECT_GE(coarse.size(), 10u);  // segment 2's 12 -> 23 -> 13 and segment 1's own
+}
