@@ -74,7 +74,7 @@ void cable_rates(const TailModel& model, const TailData& data, const Eigen::Ref<
 namespace {
 // [friction] from the chords of data.sub (forward_position's, or motor_tensions_at's own)
 void friction_from_chords(const TailModel& model, TailData& data, const Eigen::Ref<const MatrixX>& rate,
-                          bool with_gradients) {
+                          bool with_gradients, bool with_motor) {
   CableFrictionState& f = data.friction;
   const Parameters& p = model.params;
   const int last = model.seg_end.back();  // the wrap angles of disks 0..last-1 are needed
@@ -94,8 +94,12 @@ void friction_from_chords(const TailModel& model, TailData& data, const Eigen::R
     for (int j = 0; j < kCablesPerSegment; ++j) {
       const Vector3 b = above_g.hole_lower[j] - above.hole_rotated[j];  // frame i
       const Vector3 a = i == 0 ? Vector3(-Vector3::UnitZ()) : chord_below[j];
-      const Vector3 c = i == 0 ? b : Vector3(Q * b);
       chord_below[j] = b;
+      if (i == 0 && !with_motor) {
+        if (with_gradients) turn_below[j] = chord_turn(above.hole_rotated[j], Q_above.col(0));
+        continue;
+      }
+      const Vector3 c = i == 0 ? b : Vector3(Q * b);
       if (!with_gradients) {
         f.psi[i][j] = angle_from(a.cross(c).norm(), a.dot(c));  // scale-free
         continue;
@@ -120,6 +124,8 @@ void friction_from_chords(const TailModel& model, TailData& data, const Eigen::R
     }
   }
   f.gradients = with_gradients;
+  f.motor = with_motor;
+  const int lowest = with_motor ? 0 : 1;  // the lowest gain column filled
 
   // the sliding directions are kept while the rates stay (statics: the commanded rates hold
   // through a solve); rates written into f.rate itself are new
@@ -137,7 +143,7 @@ void friction_from_chords(const TailModel& model, TailData& data, const Eigen::R
       // cable j of the segment below runs through the same holes up to its tie-off: with the
       // same exponent (both sliding at full speed, the common case) its gains there, times
       // this cable's at that tie-off, are this cable's; a still cable (exponent 0) has gain 1
-      const int below = k > 0 && f.sliding(j, k - 1) == f.sliding(j, k) ? model.seg_end[k - 1] : 0;
+      const int below = k > 0 && f.sliding(j, k - 1) == f.sliding(j, k) ? model.seg_end[k - 1] : lowest;
       double wrap = 0.0, gain = 1.0;
       f.wrap(r, end) = 0.0;
       f.gain(r, end) = 1.0;
@@ -147,7 +153,7 @@ void friction_from_chords(const TailModel& model, TailData& data, const Eigen::R
         f.wrap(r, i) = wrap;
         f.gain(r, i) = gain;
       }
-      for (int i = below - 1, rb = r - kCablesPerSegment; i >= 0; --i) {
+      for (int i = below - 1, rb = r - kCablesPerSegment; i >= lowest; --i) {
         f.wrap(r, i) = wrap + f.wrap(rb, i);
         f.gain(r, i) = gain * f.gain(rb, i);
       }
@@ -157,9 +163,30 @@ void friction_from_chords(const TailModel& model, TailData& data, const Eigen::R
 }  // namespace
 
 void forward_cable_friction(const TailModel& model, TailData& data, const Eigen::Ref<const MatrixX>& rate,
-                            bool with_gradients) {
+                            bool with_gradients, bool with_motor) {
   require(data, stage::position, "forward_cable_friction");
-  friction_from_chords(model, data, rate, with_gradients);
+  friction_from_chords(model, data, rate, with_gradients, with_motor);
+}
+
+void forward_motor_gains(const TailModel& model, TailData& data) {
+  require(data, stage::position | stage::friction, "forward_motor_gains");
+  CableFrictionState& f = data.friction;
+  if (f.motor) return;
+  const SubsegmentGeometry& g = model.sub[1];
+  const ChordState& ch = data.sub[1].chords;
+  for (int j = 0; j < kCablesPerSegment; ++j) {
+    // as friction_from_chords at disk 0: the lead to the motor along -e_z, the chord above
+    const Vector3 a(-Vector3::UnitZ()), c = g.hole_lower[j] - ch.hole_rotated[j];
+    f.psi[0][j] = angle_from(a.cross(c).norm(), a.dot(c));
+  }
+  for (int k = 0; k < model.n_segments; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      const int r = kCablesPerSegment * k + j;
+      const double exponent = f.sliding(j, k) * model.params.mu_cable;
+      f.wrap(r, 0) = f.wrap(r, 1) + f.psi[0][j];
+      f.gain(r, 0) = exponent != 0.0 ? f.gain(r, 1) * std::exp(exponent * f.psi[0][j]) : f.gain(r, 1);
+    }
+  f.motor = true;
 }
 
 void motor_tensions_at(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
@@ -177,7 +204,7 @@ void motor_tensions_at(const TailModel& model, TailData& data, const Eigen::Ref<
         s += data.sub[i].chords.dell[j].dot(Vector2(qd[model.phi(i)], qd[model.theta(i)]));
       data.friction.rate(j, k) = s;
     }
-  friction_from_chords(model, data, data.friction.rate, false);
+  friction_from_chords(model, data, data.friction.rate, false, true);
   motor_tensions(model, data, T, out);
 }
 
@@ -264,6 +291,7 @@ void friction_cable_jacobian(const TailModel& model, const TailData& data, Eigen
 void motor_tensions(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
                     Eigen::Ref<MatrixX> out) {
   require(data, stage::friction, "motor_tensions");
+  if (!data.friction.motor) throw std::logic_error("motor_tensions: needs forward_cable_friction with the motor's gains");
   for (int k = 0; k < model.n_segments; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j) out(j, k) = T(j, k) * data.friction.gain(kCablesPerSegment * k + j, 0);
 }

@@ -57,6 +57,7 @@ StaticSolver::StaticSolver(const TailModel& model, StaticOptions options)
   dfdq_ = MatrixX::Zero(model.nq, model.nq);
   forces_ = VectorX::Zero(model.nq);
   row_ = VectorX::Zero(model.nq);
+  lu_wrap_ = MatrixX::Zero(kCablesPerSegment, model.n_segments);
   search_order_ = every_taut_set(model.n_segments);
   tried_.assign(taut_set_count(model.n_segments), 0);
 }
@@ -107,6 +108,22 @@ void StaticSolver::evaluate(const Eigen::Ref<const MatrixX>* delta_des, const st
     }
 }
 
+// The chord tensions scale by exp(s mu Psi): once a cable's sliding direction has turned
+// since the factorisation by more than a few percent of its joint rows (a reversal of the
+// commanded rate), the kept Jacobian is that far off and its chord steps crawl, step after
+// step, while each still cuts the residual fourfold; a fresh one is cheaper.
+bool StaticSolver::sliding_turned() const {
+  if (!has_cable_friction(model_) || lu_sliding_.size() == 0) return false;
+  constexpr double kTurn = 0.01;  // largest change of a chord tension's log the kept Jacobian takes
+  const double v_eps = model_.params.v_eps;
+  for (int k = 0; k < model_.n_segments; ++k)
+    for (int j = 0; j < kCablesPerSegment; ++j) {
+      const double s = rate_ != nullptr ? -std::tanh((*rate_)(j, k) / v_eps) : -std::tanh(0.0);
+      if (std::abs(s - lu_sliding_(j, k)) * lu_wrap_(j, k) > kTurn) return true;
+    }
+  return false;
+}
+
 StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delta_des, const std::vector<int>& taut,
                                            const VectorX& q0, const MatrixX* T0) {
   const int nq = model_.nq;
@@ -142,7 +159,7 @@ StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delt
   // trajectory's next step); otherwise a fresh one at the current point, with Armijo
   // backtracking along its step
   const bool reuse = lu_taut_valid_ && lu_loaded_ == (delta_des != nullptr) && lu_taut_ == taut &&
-                     lu_.rows() == nq + nt;
+                     lu_.rows() == nq + nt && (delta_des == nullptr || !sliding_turned());
   evaluate(delta_des, taut, a.x, !reuse);
   a.residual = F_.allFinite() ? F_.lpNorm<Eigen::Infinity>() : std::numeric_limits<double>::infinity();
   bool fresh = false;  // lu_ factors the Jacobian at a.x
@@ -151,6 +168,13 @@ StaticSolver::Attempt StaticSolver::newton(const Eigen::Ref<const MatrixX>* delt
     lu_taut_ = taut;
     lu_loaded_ = delta_des != nullptr;
     lu_taut_valid_ = lu_.rcond() >= 1e-14;
+    if (has_cable_friction(model_) && delta_des != nullptr) {
+      const CableFrictionState& f = data_.friction;
+      lu_sliding_ = f.sliding;
+      for (int k = 0; k < model_.n_segments; ++k)
+        for (int j = 0; j < kCablesPerSegment; ++j)
+          lu_wrap_(j, k) = model_.params.mu_cable * f.wrap(kCablesPerSegment * k + j, 1);
+    }
     fresh = true;
     return lu_taut_valid_;
   };
@@ -258,8 +282,12 @@ StaticResult StaticSolver::finish(const Attempt& a, const Eigen::Ref<const Matri
     }
   }
   if (!std::isfinite(r.follower_stretch)) r.follower_stretch = 0.0;  // no pair
-  if (has_cable_friction(model_) && delta_des != nullptr) motor_tensions(model_, data_, r.T, r.motor_tensions);
-  else r.motor_tensions = r.T;
+  if (has_cable_friction(model_) && delta_des != nullptr) {
+    forward_motor_gains(model_, data_);
+    motor_tensions(model_, data_, r.T, r.motor_tensions);
+  } else {
+    r.motor_tensions = r.T;
+  }
   r.message = r.physical ? "converged" : "converged, but a taut cable pushes or a slack one is stretched";
   return r;
 }

@@ -94,6 +94,29 @@ TEST(CableFriction, OutputsMotorTensionsFromTheChordsAlone) {
   EXPECT_GT((full - T).cwiseAbs().maxCoeff(), 1e-3);
 }
 
+TEST(CableFriction, TheResidualsPassLeavesTheMotorsGainsForLater) {
+  const TailModel m{with_friction(0.15)};
+  TailData d(m), lean(m);
+  std::mt19937 rng(4);
+  const VectorX q = random_q(rng, m.nq, 0.4);
+  MatrixX T(3, 2), rate = rates_of(0.02, -0.01), full(3, 2), later(3, 2);
+  T << 3.0, 1.0, 0.5, 6.0, 2.0, 4.0;
+  rate(1, 1) = 0.0;  // a still cable: its gains are 1
+  VectorX rows(m.nq), rows_lean(m.nq);
+  static_forces(m, d, q, T, rows, nullptr, &rate);
+  static_forces(m, lean, q, T, rows_lean, nullptr, &rate);
+  EXPECT_EQ(rows, rows_lean);
+  EXPECT_THROW(motor_tensions(m, lean, T, later), std::logic_error);
+  forward_motor_gains(m, lean);
+  motor_tensions(m, lean, T, later);
+  forward_cable_friction(m, d, rate);  // the whole stage at once
+  motor_tensions(m, d, T, full);
+  EXPECT_TRUE(near(later, full, 1e-14));
+  EXPECT_GT((full - T).cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_EQ(later(1, 1), T(1, 1));  // the still cable
+  for (int j = 0; j < 3; ++j) EXPECT_EQ(lean.friction.psi[0][j], d.friction.psi[0][j]);
+}
+
 TEST(CableFriction, SingleWrapIsTheCapstanEquation) {
   // one link, one segment: the cable bends only where it leaves disk 0 for its motor
   Parameters p;
@@ -312,6 +335,37 @@ TEST(CableFriction, AClosedCycleDissipatesWithFrictionOnly) {
   EXPECT_LT((path.delta.row(a) - path.delta.row(b)).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_GT(friction.motor_T.row(a).sum(), friction.motor_T.row(b).sum());
   EXPECT_NEAR(frictionless.motor_T.row(a).sum(), frictionless.motor_T.row(b).sum(), 1e-9);
+}
+
+// The chord Newton keeps its factored Jacobian while each step cuts the residual fourfold;
+// the reversal turns every cable's sliding direction over, and a Jacobian kept from before it
+// would crawl through the steps after it (each still cutting fourfold): the solver
+// refactors instead, so the return costs about what it costs without friction.
+TEST(CableFriction, AReversalRefreshesTheKeptJacobian) {
+  const TailModel m0{Parameters()}, m{with_friction(0.15)};
+  const BendAndReturn path = bend_and_return(m0, 401);
+  StaticSolver s0(m0), s(m);
+  const Eigen::Ref<const MatrixX> rate(path.rate);
+  const StaticTrajectory frictionless = s0.solve_trajectory(path.delta, nullptr, nullptr, nullptr, &rate);
+  const StaticTrajectory friction = s.solve_trajectory(path.delta, nullptr, nullptr, nullptr, &rate);
+  ASSERT_EQ(friction.failed_steps, 0);
+  const Eigen::Index half = path.delta.rows() / 2;
+  auto after_reversal = [&](const StaticTrajectory& tr) { return tr.iterations.tail(half).sum(); };
+  EXPECT_LE(after_reversal(friction), 1.05 * after_reversal(frictionless));
+  // the answers are the converged ones: each step again from a cold start agrees
+  for (const Eigen::Index st : {half - 2, half, half + 3, half + 20}) {
+    MatrixX delta(3, 2), r(3, 2);
+    for (int k = 0; k < 2; ++k)
+      for (int j = 0; j < 3; ++j) {
+        delta(j, k) = path.delta(st, 3 * k + j);
+        r(j, k) = path.rate(st, 3 * k + j);
+      }
+    StaticSolver cold(m);
+    const VectorX q0 = friction.q.row(st - 1).transpose();
+    const StaticResult c = cold.solve(delta, &q0, nullptr, nullptr, &r);
+    ASSERT_TRUE(c.physical);
+    EXPECT_TRUE(near(c.q, friction.q.row(st).transpose(), 1e-8)) << "step " << st;
+  }
 }
 
 TEST(CableFriction, ZeroFrictionIsTheFrictionlessModelBitForBit) {

@@ -30,9 +30,14 @@ void cable_rates(const TailModel& model, const TailData& data, const Eigen::Ref<
 
 // [friction]: wrap angles, the gains at the cable rates `rate` (3 x n_segments) and, with
 // gradients, the wrap angles' gradients (what the derivatives below need); needs
-// forward_position.
+// forward_position. Without the motor, the wrap angles at disk 0 and the gains' column 0 (what
+// only the motor's tension needs, no joint row) are left for forward_motor_gains: the
+// residuals' passes skip them.
 void forward_cable_friction(const TailModel& model, TailData& data, const Eigen::Ref<const MatrixX>& rate,
-                            bool with_gradients = false);
+                            bool with_gradients = false, bool with_motor = true);
+
+// The motor's gains (disk 0's wrap angles, column 0) after a [friction] without them.
+void forward_motor_gains(const TailModel& model, TailData& data);
 
 // Joint rows of the chord tensions of tie-off tensions T (3 x n_segments) added to out;
 // needs [friction].
@@ -53,7 +58,7 @@ void add_friction_rate_derivatives(const TailModel& model, const TailData& data,
 // J_f (3 n_segments x nq): minus the rows' derivative in T, transposed; needs [friction].
 void friction_cable_jacobian(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> Jf);
 
-// T_mot (3 x n_segments), the motors' tensions; needs [friction].
+// T_mot (3 x n_segments), the motors' tensions; needs [friction] with the motor's gains.
 void motor_tensions(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
                     Eigen::Ref<MatrixX> out);
 

@@ -32,7 +32,8 @@ void add_spring_and_stop_stiffness(const TailModel& model, const TailData& data,
 
 // Residual of the joint equations (rows ordered like q), N m. T is 3 x n_segments, N: the
 // tie-off tensions, distributed over the chords at the cable rates J qd when the cables
-// have friction (cable_friction.hpp). Runs the three stages (and [friction]).
+// have friction (cable_friction.hpp). Runs the three stages (and [friction] without the
+// motor's gains: forward_motor_gains adds them).
 void joint_equations(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
                      const Eigen::Ref<const VectorX>& qd, const Eigen::Ref<const VectorX>& qdd,
                      const Eigen::Ref<const MatrixX>& T, Eigen::Ref<VectorX> out);
@@ -40,7 +41,8 @@ void joint_equations(const TailModel& model, TailData& data, const Eigen::Ref<co
 // The static rows (inertia and damping dropped): gravity + springs + stop - J^T T. Runs
 // forward_position (with derivatives when dforces_dq is not null, which then receives
 // d rows / d q at fixed T). With cable friction (cable_friction.hpp) the cables' rows use
-// the chord tensions at the cable rates cable_rate (3 x n_segments; null: still cables).
+// the chord tensions at the cable rates cable_rate (3 x n_segments; null: still cables), its
+// [friction] without the motor's gains.
 void static_forces(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
                    const Eigen::Ref<const MatrixX>& T, Eigen::Ref<VectorX> out, MatrixX* dforces_dq,
                    const MatrixX* cable_rate = nullptr);

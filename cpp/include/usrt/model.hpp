@@ -92,6 +92,7 @@ struct CableFrictionState {
   MatrixX wrap;      // (3 n_segments) x (n+1), rad, column i: sum of the wrap angles from disk i to the tie-off
   MatrixX gain;      // (3 n_segments) x (n+1), column i >= 1: subsegment i's chord, column 0: the motor
   bool gradients = false;  // dpsi_below and dpsi_above hold for psi
+  bool motor = true;       // psi at disk 0, wrap and gain column 0 hold (the motor's; disk 0's gradients with them)
 };
 
 // The base's motion as the links see it (docs/model.md section 8), base axes: an input of the

@@ -136,6 +136,10 @@ class StaticSolver {
   TautSets lu_taut_;                 // the taut sets it was factored for
   bool lu_loaded_ = false;           // ... with cable rows (not the unloaded model)
   bool lu_taut_valid_ = false;       // ... and it is not singular
+  // with cable friction: the sliding directions it was factored at, and how far a change of
+  // them moves the joint rows (mu times each cable's wrap from disk 1 to its tie-off)
+  MatrixX lu_sliding_, lu_wrap_;
+  bool sliding_turned() const;
   std::vector<TautSets> search_order_;  // every combination of taut sets, in the search order
   std::vector<char> tried_;             // per taut_set_index, during one solve
 };
