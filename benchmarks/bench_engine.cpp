@@ -86,6 +86,24 @@ int main() {
       },
       2000, 31);
 
+  // cable friction's share of one evaluation: the static residual (what the chord Newton
+  // evaluates almost exclusively) and the joint equations, mu_cable = 0.15 against 0, the
+  // cables sliding
+  Parameters with_friction;
+  with_friction.mu_cable = 0.15;
+  const TailModel friction_model{with_friction};
+  TailData friction_data(friction_model);
+  MatrixX cable_rate(3, 2);
+  cable_rate << 0.02, -0.01, -0.015, 0.03, 0.005, -0.02;
+  VectorX forces(model.nq);
+  const double t_static_forces =
+      median_us([&] { static_forces(model, data, q, T, forces, nullptr, &cable_rate); sink = forces[0]; }, 5000, 31);
+  const double t_static_forces_friction = median_us(
+      [&] { static_forces(friction_model, friction_data, q, T, forces, nullptr, &cable_rate); sink = forces[0]; }, 5000,
+      31);
+  const double t_joint_friction = median_us(
+      [&] { joint_equations(friction_model, friction_data, q, qd, qdd, T, rows); sink = rows[0]; }, 2000, 31);
+
   // reference sweep, 1 kHz
   const int steps = 501;
   MatrixX seq(steps, 6);
@@ -195,10 +213,12 @@ int main() {
       "\"static_body_wrench_us\": %.4f, \"output_pass_before_us\": %.4f, "
       "\"output_pass_us\": %.4f, \"dynamic_sweep_ms\": %.3f, \"dynamic_sweep_steps\": %ld, "
       "\"dynamic_sweep_outputs\": %d, \"trot_sweep_ms\": %.3f, \"trot_sweep_steps\": %ld, "
-      "\"trot_ratio_median\": %.3f}\n",
+      "\"trot_ratio_median\": %.3f, \"static_forces_us\": %.3f, \"static_forces_friction_us\": %.3f, "
+      "\"joint_equations_friction_us\": %.3f}\n",
       t_joint, t_mass, warm[warm.size() / 2], warm[warm.size() * 9 / 10], t_sweep / 1000.0, iterations,
       tr.failed_steps, t_circle / 1000.0, t_first / 1000.0, t_task_step, circle_tr.failed_steps,
       circle_tr.iterations.cast<double>().mean(), t_static_wrench, t_output_before, t_output_now, median(fixed_ms),
-      fixed_run.stats.steps, steps, median(trot_ms), trot_run.stats.steps, median(trot_ratio));
+      fixed_run.stats.steps, steps, median(trot_ms), trot_run.stats.steps, median(trot_ratio), t_static_forces,
+      t_static_forces_friction, t_joint_friction);
   return 0;
 }

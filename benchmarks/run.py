@@ -223,6 +223,10 @@ def main():
         print(f"body wrench, dynamics  {extra:8.3f} us   added per output ({e['output_pass_us']:.3f} against "
               f"{e['output_pass_before_us']:.3f} us without it); over {e['dynamic_sweep_outputs']} outputs "
               f"{100 * dynamics:.1f} % of the {e['dynamic_sweep_ms']:.2f} ms dynamic sweep (goal < 5 %)")
+        print(f"friction, one residual {e['static_forces_friction_us']:8.3f} us   the static rows at mu_cable 0.15, "
+              f"{e['static_forces_friction_us'] / e['static_forces_us']:.2f} x the frictionless "
+              f"{e['static_forces_us']:.3f} us; the joint equations {e['joint_equations_friction_us']:.3f} us, "
+              f"{e['joint_equations_friction_us'] / e['joint_equations_us']:.2f} x")
         ratio = e["trot_ratio_median"]
         per_step = ratio * e["dynamic_sweep_steps"] / e["trot_sweep_steps"]
         print(f"moving base            {e['trot_sweep_ms']:8.3f} ms   the sweep on a trotting base (1 cm, 3 deg at 2 Hz, "
