@@ -2,6 +2,7 @@
 // positions, the capstan law, the joint rows against virtual work, every derivative against
 // central differences, and mu = 0 as the frictionless model bit for bit.
 #include <cmath>
+#include <utility>
 
 #include "fixture.hpp"
 #include "usrt/cable_friction.hpp"
@@ -314,13 +315,19 @@ double motor_work(const StaticTrajectory& tr, const MatrixX& delta) {
   return w;
 }
 
+// the path solved without friction and with it, each from a cold first step
+std::pair<StaticTrajectory, StaticTrajectory> solve_both(const TailModel& m0, const TailModel& m,
+                                                         const BendAndReturn& path) {
+  StaticSolver s0(m0), s(m);
+  const Eigen::Ref<const MatrixX> rate(path.rate);
+  return {s0.solve_trajectory(path.delta, nullptr, nullptr, nullptr, &rate),
+          s.solve_trajectory(path.delta, nullptr, nullptr, nullptr, &rate)};
+}
+
 TEST(CableFriction, AClosedCycleDissipatesWithFrictionOnly) {
   const TailModel m0{Parameters()}, m{with_friction(0.15)};
   const BendAndReturn path = bend_and_return(m0, 401);
-  StaticSolver s0(m0), s(m);
-  const Eigen::Ref<const MatrixX> rate(path.rate);
-  const StaticTrajectory frictionless = s0.solve_trajectory(path.delta, nullptr, nullptr, nullptr, &rate);
-  const StaticTrajectory friction = s.solve_trajectory(path.delta, nullptr, nullptr, nullptr, &rate);
+  const auto [frictionless, friction] = solve_both(m0, m, path);
   ASSERT_EQ(frictionless.failed_steps, 0);
   ASSERT_EQ(friction.failed_steps, 0);
   double pulled = 0.0;  // the scale: the work the motors put in on the way out
@@ -344,10 +351,7 @@ TEST(CableFriction, AClosedCycleDissipatesWithFrictionOnly) {
 TEST(CableFriction, AReversalRefreshesTheKeptJacobian) {
   const TailModel m0{Parameters()}, m{with_friction(0.15)};
   const BendAndReturn path = bend_and_return(m0, 401);
-  StaticSolver s0(m0), s(m);
-  const Eigen::Ref<const MatrixX> rate(path.rate);
-  const StaticTrajectory frictionless = s0.solve_trajectory(path.delta, nullptr, nullptr, nullptr, &rate);
-  const StaticTrajectory friction = s.solve_trajectory(path.delta, nullptr, nullptr, nullptr, &rate);
+  const auto [frictionless, friction] = solve_both(m0, m, path);
   ASSERT_EQ(friction.failed_steps, 0);
   const Eigen::Index half = path.delta.rows() / 2;
   auto after_reversal = [&](const StaticTrajectory& tr) { return tr.iterations.tail(half).sum(); };
