@@ -45,6 +45,31 @@ void add_gravity_stiffness(const TailModel& model, const TailData& data, Eigen::
   }
 }
 
+void add_gravity_stiffness_product(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& v,
+                                   Eigen::Ref<VectorX> out) {
+  require(data, stage::kinematics, "add_gravity_stiffness_product");
+  // With w_s = u_s x G_s, the stiffness is K(f, s) = g . (u_f x w_s) for f not after s (and its
+  // mirror), so (K v)_f = (g x u_f) . sum_{s from f on} v_s w_s + w_f . sum_{s before f} v_s (g x u_s):
+  // a sum from the tip and one from the base along the chain (phi_1, theta_1, phi_2, ...).
+  const Eigen::Vector3d& g = gravity_vector(data);
+  const int n = model.n;
+  auto coordinate = [&](int r) { return r % 2 == 0 ? model.phi(r / 2 + 1) : model.theta(r / 2 + 1); };  // of rank r
+  Eigen::Vector3d after = Eigen::Vector3d::Zero();
+  for (int r = 2 * n - 1; r >= 0; --r) {
+    const int f = coordinate(r);
+    const Eigen::Vector3d& u = joint_axis(model, data, f);
+    after += v[f] * u.cross(moment_about_joint(data, joint_of(model, f)));
+    out[f] += g.cross(u).dot(after);
+  }
+  Eigen::Vector3d before = Eigen::Vector3d::Zero();
+  for (int r = 0; r < 2 * n; ++r) {
+    const int f = coordinate(r);
+    const Eigen::Vector3d& u = joint_axis(model, data, f);
+    out[f] += before.dot(u.cross(moment_about_joint(data, joint_of(model, f))));
+    before += v[f] * g.cross(u);
+  }
+}
+
 double gravity_potential(const TailModel& model, const TailData& data) {
   require(data, stage::kinematics, "gravity_potential");
   return -gravity_vector(data).dot(data.subtree_first[1]);

@@ -136,6 +136,7 @@ TaskSolver::TaskSolver(const TailModel& model, TaskOptions options)
   Z_ = MatrixX::Zero(3, model.nq);
   F_ = VectorX::Zero(model.nq);
   row_ = VectorX::Zero(model.nq);
+  lambda_ = VectorX::Zero(model.nq);
   // reference sizes: the straight tail's weight moment about joint 1, the joint rotation a
   // compression spring gives it, the cable tension that makes it, the tip travel of that rotation
   double mass = 0.0, k_mean = 0.0;
@@ -245,24 +246,30 @@ int TaskSolver::evaluate(const Problem& pb, const State& st, const VectorX& z, b
   at_answer_ = false;
   const int cL = nx, cM = nx + nq, cN = nx + nq + ne;        // first columns of lambda, mu, nu
   const auto q = z.head(nq);
-  const VectorX lambda = kkt ? VectorX(z.segment(cL, nq)) : VectorX::Zero(nq);
+  if (kkt) lambda_ = z.segment(cL, nq);
+  else lambda_.setZero();
 
   T_.setZero();
   for (int k = 0, r = nq; k < S; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j)
       if (st.taut[k] >> j & 1) T_(j, k) = z[r++];
-  forward_position(model_, data_, q, true);
+  // the static rows' stiffness: for the matrix, or for its product with the multipliers
+  const bool stiffness = with_matrix || kkt;
+  forward_position(model_, data_, q, stiffness);
   // the static rows within the stops and their derivative in q
   F_.setZero();
   add_gravity_forces(model_, data_, F_);
   add_extension_spring_forces(model_, data_, F_);
   add_compression_spring_forces(model_, data_, F_);
   add_cable_forces(model_, data_, T_, F_);
-  K_.setZero();
-  add_gravity_stiffness(model_, data_, K_);
-  add_extension_spring_stiffness(model_, data_, K_);
-  add_compression_spring_stiffness(model_, data_, K_);
-  add_cable_stiffness(model_, data_, T_, K_);
+  if (stiffness) {
+    // gravity's part is dense: formed for the matrix only (the product alone is O(nq), below)
+    K_.setZero();
+    if (with_matrix) add_gravity_stiffness(model_, data_, K_);
+    add_extension_spring_stiffness(model_, data_, K_);
+    add_compression_spring_stiffness(model_, data_, K_);
+    add_cable_stiffness(model_, data_, T_, K_);
+  }
 
   R_.setZero(N);
   if (with_matrix) M_.setZero(N, N);
@@ -270,10 +277,11 @@ int TaskSolver::evaluate(const Problem& pb, const State& st, const VectorX& z, b
   R_.segment(rF, nq) = F_;
   if (with_matrix) M_.block(rF, 0, nq, nq) = K_;
   if (kkt) {
-    R_.head(nq) += K_.transpose() * lambda;
+    R_.head(nq).noalias() += K_.transpose() * lambda_;
+    if (!with_matrix) add_gravity_stiffness_product(model_, data_, lambda_, R_.head(nq));
     if (with_matrix) {
       M_.block(0, cL, nq, nq) = K_.transpose();
-      add_static_curvature(model_, data_, lambda, T_, M_.topLeftCorner(nq, nq));
+      add_static_curvature(model_, data_, lambda_, T_, M_.topLeftCorner(nq, nq));
     }
   }
   // the taut cables: -J_t^T T in F, the tension effort, the cross terms -(d^2 delta_c) lambda
@@ -284,13 +292,13 @@ int TaskSolver::evaluate(const Problem& pb, const State& st, const VectorX& z, b
       cable_jacobian_row(model_, data_, j, k, row_);
       if (with_matrix) M_.block(rF, nq + c, nq, 1) = -row_;
       if (kkt) {
-        R_[nq + c] = (pb.effort() ? 1.0 : regular) * T_(j, k) - row_.dot(lambda);
+        R_[nq + c] = (pb.effort() ? 1.0 : regular) * T_(j, k) - row_.dot(lambda_);
         if (with_matrix) {
           M_.block(nq + c, cL, 1, nq) = -row_.transpose();
           M_(nq + c, nq + c) = pb.effort() ? 1.0 : regular;
           for (int i = 1; i <= model_.seg_end[k]; ++i) {
             const int a = model_.phi(i), b = model_.theta(i);
-            const Vector2 w = -(data_.sub[i].chords.hell[j] * Vector2(lambda[a], lambda[b]));
+            const Vector2 w = -(data_.sub[i].chords.hell[j] * Vector2(lambda_[a], lambda_[b]));
             M_(a, nq + c) = M_(nq + c, a) = w[0];
             M_(b, nq + c) = M_(nq + c, b) = w[1];
           }
@@ -362,6 +370,14 @@ int TaskSolver::evaluate(const Problem& pb, const State& st, const VectorX& z, b
     ++s;
   }
   return N;
+}
+
+void TaskSolver::pass_at(const VectorX& q, unsigned stages) {
+  // the passes data_ holds, where they were made at q (on a path step, the last evaluation's)
+  if ((data_.valid & stages) == stages && data_.q == q) return;
+  if (stages & stage::position) forward_position(model_, data_, q);
+  else if (stages & stage::kinematics) forward_kinematics(model_, data_, q);
+  else joint_trig(model_, data_, q);
 }
 
 void TaskSolver::estimate_multipliers(const Problem& pb, State& st) {
@@ -539,7 +555,7 @@ double TaskSolver::objective(const Problem& pb, const State& st) {
   const double regular = 0.5 * least_squares_tension(pb) * st.T.squaredNorm();
   if (pb.effort()) return 0.5 * st.T.squaredNorm();
   if (!pb.objective()) return 0.0;
-  forward_kinematics(model_, data_, st.q);
+  pass_at(st.q, stage::kinematics);
   if (pb.kind == TaskKind::tip) return 0.5 * (tip_position(model_, data_) - pb.tip).squaredNorm() + regular;
   double f = regular;
   for (int k = 0; k < model_.n_segments; ++k) {
@@ -628,7 +644,7 @@ TaskSolver::Outcome TaskSolver::active_set(const Problem& pb, State& st, TaskRes
         if (admissible(pb, t, trial.stops)) next.push_back({t, trial.stops, trial});
       }
     }
-    joint_trig(model_, data_, trial.q);
+    pass_at(trial.q, stage::angles);
     int over = -1;
     double worst = model_.params.beta_lim + options_.stop_tolerance;
     for (int i = 1; i <= n; ++i) {
@@ -662,7 +678,7 @@ TaskSolver::Outcome TaskSolver::active_set(const Problem& pb, State& st, TaskRes
     const double cable_tol = 10 * options_.optimality_tolerance * f0 / tension0_;
     for (int i = 0; i < n; ++i)
       if ((trial.stops >> i & 1) && trial.nu[i] < -stop_tol) next.push_back({trial.taut, trial.stops & ~(1 << i), trial});
-    forward_position(model_, data_, trial.q);
+    pass_at(trial.q, stage::position);
     for (int k = 0; k < S; ++k)
       for (int j = 0; j < kCablesPerSegment; ++j) {
         const int m = trial.taut[k];
@@ -691,7 +707,7 @@ TaskSolver::Outcome TaskSolver::active_set(const Problem& pb, State& st, TaskRes
 }
 
 MatrixX TaskSolver::task_quantity(TaskKind kind, const VectorX& q) {
-  forward_kinematics(model_, data_, q);
+  pass_at(q, stage::kinematics);
   if (kind == TaskKind::tip) return tip_position(model_, data_);
   MatrixX z(3, model_.n_segments);
   for (int k = 0; k < model_.n_segments; ++k) z.col(k) = body_direction(data_, model_.seg_end[k]);
@@ -706,7 +722,7 @@ void TaskSolver::finish(const Problem& pb, const State& st, TaskResult& out) {
   out.stops.clear();
   for (int i = 0; i < model_.n; ++i)
     if (st.stops >> i & 1) out.stops.push_back(i + 1);
-  forward_position(model_, data_, st.q);
+  pass_at(st.q, stage::position);
   out.delta.resize(kCablesPerSegment, S);
   cable_displacements(model_, data_, out.delta);
   out.achieved = task_quantity(pb.kind, st.q);
@@ -878,7 +894,7 @@ bool TaskSolver::approach(TaskKind kind, const Eigen::Ref<const MatrixX>& target
       MatrixX Hm = H;
       Hm.diagonal().array() += mu * level;
       const VectorX du = Hm.ldlt().solve(-g);
-      forward_position(model_, data_, st.q);
+      pass_at(st.q, stage::position);
       cable_displacements(model_, data_, delta);  // the followers paid out to the shape
       for (int k = 0, c = 0; k < S; ++k)
         for (int j = 0; j < kCablesPerSegment; ++j)
@@ -906,7 +922,7 @@ bool TaskSolver::approach(TaskKind kind, const Eigen::Ref<const MatrixX>& target
   }
   st.has_multipliers = false;
   st.stops = 0;
-  forward_kinematics(model_, data_, st.q);
+  pass_at(st.q, stage::kinematics);
   return true;
 }
 
@@ -984,7 +1000,7 @@ void TaskSolver::derivatives(const Problem& pb, const State& st, TaskResult& out
   for (int k = 0, r = nq; k < S; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j)
       if (st.taut[k] >> j & 1) out.dT_dtarget.row(kCablesPerSegment * k + j) = dz.row(r++);
-  forward_position(model_, data_, st.q);
+  pass_at(st.q, stage::position);
   MatrixX J(kCablesPerSegment * S, nq);
   cable_jacobian(model_, data_, J);
   out.ddelta_dtarget = J * out.dq_dtarget;
@@ -1093,7 +1109,7 @@ bool TaskSolver::within_bounds(const Problem& pb, const State& st) {
   for (int k = 0; k < S; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j)
       if ((st.taut[k] >> j & 1) && st.T(j, k) < -options_.tension_tolerance) return false;
-  forward_position(model_, data_, st.q);
+  pass_at(st.q, stage::position);
   for (int i = 1; i <= n; ++i)
     if (!(st.stops >> (i - 1) & 1) && bend_derivatives(data_, i).beta > model_.params.beta_lim + options_.stop_tolerance)
       return false;

@@ -145,3 +145,29 @@ TEST(Loads, StaticStiffnessMatchesFiniteDifferences) {
     EXPECT_TRUE(near(K, Kfd, 1e-7)) << "trial " << trial;
   }
 }
+
+TEST(Loads, GravityStiffnessProductIsTheDirectionalDerivativeOfItsRows) {
+  const TailModel m{Parameters()};
+  TailData d(m);
+  std::mt19937 rng(17);
+  for (int trial = 0; trial < 6; ++trial) {
+    // the level base, then tilted ones (g_b with all three components)
+    if (trial > 0) d.base.gravity = m.params.g * random_q(rng, 3, 1.0).normalized();
+    const VectorX q = random_q(rng, m.nq, 0.6), v = random_q(rng, m.nq, 1.0);
+    auto rows = [&](const VectorX& x) {
+      forward_kinematics(m, d, x);
+      VectorX f = VectorX::Zero(m.nq);
+      add_gravity_forces(m, d, f);
+      return f;
+    };
+    const double h = 1e-6;
+    const VectorX fd = (rows(q + h * v) - rows(q - h * v)) / (2 * h);
+    forward_kinematics(m, d, q);
+    VectorX product = VectorX::Constant(m.nq, 0.25);  // added to, not written over
+    add_gravity_stiffness_product(m, d, v, product);
+    EXPECT_TRUE(near(product - VectorX::Constant(m.nq, 0.25), fd, 1e-7)) << "trial " << trial;
+    MatrixX K = MatrixX::Zero(m.nq, m.nq);
+    add_gravity_stiffness(m, d, K);
+    EXPECT_TRUE(near(product - VectorX::Constant(m.nq, 0.25), K * v, 1e-12)) << "trial " << trial;
+  }
+}

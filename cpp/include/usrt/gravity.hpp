@@ -16,6 +16,10 @@ void add_gravity_forces(const TailModel& model, const TailData& data, Eigen::Ref
 // d(rows)/dq (= minus the Hessian of the potential) added to out (nq x nq); needs forward_kinematics.
 void add_gravity_stiffness(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> out);
 
+// That stiffness times v (nq) added to out (nq), in O(nq) without forming it; needs forward_kinematics.
+void add_gravity_stiffness_product(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& v,
+                                   Eigen::Ref<VectorX> out);
+
 // J; needs forward_kinematics.
 double gravity_potential(const TailModel& model, const TailData& data);
 

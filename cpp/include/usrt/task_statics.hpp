@@ -152,6 +152,8 @@ class TaskSolver {
   double objective(const Problem& pb, const State& state);
   double least_squares_tension(const Problem& pb) const;
   int evaluate(const Problem& pb, const State& state, const VectorX& z, bool with_matrix);
+  // data_ at q through `stages` (stage::angles, kinematics or position)
+  void pass_at(const VectorX& q, unsigned stages);
   void pack(const Problem& pb, const State& state, VectorX& z) const;
   void unpack(const Problem& pb, State& state, const VectorX& z) const;
   void estimate_multipliers(const Problem& pb, State& state);
@@ -178,7 +180,7 @@ class TaskSolver {
   StaticSolver statics_;
   // workspace, sized once
   MatrixX T_, K_, M_, D_, Z_;
-  VectorX F_, R_, row_, natural_, tol_;
+  VectorX F_, R_, row_, lambda_, natural_, tol_;
   double moment0_ = 1, angle0_ = 1, tension0_ = 1, length0_ = 1;  // N m, rad, N, m: the rows' natural sizes
   Eigen::PartialPivLU<MatrixX> lu_;
   Eigen::HouseholderQR<MatrixX> qr_;
