@@ -49,24 +49,27 @@ void add_gravity_stiffness_product(const TailModel& model, const TailData& data,
                                    Eigen::Ref<VectorX> out) {
   require(data, stage::kinematics, "add_gravity_stiffness_product");
   // With w_s = u_s x G_s, the stiffness is K(f, s) = g . (u_f x w_s) for f not after s (and its
-  // mirror), so (K v)_f = (g x u_f) . sum_{s from f on} v_s w_s + w_f . sum_{s before f} v_s (g x u_s):
+  // mirror), so (K v)_f = g . (u_f x sum_{s from f on} v_s w_s) + w_f . sum_{s before f} v_s (g x u_s):
   // a sum from the tip and one from the base along the chain (phi_1, theta_1, phi_2, ...).
-  const Eigen::Vector3d& g = gravity_vector(data);
+  const Eigen::Vector3d g = gravity_vector(data);
   const int n = model.n;
-  auto coordinate = [&](int r) { return r % 2 == 0 ? model.phi(r / 2 + 1) : model.theta(r / 2 + 1); };  // of rank r
   Eigen::Vector3d after = Eigen::Vector3d::Zero();
-  for (int r = 2 * n - 1; r >= 0; --r) {
-    const int f = coordinate(r);
-    const Eigen::Vector3d& u = joint_axis(model, data, f);
-    after += v[f] * u.cross(moment_about_joint(data, joint_of(model, f)));
-    out[f] += g.cross(u).dot(after);
+  for (int i = n; i >= 1; --i) {
+    const Eigen::Vector3d G = moment_about_joint(data, i);
+    const int a = model.phi(i), b = model.theta(i);
+    after += v[b] * data.gam[i].cross(G);
+    out[b] += triple(g, data.gam[i], after);
+    after += v[a] * data.rho[i].cross(G);
+    out[a] += triple(g, data.rho[i], after);
   }
   Eigen::Vector3d before = Eigen::Vector3d::Zero();
-  for (int r = 0; r < 2 * n; ++r) {
-    const int f = coordinate(r);
-    const Eigen::Vector3d& u = joint_axis(model, data, f);
-    out[f] += before.dot(u.cross(moment_about_joint(data, joint_of(model, f))));
-    before += v[f] * g.cross(u);
+  for (int i = 1; i <= n; ++i) {
+    const Eigen::Vector3d G = moment_about_joint(data, i);
+    const int a = model.phi(i), b = model.theta(i);
+    out[a] += before.dot(data.rho[i].cross(G));
+    before += v[a] * g.cross(data.rho[i]);
+    out[b] += before.dot(data.gam[i].cross(G));
+    before += v[b] * g.cross(data.gam[i]);
   }
 }
 

@@ -315,7 +315,7 @@ int TaskSolver::evaluate(const Problem& pb, const State& st, const VectorX& z, b
     if (pb.constrained) {
       const Eigen::Vector3d mu = z.segment<3>(cM);
       R_.segment<3>(rE) = r;
-      R_.head(nq) += D_.transpose() * mu;
+      R_.head(nq).noalias() += D_.transpose() * mu;
       if (with_matrix) {
         M_.block(rE, 0, 3, nq) = D_;
         M_.block(0, cM, nq, 3) = D_.transpose();
@@ -323,7 +323,7 @@ int TaskSolver::evaluate(const Problem& pb, const State& st, const VectorX& z, b
       }
     } else {
       f_ += 0.5 * r.squaredNorm();
-      R_.head(nq) += D_.transpose() * r;
+      R_.head(nq).noalias() += D_.transpose() * r;
       if (with_matrix) {
         W += D_.transpose() * D_;
         add_tip_hessian(model_, data_, r, W);
@@ -706,12 +706,14 @@ TaskSolver::Outcome TaskSolver::active_set(const Problem& pb, State& st, TaskRes
   return stuck ? Outcome::infeasible : Outcome::failed;
 }
 
-MatrixX TaskSolver::task_quantity(TaskKind kind, const VectorX& q) {
+void TaskSolver::task_quantity(TaskKind kind, const VectorX& q, MatrixX& out) {
   pass_at(q, stage::kinematics);
-  if (kind == TaskKind::tip) return tip_position(model_, data_);
-  MatrixX z(3, model_.n_segments);
-  for (int k = 0; k < model_.n_segments; ++k) z.col(k) = body_direction(data_, model_.seg_end[k]);
-  return z;
+  if (kind == TaskKind::tip) {
+    out = tip_position(model_, data_);
+    return;
+  }
+  out.resize(3, model_.n_segments);
+  for (int k = 0; k < model_.n_segments; ++k) out.col(k) = body_direction(data_, model_.seg_end[k]);
 }
 
 void TaskSolver::finish(const Problem& pb, const State& st, TaskResult& out) {
@@ -725,8 +727,9 @@ void TaskSolver::finish(const Problem& pb, const State& st, TaskResult& out) {
   pass_at(st.q, stage::position);
   out.delta.resize(kCablesPerSegment, S);
   cable_displacements(model_, data_, out.delta);
-  out.achieved = task_quantity(pb.kind, st.q);
-  out.residual = task_distance(pb.kind, out.achieved, pb.kind == TaskKind::tip ? MatrixX(pb.tip) : pb.directions);
+  task_quantity(pb.kind, st.q, out.achieved);
+  out.residual = pb.kind == TaskKind::tip ? task_distance(pb.kind, out.achieved, pb.tip)
+                                          : task_distance(pb.kind, out.achieved, pb.directions);
   out.effort = st.T.squaredNorm();
   out.converged = true;
   out.reachable = pb.constrained || out.residual <= options_.reach_tolerance;
@@ -804,7 +807,9 @@ bool TaskSolver::reach(TaskKind kind, const Eigen::Ref<const MatrixX>& target, S
   approach(kind, target, st, out);
   // then exactly: the target problem where the approach reached it, else the least-squares one
   const double probe = 1e-2 * (kind == TaskKind::tip ? length0_ : angle0_);
-  st.least_squares = task_distance(kind, task_quantity(kind, st.q), target) > probe;
+  MatrixX achieved;
+  task_quantity(kind, st.q, achieved);
+  st.least_squares = task_distance(kind, achieved, target) > probe;
   return solve_step(kind, target, st, out);
 }
 
@@ -1035,8 +1040,12 @@ bool TaskSolver::solve_cold(TaskKind kind, const Eigen::Ref<const MatrixX>& targ
     seeded_ = true;
   }
   std::vector<std::pair<double, int>> near;
+  MatrixX achieved;
   for (int i = 0; i < static_cast<int>(seeds_.size()); ++i)
-    if (taut_cables(seeds_[i].taut) > 0) near.emplace_back(task_distance(kind, task_quantity(kind, seeds_[i].q), target), i);
+    if (taut_cables(seeds_[i].taut) > 0) {
+      task_quantity(kind, seeds_[i].q, achieved);
+      near.emplace_back(task_distance(kind, achieved, target), i);
+    }
   const int k = std::min<int>(kSeedStarts, static_cast<int>(near.size()));
   std::partial_sort(near.begin(), near.begin() + k, near.end());
   bool have = false;
@@ -1128,7 +1137,7 @@ bool TaskSolver::within_bounds(const Problem& pb, const State& st) {
   return true;
 }
 
-void TaskSolver::predict(const VectorX& target, const VectorX& previous, VectorX& z) const {
+void TaskSolver::predict(const Eigen::Ref<const VectorX>& target, const Eigen::Ref<const VectorX>& previous, VectorX& z) {
   // Along a smooth path the last three answers of this working set extrapolated quadratically
   // in the targets' arc length, corrected along the tangent by where the targets' own
   // extrapolation misses: third order in the step. Else, and where the targets turn a corner
@@ -1139,14 +1148,16 @@ void TaskSolver::predict(const VectorX& target, const VectorX& previous, VectorX
     if (s1 > 0 && s2 > s1 && step > 0) {
       const double w0 = (s - s1) * (s - s2) / (s1 * s2), w1 = s * (s - s2) / (s1 * (s1 - s2)),
                    w2 = s * (s - s1) / (s2 * (s2 - s1));
-      const VectorX p = w0 * path_p_[0] + w1 * path_p_[1] + w2 * path_p_[2];
-      if ((target - p).norm() <= 0.5 * step) {
-        z = w0 * path_z_[0] + w1 * path_z_[1] + w2 * path_z_[2] + chord_tangent_ * (target - p);
+      miss_ = target - (w0 * path_p_[0] + w1 * path_p_[1] + w2 * path_p_[2]);
+      if (miss_.norm() <= 0.5 * step) {
+        z = w0 * path_z_[0] + w1 * path_z_[1] + w2 * path_z_[2];
+        z.noalias() += chord_tangent_ * miss_;
         return;
       }
     }
   }
-  z += chord_tangent_ * (target - previous);
+  miss_ = target - previous;
+  z.noalias() += chord_tangent_ * miss_;
 }
 
 void TaskSolver::remember(const Problem& pb, const State& st, const Eigen::Ref<const MatrixX>& target) {
@@ -1155,9 +1166,9 @@ void TaskSolver::remember(const Problem& pb, const State& st, const Eigen::Ref<c
     path_count_ = 0;
     return;
   }
-  VectorX z;
-  pack(pb, st, z);
-  if (path_count_ > 0 && (path_taut_ != st.taut || path_stops_ != st.stops || path_z_[path_count_ - 1].size() != z.size()))
+  pack(pb, st, packed_);
+  if (path_count_ > 0 &&
+      (path_taut_ != st.taut || path_stops_ != st.stops || path_z_[path_count_ - 1].size() != packed_.size()))
     path_count_ = 0;
   if (path_count_ == 3) {
     std::swap(path_z_[0], path_z_[1]);
@@ -1166,7 +1177,7 @@ void TaskSolver::remember(const Problem& pb, const State& st, const Eigen::Ref<c
     std::swap(path_p_[1], path_p_[2]);
     path_count_ = 2;
   }
-  path_z_[path_count_] = z;
+  std::swap(path_z_[path_count_], packed_);  // packed_ takes over the storage it replaces
   path_p_[path_count_] = Eigen::Map<const VectorX>(target.data(), target.size());
   ++path_count_;
   path_taut_ = st.taut;
@@ -1174,40 +1185,42 @@ void TaskSolver::remember(const Problem& pb, const State& st, const Eigen::Ref<c
 }
 
 bool TaskSolver::continue_step(TaskKind kind, const Eigen::Ref<const MatrixX>& target, const MatrixX& previous,
-                               State& st, TaskResult& out) {
+                               State& st, State& trial, TaskResult& out) {
   // A step along a path in the last answer's working set: the tangent predictor, then chord
   // iterations on the KKT system with the matrix factored at an earlier answer (its rows and
   // their Jacobian are the target problem's, so the fixed point is the Newton answer). False
   // (nothing changed) where the working set changes, a bound breaks, or the chord does not
-  // contract fourfold a step: the full active-set step takes over.
+  // contract fourfold a step: the full active-set step takes over. trial: the candidate's
+  // storage, kept from step to step; on success it and st trade places.
   if (!chord_valid_ || st.least_squares || !st.has_multipliers || chord_kind_ != kind || chord_taut_ != st.taut ||
       chord_stops_ != st.stops)
     return false;
   const Problem pb = problem(kind, target, true);
   if (pb.objective() && st.mu.size() != pb.task_rows()) return false;
-  State trial = st;
-  VectorX z;
-  pack(pb, trial, z);
+  VectorX& z = chord_z_;
+  pack(pb, st, z);
   if (z.size() != chord_tangent_.rows()) return false;
   const Eigen::Map<const VectorX> now(target.data(), target.size()), before(previous.data(), previous.size());
   predict(now, before, z);
   double last = std::numeric_limits<double>::infinity();
   for (int it = 0;; ++it) {
-    evaluate(pb, trial, z, false);
+    evaluate(pb, st, z, false);  // of the state, only its working set
     if (!R_.allFinite()) return false;
     const double size = (R_.array() / chord_tol_.array()).abs().maxCoeff();
     if (size <= 1.0) break;
     if (it == kChordIterations || size > 0.25 * last) return false;
     last = size;
-    z -= chord_lu_.solve(R_);
+    chord_step_ = chord_lu_.solve(R_);
+    z -= chord_step_;
     ++out.iterations;
   }
+  trial = st;
   unpack(pb, trial, z);
   if (!within_bounds(pb, trial)) return false;
   trial.least_squares = false;
   finish(pb, trial, out);
   out.working_sets = 1;
-  st = trial;
+  std::swap(st, trial);
   return true;
 }
 
@@ -1240,16 +1253,16 @@ TaskTrajectory TaskSolver::solve_trajectory(TaskKind kind, const Eigen::Ref<cons
   out.iterations.setZero(steps);
   out.residual.setConstant(steps, kNaN);
 
-  State last = start_state(q0);
+  State last = start_state(q0), st, trial;  // st, trial: a step's storage, kept
   bool warm = false;
   chord_valid_ = false;
   path_count_ = 0;
   MatrixX target(3, kind == TaskKind::tip ? 1 : S), last_target;
   for (int s = 0; s < steps; ++s) {
     for (int c = 0; c < target.cols(); ++c) target.col(c) = targets.row(s).segment<3>(3 * c).transpose();
-    State st = last;
+    st = last;
     TaskResult r;
-    const bool chorded = warm && continue_step(kind, target, last_target, st, r);
+    const bool chorded = warm && continue_step(kind, target, last_target, st, trial, r);
     bool ok = chorded || (warm ? solve_step(kind, target, st, r)
                                : q0 != nullptr ? reach(kind, target, st, r) : solve_cold(kind, target, st, r));
     if (!ok && warm) {  // along a path from the last converged step

@@ -138,7 +138,7 @@ class TaskSolver {
   Problem problem(TaskKind kind, const Eigen::Ref<const MatrixX>& target, bool constrained) const;
   State blank_state() const;
   State start_state(const VectorX* q0);
-  MatrixX task_quantity(TaskKind kind, const VectorX& q);
+  void task_quantity(TaskKind kind, const VectorX& q, MatrixX& out);
   bool solve_cold(TaskKind kind, const Eigen::Ref<const MatrixX>& target, State& state, TaskResult& out);
   bool solve_step(TaskKind kind, const Eigen::Ref<const MatrixX>& target, State& state, TaskResult& out);
   bool reach(TaskKind kind, const Eigen::Ref<const MatrixX>& target, State& state, TaskResult& out);
@@ -164,10 +164,10 @@ class TaskSolver {
   void row_scales(const Problem& pb, int nx, int N);
   void prime_chord(const Problem& pb, const State& state);
   bool within_bounds(const Problem& pb, const State& state);
-  void predict(const VectorX& target, const VectorX& previous, VectorX& z) const;
+  void predict(const Eigen::Ref<const VectorX>& target, const Eigen::Ref<const VectorX>& previous, VectorX& z);
   void remember(const Problem& pb, const State& state, const Eigen::Ref<const MatrixX>& target);
   bool continue_step(TaskKind kind, const Eigen::Ref<const MatrixX>& target, const MatrixX& previous, State& state,
-                     TaskResult& out);
+                     State& trial, TaskResult& out);
 
   static constexpr int kSeedRays = 96, kSeedPointsPerRay = 4, kSeedStarts = 4;
   // chord steps of a path step before the full step takes over; more than kRefactorAfter
@@ -191,6 +191,7 @@ class TaskSolver {
   Eigen::PartialPivLU<MatrixX> chord_lu_;
   MatrixX chord_tangent_;
   VectorX chord_tol_;
+  VectorX chord_z_, chord_step_, miss_, packed_;  // a path step's iterate, chord step, target miss, packed answer
   TaskKind chord_kind_ = TaskKind::tip;
   TautSets chord_taut_;
   int chord_stops_ = 0;
