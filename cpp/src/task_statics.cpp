@@ -1097,8 +1097,12 @@ void TaskSolver::prime_chord(const Problem& pb, const State& st) {
   // the KKT matrix of the answer factored, and the answer's tangent along the target
   chord_valid_ = false;
   if (!pb.constrained) return;
-  VectorX z;
-  pack(pb, st, z);
+  pack(pb, st, packed_);
+  factor_chord(pb, st, packed_);
+}
+
+void TaskSolver::factor_chord(const Problem& pb, const State& st, const VectorX& z) {
+  // the KKT matrix at z (of the state, its working set) factored, with the tangent there
   const int N = evaluate(pb, st, z, true);
   const MatrixX B = target_derivative(pb, st, N);
   row_scales(pb, model_.nq + taut_cables(st.taut), N);
@@ -1138,19 +1142,34 @@ bool TaskSolver::within_bounds(const Problem& pb, const State& st) {
 }
 
 void TaskSolver::predict(const Eigen::Ref<const VectorX>& target, const Eigen::Ref<const VectorX>& previous, VectorX& z) {
-  // Along a smooth path the last three answers of this working set extrapolated quadratically
-  // in the targets' arc length, corrected along the tangent by where the targets' own
-  // extrapolation misses: third order in the step. Else, and where the targets turn a corner
-  // (their extrapolation further off than the step), the tangent from the last answer.
+  // Along a smooth path the last answers of this working set (three up to kPathPoints)
+  // extrapolated in the targets' arc length (Lagrange), corrected along the tangent by where
+  // the targets' own extrapolation misses: of the order of the answers used in the step. Else,
+  // and where the targets turn a corner (their extrapolation further off than the step), the
+  // tangent from the last answer.
   const double step = (target - previous).norm();
-  if (path_count_ == 3 && path_z_[2].size() == z.size()) {
-    const double s1 = (path_p_[1] - path_p_[0]).norm(), s2 = s1 + (path_p_[2] - path_p_[1]).norm(), s = s2 + step;
-    if (s1 > 0 && s2 > s1 && step > 0) {
-      const double w0 = (s - s1) * (s - s2) / (s1 * s2), w1 = s * (s - s2) / (s1 * (s1 - s2)),
-                   w2 = s * (s - s1) / (s2 * (s2 - s1));
-      miss_ = target - (w0 * path_p_[0] + w1 * path_p_[1] + w2 * path_p_[2]);
+  const int m = path_count_;
+  if (m >= 3 && path_z_[m - 1].size() == z.size() && step > 0) {
+    double s[kPathPoints];  // the targets' arc length
+    s[0] = 0.0;
+    bool advancing = true;
+    for (int i = 1; i < m; ++i) {
+      s[i] = s[i - 1] + (path_p_[i] - path_p_[i - 1]).norm();
+      advancing &= s[i] > s[i - 1];
+    }
+    if (advancing) {
+      const double at = s[m - 1] + step;
+      double w[kPathPoints];
+      for (int i = 0; i < m; ++i) {
+        w[i] = 1.0;
+        for (int j = 0; j < m; ++j)
+          if (j != i) w[i] *= (at - s[j]) / (s[i] - s[j]);
+      }
+      miss_ = target;
+      for (int i = 0; i < m; ++i) miss_ -= w[i] * path_p_[i];
       if (miss_.norm() <= 0.5 * step) {
-        z = w0 * path_z_[0] + w1 * path_z_[1] + w2 * path_z_[2];
+        z = w[0] * path_z_[0];
+        for (int i = 1; i < m; ++i) z += w[i] * path_z_[i];
         z.noalias() += chord_tangent_ * miss_;
         return;
       }
@@ -1161,7 +1180,7 @@ void TaskSolver::predict(const Eigen::Ref<const VectorX>& target, const Eigen::R
 }
 
 void TaskSolver::remember(const Problem& pb, const State& st, const Eigen::Ref<const MatrixX>& target) {
-  // the answers a path step extrapolates from: the last three of one working set
+  // the answers a path step extrapolates from: the last kPathPoints of one working set
   if (!pb.constrained || st.least_squares) {
     path_count_ = 0;
     return;
@@ -1170,12 +1189,12 @@ void TaskSolver::remember(const Problem& pb, const State& st, const Eigen::Ref<c
   if (path_count_ > 0 &&
       (path_taut_ != st.taut || path_stops_ != st.stops || path_z_[path_count_ - 1].size() != packed_.size()))
     path_count_ = 0;
-  if (path_count_ == 3) {
-    std::swap(path_z_[0], path_z_[1]);
-    std::swap(path_z_[1], path_z_[2]);
-    std::swap(path_p_[0], path_p_[1]);
-    std::swap(path_p_[1], path_p_[2]);
-    path_count_ = 2;
+  if (path_count_ == kPathPoints) {
+    for (int i = 1; i < kPathPoints; ++i) {
+      std::swap(path_z_[i - 1], path_z_[i]);
+      std::swap(path_p_[i - 1], path_p_[i]);
+    }
+    --path_count_;
   }
   std::swap(path_z_[path_count_], packed_);  // packed_ takes over the storage it replaces
   path_p_[path_count_] = Eigen::Map<const VectorX>(target.data(), target.size());
@@ -1186,12 +1205,14 @@ void TaskSolver::remember(const Problem& pb, const State& st, const Eigen::Ref<c
 
 bool TaskSolver::continue_step(TaskKind kind, const Eigen::Ref<const MatrixX>& target, const MatrixX& previous,
                                State& st, State& trial, TaskResult& out) {
-  // A step along a path in the last answer's working set: the tangent predictor, then chord
+  // A step along a path in the last answer's working set: the predictor, then chord
   // iterations on the KKT system with the matrix factored at an earlier answer (its rows and
-  // their Jacobian are the target problem's, so the fixed point is the Newton answer). False
-  // (nothing changed) where the working set changes, a bound breaks, or the chord does not
-  // contract fourfold a step: the full active-set step takes over. trial: the candidate's
-  // storage, kept from step to step; on success it and st trade places.
+  // their Jacobian are the target problem's, so the fixed point is the Newton answer). Where
+  // the chord does not contract fourfold an iteration, the matrix has aged: it is factored
+  // again at the iterate, once a step. False (nothing changed but the factorisation) where the
+  // working set changes, a bound breaks, or the chord still does not contract: the full
+  // active-set step takes over. trial: the candidate's storage, kept from step to step; on
+  // success it and st trade places.
   if (!chord_valid_ || st.least_squares || !st.has_multipliers || chord_kind_ != kind || chord_taut_ != st.taut ||
       chord_stops_ != st.stops)
     return false;
@@ -1203,12 +1224,19 @@ bool TaskSolver::continue_step(TaskKind kind, const Eigen::Ref<const MatrixX>& t
   const Eigen::Map<const VectorX> now(target.data(), target.size()), before(previous.data(), previous.size());
   predict(now, before, z);
   double last = std::numeric_limits<double>::infinity();
+  bool refactored = false;
   for (int it = 0;; ++it) {
     evaluate(pb, st, z, false);  // of the state, only its working set
     if (!R_.allFinite()) return false;
     const double size = (R_.array() / chord_tol_.array()).abs().maxCoeff();
     if (size <= 1.0) break;
-    if (it == kChordIterations || size > 0.25 * last) return false;
+    if (it == kChordIterations) return false;
+    if (size > 0.25 * last) {
+      if (refactored) return false;
+      factor_chord(pb, st, z);  // R_ evaluated again with the matrix
+      if (!chord_valid_) return false;
+      refactored = true;
+    }
     last = size;
     chord_step_ = chord_lu_.solve(R_);
     z -= chord_step_;

@@ -31,10 +31,11 @@
 // static shape of q0's displacements; a trajectory step, from the last step's answer, goes
 // straight to the Newton iteration. Derivatives of the answer in the target follow from the
 // implicit function theorem on the final KKT system. Along a trajectory they are the
-// predictor: a step starts from the last answer moved along its tangent and corrects by
-// chord iterations with the KKT matrix factored at an earlier answer of the same working set
-// (factored again when the chord slows), and the full step above takes over where a bound
-// or a multiplier asks for another working set or the chord does not contract. An unconverged solve reports its status
+// predictor: a step starts from the last answers of the same working set extrapolated along
+// the path (or the last answer moved along its tangent) and corrects by chord iterations with
+// the KKT matrix factored at an earlier answer (factored again at the iterate when the chord
+// slows), and the full step above takes over where a bound or a multiplier asks for another
+// working set or the chord does not contract. An unconverged solve reports its status
 // and returns NaN, never its last iterate. On a tilted base (docs/model.md section 8) every
 // static row, forward solve and workspace sample sees gravity in the base frame, g_b.
 #pragma once
@@ -163,6 +164,7 @@ class TaskSolver {
   MatrixX target_derivative(const Problem& pb, const State& state, int N);
   void row_scales(const Problem& pb, int nx, int N);
   void prime_chord(const Problem& pb, const State& state);
+  void factor_chord(const Problem& pb, const State& state, const VectorX& z);
   bool within_bounds(const Problem& pb, const State& state);
   void predict(const Eigen::Ref<const VectorX>& target, const Eigen::Ref<const VectorX>& previous, VectorX& z);
   void remember(const Problem& pb, const State& state, const Eigen::Ref<const MatrixX>& target);
@@ -173,6 +175,8 @@ class TaskSolver {
   // chord steps of a path step before the full step takes over; more than kRefactorAfter
   // factor the KKT matrix again at the answer
   static constexpr int kChordIterations = 6, kRefactorAfter = 3;
+  // answers of one working set a path step extrapolates from
+  static constexpr int kPathPoints = 5;
 
   const TailModel& model_;
   TaskOptions options_;
@@ -196,7 +200,7 @@ class TaskSolver {
   TautSets chord_taut_;
   int chord_stops_ = 0;
   bool chord_valid_ = false;
-  VectorX path_z_[3], path_p_[3];  // the last answers of one working set (packed) and their targets
+  VectorX path_z_[kPathPoints], path_p_[kPathPoints];  // the last answers of one working set (packed) and their targets
   TautSets path_taut_;
   int path_stops_ = 0, path_count_ = 0;
   std::vector<WorkspaceSample> seeds_;  // the starts of a solve without a warm start, drawn once
