@@ -47,7 +47,7 @@ def dynamic_commands(plan, t, module):
     taut = plan["taut"]
     for k in range(delta.shape[2]):
         for j in range(delta.shape[1]):
-            delta[:, j, k] += module._margin(t, taut[:, k, j])  # the setpoints' margin, the same function
+            delta[:, j, k] += module.slack_margins(t, taut[:, k, j])  # the setpoints' margin, the same function
     return delta
 
 

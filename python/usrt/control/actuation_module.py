@@ -286,11 +286,12 @@ class ActuationModule:
         except InputError as e:
             raise InputError(f"{path}: {e}") from None
 
-    def _margin(self, t, taut):
-        """Slack margin per sample: full while slack, eased to zero towards the taut samples
+    def slack_margins(self, t, taut):
+        """(steps,) m: one cable's slack margin at the times t (s) given whether it is taut
+        there (bool per sample): full while slack, eased to zero towards the taut samples
         on either side over ``slack_ramp`` (a smoothstep each way, their product where a
         short slack run has them overlap: C2, the margin's speed and acceleration start
-        and end at zero)."""
+        and end at zero). What :meth:`setpoints` pays out beyond a slack cable's displacement."""
         ease = lambda dt: smoothstep(np.clip(dt / self.slack_ramp, 0.0, 1.0))
         margin = np.zeros(len(t))
         s = 0
@@ -349,7 +350,7 @@ class ActuationModule:
         for i, m in enumerate(self.motors):
             k, j = m.segment - 1, m.cable - 1
             pulled = np.array([sets is not None and m.cable in sets[k] for sets in taut], dtype=bool)
-            margin = self._margin(t, pulled)
+            margin = self.slack_margins(t, pulled)
             easing[:, i] = (0 < margin) & (margin < self.slack_margin)
             cmd[:, i] = delta[:, j, k] + margin
             tension[:, i] = np.where(pulled, T[:, j, k], 0.0)
