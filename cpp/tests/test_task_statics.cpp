@@ -197,3 +197,32 @@ TEST(TaskStatics, ATipBeyondTheStraightTailIsTheStraightTailAway) {
   EXPECT_LT(max_abs(r.q), 1e-6);
   EXPECT_LT(max_abs(rows_within_stops(m, r.q, r.T)), 1e-9);
 }
+
+TEST(TaskStatics, EachStepOfATipPathIsTheWarmSolveOfItsTarget) {
+  // examples/tip_circle.csv's circle: a path long enough for the chord's factorisation to age
+  // and be factored again along it
+  const TailModel m{Parameters()};
+  TaskSolver solver(m), warm(m);
+  const int steps = 501;
+  MatrixX circle(steps, 3);
+  for (int s = 0; s < steps; ++s) {
+    const double a = 2 * M_PI * s / (steps - 1.0);
+    circle.row(s) << 0.1 * std::cos(a), 0.1 * std::sin(a), 0.42;
+  }
+  const TaskTrajectory tr = solver.solve_trajectory(TaskKind::tip, circle);
+  ASSERT_EQ(tr.failed_steps, 0);
+  EXPECT_EQ(tr.unreachable_steps, 0);
+  for (int s = 0; s < steps; ++s) {
+    const VectorX q = tr.q.row(s).transpose();
+    MatrixX T(3, 2);
+    for (int c = 0; c < 6; ++c) T(c % 3, c / 3) = tr.T(s, c);
+    EXPECT_LT((tip_of(m, q) - circle.row(s).transpose()).norm(), 1e-9) << "step " << s;
+    EXPECT_LT(max_abs(rows_within_stops(m, q, T)), 1e-9) << "step " << s;
+    if (s % 10 != 1) continue;
+    // the least-tension member of the target's family: the answer a solve from the step before finds
+    const VectorX q_before = tr.q.row(s - 1).transpose();
+    const TaskResult r = warm.solve(TaskKind::tip, circle.row(s).transpose(), &q_before);
+    ASSERT_TRUE(r.converged) << r.message;
+    EXPECT_LT(max_abs(r.q - q), 1e-7) << "step " << s;
+  }
+}
