@@ -136,6 +136,7 @@ TaskSolver::TaskSolver(const TailModel& model, TaskOptions options)
   Z_ = MatrixX::Zero(3, model.nq);
   F_ = VectorX::Zero(model.nq);
   row_ = VectorX::Zero(model.nq);
+  lambda_ = VectorX::Zero(model.nq);
   // reference sizes: the straight tail's weight moment about joint 1, the joint rotation a
   // compression spring gives it, the cable tension that makes it, the tip travel of that rotation
   double mass = 0.0, k_mean = 0.0;
@@ -245,24 +246,30 @@ int TaskSolver::evaluate(const Problem& pb, const State& st, const VectorX& z, b
   at_answer_ = false;
   const int cL = nx, cM = nx + nq, cN = nx + nq + ne;        // first columns of lambda, mu, nu
   const auto q = z.head(nq);
-  const VectorX lambda = kkt ? VectorX(z.segment(cL, nq)) : VectorX::Zero(nq);
+  if (kkt) lambda_ = z.segment(cL, nq);
+  else lambda_.setZero();
 
   T_.setZero();
   for (int k = 0, r = nq; k < S; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j)
       if (st.taut[k] >> j & 1) T_(j, k) = z[r++];
-  forward_position(model_, data_, q, true);
+  // the static rows' stiffness: for the matrix, or for its product with the multipliers
+  const bool stiffness = with_matrix || kkt;
+  forward_position(model_, data_, q, stiffness);
   // the static rows within the stops and their derivative in q
   F_.setZero();
   add_gravity_forces(model_, data_, F_);
   add_extension_spring_forces(model_, data_, F_);
   add_compression_spring_forces(model_, data_, F_);
   add_cable_forces(model_, data_, T_, F_);
-  K_.setZero();
-  add_gravity_stiffness(model_, data_, K_);
-  add_extension_spring_stiffness(model_, data_, K_);
-  add_compression_spring_stiffness(model_, data_, K_);
-  add_cable_stiffness(model_, data_, T_, K_);
+  if (stiffness) {
+    // gravity's part is dense: formed for the matrix only (the product alone is O(nq), below)
+    K_.setZero();
+    if (with_matrix) add_gravity_stiffness(model_, data_, K_);
+    add_extension_spring_stiffness(model_, data_, K_);
+    add_compression_spring_stiffness(model_, data_, K_);
+    add_cable_stiffness(model_, data_, T_, K_);
+  }
 
   R_.setZero(N);
   if (with_matrix) M_.setZero(N, N);
@@ -270,10 +277,11 @@ int TaskSolver::evaluate(const Problem& pb, const State& st, const VectorX& z, b
   R_.segment(rF, nq) = F_;
   if (with_matrix) M_.block(rF, 0, nq, nq) = K_;
   if (kkt) {
-    R_.head(nq) += K_.transpose() * lambda;
+    R_.head(nq).noalias() += K_.transpose() * lambda_;
+    if (!with_matrix) add_gravity_stiffness_product(model_, data_, lambda_, R_.head(nq));
     if (with_matrix) {
       M_.block(0, cL, nq, nq) = K_.transpose();
-      add_static_curvature(model_, data_, lambda, T_, M_.topLeftCorner(nq, nq));
+      add_static_curvature(model_, data_, lambda_, T_, M_.topLeftCorner(nq, nq));
     }
   }
   // the taut cables: -J_t^T T in F, the tension effort, the cross terms -(d^2 delta_c) lambda
@@ -284,13 +292,13 @@ int TaskSolver::evaluate(const Problem& pb, const State& st, const VectorX& z, b
       cable_jacobian_row(model_, data_, j, k, row_);
       if (with_matrix) M_.block(rF, nq + c, nq, 1) = -row_;
       if (kkt) {
-        R_[nq + c] = (pb.effort() ? 1.0 : regular) * T_(j, k) - row_.dot(lambda);
+        R_[nq + c] = (pb.effort() ? 1.0 : regular) * T_(j, k) - row_.dot(lambda_);
         if (with_matrix) {
           M_.block(nq + c, cL, 1, nq) = -row_.transpose();
           M_(nq + c, nq + c) = pb.effort() ? 1.0 : regular;
           for (int i = 1; i <= model_.seg_end[k]; ++i) {
             const int a = model_.phi(i), b = model_.theta(i);
-            const Vector2 w = -(data_.sub[i].chords.hell[j] * Vector2(lambda[a], lambda[b]));
+            const Vector2 w = -(data_.sub[i].chords.hell[j] * Vector2(lambda_[a], lambda_[b]));
             M_(a, nq + c) = M_(nq + c, a) = w[0];
             M_(b, nq + c) = M_(nq + c, b) = w[1];
           }
@@ -307,7 +315,7 @@ int TaskSolver::evaluate(const Problem& pb, const State& st, const VectorX& z, b
     if (pb.constrained) {
       const Eigen::Vector3d mu = z.segment<3>(cM);
       R_.segment<3>(rE) = r;
-      R_.head(nq) += D_.transpose() * mu;
+      R_.head(nq).noalias() += D_.transpose() * mu;
       if (with_matrix) {
         M_.block(rE, 0, 3, nq) = D_;
         M_.block(0, cM, nq, 3) = D_.transpose();
@@ -315,7 +323,7 @@ int TaskSolver::evaluate(const Problem& pb, const State& st, const VectorX& z, b
       }
     } else {
       f_ += 0.5 * r.squaredNorm();
-      R_.head(nq) += D_.transpose() * r;
+      R_.head(nq).noalias() += D_.transpose() * r;
       if (with_matrix) {
         W += D_.transpose() * D_;
         add_tip_hessian(model_, data_, r, W);
@@ -362,6 +370,14 @@ int TaskSolver::evaluate(const Problem& pb, const State& st, const VectorX& z, b
     ++s;
   }
   return N;
+}
+
+void TaskSolver::pass_at(const VectorX& q, unsigned stages) {
+  // the passes data_ holds, where they were made at q (on a path step, the last evaluation's)
+  if ((data_.valid & stages) == stages && data_.q == q) return;
+  if (stages & stage::position) forward_position(model_, data_, q);
+  else if (stages & stage::kinematics) forward_kinematics(model_, data_, q);
+  else joint_trig(model_, data_, q);
 }
 
 void TaskSolver::estimate_multipliers(const Problem& pb, State& st) {
@@ -539,7 +555,7 @@ double TaskSolver::objective(const Problem& pb, const State& st) {
   const double regular = 0.5 * least_squares_tension(pb) * st.T.squaredNorm();
   if (pb.effort()) return 0.5 * st.T.squaredNorm();
   if (!pb.objective()) return 0.0;
-  forward_kinematics(model_, data_, st.q);
+  pass_at(st.q, stage::kinematics);
   if (pb.kind == TaskKind::tip) return 0.5 * (tip_position(model_, data_) - pb.tip).squaredNorm() + regular;
   double f = regular;
   for (int k = 0; k < model_.n_segments; ++k) {
@@ -628,7 +644,7 @@ TaskSolver::Outcome TaskSolver::active_set(const Problem& pb, State& st, TaskRes
         if (admissible(pb, t, trial.stops)) next.push_back({t, trial.stops, trial});
       }
     }
-    joint_trig(model_, data_, trial.q);
+    pass_at(trial.q, stage::angles);
     int over = -1;
     double worst = model_.params.beta_lim + options_.stop_tolerance;
     for (int i = 1; i <= n; ++i) {
@@ -662,7 +678,7 @@ TaskSolver::Outcome TaskSolver::active_set(const Problem& pb, State& st, TaskRes
     const double cable_tol = 10 * options_.optimality_tolerance * f0 / tension0_;
     for (int i = 0; i < n; ++i)
       if ((trial.stops >> i & 1) && trial.nu[i] < -stop_tol) next.push_back({trial.taut, trial.stops & ~(1 << i), trial});
-    forward_position(model_, data_, trial.q);
+    pass_at(trial.q, stage::position);
     for (int k = 0; k < S; ++k)
       for (int j = 0; j < kCablesPerSegment; ++j) {
         const int m = trial.taut[k];
@@ -690,12 +706,14 @@ TaskSolver::Outcome TaskSolver::active_set(const Problem& pb, State& st, TaskRes
   return stuck ? Outcome::infeasible : Outcome::failed;
 }
 
-MatrixX TaskSolver::task_quantity(TaskKind kind, const VectorX& q) {
-  forward_kinematics(model_, data_, q);
-  if (kind == TaskKind::tip) return tip_position(model_, data_);
-  MatrixX z(3, model_.n_segments);
-  for (int k = 0; k < model_.n_segments; ++k) z.col(k) = body_direction(data_, model_.seg_end[k]);
-  return z;
+void TaskSolver::task_quantity(TaskKind kind, const VectorX& q, MatrixX& out) {
+  pass_at(q, stage::kinematics);
+  if (kind == TaskKind::tip) {
+    out = tip_position(model_, data_);
+    return;
+  }
+  out.resize(3, model_.n_segments);
+  for (int k = 0; k < model_.n_segments; ++k) out.col(k) = body_direction(data_, model_.seg_end[k]);
 }
 
 void TaskSolver::finish(const Problem& pb, const State& st, TaskResult& out) {
@@ -706,11 +724,12 @@ void TaskSolver::finish(const Problem& pb, const State& st, TaskResult& out) {
   out.stops.clear();
   for (int i = 0; i < model_.n; ++i)
     if (st.stops >> i & 1) out.stops.push_back(i + 1);
-  forward_position(model_, data_, st.q);
+  pass_at(st.q, stage::position);
   out.delta.resize(kCablesPerSegment, S);
   cable_displacements(model_, data_, out.delta);
-  out.achieved = task_quantity(pb.kind, st.q);
-  out.residual = task_distance(pb.kind, out.achieved, pb.kind == TaskKind::tip ? MatrixX(pb.tip) : pb.directions);
+  task_quantity(pb.kind, st.q, out.achieved);
+  out.residual = pb.kind == TaskKind::tip ? task_distance(pb.kind, out.achieved, pb.tip)
+                                          : task_distance(pb.kind, out.achieved, pb.directions);
   out.effort = st.T.squaredNorm();
   out.converged = true;
   out.reachable = pb.constrained || out.residual <= options_.reach_tolerance;
@@ -788,7 +807,9 @@ bool TaskSolver::reach(TaskKind kind, const Eigen::Ref<const MatrixX>& target, S
   approach(kind, target, st, out);
   // then exactly: the target problem where the approach reached it, else the least-squares one
   const double probe = 1e-2 * (kind == TaskKind::tip ? length0_ : angle0_);
-  st.least_squares = task_distance(kind, task_quantity(kind, st.q), target) > probe;
+  MatrixX achieved;
+  task_quantity(kind, st.q, achieved);
+  st.least_squares = task_distance(kind, achieved, target) > probe;
   return solve_step(kind, target, st, out);
 }
 
@@ -878,7 +899,7 @@ bool TaskSolver::approach(TaskKind kind, const Eigen::Ref<const MatrixX>& target
       MatrixX Hm = H;
       Hm.diagonal().array() += mu * level;
       const VectorX du = Hm.ldlt().solve(-g);
-      forward_position(model_, data_, st.q);
+      pass_at(st.q, stage::position);
       cable_displacements(model_, data_, delta);  // the followers paid out to the shape
       for (int k = 0, c = 0; k < S; ++k)
         for (int j = 0; j < kCablesPerSegment; ++j)
@@ -906,7 +927,7 @@ bool TaskSolver::approach(TaskKind kind, const Eigen::Ref<const MatrixX>& target
   }
   st.has_multipliers = false;
   st.stops = 0;
-  forward_kinematics(model_, data_, st.q);
+  pass_at(st.q, stage::kinematics);
   return true;
 }
 
@@ -984,7 +1005,7 @@ void TaskSolver::derivatives(const Problem& pb, const State& st, TaskResult& out
   for (int k = 0, r = nq; k < S; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j)
       if (st.taut[k] >> j & 1) out.dT_dtarget.row(kCablesPerSegment * k + j) = dz.row(r++);
-  forward_position(model_, data_, st.q);
+  pass_at(st.q, stage::position);
   MatrixX J(kCablesPerSegment * S, nq);
   cable_jacobian(model_, data_, J);
   out.ddelta_dtarget = J * out.dq_dtarget;
@@ -1019,8 +1040,12 @@ bool TaskSolver::solve_cold(TaskKind kind, const Eigen::Ref<const MatrixX>& targ
     seeded_ = true;
   }
   std::vector<std::pair<double, int>> near;
+  MatrixX achieved;
   for (int i = 0; i < static_cast<int>(seeds_.size()); ++i)
-    if (taut_cables(seeds_[i].taut) > 0) near.emplace_back(task_distance(kind, task_quantity(kind, seeds_[i].q), target), i);
+    if (taut_cables(seeds_[i].taut) > 0) {
+      task_quantity(kind, seeds_[i].q, achieved);
+      near.emplace_back(task_distance(kind, achieved, target), i);
+    }
   const int k = std::min<int>(kSeedStarts, static_cast<int>(near.size()));
   std::partial_sort(near.begin(), near.begin() + k, near.end());
   bool have = false;
@@ -1072,8 +1097,12 @@ void TaskSolver::prime_chord(const Problem& pb, const State& st) {
   // the KKT matrix of the answer factored, and the answer's tangent along the target
   chord_valid_ = false;
   if (!pb.constrained) return;
-  VectorX z;
-  pack(pb, st, z);
+  pack(pb, st, packed_);
+  factor_chord(pb, st, packed_);
+}
+
+void TaskSolver::factor_chord(const Problem& pb, const State& st, const VectorX& z) {
+  // the KKT matrix at z (of the state, its working set) factored, with the tangent there
   const int N = evaluate(pb, st, z, true);
   const MatrixX B = target_derivative(pb, st, N);
   row_scales(pb, model_.nq + taut_cables(st.taut), N);
@@ -1093,7 +1122,7 @@ bool TaskSolver::within_bounds(const Problem& pb, const State& st) {
   for (int k = 0; k < S; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j)
       if ((st.taut[k] >> j & 1) && st.T(j, k) < -options_.tension_tolerance) return false;
-  forward_position(model_, data_, st.q);
+  pass_at(st.q, stage::position);
   for (int i = 1; i <= n; ++i)
     if (!(st.stops >> (i - 1) & 1) && bend_derivatives(data_, i).beta > model_.params.beta_lim + options_.stop_tolerance)
       return false;
@@ -1112,45 +1141,62 @@ bool TaskSolver::within_bounds(const Problem& pb, const State& st) {
   return true;
 }
 
-void TaskSolver::predict(const VectorX& target, const VectorX& previous, VectorX& z) const {
-  // Along a smooth path the last three answers of this working set extrapolated quadratically
-  // in the targets' arc length, corrected along the tangent by where the targets' own
-  // extrapolation misses: third order in the step. Else, and where the targets turn a corner
-  // (their extrapolation further off than the step), the tangent from the last answer.
+void TaskSolver::predict(const Eigen::Ref<const VectorX>& target, const Eigen::Ref<const VectorX>& previous, VectorX& z) {
+  // Along a smooth path the last answers of this working set (three up to kPathPoints)
+  // extrapolated in the targets' arc length (Lagrange), corrected along the tangent by where
+  // the targets' own extrapolation misses: of the order of the answers used in the step. Else,
+  // and where the targets turn a corner (their extrapolation further off than the step), the
+  // tangent from the last answer.
   const double step = (target - previous).norm();
-  if (path_count_ == 3 && path_z_[2].size() == z.size()) {
-    const double s1 = (path_p_[1] - path_p_[0]).norm(), s2 = s1 + (path_p_[2] - path_p_[1]).norm(), s = s2 + step;
-    if (s1 > 0 && s2 > s1 && step > 0) {
-      const double w0 = (s - s1) * (s - s2) / (s1 * s2), w1 = s * (s - s2) / (s1 * (s1 - s2)),
-                   w2 = s * (s - s1) / (s2 * (s2 - s1));
-      const VectorX p = w0 * path_p_[0] + w1 * path_p_[1] + w2 * path_p_[2];
-      if ((target - p).norm() <= 0.5 * step) {
-        z = w0 * path_z_[0] + w1 * path_z_[1] + w2 * path_z_[2] + chord_tangent_ * (target - p);
+  const int m = path_count_;
+  if (m >= 3 && path_z_[m - 1].size() == z.size() && step > 0) {
+    double s[kPathPoints];  // the targets' arc length
+    s[0] = 0.0;
+    bool advancing = true;
+    for (int i = 1; i < m; ++i) {
+      s[i] = s[i - 1] + (path_p_[i] - path_p_[i - 1]).norm();
+      advancing &= s[i] > s[i - 1];
+    }
+    if (advancing) {
+      const double at = s[m - 1] + step;
+      double w[kPathPoints];
+      for (int i = 0; i < m; ++i) {
+        w[i] = 1.0;
+        for (int j = 0; j < m; ++j)
+          if (j != i) w[i] *= (at - s[j]) / (s[i] - s[j]);
+      }
+      miss_ = target;
+      for (int i = 0; i < m; ++i) miss_ -= w[i] * path_p_[i];
+      if (miss_.norm() <= 0.5 * step) {
+        z = w[0] * path_z_[0];
+        for (int i = 1; i < m; ++i) z += w[i] * path_z_[i];
+        z.noalias() += chord_tangent_ * miss_;
         return;
       }
     }
   }
-  z += chord_tangent_ * (target - previous);
+  miss_ = target - previous;
+  z.noalias() += chord_tangent_ * miss_;
 }
 
 void TaskSolver::remember(const Problem& pb, const State& st, const Eigen::Ref<const MatrixX>& target) {
-  // the answers a path step extrapolates from: the last three of one working set
+  // the answers a path step extrapolates from: the last kPathPoints of one working set
   if (!pb.constrained || st.least_squares) {
     path_count_ = 0;
     return;
   }
-  VectorX z;
-  pack(pb, st, z);
-  if (path_count_ > 0 && (path_taut_ != st.taut || path_stops_ != st.stops || path_z_[path_count_ - 1].size() != z.size()))
+  pack(pb, st, packed_);
+  if (path_count_ > 0 &&
+      (path_taut_ != st.taut || path_stops_ != st.stops || path_z_[path_count_ - 1].size() != packed_.size()))
     path_count_ = 0;
-  if (path_count_ == 3) {
-    std::swap(path_z_[0], path_z_[1]);
-    std::swap(path_z_[1], path_z_[2]);
-    std::swap(path_p_[0], path_p_[1]);
-    std::swap(path_p_[1], path_p_[2]);
-    path_count_ = 2;
+  if (path_count_ == kPathPoints) {
+    for (int i = 1; i < kPathPoints; ++i) {
+      std::swap(path_z_[i - 1], path_z_[i]);
+      std::swap(path_p_[i - 1], path_p_[i]);
+    }
+    --path_count_;
   }
-  path_z_[path_count_] = z;
+  std::swap(path_z_[path_count_], packed_);  // packed_ takes over the storage it replaces
   path_p_[path_count_] = Eigen::Map<const VectorX>(target.data(), target.size());
   ++path_count_;
   path_taut_ = st.taut;
@@ -1158,40 +1204,51 @@ void TaskSolver::remember(const Problem& pb, const State& st, const Eigen::Ref<c
 }
 
 bool TaskSolver::continue_step(TaskKind kind, const Eigen::Ref<const MatrixX>& target, const MatrixX& previous,
-                               State& st, TaskResult& out) {
-  // A step along a path in the last answer's working set: the tangent predictor, then chord
+                               State& st, State& trial, TaskResult& out) {
+  // A step along a path in the last answer's working set: the predictor, then chord
   // iterations on the KKT system with the matrix factored at an earlier answer (its rows and
-  // their Jacobian are the target problem's, so the fixed point is the Newton answer). False
-  // (nothing changed) where the working set changes, a bound breaks, or the chord does not
-  // contract fourfold a step: the full active-set step takes over.
+  // their Jacobian are the target problem's, so the fixed point is the Newton answer). Where
+  // the chord does not contract fourfold an iteration, the matrix has aged: it is factored
+  // again at the iterate, once a step. False (nothing changed but the factorisation) where the
+  // working set changes, a bound breaks, or the chord still does not contract: the full
+  // active-set step takes over. trial: the candidate's storage, kept from step to step; on
+  // success it and st trade places.
   if (!chord_valid_ || st.least_squares || !st.has_multipliers || chord_kind_ != kind || chord_taut_ != st.taut ||
       chord_stops_ != st.stops)
     return false;
   const Problem pb = problem(kind, target, true);
   if (pb.objective() && st.mu.size() != pb.task_rows()) return false;
-  State trial = st;
-  VectorX z;
-  pack(pb, trial, z);
+  VectorX& z = chord_z_;
+  pack(pb, st, z);
   if (z.size() != chord_tangent_.rows()) return false;
   const Eigen::Map<const VectorX> now(target.data(), target.size()), before(previous.data(), previous.size());
   predict(now, before, z);
   double last = std::numeric_limits<double>::infinity();
+  bool refactored = false;
   for (int it = 0;; ++it) {
-    evaluate(pb, trial, z, false);
+    evaluate(pb, st, z, false);  // of the state, only its working set
     if (!R_.allFinite()) return false;
     const double size = (R_.array() / chord_tol_.array()).abs().maxCoeff();
     if (size <= 1.0) break;
-    if (it == kChordIterations || size > 0.25 * last) return false;
+    if (it == kChordIterations) return false;
+    if (size > 0.25 * last) {
+      if (refactored) return false;
+      factor_chord(pb, st, z);  // R_ evaluated again with the matrix
+      if (!chord_valid_) return false;
+      refactored = true;
+    }
     last = size;
-    z -= chord_lu_.solve(R_);
+    chord_step_ = chord_lu_.solve(R_);
+    z -= chord_step_;
     ++out.iterations;
   }
+  trial = st;
   unpack(pb, trial, z);
   if (!within_bounds(pb, trial)) return false;
   trial.least_squares = false;
   finish(pb, trial, out);
   out.working_sets = 1;
-  st = trial;
+  std::swap(st, trial);
   return true;
 }
 
@@ -1224,16 +1281,16 @@ TaskTrajectory TaskSolver::solve_trajectory(TaskKind kind, const Eigen::Ref<cons
   out.iterations.setZero(steps);
   out.residual.setConstant(steps, kNaN);
 
-  State last = start_state(q0);
+  State last = start_state(q0), st, trial;  // st, trial: a step's storage, kept
   bool warm = false;
   chord_valid_ = false;
   path_count_ = 0;
   MatrixX target(3, kind == TaskKind::tip ? 1 : S), last_target;
   for (int s = 0; s < steps; ++s) {
     for (int c = 0; c < target.cols(); ++c) target.col(c) = targets.row(s).segment<3>(3 * c).transpose();
-    State st = last;
+    st = last;
     TaskResult r;
-    const bool chorded = warm && continue_step(kind, target, last_target, st, r);
+    const bool chorded = warm && continue_step(kind, target, last_target, st, trial, r);
     bool ok = chorded || (warm ? solve_step(kind, target, st, r)
                                : q0 != nullptr ? reach(kind, target, st, r) : solve_cold(kind, target, st, r));
     if (!ok && warm) {  // along a path from the last converged step

@@ -31,10 +31,11 @@
 // static shape of q0's displacements; a trajectory step, from the last step's answer, goes
 // straight to the Newton iteration. Derivatives of the answer in the target follow from the
 // implicit function theorem on the final KKT system. Along a trajectory they are the
-// predictor: a step starts from the last answer moved along its tangent and corrects by
-// chord iterations with the KKT matrix factored at an earlier answer of the same working set
-// (factored again when the chord slows), and the full step above takes over where a bound
-// or a multiplier asks for another working set or the chord does not contract. An unconverged solve reports its status
+// predictor: a step starts from the last answers of the same working set extrapolated along
+// the path (or the last answer moved along its tangent) and corrects by chord iterations with
+// the KKT matrix factored at an earlier answer (factored again at the iterate when the chord
+// slows), and the full step above takes over where a bound or a multiplier asks for another
+// working set or the chord does not contract. An unconverged solve reports its status
 // and returns NaN, never its last iterate. On a tilted base (docs/model.md section 8) every
 // static row, forward solve and workspace sample sees gravity in the base frame, g_b.
 #pragma once
@@ -138,7 +139,7 @@ class TaskSolver {
   Problem problem(TaskKind kind, const Eigen::Ref<const MatrixX>& target, bool constrained) const;
   State blank_state() const;
   State start_state(const VectorX* q0);
-  MatrixX task_quantity(TaskKind kind, const VectorX& q);
+  void task_quantity(TaskKind kind, const VectorX& q, MatrixX& out);
   bool solve_cold(TaskKind kind, const Eigen::Ref<const MatrixX>& target, State& state, TaskResult& out);
   bool solve_step(TaskKind kind, const Eigen::Ref<const MatrixX>& target, State& state, TaskResult& out);
   bool reach(TaskKind kind, const Eigen::Ref<const MatrixX>& target, State& state, TaskResult& out);
@@ -152,6 +153,8 @@ class TaskSolver {
   double objective(const Problem& pb, const State& state);
   double least_squares_tension(const Problem& pb) const;
   int evaluate(const Problem& pb, const State& state, const VectorX& z, bool with_matrix);
+  // data_ at q through `stages` (stage::angles, kinematics or position)
+  void pass_at(const VectorX& q, unsigned stages);
   void pack(const Problem& pb, const State& state, VectorX& z) const;
   void unpack(const Problem& pb, State& state, const VectorX& z) const;
   void estimate_multipliers(const Problem& pb, State& state);
@@ -161,16 +164,19 @@ class TaskSolver {
   MatrixX target_derivative(const Problem& pb, const State& state, int N);
   void row_scales(const Problem& pb, int nx, int N);
   void prime_chord(const Problem& pb, const State& state);
+  void factor_chord(const Problem& pb, const State& state, const VectorX& z);
   bool within_bounds(const Problem& pb, const State& state);
-  void predict(const VectorX& target, const VectorX& previous, VectorX& z) const;
+  void predict(const Eigen::Ref<const VectorX>& target, const Eigen::Ref<const VectorX>& previous, VectorX& z);
   void remember(const Problem& pb, const State& state, const Eigen::Ref<const MatrixX>& target);
   bool continue_step(TaskKind kind, const Eigen::Ref<const MatrixX>& target, const MatrixX& previous, State& state,
-                     TaskResult& out);
+                     State& trial, TaskResult& out);
 
   static constexpr int kSeedRays = 96, kSeedPointsPerRay = 4, kSeedStarts = 4;
   // chord steps of a path step before the full step takes over; more than kRefactorAfter
   // factor the KKT matrix again at the answer
   static constexpr int kChordIterations = 6, kRefactorAfter = 3;
+  // answers of one working set a path step extrapolates from
+  static constexpr int kPathPoints = 5;
 
   const TailModel& model_;
   TaskOptions options_;
@@ -178,7 +184,7 @@ class TaskSolver {
   StaticSolver statics_;
   // workspace, sized once
   MatrixX T_, K_, M_, D_, Z_;
-  VectorX F_, R_, row_, natural_, tol_;
+  VectorX F_, R_, row_, lambda_, natural_, tol_;
   double moment0_ = 1, angle0_ = 1, tension0_ = 1, length0_ = 1;  // N m, rad, N, m: the rows' natural sizes
   Eigen::PartialPivLU<MatrixX> lu_;
   Eigen::HouseholderQR<MatrixX> qr_;
@@ -189,11 +195,12 @@ class TaskSolver {
   Eigen::PartialPivLU<MatrixX> chord_lu_;
   MatrixX chord_tangent_;
   VectorX chord_tol_;
+  VectorX chord_z_, chord_step_, miss_, packed_;  // a path step's iterate, chord step, target miss, packed answer
   TaskKind chord_kind_ = TaskKind::tip;
   TautSets chord_taut_;
   int chord_stops_ = 0;
   bool chord_valid_ = false;
-  VectorX path_z_[3], path_p_[3];  // the last answers of one working set (packed) and their targets
+  VectorX path_z_[kPathPoints], path_p_[kPathPoints];  // the last answers of one working set (packed) and their targets
   TautSets path_taut_;
   int path_stops_ = 0, path_count_ = 0;
   std::vector<WorkspaceSample> seeds_;  // the starts of a solve without a warm start, drawn once
