@@ -200,7 +200,7 @@ def test_task_trajectory_follows_the_tip_circle_without_jumps():
 
 
 def test_task_trajectory_switches_pairs_with_the_directions_of_the_sweep():
-    # the reference sweep's static shapes switch segment 2's pair twice (MODEL.md section 7)
+    # the reference sweep's static shapes switch segment 2's pair twice (docs/model.md section 7)
     t = np.linspace(0.0, 0.5, 101)
     q_des = np.zeros((len(t), TAIL.nq))
     q_des[:, P.n_links:] = np.radians(15.0) * np.cos(np.pi * t / 0.5)[:, None]

@@ -1,4 +1,4 @@
-// Inverse statics (MODEL.md section 9): the task kinematics and the static rows' curvature
+// Inverse statics (docs/model.md section 9): the task kinematics and the static rows' curvature
 // against central differences of what they differentiate, and the solver's answers against
 // the static model they must satisfy.
 #include <cmath>

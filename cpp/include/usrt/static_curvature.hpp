@@ -1,4 +1,4 @@
-// Second derivatives of the static rows (MODEL.md sections 3, 5) contracted with a multiplier:
+// Second derivatives of the static rows (docs/model.md sections 3, 5) contracted with a multiplier:
 // the curvature the Newton iteration of inverse statics needs (task_statics.hpp), whose
 // Lagrangian holds lambda^T F(q, T). F is the static rows within the stops, where the stop's
 // load is zero: gravity + extension springs + compression springs - J^T T. Then

@@ -1,4 +1,4 @@
-// The task quantities of inverse statics (MODEL.md section 9): the tip d_n (the last disk's
+// The task quantities of inverse statics (docs/model.md section 9): the tip d_n (the last disk's
 // centre) and the segment-end directions z_k = R_{end_k} e_z, with their Jacobians and their
 // second derivatives contracted with a weight vector. Both follow from the chain's axes: a
 // coordinate a turns everything beyond its joint about its axis u_a (rho_i or gamma_i)

@@ -1,4 +1,4 @@
-// Inverse statics (MODEL.md section 9, docs/model.md section 9): the static shape, tensions and
+// Inverse statics (docs/model.md section 9): the static shape, tensions and
 // cable displacements whose task quantities (task_kinematics.hpp) meet a target.
 //
 // The unknowns are x = (q, the taut cables' tensions); the taut cables' displacements are

@@ -1,4 +1,4 @@
-// The workspace (MODEL.md section 9): the static shapes the cables reach with every joint within
+// The workspace (docs/model.md section 9): the static shapes the cables reach with every joint within
 // its stop, beta_i <= beta_lim, sampled over the cable displacements. A ray of displacements is
 // those of a commanded shape -- each segment's joints bent alike, by s a_k in a direction psi_k
 // -- scaled by s from the straight tail's (s = 0) until a joint of the static shape reaches its
