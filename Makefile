@@ -46,8 +46,9 @@ cpp-test: $(VENV)/.installed
 	cmake --build $(BUILD) --target usrt_tests -j $(JOBS)
 	ctest --test-dir $(BUILD) --output-on-failure
 
+# on $(JOBS) pytest-xdist workers; the wall-clock tests in one group on one of them (tests/conftest.py)
 py-test: $(VENV)/.installed
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(JOBS) --dist loadgroup
 
 # python/usrt/_core.pyi is generated from the built module (pybind11-stubgen): `make stub`
 # writes it, `make check-stub` (part of `make test`) fails when the committed one differs

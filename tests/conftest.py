@@ -1,14 +1,34 @@
 import os
 import sys
 
-import numpy as np
-import pytest
+# one BLAS thread in this process and the ones it starts, set before NumPy loads OpenBLAS: the
+# suite's matrices are small, and on a shared 2-core machine OpenBLAS's spinning threads made
+# a small L-BFGS-B solve (usrt.springs.design) ~10x slower; with pytest-xdist's two workers
+# they would also compete for the same cores
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import usrt
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
-from helpers import ROOT
+import usrt  # noqa: E402
+
+from helpers import ROOT  # noqa: E402
 
 sys.path.insert(0, os.path.join(ROOT, "benchmarks"))  # the NumPy reference model
+
+
+def pytest_collection_modifyitems(config, items):
+    """On pytest-xdist (``--dist loadgroup``): the wall-clock tests (marked, or on a drive
+    served in a thread: tests/hil/conftest.py's served_module) in one group, so they run
+    one after another on one worker and never against each other for the cores; the tests of
+    the shared Dask cluster in another, so one worker starts it."""
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    for item in items:
+        if item.get_closest_marker("wall_clock") or "served_module" in item.fixturenames:
+            item.add_marker(pytest.mark.xdist_group("wall_clock"))
+        elif "dask_scheduler" in item.fixturenames:
+            item.add_marker(pytest.mark.xdist_group("dask"))
 
 
 @pytest.fixture

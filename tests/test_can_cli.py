@@ -123,14 +123,17 @@ def test_bad_tracking_options(args, message, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.wall_clock
 def test_a_realtime_run_reports_its_timing_and_draws_it(tmp_path):
     """summary.json's can.timing, against the run's own log and bus: one SYNC source, the
     missed windows per motor, the SYNC period measured, the histograms summing to the
     cycles; --plot adds can_timing.png."""
     from usrt.cli import main
 
-    # a missed window at the sweep's speed is several hundred counts: room for the busy test machine's
-    (tmp_path / "m.toml").write_text("[defaults]\nfollowing_error_limit = 5000\n")
+    # about the timing report, not the host's timing: a missed window at the sweep's speed is several
+    # hundred counts, and a shared machine's stall of a process past 100 ms is a SYNC loss at the default
+    (tmp_path / "m.toml").write_text("[defaults]\nfollowing_error_limit = 5000\n"
+                                     "[can]\nsync_loss_ms = 1000\ntpdo_timeout_cycles = 250\n")
     out = tmp_path / "out"
     assert main(["--trajectory", SWEEP, "--module", str(tmp_path / "m.toml"), "--can", "--sim", "--realtime", *RT_ARGS,
                  "--plot", "--out", str(out), "--quiet"]) == 0
@@ -422,6 +425,7 @@ def wait_for_phase(p, out, phase, timeout=30.0):
     raise AssertionError(f"no {phase} phase within {timeout} s")
 
 
+@pytest.mark.wall_clock
 @pytest.mark.parametrize("signals, code", [(["SIGINT"], 130), (["SIGTERM"], 143), (["SIGINT", "SIGINT"], 130)])
 def test_a_signal_while_streaming_stops_and_disables_every_drive(signals, code, tmp_path):
     import signal
@@ -457,6 +461,7 @@ def test_a_signal_while_streaming_stops_and_disables_every_drive(signals, code, 
         {("stopping", "0x0002"), ("disable", "0x0000"), ("stopped", "0x0000")}
 
 
+@pytest.mark.wall_clock
 def test_a_killed_run_keeps_its_log_up_to_the_last_cycle(tmp_path):
     """SIGKILL cannot be caught: what the log streamed is on disk, whole cycles, as a
     partial log in the run's staging folder (the output folder appears only for a run
@@ -474,6 +479,7 @@ def test_a_killed_run_keeps_its_log_up_to_the_last_cycle(tmp_path):
     assert all(r["state"] for r in rows) and "stream" in {r["phase"] for r in rows}
 
 
+@pytest.mark.wall_clock
 @pytest.mark.skipif(not VCAN0, reason="no vcan0 (ip link add dev vcan0 type vcan && ip link set up vcan0); this kernel "
                                       "may have no CAN support")
 def test_sigint_against_drives_in_another_process_as_the_bus_saw_it(tmp_path):

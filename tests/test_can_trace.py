@@ -50,6 +50,7 @@ def test_a_lockstep_trace_replays_to_the_same_log(tmp_path, name, capsys):
     assert f"usrt-can-replay: {len(frames)} frames (lockstep), {summary['cycles']} cycles" in capsys.readouterr().out
 
 
+@pytest.mark.wall_clock
 def test_a_real_time_trace_replays_to_the_same_log_but_the_times(tmp_path, capsys):
     # about the trace, not the host's timing: limits wide enough for a shared machine's stalls
     # (a process held 110 ms is a SYNC loss at the default 100 ms)

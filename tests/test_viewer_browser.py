@@ -5,6 +5,7 @@ page replays with no server at all."""
 import io
 import os
 import socket
+import time
 
 import numpy as np
 import pytest
@@ -19,8 +20,9 @@ from usrt.viewer.app import Viewer  # noqa: E402
 from usrt.viewer.export import export_html  # noqa: E402
 from usrt.viewer.viewed_run import read_folder  # noqa: E402
 
-pytestmark = pytest.mark.skipif(find_chromium() is None, reason="no Chromium on PATH (scripts/install-system-packages "
-                                "installs Debian's chromium)")
+pytestmark = [pytest.mark.skipif(find_chromium() is None, reason="no Chromium on PATH (scripts/install-system-packages "
+                                 "installs Debian's chromium)"),
+              pytest.mark.wall_clock]
 
 WIDTH, HEIGHT = 800, 500
 SCENE = (slice(0, HEIGHT), slice(0, 480))  # left of the side panel
@@ -47,6 +49,28 @@ def drawn_fraction(image):
     return float((np.abs(scene - 255.0).max(axis=-1) > 40).mean())
 
 
+def drawn(image):
+    """A scene is drawn (not blank), in colour: cables, springs, disks."""
+    return 0.002 < drawn_fraction(image) < 0.6 and image[SCENE].std() > 10 and \
+        (np.ptp(image[SCENE], axis=-1) > 60).sum() > 200
+
+
+def moved(before, after):
+    return (np.abs(after[SCENE] - before[SCENE]).max(axis=-1) > 40).mean() > 0.001
+
+
+def screenshot_once(browser, ready, timeout=30.0):
+    """The first screenshot for which ``ready(image)`` holds, else the last one taken when
+    ``timeout`` s have passed: the scene's nodes come after the panel's text, and a loaded
+    host draws them some frames later than a quiet one."""
+    deadline = time.monotonic() + timeout
+    while True:
+        browser.next_frames()
+        image = pixels(browser.screenshot())
+        if ready(image) or time.monotonic() > deadline:
+            return image
+
+
 def test_the_viewer_in_chromium_draws_the_scene_and_follows_the_timeline(run):
     viewer = Viewer(run, port=0)
     port = viewer.server.get_port()
@@ -57,13 +81,11 @@ def test_the_viewer_in_chromium_draws_the_scene_and_follows_the_timeline(run):
             browser.wait_for("document.body.innerText.includes('sample 1 of 501')")
             assert viewer.clients() == 1  # the page connected and reported its camera
             browser.evaluate(HIDE_NOTICES)
-            browser.next_frames()
-            before = pixels(browser.screenshot())
+            before = screenshot_once(browser, drawn)
 
             i = viewer.show(0.25)  # scrub
             browser.wait_for("document.body.innerText.includes('t = 0.2500 s')")
-            browser.next_frames()
-            after = pixels(browser.screenshot())
+            after = screenshot_once(browser, lambda image: drawn(image) and moved(before, image))
     finally:
         viewer.close()
     with pytest.raises(OSError), socket.create_connection(("127.0.0.1", port), timeout=2):
@@ -83,8 +105,7 @@ def test_the_viewer_in_chromium_draws_the_scene_and_follows_the_timeline(run):
         assert 0.002 < drawn_fraction(image) < 0.6
         assert image[SCENE].std() > 10
         assert (np.ptp(image[SCENE], axis=-1) > 60).sum() > 200  # in colour: cables, springs, disks
-    moved = np.abs(after[SCENE] - before[SCENE]).max(axis=-1) > 40
-    assert moved.mean() > 0.001
+    assert moved(before, after)
 
 
 def test_the_exported_page_replays_offline(run, tmp_path):
@@ -109,4 +130,4 @@ def test_the_exported_page_replays_offline(run, tmp_path):
     for image in images:
         assert 0.002 < drawn_fraction(image) < 0.6
         assert (np.ptp(image[SCENE], axis=-1) > 60).sum() > 200  # in colour
-    assert (np.abs(images[1][SCENE] - images[0][SCENE]).max(axis=-1) > 40).mean() > 0.001  # the tail moved
+    assert moved(images[0], images[1])  # the tail moved

@@ -15,7 +15,7 @@ from usrt.control import ActuationModule
 from usrt.control.cia402 import EDS
 from usrt.control.streaming import StreamRun
 
-from hil_rig import BusEar, smooth_move
+from hil_rig import BusEar, patient_module, smooth_move
 
 
 @pytest.fixture
@@ -74,8 +74,8 @@ def served_module(channel_pair):
 @pytest.fixture
 def stock_master(served_module):
     """canopen's own master, a stock BaseNode402 for node 1 on ``served_module``: (sim,
-    node, network). Its waits are from the module's SDO settings, as the project's own
-    bring-up takes them (canopen's defaults, 0.3 s an SDO and 0.4 s a state, are shorter
+    node, network). Its waits are from a patient module's SDO settings (hil_rig), as the
+    project's own bring-up takes them (canopen's defaults, 0.3 s an SDO and 0.4 s a state, are shorter
     than a busy machine may keep the drive's thread waiting): an SDO exchange with its
     retries, a state change two of them (the controlword written, the statusword read),
     the way to OPERATION ENABLED four."""
@@ -84,7 +84,7 @@ def stock_master(served_module):
     network.notifier = can.Notifier(bus, network.listeners, 0.01)
     node = canopen.BaseNode402(1, EDS)
     network.add_node(node)
-    settings = ActuationModule().validate().can
+    settings = patient_module().can
     node.sdo.RESPONSE_TIMEOUT, node.sdo.MAX_RETRIES = settings.sdo_timeout_s, settings.sdo_retries
     exchange = settings.sdo_timeout_s * (settings.sdo_retries + 1)
     node.TIMEOUT_SWITCH_STATE_SINGLE = node.TIMEOUT_SWITCH_OP_MODE = 2 * exchange

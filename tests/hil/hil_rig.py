@@ -8,6 +8,7 @@ import pytest
 
 import usrt
 from firmware_sim import FaultPlan
+from usrt.control import ActuationModule
 from usrt.control.cia402 import AXIS_OFFSET, CONTROLWORD, DE_ENERGISED
 
 from helpers import sweep_q
@@ -18,6 +19,18 @@ needs_vcan0 = pytest.mark.skipif(not VCAN0, reason="no vcan0 (ip link add dev vc
 
 STATE_AFTER_STOP = ("SWITCH ON DISABLED", "FAULT")
 NMT_PRE_OPERATIONAL = bytes([0x80, 0])
+
+
+# a bring-up SDO's wait for a test of what the bring-up does, not of how fast the drives'
+# thread answers: 4x the default 0.5 s, for a shared host that holds a thread for seconds
+PATIENT_SDO_TIMEOUT_S = 2.0
+
+
+def patient_module():
+    """The default module, its bring-up SDOs waiting PATIENT_SDO_TIMEOUT_S an answer."""
+    module = ActuationModule().validate()
+    module.can.sdo_timeout_s = PATIENT_SDO_TIMEOUT_S
+    return module
 
 
 def solved_sweep(module):

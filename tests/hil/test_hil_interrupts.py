@@ -9,7 +9,7 @@ import signal
 
 import pytest
 
-from usrt.control import ActuationModule, Controller, Phase
+from usrt.control import Controller, Phase
 from usrt.control.cia402 import STATE_CODE
 from usrt.control.cia402 import CW_DISABLE_VOLTAGE, CW_QUICK_STOP
 from usrt.control.cycle_log import partial_path
@@ -17,10 +17,17 @@ from usrt.control.interrupts import StopOnSignals
 from usrt.errors import BringUpError, Interrupted
 
 from helpers import csv_rows
-from hil_rig import assert_left_de_energised, log_is_complete
+from hil_rig import assert_left_de_energised, log_is_complete, patient_module
 
 DISABLED = {"SWITCH ON DISABLED"}
 QUICK_STOP_ACTIVE = STATE_CODE["QUICK STOP ACTIVE"]
+
+
+@pytest.fixture
+def make_run(make_run):
+    """conftest's, on a patient module unless given one (these tests interrupt the bring-up
+    and the cycles; a loaded host holding the drives' thread is not what they test)."""
+    return lambda module=None, **kw: make_run(module=module or patient_module(), **kw)
 
 
 def when(phase, then, cycles_into=0):
@@ -51,7 +58,7 @@ def check_quick_stopped_from(c, cycle):
 @pytest.mark.parametrize("phase, cycles_into", [(Phase.ENABLE, 1), (Phase.APPROACH, 20), (Phase.STREAM, 40),
                                                 (Phase.SETTLE, 0), (Phase.DISABLE, 0)])
 def test_a_stop_request_quick_stops_in_the_next_cycle_in_every_phase(make_run, phase, cycles_into):
-    module = ActuationModule().validate()
+    module = patient_module()
     for m in module.motors:
         m.zero_counts = 3000  # the drives start at 0: an approach of 3000 counts, 40 cycles
     run = make_run(module=module)

@@ -12,6 +12,7 @@ import time
 import can
 import canopen
 import numpy as np
+import pytest
 from canopen import objectdictionary as od
 
 from usrt.control import ActuationModule, Phase
@@ -195,6 +196,7 @@ class Responder:
             self.applied.append((self.syncs, self.target))
 
 
+@pytest.mark.wall_clock
 def test_the_controller_streams_to_a_cia402_drive_it_did_not_write():
     """Six responders for the six motors, in real time (their heartbeats are canopen's, on
     the wall clock)."""

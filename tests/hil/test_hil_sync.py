@@ -18,6 +18,8 @@ from usrt.errors import InputError
 from helpers import RT_PRIORITY
 from hil_rig import assert_left_de_energised, smooth_move
 
+pytestmark = pytest.mark.wall_clock
+
 
 def sync_times(ear):
     """Timestamps of the SYNCs the listener heard (the virtual bus stamps a frame as it is sent)."""

@@ -85,6 +85,7 @@ def test_lockstep_logs_are_byte_identical(make_run, tmp_path):
     assert len(a) > 100_000 and a == b
 
 
+@pytest.mark.wall_clock
 def test_realtime_runner_keeps_the_cycle(make_run):
     """The wall-clock runner on the same step(): every cycle runs and is logged, one a
     SYNC but for the slots it skipped; its timing is reported (the figures are the
