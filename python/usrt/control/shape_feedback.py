@@ -133,11 +133,13 @@ class ShapeFeedback:
         K = self.tail.static_stiffness(q, T, delta_rate)
         n, r = len(q), len(rows)
         Jt, Jf = J[rows], self.tension_jacobian(q, J, delta_rate)[rows]
-        # [K, -J_f,t^T; J_t, 0] [dq; dT] = [0; d delta_t]: dq = S d delta_t
+        # [K, -J_f,t^T; J_t, 0] [dq; dT] = [0; d delta_t]: dq = S d delta_t. Least squares, as
+        # the three cables of a segment all taut (the engine's switch may hold them so) have
+        # dependent rows: their changes are not free, and the step keeps to those the shape can make
         A = np.block([[K, -Jf.T], [Jt, np.zeros((r, r))]])
         rhs = np.vstack([np.zeros((n, r)), np.eye(r)])
         try:
-            sens = np.linalg.solve(A, rhs)[:n]
+            sens = np.linalg.lstsq(A, rhs, rcond=None)[0][:n]
         except np.linalg.LinAlgError:
             return None
         P, p = self.tip_jacobian(q)
