@@ -21,14 +21,18 @@ def pytest_collection_modifyitems(config, items):
     """On pytest-xdist (``--dist loadgroup``): the wall-clock tests (marked, or on a drive
     served in a thread: tests/hil/conftest.py's served_module) in one group, so they run
     one after another on one worker and never against each other for the cores; the tests of
-    the shared Dask cluster in another, so one worker starts it."""
+    the shared Dask cluster in another, so one worker starts it; every other test with its
+    module's, so a module's fixtures are made once."""
     if not config.pluginmanager.hasplugin("xdist"):
         return
     for item in items:
         if item.get_closest_marker("wall_clock") or "served_module" in item.fixturenames:
-            item.add_marker(pytest.mark.xdist_group("wall_clock"))
+            group = "wall_clock"
         elif "dask_scheduler" in item.fixturenames:
-            item.add_marker(pytest.mark.xdist_group("dask"))
+            group = "dask"
+        else:
+            group = item.nodeid.split("::")[0]
+        item.add_marker(pytest.mark.xdist_group(group))
 
 
 @pytest.fixture

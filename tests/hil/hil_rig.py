@@ -1,6 +1,7 @@
 """Helpers of the hardware-in-the-loop tests: trajectories to stream, fault plans, checks."""
 
 import os
+import time
 
 import can
 import numpy as np
@@ -31,6 +32,16 @@ def patient_module():
     module = ActuationModule().validate()
     module.can.sdo_timeout_s = PATIENT_SDO_TIMEOUT_S
     return module
+
+
+def await_sync_lock(drive, timeout=10.0):
+    """Wait until a simulated drive served on the wall clock has a window of SYNCs at its
+    period in (its lock, without which CSP does not enable: a stock master's enable is then
+    refused, and asked again only after the master's state timeout); whether it has."""
+    deadline = time.monotonic() + timeout
+    while not drive.sm.synchronised and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return drive.sm.synchronised
 
 
 def solved_sweep(module):

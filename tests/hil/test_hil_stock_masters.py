@@ -19,7 +19,7 @@ from usrt.control import ActuationModule, Phase
 from usrt.control.streaming import StreamRun
 
 from helpers import RT_PRIORITY
-from hil_rig import smooth_move
+from hil_rig import await_sync_lock, smooth_move
 
 
 def test_canopen_basenode402_enables_a_simulated_drive_in_csp(stock_master):
@@ -35,8 +35,9 @@ def test_canopen_basenode402_enables_a_simulated_drive_in_csp(stock_master):
     node.sdo[0x60C2][1].raw, node.sdo[0x60C2][2].raw = 10, -3  # 10 ms
     node.op_mode = "CYCLIC SYNCHRONOUS POSITION"
     network.sync.start(0.010)  # CSP enables only with SYNC at the interpolation period
-    node.state = "OPERATION ENABLED"
     drive = sim.drives[1]
+    assert await_sync_lock(drive)
+    node.state = "OPERATION ENABLED"
     assert drive.sm.state == "OPERATION ENABLED" and drive.energised
     assert node.op_mode == "CYCLIC SYNCHRONOUS POSITION" and drive.mode == 8
     assert node.statusword & (1 << 12)  # CSP: the target position is followed

@@ -113,6 +113,7 @@ def longest_run(flags):
     return best
 
 
+@pytest.mark.wall_clock
 def test_a_module_served_on_the_wall_clock(channel_pair):
     """firmware_sim standalone (serve_forever, its own thread and clock), as
     usrt-firmware-sim runs it, against the real-time runner. Timing here shares two cores
@@ -134,7 +135,12 @@ def test_a_module_served_on_the_wall_clock(channel_pair):
 
     master, device = channel_pair
     module = ActuationModule().validate()
-    module.can.tpdo_timeout_cycles, module.can.enable_timeout_s = 50, 2.0
+    module.can.enable_timeout_s = 2.0
+    # the bound below is the check: the stale-TPDO, SYNC-loss and following-error limits out of
+    # its way (a shared machine holding the drives' thread 0.2 s trips them)
+    module.can.tpdo_timeout_cycles, module.can.sync_loss_ms = 250, 1000
+    for m in module.motors:
+        m.following_error_limit = 100_000
     sp = smooth_move(module, seconds=0.3)
 
     # the reference: the same drives (no loads) and the same move, in lockstep, on a channel of its own

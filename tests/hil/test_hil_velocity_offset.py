@@ -17,7 +17,7 @@ from usrt.control.cia402 import EDS, object_dictionary
 from usrt.control.streaming import StreamRun
 from usrt.errors import InputError
 
-from hil_rig import solved_sweep
+from hil_rig import await_sync_lock, solved_sweep
 
 
 def eds_velocity_rpdo(node_id):
@@ -204,6 +204,7 @@ def test_a_stock_canopen_master_configures_rpdo2_from_the_eds(stock_master):
     node.sdo[0x60C2][1].raw, node.sdo[0x60C2][2].raw = 10, -3
     node.op_mode = "CYCLIC SYNCHRONOUS POSITION"
     network.sync.start(0.010)
+    assert await_sync_lock(drive)
     node.state = "OPERATION ENABLED"
     node.nmt.state = "OPERATIONAL"
     time.sleep(0.05)
