@@ -250,3 +250,23 @@ def test_with_cable_friction_the_motor_tensions_read_are_tie_off_tensions(module
             gain_seen.append(np.abs(pulled[taut] / T[taut] - 1).max())
     # the friction is large enough to matter: the motor tensions differ from the tie-off's
     assert min(gain_seen) > 0.05
+
+
+def test_a_report_repeated_at_one_time_keeps_the_cables_rates(module):
+    """Two reports at one controller time (a drive's duplicated TPDO): with cable friction
+    the estimate needs the cables' rates, and a zero interval must not make them inf/NaN;
+    the repeated report gives the estimate the first one gave, but for the capstan gain,
+    which is taken at the last estimate's shape (a few microradians here)."""
+    p = usrt.Parameters()
+    p.mu_cable = 0.15
+    tail = usrt.Tail(p)
+    est = ShapeEstimator(tail, module, "static", elasticity=CableElasticity(2.0e4), motor=FRICTIONLESS)
+    q = np.zeros(tail.nq)
+    estimates = []
+    for s, t in enumerate((0.0, 0.004, 0.008, 0.008)):
+        q[6:] = np.radians(4.0 + 0.1 * s if s < 3 else 4.2)
+        delta = tail.cable_displacements(q)
+        truth = tail.solve_static(delta)
+        estimates.append(est.update(t, *readings_of(est, delta, truth.T)))
+    assert estimates[-1].converged and np.isfinite(estimates[-1].q).all()
+    assert np.abs(estimates[-1].q - estimates[-2].q).max() < 1e-4

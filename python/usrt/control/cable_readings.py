@@ -82,7 +82,7 @@ class CableReadings:
         self.rad_per_count = np.array([2 * math.pi / m.counts_per_rev for m in self.motors])
         self.arm = np.array([m.direction * m.spool_radius / m.gear_ratio for m in self.motors])  # N m per N
         self.friction = np.array([mm.viscous_friction for mm in models])
-        self._last = None  # (t, shaft angles) of the last reading, for the shaft's rate
+        self._last = None  # (t, shaft angles, shaft rates) of the last reading
 
     def to_cables(self, per_motor):
         """A (motors,) array as a (3, n_segments) one [cable, segment]."""
@@ -114,7 +114,12 @@ class CableReadings:
         from this report and the one before; zero for the first)."""
         counts = np.asarray(counts, float)
         theta = counts * self.rad_per_count
-        w = np.zeros_like(theta) if self._last is None else (theta - self._last[1]) / (t - self._last[0])
-        self._last = (t, theta)
+        if self._last is None:
+            w = np.zeros_like(theta)
+        elif t > self._last[0]:
+            w = (theta - self._last[1]) / (t - self._last[0])
+        else:  # two reports at one time: the rate from the last interval
+            w = self._last[2]
+        self._last = (t, theta, w)
         tension = (self.friction * w - np.asarray(torque, float)) / self.arm
         return self.paid_out(counts), self.to_cables(tension)

@@ -94,13 +94,19 @@ class ShapeEstimator:
         self.history = []      # with keep: every estimate since the reset
         self._t = None
         self._u = None         # the last paid-out lengths, for the cables' rates
+        self._rate = None
 
     def update(self, t, counts, torque):
         """The estimate at controller time ``t`` (s) from positions actual (counts) and
         torques actual (N m), by motor in the module's order."""
         u, T_motor = self.readings.read(t, counts, torque)
-        rate = np.zeros_like(u) if self._u is None else (u - self._u) / (t - self._t)
-        self._u = u
+        if self._u is None:
+            rate = np.zeros_like(u)
+        elif t > self._t:
+            rate = (u - self._u) / (t - self._t)
+        else:  # two reports at one time: the rate from the last interval
+            rate = self._rate
+        self._u, self._rate = u, rate
         if self.filter is None or self.filter.x is None:
             est = self._static(t, u, self._tie_off(T_motor, None if self.last is None else self.last.q, rate), rate)
             if self.filter is not None and est.converged:
@@ -147,7 +153,12 @@ class ShapeEstimator:
             return ShapeEstimate(t, nan, nan.copy(), np.full((3, self.tail.n_segments), np.nan), None, False,
                                  r.status[0])
         q = r.q[0]
-        v = (q - last.q) / (t - last.t) if last is not None else np.zeros_like(q)
+        if last is None:
+            v = np.zeros_like(q)
+        elif t > last.t:
+            v = (q - last.q) / (t - last.t)
+        else:  # the second report at one time
+            v = last.v
         est = ShapeEstimate(t, q, v, r.T[0], r.taut[0])
         self.last = est
         return est
