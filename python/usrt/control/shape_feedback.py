@@ -139,9 +139,14 @@ class ShapeFeedback:
         A = np.block([[K, -Jf.T], [Jt, np.zeros((r, r))]])
         rhs = np.vstack([np.zeros((n, r)), np.eye(r)])
         try:
-            sens = np.linalg.lstsq(A, rhs, rcond=None)[0][:n]
+            sens, _, rank, _ = np.linalg.lstsq(A, rhs, rcond=None)
         except np.linalg.LinAlgError:
             return None
+        # each segment with three taut cables drops the rank by one; any further drop is a
+        # singular shape, whose least-squares answer would be a step the shape cannot make
+        if rank < n + r - sum(len(taut[k]) == 3 for k in range(S)):
+            return None
+        sens = sens[:n]
         P, p = self.tip_jacobian(q)
         e = self.tip(q_ref) - p
         G = P @ sens
