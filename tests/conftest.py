@@ -19,8 +19,9 @@ sys.path.insert(0, os.path.join(ROOT, "benchmarks"))  # the NumPy reference mode
 
 def pytest_collection_modifyitems(config, items):
     """On pytest-xdist (``--dist loadgroup``): the wall-clock tests (marked, or on a drive
-    served in a thread: tests/hil/conftest.py's served_module) in one group, so they run
-    one after another on one worker and never against each other for the cores; the tests of
+    served in a thread: tests/hil/conftest.py's served_module; the ones on the kernel's one
+    vcan0) in one group, so they run one after another on one worker, never against each
+    other (the other worker still shares the cores with them); the tests of
     the shared Dask cluster in another, so one worker starts it; every other test with its
     module's, so a module's fixtures are made once."""
     if not config.pluginmanager.hasplugin("xdist"):

@@ -106,6 +106,7 @@ def test_pdo_frames_carry_the_mapped_layout(make_run):
     assert (cw, target, torque) == (0x0F, c.last_sent[0], 0)
 
 
+@pytest.mark.wall_clock  # on the one kernel vcan0, which the CLI's vcan0 test also uses: never at once
 @needs_vcan0
 def test_bring_up_on_socketcan_vcan0(make_run):
     check_enabled(make_run(interface="socketcan", channel="vcan0"))
