@@ -1,8 +1,10 @@
 """Body-moment tracking: a roll-rejection moment (Mz at 1 Hz, inside the envelope) planned on
 the dynamic model is reproduced by an independent run -- the cables' commands re-simulated
 at tighter tolerances, its moment from the momentum balance written out in the test from
-the kinematics -- and tracked through the plant; a target beyond the envelope is reported
-with the limits it reaches, not planned silently."""
+the kinematics -- and tracked through the plant; a yaw moment that leaves the tail swinging
+at full speed is tracked and the tail brought to rest after it, the drives stopping without
+a fault; a target beyond the envelope is reported with the limits it reaches, not planned
+silently."""
 
 import json
 
@@ -34,13 +36,13 @@ def module():
     return ActuationModule().validate()
 
 
-def roll_target(amplitude, f=1.0, rest_s=0.2):
-    """Mz, ``amplitude`` N m at ``f`` Hz for one period after ``rest_s`` at rest, eased in by
-    a quintic smoothstep over it; the other components free (NaN)."""
+def roll_target(amplitude, f=1.0, rest_s=0.2, component=2):
+    """Mz (or ``component``), ``amplitude`` N m at ``f`` Hz for one period after ``rest_s`` at
+    rest, eased in by a quintic smoothstep over it; the other components free (NaN)."""
     t = np.arange(0.0, rest_s + 1.0 / f + 1e-9, PERIOD)
     s = np.clip((t - rest_s) * f, 0, 1)
     target = np.full((len(t), 3), np.nan)
-    target[:, 2] = amplitude * s ** 3 * (10 - 15 * s + 6 * s * s) * np.sin(2 * np.pi * f * np.maximum(t - rest_s, 0))
+    target[:, component] = amplitude * s ** 3 * (10 - 15 * s + 6 * s * s) * np.sin(2 * np.pi * f * np.maximum(t - rest_s, 0))
     return t, target
 
 
@@ -69,7 +71,8 @@ def test_a_feasible_target_is_reproduced_by_an_independent_run(tail, feasible):
     res = tail.simulate(usrt.Trajectory(plan.t, delta_des=plan.delta), plan.t,
                         options=usrt.SimulationOptions(rtol=1e-8, atol=1e-10))
     again = moment_from_momentum(tail, plan.t, np.asarray(res.q), np.asarray(res.v))
-    inner = slice(2, -2)  # the ends' one-sided differences
+    inner = slice(2, len(t))  # the start's one-sided differences; the settle window after the target has none
+    assert plan.t[len(t) - 1] == plan.target_end == t[-1] and np.isnan(plan.target[len(t):]).all()
     error = rms_norm(again[inner, 2:] - target[inner, 2:]) / rms_norm(target[inner, 2:])
     assert error < 0.05, error
     # the plan stays at rest until the target moves: the weight's moment of its start
@@ -88,10 +91,43 @@ def test_the_elastic_model_and_the_closed_loop_track_it(tail, module, feasible):
     assert error == pytest.approx(loop.rms_error)
 
 
+def test_a_target_that_ends_mid_swing_is_tracked_and_the_tail_brought_to_rest(tail, module):
+    # 1.0 N m of yaw at 1 Hz: the shortest profile whose stream ended in a following-error
+    # fault when the plan ended with the target (the drives holding a tail at full speed)
+    t, target = roll_target(1.0, component=0)
+    tracking = body_moment_setpoints(tail, module, t, target, STIFFNESS, components=(0,), damping=DAMPING,
+                                     max_iterations=12)
+    plan = tracking.plan
+    n = len(t)
+    # mid-swing: the momentum balance about the up axis (the weight has no moment about it)
+    # leaves the tail with H_x = -integral of Mx at the target's end, and the plan carries it
+    H_end = tail_momentum(tail, plan.q[n - 1], plan.v[n - 1])[1][0]
+    assert abs(np.trapezoid(target[:, 0], t)) > 0.05
+    assert H_end == pytest.approx(-np.trapezoid(plan.moment[:n, 0], t), rel=0.05)
+    assert np.abs(plan.v[n - 1]).max() > 1.0  # rad/s
+    # the commands come to the rest bend, at rest, within the settle window and the motors' limits
+    assert plan.t[-1] - plan.target_end == pytest.approx(1.0, abs=PERIOD)
+    assert not plan.binding, [str(b) for b in plan.binding]
+    rest = np.radians([8.0, 8.0, 0.0, 0.0])
+    np.testing.assert_allclose(plan.angles[-1], rest, atol=1e-12)
+    rate = np.gradient(plan.angles, plan.t, axis=0)
+    assert np.abs(rate[-3:]).max() < 1e-9 and np.abs(np.gradient(rate, plan.t, axis=0)[-3:]).max() < 1e-6
+    assert np.abs(tracking.setpoints.velocity[-1]).max() < 0.5  # rad/s at the motors, of up to 600
+    loop = closed_loop(tail, module, tracking, STIFFNESS, DAMPING, channel="usrt-test-body-moment-yaw")
+    assert loop.fault is None, loop.fault_text()
+    assert loop.t[-1] >= plan.t[-1] - PERIOD and loop.t[0] < plan.t[0]  # the approach, the stream, its end
+    assert np.abs(loop.v[-1]).max() < 0.01  # rad/s: the plant's joints at rest when the drives are disabled
+    assert loop.relative_error < 0.10, loop.relative_error
+    # the figure is over the target's span: the plant's moment there against the target, by hand
+    inside = (loop.t >= t[0]) & (loop.t <= t[-1] + 1e-9)
+    error = rms_norm(loop.moment[inside, :1] - np.interp(loop.t[inside], t, target[:, 0])[:, None])
+    assert error == pytest.approx(loop.rms_error, rel=1e-9)
+
+
 def test_an_infeasible_target_is_flagged_not_clipped(tail, module):
     # 3 N m of roll at 1 Hz: beyond the envelope's 1.7-2.4 N m of oscillating moment there
     t, target = roll_target(3.0)
-    plan = plan_moment(tail, t, target, (2,), module=module, max_iterations=4)
+    plan = plan_moment(tail, t, target, (2,), module=module, max_iterations=8)
     assert plan.relative_error > 0.2
     assert not plan.feasible()
     assert {b.kind for b in plan.binding} & {"stop", "bound"}, [str(b) for b in plan.binding]
@@ -141,6 +177,8 @@ def test_a_target_file_is_read_and_its_faults_named(tmp_path):
     ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--knot-s", "0"], "--knot-s 0.0"),
     ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--tolerance", "nan"], "--tolerance nan"),
     ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--iterations", "0"], "--iterations 0"),
+    ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--settle-s", "0.1"], "--settle-s 0.1: the settle window must span"),
+    ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--settle-s", "inf"], "--settle-s inf"),
 ])
 def test_the_cli_refuses_bad_input_and_writes_nothing(tmp_path, capsys, text, argv, message):
     path = tmp_path / "m.csv"
@@ -181,9 +219,11 @@ def test_the_cli_tracks_a_feasible_target_in_the_closed_loop(tmp_path, capsys):
     # the file's figures are its columns': the plant's Mz against the target over the rows
     _, _, header, cells = usrt.csv_table.read_table(out / "moment.csv")
     got, want = (usrt.csv_table.numbers(cells[name]) for name in ("Mz_plant", "Mz_target"))
-    inside = np.isfinite(got)
-    assert inside.mean() > 0.9
+    inside = np.isfinite(want)  # the target's rows; the settle window's after them have none
+    assert inside.sum() == len(t) and not inside[len(t):].any() and np.isfinite(got).all()
     assert np.sqrt(np.mean((got - want)[inside] ** 2)) / np.sqrt(np.mean(want[inside] ** 2)) < 0.10
+    assert summary["target_span_s"] == [0.0, pytest.approx(t[-1])]
+    assert summary["closed_loop"]["final_joint_speed_rad_s"] < 0.01
     assert {"trajectory.csv", "setpoints.csv", "plant.csv"} <= {p.name for p in out.iterdir()}
     # the folder is replaced whole by the next run into it
     assert body_moment_main(argv + ["--quiet"]) == 0

@@ -6,9 +6,13 @@ plant (``--sim``).
 Writes into ``--out`` (replaced whole, never half-written): ``trajectory.csv``, the
 planned joint angles as a trajectory file (``usrt-run --trajectory`` reads it);
 ``moment.csv``, the target, the dynamic model's moment (the plan), the moment of the tail
-on elastic cables under the setpoints (the model) and with ``--sim`` the plant's;
+on elastic cables under the setpoints (the model) and with ``--sim`` the plant's, from the
+target's first sample to the end of the settle window after it (``--settle-s``: the tail
+brought to rest, no target there);
 ``setpoints.csv``, the setpoints streamed (positions, velocity offsets, torque
-feed-forward); ``summary.json``, the errors, the plan's status and the limits it reaches.
+feed-forward); ``summary.json``, the errors (over the target's span), the plan's status and
+the limits it reaches. Every time is on the target's axis, except a fault's own (module
+time, from the stream's bring-up), which the summary gives on both.
 
 Exit status: 0 when the target is tracked within ``--tolerance`` (the plan, and with
 ``--sim`` the closed loop) with no limit reached; 1 when it is not (the files written, the
@@ -26,6 +30,7 @@ import numpy as np
 
 from usrt import __version__
 from usrt.atomic_files import atomic_open, staged_folder, write_json
+from usrt.control.moment_plan import SETTLE_S
 from usrt.csv_table import write_table
 from usrt.errors import InputError, SolverError
 from usrt.stop_signals import run_stoppable
@@ -43,6 +48,9 @@ def build_parser():
     p.add_argument("--params", metavar="FILE.toml", help="override any usrt.Parameters field")
     p.add_argument("--module", metavar="FILE.toml", help="actuation module file (motor limits, the cycle rate)")
     p.add_argument("--knot-s", type=float, default=0.1, metavar="S", help="the plan's spline knot spacing (default 0.1)")
+    p.add_argument("--settle-s", type=float, default=None, metavar="S",
+                   help="after the target, the window in which the tail is brought to rest "
+                        f"(default {SETTLE_S:g}, or two knots if longer)")
     p.add_argument("--iterations", type=int, default=20, metavar="N", help="the plan's Gauss-Newton steps (default 20)")
     p.add_argument("--tolerance", type=float, default=0.10, metavar="F",
                    help="relative RMS error within which the target counts as tracked (default 0.10)")
@@ -56,12 +64,17 @@ def build_parser():
 
 
 def _check(args):
-    for name in ("knot_s", "tolerance", "cable_stiffness", "cable_damping"):
+    for name in ("knot_s", "settle_s", "tolerance", "cable_stiffness", "cable_damping"):
         v = getattr(args, name)
+        if v is None:
+            continue
         if not (math.isfinite(v) and (v > 0 or name == "cable_damping" and v == 0)):
             raise InputError(f"--{name.replace('_', '-')} {v!r}: must be a finite number > 0")
     if args.iterations < 1:
         raise InputError(f"--iterations {args.iterations}: must be at least 1")
+    if args.settle_s is not None and args.settle_s < 2 * args.knot_s:
+        raise InputError(f"--settle-s {args.settle_s!r}: the settle window must span at least two knots "
+                         f"(2 x --knot-s = {2 * args.knot_s:g} s)")
 
 
 def main(argv=None):
@@ -70,6 +83,7 @@ def main(argv=None):
 
 
 def _main(args, argv):
+    from usrt.control.actuation_module import SetpointLimitError
     from usrt.control.body_moment import closed_loop, cycle_samples, elastic_setpoints, read_body_moment
     from usrt.control.moment_plan import plan_moment
     from usrt.run_trajectory import actuation_module, parameters
@@ -89,10 +103,12 @@ def _main(args, argv):
             raise InputError(f"{args.moments}: {t[-1] - t[0]:g} s is under four cycles of {module.can.rate_hz:g} Hz")
         with staged_folder(out) as folder:
             plan = plan_moment(tail, cycles, wanted, components, module=module, knot_s=args.knot_s,
-                               max_iterations=args.iterations)
+                               settle_s=args.settle_s, max_iterations=args.iterations)
             summary = {"command_line": shlex.join([PROG] + list(sys.argv[1:] if argv is None else argv)),
                        "usrt_version": __version__, "target": os.path.abspath(args.moments),
                        "components": [COMPONENTS[k] for k in components], "tolerance": args.tolerance,
+                       "target_span_s": [float(plan.t[0]), plan.target_end],
+                       "settle_window_s": [plan.target_end, float(plan.t[-1])],
                        "plan": {"status": plan.status, "converged": plan.converged, "simulations": plan.simulations,
                                 "rms_error_Nm": plan.rms_error, "relative_error": plan.relative_error,
                                 "target_rms_Nm": plan.rms_error / plan.relative_error,
@@ -102,7 +118,13 @@ def _main(args, argv):
             reasons += [f"the plan reaches a limit: {b}" for b in plan.binding]
             tracking = loop = None
             if not any(b.kind in ("torque", "speed", "acceleration", "position") for b in plan.binding):
-                tracking = elastic_setpoints(tail, module, plan, args.cable_stiffness, args.cable_damping)
+                try:
+                    tracking = elastic_setpoints(tail, module, plan, args.cable_stiffness, args.cable_damping)
+                except SetpointLimitError as e:  # the slack margins and the stretch add to the plan's cables
+                    reasons.append(f"no setpoints written: the elastic-cable commands are beyond a motor's limits: {e}")
+            else:
+                reasons.append("no setpoints written: the plan is beyond a motor's limits")
+            if tracking is not None:
                 summary["model"] = {"relative_error": tracking.model_error}
                 write_setpoints(os.path.join(folder, "setpoints.csv"), tracking.setpoints)
                 if args.sim:
@@ -110,14 +132,14 @@ def _main(args, argv):
                                        channel=f"usrt-body-moment-{os.getpid()}",
                                        plant_path=os.path.join(folder, "plant.csv"))
                     summary["closed_loop"] = {"rms_error_Nm": loop.rms_error, "relative_error": loop.relative_error,
-                                              "fault": None if loop.fault is None else str(loop.fault)}
+                                              "final_joint_speed_rad_s": float(np.abs(loop.v[-1]).max()),
+                                              "stream_start_module_s": loop.stream_start_s,
+                                              "fault": loop.fault_text(), "fault_t_s": loop.fault_t}
                     if loop.fault is not None:
-                        reasons.append(f"the closed loop stopped: {loop.fault}")
+                        reasons.append(f"the closed loop stopped: {loop.fault_text()}")
                     elif loop.relative_error > args.tolerance:
                         reasons.append(f"the closed loop's error is {100 * loop.relative_error:.1f} % of the "
                                        f"target's RMS, above {100 * args.tolerance:g} %")
-            else:
-                reasons.append("no setpoints written: the plan is beyond a motor's limits")
             summary["tracked"] = not reasons
             summary["reasons"] = reasons
             write_trajectory(os.path.join(folder, "trajectory.csv"), tail, plan)
@@ -174,6 +196,8 @@ def write_setpoints(path, sp):
 
 def summary_text(summary, out):
     lines = [f"body moment ({', '.join(summary['components'])}) in {out}:",
+             f"  over the target's span, t = {summary['target_span_s'][0]:g}..{summary['target_span_s'][1]:g} s "
+             f"(then brought to rest until {summary['settle_window_s'][1]:g} s):",
              f"  plan (the dynamic model): {100 * summary['plan']['relative_error']:.2f} % RMS error "
              f"({summary['plan']['rms_error_Nm']:.4g} N m of {summary['plan']['target_rms_Nm']:.4g}); "
              f"{summary['plan']['status']}"]
@@ -181,7 +205,8 @@ def summary_text(summary, out):
         lines.append(f"  the tail on elastic cables under the setpoints: {100 * summary['model']['relative_error']:.2f} %")
     if "closed_loop" in summary:
         lines.append(f"  closed loop through the drives and the plant: "
-                     f"{100 * summary['closed_loop']['relative_error']:.2f} %")
+                     f"{100 * summary['closed_loop']['relative_error']:.2f} %; the joints at "
+                     f"{summary['closed_loop']['final_joint_speed_rad_s']:.2g} rad/s at its end")
     for b in summary["plan"]["limits_reached"]:
         lines.append(f"  limit reached: {b['kind']} at {b['where']}, t = {b['t_from']:.3f}..{b['t_to']:.3f} s")
     lines.append("  tracked" if summary["tracked"] else "  NOT tracked")

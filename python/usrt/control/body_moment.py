@@ -6,11 +6,20 @@ model, and the moment a run through the plant achieved against it.
 A target file names the components it sets (:func:`read_body_moment`); the others are left
 to the plan. :func:`body_moment_setpoints` plans the motion on the DAE
 (:func:`usrt.control.moment_plan.plan_moment`: its residual and the limits it reaches are
-the plan's figures, never hidden), turns it into commands for the tail on elastic cables
-(each reeled in by its stretch) and runs that model under them for the dynamic
-feed-forward (velocity offsets, torque); the motors' limits are the setpoints' check (a
-plan beyond them is refused). :func:`tracking_error` is the figure of a run: the moment
-achieved against the target, in the components named.
+the plan's figures, never hidden; after the target's last sample it brings the tail to rest
+over a settle window, so that the stream ends where the drives hold it), turns it into
+commands for the tail on elastic cables (each reeled in by its stretch) and runs that
+model under them for the dynamic feed-forward (velocity offsets, torque); the motors'
+limits are the setpoints' check (a plan beyond them is refused). :func:`tracking_error` is
+the figure of a run: the moment achieved against the target, in the components named,
+over the target's span (the settle window is not in it).
+
+Times: the plan, the setpoints and a closed loop's ``t`` are on the target's axis. A
+stream's own clock -- the module time, as in a drive fault's ``t`` -- starts at the first
+cycle after the SDO bring-up: the enable sequence, then the approach (a cosine move from
+where the drives power up to the first setpoint at ``[can] approach_speed`` of the speed
+limit: about 2 s to the default rest bend), and only then the stream, whose first
+setpoint is the target's first sample (:attr:`ClosedLoopMoment.stream_start_s`).
 """
 
 from dataclasses import dataclass
@@ -153,22 +162,56 @@ def elastic_setpoints(tail, module, plan, stiffness, damping=50.0, toe_tension=1
     q, T, pulled = model_response(tail, sp.t, u, stiffness, damping, toe_tension)
     model = DynamicPlan(sp.t, u, T, q, motor_tensions=pulled)
     moment = body_moment(tail, sp.t, q)
-    error = tracking_error(plan.t, plan.target, sp.t, moment, plan.components)[1]
+    error = plan_tracking_error(plan, sp.t, moment)[1]
     return BodyMomentTracking(dynamic_setpoints(module, model), plan, model, moment, error)
+
+
+def plan_tracking_error(plan, t, moment):
+    """:func:`tracking_error` of ``moment`` (M, 3) at ``t`` against a plan's target, over
+    the target's span."""
+    inside = plan.in_target
+    return tracking_error(plan.t[inside], plan.target[inside], t, moment, plan.components)
 
 
 @dataclass
 class ClosedLoopMoment:
-    """A stream through the simulated drives and the plant: ``t`` (M,), s on the target's
-    axis; ``moment`` (M, 3), N m, from the plant's true state; ``rms_error`` (N m) and
-    ``relative_error`` against the target in its components; ``fault``: what stopped the
-    run, None."""
+    """A stream through the simulated drives and the plant, a sample a cycle from the first
+    (the approach's, the settle window's and the drives' settling after the stream
+    included): ``t`` (M,), s on the target's axis; ``q``, ``v`` (M, nq): the plant's true
+    state; ``moment`` (M, 3), N m, from it; ``rms_error`` (N m) and ``relative_error``
+    against the target in its components, over the target's span; ``fault``: what stopped
+    the run, None; ``stream_start_s``: the module time (the stream's clock, ``fault.t``'s)
+    at which the first setpoint took effect, where ``t`` is the target's first sample
+    (None: the stream was not reached)."""
 
     t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
     moment: np.ndarray
     rms_error: float
     relative_error: float
     fault: object
+    stream_start_s: object = None
+    target_start: float = 0.0
+
+    @property
+    def fault_t(self):
+        """s on the target's axis: when the fault was detected (None: no fault, or none
+        with a time, or the stream not reached)."""
+        t = getattr(self.fault, "t", None)
+        if t is None or self.stream_start_s is None:
+            return None
+        return t - self.stream_start_s + self.target_start
+
+    def fault_text(self):
+        """The fault, its time also on the target's axis (None: no fault)."""
+        if self.fault is None:
+            return None
+        when = self.fault_t
+        if when is None:
+            return str(self.fault)
+        return (f"{self.fault}: t = {when:.3f} s on the target's axis (module time counts from the bring-up; "
+                f"the stream started at {self.stream_start_s:.3f} s)")
 
 
 def closed_loop(tail, module, tracking, stiffness, damping=50.0, channel="usrt-body-moment", feedback=None,
@@ -190,5 +233,5 @@ def closed_loop(tail, module, tracking, stiffness, damping=50.0, channel="usrt-b
     plan = tracking.plan
     t = pt - (reached if reached is not None else pt[0]) + plan.t[0]
     moment = tail.body_wrench(pq, pv, np.gradient(pv, pt, axis=0))[:, 3:]
-    error, relative = tracking_error(plan.t, plan.target, t, moment, plan.components)
-    return ClosedLoopMoment(t, moment, error, relative, report.fault)
+    error, relative = plan_tracking_error(plan, t, moment)
+    return ClosedLoopMoment(t, pq, pv, moment, error, relative, report.fault, reached, float(plan.t[0]))

@@ -8,9 +8,20 @@ three coefficients so that the run starts from the static shape at rest -- which
 maps into the six cables' commands (each cable at the bend's displacement; which of them
 pull is the dynamics' taut-set switching, as for the envelope's ``--motion joint``).
 Only the target's named components are fitted; small costs pull the angles towards a rest
-bend and keep their accelerations down for the freedom left. The sensitivities are finite
-differences of whole runs: the dynamics are causal and their memory short (the tail's
-slowest underdamped decay is about 0.15 s), so coefficients ``stride`` apart are perturbed
+bend and keep their accelerations down for the freedom left.
+
+A target seldom ends at rest (a swing that ends at zero moment ends at full speed), and
+where the plan ends the drives hold their last setpoint. So the plan runs on for a settle
+window of ``settle_s`` after the target's last sample. There the moment is not fitted: the
+same spline (C2: its accelerations continuous) brings the bends to the rest bend, its last
+four coefficients fixed there (its last knot span is the rest bend held, at zero velocity
+and acceleration), and a cost on the joints' velocities, growing over the window, brings
+the tail itself to rest, not only its commands. The plan's errors are over the target's
+span alone.
+
+The sensitivities are finite differences of whole runs: the dynamics are causal and their
+memory short (the tail's slowest underdamped decay is about 0.15 s), so coefficients
+``stride`` apart are perturbed
 in the same run and each is credited with the change from the start of its support to
 the start of the next one's. Levenberg-Marquardt steps re-use a Jacobian until they stop
 paying, then it is formed again.
@@ -33,6 +44,12 @@ from usrt.errors import InputError, SimulationError
 
 REST_DEG = 8.0      # the default rest bend: every segment's phi, up (away from the taut-set switches of the straight tail)
 HELD = 3            # the splines' first coefficients held equal: the motion starts at rest
+END_HELD = 4        # the splines' last coefficients fixed at the rest bend: the last span held at rest
+#: s, the default settle window: a swing stopped with moments of the target's size (about
+#: half a 1 Hz period) and the ring-down after it (the tail's slowest underdamped decay is
+#: about 0.15 s) -- the default motors stop from their speed limit at their acceleration
+#: limit in 0.03 s, so the tail, not the motors, sets it
+SETTLE_S = 1.0
 
 
 @dataclass
@@ -53,8 +70,10 @@ class Binding:
 
 @dataclass
 class MomentPlan:
-    """``t`` (N,); ``components``: the fitted indices of (Mb_x, Mb_y, Mb_z); ``target`` (N, 3)
-    (NaN where not named); ``angles`` (N, 2 n_segments): the commanded segment bends
+    """``t`` (N,): the target's samples then the settle window's; ``target_end`` (s): the
+    target's last sample (after it, the settle window: no target); ``components``: the
+    fitted indices of (Mb_x, Mb_y, Mb_z); ``target`` (N, 3) (NaN where not named, and in
+    the settle window); ``angles`` (N, 2 n_segments): the commanded segment bends
     [phi_1..phi_K, theta_1..theta_K]; ``q_des`` (N, nq) the same per joint; ``delta``
     (N, 3, n_segments): the commanded cable displacements; the dynamic solution under them:
     ``q``, ``v``, ``vdot`` (N, nq), ``T`` and ``motor_tensions`` (N, 3, n_segments), ``taut``
@@ -62,6 +81,7 @@ class MomentPlan:
     ``binding``: :class:`Binding` list; ``simulations``: runs of the model it took."""
 
     t: np.ndarray
+    target_end: float
     components: Tuple[int, ...]
     target: np.ndarray
     angles: np.ndarray
@@ -80,14 +100,20 @@ class MomentPlan:
     simulations: int = 0
 
     @property
+    def in_target(self):
+        """(N,) bool: the samples of the target's span (not the settle window's)."""
+        return self.t <= self.target_end + 1e-9
+
+    @property
     def rms_error(self):
-        """N m: the RMS over samples of the named components' error norm."""
-        return rms_norm((self.moment - self.target)[:, list(self.components)])
+        """N m: the RMS over the target's samples of the named components' error norm."""
+        inside, c = self.in_target, list(self.components)
+        return rms_norm((self.moment[inside] - self.target[inside])[:, c])
 
     @property
     def relative_error(self):
         """The RMS error over the named components' RMS norm."""
-        return self.rms_error / rms_norm(self.target[:, list(self.components)])
+        return self.rms_error / rms_norm(self.target[self.in_target][:, list(self.components)])
 
     def feasible(self, tolerance=0.10):
         """Within ``tolerance`` of the target's RMS, and no limit reached."""
@@ -100,29 +126,32 @@ def rms_norm(x):
 
 
 class _Motion:
-    """The spline parametrisation: free coefficients z (n_free, channels) -> segment angles."""
+    """The spline parametrisation: free coefficients z (n_free, channels) -> segment angles;
+    the first coefficient repeated HELD times, then the free ones, then the ``end`` bend
+    (channels,) END_HELD times."""
 
-    def __init__(self, tail, t, knot_s):
+    def __init__(self, tail, t, knot_s, end):
         p = tail.params
         self.n_links, self.n_segments = p.n_links, p.n_segments
         self.channels = 2 * p.n_segments
+        self.end = end
         spans = max(1, int(np.ceil((t[-1] - t[0]) / knot_s - 1e-9)))
         inner = np.linspace(t[0], t[-1], spans + 1)
         knots = np.concatenate([[t[0]] * 3, inner, [t[-1]] * 3])
         self.basis = BSpline.design_matrix(np.clip(t, t[0], t[-1]), knots, 3).toarray()
         self.acceleration = np.gradient(np.gradient(self.basis, t, axis=0), t, axis=0)
         self.n_coef = self.basis.shape[1]
-        if self.n_coef <= HELD:
+        if self.n_coef <= HELD + END_HELD:
             raise InputError(f"knot_s = {knot_s:g} s leaves {self.n_coef} spline coefficients over "
-                             f"{t[-1] - t[0]:g} s; a plan needs more than {HELD}")
-        self.n_free = self.n_coef - HELD + 1
+                             f"{t[-1] - t[0]:g} s; a plan needs more than {HELD + END_HELD}")
+        self.n_free = self.n_coef - HELD + 1 - END_HELD
         # the sample at which each free coefficient starts to act
         first = [int(np.flatnonzero(self.basis[:, j])[0]) for j in range(self.n_coef)]
-        self.starts = np.array([0] + first[HELD:])
+        self.starts = np.array([0] + first[HELD:self.n_coef - END_HELD])
 
     def coefficients(self, z):
         z = z.reshape(self.n_free, self.channels)
-        return np.vstack([np.repeat(z[:1], HELD - 1, axis=0), z])
+        return np.vstack([np.repeat(z[:1], HELD - 1, axis=0), z, np.repeat(self.end[None], END_HELD, axis=0)])
 
     def angles(self, z):
         return self.basis @ self.coefficients(z)
@@ -147,27 +176,33 @@ def rest_angles(n_segments, rest_deg=REST_DEG):
     return np.r_[np.full(n_segments, np.radians(rest_deg)), np.zeros(n_segments)]
 
 
-def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, knot_s=0.1, memory_s=0.3,
-                angle_weight=1e-3, acceleration_weight=1e-3, phi_floor=np.radians(4.0), max_iterations=20, tolerance=1e-4,
-                step=1e-3, options=None):
+def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, knot_s=0.1, settle_s=None,
+                memory_s=0.3, settle_weight=0.3, angle_weight=1e-3, acceleration_weight=1e-3,
+                phi_floor=np.radians(4.0), max_iterations=20, tolerance=1e-4, step=1e-3, options=None):
     """The commanded segment bends whose dynamic solution's body moment is ``target``
     (N, 3), N m, in its ``components`` (indices of Mb_x, Mb_y, Mb_z; the others are free
-    and may be NaN), at the times ``t`` (N,): a :class:`MomentPlan`.
+    and may be NaN), at the times ``t`` (N,), then brought to rest over ``settle_s``: a
+    :class:`MomentPlan` at ``t`` and the settle window's samples (``t``'s last spacing).
 
     ``module``: an :class:`~usrt.control.ActuationModule` whose motor limits are checked
     (None: the stops only); ``rest`` (2 n_segments,) rad: the bend the angle cost pulls
-    towards and the first guess (default :func:`rest_angles`); ``knot_s``: the splines'
-    knot spacing, s; ``memory_s``: how long a change of command is taken to act, s (the
-    Jacobian's causal window); ``angle_weight``: N m per rad; ``acceleration_weight``: N m
-    per rad/s^2; ``max_iterations``: Levenberg-Marquardt steps; ``tolerance``: the relative
-    drop of the cost at which the fit ends; ``step``: rad, the finite differences';
+    towards, the first guess and where the motion ends (default :func:`rest_angles`);
+    ``knot_s``: the splines' knot spacing, s; ``settle_s``: the settle window after the
+    target, s (default :data:`SETTLE_S`, or two knots if longer; at least two knots);
+    ``memory_s``: how long a change of command is taken to act, s (the Jacobian's causal
+    window); ``settle_weight``: N m per rad/s, the joints' velocities' cost at the settle
+    window's end (growing from zero at the target's end as the time's square);
+    ``angle_weight``: N m per rad; ``acceleration_weight``: N m per rad/s^2;
+    ``max_iterations``: Levenberg-Marquardt steps; ``tolerance``: the relative drop of the
+    cost at which the fit ends; ``step``: rad, the finite differences';
     ``phi_floor``: rad, the least upward bend of every segment (default 4 deg: the
     straight tail's taut sets switch at every crossing, which the fit's differences cannot
     follow; None: down to the stop); ``options``: :class:`usrt.SimulationOptions` of the
     runs.
 
     :raises InputError: for samples that do not match, no named component, a named
-        component that is not finite, or too few knots; :raises usrt.SimulationError: when
+        component that is not finite, too few knots, or a settle window under two knots;
+        :raises usrt.SimulationError: when
         the dynamic model fails on the rest bend itself (a step that fails is refused, the
         fit goes on)."""
     t = np.asarray(t, float)
@@ -181,16 +216,28 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
         raise InputError("target: a named component is not finite")
     if not knot_s > 0:
         raise InputError(f"knot_s must be > 0 s, got {knot_s!r}")
-    motion = _Motion(tail, t, knot_s)
+    if len(t) < 2 or not (np.diff(t) > 0).all():
+        raise InputError(f"t: expected at least 2 increasing samples, got {len(t)}")
+    if settle_s is None:
+        settle_s = max(SETTLE_S, 2 * knot_s)
+    if not (np.isfinite(settle_s) and settle_s >= 2 * knot_s - 1e-9):
+        raise InputError(f"settle_s = {settle_s!r} s: the settle window must span at least two knots "
+                         f"(2 knot_s = {2 * knot_s:g} s)")
+    channels = 2 * tail.params.n_segments
     rest = rest_angles(tail.params.n_segments) if rest is None else np.asarray(rest, float)
-    if rest.shape != (motion.channels,) or not np.isfinite(rest).all():
-        raise InputError(f"rest: expected {motion.channels} finite angles (phi_1..phi_K, theta_1..theta_K), rad")
+    if rest.shape != (channels,) or not np.isfinite(rest).all():
+        raise InputError(f"rest: expected {channels} finite angles (phi_1..phi_K, theta_1..theta_K), rad")
+    n_target = len(t)
+    target_end = float(t[-1])
+    dt = t[-1] - t[-2]
+    t = np.concatenate([t, target_end + dt * np.arange(1, int(np.ceil(settle_s / dt - 1e-9)) + 1)])
+    motion = _Motion(tail, t, knot_s, rest)
     bound = tail.params.beta_lim / np.sqrt(2)
     k = tail.params.n_segments
     floor = -bound if phi_floor is None else min(float(phi_floor), bound)
     lo = np.tile(np.r_[np.full(k, floor), np.full(k, -bound)], motion.n_free)
     hi = np.full_like(lo, bound)
-    wanted = target[:, list(components)]
+    wanted = target[:, list(components)]  # the target's samples alone: the settle window's are not fitted
     n = motion.n_free * motion.channels
     weight = np.sqrt(angle_weight)
     counter = [0]
@@ -205,11 +252,22 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
 
     def residual(z, res):
         c = motion.coefficients(z)
-        moment = np.full((len(t), len(components)), 1e3) if res is None else res.body_wrench[:, 3:][:, list(components)]
-        return np.concatenate([(moment - wanted).ravel(), weight * (c - rest).ravel(),
+        if res is None:
+            moment, still = np.full((n_target, len(components)), 1e3), np.full((len(t) - n_target, nq), 1e3)
+        else:
+            moment = res.body_wrench[:n_target, 3:][:, list(components)]
+            still = ramp[:, None] * np.asarray(res.v)[n_target:]
+        return np.concatenate([(moment - wanted).ravel(), still.ravel(), weight * (c - rest).ravel(),
                                acceleration_weight * (motion.acceleration @ c).ravel()])
 
-    rows = len(t) * len(components)
+    nq = 2 * tail.params.n_links
+    # the velocities' cost grows over the settle window: the tail leaves the target with the momentum it needs
+    ramp = settle_weight * ((t[n_target:] - target_end) / (t[-1] - target_end)) ** 2
+
+    def row(sample):  # the first residual row of a sample: the moment's in the target, the velocities' after it
+        return min(sample, n_target) * len(components) + max(sample - n_target, 0) * nq
+
+    rows = row(len(t))
     stride = max(1, int(np.ceil(memory_s / knot_s)) + 4)  # a coefficient's support spans four knots
 
     def jacobian(z, here):
@@ -226,8 +284,8 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
                     continue
                 change = residual(trial, res) - here
                 for i, (j, col, hj) in enumerate(zip(free, columns, h)):
-                    first_row = motion.starts[j] * len(components)
-                    end_row = (motion.starts[free[i + 1]] if i + 1 < len(free) else len(t)) * len(components)
+                    first_row = row(motion.starts[j])
+                    end_row = row(motion.starts[free[i + 1]]) if i + 1 < len(free) else rows
                     J[first_row:end_row, col] = change[first_row:end_row] / hj
                     J[rows:, col] = change[rows:] / hj  # the costs: linear in z, exact
         return J
@@ -266,7 +324,9 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
             J = None
     angles = motion.angles(z)
     q_des = motion.q(angles)
-    plan = MomentPlan(t=t, components=components, target=np.where(np.isin(np.arange(3), components), target, np.nan),
+    named = np.where(np.isin(np.arange(3), components), target, np.nan)
+    plan = MomentPlan(t=t, target_end=target_end, components=components,
+                      target=np.vstack([named, np.full((len(t) - n_target, 3), np.nan)]),
                       angles=angles, q_des=q_des, delta=np.array([tail.cable_displacements(x) for x in q_des]),
                       q=np.asarray(res.q), v=np.asarray(res.v), vdot=np.asarray(res.vdot), T=np.asarray(res.T),
                       motor_tensions=np.asarray(res.motor_tensions), taut=list(res.taut),
