@@ -181,8 +181,8 @@ class ClosedLoopMoment:
     state; ``moment`` (M, 3), N m, from it; ``rms_error`` (N m) and ``relative_error``
     against the target in its components, over the target's span; ``fault``: what stopped
     the run, None; ``stream_start_s``: the module time (the stream's clock, ``fault.t``'s)
-    at which the first setpoint took effect, where ``t`` is the target's first sample
-    (None: the stream was not reached)."""
+    at which the first setpoint took effect, where ``t`` is ``target_start``, the target's
+    first sample (None: the stream was not reached)."""
 
     t: np.ndarray
     q: np.ndarray
