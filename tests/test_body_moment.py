@@ -6,18 +6,24 @@ at full speed is tracked and the tail brought to rest after it, the drives stopp
 a fault; a target beyond the envelope is reported with the limits it reaches, not planned
 silently."""
 
+import dataclasses
 import json
+import types
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import usrt
+import usrt.control.body_moment
+import usrt.control.moment_plan
+import usrt.control.streaming
 from usrt.body_moment_cli import main as body_moment_main
 from usrt.control import ActuationModule, plan_moment
 from usrt.control.body_moment import (body_moment, body_moment_setpoints, closed_loop, read_body_moment,
                                       tracking_error)
-from usrt.control.moment_plan import rms_norm, segment_angles_to_q
-from usrt.errors import InputError
+from usrt.control.moment_plan import _Motion, rms_norm, segment_angles_to_q
+from usrt.errors import BringUpError, ControlError, InputError, SimulationError
 
 from momentum import tail_momentum
 
@@ -86,9 +92,12 @@ def test_the_elastic_model_and_the_closed_loop_track_it(tail, module, feasible):
     loop = closed_loop(tail, module, tracking, STIFFNESS, DAMPING, channel="usrt-test-body-moment")
     assert loop.fault is None, loop.fault
     assert loop.relative_error < 0.10, loop.relative_error
-    # the plant's moment, recomputed from its own angles alone, agrees with the run's figure
-    error, _ = tracking_error(t, target, loop.t, loop.moment, (2,))
-    assert error == pytest.approx(loop.rms_error)
+    # the run's figure against the plant's moment from the momentum balance of its own state
+    # (over the target's span and a margin, interior differences)
+    near = np.flatnonzero((loop.t >= t[0] - 0.02) & (loop.t <= t[-1] + 0.02))
+    M = moment_from_momentum(tail, loop.t[near], loop.q[near], loop.v[near])[2:-2]
+    error, _ = tracking_error(t, target, loop.t[near][2:-2], M, (2,))
+    assert error == pytest.approx(loop.rms_error, rel=0.05)
 
 
 def test_a_target_that_ends_mid_swing_is_tracked_and_the_tail_brought_to_rest(tail, module):
@@ -164,7 +173,9 @@ def test_a_target_file_is_read_and_its_faults_named(tmp_path):
             ("t,Mx\n0,0\n0.1,\n0.2,1\n0.3,0\n", "row 2: Mx is empty"),
             ("t,Mx\n0,0\n0.1,x\n0.2,1\n0.3,0\n", "column Mx, row 2: 'x' is not a number"),
             ("t,Mx\n0,0\n0.2,0\n0.1,1\n0.3,0\n", "row 3: t = 0.1 does not increase"),
-            ("t,Mx\n0,0\n0.1,0\n", "2 rows")):
+            ("t,Mx\n0,0\n0.1,0\n", "2 rows"),
+            ("t,Mz,Mz\n0,0,1\n0.1,0,1\n0.2,0,1\n0.3,0,1\n", "column Mz appears twice"),
+            ("t,Mx,Mz\n0,0,0\n0.1,0,0\n0.2,0,0\n0.3,0,0\n", "Mx, Mz: zero in every row")):
         path.write_text(text)
         with pytest.raises(InputError, match=message):
             read_body_moment(path)
@@ -173,7 +184,10 @@ def test_a_target_file_is_read_and_its_faults_named(tmp_path):
 @pytest.mark.parametrize("text, argv, message", [
     ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,x\n", [], "column Mx, row 4"),
     ("t,My\n0,0\n0.1,0\n0.2,0\n0.1,0\n", [], "row 4: t = 0.1"),
-    ("t,Mx\n0,0\n0.004,0\n0.008,0\n0.010,0\n", [], "under four cycles"),
+    ("t,Mx\n0,0\n0.004,0\n0.008,1\n0.010,0\n", [], "under four cycles"),
+    ("t,Mx\n0,0\n0.1,0\n0.2,0\n0.3,0\n", [], "m.csv: Mx: zero in every row"),
+    ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--cable-damping", "-1"],
+     "--cable-damping -1.0: must be a finite number >= 0"),
     ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--knot-s", "0"], "--knot-s 0.0"),
     ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--tolerance", "nan"], "--tolerance nan"),
     ("t,Mx\n0,0\n0.1,0\n0.2,1\n0.3,0\n", ["--iterations", "0"], "--iterations 0"),
@@ -212,7 +226,7 @@ def test_the_cli_tracks_a_feasible_target_in_the_closed_loop(tmp_path, capsys):
     out = tmp_path / "out"
     argv = [str(path), "--out", str(out), "--sim", "--iterations", "8"]
     assert body_moment_main(argv) == 0, capsys.readouterr().err
-    assert "tracked" in capsys.readouterr().out
+    assert "  tracked" in capsys.readouterr().out.splitlines()
     summary = json.loads((out / "summary.json").read_text())
     assert summary["tracked"] and summary["components"] == ["Mz"]
     assert summary["closed_loop"]["relative_error"] < 0.10 and summary["closed_loop"]["fault"] is None
@@ -225,10 +239,141 @@ def test_the_cli_tracks_a_feasible_target_in_the_closed_loop(tmp_path, capsys):
     assert summary["target_span_s"] == [0.0, pytest.approx(t[-1])]
     assert summary["closed_loop"]["final_joint_speed_rad_s"] < 0.01
     assert {"trajectory.csv", "setpoints.csv", "plant.csv"} <= {p.name for p in out.iterdir()}
-    # the folder is replaced whole by the next run into it
-    assert body_moment_main(argv + ["--quiet"]) == 0
+    # the folder is replaced whole by the next run into it: the closed loop's files go with it
+    assert body_moment_main(argv[:-3] + ["--iterations", "1", "--quiet"]) in (0, 1)
+    assert (out / "summary.json").exists() and not (out / "plant.csv").exists()
+    assert "closed_loop" not in json.loads((out / "summary.json").read_text())
 
 
 def test_the_cli_names_a_missing_file(tmp_path, capsys):
     assert body_moment_main([str(tmp_path / "none.csv"), "--out", str(tmp_path / "out")]) == 2
     assert "none.csv: no such file" in capsys.readouterr().err
+
+
+def small_target():
+    """0.3 s of Mz, planned with two free coefficients a channel: the cheapest plan there is."""
+    t = np.arange(0.0, 0.3 + 1e-9, PERIOD)
+    target = np.full((len(t), 3), np.nan)
+    target[:, 2] = 0.1 * np.sin(2 * np.pi * t / 0.3)
+    return t, target
+
+
+SMALL = dict(knot_s=0.1, settle_s=0.2)
+
+
+class CountedTail:
+    """The tail, its ``simulate`` calls counted: those numbered in ``fail`` raise, the others
+    return the first's result (a cheap stand-in: the runs' results are not what is tested)."""
+
+    def __init__(self, tail, fail=()):
+        self.tail, self.fail, self.calls, self.first = tail, set(fail), 0, None
+
+    def __getattr__(self, name):
+        return getattr(self.tail, name)
+
+    def simulate(self, *args, **kw):
+        self.calls += 1
+        if self.calls in self.fail:
+            raise SimulationError("refused by the test")
+        if self.first is None:
+            self.first = self.tail.simulate(*args, **kw)
+        return self.first
+
+
+def test_a_stalled_fit_is_not_converged(tail):
+    # every run after the rest bend's fails: no step is taken, the damping grows until it gives up
+    t, target = small_target()
+    plan = plan_moment(CountedTail(tail, range(2, 1000)), t, target, (2,), max_iterations=15, **SMALL)
+    assert not plan.converged and plan.status.startswith("stalled"), plan.status
+    assert "8 of 8 Jacobian columns left zero" in plan.status, plan.status
+
+
+def test_failed_difference_runs_are_retried_then_counted(tail):
+    t, target = small_target()
+    # call 1 is the rest bend's; 2 the first column group's run, 3 its retry the other way
+    assert "left zero" not in plan_moment(CountedTail(tail, {2}), t, target, (2,), max_iterations=1, **SMALL).status
+    plan = plan_moment(CountedTail(tail, {2, 3}), t, target, (2,), max_iterations=1, **SMALL)
+    assert "1 of 8 Jacobian columns left zero" in plan.status, plan.status
+
+
+def test_the_costs_jacobian_is_each_coefficients_own(tail):
+    t = np.arange(0.0, 0.8 + 1e-9, PERIOD)
+    rest = np.radians([8.0, 8.0, 0.0, 0.0])
+    motion = _Motion(tail, t, 0.1, rest)
+    z = np.random.default_rng(1).normal(0.1, 0.05, motion.n_free * motion.channels)
+    costs = lambda z: motion.costs(motion.coefficients(z), rest, 1e-3, 1e-3)  # noqa: E731
+    h = 1e-3
+    J = np.stack([(costs(z + h * e) - costs(z)) / h for e in np.eye(len(z))], axis=1)  # one column at a time
+    np.testing.assert_allclose(motion.costs_jacobian(1e-3, 1e-3), J, atol=1e-9 * np.abs(J).max())
+
+
+def test_a_zero_target_or_an_empty_span_is_refused(tail):
+    t, target = small_target()
+    target[:, 2] = 0.0
+    with pytest.raises(InputError, match="zero in every named component"):
+        plan_moment(tail, t, target, (2,))
+    with pytest.raises(InputError, match="zero in every named component"):
+        tracking_error(t, target, t, target, (2,))
+    with pytest.raises(InputError, match="no sample in the target's span"):
+        tracking_error(t, np.ones((len(t), 3)), t + 1.0, np.ones((len(t), 3)))
+
+
+class UnreachedStream:
+    """A StreamRun whose stream was never reached, with ``fault`` (None: none)."""
+    fault = None
+
+    def __init__(self, module, setpoints, bus, **kw):
+        t = np.arange(3) * PERIOD
+        self.plant = types.SimpleNamespace(t=t, q=np.zeros((3, 12)), v=np.zeros((3, 12)))
+
+    def run(self, **kw):
+        return types.SimpleNamespace(fault=self.fault)
+
+    def stream_reached(self):
+        return None
+
+    def close(self):
+        pass
+
+
+def test_a_stream_never_reached_has_no_time_base(tail, module, monkeypatch):
+    t, target = small_target()
+    plan = types.SimpleNamespace(t=t, target_end=t[-1])
+    tracking = types.SimpleNamespace(setpoints=None, plan=plan)
+    monkeypatch.setattr(usrt.control.streaming, "StreamRun", UnreachedStream)
+    with pytest.raises(ControlError, match="not reached"):
+        closed_loop(tail, module, tracking, STIFFNESS)
+    UnreachedStream.fault = "a fault in the bring-up"
+    loop = closed_loop(tail, module, tracking, STIFFNESS)
+    assert np.isnan(loop.t).all() and np.isnan(loop.rms_error) and np.isnan(loop.relative_error)
+    UnreachedStream.fault = None
+
+
+@pytest.fixture()
+def small_file(tmp_path):
+    t, target = small_target()
+    path = tmp_path / "small.csv"
+    path.write_text("t,Mz\n" + "".join(f"{a:g},{b:.6f}\n" for a, b in zip(t, target[:, 2])))
+    return [str(path), "--out", str(tmp_path / "out"), "--iterations", "1", "--knot-s", "0.1", "--settle-s", "0.2"]
+
+
+def test_a_nan_error_is_not_tracked(small_file, capsys, monkeypatch):
+    real = usrt.control.moment_plan.plan_moment
+
+    def nan_moment(*args, **kw):
+        plan = real(*args, **kw)
+        return dataclasses.replace(plan, moment=np.full_like(plan.moment, np.nan))
+    monkeypatch.setattr(usrt.control.moment_plan, "plan_moment",
+                        nan_moment)
+    assert body_moment_main(small_file + ["--quiet"]) == 1
+    assert "not tracked: the plan's error is nan %" in capsys.readouterr().err
+
+
+def test_a_closed_loop_that_fails_on_the_bus_is_one_line(small_file, capsys, monkeypatch):
+    def fail(*a, **kw):
+        raise BringUpError("node 1 did not come up", node=1)
+    monkeypatch.setattr(usrt.control.body_moment, "closed_loop", fail)
+    assert body_moment_main(small_file + ["--quiet", "--sim"]) == 1
+    err = capsys.readouterr().err
+    assert err.splitlines() == ["usrt-body-moment: the closed loop failed, nothing written: node 1 did not come up"]
+    assert not (Path(small_file[2])).exists()

@@ -16,8 +16,9 @@ time, from the stream's bring-up), which the summary gives on both.
 
 Exit status: 0 when the target is tracked within ``--tolerance`` (the plan, and with
 ``--sim`` the closed loop) with no limit reached; 1 when it is not (the files written, the
-reasons on stderr), the run stopped on a fault, or the dynamic model failed at the plan's
-start (nothing written); 2 for bad input (nothing written).
+reasons on stderr; an error that is NaN is not within it), the run stopped on a fault, the
+dynamic model failed at the plan's start or the closed loop failed on the bus (nothing
+written; one line on stderr); 2 for bad input (nothing written).
 """
 
 import argparse
@@ -30,13 +31,13 @@ import numpy as np
 
 from usrt import __version__
 from usrt.atomic_files import atomic_open, staged_folder, write_json
-from usrt.control.moment_plan import SETTLE_S
+from usrt.control.body_moment import SHORT_COLUMNS as COMPONENTS
+from usrt.control.moment_plan import SETTLE_S, within
 from usrt.csv_table import write_table
-from usrt.errors import InputError, SolverError
+from usrt.errors import ControlError, InputError, SolverError
 from usrt.stop_signals import run_stoppable
 
 PROG = "usrt-body-moment"
-COMPONENTS = ("Mx", "My", "Mz")
 
 
 def build_parser():
@@ -68,8 +69,10 @@ def _check(args):
         v = getattr(args, name)
         if v is None:
             continue
-        if not (math.isfinite(v) and (v > 0 or name == "cable_damping" and v == 0)):
-            raise InputError(f"--{name.replace('_', '-')} {v!r}: must be a finite number > 0")
+        least = 0 if name == "cable_damping" else None  # no damping is a model; no stiffness is not
+        if not (math.isfinite(v) and (v > 0 or v == least)):
+            bound = ">= 0" if least == 0 else "> 0"
+            raise InputError(f"--{name.replace('_', '-')} {v!r}: must be a finite number {bound}")
     if args.iterations < 1:
         raise InputError(f"--iterations {args.iterations}: must be at least 1")
     if args.settle_s is not None and args.settle_s < 2 * args.knot_s:
@@ -111,10 +114,10 @@ def _main(args, argv):
                        "settle_window_s": [plan.target_end, float(plan.t[-1])],
                        "plan": {"status": plan.status, "converged": plan.converged, "simulations": plan.simulations,
                                 "rms_error_Nm": plan.rms_error, "relative_error": plan.relative_error,
-                                "target_rms_Nm": plan.rms_error / plan.relative_error,
+                                "target_rms_Nm": plan.target_rms,
                                 "limits_reached": [vars(b) for b in plan.binding]}}
             reasons = [f"the plan's error is {100 * plan.relative_error:.1f} % of the target's RMS, above "
-                       f"{100 * args.tolerance:g} %"] if plan.relative_error > args.tolerance else []
+                       f"{100 * args.tolerance:g} %"] if not within(plan.relative_error, args.tolerance) else []
             reasons += [f"the plan reaches a limit: {b}" for b in plan.binding]
             tracking = loop = None
             if not any(b.kind in ("torque", "speed", "acceleration", "position") for b in plan.binding):
@@ -122,6 +125,7 @@ def _main(args, argv):
                     tracking = elastic_setpoints(tail, module, plan, args.cable_stiffness, args.cable_damping)
                 except SetpointLimitError as e:  # the slack margins and the stretch add to the plan's cables
                     reasons.append(f"no setpoints written: the elastic-cable commands are beyond a motor's limits: {e}")
+                    summary["setpoint_limit"] = str(e)
             else:
                 reasons.append("no setpoints written: the plan is beyond a motor's limits")
             if tracking is not None:
@@ -137,7 +141,7 @@ def _main(args, argv):
                                               "fault": loop.fault_text(), "fault_t_s": loop.fault_t}
                     if loop.fault is not None:
                         reasons.append(f"the closed loop stopped: {loop.fault_text()}")
-                    elif loop.relative_error > args.tolerance:
+                    elif not within(loop.relative_error, args.tolerance):
                         reasons.append(f"the closed loop's error is {100 * loop.relative_error:.1f} % of the "
                                        f"target's RMS, above {100 * args.tolerance:g} %")
             summary["tracked"] = not reasons
@@ -150,6 +154,9 @@ def _main(args, argv):
         return 2
     except SolverError as e:  # the dynamic model failed where the plan starts: nothing written
         print(f"{PROG}: {e}", file=sys.stderr)
+        return 1
+    except ControlError as e:  # the closed loop failed on the bus (its stream quick-stopped the drives)
+        print(f"{PROG}: the closed loop failed, nothing written: {e}", file=sys.stderr)
         return 1
     if not args.quiet:
         print(summary_text(summary, out))
@@ -177,8 +184,12 @@ def write_moments(path, plan, tracking, loop):
             continue
         for k in range(3):
             header.append(f"{COMPONENTS[k]}_{what}")
-            cols.append(moment[:, k] if t is plan.t else np.interp(plan.t, t, moment[:, k], left=np.nan,
-                                                                      right=np.nan))
+            if t is plan.t:
+                cols.append(moment[:, k])
+            elif np.isfinite(t).all():
+                cols.append(np.interp(plan.t, t, moment[:, k], left=np.nan, right=np.nan))
+            else:  # a run stopped before its stream: no time on the target's axis
+                cols.append(np.full(len(plan.t), np.nan))
     units += ["N m"] * (len(header) - 1)
     with atomic_open(path) as f:
         write_table(f, header, units, cols)

@@ -30,7 +30,7 @@ from usrt.control.cable_readings import CableElasticity, CableReadings
 from usrt.control.dynamic_plan import DynamicPlan, dynamic_setpoints, model_response
 from usrt.control.moment_plan import plan_moment, rms_norm
 from usrt.csv_table import column_numbers, read_checked
-from usrt.errors import InputError
+from usrt.errors import ControlError, InputError
 from usrt.solution import WRENCH_COLUMNS
 
 #: the target file's columns beside ``t``: the moment, N m, as solution.csv has it
@@ -45,8 +45,12 @@ def read_body_moment(path):
     target file too), an optional ``# units:`` row; ``components``: the indices of the
     columns given (the others are NaN in ``moment``: free for the plan).
 
-    :raises InputError: naming the file, the column and the row of what is wrong."""
+    :raises InputError: naming the file, the column and the row of what is wrong (a
+        column given twice; a target of zero in every component it names)."""
     _, units, header, cells = read_checked(path, ("t",))
+    repeated = [name for i, name in enumerate(header) if name in header[:i]]
+    if repeated:
+        raise InputError(f"{path}: column {repeated[0]} appears twice")
     names = {}
     for k, (short, long) in enumerate(zip(SHORT_COLUMNS, MOMENT_COLUMNS)):
         given = [name for name in (short, long) if name in cells]
@@ -81,6 +85,8 @@ def read_body_moment(path):
     steps = np.flatnonzero(np.diff(t) <= 0)
     if steps.size:
         raise InputError(f"{path}: row {steps[0] + 2}: t = {t[steps[0] + 1]:g} does not increase")
+    if not np.any(moment[:, list(components)]):
+        raise InputError(f"{path}: {', '.join(names[k] for k in components)}: zero in every row: no moment to track")
     return t, moment, components
 
 
@@ -98,12 +104,19 @@ def body_moment(tail, t, q, v=None):
 def tracking_error(target_t, target, t, moment, components=(0, 1, 2)):
     """The achieved ``moment`` (M, 3) at times ``t`` against the target (N, 3) at
     ``target_t``, in its ``components``, over the target's span: (RMS error norm N m, over
-    the target's RMS norm), the target interpolated to the achieved samples."""
+    the target's RMS norm), the target interpolated to the achieved samples.
+
+    :raises InputError: for no sample of ``t`` in the target's span, or a target of zero there."""
     components = list(components)
     inside = (t >= target_t[0] - 1e-9) & (t <= target_t[-1] + 1e-9)
+    if not inside.any():
+        raise InputError(f"t: no sample in the target's span {target_t[0]:g}..{target_t[-1]:g} s")
     wanted = np.stack([np.interp(t[inside], target_t, target[:, i]) for i in components], axis=1)
+    scale = rms_norm(wanted)
+    if scale == 0:
+        raise InputError("target: zero in every named component over the span: the relative error has no scale")
     error = rms_norm(moment[inside][:, components] - wanted)
-    return error, error / rms_norm(wanted)
+    return error, error / scale
 
 
 @dataclass
@@ -219,7 +232,12 @@ def closed_loop(tail, module, tracking, stiffness, damping=50.0, channel="usrt-b
     """Stream ``tracking``'s setpoints (a :class:`BodyMomentTracking`) lockstep through
     firmware_sim's drives and the tail on elastic cables behind them (the virtual bus
     ``channel``), with ``feedback`` (a ShapeFeedback, None: the feed-forward alone); the
-    body moment the plant exerts, against the plan's target."""
+    body moment the plant exerts, against the plan's target.
+
+    A run that stopped on a fault before the stream has no time base on the target's axis:
+    its ``t`` and errors are NaN.
+
+    :raises ControlError: when the stream was not reached and no fault says why."""
     from usrt.control.streaming import StreamRun  # (python-can: only when streamed)
 
     run = StreamRun(module, tracking.setpoints, {"interface": "virtual", "channel": channel}, sim=True,
@@ -231,7 +249,16 @@ def closed_loop(tail, module, tracking, stiffness, damping=50.0, channel="usrt-b
     finally:
         run.close()
     plan = tracking.plan
-    t = pt - (reached if reached is not None else pt[0]) + plan.t[0]
+    if reached is None and report.fault is None:
+        raise ControlError(f"the stream was not reached ({len(pt)} plant samples) and no fault was reported")
     moment = tail.body_wrench(pq, pv, np.gradient(pv, pt, axis=0))[:, 3:]
-    error, relative = plan_tracking_error(plan, t, moment)
+    if reached is None:
+        t = np.full(len(pt), np.nan)
+        error = relative = float("nan")
+    else:
+        t = pt - reached + plan.t[0]
+        if report.fault is not None and not ((t >= plan.t[0] - 1e-9) & (t <= plan.target_end + 1e-9)).any():
+            error = relative = float("nan")  # the fault stopped it before the target's span
+        else:
+            error, relative = plan_tracking_error(plan, t, moment)
     return ClosedLoopMoment(t, pq, pv, moment, error, relative, report.fault, reached, float(plan.t[0]))

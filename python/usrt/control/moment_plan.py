@@ -23,8 +23,11 @@ The sensitivities are finite differences of whole runs: the dynamics are causal 
 memory short (the tail's slowest underdamped decay is about 0.15 s), so coefficients
 ``stride`` apart are perturbed
 in the same run and each is credited with the change from the start of its support to
-the start of the next one's. Levenberg-Marquardt steps re-use a Jacobian until they stop
-paying, then it is formed again.
+the start of the next one's (the costs' rows, linear in the coefficients, are exact; a
+run that fails is run again the other way, and columns whose runs fail both ways are left
+zero and counted in the status). Levenberg-Marquardt steps re-use a Jacobian until they
+stop paying, then it is formed again; a fit that stalls short of its tolerance is not
+``converged``.
 
 What the target asks beyond the tail is reported, never clipped silently: the plan's
 residual, and :attr:`MomentPlan.binding`, the constraints at or beyond their limits
@@ -111,13 +114,24 @@ class MomentPlan:
         return rms_norm((self.moment[inside] - self.target[inside])[:, c])
 
     @property
+    def target_rms(self):
+        """N m: the RMS over the target's samples of the named components' norm (> 0: a
+        zero target is refused)."""
+        return rms_norm(self.target[self.in_target][:, list(self.components)])
+
+    @property
     def relative_error(self):
         """The RMS error over the named components' RMS norm."""
-        return self.rms_error / rms_norm(self.target[self.in_target][:, list(self.components)])
+        return self.rms_error / self.target_rms
 
     def feasible(self, tolerance=0.10):
         """Within ``tolerance`` of the target's RMS, and no limit reached."""
-        return self.relative_error <= tolerance and not self.binding
+        return within(self.relative_error, tolerance) and not self.binding
+
+
+def within(relative_error, tolerance):
+    """A relative error within ``tolerance`` (NaN is not)."""
+    return bool(relative_error <= tolerance)
 
 
 def rms_norm(x):
@@ -149,6 +163,11 @@ class _Motion:
         first = [int(np.flatnonzero(self.basis[:, j])[0]) for j in range(self.n_coef)]
         self.starts = np.array([0] + first[HELD:self.n_coef - END_HELD])
 
+        # the coefficients are linear in z: c (n_coef, channels) = free_map @ z (n_free, channels) + the end's
+        self.free_map = np.zeros((self.n_coef, self.n_free))
+        self.free_map[:HELD, 0] = 1.0
+        self.free_map[HELD:self.n_coef - END_HELD, 1:] = np.eye(self.n_free - 1)
+
     def coefficients(self, z):
         z = z.reshape(self.n_free, self.channels)
         return np.vstack([np.repeat(z[:1], HELD - 1, axis=0), z, np.repeat(self.end[None], END_HELD, axis=0)])
@@ -156,19 +175,25 @@ class _Motion:
     def angles(self, z):
         return self.basis @ self.coefficients(z)
 
-    def q(self, angles):
-        return _per_joint(angles, self.n_links, self.n_segments)
+    def costs(self, c, rest, angle_weight, acceleration_weight):
+        """The regularisation rows of coefficients c: the angles' pull to ``rest``, their accelerations."""
+        return np.concatenate([np.sqrt(angle_weight) * (c - rest).ravel(),
+                               acceleration_weight * (self.acceleration @ c).ravel()])
 
-
-def _per_joint(angles, n_links, n_segments):
-    seg = np.arange(n_links) // (n_links // n_segments)
-    return np.concatenate([angles[:, :n_segments][:, seg], angles[:, n_segments:][:, seg]], axis=1)
+    def costs_jacobian(self, angle_weight, acceleration_weight):
+        """d :meth:`costs` / dz, exact: the costs are linear in z (per channel, the same map)."""
+        one = np.eye(self.channels)
+        return np.vstack([np.sqrt(angle_weight) * np.kron(self.free_map, one),
+                          acceleration_weight * np.kron(self.acceleration @ self.free_map, one)])
 
 
 def segment_angles_to_q(tail, angles):
     """q (N, nq) of segment angles (N, 2 n_segments): [phi_1..phi_K, theta_1..theta_K],
     every link of segment k at (phi_k, theta_k)."""
-    return _per_joint(np.asarray(angles, float), tail.params.n_links, tail.params.n_segments)
+    angles = np.asarray(angles, float)
+    n_links, k = tail.params.n_links, tail.params.n_segments
+    seg = np.arange(n_links) // (n_links // k)
+    return np.concatenate([angles[:, :k][:, seg], angles[:, k:][:, seg]], axis=1)
 
 
 def rest_angles(n_segments, rest_deg=REST_DEG):
@@ -201,7 +226,8 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
     runs.
 
     :raises InputError: for samples that do not match, no named component, a named
-        component that is not finite, too few knots, or a settle window under two knots;
+        component that is not finite, a target of zero in every named component, too few
+        knots, or a settle window under two knots;
         :raises usrt.SimulationError: when
         the dynamic model fails on the rest bend itself (a step that fails is refused, the
         fit goes on)."""
@@ -214,6 +240,9 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
         raise InputError(f"components: expected indices among 0, 1, 2 (Mb_x, Mb_y, Mb_z), got {components!r}")
     if not np.isfinite(target[:, list(components)]).all():
         raise InputError("target: a named component is not finite")
+    if not np.any(target[:, list(components)]):
+        raise InputError(f"target: zero in every named component ({', '.join('Mb_' + 'xyz'[c] for c in components)}): "
+                         "no moment to track (its relative error has no scale)")
     if not knot_s > 0:
         raise InputError(f"knot_s must be > 0 s, got {knot_s!r}")
     if len(t) < 2 or not (np.diff(t) > 0).all():
@@ -239,12 +268,11 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
     hi = np.full_like(lo, bound)
     wanted = target[:, list(components)]  # the target's samples alone: the settle window's are not fitted
     n = motion.n_free * motion.channels
-    weight = np.sqrt(angle_weight)
     counter = [0]
 
     def run(z):
         counter[0] += 1
-        q_des = motion.q(motion.angles(z))
+        q_des = segment_angles_to_q(tail, motion.angles(z))
         try:
             return tail.simulate(_core.Trajectory(t, q_des=q_des), t, options=options)
         except SimulationError:
@@ -257,8 +285,8 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
         else:
             moment = res.body_wrench[:n_target, 3:][:, list(components)]
             still = ramp[:, None] * np.asarray(res.v)[n_target:]
-        return np.concatenate([(moment - wanted).ravel(), still.ravel(), weight * (c - rest).ravel(),
-                               acceleration_weight * (motion.acceleration @ c).ravel()])
+        return np.concatenate([(moment - wanted).ravel(), still.ravel(),
+                               motion.costs(c, rest, angle_weight, acceleration_weight)])
 
     nq = 2 * tail.params.n_links
     # the velocities' cost grows over the settle window: the tail leaves the target with the momentum it needs
@@ -270,36 +298,50 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
     rows = row(len(t))
     stride = max(1, int(np.ceil(memory_s / knot_s)) + 4)  # a coefficient's support spans four knots
 
+    costs_jacobian = motion.costs_jacobian(angle_weight, acceleration_weight)
+
     def jacobian(z, here):
+        """J, and how many columns were left zero by runs that failed both ways. The
+        costs' rows are exact; the dynamics' (the moment's, the settle window's velocities')
+        are differences, each column credited with its causal window of its run."""
         J = np.zeros((len(here), n))
+        J[rows:] = costs_jacobian
+        failed = 0
         for ch in range(motion.channels):
             for first in range(min(stride, motion.n_free)):
                 free = list(range(first, motion.n_free, stride))
                 columns = [j * motion.channels + ch for j in free]
                 h = np.where(z[columns] + step > hi[columns], -step, step)
-                trial = z.copy()
-                trial[columns] += h
-                res = run(trial)
-                if res is None:
+                for h in (h, -h):  # a run that fails: once more the other way
+                    trial = np.clip(z + np.bincount(columns, h, n), lo, hi)
+                    res = run(trial)
+                    if res is not None:
+                        break
+                else:
+                    failed += len(columns)
                     continue
+                h = (trial - z)[columns]
                 change = residual(trial, res) - here
                 for i, (j, col, hj) in enumerate(zip(free, columns, h)):
+                    if hj == 0:
+                        continue
                     first_row = row(motion.starts[j])
                     end_row = row(motion.starts[free[i + 1]]) if i + 1 < len(free) else rows
                     J[first_row:end_row, col] = change[first_row:end_row] / hj
-                    J[rows:, col] = change[rows:] / hj  # the costs: linear in z, exact
-        return J
+        return J, failed
 
     z = np.clip(np.tile(rest, motion.n_free), lo, hi)
     counter[0] += 1  # the rest bend's run: a failure there is the plan's, raised
-    res = tail.simulate(_core.Trajectory(t, q_des=motion.q(motion.angles(z))), t, options=options)
+    res = tail.simulate(_core.Trajectory(t, q_des=segment_angles_to_q(tail, motion.angles(z))), t, options=options)
     r = residual(z, res)
     cost = r @ r
-    mu, J, fresh = 1e-3, None, False
+    mu, J, fresh, failed = 1e-3, None, False, []
     status, converged = f"stopped after {max_iterations} iterations", False
     for iteration in range(max_iterations):
         if J is None:
-            J, fresh = jacobian(z, r), True
+            J, lost = jacobian(z, r)
+            fresh = True
+            failed.append(lost)
         A, g = J.T @ J, J.T @ r
         diagonal = np.maximum(np.diag(A), 1e-12)
         trial = np.clip(z - np.linalg.solve(A + mu * np.diag(diagonal), g), lo, hi)
@@ -318,12 +360,15 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
         elif fresh:
             mu *= 10
             if mu > 1e6:
-                status, converged = f"no step lowers the cost (iteration {iteration + 1})", True
+                status = f"stalled: no step lowers the cost (iteration {iteration + 1}), short of the tolerance"
                 break
         else:
             J = None
+    if any(failed):
+        status += (f"; {sum(failed)} of {n * len(failed)} Jacobian columns left zero over {len(failed)} Jacobians "
+                   "(their runs failed both ways)")
     angles = motion.angles(z)
-    q_des = motion.q(angles)
+    q_des = segment_angles_to_q(tail, angles)
     named = np.where(np.isin(np.arange(3), components), target, np.nan)
     plan = MomentPlan(t=t, target_end=target_end, components=components,
                       target=np.vstack([named, np.full((len(t) - n_target, 3), np.nan)]),
