@@ -343,10 +343,9 @@ def test_a_stream_never_reached_has_no_time_base(tail, module, monkeypatch):
     monkeypatch.setattr(usrt.control.streaming, "StreamRun", UnreachedStream)
     with pytest.raises(ControlError, match="not reached"):
         closed_loop(tail, module, tracking, STIFFNESS)
-    UnreachedStream.fault = "a fault in the bring-up"
+    monkeypatch.setattr(UnreachedStream, "fault", "a fault in the bring-up")
     loop = closed_loop(tail, module, tracking, STIFFNESS)
     assert np.isnan(loop.t).all() and np.isnan(loop.rms_error) and np.isnan(loop.relative_error)
-    UnreachedStream.fault = None
 
 
 @pytest.fixture()
