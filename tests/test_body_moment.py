@@ -8,6 +8,7 @@ silently."""
 
 import dataclasses
 import json
+import signal
 import types
 from pathlib import Path
 
@@ -23,7 +24,7 @@ from usrt.control import ActuationModule, plan_moment
 from usrt.control.body_moment import (body_moment, body_moment_setpoints, closed_loop, read_body_moment,
                                       tracking_error)
 from usrt.control.moment_plan import _Motion, rms_norm, segment_angles_to_q
-from usrt.errors import BringUpError, ControlError, InputError, SimulationError
+from usrt.errors import BringUpError, ControlError, InputError, Interrupted, SimulationError
 
 from momentum import tail_momentum
 
@@ -375,4 +376,17 @@ def test_a_closed_loop_that_fails_on_the_bus_is_one_line(small_file, capsys, mon
     assert body_moment_main(small_file + ["--quiet", "--sim"]) == 1
     err = capsys.readouterr().err
     assert err.splitlines() == ["usrt-body-moment: the closed loop failed, nothing written: node 1 did not come up"]
+    assert not (Path(small_file[2])).exists()
+
+
+def test_a_signal_in_the_closed_loop_ends_the_command_as_the_signal(small_file, capsys, monkeypatch):
+    """SIGINT while the closed loop streams: the stream stops the drives (Interrupted); the
+    command exits 130, as every usrt command stopped by SIGINT does, with nothing written."""
+    def interrupted(*a, **kw):
+        raise Interrupted("SIGINT", signal=signal.SIGINT, cycle=12, t=0.048, phase="stream")
+    monkeypatch.setattr(usrt.control.body_moment, "closed_loop", interrupted)
+    assert body_moment_main(small_file + ["--quiet", "--sim"]) == 130
+    err = capsys.readouterr().err
+    assert err.splitlines() == ["usrt-body-moment: SIGINT: interrupted by SIGINT at cycle 12 (t = 0.0480 s, stream): "
+                                "every drive stopped and disabled; nothing written"]
     assert not (Path(small_file[2])).exists()

@@ -25,6 +25,7 @@ import argparse
 import math
 import os
 import shlex
+import signal
 import sys
 
 import numpy as np
@@ -34,7 +35,7 @@ from usrt.atomic_files import atomic_open, staged_folder, write_json
 from usrt.control.body_moment import SHORT_COLUMNS as COMPONENTS
 from usrt.control.moment_plan import SETTLE_S, within
 from usrt.csv_table import write_table
-from usrt.errors import ControlError, InputError, SolverError
+from usrt.errors import ControlError, InputError, Interrupted, SolverError
 from usrt.stop_signals import run_stoppable
 
 PROG = "usrt-body-moment"
@@ -155,6 +156,13 @@ def _main(args, argv):
     except SolverError as e:  # the dynamic model failed where the plan starts: nothing written
         print(f"{PROG}: {e}", file=sys.stderr)
         return 1
+    except Interrupted as e:
+        if e.signal is None:
+            print(f"{PROG}: the closed loop failed, nothing written: {e}", file=sys.stderr)
+            return 1
+        # a signal ends the command as a signal (128 + its number), after the stream stopped the drives
+        print(f"{PROG}: {signal.Signals(e.signal).name}: {e}; nothing written", file=sys.stderr)
+        return 128 + int(e.signal)
     except ControlError as e:  # the closed loop failed on the bus (its stream quick-stopped the drives)
         print(f"{PROG}: the closed loop failed, nothing written: {e}", file=sys.stderr)
         return 1
