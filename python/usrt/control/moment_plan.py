@@ -36,7 +36,7 @@ commanded cables and the model's motor tensions, the joints' stops from the solv
 shape; ``bound``: a spline coefficient held at its stop)."""
 
 from dataclasses import dataclass, field
-from typing import List, Optional, Tuple
+from typing import List, Tuple
 
 import numpy as np
 from scipy.interpolate import BSpline
