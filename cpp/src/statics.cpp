@@ -118,7 +118,7 @@ bool StaticSolver::sliding_turned() const {
   const double v_eps = model_.params.v_eps;
   for (int k = 0; k < model_.n_segments; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j) {
-      const double s = rate_ != nullptr ? -std::tanh((*rate_)(j, k) / v_eps) : -std::tanh(0.0);
+      const double s = rate_ != nullptr ? -std::tanh((*rate_)(j, k) / v_eps) : 0.0;  // still: no sliding
       if (std::abs(s - lu_sliding_(j, k)) * lu_wrap_(j, k) > kTurn) return true;
     }
   return false;
