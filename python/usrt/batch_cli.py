@@ -5,6 +5,7 @@ as they complete, so a stop by SIGINT or SIGTERM (:mod:`usrt.stop_signals`) keep
 import os
 import sys
 
+from usrt.blas_threads import add_argument as add_blas_threads
 from usrt.errors import InputError
 from usrt.result_table import FORMATS, table_file, table_format
 
@@ -14,6 +15,7 @@ def add_fan_out_arguments(p):
     g.add_argument("--workers", type=int, metavar="N",
                    help="a LocalCluster of N worker processes (default: one per core); 0 runs serially, here")
     g.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster's scheduler, e.g. tcp://host:8786")
+    add_blas_threads(g)
 
 
 def check_fan_out(args):

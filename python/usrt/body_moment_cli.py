@@ -32,6 +32,7 @@ import numpy as np
 
 from usrt import __version__
 from usrt.atomic_files import atomic_open, staged_folder, write_json
+from usrt.blas_threads import add_argument as add_blas_threads, small_solves
 from usrt.control.body_moment import SHORT_COLUMNS as COMPONENTS
 from usrt.control.moment_plan import SETTLE_S, within
 from usrt.csv_table import write_table
@@ -62,6 +63,7 @@ def build_parser():
     p.add_argument("--sim", action="store_true",
                    help="stream the setpoints through the simulated drives and the plant (virtual bus, lockstep)")
     p.add_argument("--quiet", action="store_true", help="no summary on stdout")
+    add_blas_threads(p)
     return p
 
 
@@ -83,7 +85,8 @@ def _check(args):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    return run_stoppable(PROG, lambda: _main(args, argv), "nothing written")
+    with small_solves(args.blas_threads):
+        return run_stoppable(PROG, lambda: _main(args, argv), "nothing written")
 
 
 def _main(args, argv):

@@ -12,6 +12,7 @@ import traceback
 from dataclasses import dataclass
 from typing import Any, Optional
 
+from usrt.blas_threads import checked_threads, small_solves
 from usrt.errors import InputError
 
 
@@ -24,10 +25,13 @@ class Outcome:
     error: Optional[str] = None   # "ExceptionType: message" when the task failed
 
 
-def guarded(fn, task):
-    """fn(task), or the error it raised, as an Outcome's (value, error)."""
+def guarded(fn, task, blas_threads=None):
+    """fn(task), or the error it raised, as an Outcome's (value, error); the BLAS
+    libraries' threads as :func:`usrt.blas_threads.small_solves` sets them (``blas_threads``:
+    the user's count, None: one, or the environment's -- a Dask worker's says one)."""
     try:
-        return fn(task), None
+        with small_solves(blas_threads):
+            return fn(task), None
     except Exception as e:  # the task's failure is its result: the sweep goes on
         last = traceback.extract_tb(e.__traceback__)[-1] if e.__traceback__ else None
         where = f" ({os.path.basename(last.filename)}:{last.lineno})" if last is not None else ""
@@ -68,19 +72,26 @@ def local_cluster(workers=None):
                         dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
 
 
-def run_all(fn, tasks, workers=None, scheduler=None, progress=None):
+def run_all(fn, tasks, workers=None, scheduler=None, progress=None, blas_threads=None):
     """Yield an Outcome per ``(key, task)`` of ``tasks`` as each completes: ``fn(task)`` in
     this process when ``workers == 0``, else on Dask (``scheduler``: an existing cluster's
     address; otherwise a LocalCluster of ``workers`` processes, default one per core, closed
     when the iteration ends, interrupted or not). ``progress(done, total)`` after each
-    outcome has been taken."""
+    outcome has been taken. ``blas_threads``: the BLAS threads of each task (default one,
+    or as the environment sets them: :func:`usrt.blas_threads.small_solves`).
+
+    :raises InputError: for ``workers`` or ``blas_threads`` that is not a whole number (>= 0, >= 1)."""
     tasks = list(tasks)
+    try:
+        checked_threads(blas_threads, "blas_threads")
+    except ValueError as e:
+        raise InputError(str(e)) from None
     report = progress or (lambda done, total: None)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
         raise InputError(f"workers {workers!r}: expected a whole number >= 0 (0: serially, in this process)")
     if workers == 0 and scheduler is None:
         for done, (key, task) in enumerate(tasks, 1):
-            value, error = guarded(fn, task)
+            value, error = guarded(fn, task, blas_threads)
             yield Outcome(key, value, error)
             report(done, len(tasks))
         return
@@ -88,7 +99,7 @@ def run_all(fn, tasks, workers=None, scheduler=None, progress=None):
 
     client, cluster = _client(workers, scheduler)
     try:
-        futures = {client.submit(guarded, fn, task, pure=False): key for key, task in tasks}
+        futures = {client.submit(guarded, fn, task, blas_threads, pure=False): key for key, task in tasks}
         done = 0
         for future in as_completed(futures):
             key = futures.pop(future)

@@ -22,6 +22,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from usrt import _core
+from usrt.blas_threads import small_solves
 from usrt.errors import UsrtError
 
 METHODS = ("zero", "vertical", "horizontal")
@@ -316,18 +317,19 @@ def design(params, method, constrained=True, weights=None, points=101, rule="sim
     w = _weights(weights, len(joints), cables)
 
     results = []
-    for s, js in enumerate(joints):
-        idx = [j - 1 for j in js]
-        obj = _Objective(a[:, idx], b[:, idx], wq, w[s])
-        iterations, kkt = 0, 0.0
-        if method != "zero":
-            k[idx], iterations, kkt = _minimise(obj, constrained, s + 1)
-        m = obj.measures(k[idx])
-        results.append(SegmentResult(
-            segment=s + 1, joints=js,
-            magnitude={cables[x]: float(m[2 * x]) for x in range(len(cables))},
-            difference={cables[x]: float(m[2 * x + 1]) for x in range(len(cables))},
-            objective=float(obj.value_and_gradient(k[idx])[0]), iterations=iterations, kkt_residual=kkt))
+    with small_solves():  # a few joints a segment: BLAS threads only spin (usrt.blas_threads)
+        for s, js in enumerate(joints):
+            idx = [j - 1 for j in js]
+            obj = _Objective(a[:, idx], b[:, idx], wq, w[s])
+            iterations, kkt = 0, 0.0
+            if method != "zero":
+                k[idx], iterations, kkt = _minimise(obj, constrained, s + 1)
+            m = obj.measures(k[idx])
+            results.append(SegmentResult(
+                segment=s + 1, joints=js,
+                magnitude={cables[x]: float(m[2 * x]) for x in range(len(cables))},
+                difference={cables[x]: float(m[2 * x + 1]) for x in range(len(cables))},
+                objective=float(obj.value_and_gradient(k[idx])[0]), iterations=iterations, kkt_residual=kkt))
     tensions = {c: a[:, :, x] + b[:, :, x] * k[None, :] for x, c in enumerate(cables)}
     return SpringDesign(method=method, constrained=constrained, k=k, segments=results, sigma=sigma,
                         tensions=tensions, checks=spring_checks(params, k, allowed_extension), sweep=measured)

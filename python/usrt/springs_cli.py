@@ -14,6 +14,7 @@ import sys
 import numpy as np
 
 from usrt import __version__, _core
+from usrt.blas_threads import add_argument as add_blas_threads, small_solves
 from usrt.closed_pipe import run_to_closed_pipe
 from usrt.errors import InputError
 from usrt.parameter_file import load_parameters
@@ -42,6 +43,7 @@ def build_parser():
     p.add_argument("--allowed-extension", type=float, metavar="M",
                    help="extension the springs allow, m: checked against each joint's range")
     p.add_argument("--json", action="store_true", help="machine-readable output")
+    add_blas_threads(p)
     p.add_argument("--plot", metavar="OUT.png", help="tension profiles per segment for each method")
     return p
 
@@ -179,7 +181,8 @@ def check_plot_path(path):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    return run_to_closed_pipe(_main, args)
+    with small_solves(args.blas_threads):
+        return run_to_closed_pipe(_main, args)
 
 
 def _main(args):

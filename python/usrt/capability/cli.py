@@ -19,6 +19,7 @@ import numpy as np
 
 from usrt.atomic_files import write_json
 from usrt.batch_cli import add_fan_out_arguments, check_fan_out, checked_table, fail
+from usrt.blas_threads import small_solves
 from usrt.capability import envelope_search, sinusoid
 from usrt.errors import InputError, SolverError
 from usrt.result_table import ResultTable, table_file
@@ -106,7 +107,8 @@ def linear_summary(tail, frequencies, directions_deg):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    return run_stoppable(PROG, lambda: _main(args, argv), f"the finished rows are in {table_file(args.out, CSV)}")
+    with small_solves(args.blas_threads):
+        return run_stoppable(PROG, lambda: _main(args, argv), f"the finished rows are in {table_file(args.out, CSV)}")
 
 
 def _main(args, argv):
@@ -135,7 +137,7 @@ def _main(args, argv):
                                            atol=args.atol, motion=args.motion, workers=args.workers,
                                            scheduler=args.scheduler,
                                            progress=lambda done, total: progress.update("solve", done, total),
-                                           table=table)
+                                           table=table, blas_threads=args.blas_threads)
         finally:
             progress.close()
     except InputError as e:

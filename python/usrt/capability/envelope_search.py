@@ -189,7 +189,7 @@ def tasks(params, module, frequencies, directions, amplitudes, cycles=None, rtol
 
 def envelope(params=None, module=None, frequencies=(0.5, 1.0, 2.0, 4.0), directions=(0.0, math.pi / 2),
              amplitudes=None, cycles=None, rtol=1e-8, atol=1e-10, workers=0, scheduler=None, progress=None,
-             table=None, motion="cable"):
+             table=None, motion="cable", blas_threads=None):
     """The capability envelope of the tail (``params``: Parameters, default the spec's)
     on ``module`` (an ActuationModule, default six default motors), at ``frequencies``
     (Hz) x bending ``directions`` (rad, from up towards positive theta, see
@@ -202,7 +202,8 @@ def envelope(params=None, module=None, frequencies=(0.5, 1.0, 2.0, 4.0), directi
     taut-set switches of a fast bend continue at them where they stop at 1e-6.
     ``workers``/``scheduler``: where the cells run (:func:`usrt.fan_out.run_all`; default
     serially, here). ``table``: a :class:`usrt.result_table.ResultTable` the rows are written
-    to as they complete, and whose finished rows are not run again.
+    to as they complete, and whose finished rows are not run again. ``blas_threads``: each
+    cell's (:func:`usrt.fan_out.run_all`).
 
     :raises InputError: a bad list or setting.
     """
@@ -224,7 +225,8 @@ def envelope(params=None, module=None, frequencies=(0.5, 1.0, 2.0, 4.0), directi
     pending = [(c, t) for c, t in work if c not in rows]
     by_cell = dict(work)
     try:
-        for outcome in run_all(envelope_cell, pending, workers=workers, scheduler=scheduler, progress=progress):
+        for outcome in run_all(envelope_cell, pending, workers=workers, scheduler=scheduler, progress=progress,
+                               blas_threads=blas_threads):
             row = outcome.value if outcome.error is None else _failed_row(by_cell[outcome.key], outcome.error)
             rows[outcome.key] = row
             if table is not None:

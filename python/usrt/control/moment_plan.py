@@ -42,6 +42,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from usrt import _core
+from usrt.blas_threads import small_solves
 from usrt.capability import motor_limits
 from usrt.errors import InputError, SimulationError
 
@@ -231,6 +232,13 @@ def plan_moment(tail, t, target, components=(0, 1, 2), module=None, rest=None, k
         :raises usrt.SimulationError: when
         the dynamic model fails on the rest bend itself (a step that fails is refused, the
         fit goes on)."""
+    with small_solves():  # a few hundred coefficients: BLAS threads only spin (usrt.blas_threads)
+        return _fitted(tail, t, target, components, module, rest, knot_s, settle_s, memory_s, settle_weight,
+                       angle_weight, acceleration_weight, phi_floor, max_iterations, tolerance, step, options)
+
+
+def _fitted(tail, t, target, components, module, rest, knot_s, settle_s, memory_s, settle_weight, angle_weight,
+            acceleration_weight, phi_floor, max_iterations, tolerance, step, options):
     t = np.asarray(t, float)
     target = np.asarray(target, float)
     components = tuple(sorted(set(int(c) for c in components)))

@@ -13,6 +13,7 @@ import os
 import sys
 
 from usrt.batch_cli import add_fan_out_arguments, check_fan_out, checked_table, fail
+from usrt.blas_threads import small_solves
 from usrt.design_sweep.design_file import load_design
 from usrt.design_sweep.sweep import RESULTS_CSV, sweep
 from usrt.errors import InputError
@@ -40,7 +41,8 @@ def build_parser():
 def main(argv=None):
     args = build_parser().parse_args(argv)
     out = args.out or os.path.join("usrt-out", os.path.splitext(os.path.basename(args.design))[0])
-    return run_stoppable(PROG, lambda: _main(args, out), f"the finished rows are in {table_file(out, RESULTS_CSV)}")
+    with small_solves(args.blas_threads):
+        return run_stoppable(PROG, lambda: _main(args, out), f"the finished rows are in {table_file(out, RESULTS_CSV)}")
 
 
 def _main(args, out):
@@ -53,7 +55,8 @@ def _main(args, out):
         progress = Progress(not args.quiet)
         try:
             table, skipped = sweep(design, out, workers=args.workers, scheduler=args.scheduler,
-                                   progress=lambda done, total: progress.update("solve", done, total))
+                                   progress=lambda done, total: progress.update("solve", done, total),
+                                   blas_threads=args.blas_threads)
         finally:
             progress.close()
     except InputError as e:

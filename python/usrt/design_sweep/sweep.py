@@ -148,10 +148,11 @@ def _row(task, outcome, error=None):
     return row
 
 
-def sweep(design, out, workers=None, scheduler=None, progress=None, flush_every=1.0):
+def sweep(design, out, workers=None, scheduler=None, progress=None, flush_every=1.0, blas_threads=None):
     """Run ``design`` (a Design), writing the table as runs complete -- ``out`` when it names a
     .csv or .parquet file, else ``out``/results.csv; runs already in that table with the
-    same inputs are not run again. Returns the ResultTable and how many runs it skipped.
+    same inputs are not run again (``blas_threads``: each run's, :func:`usrt.fan_out.run_all`).
+    Returns the ResultTable and how many runs it skipped.
 
     :raises InputError: a design refused, a table of another sweep, Parquet without pyarrow."""
     path = table_file(out, RESULTS_CSV)
@@ -167,7 +168,8 @@ def sweep(design, out, workers=None, scheduler=None, progress=None, flush_every=
         if t["key"] in done:
             table.rows[t["key"]]["run"] = str(r)
     try:
-        for outcome in run_all(sweep_run, pending, workers=workers, scheduler=scheduler, progress=progress):
+        for outcome in run_all(sweep_run, pending, workers=workers, scheduler=scheduler, progress=progress,
+                               blas_threads=blas_threads):
             task = by_run[outcome.key]
             table.add(_row(task, outcome.value, outcome.error))
     finally:
