@@ -66,7 +66,7 @@ def main(argv=None):
         results[f"{name} {amplitude:g} N m at {f:g} Hz"] = dict(
             plan=tracking.plan.relative_error, model=tracking.model_error, closed_loop=loop.relative_error,
             closed_loop_rms_Nm=loop.rms_error, final_joint_speed_rad_s=float(np.abs(loop.v[-1]).max()),
-            plan_status=tracking.plan.status, limits_reached=[str(b) for b in tracking.plan.binding],
+            plan_status=tracking.plan.status, limits_reached=[str(b) for b in tracking.limits_reached],
             limit_use=limit_use(tail, module, tracking), planning_s=planning, simulations=tracking.plan.simulations)
         traces[f"{name}, {amplitude:g} N m, {f:g} Hz"] = (tracking.plan, component, loop, amplitude)
     print(f"body moment (RMS error over the target's RMS, over its span; closed loop lockstep at 250 Hz, "

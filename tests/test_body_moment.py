@@ -21,8 +21,8 @@ import usrt.control.moment_plan
 import usrt.control.streaming
 from usrt.body_moment_cli import main as body_moment_main
 from usrt.control import ActuationModule, plan_moment
-from usrt.control.body_moment import (body_moment, body_moment_setpoints, closed_loop, read_body_moment,
-                                      tracking_error)
+from usrt.control.body_moment import (body_moment, body_moment_setpoints, closed_loop, cycle_samples,
+                                      elastic_setpoints, read_body_moment, tracking_error)
 from usrt.control.moment_plan import _Motion, rms_norm, segment_angles_to_q
 from usrt.errors import BringUpError, ControlError, InputError, Interrupted, SimulationError
 
@@ -340,7 +340,7 @@ class UnreachedStream:
 def test_a_stream_never_reached_has_no_time_base(tail, module, monkeypatch):
     t, target = small_target()
     plan = types.SimpleNamespace(t=t, target_end=t[-1])
-    tracking = types.SimpleNamespace(setpoints=None, plan=plan)
+    tracking = types.SimpleNamespace(setpoints="streamed by the stand-in", plan=plan)
     monkeypatch.setattr(usrt.control.streaming, "StreamRun", UnreachedStream)
     with pytest.raises(ControlError, match="not reached"):
         closed_loop(tail, module, tracking, STIFFNESS)
@@ -355,6 +355,51 @@ def small_file(tmp_path):
     path = tmp_path / "small.csv"
     path.write_text("t,Mz\n" + "".join(f"{a:g},{b:.6f}\n" for a, b in zip(t, target[:, 2])))
     return [str(path), "--out", str(tmp_path / "out"), "--iterations", "1", "--knot-s", "0.1", "--settle-s", "0.2"]
+
+
+def motor_speeds(module, t, cables):
+    """(N, motors) rad/s at the shafts of cable commands (N, 3, n_segments): each cable's
+    rate through its spool and gearbox."""
+    return np.stack([np.abs(np.gradient(cables[:, m.cable - 1, m.segment - 1], t)) * m.gear_ratio / m.spool_radius
+                     for m in module.motors], axis=1)
+
+
+def test_a_limit_only_the_elastic_commands_reach_is_reported_with_the_plans(tail, module, small_file, tmp_path,
+                                                                           capsys):
+    # the CLI's plan of the small target, made here as the CLI makes it (the file read back)
+    t, target, components = read_body_moment(small_file[0])
+    cycles, wanted = cycle_samples(module, t, target)
+    plan = plan_moment(tail, cycles, wanted, components, module=module, max_iterations=1, **SMALL)
+    # the slack margins and the stretch add to the plan's cables: the streamed commands turn faster.
+    # A speed limit between the two fastest is one only the elastic commands reach.
+    commands = elastic_setpoints(tail, module, plan, STIFFNESS, DAMPING).model.u
+    planned, streamed = motor_speeds(module, plan.t, plan.delta), motor_speeds(module, plan.t, commands)
+    assert streamed.max() > 1.005 * planned.max()
+    limit = float(np.sqrt(planned.max() * streamed.max()))
+    module_file = tmp_path / "module.toml"
+    module_file.write_text(f"[defaults]\nvelocity_limit = {limit!r}\n")
+
+    assert body_moment_main(small_file + ["--module", str(module_file)]) == 1
+    captured = capsys.readouterr()
+    out = Path(small_file[small_file.index("--out") + 1])
+    summary = json.loads((out / "summary.json").read_text())
+    reached = summary["plan"]["limits_reached"]
+    # every motor over the limit, with the span and the fraction of its own samples there, by hand
+    expected = []
+    for i, m in enumerate(module.motors):
+        over = np.flatnonzero(streamed[:, i] >= limit)
+        if over.size:
+            expected.append(("speed", m.name, plan.t[over[0]], plan.t[over[-1]], streamed[:, i].max() / limit))
+    assert expected
+    assert [b["source"] for b in reached] == ["elastic commands"] * len(expected)
+    assert [(b["kind"], b["where"]) for b in reached] == [e[:2] for e in expected]
+    for b, (_, _, t_from, t_to, fraction) in zip(reached, expected):
+        assert (b["t_from"], b["t_to"]) == (pytest.approx(t_from, abs=1e-12), pytest.approx(t_to, abs=1e-12))
+        assert b["fraction"] == pytest.approx(fraction, rel=1e-9)
+    assert not summary["tracked"] and "setpoint_limit" not in summary
+    assert any(r.startswith("the elastic-cable commands reach a limit: speed at") for r in summary["reasons"])
+    assert "limit reached: speed at" in captured.out and "in the elastic commands" in captured.out
+    assert not (out / "setpoints.csv").exists()
 
 
 def test_a_nan_error_is_not_tracked(small_file, capsys, monkeypatch):

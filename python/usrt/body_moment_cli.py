@@ -125,15 +125,20 @@ def _main(args, argv):
             reasons += [f"the plan reaches a limit: {b}" for b in plan.binding]
             tracking = loop = None
             if not any(b.kind in ("torque", "speed", "acceleration", "position") for b in plan.binding):
+                # the slack margins and the stretch add to the plan's cables: the streamed commands' own limits
                 try:
                     tracking = elastic_setpoints(tail, module, plan, args.cable_stiffness, args.cable_damping)
-                except SetpointLimitError as e:  # the slack margins and the stretch add to the plan's cables
-                    reasons.append(f"no setpoints written: the elastic-cable commands are beyond a motor's limits: {e}")
-                    summary["setpoint_limit"] = str(e)
+                except SetpointLimitError as e:  # not a limit: a command that is not finite
+                    reasons.append(f"no setpoints written: {e}")
+                else:
+                    summary["plan"]["limits_reached"] += [vars(b) for b in tracking.binding]
+                    reasons += [f"the elastic-cable commands reach a limit: {b}" for b in tracking.binding]
+                    summary["model"] = {"relative_error": tracking.model_error}
+                    if tracking.setpoints is None:
+                        reasons.append("no setpoints written: the elastic-cable commands are beyond a motor's limits")
             else:
                 reasons.append("no setpoints written: the plan is beyond a motor's limits")
-            if tracking is not None:
-                summary["model"] = {"relative_error": tracking.model_error}
+            if tracking is not None and tracking.setpoints is not None:
                 write_setpoints(os.path.join(folder, "setpoints.csv"), tracking.setpoints)
                 if args.sim:
                     loop = closed_loop(tail, module, tracking, args.cable_stiffness, args.cable_damping,
@@ -230,7 +235,9 @@ def summary_text(summary, out):
                      f"{100 * summary['closed_loop']['relative_error']:.2f} %; the joints at "
                      f"{summary['closed_loop']['final_joint_speed_rad_s']:.2g} rad/s at its end")
     for b in summary["plan"]["limits_reached"]:
-        lines.append(f"  limit reached: {b['kind']} at {b['where']}, t = {b['t_from']:.3f}..{b['t_to']:.3f} s")
+        by = "" if b["source"] == "plan" else f" in the {b['source']}"
+        lines.append(f"  limit reached: {b['kind']} at {b['where']}{by}, t = {b['t_from']:.3f}..{b['t_to']:.3f} s "
+                     f"({100 * b['fraction']:.0f} % of its limit)")
     lines.append("  tracked" if summary["tracked"] else "  NOT tracked")
     return "\n".join(lines)
 

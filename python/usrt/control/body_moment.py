@@ -22,13 +22,13 @@ limit: about 2 s to the default rest bend), and only then the stream, whose firs
 setpoint is the target's first sample (:attr:`ClosedLoopMoment.stream_start_s`).
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from usrt.control.cable_readings import CableElasticity, CableReadings
 from usrt.control.dynamic_plan import DynamicPlan, dynamic_setpoints, model_response
-from usrt.control.moment_plan import plan_moment, rms_norm
+from usrt.control.moment_plan import motor_limits_reached, plan_moment, rms_norm
 from usrt.csv_table import column_numbers, read_checked
 from usrt.errors import ControlError, InputError
 from usrt.solution import WRENCH_COLUMNS
@@ -123,18 +123,27 @@ def tracking_error(target_t, target, t, moment, components=(0, 1, 2)):
 class BodyMomentTracking:
     """What :func:`body_moment_setpoints` makes: ``setpoints`` to stream (the elastic
     model's commands, their rates as velocity offsets and its motor tensions as the torque
-    feed-forward), the dynamic ``plan`` they come from (a
+    feed-forward; None when those commands reach a motor's limit: ``binding`` names it),
+    the dynamic ``plan`` they come from (a
     :class:`~usrt.control.moment_plan.MomentPlan` at the cycle times), the ``model`` (a
     :class:`~usrt.control.dynamic_plan.DynamicPlan`: the tail on elastic cables under the
     commands) and ``model_moment`` (N, 3), its body moment -- ``model_error``, its relative
     RMS error against the target: what the plan leaves to the cables' stretch, before any
-    drive."""
+    drive; ``binding``: the motors' limits the elastic commands reach (a
+    :class:`~usrt.control.moment_plan.Binding` each, ``source`` "elastic commands"), beside
+    the plan's own ``plan.binding``."""
 
     setpoints: object
     plan: object
     model: DynamicPlan
     model_moment: np.ndarray
     model_error: float
+    binding: list = field(default_factory=list)
+
+    @property
+    def limits_reached(self):
+        """Every limit reached: the plan's, then the elastic commands'."""
+        return list(self.plan.binding) + list(self.binding)
 
 
 def body_moment_setpoints(tail, module, t, target, stiffness, damping=50.0, toe_tension=1.0, components=(0, 1, 2),
@@ -142,9 +151,8 @@ def body_moment_setpoints(tail, module, t, target, stiffness, damping=50.0, toe_
     """The setpoints that make the tail exert ``target`` (N, 3), N m, in its
     ``components``, at times ``t`` on the body: the commanded bends planned on the dynamic
     model at the module's cycle rate (:func:`~usrt.control.moment_plan.plan_moment`,
-    ``plan_options`` its), then :func:`elastic_setpoints`.
-
-    :raises InputError: for a plan beyond a motor's limits (SetpointLimitError)."""
+    ``plan_options`` its), then :func:`elastic_setpoints` (no setpoints where the elastic
+    commands reach a motor's limit: the tracking's ``binding`` names it)."""
     cycles, wanted = cycle_samples(module, t, target)
     plan = plan_moment(tail, cycles, wanted, components, module=module, **plan_options)
     return elastic_setpoints(tail, module, plan, stiffness, damping, toe_tension)
@@ -159,24 +167,41 @@ def cycle_samples(module, t, target):
     return cycles, np.stack([np.interp(cycles, t, target[:, i]) for i in range(3)], axis=1)
 
 
+def slack_margined(module, plan):
+    """(N, 3, n_segments) m: a plan's cables with the module's slack margins added where its
+    dynamic solution has them slack, as :meth:`ActuationModule.setpoints` adds them (but
+    with no limit checked: the commands built on them are)."""
+    delta = np.array(plan.delta, float)
+    for m in module.motors:
+        k, j = m.segment - 1, m.cable - 1
+        pulled = np.array([sets is not None and m.cable in sets[k] for sets in plan.taut], dtype=bool)
+        delta[:, j, k] += module.slack_margins(plan.t, pulled)
+    return delta
+
+
 def elastic_setpoints(tail, module, plan, stiffness, damping=50.0, toe_tension=1.0):
     """The setpoints of a :class:`~usrt.control.moment_plan.MomentPlan` at the cycle
     times: its cables with the module's slack margins on the cables the dynamic solution
-    has slack, each reeled in by its stretch under the solution's tension (the cables'
-    elongation at ``stiffness``: the tail on elastic cables takes the DAE's shape), and the
-    tail on those cables (:func:`~usrt.control.dynamic_plan.model_response`) run under
-    them for the motors' tensions and the moment it makes.
+    has slack (to the count, as the drives take them), each reeled in by its stretch under
+    the solution's tension (the cables' elongation at ``stiffness``: the tail on elastic
+    cables takes the DAE's shape), and the tail on those cables
+    (:func:`~usrt.control.dynamic_plan.model_response`) run under them for the motors'
+    tensions and the moment it makes.
 
-    :raises InputError: for commands beyond a motor's limits (SetpointLimitError)."""
-    sp = module.setpoints(plan.t, plan.delta, plan.motor_tensions, plan.taut)
+    The motors' limits are checked on these commands, the ones streamed: the slack margins
+    and the stretch add to the plan's cables, so they can reach a limit the plan's do not.
+    Those they reach are the tracking's ``binding``, and then it has no ``setpoints``."""
     readings = CableReadings(module, tail.n_segments)
-    u = np.array([readings.paid_out(p) for p in sp.position.astype(float)]) - \
-        CableElasticity(stiffness, toe_tension).elongation(plan.T)
-    q, T, pulled = model_response(tail, sp.t, u, stiffness, damping, toe_tension)
-    model = DynamicPlan(sp.t, u, T, q, motor_tensions=pulled)
-    moment = body_moment(tail, sp.t, q)
-    error = plan_tracking_error(plan, sp.t, moment)[1]
-    return BodyMomentTracking(dynamic_setpoints(module, model), plan, model, moment, error)
+    counts = np.rint([readings.counts(d) for d in slack_margined(module, plan)])
+    u = np.array([readings.paid_out(c) for c in counts]) - CableElasticity(stiffness, toe_tension).elongation(plan.T)
+    t = np.asarray(plan.t, float)
+    q, T, pulled = model_response(tail, t, u, stiffness, damping, toe_tension)
+    model = DynamicPlan(t, u, T, q, motor_tensions=pulled)
+    moment = body_moment(tail, t, q)
+    error = plan_tracking_error(plan, t, moment)[1]
+    binding = motor_limits_reached(module, t, model.u, model.pulled(), source="elastic commands")
+    setpoints = None if binding else dynamic_setpoints(module, model)
+    return BodyMomentTracking(setpoints, plan, model, moment, error, binding)
 
 
 def plan_tracking_error(plan, t, moment):
@@ -237,8 +262,14 @@ def closed_loop(tail, module, tracking, stiffness, damping=50.0, channel="usrt-b
     A run that stopped on a fault before the stream has no time base on the target's axis:
     its ``t`` and errors are NaN.
 
+    :raises InputError: for a tracking without setpoints (its commands reach a motor's
+        limit, named);
     :raises ControlError: when the stream was not reached and no fault says why."""
     from usrt.control.streaming import StreamRun  # (python-can: only when streamed)
+
+    if tracking.setpoints is None:
+        raise InputError("no setpoints to stream: the elastic-cable commands reach a motor's limit ("
+                         + "; ".join(str(b) for b in tracking.binding) + ")")
 
     run = StreamRun(module, tracking.setpoints, {"interface": "virtual", "channel": channel}, sim=True,
                     feedback=feedback, plant=dict(tail=tail, stiffness=stiffness, damping=damping))

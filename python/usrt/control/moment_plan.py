@@ -60,16 +60,22 @@ SETTLE_S = 1.0
 class Binding:
     """A constraint at or beyond its limit: ``kind`` (torque, speed, acceleration,
     position, stop, bound), ``where`` (a motor's name, ``joint N``, ``segment K phi``),
-    ``t_from``/``t_to`` (s), ``fraction`` (the largest value over the limit)."""
+    ``t_from``/``t_to`` (s), ``fraction`` (the largest value over the limit); ``source``:
+    what reaches it, ``"plan"`` (the plan's cables and solved shape) or ``"elastic
+    commands"`` (the commands streamed for the tail on elastic cables,
+    :func:`usrt.control.body_moment.elastic_setpoints`)."""
 
     kind: str
     where: str
     t_from: float
     t_to: float
     fraction: float
+    source: str = "plan"
 
     def __str__(self):
-        return f"{self.kind} at {self.where}, t = {self.t_from:.3f}..{self.t_to:.3f} s ({100 * self.fraction:.0f} % of its limit)"
+        by = "" if self.source == "plan" else f" in the {self.source}"
+        return (f"{self.kind} at {self.where}{by}, t = {self.t_from:.3f}..{self.t_to:.3f} s "
+                f"({100 * self.fraction:.0f} % of its limit)")
 
 
 @dataclass
@@ -396,24 +402,35 @@ def limits_reached(tail, module, plan, coefficients, bound):
     largest fraction."""
     t = plan.t
     out = []
-
-    def spans(kind, where, fraction, level=1.0):
-        idx = np.flatnonzero(fraction >= level)
-        if idx.size:
-            out.append(Binding(kind, where, float(t[idx[0]]), float(t[idx[-1]]), float(fraction.max())))
-
     beta = motor_limits.bend_angles(plan.q, tail.params.n_links)
     for i in range(beta.shape[1]):
-        spans("stop", f"joint {i + 1}", beta[:, i] / tail.params.beta_lim, 0.999)
+        out += spans(t, "stop", f"joint {i + 1}", beta[:, i] / tail.params.beta_lim, 0.999)
     k = tail.params.n_segments
     names = [f"segment {s + 1} phi" for s in range(k)] + [f"segment {s + 1} theta" for s in range(k)]
     for ch in np.flatnonzero((np.abs(coefficients) >= bound * (1 - 1e-9)).any(axis=0)):
-        spans("bound", names[ch], np.abs(plan.angles[:, ch]) / bound, 0.999)
+        out += spans(t, "bound", names[ch], np.abs(plan.angles[:, ch]) / bound, 0.999)
     if module is not None:
-        rate = np.gradient(plan.delta, t, axis=0)
-        used = motor_limits.motor_fractions(module, plan.delta, rate, np.gradient(rate, t, axis=0),
-                                            plan.motor_tensions)
-        for kind, (fraction, *_) in used.items():
-            for i, m in enumerate(module.motors):
-                spans(kind, m.name, fraction[:, i])
+        out += motor_limits_reached(module, t, plan.delta, plan.motor_tensions)
     return out
+
+
+def motor_limits_reached(module, t, delta, motor_T, source="plan"):
+    """The motors' limits (torque, speed, acceleration, position) that cable commands
+    ``delta`` (N, 3, n_segments), m, at times ``t`` reach, with the motors pulling
+    ``motor_T`` (N): a :class:`Binding` per kind and motor, rates by differences in time."""
+    rate = np.gradient(delta, t, axis=0)
+    used = motor_limits.motor_fractions(module, delta, rate, np.gradient(rate, t, axis=0), motor_T)
+    out = []
+    for kind, (fraction, *_) in used.items():
+        for i, m in enumerate(module.motors):
+            out += spans(t, kind, m.name, fraction[:, i], source=source)
+    return out
+
+
+def spans(t, kind, where, fraction, level=1.0, source="plan"):
+    """``[Binding]`` from the first to the last sample of ``fraction`` at or beyond
+    ``level``, with its largest fraction; ``[]`` when none is."""
+    idx = np.flatnonzero(fraction >= level)
+    if not idx.size:
+        return []
+    return [Binding(kind, where, float(t[idx[0]]), float(t[idx[-1]]), float(fraction.max()), source)]
