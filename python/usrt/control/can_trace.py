@@ -8,6 +8,10 @@ too, stamped as they go out; from the kernel's broadcast manager they come in as
 The trace streams into ``<name>.partial.<ext>`` beside its path while the run goes and is
 renamed to its path when it ends (as the cycle log: a trace file is a whole run; a
 partial one, a run that was killed). :mod:`usrt.control.replay` plays one back.
+
+A trace that cannot be written (a full disk) never fails a send or a read: the frame
+goes out (or in) as it would untraced, the recording ends there, and :meth:`TracingBus.stop`
+-- after the run, the drives secured -- removes the partial file and raises.
 """
 
 import os
@@ -32,6 +36,7 @@ class TracingBus:
         self._lock = threading.Lock()  # the cycle, the bring-up's notifier and the SYNC thread write to it
         self.path = None
         self.frames = 0
+        self.failure = None  # the exception that ended the recording early
 
     def start(self, path):
         """Record from now on into ``path`` (its partial name until :meth:`stop`).
@@ -41,13 +46,23 @@ class TracingBus:
         self.path = os.fspath(path)
         self._writer = can.Logger(partial_path(self.path))
         self.frames = 0
+        self.failure = None
         return self
 
     def _record(self, msg):
         with self._lock:
-            if self._writer is not None:
-                self._writer.on_message_received(msg)
-                self.frames += 1
+            writer = self._writer
+            if writer is not None:
+                try:
+                    writer.on_message_received(msg)
+                except Exception as e:  # the trace is given up, never the frame's send or read
+                    self.failure, self._writer = e, None
+                    try:
+                        writer.stop()
+                    except Exception:
+                        pass
+                else:
+                    self.frames += 1
 
     def send(self, msg, timeout=None):
         self._bus.send(msg, timeout)
@@ -64,9 +79,18 @@ class TracingBus:
         return msg
 
     def stop(self):
-        """Close the trace and give it its name (none if it holds no frame)."""
+        """Close the trace and give it its name (none if it holds no frame).
+
+        :raises OSError: naming the trace, when its recording failed (its partial file removed)."""
         with self._lock:
             writer, self._writer = self._writer, None
+            failure, self.failure = self.failure, None
+        if failure is not None:
+            partial = partial_path(self.path)
+            if os.path.lexists(partial):
+                os.unlink(partial)
+            raise OSError(f"the CAN trace {self.path} could not be written ({failure}); "
+                          f"the run went on untraced") from failure
         if writer is None:
             return
         writer.stop()

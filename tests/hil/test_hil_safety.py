@@ -1,0 +1,103 @@
+"""The ways out an audit of the paths that drive motors found open: a terminal hangup
+(SIGHUP) or Ctrl-\\ (SIGQUIT) mid-run; frames no drive sends -- SocketCAN's error frames,
+whose identifiers are error classes (0x081: a bus error and a transmit timeout, the EMCY
+COB-ID of node 1; 0x181: a restart and a bus error, node 1's TPDO), remote requests and
+extended identifiers -- read as PDOs and EMCYs; a bus-off that went unnoticed; a drive
+left enabled by an earlier master, configured with its power stage on; and a lockstep run
+with nothing to pace it."""
+
+import os
+import signal
+
+import can
+import pytest
+
+from usrt.control import Controller, Phase
+from usrt.control.cia402 import CW_DISABLE_VOLTAGE, CW_QUICK_STOP, POWERED
+from usrt.control.streaming import StreamRun
+from usrt.errors import DriveFault, InputError, Interrupted
+
+from helpers import RT_PRIORITY
+from hil_rig import assert_left_de_energised, patient_module, smooth_move
+
+
+@pytest.fixture
+def make_run(make_run):
+    """conftest's, on a patient module (these tests stop the cycles, not the bring-up)."""
+    return lambda module=None, **kw: make_run(module=module or patient_module(), **kw)
+
+
+@pytest.fixture
+def held_outside():
+    """held_outside(signum): a handler of the test's own for ``signum`` while the test runs
+    (the process's default would end it); the signals it got, in order."""
+    got, previous = [], {}
+
+    def hold(signum):
+        previous[signum] = signal.signal(signum, lambda s, frame: got.append(s))
+        return got
+
+    yield hold
+    for signum, handler in previous.items():
+        signal.signal(signum, handler)
+
+
+def at_stream_cycle(k, then):
+    """on_cycle: ``then(controller)`` once, at the ``k``-th cycle of the stream."""
+    done = []
+
+    def on_cycle(c):
+        if not done and c.phase is Phase.STREAM and c.cycle - c.phase_start >= k:
+            done.append(c.cycle)
+            then(c)
+    on_cycle.at = done
+    return on_cycle
+
+
+def quick_stopped_from(c, cycle):
+    """Every cycle from ``cycle`` on sent the quick stop to every drive, then Disable
+    Voltage; the one before did not."""
+    words = c.log.column("controlword")
+    phases = [row[2] for row in c.log.cycles]
+    disabled = phases.index("disable", cycle)
+    n = len(c.drives)
+    return set(phases[cycle:disabled]) == {"stopping"} and \
+        all(w == (CW_QUICK_STOP,) * n for w in words[cycle:disabled]) and \
+        all(w == (CW_DISABLE_VOLTAGE,) * n for w in words[disabled:]) and words[cycle - 1] != (CW_QUICK_STOP,) * n
+
+
+def test_a_trace_on_a_full_disk_never_fails_a_frame(make_run, tmp_path, monkeypatch):
+    """The disk holding the trace fills mid-stream. Old: the trace's write raised out of
+    the bus's send, through the quick stop's and the NMT command's, and the SDO securing
+    never ran: every drive left OPERATION ENABLED. Now the frames go on untraced, the run
+    ends normally, every drive disabled; then the trace's failure is raised, its partial
+    file removed."""
+    import errno
+
+    from usrt.control import can_trace
+    from usrt.control.cycle_log import partial_path
+
+    full, logger = [], can.Logger
+
+    class FillingDisk(can.Listener):
+        def __init__(self, path):
+            self.writer = logger(path)
+
+        def on_message_received(self, msg):
+            if full:
+                raise OSError(errno.ENOSPC, "No space left on device")
+            self.writer.on_message_received(msg)
+
+        def stop(self):
+            self.writer.stop()
+
+    monkeypatch.setattr(can_trace.can, "Logger", FillingDisk)
+    run = make_run(tracing=True)
+    path = tmp_path / "run.log"
+    with pytest.raises(OSError, match="No space left on device") as raised:
+        run.run(trace_path=path, on_cycle=at_stream_cycle(20, lambda c: full.append(c.cycle)))
+    assert_left_de_energised(run)
+    c = run.controller
+    assert c.fault is None and c.phase is Phase.DONE
+    assert str(raised.value).startswith(f"the CAN trace {path} could not be written ([Errno 28] No space left")
+    assert not os.path.lexists(partial_path(path)) and not path.exists()
