@@ -7,8 +7,8 @@ and write ``can_log.csv`` there too.
 Exit status: 0 on success, 2 for malformed input or options (nothing is written), 1 when
 the solver failed on some sample (the files are written, failed rows marked in
 ``status``) or the CAN run failed (a drive did not come up, or the controller
-quick-stopped), 128 + the signal's number (130, 143) when SIGINT or SIGTERM stopped a
-CAN run: every drive was stopped and disabled, ``can_log.csv`` and ``summary.json`` are
+quick-stopped), 128 + the signal's number (130, 143; 129 for SIGHUP, 131 for SIGQUIT) when
+SIGINT, SIGTERM, SIGHUP or SIGQUIT stopped a CAN run: every drive was stopped and disabled, ``can_log.csv`` and ``summary.json`` are
 written, one line says so; the same 130/143 when either signal stopped any other run
 (nothing is written: the output folder is as it was); 141 when standard output was
 closed (``| head``).
@@ -345,7 +345,7 @@ def write_run(args, solution, out, gif, instants, stream, progress):
     """Write the run into ``out`` (staged, then in place); with a stream, stream it first.
     Returns (figures written, the CAN failure, the signals received)."""
     figures, can_failure = [], None
-    # from the CAN run's first frame to the folder in place, SIGINT and SIGTERM quick-stop the module
+    # from the CAN run's first frame to the folder in place, the stop signals quick-stop the module
     signals = StopOnSignals(stream.controller, redeliver=False) if stream is not None else contextlib.nullcontext()
     with signals:
         with staged_folder(out) as stage:

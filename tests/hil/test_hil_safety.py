@@ -66,6 +66,50 @@ def quick_stopped_from(c, cycle):
         all(w == (CW_DISABLE_VOLTAGE,) * n for w in words[disabled:]) and words[cycle - 1] != (CW_QUICK_STOP,) * n
 
 
+@pytest.mark.parametrize("signum", [signal.SIGHUP, signal.SIGQUIT])
+def test_a_hangup_or_a_quit_quick_stops_every_drive_then_takes_its_effect(make_run, held_outside, signum):
+    """The terminal that ran the command closes (SIGHUP) or Ctrl-\\ (SIGQUIT) mid-stream:
+    the signal is a stop request, as SIGINT is -- the quick stop in the next cycle, every
+    drive disabled -- and reaches the handler outside once the run is over, once."""
+    got = held_outside(signum)
+    run = make_run()
+    hook = at_stream_cycle(20, lambda c: os.kill(os.getpid(), signum))
+    report = run.run(on_cycle=hook)
+    c = run.controller
+    assert isinstance(report.fault, Interrupted), report.fault
+    assert report.fault.signal == signum and report.fault.reason == signal.Signals(signum).name
+    assert report.fault.cycle == hook.at[0] and quick_stopped_from(c, hook.at[0])
+    assert c.phase is Phase.STOPPED
+    assert_left_de_energised(run)
+    assert got == [signum]
+
+
+def test_usrt_run_stopped_by_a_hangup_exits_with_129(tmp_path, monkeypatch, held_outside, capsys):
+    """``usrt-run --can``: SIGHUP while streaming ends the command as SIGINT does (the
+    drives quick-stopped and disabled, can_log.csv and summary.json written), with 128 + 1."""
+    import json
+
+    from usrt.cli import main
+
+    held_outside(signal.SIGHUP)
+    step, sent = Controller.step, []
+
+    def step_then_hang_up(c):
+        if c.phase is Phase.STREAM and c.cycle - c.phase_start == 30 and not sent:
+            sent.append(c.cycle)
+            os.kill(os.getpid(), signal.SIGHUP)
+        return step(c)
+
+    monkeypatch.setattr(Controller, "step", step_then_hang_up)
+    out = tmp_path / "o"
+    assert main(["--trajectory", os.path.join(os.path.dirname(__file__), "..", "..", "examples", "sweep.csv"),
+                 "--can", "--sim", "--out", str(out), "--quiet"]) == 128 + signal.SIGHUP
+    assert "usrt-run: CAN: interrupted by SIGHUP" in capsys.readouterr().err
+    can_section = json.loads((out / "summary.json").read_text())["can"]
+    assert can_section["fault"]["signal"] == "SIGHUP" and can_section["fault"]["cycle"] == sent[0]  # before that step
+    assert set(can_section["drive_states"].values()) == {"SWITCH ON DISABLED"}
+
+
 def test_a_trace_on_a_full_disk_never_fails_a_frame(make_run, tmp_path, monkeypatch):
     """The disk holding the trace fills mid-stream. Old: the trace's write raised out of
     the bus's send, through the quick stop's and the NMT command's, and the SDO securing

@@ -1,12 +1,14 @@
-"""SIGINT and SIGTERM while the drives are driven: a request to stop, never an exception.
+"""SIGINT, SIGTERM, SIGHUP and SIGQUIT while the drives are driven: a request to stop,
+never an exception.
 
 Python turns SIGINT into a KeyboardInterrupt raised between any two bytecodes -- in the
-middle of a cycle's frames -- and SIGTERM's default ends the process on the spot: either
-way every drive is left enabled. Inside ``with StopOnSignals(controller)`` both signals,
-however often they come, only ask the controller to quick-stop at its next cycle
+middle of a cycle's frames -- and the default of the others ends the process on the spot
+(SIGHUP: the terminal or the ssh session that ran the command closed; SIGQUIT: Ctrl-\\):
+either way every drive is left enabled. Inside ``with StopOnSignals(controller)`` these
+signals, however often they come, only ask the controller to quick-stop at its next cycle
 (``controller.request_stop``). When the block ends the previous handlers are back and
 each signal received is handed to them in turn: Ctrl-C then raises KeyboardInterrupt,
-SIGTERM's default ends the process. Nested blocks pass the signals outwards one layer at
+the others' default ends the process. Nested blocks pass the signals outwards one layer at
 a time, so each layer finishes (the quick stop, the log, the summary) before the signal
 takes its usual effect; ``redeliver=False`` keeps them for the caller to act on
 (``received``). Outside the main thread, where Python cannot set handlers, the block
@@ -16,7 +18,8 @@ does nothing.
 import signal
 import threading
 
-SIGNALS = (signal.SIGINT, signal.SIGTERM)
+# (SIGHUP and SIGQUIT where the platform has them)
+SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT") if hasattr(signal, name))
 
 
 class StopOnSignals:

@@ -3,7 +3,8 @@ and Controller, optionally a simulated module in-process on the same channel (a 
 :mod:`usrt.control.simulated_modules`), bring-up, the cycles, and the logs written
 however the run ends.
 
-From the bring-up to the last file, SIGINT and SIGTERM quick-stop the module (or end the
+From the bring-up to the last file, SIGINT, SIGTERM, SIGHUP and SIGQUIT
+(:data:`~usrt.control.interrupts.SIGNALS`) quick-stop the module (or end the
 bring-up with every drive stopped and disabled by SDO) and are held until the logs are written;
 then they take their usual effect (KeyboardInterrupt, the end of the process) -- unless
 an outer :class:`~usrt.control.interrupts.StopOnSignals` holds them longer, as
@@ -74,7 +75,7 @@ class StreamRun:
 
     def bring_up(self):
         """:raises BringUpError: when a drive does not come up; :raises Interrupted: on
-        SIGINT or SIGTERM (every drive stopped and disabled by SDO)."""
+        a stop signal (every drive stopped and disabled by SDO)."""
         with StopOnSignals(self.controller):
             if self.sim is not None:
                 with self.sim.serving():
