@@ -110,6 +110,69 @@ def test_usrt_run_stopped_by_a_hangup_exits_with_129(tmp_path, monkeypatch, held
     assert set(can_section["drive_states"].values()) == {"SWITCH ON DISABLED"}
 
 
+def frames_no_drive_sends(channel):
+    """What a SocketCAN bus in trouble hands the master among the drives' frames."""
+    emcy_like = can.Message(arbitration_id=0x081, is_error_frame=True, is_extended_id=False,
+                            data=bytes([0x10, 0x23, 0x03, 0, 0, 0, 0x60, 0]))  # as an EMCY 0x2310 from node 1
+    tpdo_like = can.Message(arbitration_id=0x181, is_error_frame=True, is_extended_id=False,
+                            data=bytes([0x40, 0x00, 0xFF, 0xFF, 0xFF, 0x7F, 0, 0]))  # as node 1 SWITCH ON DISABLED
+    remote = can.Message(arbitration_id=0x182, is_remote_frame=True, is_extended_id=False, dlc=8)
+    extended = can.Message(arbitration_id=0x183, is_extended_id=True, data=bytes([0x40, 0, 0, 0, 0, 0, 0, 0]))
+    bus = can.Bus(interface="virtual", channel=channel)
+    try:
+        for msg in (emcy_like, tpdo_like, remote, extended):
+            bus.send(msg)
+    finally:
+        bus.shutdown()
+
+
+def test_error_remote_and_extended_frames_are_never_read_as_a_drives(make_run):
+    """Old: the error frame 0x081 read as an EMCY from drive 1, 0x181 as its TPDO (a
+    drive that left OPERATION ENABLED, 2^31 counts away), a remote request for TPDO 2 as
+    a TPDO with no data, stopping the run. Now they are passed over (the error frames
+    counted) and the run ends normally."""
+    run = make_run()
+    channel = run.config["channel"]
+    report = run.run(on_cycle=at_stream_cycle(20, lambda c: frames_no_drive_sends(channel)))
+    c = run.controller
+    assert report.fault is None and c.phase is Phase.DONE
+    assert c.error_frames == 2 and c.emcy_log == []
+    assert_left_de_energised(run)
+
+
+@pytest.mark.wall_clock
+def test_in_real_time_error_frames_are_never_read_as_a_drives(make_run):
+    """The same frames in a real-time run (the cycle's other reading loop)."""
+    run = make_run(setpoints=smooth_move(patient_module(), seconds=0.3), rt_priority=RT_PRIORITY)
+    channel = run.config["channel"]
+    report = run.run(realtime=True, on_cycle=at_stream_cycle(10, lambda c: frames_no_drive_sends(channel)))
+    c = run.controller
+    assert report.fault is None and c.phase is Phase.DONE, report.fault
+    assert c.error_frames == 2 and c.emcy_log == []
+    assert_left_de_energised(run)
+
+
+def test_a_bus_off_stops_the_run(make_run):
+    """An error frame of class bus-off (0x040): the master's controller has left the bus,
+    the drives hear nothing from it; the run is quick-stopped (sent when it is back) and
+    the drives disabled."""
+    run = make_run()
+    channel = run.config["channel"]
+
+    def bus_off(c):
+        bus = can.Bus(interface="virtual", channel=channel)
+        bus.send(can.Message(arbitration_id=0x040, is_error_frame=True, is_extended_id=False, data=bytes(8)))
+        bus.shutdown()
+
+    hook = at_stream_cycle(20, bus_off)
+    report = run.run(on_cycle=hook)
+    c = run.controller
+    assert isinstance(report.fault, DriveFault) and "bus-off" in report.fault.reason and report.fault.node is None
+    assert report.fault.cycle == hook.at[0] and quick_stopped_from(c, hook.at[0])
+    assert c.error_frames == 1
+    assert_left_de_energised(run)
+
+
 def test_a_trace_on_a_full_disk_never_fails_a_frame(make_run, tmp_path, monkeypatch):
     """The disk holding the trace fills mid-stream. Old: the trace's write raised out of
     the bus's send, through the quick stop's and the NMT command's, and the SDO securing

@@ -65,6 +65,8 @@ INT32 = (-2 ** 31, 2 ** 31 - 1)
 INT16 = (-2 ** 15, 2 ** 15 - 1)
 # SDO aborts of a drive that has not the object, the sub-index, or the mapping asked for
 NO_SUCH_OBJECT = frozenset((0x06020000, 0x06090011, 0x06040041, 0x06040042))
+# the error class of a SocketCAN error frame (its identifier, linux/can/error.h): bus-off
+CAN_ERR_BUSOFF = 0x040
 
 ENABLED = cia402.STATE_CODE["OPERATION ENABLED"]
 QUICK_STOP_ACTIVE = cia402.STATE_CODE["QUICK STOP ACTIVE"]
@@ -170,6 +172,8 @@ class Controller:
         self._sync_watch = None              # time.time() of the last SYNC seen, or of the producer's start
         self.tpdo_latency = 0.0              # s a drive may take to answer a periodic SYNC (the runner's offset)
         self.stop_send_errors = 0            # sends that failed while quick-stopping
+        self.error_frames = 0                # error frames read (SocketCAN's): never taken for a PDO or a SYNC
+        self._bus_off = False                # an error frame said the master's CAN controller went bus-off
         # the longest wait for rest, settling or quick-stopped: the quick stop's time from the speed limit
         stop_s = max(m.velocity_limit for m in self.motors) / self.settings.quick_stop_deceleration
         self._rest_cycles = math.ceil((stop_s + REST_MARGIN_S) / self.period)
@@ -539,6 +543,9 @@ class Controller:
             msg = recv(0.0)
             if msg is None:
                 return
+            if msg.is_error_frame or msg.is_remote_frame or msg.is_extended_id:
+                self._not_a_frame_of_the_run(msg)
+                continue
             at = by_tpdo.get(msg.arbitration_id)
             if at is None:
                 self.network.notify(msg.arbitration_id, msg.data, msg.timestamp)
@@ -556,6 +563,9 @@ class Controller:
             msg = recv(0.0)
             if msg is None:
                 break
+            if msg.is_error_frame or msg.is_remote_frame or msg.is_extended_id:
+                self._not_a_frame_of_the_run(msg)
+                continue
             cob = msg.arbitration_id
             at = by_tpdo.get(cob)
             if at is not None:
@@ -576,6 +586,17 @@ class Controller:
             d.take_tpdo(msg.data, answered, before)
         for t in syncs[p:]:
             self._on_sync(t)
+
+    def _not_a_frame_of_the_run(self, msg):
+        """A frame no drive of the run sends: a remote request, an extended identifier, or
+        an error frame (SocketCAN reports bus errors as frames whose identifier is the
+        error class: 0x080, a bus error, is the SYNC's COB-ID, 0x181 a TPDO's) -- never read
+        as a PDO, a SYNC or an EMCY. An error frame is counted; one saying bus-off stops
+        the run (the master's controller sends nothing until it recovers)."""
+        if msg.is_error_frame:
+            self.error_frames += 1
+            if msg.arbitration_id & CAN_ERR_BUSOFF:
+                self._bus_off = True
 
     def _on_sync(self, t):
         """A periodic SYNC went out at ``t`` (time.time()). Each drive takes the last RPDO
@@ -628,6 +649,8 @@ class Controller:
         self._enter(Phase.STOPPING)
 
     def _check(self, now):
+        if self._bus_off:
+            return self._stop(now, "the master's CAN controller went bus-off (a SocketCAN error frame)")
         if self._emcy:
             d, e = self._emcy[0]
             return self._stop(now, f"EMCY 0x{e.code:04X} ({emcy_description(e.code, e.get_desc())}), "
