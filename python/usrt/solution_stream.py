@@ -148,6 +148,8 @@ class SolutionStream:
                                             refused=c.settings.refuse_torque_saturation)
         section["drive_states"] = {d.motor.name: d.state_name for d in c.drives}
         section["not_confirmed_disabled"] = dict(c.not_disabled)  # by neither TPDO nor SDO: the state last known
+        section["found_powered_at_bring_up"] = dict(c.found_powered)  # stopped and disabled before configuring
+        section["error_frames"] = c.error_frames
         section["boot_s"] = {str(node): t for node, t in sorted(c.boot_s.items())}
         section["sync_loss_monitored"] = {str(node): on for node, on in sorted(c.sync_loss_monitored.items())}
         section["emcy"] = [{"cycle": cycle, "node": d.motor.node_id, "motor": d.motor.name, "code": f"0x{code:04X}",

@@ -173,6 +173,43 @@ def test_a_bus_off_stops_the_run(make_run):
     assert_left_de_energised(run)
 
 
+def test_a_drive_left_enabled_is_disabled_before_it_is_configured(make_run):
+    """An earlier master died with the drives in OPERATION ENABLED (drives without a SYNC
+    loss timeout stay so: here no module time passes until the next master comes). The new
+    bring-up stops and disables each by SDO before it
+    writes anything to it -- the mode of operation above all, which a drive takes at once
+    -- and the run then enables them from SWITCH ON DISABLED and ends normally."""
+    run = make_run()
+    run.bring_up()
+    first = run.controller
+    while first.phase is Phase.ENABLE:
+        first.step()
+        run.sim.poll()
+        run.sim.advance(first.period)
+    assert set(run.sim.states().values()) == {"OPERATION ENABLED"}  # and the master is gone
+
+    writes = []  # (node, index, the drive's state) of each SDO write to a drive's own objects
+    for node, d in run.sim.drives.items():
+        d.node.add_write_callback(lambda index, subindex, od, data, d=d: writes.append((d.id, index, d.sm.state)))
+    second = Controller(run.module, run.bus, run.setpoints, keep_log=True)
+    with run.sim.serving():
+        second.bring_up()
+    configured = [(node, index, state) for node, index, state in writes if index >= 0x6000 and index != 0x6040]
+    assert {index for _, index, _ in configured} >= {0x6060, 0x6072, 0x605A}
+    assert [w for w in configured if w[2] in POWERED] == []
+    assert second.found_powered == {m.name: "OPERATION ENABLED" for m in run.module.motors}
+    assert set(run.sim.states().values()) == {"SWITCH ON DISABLED"}
+
+    from usrt.control import run_lockstep
+
+    report = run_lockstep(second, run.sim)
+    assert report.fault is None and second.phase is Phase.DONE
+    assert [row[2] for row in second.log.cycles[:3]] == ["enable"] * 3  # enabled from SWITCH ON DISABLED
+    run.controller = second
+    run.finish()  # as StreamRun.run ends
+    assert_left_de_energised(run)
+
+
 def test_a_trace_on_a_full_disk_never_fails_a_frame(make_run, tmp_path, monkeypatch):
     """The disk holding the trace fills mid-stream. Old: the trace's write raised out of
     the bus's send, through the quick stop's and the NMT command's, and the SDO securing

@@ -2,9 +2,10 @@
 position mode, one SYNC a cycle.
 
 ``bring_up()`` (blocking, once): NMT reset, boot-up of every drive, SDO configuration
-(mode 8, rated and maximum torque, following-error window, quick-stop behaviour,
-interpolation period, heartbeat, the RPDOs -- controlword, target and torque offset;
-velocity offset -- and the TPDO mapped), NMT start.
+(a drive found powered first stopped and disabled; mode 8, rated and maximum torque,
+following-error window, quick-stop behaviour, interpolation period, heartbeat, the
+RPDOs -- controlword, target and torque offset; velocity offset -- and the TPDO mapped),
+NMT start.
 
 ``step()`` (non-blocking, once a cycle):
 
@@ -179,6 +180,7 @@ class Controller:
         self._rest_cycles = math.ceil((stop_s + REST_MARGIN_S) / self.period)
         self._disable_from = None            # the cycle Disable Voltage first went out
         self.not_disabled = {}               # motor name -> last state, of drives that never confirmed it
+        self.found_powered = {}              # motor name -> state, of drives found powered at the bring-up
         self._sending = None
         self._by_tpdo = {}                   # TPDO COB-ID -> (index, Drive)
 
@@ -391,6 +393,17 @@ class Controller:
         if increments != m.counts_per_rev * revolutions:
             raise BringUpError(f"node {m.node_id} ({m.name}): its encoder has {increments}/{revolutions} counts per "
                                f"revolution, the module file says {m.counts_per_rev}", m.node_id)
+        found = cia402.code_of(sdo("statusword", 0x6041))
+        if found in POWERED:
+            # left enabled -- by a master that died, or another tool: stopped and disabled before
+            # anything is written to it (a mode of operation written to a drive with its power
+            # stage on is taken at once, and the new mode's target may be anywhere)
+            self.found_powered[m.name] = cia402.name_of(found)
+            state = self._secure_by_sdo([d])[d]
+            if state not in DE_ENERGISED:
+                raise BringUpError(f"node {m.node_id} ({m.name}): found in {cia402.name_of(found)} at the bring-up "
+                                   f"and not brought to SWITCH ON DISABLED by SDO (it reports "
+                                   f"{'nothing' if state is None else cia402.name_of(state)})", m.node_id)
         s = self.settings
         counts_per_rad = m.counts_per_rev / (2 * math.pi)
         value, index = cia402.interpolation_period(self.period)
