@@ -107,13 +107,19 @@ class SolutionStream:
     def plant(self):
         return self.stream_run.plant
 
-    def run(self, folder, realtime=False):
-        """Stream; ``can_log.csv`` (and with a plant ``plant.csv``) into ``folder``.
-        Returns the summary's ``can`` section and the failure (None if none)."""
+    def run(self, folder, realtime=None):
+        """Stream; ``can_log.csv`` (and with a plant ``plant.csv``) into ``folder``;
+        ``realtime`` as :meth:`StreamRun.run <usrt.control.streaming.StreamRun.run>` has it
+        (default: lockstep with the simulated module, real time without). Returns the
+        summary's ``can`` section and the failure (None if none).
+
+        :raises InputError: for lockstep without the simulated module; nothing is sent."""
         from usrt.control.controller import emcy_description
 
         stream, config = self.stream_run, self.config
         c = stream.controller
+        if realtime is None:
+            realtime = not self.sim
         section = {"interface": config.get("interface"), "channel": config.get("channel"), "bitrate": c.load.bitrate,
                    "rate_hz": 1 / c.period, "mode": "real time" if realtime else "lockstep",
                    "bus_load_percent": 100 * c.load.fraction, "simulated_module": bool(self.sim),

@@ -210,6 +210,39 @@ def test_a_drive_left_enabled_is_disabled_before_it_is_configured(make_run):
     assert_left_de_energised(run)
 
 
+def test_lockstep_without_the_simulated_module_is_refused():
+    """Lockstep has no clock but the simulated module's: on drives of their own its SYNCs
+    would come as fast as the loop runs. Refused before any frame."""
+    channel = f"usrt-test-{os.getpid()}-lockstep-refused"
+    ear = can.Bus(interface="virtual", channel=channel)
+    module = patient_module()
+    run = StreamRun(module, smooth_move(module), {"interface": "virtual", "channel": channel})
+    try:
+        with pytest.raises(InputError, match="realtime=False: a lockstep run is paced by the simulated module"):
+            run.run(realtime=False)
+    finally:
+        run.close()
+    try:
+        assert ear.recv(0.05) is None
+    finally:
+        ear.shutdown()
+
+
+def test_a_stream_of_drives_of_their_own_is_real_time_by_default(tmp_path):
+    """Solution.stream(config).run(folder) without the simulated module: real time (old:
+    lockstep, unpaced). No drive answers here: the bring-up fails, after the mode is set."""
+    import usrt
+
+    sol = usrt.run(os.path.join(os.path.dirname(__file__), "..", "..", "examples", "sweep.csv"), model="kinematic")
+    sol.module.can.boot_timeout_s = 0.05
+    stream = sol.stream({"interface": "virtual", "channel": f"usrt-test-{os.getpid()}-no-drives"})
+    try:
+        section, failure = stream.run(str(tmp_path))
+    finally:
+        stream.close()
+    assert section["mode"] == "real time" and "no boot-up from nodes 1, 2, 3, 4, 5, 6" in str(failure)
+
+
 def test_a_trace_on_a_full_disk_never_fails_a_frame(make_run, tmp_path, monkeypatch):
     """The disk holding the trace fills mid-stream. Old: the trace's write raised out of
     the bus's send, through the quick stop's and the NMT command's, and the SDO securing

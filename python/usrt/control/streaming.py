@@ -21,6 +21,7 @@ from usrt.control.interrupts import StopOnSignals
 from usrt.control.runners import run_lockstep, run_realtime
 from usrt.control.scheduling import check_realtime
 from usrt.csv_table import write_preamble
+from usrt.errors import InputError
 
 
 class StreamRun:
@@ -85,9 +86,11 @@ class StreamRun:
         self.brought_up = True
         return self
 
-    def run(self, realtime=False, log_path=None, plant_path=None, settle_s=1.0, on_cycle=None, trace_path=None,
+    def run(self, realtime=None, log_path=None, plant_path=None, settle_s=1.0, on_cycle=None, trace_path=None,
             comments=()):
-        """Bring up (unless done), run the cycles, stream the log into ``log_path`` (see
+        """Bring up (unless done), run the cycles -- ``realtime``: on the wall clock; else
+        lockstep, the simulated module's time the clock (default: lockstep with a simulated
+        module, real time without) -- stream the log into ``log_path`` (see
         :mod:`usrt.control.cycle_log`) and write, with a plant, ``plant_path``
         (:func:`write_plant_csv`), on every way out, both after the ``#`` lines
         ``comments`` (the run's: :func:`usrt.csv_table.run_comments`), and with ``trace_path`` (``tracing`` given) every frame from the
@@ -97,11 +100,20 @@ class StreamRun:
         where the tail comes to rest. ``on_cycle(controller)`` is called
         after each cycle.
 
+        :raises InputError: for lockstep without the simulated module in this process
+            (nothing else paces the cycles: the SYNCs would come as fast as the loop runs);
+            nothing is sent.
         :raises BringUpError: when a drive does not come up; :raises Interrupted: on
-            SIGINT or SIGTERM during the bring-up. A signal during the cycles ends them
+            a stop signal during the bring-up. A signal during the cycles ends them
             with ``report.fault`` an Interrupted.
         """
         c, sim = self.controller, self.sim
+        if realtime is None:
+            realtime = sim is None
+        if not realtime and sim is None:
+            raise InputError("realtime=False: a lockstep run is paced by the simulated module in this process (sim), "
+                             "and this run has none: on drives of their own the SYNCs would come as fast as the loop "
+                             "runs; run it in real time (realtime=True); nothing was sent")
         hooks = [h for h in (sim.on_cycle if sim is not None else None, on_cycle) if h is not None]
 
         def after_cycle(controller):
