@@ -493,6 +493,13 @@ def notes(solution):
                      f"shape; task_error in solution.csv has it per sample")
     for what, why in s.get("can", {}).get("faults_not_reached", {}).items():
         lines.append(f"{PROG}: warning: --sim-fault: {what} never happened: {why}")
+    unwatched = [node for node, on in s.get("can", {}).get("sync_loss_monitored", {}).items() if not on]
+    if unwatched:
+        many = len(unwatched) > 1
+        lines.append(f"{PROG}: warning: drive{'s' if many else ''} {', '.join(unwatched)} took no SYNC loss timeout "
+                     f"(0x2100, the project drive's): should this process die (SIGKILL, power loss), "
+                     f"{'they stay' if many else 'it stays'} enabled, holding the last target, until powered down; "
+                     f"give {'them' if many else 'it'} a SYNC or heartbeat watchdog of {'their' if many else 'its'} own")
     return lines
 
 

@@ -278,3 +278,21 @@ def test_a_trace_on_a_full_disk_never_fails_a_frame(make_run, tmp_path, monkeypa
     assert c.fault is None and c.phase is Phase.DONE
     assert str(raised.value).startswith(f"the CAN trace {path} could not be written ([Errno 28] No space left")
     assert not os.path.lexists(partial_path(path)) and not path.exists()
+
+
+def test_usrt_run_names_the_drives_a_dead_master_would_leave_enabled(tmp_path, monkeypatch, capsys):
+    """Drives without the SYNC loss timeout (0x2100: the write aborts, no such object) have
+    nothing configured that stops them should the master die: usrt-run says so, naming
+    them, on a run that otherwise succeeded."""
+    from usrt.cli import main
+    from usrt.control.cia402 import SYNC_LOSS_TIMEOUT
+
+    optional = Controller._optional_sdo
+    monkeypatch.setattr(Controller, "_optional_sdo", lambda self, node, index, value, m:
+                        False if index == SYNC_LOSS_TIMEOUT and m.node_id in (2, 5) else
+                        optional(self, node, index, value, m))
+    assert main(["--trajectory", os.path.join(os.path.dirname(__file__), "..", "..", "examples", "sweep.csv"),
+                 "--can", "--sim", "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "usrt-run: warning: drives 2, 5 took no SYNC loss timeout (0x2100, the project drive's): should this " \
+           "process die (SIGKILL, power loss), they stay enabled, holding the last target, until powered down" in err
