@@ -8,6 +8,7 @@ with nothing to pace it."""
 
 import os
 import signal
+import time
 
 import can
 import pytest
@@ -296,3 +297,42 @@ def test_usrt_run_names_the_drives_a_dead_master_would_leave_enabled(tmp_path, m
     err = capsys.readouterr().err
     assert "usrt-run: warning: drives 2, 5 took no SYNC loss timeout (0x2100, the project drive's): should this " \
            "process die (SIGKILL, power loss), they stay enabled, holding the last target, until powered down" in err
+
+
+class OutageBus:
+    """The master's bus failing every send for ``seconds`` from now (wall clock), as
+    SocketCAN does while the controller is bus-off or its transmit queue full."""
+
+    def __init__(self, bus, seconds):
+        self._bus, self.until, self.failed = bus, time.monotonic() + seconds, 0
+
+    def send(self, msg, timeout=None):
+        if time.monotonic() < self.until:
+            self.failed += 1
+            raise can.CanOperationError("Transmit buffer full")
+        self._bus.send(msg, timeout)
+
+    def __getattr__(self, name):
+        return getattr(self._bus, name)
+
+
+def test_the_securing_by_sdo_outlasts_a_short_outage_of_the_bus(make_run):
+    """The cycles were cut short mid-stream (every drive OPERATION ENABLED, none confirmed
+    disabled) and, as the end of the run secures the drives by SDO, the master's sends fail
+    for 0.45 s. Old: a transfer whose request could not be sent was given up at once, so
+    the quick stops and Disable Voltage all went nowhere within the stop's 0.4 s wait:
+    every drive left enabled. Now a request not sent is tried again as one not answered."""
+    run = make_run()
+    run.bring_up()
+    c = run.controller
+    while not (c.phase is Phase.STREAM and c.cycle - c.phase_start >= 20):
+        c.step()
+        run.sim.poll()
+        run.sim.advance(c.period)
+    assert set(run.sim.states().values()) == {"OPERATION ENABLED"}
+    c.network.bus = outage = OutageBus(c.network.bus, 0.45)
+    run.finish()
+    assert outage.failed > 0
+    assert {node: d.sm.state for node, d in run.sim.drives.items()} == \
+        {node: "SWITCH ON DISABLED" for node in run.sim.drives}
+    assert c.not_disabled == {}

@@ -323,7 +323,9 @@ class Controller:
     def _sdo(self, d, index, value=None):
         """One SDO transfer outside the cycle, with a short timeout, sent again up to
         ``[can] sdo_retries`` times while no answer comes (a missed answer on a loaded bus
-        must not leave a drive unsecured): the value read (or written), None if it failed."""
+        must not leave a drive unsecured) or the request cannot be sent (a full transmit
+        queue, a bus-off the controller recovers from: tried again after the time an answer
+        is waited for): the value read (or written), None if it failed."""
         sdo = d.node.sdo
         index = d.index(index)
         timeout, sdo.RESPONSE_TIMEOUT = sdo.RESPONSE_TIMEOUT, SECURE_SDO_TIMEOUT
@@ -336,8 +338,10 @@ class Controller:
                     return value
                 except canopen.SdoCommunicationError:
                     continue  # no answer: ask again
-                except (canopen.SdoAbortedError, can.CanError):
-                    return None  # an abort is an answer; a bus that fails to send is not retried
+                except can.CanError:
+                    time.sleep(SECURE_SDO_TIMEOUT)  # not sent: again, as for a request not answered
+                except canopen.SdoAbortedError:
+                    return None  # an abort is an answer
             return None
         finally:
             sdo.RESPONSE_TIMEOUT = timeout
