@@ -7,9 +7,9 @@ and write ``can_log.csv`` there too.
 Exit status: 0 on success, 2 for malformed input or options (nothing is written), 1 when
 the solver failed on some sample (the files are written, failed rows marked in
 ``status``) or the CAN run failed (a drive did not come up, or the controller
-quick-stopped), 128 + the signal's number (130, 143; 129 for SIGHUP, 131 for SIGQUIT) when
-SIGINT, SIGTERM, SIGHUP or SIGQUIT stopped a CAN run: every drive was stopped and disabled, ``can_log.csv`` and ``summary.json`` are
-written, one line says so; the same 130/143 when either signal stopped any other run
+quick-stopped), 128 + the signal's number (130, 143; 129 for SIGHUP, 131 for SIGQUIT)
+when SIGINT, SIGTERM, SIGHUP or SIGQUIT stopped a CAN run: every drive was stopped and
+disabled, ``can_log.csv`` and ``summary.json`` are written, one line says so; the same 130/143 when either signal stopped any other run
 (nothing is written: the output folder is as it was); 141 when standard output was
 closed (``| head``).
 """

@@ -72,8 +72,8 @@ class DriveFault(ControlError):
 
 
 class Interrupted(ControlError):
-    """The run was stopped from outside -- a signal (``signal``: SIGINT, SIGTERM, SIGHUP, SIGQUIT) or an
-    exception in the cycle loop -- and the controller quick-stopped and disabled every drive;
+    """The run was stopped from outside -- a signal (``signal``: SIGINT, SIGTERM, SIGHUP,
+    SIGQUIT) or an exception in the cycle loop -- and the controller quick-stopped and disabled every drive;
     ``cycle`` and ``t`` say when, ``phase`` in which phase (``node`` and ``motor`` are
     None: no drive is to blame)."""
 

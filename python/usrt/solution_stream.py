@@ -5,9 +5,9 @@ run and the summary's ``can`` section.
 
 Every check that can refuse the run -- motor limits, the bus load at the one bitrate the
 bus opens at, the bus itself, the simulator's options -- happens when the stream is
-prepared, before anything is sent or written. SIGINT, SIGTERM, SIGHUP and SIGQUIT are StreamRun's
-business while it runs (every drive quick-stopped); ``usrt-run`` holds them a layer
-further out, to write its summary and exit with 128 + the signal's number.
+prepared, before anything is sent or written. SIGINT, SIGTERM, SIGHUP and SIGQUIT are
+StreamRun's business while it runs (every drive quick-stopped); ``usrt-run`` holds them a
+layer further out, to write its summary and exit with 128 + the signal's number.
 """
 
 import csv

@@ -9,9 +9,10 @@ NMT start.
 
 ``step()`` (non-blocking, once a cycle):
 
-1. read every frame waiting: the TPDOs answering the last SYNC, heartbeats, EMCYs;
-2. check EMCY, heartbeat age and NMT state, TPDO age and the following error -- a
-   failure quick-stops every drive in this same cycle;
+1. read every frame waiting: the TPDOs answering the last SYNC, heartbeats, EMCYs (an
+   error frame, a remote request or an extended identifier is none of them);
+2. check EMCY, bus-off, heartbeat age and NMT state, TPDO age and the following error --
+   a failure quick-stops every drive in this same cycle;
 3. move to the phase due (:class:`Phase`) and choose each drive's controlword, target,
    torque offset and velocity offset for it: ``enable`` (the CiA 402 sequence, targets held at the
    actual positions), ``approach`` (a cosine move to the first setpoint), ``stream``

@@ -15,7 +15,8 @@
   CPU affinity are taken on request (:mod:`usrt.control.scheduling`).
 
 Both record each cycle's timing (:class:`~usrt.control.cycle_timing.CycleTiming`) and
-hold SIGINT, SIGTERM, SIGHUP and SIGQUIT for the run (:class:`~usrt.control.interrupts.StopOnSignals`):
+hold SIGINT, SIGTERM, SIGHUP and SIGQUIT for the run
+(:class:`~usrt.control.interrupts.StopOnSignals`):
 a signal quick-stops the module at the next cycle, the cycles go on until every drive
 has confirmed it, come to rest and been disabled, and the signal takes its usual effect
 when the runner returns. An exception in a cycle (the controller's, the module's or
