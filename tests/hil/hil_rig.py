@@ -9,7 +9,7 @@ import pytest
 
 import usrt
 from firmware_sim import FaultPlan
-from usrt.control import ActuationModule
+from usrt.control import ActuationModule, Phase
 from usrt.control.cia402 import AXIS_OFFSET, CONTROLWORD, DE_ENERGISED
 
 from helpers import sweep_q
@@ -69,6 +69,17 @@ def faults(*specs, seed=0):
     for spec in specs:
         plan.add(spec)
     return plan
+
+
+def enabled_by_an_earlier_master(run):
+    """Bring the drives to OPERATION ENABLED and leave them so, as a master that crashed."""
+    run.bring_up()
+    first = run.controller
+    while first.phase is Phase.ENABLE:
+        first.step()
+        run.sim.poll()
+        run.sim.advance(first.period)
+    assert set(run.sim.states().values()) == {"OPERATION ENABLED"}
 
 
 def log_is_complete(controller):

@@ -17,7 +17,7 @@ from usrt.control.interrupts import StopOnSignals
 from usrt.errors import BringUpError, Interrupted
 
 from helpers import csv_rows
-from hil_rig import assert_left_de_energised, log_is_complete, patient_module
+from hil_rig import assert_left_de_energised, enabled_by_an_earlier_master, log_is_complete, patient_module
 
 DISABLED = {"SWITCH ON DISABLED"}
 QUICK_STOP_ACTIVE = STATE_CODE["QUICK STOP ACTIVE"]
@@ -167,17 +167,6 @@ def test_cycles_that_keep_failing_still_stop_and_disable(make_run):
     run.finish()  # as StreamRun.run ends: no TPDO confirmed it, the SDO reads do
     assert c.not_disabled == {} and {d.state_name for d in c.drives} == DISABLED
     assert_left_de_energised(run)
-
-
-def enabled_by_an_earlier_master(run):
-    """Bring the drives to OPERATION ENABLED and leave them so, as a master that crashed."""
-    run.bring_up()
-    first = run.controller
-    while first.phase is Phase.ENABLE:
-        first.step()
-        run.sim.poll()
-        run.sim.advance(first.period)
-    assert set(run.sim.states().values()) == {"OPERATION ENABLED"}
 
 
 def test_an_interrupted_bring_up_leaves_no_drive_energised(make_run):

@@ -19,7 +19,7 @@ from usrt.control.streaming import StreamRun
 from usrt.errors import DriveFault, InputError, Interrupted
 
 from helpers import RT_PRIORITY
-from hil_rig import assert_left_de_energised, patient_module, smooth_move
+from hil_rig import assert_left_de_energised, enabled_by_an_earlier_master, patient_module, smooth_move
 
 
 @pytest.fixture
@@ -181,13 +181,7 @@ def test_a_drive_left_enabled_is_disabled_before_it_is_configured(make_run):
     writes anything to it -- the mode of operation above all, which a drive takes at once
     -- and the run then enables them from SWITCH ON DISABLED and ends normally."""
     run = make_run()
-    run.bring_up()
-    first = run.controller
-    while first.phase is Phase.ENABLE:
-        first.step()
-        run.sim.poll()
-        run.sim.advance(first.period)
-    assert set(run.sim.states().values()) == {"OPERATION ENABLED"}  # and the master is gone
+    enabled_by_an_earlier_master(run)
 
     writes = []  # (node, index, the drive's state) of each SDO write to a drive's own objects
     for node, d in run.sim.drives.items():
