@@ -5,9 +5,9 @@ run and the summary's ``can`` section.
 
 Every check that can refuse the run -- motor limits, the bus load at the one bitrate the
 bus opens at, the bus itself, the simulator's options -- happens when the stream is
-prepared, before anything is sent or written. SIGINT and SIGTERM are StreamRun's
-business while it runs (every drive quick-stopped); ``usrt-run`` holds them a layer
-further out, to write its summary and exit with 128 + the signal's number.
+prepared, before anything is sent or written. SIGINT, SIGTERM, SIGHUP and SIGQUIT are
+StreamRun's business while it runs (every drive quick-stopped); ``usrt-run`` holds them a
+layer further out, to write its summary and exit with 128 + the signal's number.
 """
 
 import csv
@@ -107,13 +107,19 @@ class SolutionStream:
     def plant(self):
         return self.stream_run.plant
 
-    def run(self, folder, realtime=False):
-        """Stream; ``can_log.csv`` (and with a plant ``plant.csv``) into ``folder``.
-        Returns the summary's ``can`` section and the failure (None if none)."""
+    def run(self, folder, realtime=None):
+        """Stream; ``can_log.csv`` (and with a plant ``plant.csv``) into ``folder``;
+        ``realtime`` as :meth:`StreamRun.run <usrt.control.streaming.StreamRun.run>` has it
+        (default: lockstep with the simulated module, real time without). Returns the
+        summary's ``can`` section and the failure (None if none).
+
+        :raises InputError: for lockstep without the simulated module; nothing is sent."""
         from usrt.control.controller import emcy_description
 
         stream, config = self.stream_run, self.config
         c = stream.controller
+        if realtime is None:
+            realtime = not self.sim
         section = {"interface": config.get("interface"), "channel": config.get("channel"), "bitrate": c.load.bitrate,
                    "rate_hz": 1 / c.period, "mode": "real time" if realtime else "lockstep",
                    "bus_load_percent": 100 * c.load.fraction, "simulated_module": bool(self.sim),
@@ -148,6 +154,8 @@ class SolutionStream:
                                             refused=c.settings.refuse_torque_saturation)
         section["drive_states"] = {d.motor.name: d.state_name for d in c.drives}
         section["not_confirmed_disabled"] = dict(c.not_disabled)  # by neither TPDO nor SDO: the state last known
+        section["found_powered_at_bring_up"] = dict(c.found_powered)  # stopped and disabled before configuring
+        section["error_frames"] = c.error_frames
         section["boot_s"] = {str(node): t for node, t in sorted(c.boot_s.items())}
         section["sync_loss_monitored"] = {str(node): on for node, on in sorted(c.sync_loss_monitored.items())}
         section["emcy"] = [{"cycle": cycle, "node": d.motor.node_id, "motor": d.motor.name, "code": f"0x{code:04X}",

@@ -2,15 +2,17 @@
 position mode, one SYNC a cycle.
 
 ``bring_up()`` (blocking, once): NMT reset, boot-up of every drive, SDO configuration
-(mode 8, rated and maximum torque, following-error window, quick-stop behaviour,
-interpolation period, heartbeat, the RPDOs -- controlword, target and torque offset;
-velocity offset -- and the TPDO mapped), NMT start.
+(a drive found powered first stopped and disabled; mode 8, rated and maximum torque,
+following-error window, quick-stop behaviour, interpolation period, heartbeat, the
+RPDOs -- controlword, target and torque offset; velocity offset -- and the TPDO mapped),
+NMT start.
 
 ``step()`` (non-blocking, once a cycle):
 
-1. read every frame waiting: the TPDOs answering the last SYNC, heartbeats, EMCYs;
-2. check EMCY, heartbeat age and NMT state, TPDO age and the following error -- a
-   failure quick-stops every drive in this same cycle;
+1. read every frame waiting: the TPDOs answering the last SYNC, heartbeats, EMCYs (an
+   error frame, a remote request or an extended identifier is none of them);
+2. check EMCY, bus-off, heartbeat age and NMT state, TPDO age and the following error --
+   a failure quick-stops every drive in this same cycle;
 3. move to the phase due (:class:`Phase`) and choose each drive's controlword, target,
    torque offset and velocity offset for it: ``enable`` (the CiA 402 sequence, targets held at the
    actual positions), ``approach`` (a cosine move to the first setpoint), ``stream``
@@ -65,6 +67,8 @@ INT32 = (-2 ** 31, 2 ** 31 - 1)
 INT16 = (-2 ** 15, 2 ** 15 - 1)
 # SDO aborts of a drive that has not the object, the sub-index, or the mapping asked for
 NO_SUCH_OBJECT = frozenset((0x06020000, 0x06090011, 0x06040041, 0x06040042))
+# the error class of a SocketCAN error frame (its identifier, linux/can/error.h): bus-off
+CAN_ERR_BUSOFF = 0x040
 
 ENABLED = cia402.STATE_CODE["OPERATION ENABLED"]
 QUICK_STOP_ACTIVE = cia402.STATE_CODE["QUICK STOP ACTIVE"]
@@ -170,11 +174,14 @@ class Controller:
         self._sync_watch = None              # time.time() of the last SYNC seen, or of the producer's start
         self.tpdo_latency = 0.0              # s a drive may take to answer a periodic SYNC (the runner's offset)
         self.stop_send_errors = 0            # sends that failed while quick-stopping
+        self.error_frames = 0                # error frames read (SocketCAN's): never taken for a PDO or a SYNC
+        self._bus_off = False                # an error frame said the master's CAN controller went bus-off
         # the longest wait for rest, settling or quick-stopped: the quick stop's time from the speed limit
         stop_s = max(m.velocity_limit for m in self.motors) / self.settings.quick_stop_deceleration
         self._rest_cycles = math.ceil((stop_s + REST_MARGIN_S) / self.period)
         self._disable_from = None            # the cycle Disable Voltage first went out
         self.not_disabled = {}               # motor name -> last state, of drives that never confirmed it
+        self.found_powered = {}              # motor name -> state, of drives found powered at the bring-up
         self._sending = None
         self._by_tpdo = {}                   # TPDO COB-ID -> (index, Drive)
 
@@ -317,7 +324,9 @@ class Controller:
     def _sdo(self, d, index, value=None):
         """One SDO transfer outside the cycle, with a short timeout, sent again up to
         ``[can] sdo_retries`` times while no answer comes (a missed answer on a loaded bus
-        must not leave a drive unsecured): the value read (or written), None if it failed."""
+        must not leave a drive unsecured) or the request cannot be sent (a full transmit
+        queue, a bus-off the controller recovers from: tried again after the time an answer
+        is waited for): the value read (or written), None if it failed."""
         sdo = d.node.sdo
         index = d.index(index)
         timeout, sdo.RESPONSE_TIMEOUT = sdo.RESPONSE_TIMEOUT, SECURE_SDO_TIMEOUT
@@ -330,8 +339,10 @@ class Controller:
                     return value
                 except canopen.SdoCommunicationError:
                     continue  # no answer: ask again
-                except (canopen.SdoAbortedError, can.CanError):
-                    return None  # an abort is an answer; a bus that fails to send is not retried
+                except can.CanError:
+                    time.sleep(SECURE_SDO_TIMEOUT)  # not sent: again, as for a request not answered
+                except canopen.SdoAbortedError:
+                    return None  # an abort is an answer
             return None
         finally:
             sdo.RESPONSE_TIMEOUT = timeout
@@ -387,6 +398,17 @@ class Controller:
         if increments != m.counts_per_rev * revolutions:
             raise BringUpError(f"node {m.node_id} ({m.name}): its encoder has {increments}/{revolutions} counts per "
                                f"revolution, the module file says {m.counts_per_rev}", m.node_id)
+        found = cia402.code_of(sdo("statusword", 0x6041))
+        if found in POWERED:
+            # left enabled -- by a master that died, or another tool: stopped and disabled before
+            # anything is written to it (a mode of operation written to a drive with its power
+            # stage on is taken at once, and the new mode's target may be anywhere)
+            self.found_powered[m.name] = cia402.name_of(found)
+            state = self._secure_by_sdo([d])[d]
+            if state not in DE_ENERGISED:
+                raise BringUpError(f"node {m.node_id} ({m.name}): found in {cia402.name_of(found)} at the bring-up "
+                                   f"and not brought to SWITCH ON DISABLED by SDO (it reports "
+                                   f"{'nothing' if state is None else cia402.name_of(state)})", m.node_id)
         s = self.settings
         counts_per_rad = m.counts_per_rev / (2 * math.pi)
         value, index = cia402.interpolation_period(self.period)
@@ -539,6 +561,9 @@ class Controller:
             msg = recv(0.0)
             if msg is None:
                 return
+            if msg.is_error_frame or msg.is_remote_frame or msg.is_extended_id:
+                self._not_a_frame_of_the_run(msg)
+                continue
             at = by_tpdo.get(msg.arbitration_id)
             if at is None:
                 self.network.notify(msg.arbitration_id, msg.data, msg.timestamp)
@@ -556,6 +581,9 @@ class Controller:
             msg = recv(0.0)
             if msg is None:
                 break
+            if msg.is_error_frame or msg.is_remote_frame or msg.is_extended_id:
+                self._not_a_frame_of_the_run(msg)
+                continue
             cob = msg.arbitration_id
             at = by_tpdo.get(cob)
             if at is not None:
@@ -576,6 +604,17 @@ class Controller:
             d.take_tpdo(msg.data, answered, before)
         for t in syncs[p:]:
             self._on_sync(t)
+
+    def _not_a_frame_of_the_run(self, msg):
+        """A frame no drive of the run sends: a remote request, an extended identifier, or
+        an error frame (SocketCAN reports bus errors as frames whose identifier is the
+        error class: 0x080, a bus error, is the SYNC's COB-ID, 0x181 a TPDO's) -- never read
+        as a PDO, a SYNC or an EMCY. An error frame is counted; one saying bus-off stops
+        the run (the master's controller sends nothing until it recovers)."""
+        if msg.is_error_frame:
+            self.error_frames += 1
+            if msg.arbitration_id & CAN_ERR_BUSOFF:
+                self._bus_off = True
 
     def _on_sync(self, t):
         """A periodic SYNC went out at ``t`` (time.time()). Each drive takes the last RPDO
@@ -628,6 +667,8 @@ class Controller:
         self._enter(Phase.STOPPING)
 
     def _check(self, now):
+        if self._bus_off:
+            return self._stop(now, "the master's CAN controller went bus-off (a SocketCAN error frame)")
         if self._emcy:
             d, e = self._emcy[0]
             return self._stop(now, f"EMCY 0x{e.code:04X} ({emcy_description(e.code, e.get_desc())}), "
