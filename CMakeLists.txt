@@ -70,6 +70,8 @@ add_library(usrt_engine STATIC
   cpp/src/simulator.cpp
   cpp/src/serial_kernels.cpp
   cpp/src/elastic_plant.cpp
+  cpp/src/torque_profile.cpp
+  cpp/src/motor_loop.cpp
   cpp/src/newton_linear_solver.cpp)
 target_include_directories(usrt_engine PUBLIC cpp/include)
 target_link_libraries(usrt_engine PUBLIC Eigen3::Eigen ${USRT_IDA} ${USRT_NVECSERIAL} ${USRT_SUNMATRIXDENSE})
@@ -93,6 +95,7 @@ if(SKBUILD)
     cpp/bindings/expose_dynamics.cpp
     cpp/bindings/expose_plant.cpp
     cpp/bindings/expose_friction.cpp
+    cpp/bindings/expose_motor_loop.cpp
     cpp/bindings/convert.cpp)
   target_link_libraries(_core PRIVATE usrt_engine)
   target_compile_definitions(_core PRIVATE USRT_VERSION="${PROJECT_VERSION}")

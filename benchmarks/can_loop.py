@@ -192,6 +192,8 @@ def main():
     ap.add_argument("--rt-priority", type=int, default=50, help="SCHED_FIFO priority of the wall-clock runs, when "
                     "permitted (default 50)")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--lockstep-only", action="store_true", help="only the lockstep loop against its floor (and "
+                    "where its time goes), not the closed loop nor the wall-clock runs")
     args = ap.parse_args()
     report = {"machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"}
 
@@ -219,44 +221,46 @@ def main():
                           "fraction_of_bare_bus_range": [min(ratios), max(ratios)],
                           "goal_fraction_of_bare_bus": 0.60, "time_split": time_split(profile)}
 
-    tail = usrt.Tail(usrt.Parameters())
-    t = np.linspace(0.0, 0.5, 501)
-    q = np.zeros((501, tail.nq))
-    q[:, tail.n_links:] = (np.radians(15.0) * np.cos(np.pi * t / 0.5))[:, None]
-    delta = np.array([tail.cable_displacements(x) for x in q])
-    sol = tail.static_trajectory(delta)
-    module = ActuationModule().validate()
-    sweep = module.setpoints(*module.resample(t, delta, sol.T, sol.taut))
-    closed, closed_wall, plant_share = [], [], []
-    for k in range(args.repeats):
-        r = stream(module, sweep, False, f"usrt-bench-plant-{k}", plant=dict(tail=tail))
-        simulated = r.cycles / module.can.rate_hz
-        closed.append(simulated / r.cpu_s)
-        closed_wall.append(simulated / r.wall_s)
-        plant_share.append(r.plant.wall_s / r.wall_s)
-    report["closed_loop"] = {"cycles": r.cycles, "x_real_time_median": statistics.median(closed),
-                             "x_real_time_range": [min(closed), max(closed)],
-                             "x_real_time_wall_clock_median": statistics.median(closed_wall), "goal_x_real_time": 5.0,
-                             "plant_share_of_wall": statistics.median(plant_share),
-                             "plant_ida_steps_per_cycle": r.plant.plant.stats["steps"] / r.cycles,
-                             "cable_stiffness": r.plant.plant.stiffness}
+    if not args.lockstep_only:
+        tail = usrt.Tail(usrt.Parameters())
+        t = np.linspace(0.0, 0.5, 501)
+        q = np.zeros((501, tail.nq))
+        q[:, tail.n_links:] = (np.radians(15.0) * np.cos(np.pi * t / 0.5))[:, None]
+        delta = np.array([tail.cable_displacements(x) for x in q])
+        sol = tail.static_trajectory(delta)
+        module = ActuationModule().validate()
+        sweep = module.setpoints(*module.resample(t, delta, sol.T, sol.taut))
+        closed, closed_wall, plant_share = [], [], []
+        for k in range(args.repeats):
+            r = stream(module, sweep, False, f"usrt-bench-plant-{k}", plant=dict(tail=tail))
+            simulated = r.cycles / module.can.rate_hz
+            closed.append(simulated / r.cpu_s)
+            closed_wall.append(simulated / r.wall_s)
+            plant_share.append(r.plant.wall_s / r.wall_s)
+        report["closed_loop"] = {"cycles": r.cycles, "x_real_time_median": statistics.median(closed),
+                                 "x_real_time_range": [min(closed), max(closed)],
+                                 "x_real_time_wall_clock_median": statistics.median(closed_wall),
+                                 "goal_x_real_time": 5.0,
+                                 "plant_share_of_wall": statistics.median(plant_share),
+                                 "plant_ida_steps_per_cycle": r.plant.plant.stats["steps"] / r.cycles,
+                                 "cable_stiffness": r.plant.plant.stiffness}
 
-    try:
-        check_realtime(args.rt_priority)
-        priority = args.rt_priority
-    except InputError as e:
-        priority = None
-        report["rt_priority_refused"] = str(e)
-    runs = [(250.0, args.realtime_seconds, 0.70, priority, False, 0.1), (250.0, args.realtime_seconds, 0.70, priority,
-                                                                          True, 1.0),
-            (fastest, args.fast_seconds, FAST_LIMIT, priority, False, 1.0)]
-    if priority is not None:
-        runs.append((250.0, args.realtime_seconds, 0.70, None, False, None))
-    report["wall_clock"] = []
-    for hz, seconds, limit, prio, busy, goal in runs:
-        w = wall_clock(hz, seconds, limit, prio, busy)
-        w["goal_missed_percent"] = goal
-        report["wall_clock"].append(w)
+        try:
+            check_realtime(args.rt_priority)
+            priority = args.rt_priority
+        except InputError as e:
+            priority = None
+            report["rt_priority_refused"] = str(e)
+        runs = [(250.0, args.realtime_seconds, 0.70, priority, False, 0.1),
+                (250.0, args.realtime_seconds, 0.70, priority, True, 1.0),
+                (fastest, args.fast_seconds, FAST_LIMIT, priority, False, 1.0)]
+        if priority is not None:
+            runs.append((250.0, args.realtime_seconds, 0.70, None, False, None))
+        report["wall_clock"] = []
+        for hz, seconds, limit, prio, busy, goal in runs:
+            w = wall_clock(hz, seconds, limit, prio, busy)
+            w["goal_missed_percent"] = goal
+            report["wall_clock"].append(w)
 
     if args.json:
         print(json.dumps(report, indent=2))
@@ -269,6 +273,11 @@ def main():
           f"{sum(frames)} frames ({frames[0]} from the master, RPDOs and SYNC, {frames[1]} TPDOs): "
           f"{ls['bare_bus_cycles_per_s']:.0f}; the loop runs at {100 * ls['fraction_of_bare_bus']:.0f} % of it "
           f"(repeats {100 * lo:.0f}-{100 * hi:.0f} %; goal >= {100 * ls['goal_fraction_of_bare_bus']:.0f} %)")
+    split = ", ".join(f"{name} {100 * v:.0f} %" for name, v in ls["time_split"].items())
+    print(f"    {1e6 / ls['cycles_per_s_median']:.0f} us a cycle against {1e6 / ls['bare_bus_cycles_per_s']:.0f} us; "
+          f"where the lockstep loop's time goes (cProfile, own time): {split}")
+    if args.lockstep_only:
+        return
     cl = report["closed_loop"]
     lo, hi = cl["x_real_time_range"]
     print(f"  closed loop through the plant (reference sweep, {cl['cycles']} cycles at 250 Hz, cables "
@@ -276,8 +285,6 @@ def main():
           f"{args.repeats} (repeats {lo:.1f}-{hi:.1f}x; goal >= {cl['goal_x_real_time']:g}x), "
           f"{cl['x_real_time_wall_clock_median']:.1f}x on the wall clock; the plant takes "
           f"{100 * cl['plant_share_of_wall']:.0f} % of it, {cl['plant_ida_steps_per_cycle']:.1f} IDA steps a cycle")
-    split = ", ".join(f"{name} {100 * v:.0f} %" for name, v in ls["time_split"].items())
-    print(f"    where the lockstep loop's time goes (cProfile, own time): {split}")
     if "rt_priority_refused" in report:
         print(f"  SCHED_FIFO refused ({report['rt_priority_refused']}): the wall-clock runs are without it")
     for w in report["wall_clock"]:

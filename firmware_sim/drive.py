@@ -25,13 +25,15 @@ statusword bit 10 set once it is at rest; Disable Voltage then brakes it (transi
 
 import math
 from collections import deque
+from operator import attrgetter
 
 import can
 import canopen
 
 from firmware_sim.cia402_drive import Cia402StateMachine
 from firmware_sim.faults import DriveFaults
-from firmware_sim.loads import ConstantLoad, TorqueProfile
+from firmware_sim.loads import ConstantLoad
+from usrt._core import MotorLoop
 from usrt.control.cia402 import (AXIS_OFFSET, CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED,
                                  STATUSWORD, SYNC_LOSS_TIMEOUT, TARGET_POSITION, TORQUE_ACTUAL,
                                  TORQUE_OFFSET, VELOCITY_FEED_FORWARD, VELOCITY_OFFSET, interpolation_period)
@@ -45,6 +47,14 @@ EMCY_SYNC_LOST = 0x8700   # CiA 402's "sync controller": no SYNC for longer than
 ERROR_REGISTER = {0x2310: 0x03, 0x8611: 0x21, 0x6320: 0x01, 0x8700: 0x11}
 SYNC_WINDOW = 8           # the SYNC intervals the period is judged over
 SYNC_TOLERANCE = 0.10     # of 0x60C2: an interval within it is on time; most of the window on time: synchronised
+FOLLOWING_ERROR, AT_REST = MotorLoop.FOLLOWING_ERROR, MotorLoop.AT_REST
+
+
+def _loop_state(name, doc):
+    """An attribute of the drive held by its MotorLoop (the C++ loop reads and writes it)."""
+    def set_(self, value):
+        setattr(self._loop, name, value)
+    return property(attrgetter("_loop." + name), set_, doc=doc)
 
 
 class SimulatedDrive:
@@ -52,6 +62,17 @@ class SimulatedDrive:
     multi-axis drive, :func:`usrt.control.cia402.object_dictionary`); without it the drive
     is a node of its own, made from ``eds`` and added to ``network``. The axis's profile
     objects sit at +0x800 (axis - 1), its RPDO and TPDO are number ``axis``."""
+
+    theta = _loop_state("theta", "rad, the shaft")
+    omega = _loop_state("omega", "rad/s")
+    tau = _loop_state("tau", "N m, the motor's torque")
+    tau_offset = _loop_state("tau_offset", "N m, 0x60B2 as last applied")
+    velocity_offset = _loop_state("velocity_offset", "rad/s, 0x60B1 as last applied")
+    _ref_from = _loop_state("ref_from", "rad, where the CSP segment starts")
+    _ref_to = _loop_state("ref_to", "rad, where it ends (in a quick stop: the ramp's reference)")
+    _ref_rate = _loop_state("ref_rate", "rad/s, the reference's speed along it")
+    _segment_t = _loop_state("segment_t", "s into it")
+    _fe_time = _loop_state("fe_time", "s out of the following error window")
 
     def __init__(self, node_id, network, motor=None, load=None, faults=None, rng=None, eds=EDS, axis=1, node=None):
         self.motor = motor or MotorModel()
@@ -71,14 +92,15 @@ class SimulatedDrive:
         self._on_time_count = 0
         self.refused_csp = False  # the EMCY for this refusal went out
         m = self.motor
+        self._loop = loop = MotorLoop()
         self.rad_per_count = 2 * math.pi / m.counts_per_rev
         self.theta = m.initial_counts * self.rad_per_count
-        self.omega = 0.0
         w = 2 * math.pi * m.bandwidth_hz
         self.kp, self.kd = m.rotor_inertia * w * w, 2 * m.damping_ratio * m.rotor_inertia * w
         self.h = 1.0 / m.loop_rate_hz
-        self.tau = self.tau_offset = 0.0
-        self.velocity_offset = 0.0  # rad/s, 0x60B1 as last applied
+        loop.inertia, loop.viscous_friction, loop.kp, loop.kd, loop.h = \
+            m.rotor_inertia, m.viscous_friction, self.kp, self.kd, self.h
+        loop.rest_window = self.rad_per_count
         self.velocity_latched = None
         self.velocity_cob = None    # the COB-ID of the RPDO mapping this axis's velocity offset, if any
         self.now = 0.0
@@ -91,9 +113,6 @@ class SimulatedDrive:
         self._applied_rpdo = None
         self._layout = None
         self._ref_from = self._ref_to = self.theta
-        self._ref_rate = 0.0
-        self._segment_t = 0.0
-        self._fe_time = 0.0
         self.node.add_read_callback(self._on_read)
         self.node.add_write_callback(self._on_write)
         self._load_settings()
@@ -123,7 +142,11 @@ class SimulatedDrive:
         self.period = fixed if fixed is not None else self._setting(0x60C2, 1) * 10.0 ** self._setting(0x60C2, 2)
         self.sync_loss_timeout = self._setting(SYNC_LOSS_TIMEOUT) * 1e-3  # s, 0: off
         self.velocity_feed_forward = self._setting(VELOCITY_FEED_FORWARD) * 1e-3
-        self._tau_max = min(self.motor.peak_torque, self.max_torque)
+        loop = self._loop
+        loop.tau_max, loop.period = min(self.motor.peak_torque, self.max_torque), self.period
+        loop.feed_forward = self.velocity_feed_forward
+        loop.fe_window, loop.fe_timeout = self.fe_window * self.rad_per_count, self.fe_timeout
+        loop.quick_stop_decel = self.qs_decel
 
     def _on_write(self, index, subindex, od, data):
         local = self._own(index)
@@ -271,10 +294,10 @@ class SimulatedDrive:
         return self.sm.state in POWERED
 
     def position_counts(self):
-        return round(self.theta / self.rad_per_count)
+        return round(self._loop.theta / self.rad_per_count)
 
     def torque_per_mille(self):
-        tq = round(1000.0 * self.tau / self.rated_torque)
+        tq = round(1000.0 * self._loop.tau / self.rated_torque)
         return tq if -32768 <= tq <= 32767 else 32767 if tq > 0 else -32768
 
     def _interpolated(self):
@@ -342,23 +365,23 @@ class SimulatedDrive:
             before = self.sm.state
             if cw_at is not None:
                 self.sm.command(values[cw_at])
-            target = values[target_at] * self.rad_per_count if target_at is not None else self._ref_to
-            self.tau_offset = values[torque_at] * 1e-3 * self.rated_torque if torque_at is not None else 0.0
+            loop = self._loop
+            target = values[target_at] * self.rad_per_count if target_at is not None else loop.ref_to
+            loop.tau_offset = values[torque_at] * 1e-3 * self.rated_torque if torque_at is not None else 0.0
             self._apply(before, target)
         velocity = self.velocity_latched
         if velocity is not None and self.sm.state == "OPERATION ENABLED" and self.mode == MODE_CSP:
-            self.velocity_offset = self._vx.unpack(velocity)[self._vx_at] * self.rad_per_count
+            self._loop.velocity_offset = self._vx.unpack(velocity)[self._vx_at] * self.rad_per_count
         else:
-            self.velocity_offset = 0.0
+            self._loop.velocity_offset = 0.0
 
     def _apply(self, before, target):
         state = self.sm.state
         if state == "OPERATION ENABLED" and self.mode == MODE_CSP:
+            loop = self._loop
             if before != "OPERATION ENABLED":
-                self._ref_to = self.theta   # enabling takes over from where the shaft is
-            self._ref_from, self._ref_to = self._ref_to, target
-            self._ref_rate = (self._ref_to - self._ref_from) / self.period
-            self._segment_t = 0.0
+                loop.ref_to = loop.theta   # enabling takes over from where the shaft is
+            loop.segment(target)
         elif state == "QUICK STOP ACTIVE" and before != state:
             self._ref_to = self._reference_at_stop()
         elif state not in POWERED:  # the brake engages: the shaft stops where it is
@@ -420,84 +443,20 @@ class SimulatedDrive:
         h = self.h
         state = self.sm.state
         if state not in POWERED:  # the brake holds the shaft, the power stage makes no torque
-            self.omega = self.tau = 0.0
+            loop = self._loop
+            loop.omega = loop.tau = 0.0
             self.sm.target_reached = False
             self.now += steps * h
             return
-        J, b = self.motor.rotor_inertia, self.motor.viscous_friction
-        kp, kd, tau_max, tau_offset = self.kp, self.kd, self._tau_max, self.tau_offset
-        # the cable load: a constant read once; a tension profile evaluated here, as TorqueProfile
-        # does (the same arithmetic, without a call a substep); anything else called
-        load, external = self.load, 0.0
-        kind = type(load)
-        if kind is ConstantLoad:
-            external = load.torque
-        elif kind is TorqueProfile:
-            ts, tq, k, off = load.t, load.torque, load._k, load.t_offset
-            first, last, y_first, y_last = ts[0], ts[-1], tq[0], tq[-1]
-            t0, t1, y0 = ts[k], ts[k + 1] if k + 1 < len(ts) else ts[k], tq[k]
-            span, dy = t1 - t0, (tq[k + 1] if k + 1 < len(tq) else tq[k]) - y0
-        theta, omega, now = self.theta, self.omega, self.now
-        window, fe_time, fe_timeout = self.fe_window * self.rad_per_count, self._fe_time, self.fe_timeout
-        segment_t, period, ref_from, ref_to, rate = self._segment_t, self.period, self._ref_from, self._ref_to, \
-            self._ref_rate
-        feed, offset = self.velocity_feed_forward, self.velocity_offset
-        quick_stop, dv = state == "QUICK STOP ACTIVE", self.qs_decel * h
-        tau, end = 0.0, now + steps * h
-        for _ in range(steps):
-            now += h
-            if not quick_stop:
-                segment_t += h
-                # the segment's last substep ends on the next SYNC (to rounding): its rate holds to
-                # there, or the reference speed would drop to zero for one substep each cycle
-                if segment_t < period + 0.5 * h:
-                    ref, r = ref_from + rate * segment_t, feed * rate + offset
-                else:
-                    ref, r = ref_to, offset
-            else:  # the reference speed ramps to zero, then holds
-                rate = rate - dv if rate > dv else rate + dv if rate < -dv else 0.0
-                ref_to += rate * h
-                ref, r = ref_to, rate
-            tau = kp * (ref - theta) + kd * (r - omega) + tau_offset
-            if tau > tau_max:
-                tau = tau_max
-            elif tau < -tau_max:
-                tau = -tau_max
-            if kind is TorqueProfile:
-                t = now - off
-                if t <= first:
-                    external = y_first
-                elif t >= last:
-                    external = y_last
-                else:
-                    if t < t0 or t1 < t:
-                        if t < ts[k]:
-                            k = 0
-                        while ts[k + 1] < t:
-                            k += 1
-                        t0, t1, y0 = ts[k], ts[k + 1], tq[k]
-                        span, dy = t1 - t0, tq[k + 1] - y0
-                    external = y0 + (t - t0) / span * dy
-            elif kind is not ConstantLoad:
-                external = load(theta, omega, now)
-            omega += h * (tau + external - b * omega) / J
-            theta += h * omega
-            e = ref - theta
-            if e > window or e < -window:
-                fe_time += h
-                if fe_time > fe_timeout:
-                    break
-            else:
-                fe_time = 0.0
-        if kind is TorqueProfile:
-            load._k = k
-        self.theta, self.omega, self.tau, self.now, self._fe_time = theta, omega, tau, end, fe_time
-        self._segment_t, self._ref_to = segment_t, ref_to
-        if quick_stop:
-            self._ref_rate = rate
+        # the loop in C++ (usrt._core.MotorLoop): a constant load read once, a TorqueProfile
+        # evaluated there, anything else called each substep
+        load, now = self.load, self.now
+        flags = self._loop.run(steps, state == "QUICK STOP ACTIVE", now,
+                               load.torque if type(load) is ConstantLoad else load)
+        self.now = now + steps * h
         # bit 10 in QUICK STOP ACTIVE: the ramp is over and the shaft moves less than a count a cycle
-        self.sm.target_reached = quick_stop and rate == 0.0 and abs(omega) * period <= self.rad_per_count
+        self.sm.target_reached = flags & AT_REST != 0
         # bit 13: out of the window for longer than 0x6066 (the fault reaction follows at once)
-        self.sm.following_error = fe_time > fe_timeout
-        if fe_time > fe_timeout:
+        lost = self.sm.following_error = flags & FOLLOWING_ERROR != 0
+        if lost:
             self.fault(EMCY_FOLLOWING_ERROR)  # the rest of the period passes braked

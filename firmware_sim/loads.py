@@ -9,6 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import usrt._core
+
 
 @dataclass
 class ConstantLoad:
@@ -30,36 +32,19 @@ class SpringLoad:
         return self.preload - self.stiffness * (theta - self.rest)
 
 
-class TorqueProfile:
+class TorqueProfile(usrt._core.TorqueProfile):
     """A load torque over module time, from samples (linear between them, held outside);
-    ``t_offset`` is the module time of sample time 0 and may be set once a run starts."""
+    ``t_offset`` is the module time of sample time 0 and may be set once a run starts. The
+    engine's (:class:`usrt._core.TorqueProfile`): the drive's loop evaluates it in C++."""
 
     def __init__(self, t, torque, t_offset=0.0):
         t, torque = np.asarray(t, float), np.asarray(torque, float)
-        if t.shape != torque.shape or t.ndim != 1 or len(t) < 1:
+        if t.ndim != 1 or torque.ndim != 1:
             raise ValueError("the load profile needs 1-D time and value arrays of the same length")
-        if np.any(np.diff(t) <= 0):
-            raise ValueError("the load profile's times must increase strictly")
-        if not (np.isfinite(t).all() and np.isfinite(torque).all()):
-            raise ValueError("the load profile holds NaN or inf")
-        self.t, self.torque = t.tolist(), torque.tolist()
-        self.t_offset = t_offset
-        self._k = 0  # the interval of the last call: the loop asks at increasing times
+        super().__init__(t.tolist(), torque.tolist(), t_offset)
 
     def __call__(self, theta, omega, t):
-        t -= self.t_offset
-        ts, k = self.t, self._k
-        if t <= ts[0]:
-            return self.torque[0]
-        if t >= ts[-1]:
-            return self.torque[-1]
-        if t < ts[k]:
-            k = 0
-        while ts[k + 1] < t:
-            k += 1
-        self._k = k
-        s = (t - ts[k]) / (ts[k + 1] - ts[k])
-        return self.torque[k] + s * (self.torque[k + 1] - self.torque[k])
+        return self.at(t)
 
 
 def tension_profile(t, tension, spool_radius, gear_ratio, direction=1, t_offset=0.0):

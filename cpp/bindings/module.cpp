@@ -15,10 +15,11 @@ void expose_springs(py::module_& m);
 void expose_dynamics(py::module_& m);
 void expose_plant(py::module_& m);
 void expose_friction(py::module_& m);
+void expose_motor_loop(py::module_& m);
 }  // namespace usrt
 
 PYBIND11_MODULE(_core, m) {
-  m.doc() = "USRT engine: kinematics, loads, mass matrix, the tail on a robot body, statics, inverse statics, spring design, dynamics, the elastic-cable plant.";
+  m.doc() = "USRT engine: kinematics, loads, mass matrix, the tail on a robot body, statics, inverse statics, spring design, dynamics, the elastic-cable plant, the simulated drives' motor loop.";
   usrt::expose_parameters(m);
   usrt::expose_tail(m);
   usrt::expose_body(m);
@@ -28,6 +29,7 @@ PYBIND11_MODULE(_core, m) {
   usrt::expose_dynamics(m);
   usrt::expose_plant(m);
   usrt::expose_friction(m);
+  usrt::expose_motor_loop(m);
   m.attr("__version__") = USRT_VERSION;
   m.attr("sundials_version") = SUNDIALS_VERSION;  // the SUNDIALS the engine was built against
 }

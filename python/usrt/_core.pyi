@@ -1,11 +1,12 @@
 """
-USRT engine: kinematics, loads, mass matrix, the tail on a robot body, statics, inverse statics, spring design, dynamics, the elastic-cable plant.
+USRT engine: kinematics, loads, mass matrix, the tail on a robot body, statics, inverse statics, spring design, dynamics, the elastic-cable plant, the simulated drives' motor loop.
 """
 from __future__ import annotations
+import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['BaseMotion', 'BasePose', 'Body', 'BodyState', 'DEFAULT_K_CP', 'ElasticPlant', 'Parameters', 'ReadOnlyParameters', 'SimulationOptions', 'SimulationResult', 'SingularBalanceError', 'StaticOptions', 'StaticResult', 'StaticTrajectory', 'Tail', 'TaskOptions', 'TaskResult', 'TaskTrajectory', 'Trajectory', 'prescribed_tensions', 'sundials_version', 'zero_actuation']
+__all__: list[str] = ['BaseMotion', 'BasePose', 'Body', 'BodyState', 'DEFAULT_K_CP', 'ElasticPlant', 'MotorLoop', 'Parameters', 'ReadOnlyParameters', 'SimulationOptions', 'SimulationResult', 'SingularBalanceError', 'StaticOptions', 'StaticResult', 'StaticTrajectory', 'Tail', 'TaskOptions', 'TaskResult', 'TaskTrajectory', 'TorqueProfile', 'Trajectory', 'prescribed_tensions', 'sundials_version', 'zero_actuation']
 class Parameters:
     """
     Physical parameters of a USRT (docs/model.md section 4), SI units, with its defaults.
@@ -1409,6 +1410,236 @@ class ElasticPlant:
         ...
     @property
     def v(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+class TorqueProfile:
+    """
+    A load torque (N m) over module time from samples: linear between them, held outside.
+    t_offset is the module time of sample time 0 and may be set once a run starts.
+    
+    TorqueProfile(t, torque, t_offset=0): t strictly increasing, as many torques, all finite.
+    """
+    def __init__(self, t: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], torque: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], t_offset: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        ...
+    def at(self, t: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        The torque at module time t.
+        """
+    @property
+    def t(self) -> list[float]:
+        """
+        the sample times, s
+        """
+    @property
+    def t_offset(self) -> float:
+        """
+        s, the module time of sample time 0
+        """
+    @t_offset.setter
+    def t_offset(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def torque(self) -> list[float]:
+        """
+        the samples, N m
+        """
+class MotorLoop:
+    """
+    A simulated drive's motor and CSP position loop over the substeps between two calls
+    (SI, at the motor shaft): J w' = tau + tau_load(theta, w, t) - b w, tau = clamp(Kp (ref -
+    theta) + Kd (r - w) + tau_offset, +-tau_max), semi-implicit at h. ref runs from ref_from
+    at ref_rate over the segment's period, then holds at ref_to; r = feed_forward * ref_rate +
+    velocity_offset along it, velocity_offset after. In a quick stop the reference speed
+    ramps to 0 by quick_stop_decel * h a substep. Out of +-fe_window for longer than
+    fe_timeout, the run stops at that substep. Settings, state and inputs are its fields.
+    """
+    AT_REST: typing.ClassVar[int] = 2
+    FOLLOWING_ERROR: typing.ClassVar[int] = 1
+    def __init__(self) -> None:
+        ...
+    def run(self, steps: typing.SupportsInt | typing.SupportsIndex, quick_stop: bool, now: typing.SupportsFloat | typing.SupportsIndex, load: typing.Any) -> int:
+        """
+        Run `steps` substeps from module time `now` under `load` (a torque, a TorqueProfile or a
+        callable (theta, omega, t)); returns the bits FOLLOWING_ERROR and AT_REST.
+        """
+    def segment(self, target: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        A new CSP segment: from ref_to to target (rad) over the period, from its start.
+        """
+    @property
+    def fe_time(self) -> float:
+        """
+        s out of the following error window
+        """
+    @fe_time.setter
+    def fe_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def fe_timeout(self) -> float:
+        """
+        s
+        """
+    @fe_timeout.setter
+    def fe_timeout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def fe_window(self) -> float:
+        """
+        rad, the following error window
+        """
+    @fe_window.setter
+    def fe_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def feed_forward(self) -> float:
+        """
+        the velocity feed-forward, of the reference's rate
+        """
+    @feed_forward.setter
+    def feed_forward(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def h(self) -> float:
+        """
+        s, a substep
+        """
+    @h.setter
+    def h(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def inertia(self) -> float:
+        """
+        kg m^2, J
+        """
+    @inertia.setter
+    def inertia(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def kd(self) -> float:
+        """
+        N m s / rad
+        """
+    @kd.setter
+    def kd(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def kp(self) -> float:
+        """
+        N m / rad
+        """
+    @kp.setter
+    def kp(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def omega(self) -> float:
+        """
+        rad/s
+        """
+    @omega.setter
+    def omega(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def period(self) -> float:
+        """
+        s, the interpolation period
+        """
+    @period.setter
+    def period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def quick_stop_decel(self) -> float:
+        """
+        rad/s^2
+        """
+    @quick_stop_decel.setter
+    def quick_stop_decel(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def ref_from(self) -> float:
+        """
+        rad, the segment's start
+        """
+    @ref_from.setter
+    def ref_from(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def ref_rate(self) -> float:
+        """
+        rad/s, the reference's speed
+        """
+    @ref_rate.setter
+    def ref_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def ref_to(self) -> float:
+        """
+        rad, the segment's end
+        """
+    @ref_to.setter
+    def ref_to(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rest_window(self) -> float:
+        """
+        rad a period under which the shaft is at rest
+        """
+    @rest_window.setter
+    def rest_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def segment_t(self) -> float:
+        """
+        s into the segment
+        """
+    @segment_t.setter
+    def segment_t(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tau(self) -> float:
+        """
+        N m, the last substep's motor torque
+        """
+    @tau.setter
+    def tau(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tau_max(self) -> float:
+        """
+        N m
+        """
+    @tau_max.setter
+    def tau_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tau_offset(self) -> float:
+        """
+        N m
+        """
+    @tau_offset.setter
+    def tau_offset(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def theta(self) -> float:
+        """
+        rad
+        """
+    @theta.setter
+    def theta(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def velocity_offset(self) -> float:
+        """
+        rad/s
+        """
+    @velocity_offset.setter
+    def velocity_offset(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def viscous_friction(self) -> float:
+        """
+        N m s / rad, b
+        """
+    @viscous_friction.setter
+    def viscous_friction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 def prescribed_tensions(tail: Tail, configurations: typing.Any, cables: tuple[typing.SupportsInt | typing.SupportsIndex, typing.SupportsInt | typing.SupportsIndex], rows: str = 'both') -> tuple:
     """
