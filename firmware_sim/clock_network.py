@@ -36,12 +36,14 @@ class ClockNetwork(canopen.Network):
         super().__init__(bus)
         self.now = 0.0
         self.tasks = []
+        self._next_due = float("inf")  # the earliest task's: the cycles between fire none
         self.send_filter = send_filter or (lambda can_id: True)
 
     def send_periodic(self, can_id, data, period, remote=False):
         task = ClockTask(self, can_id, data, period)
         self.tasks.append(task)
         task.fire(self.now)
+        self._next_due = min(self._next_due, task.due)
         return task
 
     def send_message(self, can_id, data, remote=False):
@@ -50,5 +52,8 @@ class ClockNetwork(canopen.Network):
 
     def advance_to(self, now):
         self.now = now
+        if now + 1e-12 < self._next_due:
+            return
         for task in list(self.tasks):
             task.fire(now)
+        self._next_due = min((task.due for task in self.tasks), default=float("inf"))

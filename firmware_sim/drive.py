@@ -262,8 +262,8 @@ class SimulatedDrive:
         values = [live.get(key, lambda: 0) for key in tx_keys]
         pack = self._tx.pack
         if tx_keys == [STATUSWORD, POSITION_ACTUAL, TORQUE_ACTUAL]:  # the controller's mapping: no list a frame
-            sw, pos, tq = values
-            self._tx_frame = lambda: pack(sw(), pos(), tq())
+            sw, tq, loop, per_count = self.sm.statusword, self.torque_per_mille, self._loop, self.rad_per_count
+            self._tx_frame = lambda: pack(sw(), round(loop.theta / per_count), tq())  # position_counts() inline
         else:
             self._tx_frame = lambda: pack(*[get() for get in values])
         self._bus = self.node.network.bus
@@ -353,27 +353,33 @@ class SimulatedDrive:
         self.syncs = k + 1
         rx_on, tx_on = self._layout or self.layout()
         if tx_on and (f.silent_at is None and self.drop_fraction <= 0 or self.may_send(self.tpdo_cob)):
-            self._tpdo_msg.data = self._tx_frame()
-            self._bus.send(self._tpdo_msg)
-        latched = self.latched
+            msg = self._tpdo_msg
+            msg.data = self._tx_frame()
+            self._bus.send(msg)
+        latched, sm, loop = self.latched, self.sm, self._loop
         if rx_on and latched is not None:
             if latched is self._applied_rpdo:  # no RPDO came in this window
                 self.reused_at.append(k)
             self._applied_rpdo = latched
             values = self._rx.unpack(latched)
             cw_at, target_at, torque_at = self._rx_at
-            before = self.sm.state
+            before = sm.state
             if cw_at is not None:
-                self.sm.command(values[cw_at])
-            loop = self._loop
+                sm.command(values[cw_at])
             target = values[target_at] * self.rad_per_count if target_at is not None else loop.ref_to
-            loop.tau_offset = values[torque_at] * 1e-3 * self.rated_torque if torque_at is not None else 0.0
+            tau_offset = values[torque_at] * 1e-3 * self.rated_torque if torque_at is not None else 0.0
+            if before == "OPERATION ENABLED" == sm.state and self.mode == MODE_CSP:  # the cycle's case, in one call
+                velocity = self.velocity_latched
+                loop.segment(target, tau_offset, 0.0 if velocity is None else
+                             self._vx.unpack(velocity)[self._vx_at] * self.rad_per_count)
+                return
+            loop.tau_offset = tau_offset
             self._apply(before, target)
         velocity = self.velocity_latched
-        if velocity is not None and self.sm.state == "OPERATION ENABLED" and self.mode == MODE_CSP:
-            self._loop.velocity_offset = self._vx.unpack(velocity)[self._vx_at] * self.rad_per_count
+        if velocity is not None and sm.state == "OPERATION ENABLED" and self.mode == MODE_CSP:
+            loop.velocity_offset = self._vx.unpack(velocity)[self._vx_at] * self.rad_per_count
         else:
-            self._loop.velocity_offset = 0.0
+            loop.velocity_offset = 0.0
 
     def _apply(self, before, target):
         state = self.sm.state
@@ -381,7 +387,7 @@ class SimulatedDrive:
             loop = self._loop
             if before != "OPERATION ENABLED":
                 loop.ref_to = loop.theta   # enabling takes over from where the shaft is
-            loop.segment(target)
+            loop.segment(target, loop.tau_offset, loop.velocity_offset)
         elif state == "QUICK STOP ACTIVE" and before != state:
             self._ref_to = self._reference_at_stop()
         elif state not in POWERED:  # the brake engages: the shaft stops where it is

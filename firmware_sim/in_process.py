@@ -55,6 +55,7 @@ class InProcessModule:
             self.close()
             raise
         self._stepped = self.plant if self.plant is not None else self.module
+        self._t_offset = None  # the planned tensions' offset, as last set
 
     @property
     def drives(self):
@@ -90,9 +91,10 @@ class InProcessModule:
         """Sample k is sent at cycle stream_start + k and reached one period later: the
         planned tensions are lined up with it."""
         start = controller.stream_reached()
-        if start is not None:
+        if start is not None and start != self._t_offset:
+            self._t_offset = start
             for load in self.loads.values():
-                if isinstance(load, TorqueProfile) and load.t_offset != start:
+                if isinstance(load, TorqueProfile):
                     load.t_offset = start
 
     def after_run(self, fault, period, settle_s=1.0):

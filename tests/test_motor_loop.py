@@ -40,14 +40,14 @@ def test_csp_segments_with_the_clamp_and_a_spring_load():
     motor back in places, a spring load (a Python callable) pulls it, the velocity offset
     and feed-forward shape the rate reference; every substep as the integration here."""
     tau_max, k_spring, feed, v_off, tau_off = 0.02, 0.05, 0.7, 0.3, 0.004
-    m = loop(tau_max=tau_max, feed_forward=feed, velocity_offset=v_off, tau_offset=tau_off, fe_window=1e3)
+    m = loop(tau_max=tau_max, feed_forward=feed, fe_window=1e3)
     theta = omega = 0.0
     ref_to, clamped, now = 0.0, 0, 0.0
     for cycle in range(50):
         target = 0.5 * math.sin(2 * math.pi * 20 * (cycle + 1) * PERIOD)
         ref_from, rate = ref_to, (target - ref_to) / PERIOD
         ref_to = target
-        m.ref_from, m.ref_to, m.ref_rate, m.segment_t = ref_from, ref_to, rate, 0.0
+        m.segment(target, tau_off, v_off)
         for i in range(1, 9):
             load = -k_spring * theta
             # along the segment to its end on the eighth substep (the next SYNC), its rate held there

@@ -56,8 +56,8 @@ fe_timeout, the run stops at that substep. Settings, state and inputs are its fi
           py::arg("steps"), py::arg("quick_stop"), py::arg("now"), py::arg("load"),
           "Run `steps` substeps from module time `now` under `load` (a torque, a TorqueProfile or a\n"
           "callable (theta, omega, t)); returns the bits FOLLOWING_ERROR and AT_REST.")
-      .def("segment", &MotorLoop::segment, py::arg("target"),
-           "A new CSP segment: from ref_to to target (rad) over the period, from its start.")
+      .def("segment", &MotorLoop::segment, py::arg("target"), py::arg("tau_offset"), py::arg("velocity_offset"),
+           "A new CSP segment, from ref_to to target (rad) over the period, with the cycle's offsets.")
       .def_readonly_static("FOLLOWING_ERROR", &MotorLoop::kFollowingError)
       .def_readonly_static("AT_REST", &MotorLoop::kAtRest);
 #define USRT_FIELD(name, doc) loop.def_readwrite(#name, &MotorLoop::name, doc)

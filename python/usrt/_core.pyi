@@ -1461,9 +1461,9 @@ class MotorLoop:
         Run `steps` substeps from module time `now` under `load` (a torque, a TorqueProfile or a
         callable (theta, omega, t)); returns the bits FOLLOWING_ERROR and AT_REST.
         """
-    def segment(self, target: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def segment(self, target: typing.SupportsFloat | typing.SupportsIndex, tau_offset: typing.SupportsFloat | typing.SupportsIndex, velocity_offset: typing.SupportsFloat | typing.SupportsIndex) -> None:
         """
-        A new CSP segment: from ref_to to target (rad) over the period, from its start.
+        A new CSP segment, from ref_to to target (rad) over the period, with the cycle's offsets.
         """
     @property
     def fe_time(self) -> float:

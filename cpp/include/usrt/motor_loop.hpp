@@ -49,12 +49,15 @@ struct MotorLoop {
   static constexpr int kFollowingError = 1;  // out of the window past fe_timeout: the run stopped there
   static constexpr int kAtRest = 2;          // quick stop: the ramp is over and the shaft moves < rest_window a period
 
-  // A new CSP segment from where the last one ends to `target` (rad) over the period.
-  void segment(double target) {
+  // A new CSP segment from where the last one ends to `target` (rad) over the period,
+  // with the cycle's offsets (N m, rad/s).
+  void segment(double target, double torque_offset, double speed_offset) {
     ref_from = ref_to;
     ref_to = target;
     ref_rate = (target - ref_from) / period;
     segment_t = 0.0;
+    tau_offset = torque_offset;
+    velocity_offset = speed_offset;
   }
 
   // `steps` substeps from module time `now` (each substep's load at its end time), the
