@@ -72,6 +72,7 @@ add_library(usrt_engine STATIC
   cpp/src/elastic_plant.cpp
   cpp/src/torque_profile.cpp
   cpp/src/motor_loop.cpp
+  cpp/src/sync_window.cpp
   cpp/src/newton_linear_solver.cpp)
 target_include_directories(usrt_engine PUBLIC cpp/include)
 target_link_libraries(usrt_engine PUBLIC Eigen3::Eigen ${USRT_IDA} ${USRT_NVECSERIAL} ${USRT_SUNMATRIXDENSE})

@@ -24,7 +24,6 @@ statusword bit 10 set once it is at rest; Disable Voltage then brakes it (transi
 """
 
 import math
-from collections import deque
 from operator import attrgetter
 
 import can
@@ -33,7 +32,7 @@ import canopen
 from firmware_sim.cia402_drive import Cia402StateMachine
 from firmware_sim.faults import DriveFaults
 from firmware_sim.loads import ConstantLoad
-from usrt._core import MotorLoop
+from usrt._core import MotorLoop, SyncWindow
 from usrt.control.cia402 import (AXIS_OFFSET, CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED,
                                  STATUSWORD, SYNC_LOSS_TIMEOUT, TARGET_POSITION, TORQUE_ACTUAL,
                                  TORQUE_OFFSET, VELOCITY_FEED_FORWARD, VELOCITY_OFFSET, interpolation_period)
@@ -45,8 +44,6 @@ EMCY_PARAMETER = 0x6320   # the interpolation period is not the SYNC period: CSP
 EMCY_SYNC_LOST = 0x8700   # CiA 402's "sync controller": no SYNC for longer than 0x2100
 # generic + current / generic + manufacturer / generic / generic + communication
 ERROR_REGISTER = {0x2310: 0x03, 0x8611: 0x21, 0x6320: 0x01, 0x8700: 0x11}
-SYNC_WINDOW = 8           # the SYNC intervals the period is judged over
-SYNC_TOLERANCE = 0.10     # of 0x60C2: an interval within it is on time; most of the window on time: synchronised
 FOLLOWING_ERROR, AT_REST = MotorLoop.FOLLOWING_ERROR, MotorLoop.AT_REST
 
 
@@ -87,9 +84,7 @@ class SimulatedDrive:
         self.base = AXIS_OFFSET * (axis - 1)
         self.sm = Cia402StateMachine(self.faults.refuse, gate=self._may_enter)
         self._last_sync = None    # module time of the last SYNC
-        self._intervals = deque(maxlen=SYNC_WINDOW)
-        self._on_time = deque(maxlen=SYNC_WINDOW)      # per interval: within SYNC_TOLERANCE of 0x60C2
-        self._on_time_count = 0
+        self._sync_window = SyncWindow()  # the last intervals, against 0x60C2
         self.refused_csp = False  # the EMCY for this refusal went out
         m = self.motor
         self._loop = loop = MotorLoop()
@@ -100,7 +95,7 @@ class SimulatedDrive:
         self.h = 1.0 / m.loop_rate_hz
         loop.inertia, loop.viscous_friction, loop.kp, loop.kd, loop.h = \
             m.rotor_inertia, m.viscous_friction, self.kp, self.kd, self.h
-        loop.rest_window = self.rad_per_count
+        loop.rad_per_count = self.rad_per_count
         self.velocity_latched = None
         self.velocity_cob = None    # the COB-ID of the RPDO mapping this axis's velocity offset, if any
         self.now = 0.0
@@ -133,7 +128,7 @@ class SimulatedDrive:
     def _load_settings(self):
         self.mode = self._setting(0x6060)
         self.sm.csp = self.mode == MODE_CSP
-        self.rated_torque = self._setting(0x6076) * 1e-3          # N m
+        self.rated_torque = self._loop.rated_torque = self._setting(0x6076) * 1e-3  # N m
         self.max_torque = self._setting(0x6072) * 1e-3 * self.rated_torque
         self.fe_window = self._setting(0x6065)                    # counts
         self.fe_timeout = self._setting(0x6066) * 1e-3            # s
@@ -178,35 +173,15 @@ class SimulatedDrive:
 
     def measured_sync_period(self):
         """The median of the last SYNC intervals, module time; None before any."""
-        return sorted(self._intervals)[len(self._intervals) // 2] if self._intervals else None
+        return self._sync_window.median()
 
     def _take_sync(self, now):
-        """A SYNC at ``now``: on time or not against 0x60C2."""
+        """A SYNC at ``now``: on time or not against 0x60C2 (:class:`usrt._core.SyncWindow`)."""
         last = self._last_sync
         self._last_sync = now
-        if last is None:
-            return
-        interval = now - last
-        period = self.period
-        on_time = -SYNC_TOLERANCE * period <= interval - period <= SYNC_TOLERANCE * period
-        window = self._on_time
-        if len(window) == SYNC_WINDOW:
-            self._on_time_count -= window[0]
-        window.append(on_time)
-        self._intervals.append(interval)
-        self._on_time_count += on_time
-        # locks on with most of the window on time, or a full window whose median interval is
-        # (a jittery producer's period is still the period, as a drive's PLL averages it);
-        # lets go only when none of it is and its mean interval is not the period either (a
-        # wrong period, not a late SYNC and the burst after it, nor a stalled host's jitter)
-        if self.sm.synchronised:
-            if self._on_time_count == 0 and len(window) == SYNC_WINDOW:
-                mean = sum(self._intervals) / SYNC_WINDOW
-                self.sm.synchronised = abs(mean - period) <= SYNC_TOLERANCE * period
-        else:
-            median = self.measured_sync_period() if len(window) == SYNC_WINDOW else None
-            self.sm.synchronised = self._on_time_count > SYNC_WINDOW // 2 or (
-                median is not None and abs(median - period) <= SYNC_TOLERANCE * period)
+        if last is not None:
+            sm = self.sm
+            sm.synchronised = self._sync_window.take(now - last, self.period, sm.synchronised)
 
     def _may_enter(self, state):
         """CSP enables only synchronised: until a window of SYNCs is in, the transition
@@ -216,7 +191,7 @@ class SimulatedDrive:
         if state != "OPERATION ENABLED" or self.mode != MODE_CSP or self.sm.synchronised:
             self.sm.warning = False
             return True
-        if len(self._on_time) == SYNC_WINDOW:  # judged over a whole window: not the period
+        if self._sync_window.full:  # judged over a whole window: not the period
             measured = self.measured_sync_period()
             self.sm.warning = True
             if not self.refused_csp:
@@ -240,9 +215,7 @@ class SimulatedDrive:
         the first boot ends NOT READY TO SWITCH ON."""
         self._layout = None
         self._last_sync = None
-        self._intervals.clear()
-        self._on_time.clear()
-        self._on_time_count = 0
+        self._sync_window.clear()
         self.sm.synchronised = False
         if self.sm.state == "NOT READY TO SWITCH ON":
             self.sm.boot()
@@ -257,13 +230,13 @@ class SimulatedDrive:
         tx_keys = [(self._own(i), sub) for i, sub in tx_keys]
         self._rx_at = tuple(rx_keys.index(key) if key in rx_keys else None
                             for key in (CONTROLWORD, TARGET_POSITION, TORQUE_OFFSET))
-        live = {STATUSWORD: self.sm.statusword, POSITION_ACTUAL: self.position_counts,
-                TORQUE_ACTUAL: self.torque_per_mille}
+        live = {STATUSWORD: self.sm.statusword, POSITION_ACTUAL: self._loop.position_counts,
+                TORQUE_ACTUAL: self._loop.torque_per_mille}
         values = [live.get(key, lambda: 0) for key in tx_keys]
         pack = self._tx.pack
         if tx_keys == [STATUSWORD, POSITION_ACTUAL, TORQUE_ACTUAL]:  # the controller's mapping: no list a frame
-            sw, tq, loop, per_count = self.sm.statusword, self.torque_per_mille, self._loop, self.rad_per_count
-            self._tx_frame = lambda: pack(sw(), round(loop.theta / per_count), tq())  # position_counts() inline
+            sw, pos, tq = values
+            self._tx_frame = lambda: pack(sw(), pos(), tq())
         else:
             self._tx_frame = lambda: pack(*[get() for get in values])
         self._bus = self.node.network.bus
@@ -294,11 +267,10 @@ class SimulatedDrive:
         return self.sm.state in POWERED
 
     def position_counts(self):
-        return round(self._loop.theta / self.rad_per_count)
+        return self._loop.position_counts()
 
     def torque_per_mille(self):
-        tq = round(1000.0 * self._loop.tau / self.rated_torque)
-        return tq if -32768 <= tq <= 32767 else 32767 if tq > 0 else -32768
+        return self._loop.torque_per_mille()
 
     def _interpolated(self):
         """Where the CSP reference is along this cycle's segment."""

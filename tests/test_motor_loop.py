@@ -19,7 +19,7 @@ KP, KD = J * W * W, 2 * J * W
 def loop(**fields):
     m = MotorLoop()
     m.inertia, m.viscous_friction, m.kp, m.kd, m.h, m.period = J, B, KP, KD, H, PERIOD
-    m.tau_max, m.feed_forward, m.fe_window, m.fe_timeout, m.rest_window = 1.0, 1.0, 1.0, 1.0, 2 * math.pi / 4096
+    m.tau_max, m.feed_forward, m.fe_window, m.fe_timeout, m.rad_per_count = 1.0, 1.0, 1.0, 1.0, 2 * math.pi / 4096
     for k, v in fields.items():
         setattr(m, k, v)
     return m
@@ -139,3 +139,18 @@ def test_no_substep_leaves_no_torque_and_bad_loads_are_named():
         TorqueProfile([0.0, 1.0], [1.0, math.nan])
     with pytest.raises(ValueError, match="same length"):
         TorqueProfile([0.0, 1.0], [1.0])
+
+
+def test_the_reported_position_and_torque_round_as_python_does():
+    """Half to even (Python's round) and the torque saturated to 16 bits."""
+    m = loop(rated_torque=0.5)
+    c = m.rad_per_count
+    for counts in (0.5, 1.5, -2.5, 3.49, 1e6 + 0.5):
+        m.theta = counts * c
+        assert m.position_counts() == round(m.theta / c)
+    for tau in (0.25e-3, 0.75e-3, -1.25e-3, 0.3, 20.0, -20.0):
+        m.tau = tau
+        assert m.torque_per_mille() == max(-32768, min(32767, round(1000.0 * tau / 0.5)))
+    m.tau = math.nan
+    with pytest.raises(ValueError, match="NaN"):
+        m.torque_per_mille()

@@ -1,11 +1,13 @@
-// usrt._core.MotorLoop and TorqueProfile: the simulated drives' motor and position loop
-// (firmware_sim.drive), and the sampled load torque it evaluates without a call a substep.
+// usrt._core.MotorLoop, TorqueProfile and SyncWindow: the simulated drives' motor and
+// position loop (firmware_sim.drive), the sampled load torque it evaluates without a call
+// a substep, and how a drive judges the SYNC's period.
 #include <functional>
 
 #include <pybind11/functional.h>
 #include <pybind11/stl.h>
 
 #include "usrt/motor_loop.hpp"
+#include "usrt/sync_window.hpp"
 #include "usrt/torque_profile.hpp"
 
 namespace usrt {
@@ -58,6 +60,10 @@ fe_timeout, the run stops at that substep. Settings, state and inputs are its fi
           "callable (theta, omega, t)); returns the bits FOLLOWING_ERROR and AT_REST.")
       .def("segment", &MotorLoop::segment, py::arg("target"), py::arg("tau_offset"), py::arg("velocity_offset"),
            "A new CSP segment, from ref_to to target (rad) over the period, with the cycle's offsets.")
+      .def("position_counts", &MotorLoop::position_counts,
+           "Position actual (0x6064): theta in counts, rounded half to even.")
+      .def("torque_per_mille", &MotorLoop::torque_per_mille,
+           "Torque actual (0x6077): tau per mille of rated_torque, rounded half to even, saturated to 16 bits.")
       .def_readonly_static("FOLLOWING_ERROR", &MotorLoop::kFollowingError)
       .def_readonly_static("AT_REST", &MotorLoop::kAtRest);
 #define USRT_FIELD(name, doc) loop.def_readwrite(#name, &MotorLoop::name, doc)
@@ -72,7 +78,8 @@ fe_timeout, the run stops at that substep. Settings, state and inputs are its fi
   USRT_FIELD(fe_window, "rad, the following error window");
   USRT_FIELD(fe_timeout, "s");
   USRT_FIELD(quick_stop_decel, "rad/s^2");
-  USRT_FIELD(rest_window, "rad a period under which the shaft is at rest");
+  USRT_FIELD(rad_per_count, "rad, one encoder count");
+  USRT_FIELD(rated_torque, "N m, what the torque actual is per mille of");
   USRT_FIELD(theta, "rad");
   USRT_FIELD(omega, "rad/s");
   USRT_FIELD(tau, "N m, the last substep's motor torque");
@@ -84,6 +91,24 @@ fe_timeout, the run stops at that substep. Settings, state and inputs are its fi
   USRT_FIELD(tau_offset, "N m");
   USRT_FIELD(velocity_offset, "rad/s");
 #undef USRT_FIELD
+
+  py::class_<SyncWindow>(m, "SyncWindow", R"doc(
+How a simulated drive judges the SYNC against its interpolation period: over the last
+SIZE intervals, each on time within TOLERANCE of the period or not. It locks on with most
+of the window on time, or a full window whose median interval is the period; it lets go
+only when none of it is on time and its mean interval is not the period either.
+)doc")
+      .def(py::init<>())
+      .def("take", &SyncWindow::take, py::arg("interval"), py::arg("period"), py::arg("synchronised"),
+           "One SYNC interval (s) against the period (s): synchronised after it, given whether it was.")
+      .def("median", [](const SyncWindow& w) -> py::object {
+             return w.size() ? py::float_(w.median()) : py::object(py::none());
+           }, "s, the upper median of the intervals held; None without any")
+      .def("clear", &SyncWindow::clear)
+      .def_property_readonly("full", &SyncWindow::full)
+      .def("__len__", &SyncWindow::size)
+      .def_readonly_static("SIZE", &SyncWindow::kSize)
+      .def_readonly_static("TOLERANCE", &SyncWindow::kTolerance);
 }
 
 }  // namespace usrt

@@ -1,5 +1,8 @@
 #include "usrt/motor_loop.hpp"
 
+#include <cmath>
+#include <stdexcept>
+
 namespace usrt {
 
 namespace {
@@ -64,11 +67,24 @@ int run_loop(MotorLoop& m, int steps, bool quick_stop, double now, const Load& l
   if (quick_stop) m.ref_rate = rate;
   int result = 0;
   if (fe_time > fe_timeout) result |= MotorLoop::kFollowingError;
-  if (quick_stop && rate == 0.0 && (omega < 0 ? -omega : omega) * period <= m.rest_window) result |= MotorLoop::kAtRest;
+  if (quick_stop && rate == 0.0 && (omega < 0 ? -omega : omega) * period <= m.rad_per_count) result |= MotorLoop::kAtRest;
   return result;
 }
 
 }  // namespace
+
+// std::nearbyint in the default rounding mode: half to even, as Python's round()
+long long MotorLoop::position_counts() const {
+  const double counts = std::nearbyint(theta / rad_per_count);
+  if (!std::isfinite(counts)) throw std::domain_error("MotorLoop: the shaft angle is not finite");
+  return static_cast<long long>(counts);
+}
+
+int MotorLoop::torque_per_mille() const {
+  const double tq = std::nearbyint(1000.0 * tau / rated_torque);
+  if (std::isnan(tq)) throw std::domain_error("MotorLoop: the torque is NaN");
+  return tq > 32767.0 ? 32767 : tq < -32768.0 ? -32768 : static_cast<int>(tq);
+}
 
 int MotorLoop::run(int steps, bool quick_stop, double now, double load_torque) {
   return run_loop(*this, steps, quick_stop, now, Constant{load_torque});

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['BaseMotion', 'BasePose', 'Body', 'BodyState', 'DEFAULT_K_CP', 'ElasticPlant', 'MotorLoop', 'Parameters', 'ReadOnlyParameters', 'SimulationOptions', 'SimulationResult', 'SingularBalanceError', 'StaticOptions', 'StaticResult', 'StaticTrajectory', 'Tail', 'TaskOptions', 'TaskResult', 'TaskTrajectory', 'TorqueProfile', 'Trajectory', 'prescribed_tensions', 'sundials_version', 'zero_actuation']
+__all__: list[str] = ['BaseMotion', 'BasePose', 'Body', 'BodyState', 'DEFAULT_K_CP', 'ElasticPlant', 'MotorLoop', 'Parameters', 'ReadOnlyParameters', 'SimulationOptions', 'SimulationResult', 'SingularBalanceError', 'StaticOptions', 'StaticResult', 'StaticTrajectory', 'SyncWindow', 'Tail', 'TaskOptions', 'TaskResult', 'TaskTrajectory', 'TorqueProfile', 'Trajectory', 'prescribed_tensions', 'sundials_version', 'zero_actuation']
 class Parameters:
     """
     Physical parameters of a USRT (docs/model.md section 4), SI units, with its defaults.
@@ -1456,6 +1456,10 @@ class MotorLoop:
     FOLLOWING_ERROR: typing.ClassVar[int] = 1
     def __init__(self) -> None:
         ...
+    def position_counts(self) -> int:
+        """
+        Position actual (0x6064): theta in counts, rounded half to even.
+        """
     def run(self, steps: typing.SupportsInt | typing.SupportsIndex, quick_stop: bool, now: typing.SupportsFloat | typing.SupportsIndex, load: typing.Any) -> int:
         """
         Run `steps` substeps from module time `now` under `load` (a torque, a TorqueProfile or a
@@ -1464,6 +1468,10 @@ class MotorLoop:
     def segment(self, target: typing.SupportsFloat | typing.SupportsIndex, tau_offset: typing.SupportsFloat | typing.SupportsIndex, velocity_offset: typing.SupportsFloat | typing.SupportsIndex) -> None:
         """
         A new CSP segment, from ref_to to target (rad) over the period, with the cycle's offsets.
+        """
+    def torque_per_mille(self) -> int:
+        """
+        Torque actual (0x6077): tau per mille of rated_torque, rounded half to even, saturated to 16 bits.
         """
     @property
     def fe_time(self) -> float:
@@ -1554,6 +1562,22 @@ class MotorLoop:
     def quick_stop_decel(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def rad_per_count(self) -> float:
+        """
+        rad, one encoder count
+        """
+    @rad_per_count.setter
+    def rad_per_count(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rated_torque(self) -> float:
+        """
+        N m, what the torque actual is per mille of
+        """
+    @rated_torque.setter
+    def rated_torque(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def ref_from(self) -> float:
         """
         rad, the segment's start
@@ -1576,14 +1600,6 @@ class MotorLoop:
         """
     @ref_to.setter
     def ref_to(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def rest_window(self) -> float:
-        """
-        rad a period under which the shaft is at rest
-        """
-    @rest_window.setter
-    def rest_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def segment_t(self) -> float:
@@ -1640,6 +1656,32 @@ class MotorLoop:
         """
     @viscous_friction.setter
     def viscous_friction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class SyncWindow:
+    """
+    How a simulated drive judges the SYNC against its interpolation period: over the last
+    SIZE intervals, each on time within TOLERANCE of the period or not. It locks on with most
+    of the window on time, or a full window whose median interval is the period; it lets go
+    only when none of it is on time and its mean interval is not the period either.
+    """
+    SIZE: typing.ClassVar[int] = 8
+    TOLERANCE: typing.ClassVar[float] = 0.1
+    def __init__(self) -> None:
+        ...
+    def __len__(self) -> int:
+        ...
+    def clear(self) -> None:
+        ...
+    def median(self) -> typing.Any:
+        """
+        s, the upper median of the intervals held; None without any
+        """
+    def take(self, interval: typing.SupportsFloat | typing.SupportsIndex, period: typing.SupportsFloat | typing.SupportsIndex, synchronised: bool) -> bool:
+        """
+        One SYNC interval (s) against the period (s): synchronised after it, given whether it was.
+        """
+    @property
+    def full(self) -> bool:
         ...
 def prescribed_tensions(tail: Tail, configurations: typing.Any, cables: tuple[typing.SupportsInt | typing.SupportsIndex, typing.SupportsInt | typing.SupportsIndex], rows: str = 'both') -> tuple:
     """

@@ -31,7 +31,8 @@ struct MotorLoop {
   double fe_window = 0.0;             // rad, 0x6065
   double fe_timeout = 0.0;            // s, 0x6066
   double quick_stop_decel = 0.0;      // rad/s^2, 0x6085
-  double rest_window = 0.0;           // rad a period under which the shaft is at rest (one count)
+  double rad_per_count = 1.0;         // the encoder's count; the shaft moving less a period is at rest
+  double rated_torque = 1.0;          // N m, 0x6076: what the torque actual is per mille of
 
   // state (carried from one run to the next)
   double theta = 0.0, omega = 0.0;    // rad, rad/s
@@ -47,7 +48,12 @@ struct MotorLoop {
 
   // run()'s result, bits
   static constexpr int kFollowingError = 1;  // out of the window past fe_timeout: the run stopped there
-  static constexpr int kAtRest = 2;          // quick stop: the ramp is over and the shaft moves < rest_window a period
+  static constexpr int kAtRest = 2;          // quick stop: the ramp is over and the shaft moves < a count a period
+
+  // What the drive reports: position actual (0x6064, counts, rounded half to even) and
+  // torque actual (0x6077, per mille of the rated torque, saturated to 16 bits).
+  long long position_counts() const;
+  int torque_per_mille() const;
 
   // A new CSP segment from where the last one ends to `target` (rad) over the period,
   // with the cycle's offsets (N m, rad/s).
