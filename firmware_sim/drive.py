@@ -93,8 +93,7 @@ class SimulatedDrive:
         w = 2 * math.pi * m.bandwidth_hz
         self.kp, self.kd = m.rotor_inertia * w * w, 2 * m.damping_ratio * m.rotor_inertia * w
         self.h = 1.0 / m.loop_rate_hz
-        loop.inertia, loop.viscous_friction, loop.kp, loop.kd, loop.h = \
-            m.rotor_inertia, m.viscous_friction, self.kp, self.kd, self.h
+        loop.kp, loop.kd, loop.h = self.kp, self.kd, self.h
         loop.rad_per_count = self.rad_per_count
         self.velocity_latched = None
         self.velocity_cob = None    # the COB-ID of the RPDO mapping this axis's velocity offset, if any
@@ -428,9 +427,9 @@ class SimulatedDrive:
             return
         # the loop in C++ (usrt._core.MotorLoop): a constant load read once, a TorqueProfile
         # evaluated there, anything else called each substep
-        load, now = self.load, self.now
-        flags = self._loop.run(steps, state == "QUICK STOP ACTIVE", now,
-                               load.torque if type(load) is ConstantLoad else load)
+        load, now, loop, m = self.load, self.now, self._loop, self.motor
+        loop.inertia, loop.viscous_friction = m.rotor_inertia, m.viscous_friction  # the motor as it is now
+        flags = loop.run(steps, state == "QUICK STOP ACTIVE", now, load.torque if type(load) is ConstantLoad else load)
         self.now = now + steps * h
         # bit 10 in QUICK STOP ACTIVE: the ramp is over and the shaft moves less than a count a cycle
         self.sm.target_reached = flags & AT_REST != 0
