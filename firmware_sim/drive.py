@@ -94,6 +94,7 @@ class SimulatedDrive:
         self.kp, self.kd = m.rotor_inertia * w * w, 2 * m.damping_ratio * m.rotor_inertia * w
         self.h = 1.0 / m.loop_rate_hz
         loop.kp, loop.kd, loop.h = self.kp, self.kd, self.h
+        self._motor = None  # the inertia and friction the loop has
         loop.rad_per_count = self.rad_per_count
         self.velocity_latched = None
         self.velocity_cob = None    # the COB-ID of the RPDO mapping this axis's velocity offset, if any
@@ -428,7 +429,9 @@ class SimulatedDrive:
         # the loop in C++ (usrt._core.MotorLoop): a constant load read once, a TorqueProfile
         # evaluated there, anything else called each substep
         load, now, loop, m = self.load, self.now, self._loop, self.motor
-        loop.inertia, loop.viscous_friction = m.rotor_inertia, m.viscous_friction  # the motor as it is now
+        motor = m.rotor_inertia, m.viscous_friction
+        if motor != self._motor:  # the motor as it is now (a MotorModel may be changed)
+            self._motor = loop.inertia, loop.viscous_friction = motor
         flags = loop.run(steps, state == "QUICK STOP ACTIVE", now, load.torque if type(load) is ConstantLoad else load)
         self.now = now + steps * h
         # bit 10 in QUICK STOP ACTIVE: the ramp is over and the shaft moves less than a count a cycle

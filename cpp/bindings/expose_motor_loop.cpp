@@ -44,8 +44,9 @@ fe_timeout, the run stops at that substep. Settings, state and inputs are its fi
             // the frequent cases first, each without a conversion of the others
             if (PyFloat_Check(load.ptr()) || PyLong_Check(load.ptr()))
               return self.run(steps, quick_stop, now, load.cast<double>());
-            if (py::isinstance<TorqueProfile>(load))
-              return self.run(steps, quick_stop, now, load.cast<const TorqueProfile&>());
+            py::detail::make_caster<TorqueProfile> profile;  // one type look-up, not two
+            if (profile.load(load, false))
+              return self.run(steps, quick_stop, now, py::detail::cast_op<const TorqueProfile&>(profile));
             if (!PyCallable_Check(load.ptr()))
               throw py::type_error("MotorLoop.run: load must be a torque (N m), a TorqueProfile or a callable "
                                    "(theta, omega, t) -> N m, not " + std::string(py::str(load.get_type())));
