@@ -21,6 +21,9 @@ The encoder reports round(theta * counts_per_rev / 2 pi). With the power stage o
 shaft and the motor makes no torque. QUICK STOP ACTIVE ramps the reference speed to zero
 at 0x6085 and holds there, keeping the torque offset (quick stop option code 6), with
 statusword bit 10 set once it is at rest; Disable Voltage then brakes it (transition 12).
+The loop runs in the engine (:class:`usrt._core.MotorLoop`, one call a drive and advance;
+cpp/src/motor_loop.cpp), which holds the motor's state; the SYNC's timing is judged by
+:class:`usrt._core.SyncWindow`.
 """
 
 import math

@@ -3,6 +3,8 @@
 A tension T on a cable paid out by positive rotation (``direction = +1``) turns the
 shaft in the positive sense: torque = direction * T * spool_radius / gear_ratio. That
 is the torque the controller's feed-forward (``-direction * T * r / N``) cancels.
+The drive's loop reads a ConstantLoad's torque once an advance, evaluates a TorqueProfile
+in C++ and calls any other load each substep.
 """
 
 from dataclasses import dataclass
