@@ -219,7 +219,8 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, VectorX& y, Vect
   const MatrixX delta = displacements(y.head(nq));
   const VectorX tensions = y.segment(2 * nq, nc);
   VectorX trial, trial_rates;
-  MatrixX impulse;
+  const TautSets no_impact(S, 0);
+  switch_solves_.clear();  // a new state before the switch
   // physical: taut tensions >= 0, slack cables not stretched (a cable taut until now lies
   // on its constraint, up to the integration error: it is released as it is); judged at
   // the velocity before the switch, or (after_impact) after the impact of the cables the
@@ -269,9 +270,7 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, VectorX& y, Vect
         if (taut[k] != rules[k] && (taut[k] >> j & 1) && !(taut_[k] >> j & 1) && !found[kCablesPerSegment * k + j] &&
             targets_.delta(j, k) - delta(j, k) > 2.0 * options_.slack_tolerance)
           return reject(taut, "slack of a cable drawn taut (m)", k, j, targets_.delta(j, k) - delta(j, k));
-    trial = y;
-    if (after_impact && !dae_.impact(targets_, taut, trial, impulse)) return false;
-    if (!dae_.consistent_state(&targets_, taut, trial, trial_rates)) return false;
+    if (!consistent_after(y, after_impact ? taut : no_impact, taut, trial, trial_rates)) return false;
     bool released = false;
     for (int k = 0; k < S; ++k)
       for (int j = 0; j < kCablesPerSegment; ++j) {
@@ -334,8 +333,9 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, VectorX& y, Vect
         bool taken_up = false;
         for (int k = 0; k < S; ++k) taken_up |= (taut[k] & ~taut_[k]) != 0;
         if (!after_impact && taken_up) {
-          if (!dae_.impact(targets_, taut, trial, impulse) || !dae_.consistent_state(&targets_, taut, trial, trial_rates))
-            continue;
+          // (trial's q and v are y's: the impact and the consistent state after it are
+          // those physical(taut, true, ...) meets)
+          if (!consistent_after(y, taut, taut, trial, trial_rates)) continue;
           // the tensions after the impact are those the run starts from: none may push
           Eigen::Index r = 0;
           const double least = trial.segment(2 * nq, nc).minCoeff(&r);
@@ -353,6 +353,35 @@ bool Simulator::switch_taut_sets(const std::vector<int>& found, VectorX& y, Vect
         return true;
       }
   return complementary_switch(found, y, yp);
+}
+
+bool Simulator::impacted(const VectorX& y, const TautSets& set, VectorX& after, MatrixX& impulse) {
+  const int key = taut_set_index(set);
+  for (const SwitchSolve& s : switch_solves_)
+    if (s.impact == key && s.taut < 0) {
+      after = s.y;
+      impulse = s.impulse;
+      return s.ok;
+    }
+  after = y;
+  const bool ok = dae_.impact(targets_, set, after, impulse);
+  switch_solves_.push_back({key, -1, ok, after, VectorX(), impulse});
+  return ok;
+}
+
+bool Simulator::consistent_after(const VectorX& y, const TautSets& impact, const TautSets& taut, VectorX& out,
+                                 VectorX& rates) {
+  const int key = taut_set_index(impact), taut_key = taut_set_index(taut);
+  for (const SwitchSolve& s : switch_solves_)
+    if (s.impact == key && s.taut == taut_key) {
+      out = s.y;
+      rates = s.yp;
+      return s.ok;
+    }
+  MatrixX impulse;
+  const bool ok = impacted(y, impact, out, impulse) && dae_.consistent_state(&targets_, taut, out, rates);
+  switch_solves_.push_back({key, taut_key, ok, out, rates, MatrixX()});
+  return ok;
 }
 
 bool Simulator::complementary_switch(const std::vector<int>& found, VectorX& y, VectorX& yp) {
@@ -392,8 +421,7 @@ bool Simulator::complementary_switch(const std::vector<int>& found, VectorX& y, 
   VectorX after, settled, settled_rates;
   MatrixX impulse;
   for (const TautSets& impact_set : subsets(boundary)) {
-    after = y;
-    if (!dae_.impact(targets_, impact_set, after, impulse)) continue;
+    if (!impacted(y, impact_set, after, impulse)) continue;
     const double impulse_tol = kRelativeTolerance * std::max(1e-6, impulse.cwiseAbs().maxCoeff());
     joint_trig(model_, root_data_, after.head(nq));
     cable_motion(model_, root_data_, after.segment(nq, nq), VectorX::Zero(nq), root_delta_, released_rate_,
@@ -423,8 +451,7 @@ bool Simulator::complementary_switch(const std::vector<int>& found, VectorX& y, 
       bool drawn = false;  // something happens: a set changes, or a slack cable is drawn in
       for (int k = 0; k < S; ++k) drawn |= taut[k] != taut_[k] || (impact_set[k] & newly[k]) != 0;
       if (!drawn) continue;
-      settled = after;
-      if (!dae_.consistent_state(&targets_, taut, settled, settled_rates)) continue;
+      if (!consistent_after(y, impact_set, taut, settled, settled_rates)) continue;
       const double tension_tol =
           options_.tension_tolerance + kRelativeTolerance * settled.segment(2 * nq, nc).cwiseAbs().maxCoeff();
       joint_trig(model_, root_data_, settled.head(nq));

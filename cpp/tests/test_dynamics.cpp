@@ -243,3 +243,30 @@ TEST(Dynamics, SweepSwitchesConvergeWithTheTolerance) {
   }
   EXPECT_GE(coarse.size(), 10u);  // segment 2's 12 -> 23 -> 13 and segment 1's own
 }
+
+// A switch changes the velocities (the impact) and the tensions, never the angles: across
+// each of the sweep's switches q moves as its rates allow between the two outputs around
+// it. The switch's block solves are remembered within one switch (simulator.hpp); one
+// remembered from an earlier switch would put the tail back where that one was.
+TEST(Dynamics, SwitchesKeepTheAnglesTheyFind) {
+  const TailModel m{Parameters()};
+  const int samples = 501;
+  const VectorX t = VectorX::LinSpaced(samples, 0.0, 0.5);
+  MatrixX q_des = MatrixX::Zero(samples, m.nq);
+  for (int s = 0; s < samples; ++s)
+    for (int i = 1; i <= m.n; ++i) q_des(s, m.theta(i)) = 15.0 * M_PI / 180.0 * std::cos(M_PI * t[s] / 0.5);
+  Simulator sim(m);
+  const SimulationResult r = sim.simulate(Trajectory::joint_angles(t, q_des), t);
+  ASSERT_GE(r.events.size(), 10u);
+  const double dt = t[1] - t[0], v_max = r.v.cwiseAbs().maxCoeff();
+  for (const SwitchEvent& e : r.events) {
+    const int i = std::min(static_cast<int>(e.t / dt), samples - 2);
+    const double moved = (r.q.row(i + 1) - r.q.row(i)).cwiseAbs().maxCoeff();
+    EXPECT_LE(moved, 2.0 * v_max * dt) << "switch at t = " << e.t;
+  }
+  // and the second run of the same simulator meets the same switches
+  const SimulationResult again = sim.simulate(Trajectory::joint_angles(t, q_des), t);
+  ASSERT_EQ(again.events.size(), r.events.size());
+  for (std::size_t e = 0; e < r.events.size(); ++e) EXPECT_EQ(again.events[e].t, r.events[e].t);
+  EXPECT_EQ((again.q - r.q).cwiseAbs().maxCoeff(), 0.0);
+}

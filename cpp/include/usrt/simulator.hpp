@@ -125,6 +125,13 @@ class Simulator : private DaeSystem {
   // where no set of that search holds: the complementarity of the switch, an impact set and
   // the taut sets within it (simulator.cpp); the same outputs
   bool complementary_switch(const std::vector<int>& found, VectorX& y, VectorX& yp);
+  // The block solves of one switch from its state y: `after`, y after the impact of the
+  // cables in `set` (y itself where none), and `out`, y after the impact of `impact` made
+  // consistent with `taut` (DaeModel::impact, consistent_state). Each is solved once a switch
+  // -- its passes meet the same candidates again -- and kept in switch_solves_ until the next
+  // switch starts.
+  bool impacted(const VectorX& y, const TautSets& set, VectorX& after, MatrixX& impulse);
+  bool consistent_after(const VectorX& y, const TautSets& impact, const TautSets& taut, VectorX& out, VectorX& rates);
 
   const TailModel& model_;
   SimulationOptions options_;
@@ -153,6 +160,15 @@ class Simulator : private DaeSystem {
   // of the largest impulse, cable rate or tension: how far the switch's complementarity may
   // miss zero (the block solves' rounding)
   static constexpr double kRelativeTolerance = 1e-8;
+  // this switch's solves: the impact's and the taut sets' taut_set_index (taut -1: the
+  // impact alone), whether it solved, and its y, y' and impulse
+  struct SwitchSolve {
+    int impact, taut;
+    bool ok;
+    VectorX y, yp;
+    MatrixX impulse;
+  };
+  std::vector<SwitchSolve> switch_solves_;
   // the sets a failed switch tried, each with the first condition it violates (the error's text)
   std::vector<std::string> tried_;
   static constexpr std::size_t kTriedReported = 12;
