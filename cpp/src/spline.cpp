@@ -68,12 +68,20 @@ CubicSpline::CubicSpline(const Eigen::Ref<const Eigen::VectorXd>& t, const Eigen
 }
 
 void CubicSpline::evaluate(double t, Eigen::Ref<Eigen::VectorXd> value, Eigen::Ref<Eigen::VectorXd> d1,
-                           Eigen::Ref<Eigen::VectorXd> d2) const {
+                           Eigen::Ref<Eigen::VectorXd> d2, Eigen::Index* interval) const {
   const Eigen::Index n = t_.size();
-  // interval i with t_i <= t <= t_{i+1}
-  const double* begin = t_.data();
-  Eigen::Index i = std::upper_bound(begin, begin + n, t) - begin - 1;
-  i = std::clamp<Eigen::Index>(i, 0, n - 2);
+  // interval i with t_i <= t < t_{i+1}, the first and last open outwards (the search's answer
+  // clamped to [0, n - 2]); an integrator's times mostly stay in the interval or step to the next
+  auto holds = [&](Eigen::Index i) {
+    return i >= 0 && i <= n - 2 && (i == 0 || t_[i] <= t) && (i == n - 2 || t < t_[i + 1]);
+  };
+  Eigen::Index i = interval != nullptr ? *interval : -1;
+  if (!holds(i) && !holds(++i)) {
+    const double* begin = t_.data();
+    i = std::upper_bound(begin, begin + n, t) - begin - 1;
+    i = std::clamp<Eigen::Index>(i, 0, n - 2);
+  }
+  if (interval != nullptr) *interval = i;
   const double h = t_[i + 1] - t_[i], a = (t_[i + 1] - t) / h, b = (t - t_[i]) / h;
   for (Eigen::Index c = 0; c < y_.cols(); ++c) {
     const double y0 = y_(i, c), y1 = y_(i + 1, c), m0 = m_(i, c), m1 = m_(i + 1, c);

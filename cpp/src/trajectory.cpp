@@ -35,7 +35,7 @@ void sample(const CubicSpline& spline, double t, CableTargets& out, int segments
   out.delta.resize(kCablesPerSegment, segments);
   out.rate.resize(kCablesPerSegment, segments);
   out.accel.resize(kCablesPerSegment, segments);
-  spline.evaluate(t, out.value, out.d1, out.d2);
+  spline.evaluate(t, out.value, out.d1, out.d2, &out.interval);
 }
 }  // namespace
 

@@ -38,6 +38,44 @@ TEST(Spline, NotAKnotIsExactForCubics) {
   EXPECT_THROW(CubicSpline(VectorX::LinSpaced(3, 1.0, 0.0), MatrixX::Zero(3, 1)), std::invalid_argument);
 }
 
+// The interval a caller keeps between evaluations (an integrator's times, mostly in the same
+// interval or the next) is only where the search starts: whatever it holds -- a time far
+// back, exactly at a knot, outside the range, another spline's interval -- the interval
+// found holds t and the values are the search's own.
+TEST(Spline, AKeptIntervalGivesTheSearchsValues) {
+  const int n = 9;
+  VectorX t(n);
+  for (int i = 0; i < n; ++i) t[i] = 0.1 * i + 0.02 * std::sin(3.0 * i);
+  MatrixX y(n, 2);
+  for (int i = 0; i < n; ++i) y.row(i) << std::sin(7.0 * t[i]), std::cos(5.0 * t[i]);
+  const CubicSpline s(t, y);
+  const CubicSpline longer(VectorX::LinSpaced(501, 0.0, 0.8), MatrixX::Ones(501, 2));
+  VectorX v(2), d1(2), d2(2), v0(2), d10(2), d20(2);
+  Eigen::Index kept = 0;
+  longer.evaluate(0.79, v, d1, d2, &kept);
+  EXPECT_EQ(kept, 493);  // past this spline's last interval
+  const double times[] = {0.0, 0.05, 0.05, 0.06, t[3], t[3], 0.71, 0.02, t[1] - 1e-15, t[1], t[n - 1], -0.1, 0.9,
+                          0.33, 0.34, 0.35, 0.455, t[n - 2], 0.2};
+  for (const Eigen::Index start : {kept, Eigen::Index(-3), Eigen::Index(0)}) {
+    kept = start;
+    for (double x : times) {
+      s.evaluate(x, v, d1, d2, &kept);
+      s.evaluate(x, v0, d10, d20);
+      ASSERT_GE(kept, 0);
+      ASSERT_LE(kept, n - 2);
+      if (kept > 0) {
+        EXPECT_LE(t[kept], x) << "t = " << x;
+      }
+      if (kept < n - 2) {
+        EXPECT_LT(x, t[kept + 1]) << "t = " << x;
+      }
+      EXPECT_EQ(v, v0) << "t = " << x;
+      EXPECT_EQ(d1, d10) << "t = " << x;
+      EXPECT_EQ(d2, d20) << "t = " << x;
+    }
+  }
+}
+
 TEST(Dynamics, GenericInertiaRowsEqualTheFastOnes) {
   const TailModel m{Parameters()};
   TailData d(m);

@@ -17,9 +17,11 @@ class CubicSpline {
   // t: samples (>= 2, strictly increasing, finite); y: samples x channels.
   CubicSpline(const Eigen::Ref<const Eigen::VectorXd>& t, const Eigen::Ref<const Eigen::MatrixXd>& y);
 
-  // value, first and second derivative of every channel at t (t within [t_begin, t_end])
+  // value, first and second derivative of every channel at t (t within [t_begin, t_end]).
+  // With `interval`, the caller's memory of the interval the last call found (any value at
+  // first): it is tried, and the next one, before the search, and left at the one found.
   void evaluate(double t, Eigen::Ref<Eigen::VectorXd> value, Eigen::Ref<Eigen::VectorXd> d1,
-                Eigen::Ref<Eigen::VectorXd> d2) const;
+                Eigen::Ref<Eigen::VectorXd> d2, Eigen::Index* interval = nullptr) const;
 
   double t_begin() const { return t_[0]; }
   double t_end() const { return t_[t_.size() - 1]; }

@@ -13,6 +13,7 @@ namespace usrt {
 struct CableTargets {
   MatrixX delta, rate, accel;
   VectorX value, d1, d2;  // q_des or delta_des, and their first two derivatives
+  Eigen::Index interval = 0;  // the spline's interval at the last time, where the next search starts
 };
 
 class Trajectory {
