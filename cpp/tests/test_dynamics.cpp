@@ -251,6 +251,17 @@ TEST(Dynamics, PassiveRunConservesEnergyWithoutDamping) {
   EXPECT_GT((r.q.row(10) - r.q.row(0)).norm(), 0.01);  // it moved
 }
 
+namespace {
+// the reference sweep (docs/model.md section 7): theta_i = 15 deg cos(pi t / 0.5 s), at the
+// 501 times t of 0.5 s
+Trajectory reference_sweep(const TailModel& m, const VectorX& t) {
+  MatrixX q_des = MatrixX::Zero(t.size(), m.nq);
+  for (Eigen::Index s = 0; s < t.size(); ++s)
+    for (int i = 1; i <= m.n; ++i) q_des(s, m.theta(i)) = 15.0 * M_PI / 180.0 * std::cos(M_PI * t[s] / 0.5);
+  return Trajectory::joint_angles(t, q_des);
+}
+}  // namespace
+
 // The reference sweep's switches are the solution's, not the integrator's: at rtol 1e-6 and
 // 1e-10 the same sets change in the same order, at the same times. A take-up whose impact
 // left a released cable stretching (segment 1's at 0.213 s, releasing segment 2's cable 2)
@@ -258,12 +269,8 @@ TEST(Dynamics, PassiveRunConservesEnergyWithoutDamping) {
 // switches at rtol 1e-6 to 1e-9, 80 at 1e-10, converging to one instant.
 TEST(Dynamics, SweepSwitchesConvergeWithTheTolerance) {
   const TailModel m{Parameters()};
-  const int samples = 501;
-  const VectorX t = VectorX::LinSpaced(samples, 0.0, 0.5);
-  MatrixX q_des = MatrixX::Zero(samples, m.nq);
-  for (int s = 0; s < samples; ++s)
-    for (int i = 1; i <= m.n; ++i) q_des(s, m.theta(i)) = 15.0 * M_PI / 180.0 * std::cos(M_PI * t[s] / 0.5);
-  const Trajectory sweep = Trajectory::joint_angles(t, q_des);
+  const VectorX t = VectorX::LinSpaced(501, 0.0, 0.5);
+  const Trajectory sweep = reference_sweep(m, t);
   auto events = [&](double rtol) {
     SimulationOptions o;
     o.rtol = rtol;
@@ -290,11 +297,9 @@ TEST(Dynamics, SwitchesKeepTheAnglesTheyFind) {
   const TailModel m{Parameters()};
   const int samples = 501;
   const VectorX t = VectorX::LinSpaced(samples, 0.0, 0.5);
-  MatrixX q_des = MatrixX::Zero(samples, m.nq);
-  for (int s = 0; s < samples; ++s)
-    for (int i = 1; i <= m.n; ++i) q_des(s, m.theta(i)) = 15.0 * M_PI / 180.0 * std::cos(M_PI * t[s] / 0.5);
+  const Trajectory sweep = reference_sweep(m, t);
   Simulator sim(m);
-  const SimulationResult r = sim.simulate(Trajectory::joint_angles(t, q_des), t);
+  const SimulationResult r = sim.simulate(sweep, t);
   ASSERT_GE(r.events.size(), 10u);
   const double dt = t[1] - t[0], v_max = r.v.cwiseAbs().maxCoeff();
   for (const SwitchEvent& e : r.events) {
@@ -303,7 +308,7 @@ TEST(Dynamics, SwitchesKeepTheAnglesTheyFind) {
     EXPECT_LE(moved, 2.0 * v_max * dt) << "switch at t = " << e.t;
   }
   // and the second run of the same simulator meets the same switches
-  const SimulationResult again = sim.simulate(Trajectory::joint_angles(t, q_des), t);
+  const SimulationResult again = sim.simulate(sweep, t);
   ASSERT_EQ(again.events.size(), r.events.size());
   for (std::size_t e = 0; e < r.events.size(); ++e) EXPECT_EQ(again.events[e].t, r.events[e].t);
   EXPECT_EQ((again.q - r.q).cwiseAbs().maxCoeff(), 0.0);
