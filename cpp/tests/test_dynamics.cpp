@@ -38,6 +38,44 @@ TEST(Spline, NotAKnotIsExactForCubics) {
   EXPECT_THROW(CubicSpline(VectorX::LinSpaced(3, 1.0, 0.0), MatrixX::Zero(3, 1)), std::invalid_argument);
 }
 
+// The interval a caller keeps between evaluations (an integrator's times, mostly in the same
+// interval or the next) is only where the search starts: whatever it holds -- a time far
+// back, exactly at a knot, outside the range, another spline's interval -- the interval
+// found holds t and the values are the search's own.
+TEST(Spline, AKeptIntervalGivesTheSearchsValues) {
+  const int n = 9;
+  VectorX t(n);
+  for (int i = 0; i < n; ++i) t[i] = 0.1 * i + 0.02 * std::sin(3.0 * i);
+  MatrixX y(n, 2);
+  for (int i = 0; i < n; ++i) y.row(i) << std::sin(7.0 * t[i]), std::cos(5.0 * t[i]);
+  const CubicSpline s(t, y);
+  const CubicSpline longer(VectorX::LinSpaced(501, 0.0, 0.8), MatrixX::Ones(501, 2));
+  VectorX v(2), d1(2), d2(2), v0(2), d10(2), d20(2);
+  Eigen::Index kept = 0;
+  longer.evaluate(0.79, v, d1, d2, &kept);
+  EXPECT_EQ(kept, 493);  // past this spline's last interval
+  const double times[] = {0.0, 0.05, 0.05, 0.06, t[3], t[3], 0.71, 0.02, t[1] - 1e-15, t[1], t[n - 1], -0.1, 0.9,
+                          0.33, 0.34, 0.35, 0.455, t[n - 2], 0.2};
+  for (const Eigen::Index start : {kept, Eigen::Index(-3), Eigen::Index(0)}) {
+    kept = start;
+    for (double x : times) {
+      s.evaluate(x, v, d1, d2, &kept);
+      s.evaluate(x, v0, d10, d20);
+      ASSERT_GE(kept, 0);
+      ASSERT_LE(kept, n - 2);
+      if (kept > 0) {
+        EXPECT_LE(t[kept], x) << "t = " << x;
+      }
+      if (kept < n - 2) {
+        EXPECT_LT(x, t[kept + 1]) << "t = " << x;
+      }
+      EXPECT_EQ(v, v0) << "t = " << x;
+      EXPECT_EQ(d1, d10) << "t = " << x;
+      EXPECT_EQ(d2, d20) << "t = " << x;
+    }
+  }
+}
+
 TEST(Dynamics, GenericInertiaRowsEqualTheFastOnes) {
   const TailModel m{Parameters()};
   TailData d(m);
@@ -213,6 +251,17 @@ TEST(Dynamics, PassiveRunConservesEnergyWithoutDamping) {
   EXPECT_GT((r.q.row(10) - r.q.row(0)).norm(), 0.01);  // it moved
 }
 
+namespace {
+// the reference sweep (docs/model.md section 7): theta_i = 15 deg cos(pi t / 0.5 s), at the
+// 501 times t of 0.5 s
+Trajectory reference_sweep(const TailModel& m, const VectorX& t) {
+  MatrixX q_des = MatrixX::Zero(t.size(), m.nq);
+  for (Eigen::Index s = 0; s < t.size(); ++s)
+    for (int i = 1; i <= m.n; ++i) q_des(s, m.theta(i)) = 15.0 * M_PI / 180.0 * std::cos(M_PI * t[s] / 0.5);
+  return Trajectory::joint_angles(t, q_des);
+}
+}  // namespace
+
 // The reference sweep's switches are the solution's, not the integrator's: at rtol 1e-6 and
 // 1e-10 the same sets change in the same order, at the same times. A take-up whose impact
 // left a released cable stretching (segment 1's at 0.213 s, releasing segment 2's cable 2)
@@ -220,12 +269,8 @@ TEST(Dynamics, PassiveRunConservesEnergyWithoutDamping) {
 // switches at rtol 1e-6 to 1e-9, 80 at 1e-10, converging to one instant.
 TEST(Dynamics, SweepSwitchesConvergeWithTheTolerance) {
   const TailModel m{Parameters()};
-  const int samples = 501;
-  const VectorX t = VectorX::LinSpaced(samples, 0.0, 0.5);
-  MatrixX q_des = MatrixX::Zero(samples, m.nq);
-  for (int s = 0; s < samples; ++s)
-    for (int i = 1; i <= m.n; ++i) q_des(s, m.theta(i)) = 15.0 * M_PI / 180.0 * std::cos(M_PI * t[s] / 0.5);
-  const Trajectory sweep = Trajectory::joint_angles(t, q_des);
+  const VectorX t = VectorX::LinSpaced(501, 0.0, 0.5);
+  const Trajectory sweep = reference_sweep(m, t);
   auto events = [&](double rtol) {
     SimulationOptions o;
     o.rtol = rtol;
@@ -242,4 +287,29 @@ TEST(Dynamics, SweepSwitchesConvergeWithTheTolerance) {
     EXPECT_NEAR(coarse[e].t, fine[e].t, 1e-6) << "switch " << e;
   }
   EXPECT_GE(coarse.size(), 10u);  // segment 2's 12 -> 23 -> 13 and segment 1's own
+}
+
+// A switch changes the velocities (the impact) and the tensions, never the angles: across
+// each of the sweep's switches q moves as its rates allow between the two outputs around
+// it. The switch's block solves are remembered within one switch (simulator.hpp); one
+// remembered from an earlier switch would put the tail back where that one was.
+TEST(Dynamics, SwitchesKeepTheAnglesTheyFind) {
+  const TailModel m{Parameters()};
+  const int samples = 501;
+  const VectorX t = VectorX::LinSpaced(samples, 0.0, 0.5);
+  const Trajectory sweep = reference_sweep(m, t);
+  Simulator sim(m);
+  const SimulationResult r = sim.simulate(sweep, t);
+  ASSERT_GE(r.events.size(), 10u);
+  const double dt = t[1] - t[0], v_max = r.v.cwiseAbs().maxCoeff();
+  for (const SwitchEvent& e : r.events) {
+    const int i = std::min(static_cast<int>(e.t / dt), samples - 2);
+    const double moved = (r.q.row(i + 1) - r.q.row(i)).cwiseAbs().maxCoeff();
+    EXPECT_LE(moved, 2.0 * v_max * dt) << "switch at t = " << e.t;
+  }
+  // and the second run of the same simulator meets the same switches
+  const SimulationResult again = sim.simulate(sweep, t);
+  ASSERT_EQ(again.events.size(), r.events.size());
+  for (std::size_t e = 0; e < r.events.size(); ++e) EXPECT_EQ(again.events[e].t, r.events[e].t);
+  EXPECT_EQ((again.q - r.q).cwiseAbs().maxCoeff(), 0.0);
 }
