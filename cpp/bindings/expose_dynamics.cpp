@@ -1,11 +1,13 @@
 // usrt.Trajectory, SimulationOptions, SimulationResult and Tail.simulate /
 // Tail.simulate_passive. A failed run raises usrt.SimulationError carrying the time
 // reached, IDA's flag name and the partial result (marked partial). Trajectories, options
-// and results pickle as tuples of their members (multiprocessing, Dask).
+// and results pickle as tuples of their members after their layout's number
+// (pickle_layout.hpp; multiprocessing, Dask).
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
 #include "convert.hpp"
+#include "pickle_layout.hpp"
 #include "py_mount.hpp"
 #include "py_tail.hpp"
 #include "usrt/simulator.hpp"
@@ -14,6 +16,7 @@ namespace usrt {
 
 namespace py = pybind11;
 namespace cv = py_convert;
+namespace pl = pickle_layout;
 
 namespace {
 
@@ -103,6 +106,90 @@ IntegratorStats stats_of(const py::tuple& t) {
   return s;
 }
 
+int array_ndim(const py::handle& a) {
+  return py::isinstance<py::array>(a) ? static_cast<int>(a.cast<py::array>().ndim()) : -1;
+}
+
+// the events and the stats, as every layout holds them
+void read_events_and_stats(PySimulation& s, const py::tuple& t) {
+  for (const py::handle e : t[6].cast<py::list>()) {
+    const py::tuple f = e.cast<py::tuple>();
+    s.events.push_back({f[0].cast<double>(), f[1].cast<int>(), f[2].cast<int>(), f[3].cast<int>(),
+                        f[4].cast<std::string>()});
+  }
+  s.stats = stats_of(t[7].cast<py::tuple>());
+}
+
+// the fields of layout 1 (and of the unnumbered 18 entries from 1f147c4 on)
+PySimulation from_fields(const py::tuple& t) {
+  PySimulation s;
+  s.t = state_array(t[0]), s.q = state_array(t[1]), s.v = state_array(t[2]), s.T = state_array(t[3]);
+  s.delta = state_array(t[4]), s.taut = t[5].cast<Eigen::MatrixXi>();
+  read_events_and_stats(s, t);
+  s.outputs = t[8].cast<int>(), s.n_segments = t[9].cast<int>(), s.partial = t[10].cast<bool>();
+  s.body_wrench = state_array(t[11]), s.body_position = state_posed(t[12]);
+  s.body_orientation = state_posed(t[13]), s.body_velocity = state_posed(t[14]);
+  s.body_angular_velocity = state_posed(t[15]);
+  s.motor_T = state_array(t[16]), s.vdot = state_array(t[17]);
+  if (s.T.ndim() != 3 || s.delta.ndim() != 3 || s.motor_T.ndim() != 3)
+    throw py::value_error("SimulationResult: the unpickled T, delta and motor_tensions are not all (N, 3, "
+                          "n_segments) arrays (damaged)");
+  return s;
+}
+
+// The unnumbered 18 entries of the builds from 32121ae to 1f147c4, which pickled the engine's
+// matrices: each per-output one with the rows the engine allocated (the first `outputs`
+// reached), T, delta and motor_T (rows, 3 n_segments) with column 3 segment + cable, a fixed
+// base's pose arrays (0, 3) and (0, 4). What that build showed of them -- the first `outputs`
+// rows, (N, 3, n_segments), None -- is what this one holds: converted value for value where
+// every array has the shape that layout gave it, refused otherwise.
+PySimulation from_engine_rows(const py::tuple& t) {
+  const int n = t[8].cast<int>(), S = t[9].cast<int>();
+  const std::string refused =
+      "SimulationResult: the unpickled state has 18 entries, no layout number and a 2-D T (a build before 1f147c4), "
+      "but ";
+  if (n < 0 || S < 1)
+    throw py::value_error(refused + "outputs " + std::to_string(n) + " and n_segments " + std::to_string(S));
+  // the first n rows of a 2-D array of `cols` columns (any, when < 0) and at least n rows
+  auto rows = [&](const py::handle& a, const char* field, Eigen::Index cols) -> MatrixX {
+    if (array_ndim(a) != 2) throw py::value_error(refused + field + " is not a 2-D array");
+    const MatrixX m = a.cast<MatrixX>();
+    if (m.rows() < n || (cols >= 0 && m.cols() != cols))
+      throw py::value_error(refused + field + " has shape " + cv::shape_of(a.cast<py::array>()) + ", not (>= " +
+                            std::to_string(n) + ", " + (cols >= 0 ? std::to_string(cols) : std::string("nq")) + ")");
+    return m.topRows(n);
+  };
+  auto posed = [&](const py::handle& a, const char* field, Eigen::Index cols) -> py::object {
+    if (array_ndim(a) == 2 && a.cast<py::array>().shape(0) == 0 && a.cast<py::array>().shape(1) == cols)
+      return py::none();
+    return cv::take_numpy(rows(a, field, cols));
+  };
+  if (array_ndim(t[0]) != 1 || t[0].cast<py::array>().shape(0) < n)
+    throw py::value_error(refused + "t is not a 1-D array of >= " + std::to_string(n) + " times");
+  const Eigen::Index nc = kCablesPerSegment * S;
+  PySimulation s;
+  s.t = cv::take_numpy(VectorX(t[0].cast<VectorX>().head(n)));
+  MatrixX q = rows(t[1], "q", -1);
+  const Eigen::Index nq = q.cols();
+  s.q = cv::take_numpy(std::move(q));
+  s.v = cv::take_numpy(rows(t[2], "v", nq)), s.vdot = cv::take_numpy(rows(t[17], "vdot", nq));
+  s.T = cv::take_numpy_stack(rows(t[3], "T", nc), kCablesPerSegment, S);
+  s.delta = cv::take_numpy_stack(rows(t[4], "delta", nc), kCablesPerSegment, S);
+  s.motor_T = cv::take_numpy_stack(rows(t[16], "motor_T", nc), kCablesPerSegment, S);
+  const Eigen::MatrixXi taut = t[5].cast<Eigen::MatrixXi>();
+  if (taut.rows() < n || taut.cols() != S)
+    throw py::value_error(refused + "its taut masks are " + std::to_string(taut.rows()) + " x " +
+                          std::to_string(taut.cols()) + ", not (>= " + std::to_string(n) + ") x " + std::to_string(S));
+  s.taut = taut.topRows(n);
+  read_events_and_stats(s, t);
+  s.outputs = n, s.n_segments = S, s.partial = t[10].cast<bool>();
+  s.body_wrench = cv::take_numpy(rows(t[11], "body_wrench", 6));
+  s.body_position = posed(t[12], "body_position", 3), s.body_orientation = posed(t[13], "body_orientation", 4);
+  s.body_velocity = posed(t[14], "body_velocity", 3);
+  s.body_angular_velocity = posed(t[15], "body_angular_velocity", 3);
+  return s;
+}
+
 }  // namespace
 
 void expose_dynamics(py::module_& m) {
@@ -180,10 +267,11 @@ cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
            })
       .def(py::pickle(
           [](const Trajectory& t) {
-            return py::make_tuple(t.kind() == Trajectory::Kind::joint_angles, t.sample_times(), t.samples());
+            return pl::state<pl::kTrajectory>(t.kind() == Trajectory::Kind::joint_angles, t.sample_times(),
+                                              t.samples());
           },
-          [](const py::tuple& s) {
-            cv::check_state(s, 3, "Trajectory");
+          [](const py::tuple& state) {
+            const py::tuple s = pl::fields(state, pl::kTrajectory);
             const VectorX times = s[1].cast<VectorX>();
             const MatrixX samples = s[2].cast<MatrixX>();
             return s[0].cast<bool>() ? Trajectory::joint_angles(times, samples)
@@ -237,10 +325,11 @@ cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
            })
       .def(py::pickle(
           [](const SimulationOptions& o) {
-            return py::make_tuple(o.rtol, o.atol, o.max_steps, o.max_events, o.tension_tolerance, o.slack_tolerance);
+            return pl::state<pl::kSimulationOptions>(o.rtol, o.atol, o.max_steps, o.max_events, o.tension_tolerance,
+                                                     o.slack_tolerance);
           },
-          [](const py::tuple& t) {
-            cv::check_state(t, 6, "SimulationOptions");
+          [](const py::tuple& state) {
+            const py::tuple t = pl::fields(state, pl::kSimulationOptions);
             SimulationOptions o{t[0].cast<double>(), t[1].cast<double>(), t[2].cast<long>(), t[3].cast<int>(),
                                 t[4].cast<double>(), t[5].cast<double>()};
             o.validate();
@@ -318,27 +407,15 @@ every access gives the same array (copy it to change it).
           [](const PySimulation& s) {
             py::list events;
             for (const SwitchEvent& e : s.events) events.append(py::make_tuple(e.t, e.segment, e.from, e.to, e.reason));
-            return py::make_tuple(s.t, s.q, s.v, s.T, s.delta, s.taut, events, stats_tuple(s.stats), s.outputs,
-                                  s.n_segments, s.partial, s.body_wrench, s.body_position, s.body_orientation,
-                                  s.body_velocity, s.body_angular_velocity, s.motor_T, s.vdot);
+            return pl::state<pl::kSimulationResult>(s.t, s.q, s.v, s.T, s.delta, s.taut, events, stats_tuple(s.stats),
+                                                    s.outputs, s.n_segments, s.partial, s.body_wrench, s.body_position,
+                                                    s.body_orientation, s.body_velocity, s.body_angular_velocity,
+                                                    s.motor_T, s.vdot);
           },
-          [](const py::tuple& t) {
-            cv::check_state(t, 18, "SimulationResult");
-            PySimulation s;
-            s.t = state_array(t[0]), s.q = state_array(t[1]), s.v = state_array(t[2]), s.T = state_array(t[3]);
-            s.delta = state_array(t[4]), s.taut = t[5].cast<Eigen::MatrixXi>();
-            for (const py::handle e : t[6].cast<py::list>()) {
-              const py::tuple f = e.cast<py::tuple>();
-              s.events.push_back({f[0].cast<double>(), f[1].cast<int>(), f[2].cast<int>(), f[3].cast<int>(),
-                                  f[4].cast<std::string>()});
-            }
-            s.stats = stats_of(t[7].cast<py::tuple>()), s.outputs = t[8].cast<int>();
-            s.n_segments = t[9].cast<int>(), s.partial = t[10].cast<bool>();
-            s.body_wrench = state_array(t[11]), s.body_position = state_posed(t[12]);
-            s.body_orientation = state_posed(t[13]), s.body_velocity = state_posed(t[14]);
-            s.body_angular_velocity = state_posed(t[15]);
-            s.motor_T = state_array(t[16]), s.vdot = state_array(t[17]);
-            return s;
+          [](const py::tuple& state) {
+            const py::tuple t = pl::fields(state, pl::kSimulationResult);
+            if (state.size() == t.size() && array_ndim(t[3]) == 2) return from_engine_rows(t);
+            return from_fields(t);
           }));
 
   py::register_exception_translator([](std::exception_ptr p) {

@@ -1,11 +1,12 @@
 // Static solves on usrt.Tail (solve_static, solve_unloaded, static_trajectory), their
 // result types and StaticOptions. The solver runs with
 // the GIL released, under the tail's solver lock. The results and options pickle as
-// tuples of their members (multiprocessing, Dask).
+// tuples of their members after their layout's number (pickle_layout.hpp; multiprocessing, Dask).
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
 #include "convert.hpp"
+#include "pickle_layout.hpp"
 #include "py_mount.hpp"
 #include "py_tail.hpp"
 #include "usrt/trajectory.hpp"
@@ -14,6 +15,7 @@ namespace usrt {
 
 namespace py = pybind11;
 namespace cv = py_convert;
+namespace pl = pickle_layout;
 
 namespace {
 
@@ -49,10 +51,11 @@ void expose_statics(py::module_& m) {
            })
       .def(py::pickle(
           [](const StaticOptions& o) {
-            return py::make_tuple(o.tolerance, o.max_iterations, o.tension_tolerance, o.max_step, o.slack_tolerance);
+            return pl::state<pl::kStaticOptions>(o.tolerance, o.max_iterations, o.tension_tolerance, o.max_step,
+                                                 o.slack_tolerance);
           },
-          [](const py::tuple& t) {
-            cv::check_state(t, 5, "StaticOptions");
+          [](const py::tuple& state) {
+            const py::tuple t = pl::fields(state, pl::kStaticOptions);
             StaticOptions o{t[0].cast<double>(), t[1].cast<int>(), t[2].cast<double>(), t[3].cast<double>(),
                             t[4].cast<double>()};
             o.validate();
@@ -100,12 +103,13 @@ iterate is never returned as an answer; status, residual and message say what ha
            })
       .def(py::pickle(
           [](const StaticResult& r) {
-            return py::make_tuple(r.q, r.T, r.delta, r.stretch, r.follower_stretch, r.taut, r.converged,
-                                  static_cast<int>(r.status), r.iterations, r.taut_choices, r.residual, r.message,
-                                  r.physical, cv::to_numpy(VectorX(r.body_wrench)), r.motor_tensions);
+            return pl::state<pl::kStaticResult>(r.q, r.T, r.delta, r.stretch, r.follower_stretch, r.taut, r.converged,
+                                                static_cast<int>(r.status), r.iterations, r.taut_choices, r.residual,
+                                                r.message, r.physical, cv::to_numpy(VectorX(r.body_wrench)),
+                                                r.motor_tensions);
           },
-          [](const py::tuple& t) {
-            cv::check_state(t, 15, "StaticResult");
+          [](const py::tuple& state) {
+            const py::tuple t = pl::fields(state, pl::kStaticResult);
             StaticResult r;
             r.q = t[0].cast<VectorX>(), r.T = t[1].cast<MatrixX>(), r.delta = t[2].cast<MatrixX>();
             r.stretch = t[3].cast<MatrixX>(), r.follower_stretch = t[4].cast<double>();
@@ -170,11 +174,12 @@ iterate is never returned as an answer; status, residual and message say what ha
           [](const PyTrajectory& r) {
             std::vector<int> status;
             for (StaticStatus x : r.traj.status) status.push_back(static_cast<int>(x));
-            return py::make_tuple(r.traj.q, r.traj.T, r.traj.taut, status, r.traj.iterations, r.traj.residual,
-                                  r.traj.failed_steps, r.n_segments, r.traj.body_wrench, r.traj.motor_T);
+            return pl::state<pl::kStaticTrajectory>(r.traj.q, r.traj.T, r.traj.taut, status, r.traj.iterations,
+                                                    r.traj.residual, r.traj.failed_steps, r.n_segments,
+                                                    r.traj.body_wrench, r.traj.motor_T);
           },
-          [](const py::tuple& t) {
-            cv::check_state(t, 10, "StaticTrajectory");
+          [](const py::tuple& state) {
+            const py::tuple t = pl::fields(state, pl::kStaticTrajectory);
             PyTrajectory r{StaticTrajectory(), t[7].cast<int>()};
             r.traj.q = t[0].cast<MatrixX>(), r.traj.T = t[1].cast<MatrixX>();
             r.traj.taut = t[2].cast<Eigen::MatrixXi>();

@@ -1,10 +1,12 @@
 // Task-space targets on usrt.Tail (solve_task, task_trajectory, the workspace samples), their
 // result types and TaskOptions. The solver runs with the GIL released, under the tail's task lock.
-// The results and options pickle as tuples of their members, as the static ones do.
+// The results and options pickle as tuples of their members after their layout's number, as
+// the static ones do (pickle_layout.hpp).
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
 #include "convert.hpp"
+#include "pickle_layout.hpp"
 #include "py_mount.hpp"
 #include "py_tail.hpp"
 #include "usrt/workspace.hpp"
@@ -13,6 +15,7 @@ namespace usrt {
 
 namespace py = pybind11;
 namespace cv = py_convert;
+namespace pl = pickle_layout;
 
 namespace {
 
@@ -89,11 +92,12 @@ void expose_task(py::module_& m) {
            })
       .def(py::pickle(
           [](const TaskOptions& o) {
-            return py::make_tuple(o.tolerance, o.optimality_tolerance, o.max_iterations, o.max_step,
-                                  o.tension_tolerance, o.stop_tolerance, o.reach_tolerance, o.max_working_sets);
+            return pl::state<pl::kTaskOptions>(o.tolerance, o.optimality_tolerance, o.max_iterations, o.max_step,
+                                               o.tension_tolerance, o.stop_tolerance, o.reach_tolerance,
+                                               o.max_working_sets);
           },
-          [](const py::tuple& t) {
-            cv::check_state(t, 8, "TaskOptions");
+          [](const py::tuple& state) {
+            const py::tuple t = pl::fields(state, pl::kTaskOptions);
             TaskOptions o{t[0].cast<double>(), t[1].cast<double>(), t[2].cast<int>(),    t[3].cast<double>(),
                           t[4].cast<double>(), t[5].cast<double>(), t[6].cast<double>(), t[7].cast<int>()};
             o.validate();
@@ -160,13 +164,13 @@ never returns its last iterate.
       .def(py::pickle(
           [](const PyTaskResult& p) {
             const TaskResult& r = p.result;
-            return py::make_tuple(static_cast<int>(p.kind), p.n_segments, r.q, r.T, r.delta, r.achieved, r.taut,
-                                  r.stops, r.converged, r.reachable, static_cast<int>(r.status), r.residual, r.effort,
-                                  r.iterations, r.working_sets, r.dq_dtarget, r.ddelta_dtarget, r.dT_dtarget,
-                                  r.message);
+            return pl::state<pl::kTaskResult>(static_cast<int>(p.kind), p.n_segments, r.q, r.T, r.delta, r.achieved,
+                                              r.taut, r.stops, r.converged, r.reachable, static_cast<int>(r.status),
+                                              r.residual, r.effort, r.iterations, r.working_sets, r.dq_dtarget,
+                                              r.ddelta_dtarget, r.dT_dtarget, r.message);
           },
-          [](const py::tuple& t) {
-            cv::check_state(t, 19, "TaskResult");
+          [](const py::tuple& state) {
+            const py::tuple t = pl::fields(state, pl::kTaskResult);
             PyTaskResult p{TaskResult(), static_cast<TaskKind>(t[0].cast<int>()), t[1].cast<int>()};
             TaskResult& r = p.result;
             r.q = t[2].cast<VectorX>(), r.T = t[3].cast<MatrixX>(), r.delta = t[4].cast<MatrixX>();
@@ -256,11 +260,12 @@ never returns its last iterate.
             const TaskTrajectory& r = p.traj;
             std::vector<int> status;
             for (TaskStatus x : r.status) status.push_back(static_cast<int>(x));
-            return py::make_tuple(static_cast<int>(p.kind), p.n_segments, r.q, r.T, r.delta, r.achieved, r.taut,
-                                  r.stops, status, r.iterations, r.residual, r.failed_steps, r.unreachable_steps);
+            return pl::state<pl::kTaskTrajectory>(static_cast<int>(p.kind), p.n_segments, r.q, r.T, r.delta,
+                                                  r.achieved, r.taut, r.stops, status, r.iterations, r.residual,
+                                                  r.failed_steps, r.unreachable_steps);
           },
-          [](const py::tuple& t) {
-            cv::check_state(t, 13, "TaskTrajectory");
+          [](const py::tuple& state) {
+            const py::tuple t = pl::fields(state, pl::kTaskTrajectory);
             PyTaskTrajectory p{TaskTrajectory(), static_cast<TaskKind>(t[0].cast<int>()), t[1].cast<int>()};
             TaskTrajectory& r = p.traj;
             r.q = t[2].cast<MatrixX>(), r.T = t[3].cast<MatrixX>(), r.delta = t[4].cast<MatrixX>();
