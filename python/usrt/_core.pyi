@@ -771,7 +771,7 @@ class StaticOptions:
     """
     Newton settings of the static solver.
     """
-    def __getstate__(self) -> tuple[float, int, float, float, float]:
+    def __getstate__(self) -> tuple:
         ...
     def __init__(self, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-10, max_iterations: typing.SupportsInt | typing.SupportsIndex = 50, tension_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, max_step: typing.SupportsFloat | typing.SupportsIndex = 0.25, slack_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> None:
         ...
@@ -809,7 +809,7 @@ class StaticResult:
     Answer of a static solve. q, T and delta are NaN unless converged: an unconverged
     iterate is never returned as an answer; status, residual and message say what happened.
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], float, list[int], bool, int, int, int, float, str, bool, numpy.typing.NDArray[numpy.float64], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+    def __getstate__(self) -> tuple:
         ...
     def __repr__(self) -> str:
         ...
@@ -886,7 +886,7 @@ class StaticTrajectory:
     """
     Per-step answers of Tail.static_trajectory; NaN on failed steps.
     """
-    def __getstate__(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list[int], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+    def __getstate__(self) -> tuple:
         ...
     def __len__(self) -> int:
         ...
@@ -943,7 +943,7 @@ class TaskOptions:
     """
     Settings of the inverse-statics solver (docs/model.md section 9).
     """
-    def __getstate__(self) -> tuple[float, float, int, float, float, float, float, int]:
+    def __getstate__(self) -> tuple:
         ...
     def __init__(self, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-10, optimality_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, max_iterations: typing.SupportsInt | typing.SupportsIndex = 50, max_step: typing.SupportsFloat | typing.SupportsIndex = 0.25, tension_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, stop_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-12, reach_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, max_working_sets: typing.SupportsInt | typing.SupportsIndex = 40) -> None:
         ...
@@ -998,7 +998,7 @@ class TaskResult:
     m for a tip, rad for directions). q, T and delta are NaN unless converged: a failed solve
     never returns its last iterate.
     """
-    def __getstate__(self) -> tuple[int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], list[int], list[int], bool, bool, int, float, float, int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], str]:
+    def __getstate__(self) -> tuple:
         ...
     def __repr__(self) -> str:
         ...
@@ -1102,7 +1102,7 @@ class TaskTrajectory:
     """
     Per-step answers of Tail.task_trajectory; NaN on failed steps.
     """
-    def __getstate__(self) -> tuple[int, int, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list[int], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], int, int]:
+    def __getstate__(self) -> tuple:
         ...
     def __len__(self) -> int:
         ...
@@ -1182,7 +1182,7 @@ class Trajectory:
     cable displacements delta_des (steps, 3, n_segments) m; interpolated by a C2
     (not-a-knot cubic) spline with analytic derivatives.
     """
-    def __getstate__(self) -> tuple[bool, typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+    def __getstate__(self) -> tuple:
         ...
     def __init__(self, t: typing.Any, q_des: typing.Any = None, delta_des: typing.Any = None) -> None:
         ...
@@ -1226,7 +1226,7 @@ class SimulationOptions:
     """
     IDA settings of the dynamic model.
     """
-    def __getstate__(self) -> tuple[float, float, int, int, float, float]:
+    def __getstate__(self) -> tuple:
         ...
     def __init__(self, rtol: typing.SupportsFloat | typing.SupportsIndex = 1e-06, atol: typing.SupportsFloat | typing.SupportsIndex = 1e-08, max_steps: typing.SupportsInt | typing.SupportsIndex = 500000, max_events: typing.SupportsInt | typing.SupportsIndex = 10000, tension_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09, slack_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-09) -> None:
         ...
@@ -1266,7 +1266,7 @@ class SimulationResult:
     reached are present. The arrays are the engine's own buffers, handed over without a copy:
     every access gives the same array (copy it to change it).
     """
-    def __getstate__(self) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, n]"], list, tuple, int, int, bool, numpy.typing.NDArray[numpy.float64], typing.Any, typing.Any, typing.Any, typing.Any, numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+    def __getstate__(self) -> tuple:
         ...
     def __len__(self) -> int:
         ...
