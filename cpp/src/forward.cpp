@@ -91,7 +91,7 @@ void joint_equations(const TailModel& model, TailData& data, const Eigen::Ref<co
   add_damping_forces(model, data, out);
   if (has_cable_friction(model)) {
     cable_rates(model, data, qd, data.friction.rate);
-    forward_cable_friction(model, data, data.friction.rate, false, false);
+    forward_cable_friction(model, data, data.friction.rate, false, false, &T);
     add_friction_cable_forces(model, data, T, out);
   } else {
     add_cable_forces(model, data, T, out);
@@ -112,7 +112,7 @@ void static_forces(const TailModel& model, TailData& data, const Eigen::Ref<cons
     // the commanded rates themselves, not a copy: forward_cable_friction keeps the sliding
     // directions while they stay
     forward_cable_friction(model, data, cable_rate != nullptr ? *cable_rate : data.friction.rate,
-                           dforces_dq != nullptr, false);
+                           dforces_dq != nullptr, false, &T);
     add_friction_cable_forces(model, data, T, out);
   } else {
     add_cable_forces(model, data, T, out);

@@ -83,6 +83,7 @@ TailData::TailData(const TailModel& m)
   f.dsliding.setConstant(-1.0 / m.params.v_eps);
   f.wrap = MatrixX::Zero(kCablesPerSegment * m.n_segments, m.n + 1);
   f.gain = MatrixX::Ones(kCablesPerSegment * m.n_segments, m.n + 1);
+  f.cables.assign(m.n_segments, (1 << kCablesPerSegment) - 1);
 }
 
 void stage_error(const TailData& data, unsigned needed, const char* who) {

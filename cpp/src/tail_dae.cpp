@@ -45,7 +45,7 @@ void TailDae::jacobian(const VectorX& y, const VectorX& yp, double cj, Eigen::Re
   const bool friction = has_cable_friction(model_);
   if (friction) {
     cable_rates(model_, data_, v, data_.friction.rate);
-    forward_cable_friction(model_, data_, data_.friction.rate, true);
+    forward_cable_friction(model_, data_, data_.friction.rate, true, false);  // no joint row needs the motor's gains
   }
   // joint rows: gravity, springs, stop and cables at fixed T ...
   K_.setZero();

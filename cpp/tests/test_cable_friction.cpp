@@ -1,8 +1,10 @@
 // Capstan friction of the cables (docs/model.md section 10): wrap angles recomputed from the hole
 // positions, the capstan law, the joint rows against virtual work, every derivative against
 // central differences, and mu = 0 as the frictionless model bit for bit.
+#include <algorithm>
 #include <cmath>
 #include <utility>
+#include <vector>
 
 #include "fixture.hpp"
 #include "usrt/cable_friction.hpp"
@@ -79,20 +81,112 @@ TEST(CableFriction, WrapAnglesAndCapstanLawFromTheHoles) {
   }
 }
 
+namespace {
+
+// T with cable c (bit c of mask, c = 3k + j) slack: the 64 slack patterns of a tail's six cables
+MatrixX tensions_slack(int mask) {
+  MatrixX T(3, 2);
+  T << 3.0, 1.0, 0.5, 6.0, 2.0, 4.0;
+  for (int c = 0; c < 6; ++c)
+    if (mask >> c & 1) T(c % 3, c / 3) = 0.0;
+  return T;
+}
+
+// cable rates: every cable sliding at full speed (the segments' cables j alike or opposed,
+// so that the passes share a hole's gains between segments or not) or near a standstill, and
+// a still one
+std::vector<MatrixX> rate_patterns() {
+  MatrixX full = MatrixX::Constant(3, 2, -0.05), opposed = full, slow = rates_of(4e-4, -7e-4);
+  opposed.col(1) *= -1.0;
+  slow(1, 1) = 0.0;
+  return {full, opposed, slow};
+}
+
+}  // namespace
+
 TEST(CableFriction, OutputsMotorTensionsFromTheChordsAlone) {
   const TailModel m{with_friction(0.15)};
   TailData d(m), light(m);
   std::mt19937 rng(9);
-  const VectorX q = random_q(rng, m.nq, 0.4), qd = random_q(rng, m.nq, 0.05);
-  MatrixX T(3, 2), rate(3, 2), full(3, 2), fast(3, 2);
-  T << 3.0, 1.0, 0.5, 6.0, 2.0, 4.0;
-  forward_position(m, d, q);
-  cable_rates(m, d, qd, rate);
-  forward_cable_friction(m, d, rate);
-  motor_tensions(m, d, T, full);
-  motor_tensions_at(m, light, q, qd, T, fast);
-  EXPECT_TRUE(near(fast, full, 1e-14));
-  EXPECT_GT((full - T).cwiseAbs().maxCoeff(), 1e-3);
+  // bends up to 1.2 rad a joint: the wrap angles of a cable sum past pi (about 4.9 rad at 0.8)
+  // and past 2 pi (about 7.2 rad)
+  for (const double spread : {0.4, 0.8, 1.2}) {
+    VectorX q = random_q(rng, m.nq, 0.1);
+    for (int i = 1; i <= m.n; ++i) q[m.theta(i)] += spread;
+    const VectorX qd = random_q(rng, m.nq, 0.05);
+    MatrixX rate(3, 2), full(3, 2), fast(3, 2);
+    forward_position(m, d, q);
+    cable_rates(m, d, qd, rate);
+    forward_cable_friction(m, d, rate);
+    double largest_wrap = 0.0;
+    for (int r = 0; r < 6; ++r) largest_wrap = std::max(largest_wrap, d.friction.wrap(r, 0));
+    if (spread > 0.5) EXPECT_GT(largest_wrap, spread > 1.0 ? 2.0 * M_PI : M_PI);
+    for (int mask = 0; mask < 64; ++mask) {
+      const MatrixX T = tensions_slack(mask);
+      motor_tensions(m, d, T, full);
+      motor_tensions_at(m, light, q, qd, T, fast);
+      EXPECT_TRUE(near(fast, full, 1e-14)) << "slack cables " << mask;
+      for (int c = 0; c < 6; ++c)
+        if (mask >> c & 1) EXPECT_EQ(fast(c % 3, c / 3), 0.0);
+      if (mask == 0) EXPECT_GT((full - T).cwiseAbs().maxCoeff(), 1e-3);
+    }
+  }
+}
+
+// The residuals' passes compute the gains of the cables that pull only: their joint rows
+// (statics and the DAE) are those of the whole stage, as the Jacobian's pass computes it.
+TEST(CableFriction, ResidualPassesWithSlackCablesMatchTheWholeStage) {
+  const TailModel m{with_friction(0.15)}, m0{Parameters()};
+  TailData lean(m), whole(m), d0(m0);
+  TailDae dae(m);
+  std::mt19937 rng(21);
+  const int nq = m.nq, n = dae.size();
+  for (int trial = 0; trial < 2; ++trial) {
+    const VectorX q = random_q(rng, nq, 0.35), v = random_q(rng, nq, 0.05), vdot = random_q(rng, nq, 1.0);
+    MatrixX K(nq, nq), Jf(6, nq), J(6, nq), rate(3, 2);
+    for (const MatrixX& commanded : rate_patterns())
+      for (int mask = 0; mask < 64; ++mask) {
+        const MatrixX T = tensions_slack(mask);
+        // statics: the residual's pass against the Jacobian's (every cable, with gradients),
+        // the lean one after a pass elsewhere, so that whatever it did not compute is wrong
+        VectorX rows(nq), rows_whole(nq);
+        const MatrixX elsewhere = -commanded;
+        static_forces(m, lean, -q, tensions_slack(0), rows, nullptr, &elsewhere);
+        static_forces(m, lean, q, T, rows, nullptr, &commanded);
+        static_forces(m, whole, q, T, rows_whole, &K, &commanded);
+        EXPECT_TRUE(near(rows, rows_whole, 1e-14)) << "statics, slack cables " << mask;
+        // the DAE at the cables' rates J v: its rows against the frictionless ones with
+        // -J^T T taken out and -J_f^T T of the whole stage put in
+        VectorX y(n), yp = VectorX::Zero(n), F(n), rows0(nq);
+        y << q, v, Eigen::Map<const VectorX>(T.data(), 6);
+        yp.head(nq) = v;
+        yp.segment(nq, nq) = vdot;
+        VectorX y_elsewhere = -y;
+        y_elsewhere.tail(6) = Eigen::Map<const VectorX>(tensions_slack(0).data(), 6);
+        dae.residual(y_elsewhere, yp, F);
+        dae.residual(y, yp, F);
+        joint_equations(m0, d0, q, v, vdot, T, rows0);
+        cable_jacobian(m0, d0, J);
+        forward_position(m, whole, q);
+        cable_rates(m, whole, v, rate);
+        forward_cable_friction(m, whole, rate);
+        friction_cable_jacobian(m, whole, Jf);
+        const VectorX t = Eigen::Map<const VectorX>(T.data(), 6);
+        EXPECT_TRUE(near(F.segment(nq, nq), rows0 + J.transpose() * t - Jf.transpose() * t, 1e-12))
+            << "dynamics, slack cables " << mask;
+      }
+  }
+  // what the lean pass left out is refused, not read: a cable it had slack, a whole J_f
+  MatrixX T = tensions_slack(0b000101), motor(3, 2);
+  VectorX rows(nq);
+  static_forces(m, lean, VectorX::Zero(nq), T, rows, nullptr, &rate_patterns()[0]);
+  forward_motor_gains(m, lean);
+  motor_tensions(m, lean, T, motor);
+  EXPECT_EQ(motor(0, 0), 0.0);
+  MatrixX Jf(6, nq);
+  EXPECT_THROW(friction_cable_jacobian(m, lean, Jf), std::logic_error);
+  EXPECT_THROW(motor_tensions(m, lean, tensions_slack(0), motor), std::logic_error);
+  EXPECT_THROW(add_friction_cable_forces(m, lean, tensions_slack(0), rows), std::logic_error);
 }
 
 TEST(CableFriction, TheResidualsPassLeavesTheMotorsGainsForLater) {
@@ -201,8 +295,8 @@ TEST(CableFriction, StaticStiffnessAndTensionColumnsMatchFiniteDifferences) {
       return out;
     };
     EXPECT_TRUE(near(K, central_difference(rows, q), 1e-6)) << "trial " << trial;
-    // minus the rows' derivative in T is J_f
-    static_forces(m, d, q, T, f, nullptr, &rate);
+    // minus the rows' derivative in T is J_f (every cable's gains: the Jacobian's pass)
+    static_forces(m, d, q, T, f, &K, &rate);
     MatrixX Jf(6, m.nq);
     friction_cable_jacobian(m, d, Jf);
     VectorX t0 = Eigen::Map<const VectorX>(T.data(), 6);
@@ -223,26 +317,30 @@ TEST(CableFriction, DaeJacobianMatchesFiniteDifferencesThroughTheSlidingDirectio
   VectorX y(n), yp(n);
   y.head(nq) = random_q(rng, nq, 0.3);
   y.segment(nq, nq) = random_q(rng, nq, 0.02);  // cable rates ~ v_eps: the tanh's steep part
-  y.tail(6) << 3.0, 0.0, 2.0, 1.0, 4.0, 0.0;
   yp = random_q(rng, n, 1.0);
   const double cj = 37.0;
   MatrixX jac(n, n);
-  dae.jacobian(y, yp, cj, jac);
-  MatrixX rate(3, 2);
-  cable_rates(m, dae.data(), y.segment(nq, nq), rate);
-  EXPECT_GT(rate.cwiseAbs().maxCoeff(), 0.2 * m.params.v_eps);
-  auto F = [&](const VectorX& x) {
-    VectorX out(n);
-    dae.residual(x, yp, out);
-    return VectorX(out.head(2 * nq));
-  };
-  auto Fp = [&](const VectorX& x) {
-    VectorX out(n);
-    dae.residual(y, x, out);
-    return VectorX(out.head(2 * nq));
-  };
-  const MatrixX expected = central_difference(F, y, 1e-7) + cj * central_difference(Fp, yp, 1e-7);
-  EXPECT_TRUE(near(jac.topRows(2 * nq), expected, 1e-5));
+  // slack cables (the residuals' passes leave their gains out): two in one segment, cable 1
+  // of segment 1 with cable 3 of segment 2, cable 1 of both, none
+  for (const int slack : {0b100010, 0b100001, 0b001001, 0}) {
+    y.tail(6) = Eigen::Map<const VectorX>(tensions_slack(slack).data(), 6);
+    dae.jacobian(y, yp, cj, jac);
+    MatrixX rate(3, 2);
+    cable_rates(m, dae.data(), y.segment(nq, nq), rate);
+    EXPECT_GT(rate.cwiseAbs().maxCoeff(), 0.2 * m.params.v_eps);
+    auto F = [&](const VectorX& x) {
+      VectorX out(n);
+      dae.residual(x, yp, out);
+      return VectorX(out.head(2 * nq));
+    };
+    auto Fp = [&](const VectorX& x) {
+      VectorX out(n);
+      dae.residual(y, x, out);
+      return VectorX(out.head(2 * nq));
+    };
+    const MatrixX expected = central_difference(F, y, 1e-7) + cj * central_difference(Fp, yp, 1e-7);
+    EXPECT_TRUE(near(jac.topRows(2 * nq), expected, 1e-5)) << "slack cables " << slack;
+  }
 }
 
 TEST(CableFriction, StillCablesTakeTheFrictionlessDistribution) {

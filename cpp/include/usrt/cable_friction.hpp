@@ -32,11 +32,16 @@ void cable_rates(const TailModel& model, const TailData& data, const Eigen::Ref<
 // gradients, the wrap angles' gradients (what the derivatives below need); needs
 // forward_position. Without the motor, the wrap angles at disk 0 and the gains' column 0 (what
 // only the motor's tension needs, no joint row) are left for forward_motor_gains: the
-// residuals' passes skip them.
+// residuals' passes skip them. With tie-off tensions (3 x n_segments) and without gradients,
+// only the cables that pull (T != 0) get their gains, and only the holes they run through
+// their wrap angles (data.friction.cables says which); the functions below then take those
+// tensions, or others zero where these are.
 void forward_cable_friction(const TailModel& model, TailData& data, const Eigen::Ref<const MatrixX>& rate,
-                            bool with_gradients = false, bool with_motor = true);
+                            bool with_gradients = false, bool with_motor = true,
+                            const Eigen::Ref<const MatrixX>* tensions = nullptr);
 
-// The motor's gains (disk 0's wrap angles, column 0) after a [friction] without them.
+// The motor's gains (disk 0's wrap angles, column 0) after a [friction] without them, for the
+// cables that have gains.
 void forward_motor_gains(const TailModel& model, TailData& data);
 
 // Joint rows of the chord tensions of tie-off tensions T (3 x n_segments) added to out;
@@ -55,15 +60,17 @@ void add_friction_cable_stiffness(const TailModel& model, const TailData& data, 
 void add_friction_rate_derivatives(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
                                    Eigen::Ref<MatrixX> dq, Eigen::Ref<MatrixX> dv);
 
-// J_f (3 n_segments x nq): minus the rows' derivative in T, transposed; needs [friction].
+// J_f (3 n_segments x nq): minus the rows' derivative in T, transposed; needs [friction] with
+// every cable's gains.
 void friction_cable_jacobian(const TailModel& model, const TailData& data, Eigen::Ref<MatrixX> Jf);
 
 // T_mot (3 x n_segments), the motors' tensions; needs [friction] with the motor's gains.
 void motor_tensions(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
                     Eigen::Ref<MatrixX> out);
 
-// T_mot at (q, qd) straight from the joints' trig values and the chords, for outputs (the
-// rest of forward_position is not run: data holds [angles] and [friction] after it).
+// T_mot at (q, qd) straight from the joints' trig values and the chords, for outputs: each
+// motor's gain exp(s mu Psi_0) in one exponential, for the cables that pull (the rest of
+// forward_position is not run, nor [friction]: data holds [angles] after it).
 void motor_tensions_at(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
                        const Eigen::Ref<const VectorX>& qd, const Eigen::Ref<const MatrixX>& T, Eigen::Ref<MatrixX> out);
 

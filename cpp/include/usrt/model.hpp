@@ -91,6 +91,7 @@ struct CableFrictionState {
   MatrixX dsliding;  // 3 x n_segments, s/m, d s / d rate
   MatrixX wrap;      // (3 n_segments) x (n+1), rad, column i: sum of the wrap angles from disk i to the tie-off
   MatrixX gain;      // (3 n_segments) x (n+1), column i >= 1: subsegment i's chord, column 0: the motor
+  std::vector<int> cables;  // per segment, bit j: cable j's wrap and gain rows hold (slack ones' may not)
   bool gradients = false;  // dpsi_below and dpsi_above hold for psi
   bool motor = true;       // psi at disk 0, wrap and gain column 0 hold (the motor's; disk 0's gradients with them)
 };
