@@ -178,14 +178,6 @@ class SimulatedDrive:
         """The median of the last SYNC intervals, module time; None before any."""
         return self._sync_window.median()
 
-    def _take_sync(self, now):
-        """A SYNC at ``now``: on time or not against 0x60C2 (:class:`usrt._core.SyncWindow`)."""
-        last = self._last_sync
-        self._last_sync = now
-        if last is not None:
-            sm = self.sm
-            sm.synchronised = self._sync_window.take(now - last, self.period, sm.synchronised)
-
     def _may_enter(self, state):
         """CSP enables only synchronised: until a window of SYNCs is in, the transition
         waits; with most of them off 0x60C2's period, it is refused and said once by EMCY
@@ -313,25 +305,31 @@ class SimulatedDrive:
         """A SYNC, at module time ``at`` (default: now): timed in PRE-OPERATIONAL and
         OPERATIONAL (CiA 301: SYNC works in both), answered and applied (the PDOs) only in
         OPERATIONAL."""
-        f = self.faults
-        if f.sync_deaf_at is not None and self.now >= f.sync_deaf_at:
+        f, now = self.faults, self.now
+        if f.sync_deaf_at is not None and now >= f.sync_deaf_at:
             return
         state = self.node.nmt.state
-        if state != "OPERATIONAL" and state != "PRE-OPERATIONAL" or self.drop_fraction > 0 and self.dropped():
+        drops = self.drop_fraction > 0
+        if state != "OPERATIONAL" and state != "PRE-OPERATIONAL" or drops and self.dropped():
             return
-        self._take_sync(self.now if at is None else at)
-        if self.sm.synchronised:
+        sm = self.sm
+        # on time or not against 0x60C2 (usrt._core.SyncWindow)
+        last = self._last_sync
+        self._last_sync = at = now if at is None else at
+        if last is not None:
+            sm.synchronised = self._sync_window.take(at - last, self.period, sm.synchronised)
+        if sm.synchronised:
             self.refused_csp = False
         if state != "OPERATIONAL":
             return
         k = self.syncs
         self.syncs = k + 1
         rx_on, tx_on = self._layout or self.layout()
-        if tx_on and (f.silent_at is None and self.drop_fraction <= 0 or self.may_send(self.tpdo_cob)):
+        if tx_on and (f.silent_at is None and not drops or self.may_send(self.tpdo_cob)):
             msg = self._tpdo_msg
             msg.data = self._tx_frame()
             self._bus.send(msg)
-        latched, sm, loop = self.latched, self.sm, self._loop
+        latched, loop = self.latched, self._loop
         if rx_on and latched is not None:
             if latched is self._applied_rpdo:  # no RPDO came in this window
                 self.reused_at.append(k)
@@ -339,7 +337,8 @@ class SimulatedDrive:
             values = self._rx.unpack(latched)
             cw_at, target_at, torque_at = self._rx_at
             before = sm.state
-            if cw_at is not None:
+            # a controlword repeated on a settled state changes nothing (Cia402StateMachine.command's first test)
+            if cw_at is not None and (values[cw_at] != sm._previous or before != sm._settled):
                 sm.command(values[cw_at])
             target = values[target_at] * self.rad_per_count if target_at is not None else loop.ref_to
             tau_offset = values[torque_at] * 1e-3 * self.rated_torque if torque_at is not None else 0.0
@@ -437,9 +436,10 @@ class SimulatedDrive:
             self._motor = loop.inertia, loop.viscous_friction = motor
         flags = loop.run(steps, state == "QUICK STOP ACTIVE", now, load.torque if type(load) is ConstantLoad else load)
         self.now = now + steps * h
+        sm = self.sm
         # bit 10 in QUICK STOP ACTIVE: the ramp is over and the shaft moves less than a count a cycle
-        self.sm.target_reached = flags & AT_REST != 0
+        sm.target_reached = flags & AT_REST != 0
         # bit 13: out of the window for longer than 0x6066 (the fault reaction follows at once)
-        lost = self.sm.following_error = flags & FOLLOWING_ERROR != 0
+        lost = sm.following_error = flags & FOLLOWING_ERROR != 0
         if lost:
             self.fault(EMCY_FOLLOWING_ERROR)  # the rest of the period passes braked
