@@ -35,14 +35,16 @@ from firmware_sim.loads import ConstantLoad, TorqueProfile
 from usrt.control.cia402 import (AXIS_OFFSET, CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED,
                                  STATUSWORD, SYNC_LOSS_TIMEOUT, TARGET_POSITION, TORQUE_ACTUAL,
                                  TORQUE_OFFSET, VELOCITY_FEED_FORWARD, VELOCITY_OFFSET, interpolation_period)
+from usrt.control.heartbeat import ABORT_CONNECTION, HEARTBEAT_CONSUMER
 from usrt.control.motor_model import MotorModel
 from usrt.control.pdo_layout import pdo_struct
 
 EMCY_FOLLOWING_ERROR = 0x8611
 EMCY_PARAMETER = 0x6320   # the interpolation period is not the SYNC period: CSP refused
 EMCY_SYNC_LOST = 0x8700   # CiA 402's "sync controller": no SYNC for longer than 0x2100
-# generic + current / generic + manufacturer / generic / generic + communication
-ERROR_REGISTER = {0x2310: 0x03, 0x8611: 0x21, 0x6320: 0x01, 0x8700: 0x11}
+EMCY_HEARTBEAT = 0x8130   # CiA 301: the heartbeat its consumer 0x1016 watches has stopped
+# generic + current / generic + manufacturer / generic / generic + communication (twice)
+ERROR_REGISTER = {0x2310: 0x03, 0x8611: 0x21, 0x6320: 0x01, 0x8700: 0x11, 0x8130: 0x11}
 SYNC_WINDOW = 8           # the SYNC intervals the period is judged over
 SYNC_TOLERANCE = 0.10     # of 0x60C2: an interval within it is on time; most of the window on time: synchronised
 
@@ -94,6 +96,9 @@ class SimulatedDrive:
         self._ref_rate = 0.0
         self._segment_t = 0.0
         self._fe_time = 0.0
+        self._consumer = None     # (node id, s) the heartbeat consumer watches (0x1016 sub 1)
+        self._host_heard = None   # module time of the last heartbeat it watches; None: not running
+        self.host_losses = []     # (last heartbeat, reaction), module time, of each heartbeat event
         self.node.add_read_callback(self._on_read)
         self.node.add_write_callback(self._on_write)
         self._load_settings()
@@ -124,6 +129,7 @@ class SimulatedDrive:
         self.sync_loss_timeout = self._setting(SYNC_LOSS_TIMEOUT) * 1e-3  # s, 0: off
         self.velocity_feed_forward = self._setting(VELOCITY_FEED_FORWARD) * 1e-3
         self._tau_max = min(self.motor.peak_torque, self.max_torque)
+        self._load_host_loss()
 
     def _on_write(self, index, subindex, od, data):
         local = self._own(index)
@@ -133,7 +139,7 @@ class SimulatedDrive:
             before = self.sm.state
             self.sm.command(int.from_bytes(data, "little"))
             self._apply(before, self._ref_to)
-        elif local is not None or index in (SYNC_LOSS_TIMEOUT, VELOCITY_FEED_FORWARD):
+        elif local is not None or index in (SYNC_LOSS_TIMEOUT, VELOCITY_FEED_FORWARD, HEARTBEAT_CONSUMER[0]):
             self.node.data_store.setdefault(index, {})[subindex] = bytes(data)
             self._load_settings()
 
@@ -221,6 +227,7 @@ class SimulatedDrive:
         self._on_time.clear()
         self._on_time_count = 0
         self.sm.synchronised = False
+        self._load_host_loss()  # 0x1016 back to the EDS's: no consumer
         if self.sm.state == "NOT READY TO SWITCH ON":
             self.sm.boot()
 
@@ -396,6 +403,12 @@ class SimulatedDrive:
             self._run(steps_before)
             self.fault(f.emcy_code)
             steps -= steps_before
+        lost = self._host_lost_at()
+        if lost is not None and self.now + steps * h >= lost:
+            steps_before = max(0, int(round((lost - self.now) / h)))
+            self._run(steps_before)
+            self.heartbeat_lost()
+            steps -= steps_before
         # the alarm's conditions looked at only once its time is reached
         last = self._last_sync
         lost = self._sync_lost_at() if self.sync_loss_timeout > 0 and last is not None and \
@@ -407,6 +420,57 @@ class SimulatedDrive:
             self.sm.synchronised = False
             steps -= steps_before
         self._run(steps)
+        if self.sm.state == "QUICK STOP ACTIVE" and self.sm.target_reached and 1 <= self.quick_stop_option <= 4:
+            self.sm.state = "SWITCH ON DISABLED"  # transition 12 once the ramp is over (0x605A 1..4)
+            self._apply("QUICK STOP ACTIVE", self._ref_to)
+
+    # ----- the master's heartbeat ------------------------------------------------------------
+
+    def _load_host_loss(self):
+        """The heartbeat consumer 0x1016 sub 1 (CiA 301: producer node id, time in ms) and
+        the reactions (0x6007, 0x605A); a new consumer entry waits for a first heartbeat."""
+        od = self.node.object_dictionary  # a drive made without the objects has no consumer, no reaction
+        entry = self._setting(*HEARTBEAT_CONSUMER) if HEARTBEAT_CONSUMER[0] in od else 0
+        watched, timeout = (entry >> 16) & 0xFF, (entry & 0xFFFF) * 1e-3
+        if (watched, timeout) != self._consumer:
+            self._consumer = watched, timeout
+            self._host_heard = None
+        self.abort_connection = self._setting(ABORT_CONNECTION) if ABORT_CONNECTION + self.base in od else 0
+        self.quick_stop_option = self._setting(0x605A)
+
+    def on_heartbeat(self, node_id, at=None):
+        """A heartbeat from ``node_id`` at module time ``at`` (default: now): the one the
+        consumer watches starts it or feeds it, in every NMT state it has (CiA 301)."""
+        watched, timeout = self._consumer
+        if node_id == watched and timeout > 0 and self.node.nmt.state != "INITIALISING":
+            self._host_heard = self.now if at is None else at
+
+    def _host_lost_at(self):
+        """Module time at which the consumer's time runs out, None while it is not running
+        (not started, or the node resetting)."""
+        heard = self._host_heard
+        return None if heard is None or self.node.nmt.state == "INITIALISING" else heard + self._consumer[1]
+
+    def heartbeat_lost(self):
+        """CiA 301's heartbeat event: the node to PRE-OPERATIONAL from OPERATIONAL (0x1029's
+        default: no PDO acts any more, the last RPDO's Enable Operation least of all) and
+        EMCY 0x8130, from the node's first axis; a powered axis takes its abort connection
+        option 0x6007 (CiA 402): 2 Disable Voltage, 3 Quick Stop (0x605A says where it
+        ends), 0 nothing, 1 or a manufacturer's code (negative) a fault. The consumer waits
+        for the next heartbeat."""
+        self.host_losses.append((self._host_heard, self.now))
+        self._host_heard = None
+        if self.node.nmt.state == "OPERATIONAL":
+            self.node.nmt.send_command(0x80)
+        state, code = self.sm.state, self.abort_connection
+        if state in POWERED and code not in (0, 2, 3):
+            self.fault(EMCY_HEARTBEAT)
+            return
+        if state in POWERED and code:
+            self.sm.state = "SWITCH ON DISABLED" if code == 2 else "QUICK STOP ACTIVE"
+            self._apply(state, self._ref_to)
+        if self.axis == 1:
+            self.node.emcy.send(EMCY_HEARTBEAT, ERROR_REGISTER[EMCY_HEARTBEAT])
 
     def _sync_lost_at(self):
         """Module time of the SYNC loss alarm, if one is armed: powered, in NMT

@@ -25,6 +25,7 @@ from usrt.control.cia402 import object_dictionary
 
 SYNC_COB = 0x80
 SDO_REQUEST = 0x600
+HEARTBEAT = 0x700
 
 
 class SimulatedModule:
@@ -71,9 +72,9 @@ class SimulatedModule:
 
     def _reset_node(self, node):
         first = self._first[node]
+        first.reset_communication()  # the node's objects first: its other axes read them again
         for axis in range(2, self.axes[node] + 1):
             self.drive(node, axis).reset_axis()
-        first.reset_communication()
 
     def _may_send(self, can_id):
         drive = self._first.get(can_id & 0x7F)
@@ -107,6 +108,8 @@ class SimulatedModule:
                 self._reset_node(node)
 
     def handle(self, msg):
+        if msg.is_error_frame or msg.is_remote_frame or msg.is_extended_id:
+            return  # none is a frame of the protocol (an error frame's identifier is its class: 0x080 a bus error)
         cid = msg.arbitration_id
         rpdo = self._rpdo.get(cid)
         if rpdo is not None:  # the most frequent frame first, with one look-up: the drive's handler
@@ -115,9 +118,13 @@ class SimulatedModule:
             at = self.now if self._bus_epoch is None else msg.timestamp - self._bus_epoch
             for d in self._drive_list:
                 d.on_sync(at)
+        elif HEARTBEAT < cid <= HEARTBEAT + 0x7F:  # another node's heartbeat: the consumers' (0x1016)
+            at = self.now if self._bus_epoch is None else msg.timestamp - self._bus_epoch
+            for d in self._drive_list:
+                d.on_heartbeat(cid - HEARTBEAT, at)
         elif SDO_REQUEST < cid <= SDO_REQUEST + 0x7F and self._no_sdo(cid - SDO_REQUEST):
             pass
-        elif not (msg.is_error_frame or msg.is_remote_frame):
+        else:
             self.network.notify(cid, msg.data, msg.timestamp)
             if cid == 0:
                 self._after_nmt()

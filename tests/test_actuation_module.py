@@ -195,6 +195,32 @@ def test_can_table_and_node_ids(tmp_path):
             ActuationModule.from_toml(str(f))
 
 
+def test_the_host_heartbeat_settings_are_read_and_refused_by_name(tmp_path):
+    f = tmp_path / "module.toml"
+    f.write_text("[can]\nrate_hz = 300.0\nhost_node_id = 100\nhost_heartbeat_timeout_cycles = 3\n"
+                 "host_loss_reaction = 'quick-stop'\n")
+    s = ActuationModule.from_toml(str(f)).can
+    assert (s.host_node_id, s.host_heartbeat_timeout_cycles, s.host_loss_reaction) == (100, 3, "quick-stop")
+    assert s.host_heartbeat_timeout_ms() == 10  # 3 cycles of 3.33 ms: 10 ms, not 11 from the rounding
+    assert ActuationModule().validate().can.host_heartbeat_timeout_ms() == 40
+    node_id = r"\[can\] host_node_id must be a CANopen node id 1..127"
+    cycles = r"\[can\] host_heartbeat_timeout_cycles must be an integer >= 2"
+    for text, words in [("[can]\nhost_node_id = 0\n", node_id), ("[can]\nhost_node_id = 128\n", node_id),
+                        ("[can]\nhost_node_id = 1.5\n", node_id), ("[can]\nhost_node_id = '7'\n", node_id),
+                        ("[can]\nhost_node_id = 4\n",
+                         r"\[can\] host_node_id 4 is the node id of the drive of motor 'm4'"),
+                        ("[can]\nhost_heartbeat_timeout_cycles = 1\n", cycles),
+                        ("[can]\nhost_heartbeat_timeout_cycles = 2.5\n", cycles),
+                        ("[can]\nhost_heartbeat_timeout_cycles = true\n", cycles),
+                        ("[can]\nhost_heartbeat_timeout_cycles = 16384\n", cycles + ".*16-bit consumer time"),
+                        ("[can]\nhost_loss_reaction = 'brake'\n",
+                         r"\[can\] host_loss_reaction must be one of disable-voltage, quick-stop, got 'brake'"),
+                        ("[can]\nhost_heartbeat = 3\n", "unknown key 'host_heartbeat' in \\[can\\]")]:
+        f.write_text(text)
+        with pytest.raises(InputError, match=f"module.toml: {words}"):
+            ActuationModule.from_toml(str(f))
+
+
 def test_control_table(tmp_path):
     f = tmp_path / "module.toml"
     f.write_text("[control]\nfeedback_gain = 0.02\nestimator = 'kalman'\ncable_stiffness = 2e4\n")

@@ -44,7 +44,8 @@ def test_streams_the_sweep_to_the_simulated_module(tmp_path):
     assert "CAN: " in p.stdout and "lockstep" in p.stdout
     summary = json.loads((tmp_path / "summary.json").read_text())["can"]
     assert summary["interface"] == "virtual" and "fault" not in summary
-    assert summary["bus_load_percent"] == pytest.approx(56.515)  # 12 x 135 + 6 x 95 + 55 + 6 x 65 / 25 bits a cycle
+    # 12 x 135 + 6 x 95 + 55 + 65 (the master's heartbeat) + 6 x 65 / 25 (the drives') bits a cycle
+    assert summary["bus_load_percent"] == pytest.approx(58.14)
     assert summary["max_following_error_counts"] < 150
     rows = csv_rows(tmp_path / "can_log.csv")
     assert len(rows) == 6 * summary["cycles"]
@@ -69,7 +70,7 @@ def test_a_fault_stops_the_run_and_keeps_the_log(tmp_path):
 def test_a_bus_load_above_the_limit_is_refused_and_nothing_written(tmp_path):
     p = run("--can", "--sim", "--rate", "500", "--out", str(tmp_path / "out"))
     assert p.returncode == 2
-    assert "bus load too high" in p.stderr and "at most 310 Hz" in p.stderr
+    assert "bus load too high" in p.stderr and "at most 301 Hz" in p.stderr
     assert not (tmp_path / "out").exists()
 
 
@@ -271,7 +272,7 @@ def in_process(*args):
 @pytest.mark.parametrize("how", [["-b", "125000"], ["--bus-kwargs", "bitrate=125000"], "module", "environment"])
 def test_the_bitrate_set_anywhere_is_the_one_checked(how, tmp_path, monkeypatch, capsys):
     """-b, --bus-kwargs, the module file and python-can's environment: one bitrate, the one
-    the bus opens at, the bus-load check sizes (8 times 56.5 % at 125 kbit/s) and the summary names."""
+    the bus opens at, the bus-load check sizes (8 times 58.1 % at 125 kbit/s) and the summary names."""
     args = ["--can", "--sim", "--out", str(tmp_path / "out")]
     if how == "module":
         (tmp_path / "m.toml").write_text("[can]\nbitrate = 125000\n")
@@ -282,7 +283,7 @@ def test_the_bitrate_set_anywhere_is_the_one_checked(how, tmp_path, monkeypatch,
         args += how
     assert in_process(*args) == 2
     err = capsys.readouterr().err
-    assert "bus load too high" in err and "on 125 kbit/s" in err and "452.1 %" in err
+    assert "bus load too high" in err and "on 125 kbit/s" in err and "465.1 %" in err
     assert not (tmp_path / "out").exists()
 
 
@@ -299,9 +300,9 @@ def test_the_summary_reports_the_bitrate_the_bus_opened_at(tmp_path, monkeypatch
     monkeypatch.setattr(can, "Bus", spy)
     assert in_process("--can", "--sim", "--rate", "100", "-b", "500000", "--out", str(tmp_path), "--quiet") == 0
     c = json.loads((tmp_path / "summary.json").read_text())["can"]
-    # per cycle: 12 PDOs of 135 bits, 6 velocity RPDOs of 95 and a 55-bit SYNC; 6 heartbeats of 65 bits
-    # every 100 ms (a tenth a cycle)
-    expected = 100 * (12 * 135 + 6 * 95 + 55 + 6 * 65 / 10) / 500_000
+    # per cycle: 12 PDOs of 135 bits, 6 velocity RPDOs of 95, a 55-bit SYNC and the master's 65-bit
+    # heartbeat; 6 heartbeats of 65 bits every 100 ms (a tenth a cycle)
+    expected = 100 * (12 * 135 + 6 * 95 + 55 + 65 + 6 * 65 / 10) / 500_000
     assert c["bitrate"] == 500_000 and c["bus_load_percent"] == pytest.approx(100 * expected)
     assert opened and set(opened) == {500_000}  # the master's bus and the simulated module's
 

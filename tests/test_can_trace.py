@@ -36,9 +36,12 @@ def test_a_lockstep_trace_replays_to_the_same_log(tmp_path, name, capsys):
     summary = json.loads((run / "summary.json").read_text())["can"]
     frames = list(can.LogReader(str(run / name)))
     assert summary["trace"] == {"file": name, "frames": len(frames)}
-    # every frame both ways: per cycle six RPDOs and a SYNC out, six TPDOs in
+    # every frame both ways: per cycle six RPDOs, a SYNC and the master's heartbeat out (the heartbeat
+    # again before each SDO transfer of the end of the run), six TPDOs in -- the last SYNC's read with
+    # the answers of those transfers
     ids = [m.arbitration_id for m in frames]
-    assert ids.count(0x80) == summary["cycles"] and ids.count(0x201) == ids.count(0x181) + 1 >= summary["cycles"]
+    assert ids.count(0x80) == summary["cycles"] and ids.count(0x201) == ids.count(0x181) >= summary["cycles"]
+    assert ids.count(0x77F) > summary["cycles"]
     code, out = replay(tmp_path, run / name)
     assert code == 0, capsys.readouterr().err
     # the same log byte for byte, but for the run line: the replay is a run of its own

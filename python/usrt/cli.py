@@ -493,13 +493,28 @@ def notes(solution):
                      f"shape; task_error in solution.csv has it per sample")
     for what, why in s.get("can", {}).get("faults_not_reached", {}).items():
         lines.append(f"{PROG}: warning: --sim-fault: {what} never happened: {why}")
-    unwatched = [node for node, on in s.get("can", {}).get("sync_loss_monitored", {}).items() if not on]
-    if unwatched:
-        many = len(unwatched) > 1
-        lines.append(f"{PROG}: warning: drive{'s' if many else ''} {', '.join(unwatched)} took no SYNC loss timeout "
-                     f"(0x2100, the project drive's): should this process die (SIGKILL, power loss), "
-                     f"{'they stay' if many else 'it stays'} enabled, holding the last target, until powered down; "
-                     f"give {'them' if many else 'it'} a SYNC or heartbeat watchdog of {'their' if many else 'its'} own")
+    lines += host_loss_warnings(s.get("can", {}))
+    return lines
+
+
+def host_loss_warnings(can_section):
+    """The drives a master that hangs or dies would leave enabled: those that took no
+    heartbeat consumer and abort connection option (0x1016, 0x6007); of them, those with
+    the SYNC loss timeout (0x2100) stop when the process dies, not when it hangs (the
+    kernel's broadcast manager goes on sending its SYNC)."""
+    sync_watch = can_section.get("sync_loss_monitored", {})
+    lines = []
+    for with_sync, when in ((False, "hang or die (SIGKILL, power loss)"),
+                            (True, "hang (on SocketCAN the kernel goes on sending its SYNC: the SYNC loss timeout "
+                                   "0x2100 acts only when it dies)")):
+        nodes = [node for node, on in can_section.get("host_loss_monitored", {}).items()
+                 if not on and sync_watch.get(node, False) == with_sync]
+        if nodes:
+            many = len(nodes) > 1
+            lines.append(f"{PROG}: warning: drive{'s' if many else ''} {', '.join(nodes)} took no heartbeat consumer "
+                         f"and abort connection option (0x1016, 0x6007): should this process {when}, "
+                         f"{'they stay' if many else 'it stays'} enabled, holding the last target, until powered "
+                         f"down; give {'them' if many else 'it'} a watchdog of {'their' if many else 'its'} own")
     return lines
 
 

@@ -49,6 +49,7 @@ def main(argv=None):
         import can
 
         from usrt.control.controller import Controller
+        from usrt.control.heartbeat import heartbeat_cob
         from usrt.control.replay import ReplayBus, is_lockstep
         from usrt.run_trajectory import run
         from usrt.solution_stream import cycle_setpoints
@@ -65,7 +66,8 @@ def main(argv=None):
                        module=args.module, rtol=args.rtol, atol=args.atol)
         setpoints = cycle_setpoints(solution, args.rate)
         module = solution.module
-        bus = ReplayBus(frames, sync_read=not is_lockstep(frames, 1.0 / module.can.rate_hz))
+        bus = ReplayBus(frames, sync_read=not is_lockstep(frames, 1.0 / module.can.rate_hz),
+                        heartbeat=heartbeat_cob(module.can.host_node_id))
         controller = Controller(module, bus, setpoints, bitrate=args.bitrate)
         os.makedirs(out, exist_ok=True)
     except InputError as e:

@@ -158,6 +158,7 @@ class SolutionStream:
         section["error_frames"] = c.error_frames
         section["boot_s"] = {str(node): t for node, t in sorted(c.boot_s.items())}
         section["sync_loss_monitored"] = {str(node): on for node, on in sorted(c.sync_loss_monitored.items())}
+        section["host_loss_monitored"] = {str(node): on for node, on in sorted(c.host_loss_monitored.items())}
         section["emcy"] = [{"cycle": cycle, "node": d.motor.node_id, "motor": d.motor.name, "code": f"0x{code:04X}",
                             "description": emcy_description(code), "error_register": f"0x{register:02X}",
                             "data": data.hex()} for cycle, d, code, register, data in c.emcy_log]

@@ -82,6 +82,18 @@ def enabled_by_an_earlier_master(run):
     assert set(run.sim.states().values()) == {"OPERATION ENABLED"}
 
 
+def at_stream_cycle(k, then):
+    """on_cycle: ``then(controller)`` once, at the ``k``-th cycle of the stream."""
+    done = []
+
+    def on_cycle(c):
+        if not done and c.phase is Phase.STREAM and c.cycle - c.phase_start >= k:
+            done.append(c.cycle)
+            then(c)
+    on_cycle.at = done
+    return on_cycle
+
+
 def log_is_complete(controller):
     """One entry per cycle, in order, up to the last cycle stepped."""
     cycles = [c[0] for c in controller.log.cycles]

@@ -49,6 +49,8 @@ def test_three_dual_axis_drives_track_the_sweep_as_six_single_axis_ones(make_run
 def test_the_bus_load_counts_a_heartbeat_a_node(make_run):
     run = make_run(module=dual_axis_module())
     load = run.controller.load
-    per_cycle = 6 * 2 * frame_bits(8) + 6 * frame_bits(4) + frame_bits(0) + 3 * frame_bits(1) * (1000 / 100) / 250
+    # PDOs, SYNC, the master's heartbeat (every cycle), the drives' (every 100 ms)
+    per_cycle = 6 * 2 * frame_bits(8) + 6 * frame_bits(4) + frame_bits(0) + frame_bits(1) + \
+        3 * frame_bits(1) * (1000 / 100) / 250
     assert (load.drives, load.nodes) == (6, 3) and load.bits_per_cycle == per_cycle
     assert "6 axes on 3 drives" in str(load)

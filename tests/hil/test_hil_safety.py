@@ -19,7 +19,8 @@ from usrt.control.streaming import StreamRun
 from usrt.errors import DriveFault, InputError, Interrupted
 
 from helpers import RT_PRIORITY
-from hil_rig import assert_left_de_energised, enabled_by_an_earlier_master, patient_module, smooth_move
+from hil_rig import (assert_left_de_energised, at_stream_cycle, enabled_by_an_earlier_master, patient_module,
+                     smooth_move)
 
 
 @pytest.fixture
@@ -41,18 +42,6 @@ def held_outside():
     yield hold
     for signum, handler in previous.items():
         signal.signal(signum, handler)
-
-
-def at_stream_cycle(k, then):
-    """on_cycle: ``then(controller)`` once, at the ``k``-th cycle of the stream."""
-    done = []
-
-    def on_cycle(c):
-        if not done and c.phase is Phase.STREAM and c.cycle - c.phase_start >= k:
-            done.append(c.cycle)
-            then(c)
-    on_cycle.at = done
-    return on_cycle
 
 
 def quick_stopped_from(c, cycle):
@@ -275,22 +264,33 @@ def test_a_trace_on_a_full_disk_never_fails_a_frame(make_run, tmp_path, monkeypa
     assert not os.path.lexists(partial_path(path)) and not path.exists()
 
 
-def test_usrt_run_names_the_drives_a_dead_master_would_leave_enabled(tmp_path, monkeypatch, capsys):
-    """Drives without the SYNC loss timeout (0x2100: the write aborts, no such object) have
-    nothing configured that stops them should the master die: usrt-run says so, naming
-    them, on a run that otherwise succeeded."""
+def test_usrt_run_names_the_drives_a_hung_or_dead_master_would_leave_enabled(tmp_path, monkeypatch, capsys):
+    """Drives without the heartbeat consumer (0x1016: the write aborts, no such object)
+    have nothing configured that stops them should the master hang or die -- but for the
+    SYNC loss timeout (0x2100), which a dead master's stopped SYNC sets off and a hung
+    one's, sent on by the kernel, does not: usrt-run says so, naming them, on a run that
+    otherwise succeeded."""
     from usrt.cli import main
     from usrt.control.cia402 import SYNC_LOSS_TIMEOUT
+    from usrt.control.heartbeat import HEARTBEAT_CONSUMER
 
-    optional = Controller._optional_sdo
+    optional, setting = Controller._optional_sdo, Controller._optional_setting
     monkeypatch.setattr(Controller, "_optional_sdo", lambda self, node, index, value, m:
-                        False if index == SYNC_LOSS_TIMEOUT and m.node_id in (2, 5) else
+                        False if index == SYNC_LOSS_TIMEOUT and m.node_id == 5 else
                         optional(self, node, index, value, m))
+    monkeypatch.setattr(Controller, "_optional_setting", lambda self, d, what, index, sub, value:
+                        False if index == HEARTBEAT_CONSUMER[0] and d.motor.node_id in (2, 5) else
+                        setting(self, d, what, index, sub, value))
     assert main(["--trajectory", os.path.join(os.path.dirname(__file__), "..", "..", "examples", "sweep.csv"),
                  "--can", "--sim", "--out", str(tmp_path / "o"), "--quiet"]) == 0
     err = capsys.readouterr().err
-    assert "usrt-run: warning: drives 2, 5 took no SYNC loss timeout (0x2100, the project drive's): should this " \
-           "process die (SIGKILL, power loss), they stay enabled, holding the last target, until powered down" in err
+    assert "usrt-run: warning: drive 5 took no heartbeat consumer and abort connection option (0x1016, 0x6007): " \
+           "should this process hang or die (SIGKILL, power loss), it stays enabled, holding the last target, until " \
+           "powered down" in err
+    assert "usrt-run: warning: drive 2 took no heartbeat consumer and abort connection option (0x1016, 0x6007): " \
+           "should this process hang (on SocketCAN the kernel goes on sending its SYNC: the SYNC loss timeout 0x2100 " \
+           "acts only when it dies), it stays enabled" in err
+    assert err.count("warning: drive") == 2
 
 
 class OutageBus:

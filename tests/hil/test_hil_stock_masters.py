@@ -228,6 +228,7 @@ def test_the_controller_streams_to_a_cia402_drive_it_did_not_write():
     c = run.controller
     assert report.fault is None and c.phase is Phase.DONE, report.fault
     assert c.sync_loss_monitored == {n: False for n in range(1, 7)}  # no 0x2100: the controller did without
+    assert c.host_loss_monitored == {n: False for n in range(1, 7)}  # no 0x1016, 0x6007: nor with these
     assert {tuple(r.mapping(0x1600)) for r in responders} == {((0x6040, 0, 2), (0x607A, 0, 4), (0x60B2, 0, 2))}
     rows = [cycle for cycle in c.log.cycles if cycle[2] == "stream"]
     assert len(rows) == len(sp.t)

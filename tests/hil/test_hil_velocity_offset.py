@@ -143,8 +143,9 @@ def test_the_bus_load_counts_the_velocity_frames_on_the_bus(make_run):
     stream = [row[0] for row in c.log.cycles if row[2] == "stream"]
     middle = stream[len(stream) // 2]
     window = frames[syncs[middle - 1] + 1:syncs[middle] + 1]
-    cyclic = [len(data) for cob, data in window if cob >> 7 in (0x3, 0x4, 0x6) or cob == 0x80]
-    assert sorted(cyclic) == sorted([8] * 6 + [8] * 6 + [4] * 6 + [0]), cyclic
+    # RPDOs, TPDOs, the SYNC and the master's heartbeat (0x700 + its node id, 127)
+    cyclic = [len(data) for cob, data in window if cob >> 7 in (0x3, 0x4, 0x6) or cob in (0x80, 0x77F)]
+    assert sorted(cyclic) == sorted([8] * 6 + [8] * 6 + [4] * 6 + [0] + [1]), cyclic
     # worst-case bits of a classical frame, 11-bit id: 44 + 8n, 3 of interframe space, and a
     # stuff bit per 4 of the 34 + 8n stuffable ones after the first
     worst = lambda n: 44 + 8 * n + 3 + (34 + 8 * n - 1) // 4
@@ -156,13 +157,14 @@ def test_the_bus_load_counts_the_velocity_frames_on_the_bus(make_run):
 def test_a_bitrate_that_cannot_carry_the_velocity_frames_is_refused():
     module = ActuationModule().validate()
     sp = solved_sweep(module)
-    # 800 kbit/s at 250 Hz: 6 x 2 frames of 8 bytes and a SYNC fit under 70 %; with 6 of 4 bytes more they do not
+    # 800 kbit/s at 250 Hz: 6 x 2 frames of 8 bytes, a SYNC and the master's heartbeat fit under 70 %; with 6 of
+    # 4 bytes more they do not
     worst = lambda n: 47 + 8 * n + (34 + 8 * n - 1) // 4
-    heartbeats = 6 * worst(1) * 10 / 250
+    heartbeats = worst(1) + 6 * worst(1) * 10 / 250
     without = (12 * worst(8) + worst(0) + heartbeats) * 250 / 800_000
     with_velocity = (12 * worst(8) + 6 * worst(4) + worst(0) + heartbeats) * 250 / 800_000
     assert without < module.can.bus_load_limit < with_velocity
-    with pytest.raises(InputError, match=r"bus load too high: .* 70\.6 % bus load"):
+    with pytest.raises(InputError, match=r"bus load too high: .* 72\.7 % bus load"):
         StreamRun(module, sp, {"interface": "virtual", "channel": "usrt-test-velocity-800k", "bitrate": 800_000},
                   sim=True)
 

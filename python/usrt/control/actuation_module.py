@@ -129,6 +129,11 @@ class Setpoints:
 MOTOR_FIELDS = [f.name for f in fields(Motor)]
 
 
+#: ``[can] host_loss_reaction``: what a drive does when the master's heartbeat stops, as its
+#: abort connection option code 0x6007 (CiA 402) says it
+HOST_LOSS_REACTIONS = {"disable-voltage": 2, "quick-stop": 3}
+
+
 @dataclass
 class CanSettings:
     """The bus and the cycle. ``interface`` and ``channel`` left unset fall back to
@@ -143,6 +148,9 @@ class CanSettings:
     heartbeat_loss_periods: int = 3       # heartbeat older than this many periods: drive lost
     tpdo_timeout_cycles: int = 3          # TPDO older than this many cycles: stale
     sync_loss_ms: int = 100               # no SYNC for this long: the master stops, the drives alarm (0x8700)
+    host_node_id: int = 127               # the master's own node id: its heartbeat, 0x700 + it, once a cycle
+    host_heartbeat_timeout_cycles: int = 10  # the drives' heartbeat consumer (0x1016): no master heartbeat for so long
+    host_loss_reaction: str = "disable-voltage"  # ... and the drive does this (0x6007): or "quick-stop"
     enable_timeout_s: float = 0.5         # time allowed to reach OPERATION ENABLED
     boot_timeout_s: float = 1.0           # time allowed from the NMT reset to every boot-up
     sdo_timeout_s: float = 0.5            # a bring-up SDO's wait for its answer (canopen's own is 0.3 s)
@@ -171,10 +179,23 @@ class CanSettings:
                              f"{self.refuse_torque_saturation!r}")
         if self.heartbeat_ms > 0xFFFF:
             raise InputError(f"[can] heartbeat_ms must fit the drive's 16-bit 0x1017, got {self.heartbeat_ms}")
+        if not (_integer(self.host_node_id) and 1 <= self.host_node_id <= 127):
+            raise InputError(f"[can] host_node_id must be a CANopen node id 1..127, got {self.host_node_id!r}")
+        cycles = self.host_heartbeat_timeout_cycles
+        if not (_integer(cycles) and cycles >= 2) or self.host_heartbeat_timeout_ms() > 0xFFFF:
+            raise InputError(f"[can] host_heartbeat_timeout_cycles must be an integer >= 2 (the master's heartbeat "
+                             f"goes out once a cycle) that fits the drives' 16-bit consumer time in ms, got {cycles!r}")
+        if self.host_loss_reaction not in HOST_LOSS_REACTIONS:
+            raise InputError(f"[can] host_loss_reaction must be one of {', '.join(HOST_LOSS_REACTIONS)}, got "
+                             f"{self.host_loss_reaction!r}")
         if self.sync_loss_ms > 0xFFFF or self.sync_loss_ms * 1e-3 <= 2.0 / self.rate_hz:
             raise InputError(f"[can] sync_loss_ms must be more than two SYNC periods ({2e3 / self.rate_hz:g} ms) and "
                              f"fit the drive's 16-bit object, got {self.sync_loss_ms}")
         return self
+
+    def host_heartbeat_timeout_ms(self):
+        """The drives' heartbeat consumer time (0x1016, whole ms): the timeout's cycles, rounded up."""
+        return math.ceil(self.host_heartbeat_timeout_cycles * 1e3 / self.rate_hz - 1e-9)
 
 
 CAN_FIELDS = [f.name for f in fields(CanSettings)]
@@ -233,6 +254,11 @@ class ActuationModule:
             if key in seen:
                 raise InputError(f"motors {seen[key]!r} and {m.name!r} both drive cable {m.cable} of segment {m.segment}")
             seen[key] = m.name
+        host = self.can.host_node_id
+        for m in self.motors:
+            if m.node_id == host:
+                raise InputError(f"[can] host_node_id {host} is the node id of the drive of motor {m.name!r}: the "
+                                 f"master's heartbeat would be taken for that drive's")
         missing = [(k, j) for k in range(1, n_segments + 1) for j in (1, 2, 3) if (k, j) not in seen]
         if missing:
             raise InputError("no motor drives " + ", ".join(f"cable {j} of segment {k}" for k, j in missing))

@@ -7,8 +7,9 @@ the CRC, so the worst case is 47 + 8n + floor((34 + 8n - 1) / 4) bits: 135 for 8
 55 for an empty SYNC.
 
 Per cycle: one RPDO and one TPDO per axis (8 bytes each), the RPDO of each streamed
-velocity offset (0x60B1, 4 bytes: 95 bits) and one SYNC; the heartbeats (1 byte per node
-per heartbeat period: a multi-axis drive is one node) are added as their average share.
+velocity offset (0x60B1, 4 bytes: 95 bits), one SYNC and the master's own heartbeat (1
+byte, :mod:`usrt.control.heartbeat`); the drives' heartbeats (1 byte per node per
+heartbeat period: a multi-axis drive is one node) are added as their average share.
 """
 
 import math
@@ -40,6 +41,7 @@ class BusLoad:
     bits_per_second: float
     nodes: int = 0          # heartbeats: one a node
     velocity_pdos: int = 0  # axes whose velocity offset has an RPDO of its own
+    host_heartbeat: bool = False  # the master's heartbeat, once a cycle
 
     @property
     def fraction(self):
@@ -47,7 +49,7 @@ class BusLoad:
 
     def max_rate_hz(self, limit):
         """The highest cycle rate under ``limit`` at this bitrate."""
-        per_cycle = _cyclic_bits(self.drives, self.velocity_pdos)
+        per_cycle = _cyclic_bits(self.drives, self.velocity_pdos, self.host_heartbeat)
         heartbeat = self.nodes * frame_bits(HEARTBEAT_BYTES) * 1000.0 / self.heartbeat_ms if self.heartbeat_ms else 0
         return max(0.0, (limit * self.bitrate - heartbeat) / per_cycle)
 
@@ -57,21 +59,23 @@ class BusLoad:
                 f"{self.bits_per_cycle:.0f} bits a cycle, {100 * self.fraction:.1f} % bus load (worst-case stuffing)")
 
 
-def _cyclic_bits(drives, velocity_pdos):
+def _cyclic_bits(drives, velocity_pdos, host_heartbeat=False):
     return drives * 2 * frame_bits(PDO_BYTES) + velocity_pdos * frame_bits(VELOCITY_PDO_BYTES) + \
-        frame_bits(SYNC_BYTES)
+        frame_bits(SYNC_BYTES) + host_heartbeat * frame_bits(HEARTBEAT_BYTES)
 
 
-def bus_load(drives, rate_hz, bitrate, heartbeat_ms=100, nodes=None, velocity_pdos=0):
+def bus_load(drives, rate_hz, bitrate, heartbeat_ms=100, nodes=None, velocity_pdos=0, host_heartbeat=False):
     """``drives``: axes (a PDO pair each); ``nodes``: CANopen nodes (a heartbeat each;
-    default one an axis); ``velocity_pdos``: axes with a velocity-offset RPDO as well."""
+    default one an axis); ``velocity_pdos``: axes with a velocity-offset RPDO as well;
+    ``host_heartbeat``: the master's heartbeat goes out every cycle."""
     nodes = drives if nodes is None else nodes
     if not 0 <= velocity_pdos <= drives:
         raise ValueError(f"velocity_pdos: {velocity_pdos} for {drives} axes")
-    per_cycle = _cyclic_bits(drives, velocity_pdos)
+    per_cycle = _cyclic_bits(drives, velocity_pdos, host_heartbeat)
     if heartbeat_ms:
         per_cycle += nodes * frame_bits(HEARTBEAT_BYTES) * (1000.0 / heartbeat_ms) / rate_hz
-    return BusLoad(drives, rate_hz, bitrate, heartbeat_ms, per_cycle, per_cycle * rate_hz, nodes, velocity_pdos)
+    return BusLoad(drives, rate_hz, bitrate, heartbeat_ms, per_cycle, per_cycle * rate_hz, nodes, velocity_pdos,
+                   host_heartbeat)
 
 
 def check_bus_load(load, limit):

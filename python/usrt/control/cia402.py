@@ -81,6 +81,8 @@ MODE_CSP = 8
 
 #: 0x605A quick stop option code 6: decelerate on the quick-stop ramp, stay in QUICK STOP ACTIVE
 QUICK_STOP_HOLD = 6
+#: 0x605A quick stop option code 2: decelerate on the quick-stop ramp, then SWITCH ON DISABLED
+QUICK_STOP_DISABLE = 2
 
 #: states in which the power stage is on and the position loop runs
 POWERED = ("OPERATION ENABLED", "QUICK STOP ACTIVE")

@@ -4,8 +4,9 @@ position mode, one SYNC a cycle.
 ``bring_up()`` (blocking, once): NMT reset, boot-up of every drive, SDO configuration
 (a drive found powered first stopped and disabled; mode 8, rated and maximum torque,
 following-error window, quick-stop behaviour, interpolation period, heartbeat, the
-RPDOs -- controlword, target and torque offset; velocity offset -- and the TPDO mapped),
-NMT start.
+reaction to a lost master -- heartbeat consumer 0x1016, abort connection option 0x6007,
+:mod:`usrt.control.heartbeat` --, the RPDOs -- controlword, target and torque offset;
+velocity offset -- and the TPDO mapped), NMT start.
 
 ``step()`` (non-blocking, once a cycle):
 
@@ -20,15 +21,18 @@ NMT start.
    is at rest), or ``stopping`` (quick stop, until every drive has confirmed it and
    come to rest); then ``disable`` (Disable Voltage, until every drive reports SWITCH
    ON DISABLED);
-4. send the RPDOs, then the SYNC; conclude ``disable`` once every drive has confirmed
-   it (or after its longest wait); log the cycle.
+4. send the RPDOs, then the SYNC, then the master's own heartbeat (the drives' consumers
+   react to a loop that stops sending it); conclude ``disable`` once every drive has
+   confirmed it (or after its longest wait); log the cycle.
 
 Every run ends with every drive de-energised (:data:`~usrt.control.cia402.DE_ENERGISED`:
 SWITCH ON DISABLED, or FAULT for a drive that faulted), the normal end as well as the
 quick stop: a quick-stopped drive (option code 6) would otherwise hold in QUICK STOP
-ACTIVE with its power stage on. :meth:`finish` then sends Disable Voltage by SDO to any
-drive that did not confirm it in a TPDO, reads its state back, and puts every node in
-NMT PRE-OPERATIONAL.
+ACTIVE with its power stage on. :meth:`finish` then puts every node in NMT
+PRE-OPERATIONAL, sends Disable Voltage by SDO to any drive that did not confirm it in a
+TPDO and reads its state back -- the master's heartbeat still going out before each
+transfer, so that the drives' reaction to its loss stays armed -- and turns off the
+heartbeat consumer of every drive confirmed de-energised.
 
 ``request_stop()`` (from a signal handler, :class:`~usrt.control.interrupts.StopOnSignals`,
 or a runner whose cycle raised) quick-stops every drive at the next cycle, as a fault
@@ -55,6 +59,8 @@ from usrt.control import cia402
 from usrt.control.bus_load import DEFAULT_BITRATE, bus_load, check_bus_load
 from usrt.control.cycle_log import CycleLog
 from usrt.control.drive import NMT_OPERATIONAL, STANDSTILL_COUNTS, Drive
+from usrt.control.heartbeat import (ABORT_CONNECTION, HEARTBEAT_CONSUMER, HostHeartbeat, abort_connection_code,
+                                    consumer_entry)
 from usrt.control.sync import SYNC_COB
 from usrt.errors import BringUpError, DriveFault, InputError, Interrupted
 
@@ -129,7 +135,8 @@ class Controller:
         self.load = check_bus_load(bus_load(len(self.motors), self.settings.rate_hz,
                                             bitrate or self.settings.bitrate or DEFAULT_BITRATE,
                                             self.settings.heartbeat_ms, len(nodes),
-                                            velocity_pdos=sum(p is not None for p in velocity_pdos)),
+                                            velocity_pdos=sum(p is not None for p in velocity_pdos),
+                                            host_heartbeat=True),
                                    self.settings.bus_load_limit)
         self._check_setpoints(setpoints)
         self.setpoints = setpoints
@@ -158,6 +165,8 @@ class Controller:
         self.emcy_log = []                   # every EMCY: (cycle, Drive, code, register, data)
         self.boot_s = {}                     # node id -> s from the NMT reset to its boot-up
         self.sync_loss_monitored = {}        # node id -> whether it has the SYNC loss timeout (0x2100)
+        self.host_loss_monitored = {}        # node id -> whether it took the heartbeat consumer and 0x6007
+        self.heartbeat = HostHeartbeat(bus, self.settings.host_node_id)
         self.log = CycleLog(self.motors, keep=keep_log)
         self.fault = None
         self._stop_request = None            # (reason, signal number or None), from request_stop()
@@ -321,21 +330,26 @@ class Controller:
             states[d] = None if sw is None else cia402.code_of(sw)
         return states
 
-    def _sdo(self, d, index, value=None):
+    def _sdo(self, d, index, value=None, sub=None):
         """One SDO transfer outside the cycle, with a short timeout, sent again up to
         ``[can] sdo_retries`` times while no answer comes (a missed answer on a loaded bus
         must not leave a drive unsecured) or the request cannot be sent (a full transmit
         queue, a bus-off the controller recovers from: tried again after the time an answer
-        is waited for): the value read (or written), None if it failed."""
+        is waited for): the value read (or written), None if it failed. Once the cycles
+        have sent the master's heartbeat, each try sends it first: the drives' reaction to
+        its loss stays armed while they are secured."""
         sdo = d.node.sdo
         index = d.index(index)
+        var = sdo[index] if sub is None else sdo[index][sub]
         timeout, sdo.RESPONSE_TIMEOUT = sdo.RESPONSE_TIMEOUT, SECURE_SDO_TIMEOUT
         try:
             for _ in range(self.settings.sdo_retries + 1):
+                if self.heartbeat.sent:
+                    self.heartbeat.beat()
                 try:
                     if value is None:
-                        return sdo[index].raw
-                    sdo[index].raw = value
+                        return var.raw
+                    var.raw = value
                     return value
                 except canopen.SdoCommunicationError:
                     continue  # no answer: ask again
@@ -417,7 +431,9 @@ class Controller:
         sdo("max torque", 0x6072, value=d.max_torque_per_mille)
         sdo("following error window", 0x6065, value=round(2 * m.following_error_limit))
         sdo("following error time out", 0x6066, value=max(1, round(2000 * self.period)))
-        sdo("quick stop option code", 0x605A, value=cia402.QUICK_STOP_HOLD)
+        # a drive quick-stopped by its own reaction to a lost master must not hold there powered
+        sdo("quick stop option code", 0x605A,
+            value=cia402.QUICK_STOP_DISABLE if s.host_loss_reaction == "quick-stop" else cia402.QUICK_STOP_HOLD)
         sdo("quick stop deceleration", 0x6085, value=round(s.quick_stop_deceleration * counts_per_rad))
         sdo("interpolation time period", 0x60C2, 1, value)
         sdo("interpolation time index", 0x60C2, 2, index)
@@ -434,6 +450,7 @@ class Controller:
             self.sync_loss_monitored[m.node_id] = self._optional_sdo(node, cia402.SYNC_LOSS_TIMEOUT, s.sync_loss_ms,
                                                                      m)
         d.project_drive = self.sync_loss_monitored[m.node_id]
+        self._configure_host_loss(d, first_of_node)
         pdos = [(node.rpdo[d.axis], d.rpdo_map(), False), (node.tpdo[d.axis], d.tpdo_map(), False)]
         if d.velocity_pdo is not None:
             pdos.append((node.rpdo[d.velocity_pdo], d.velocity_rpdo_map(), True))
@@ -470,7 +487,53 @@ class Controller:
         """The bus load as configured: a drive without the velocity RPDO sends one frame less."""
         load = self.load
         self.load = bus_load(load.drives, load.rate_hz, load.bitrate, load.heartbeat_ms, load.nodes,
-                             velocity_pdos=sum(d.velocity_pdo is not None for d in self.drives))
+                             velocity_pdos=sum(d.velocity_pdo is not None for d in self.drives),
+                             host_heartbeat=load.host_heartbeat)
+
+    def _configure_host_loss(self, d, first_of_node):
+        """The drive's reaction to a master that stops (:mod:`usrt.control.heartbeat`): its
+        node's heartbeat consumer watching the master (with the node's first axis), then the
+        axis's abort connection option code; each read back. A drive that has not both
+        keeps no reaction of its own (``host_loss_monitored`` False for its node)."""
+        node, s = d.motor.node_id, self.settings
+        if first_of_node:
+            index, sub = HEARTBEAT_CONSUMER
+            self.host_loss_monitored[node] = self._optional_setting(d, "heartbeat consumer time", index, sub,
+                                                                    consumer_entry(s))
+        if self.host_loss_monitored[node]:
+            self.host_loss_monitored[node] = self._optional_setting(d, "abort connection option code",
+                                                                    d.index(ABORT_CONNECTION), None,
+                                                                    abort_connection_code(s))
+
+    def _optional_setting(self, d, what, index, sub, value):
+        """Write ``value`` to an object the drive may not have, and read it back: False when
+        it has not (an SDO abort: no such object or sub-index; or none in the master's
+        object dictionary).
+
+        :raises BringUpError: for a drive that holds another value after the write."""
+        m = d.motor
+        try:
+            var = d.node.sdo[index] if sub is None else d.node.sdo[index][sub]
+        except KeyError:
+            return False
+
+        def transfer():
+            try:
+                var.raw = value
+                return var.raw
+            except canopen.SdoAbortedError as e:
+                if e.code in NO_SUCH_OBJECT:
+                    return None
+                raise
+
+        where = f"0x{index:04X}" + ("" if sub is None else f" sub {sub}")
+        held = self._bring_up_sdo(m, f"SDO write of {value:#x} to {where} ({what})", transfer)
+        if held is None:
+            return False
+        if held != value:
+            raise BringUpError(f"node {m.node_id} ({m.name}): its {what} {where} holds {held:#x} after {value:#x} was "
+                               f"written", m.node_id)
+        return True
 
     def _optional_sdo(self, node, index, value, m):
         """Write a manufacturer-specific object the drive may not have: False when it has
@@ -537,6 +600,7 @@ class Controller:
         if self.feedback is not None and self.phase in (Phase.APPROACH, Phase.STREAM):
             self.feedback.on_cycle(self, self.cycle - self.phase_start if self.phase is Phase.STREAM else None)
         controlword, target, torque, velocity = self._transmit(now)
+        self.heartbeat.beat()  # from the cycle itself: a loop that hangs stops it, and the drives react
         self._conclude_phase()
         drives, log = self.drives, self.log
         if self.phase is Phase.STREAM:
@@ -931,16 +995,24 @@ class Controller:
         """After the cycles, on every way out: every node to NMT PRE-OPERATIONAL (no PDO
         acts there any more, and SDO does, even for a node that had gone to STOPPED), then
         each drive that did not confirm SWITCH ON DISABLED in a TPDO is secured by SDO
-        (:meth:`_secure_by_sdo`). ``not_disabled`` names the drives that confirmed it
-        neither way (no answer, or another state), with the state last known; one makes
-        the run's fault when it had none."""
+        (:meth:`_secure_by_sdo`), the master's heartbeat going out before every transfer:
+        should the master die or hang in between, the drives' consumers (running in
+        PRE-OPERATIONAL too) see it stop and each drive takes its 0x6007 reaction. Last,
+        the consumer is turned off on the nodes whose every axis is confirmed de-energised
+        (the master's heartbeat ends with the run). ``not_disabled`` names the drives that
+        confirmed it neither way (no answer, or another state), with the state last known;
+        one makes the run's fault when it had none."""
+        if self.heartbeat.sent:
+            self.heartbeat.beat()
         self.shutdown()
         unconfirmed = [d for d in self.drives if d.rpdo_msg is not None and not self._confirmed_off(d)]
         secured = {}
-        if unconfirmed:
+        if unconfirmed or self.heartbeat.sent:
             notifier = can.Notifier(self.bus, self.network.listeners, 0.01)  # the SDO answers
             try:
-                secured = self._secure_by_sdo(unconfirmed)
+                if unconfirmed:
+                    secured = self._secure_by_sdo(unconfirmed)
+                self._disarm_host_loss(secured)
             finally:
                 notifier.stop()
         for d, state in secured.items():
@@ -952,6 +1024,18 @@ class Controller:
             d = next(d for d in self.drives if d.motor.name in self.not_disabled)
             self.fault = DriveFault(f"did not confirm SWITCH ON DISABLED at the end of the run (last known state: "
                                     f"{d.state_name})", d.motor.node_id, d.motor.name)
+
+    def _disarm_host_loss(self, secured):
+        """Heartbeat consumer time 0 on each node that took it and whose every axis is
+        de-energised, confirmed in a TPDO or by SDO (``secured``: drive -> state read); a
+        drive not confirmed keeps it, and its reaction should the master stop."""
+        if not self.heartbeat.sent:
+            return  # no consumer has started
+        index, sub = HEARTBEAT_CONSUMER
+        for node, monitored in self.host_loss_monitored.items():
+            axes = [d for d in self.drives if d.motor.node_id == node]
+            if monitored and all(self._confirmed_off(d) or secured.get(d) in DE_ENERGISED for d in axes):
+                self._sdo(axes[0], index, 0, sub)
 
     def saturation(self):
         """Per motor name: streamed samples whose feed-forward was at the torque limit, and

@@ -4,7 +4,8 @@ setpoints the run was made from, so that a trace from the robot is analysed offl
 the run itself was -- the same ``can_log.csv``, commanded against actual per motor.
 
 The trace is split by who sends each frame, from its COB-ID (CiA 301): the master sends
-NMT, SYNC, the RPDOs and the SDO requests; the drives everything else. The controller
+NMT, SYNC, the RPDOs, the SDO requests and its own heartbeat (``[can] host_node_id``'s);
+the drives everything else. The controller
 runs on a :class:`ReplayBus`: what it reads is the drives' frames, in the trace's order,
 each once the master frames before it have been sent; what it sends must be the
 master's next frame in the trace, byte for byte -- the first that is not ends the replay
@@ -30,8 +31,9 @@ class ReplayError(ControlError):
     """The controller and the trace part ways (or the trace ends first)."""
 
 
-def sent_by_master(cob):
-    return cob == SYNC_COB or cob >> 7 in _MASTER_FUNCTIONS
+def sent_by_master(cob, heartbeat=None):
+    """``heartbeat``: the COB-ID of the master's own heartbeat."""
+    return cob == SYNC_COB or cob == heartbeat or cob >> 7 in _MASTER_FUNCTIONS
 
 
 def describe(msg):
@@ -41,11 +43,12 @@ def describe(msg):
 class ReplayBus:
     """The drives' side of a trace, for a controller to read, and its master's side to
     match what the controller sends. ``frames``: python-can Messages in the trace's
-    order; ``sync_read``: the SYNCs are read (a real-time run's), not sent."""
+    order; ``sync_read``: the SYNCs are read (a real-time run's), not sent; ``heartbeat``:
+    the COB-ID of the master's own heartbeat."""
 
-    def __init__(self, frames, sync_read=False):
+    def __init__(self, frames, sync_read=False, heartbeat=None):
         self.frames, self.sync_read = frames, sync_read
-        self.master = [k for k, m in enumerate(frames) if sent_by_master(m.arbitration_id) and
+        self.master = [k for k, m in enumerate(frames) if sent_by_master(m.arbitration_id, heartbeat) and
                        not (sync_read and m.arbitration_id == SYNC_COB)]
         self._is_master = {k: i for i, k in enumerate(self.master)}  # trace index -> its place among them
         self._m = 0           # the next master frame the controller is to send (an index into master)
