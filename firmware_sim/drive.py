@@ -21,17 +21,21 @@ The encoder reports round(theta * counts_per_rev / 2 pi). With the power stage o
 shaft and the motor makes no torque. QUICK STOP ACTIVE ramps the reference speed to zero
 at 0x6085 and holds there, keeping the torque offset (quick stop option code 6), with
 statusword bit 10 set once it is at rest; Disable Voltage then brakes it (transition 12).
+The loop runs in the engine (:class:`usrt._core.MotorLoop`, one call a drive and advance;
+cpp/src/motor_loop.cpp), which holds the motor's state; the SYNC's timing is judged by
+:class:`usrt._core.SyncWindow`.
 """
 
 import math
-from collections import deque
+from operator import attrgetter
 
 import can
 import canopen
 
 from firmware_sim.cia402_drive import Cia402StateMachine
 from firmware_sim.faults import DriveFaults
-from firmware_sim.loads import ConstantLoad, TorqueProfile
+from firmware_sim.loads import ConstantLoad
+from usrt._core import MotorLoop, SyncWindow
 from usrt.control.cia402 import (AXIS_OFFSET, CONTROLWORD, EDS, MODE_CSP, POSITION_ACTUAL, POWERED,
                                  STATUSWORD, SYNC_LOSS_TIMEOUT, TARGET_POSITION, TORQUE_ACTUAL,
                                  TORQUE_OFFSET, VELOCITY_FEED_FORWARD, VELOCITY_OFFSET, interpolation_period)
@@ -45,8 +49,14 @@ EMCY_SYNC_LOST = 0x8700   # CiA 402's "sync controller": no SYNC for longer than
 EMCY_HEARTBEAT = 0x8130   # CiA 301: the heartbeat its consumer 0x1016 watches has stopped
 # generic + current / generic + manufacturer / generic / generic + communication (twice)
 ERROR_REGISTER = {0x2310: 0x03, 0x8611: 0x21, 0x6320: 0x01, 0x8700: 0x11, 0x8130: 0x11}
-SYNC_WINDOW = 8           # the SYNC intervals the period is judged over
-SYNC_TOLERANCE = 0.10     # of 0x60C2: an interval within it is on time; most of the window on time: synchronised
+FOLLOWING_ERROR, AT_REST = MotorLoop.FOLLOWING_ERROR, MotorLoop.AT_REST
+
+
+def _loop_state(name, doc):
+    """An attribute of the drive held by its MotorLoop (the C++ loop reads and writes it)."""
+    def set_(self, value):
+        setattr(self._loop, name, value)
+    return property(attrgetter("_loop." + name), set_, doc=doc)
 
 
 class SimulatedDrive:
@@ -54,6 +64,17 @@ class SimulatedDrive:
     multi-axis drive, :func:`usrt.control.cia402.object_dictionary`); without it the drive
     is a node of its own, made from ``eds`` and added to ``network``. The axis's profile
     objects sit at +0x800 (axis - 1), its RPDO and TPDO are number ``axis``."""
+
+    theta = _loop_state("theta", "rad, the shaft")
+    omega = _loop_state("omega", "rad/s")
+    tau = _loop_state("tau", "N m, the motor's torque")
+    tau_offset = _loop_state("tau_offset", "N m, 0x60B2 as last applied")
+    velocity_offset = _loop_state("velocity_offset", "rad/s, 0x60B1 as last applied")
+    _ref_from = _loop_state("ref_from", "rad, where the CSP segment starts")
+    _ref_to = _loop_state("ref_to", "rad, where it ends (in a quick stop: the ramp's reference)")
+    _ref_rate = _loop_state("ref_rate", "rad/s, the reference's speed along it")
+    _segment_t = _loop_state("segment_t", "s into it")
+    _fe_time = _loop_state("fe_time", "s out of the following error window")
 
     def __init__(self, node_id, network, motor=None, load=None, faults=None, rng=None, eds=EDS, axis=1, node=None):
         self.motor = motor or MotorModel()
@@ -68,19 +89,18 @@ class SimulatedDrive:
         self.base = AXIS_OFFSET * (axis - 1)
         self.sm = Cia402StateMachine(self.faults.refuse, gate=self._may_enter)
         self._last_sync = None    # module time of the last SYNC
-        self._intervals = deque(maxlen=SYNC_WINDOW)
-        self._on_time = deque(maxlen=SYNC_WINDOW)      # per interval: within SYNC_TOLERANCE of 0x60C2
-        self._on_time_count = 0
+        self._sync_window = SyncWindow()  # the last intervals, against 0x60C2
         self.refused_csp = False  # the EMCY for this refusal went out
         m = self.motor
+        self._loop = loop = MotorLoop()
         self.rad_per_count = 2 * math.pi / m.counts_per_rev
         self.theta = m.initial_counts * self.rad_per_count
-        self.omega = 0.0
         w = 2 * math.pi * m.bandwidth_hz
         self.kp, self.kd = m.rotor_inertia * w * w, 2 * m.damping_ratio * m.rotor_inertia * w
         self.h = 1.0 / m.loop_rate_hz
-        self.tau = self.tau_offset = 0.0
-        self.velocity_offset = 0.0  # rad/s, 0x60B1 as last applied
+        loop.kp, loop.kd, loop.h = self.kp, self.kd, self.h
+        self._motor = None  # the inertia and friction the loop has
+        loop.rad_per_count = self.rad_per_count
         self.velocity_latched = None
         self.velocity_cob = None    # the COB-ID of the RPDO mapping this axis's velocity offset, if any
         self.now = 0.0
@@ -93,9 +113,6 @@ class SimulatedDrive:
         self._applied_rpdo = None
         self._layout = None
         self._ref_from = self._ref_to = self.theta
-        self._ref_rate = 0.0
-        self._segment_t = 0.0
-        self._fe_time = 0.0
         self._consumer = None     # (node id, s) the heartbeat consumer watches (0x1016 sub 1)
         self._host_heard = None   # module time of the last heartbeat it watches; None: not running
         self.host_losses = []     # (last heartbeat, reaction), module time, of each heartbeat event
@@ -119,7 +136,7 @@ class SimulatedDrive:
     def _load_settings(self):
         self.mode = self._setting(0x6060)
         self.sm.csp = self.mode == MODE_CSP
-        self.rated_torque = self._setting(0x6076) * 1e-3          # N m
+        self.rated_torque = self._loop.rated_torque = self._setting(0x6076) * 1e-3  # N m
         self.max_torque = self._setting(0x6072) * 1e-3 * self.rated_torque
         self.fe_window = self._setting(0x6065)                    # counts
         self.fe_timeout = self._setting(0x6066) * 1e-3            # s
@@ -128,7 +145,11 @@ class SimulatedDrive:
         self.period = fixed if fixed is not None else self._setting(0x60C2, 1) * 10.0 ** self._setting(0x60C2, 2)
         self.sync_loss_timeout = self._setting(SYNC_LOSS_TIMEOUT) * 1e-3  # s, 0: off
         self.velocity_feed_forward = self._setting(VELOCITY_FEED_FORWARD) * 1e-3
-        self._tau_max = min(self.motor.peak_torque, self.max_torque)
+        loop = self._loop
+        loop.tau_max, loop.period = min(self.motor.peak_torque, self.max_torque), self.period
+        loop.feed_forward = self.velocity_feed_forward
+        loop.fe_window, loop.fe_timeout = self.fe_window * self.rad_per_count, self.fe_timeout
+        loop.quick_stop_decel = self.qs_decel
         self._load_host_loss()
 
     def _on_write(self, index, subindex, od, data):
@@ -161,35 +182,15 @@ class SimulatedDrive:
 
     def measured_sync_period(self):
         """The median of the last SYNC intervals, module time; None before any."""
-        return sorted(self._intervals)[len(self._intervals) // 2] if self._intervals else None
+        return self._sync_window.median()
 
     def _take_sync(self, now):
-        """A SYNC at ``now``: on time or not against 0x60C2."""
+        """A SYNC at ``now``: on time or not against 0x60C2 (:class:`usrt._core.SyncWindow`)."""
         last = self._last_sync
         self._last_sync = now
-        if last is None:
-            return
-        interval = now - last
-        period = self.period
-        on_time = -SYNC_TOLERANCE * period <= interval - period <= SYNC_TOLERANCE * period
-        window = self._on_time
-        if len(window) == SYNC_WINDOW:
-            self._on_time_count -= window[0]
-        window.append(on_time)
-        self._intervals.append(interval)
-        self._on_time_count += on_time
-        # locks on with most of the window on time, or a full window whose median interval is
-        # (a jittery producer's period is still the period, as a drive's PLL averages it);
-        # lets go only when none of it is and its mean interval is not the period either (a
-        # wrong period, not a late SYNC and the burst after it, nor a stalled host's jitter)
-        if self.sm.synchronised:
-            if self._on_time_count == 0 and len(window) == SYNC_WINDOW:
-                mean = sum(self._intervals) / SYNC_WINDOW
-                self.sm.synchronised = abs(mean - period) <= SYNC_TOLERANCE * period
-        else:
-            median = self.measured_sync_period() if len(window) == SYNC_WINDOW else None
-            self.sm.synchronised = self._on_time_count > SYNC_WINDOW // 2 or (
-                median is not None and abs(median - period) <= SYNC_TOLERANCE * period)
+        if last is not None:
+            sm = self.sm
+            sm.synchronised = self._sync_window.take(now - last, self.period, sm.synchronised)
 
     def _may_enter(self, state):
         """CSP enables only synchronised: until a window of SYNCs is in, the transition
@@ -199,7 +200,7 @@ class SimulatedDrive:
         if state != "OPERATION ENABLED" or self.mode != MODE_CSP or self.sm.synchronised:
             self.sm.warning = False
             return True
-        if len(self._on_time) == SYNC_WINDOW:  # judged over a whole window: not the period
+        if self._sync_window.full:  # judged over a whole window: not the period
             measured = self.measured_sync_period()
             self.sm.warning = True
             if not self.refused_csp:
@@ -223,9 +224,7 @@ class SimulatedDrive:
         the first boot ends NOT READY TO SWITCH ON."""
         self._layout = None
         self._last_sync = None
-        self._intervals.clear()
-        self._on_time.clear()
-        self._on_time_count = 0
+        self._sync_window.clear()
         self.sm.synchronised = False
         self._load_host_loss()  # 0x1016 back to the EDS's: no consumer
         if self.sm.state == "NOT READY TO SWITCH ON":
@@ -241,8 +240,8 @@ class SimulatedDrive:
         tx_keys = [(self._own(i), sub) for i, sub in tx_keys]
         self._rx_at = tuple(rx_keys.index(key) if key in rx_keys else None
                             for key in (CONTROLWORD, TARGET_POSITION, TORQUE_OFFSET))
-        live = {STATUSWORD: self.sm.statusword, POSITION_ACTUAL: self.position_counts,
-                TORQUE_ACTUAL: self.torque_per_mille}
+        live = {STATUSWORD: self.sm.statusword, POSITION_ACTUAL: self._loop.position_counts,
+                TORQUE_ACTUAL: self._loop.torque_per_mille}
         values = [live.get(key, lambda: 0) for key in tx_keys]
         pack = self._tx.pack
         if tx_keys == [STATUSWORD, POSITION_ACTUAL, TORQUE_ACTUAL]:  # the controller's mapping: no list a frame
@@ -278,11 +277,10 @@ class SimulatedDrive:
         return self.sm.state in POWERED
 
     def position_counts(self):
-        return round(self.theta / self.rad_per_count)
+        return self._loop.position_counts()
 
     def torque_per_mille(self):
-        tq = round(1000.0 * self.tau / self.rated_torque)
-        return tq if -32768 <= tq <= 32767 else 32767 if tq > 0 else -32768
+        return self._loop.torque_per_mille()
 
     def _interpolated(self):
         """Where the CSP reference is along this cycle's segment."""
@@ -337,35 +335,41 @@ class SimulatedDrive:
         self.syncs = k + 1
         rx_on, tx_on = self._layout or self.layout()
         if tx_on and (f.silent_at is None and self.drop_fraction <= 0 or self.may_send(self.tpdo_cob)):
-            self._tpdo_msg.data = self._tx_frame()
-            self._bus.send(self._tpdo_msg)
-        latched = self.latched
+            msg = self._tpdo_msg
+            msg.data = self._tx_frame()
+            self._bus.send(msg)
+        latched, sm, loop = self.latched, self.sm, self._loop
         if rx_on and latched is not None:
             if latched is self._applied_rpdo:  # no RPDO came in this window
                 self.reused_at.append(k)
             self._applied_rpdo = latched
             values = self._rx.unpack(latched)
             cw_at, target_at, torque_at = self._rx_at
-            before = self.sm.state
+            before = sm.state
             if cw_at is not None:
-                self.sm.command(values[cw_at])
-            target = values[target_at] * self.rad_per_count if target_at is not None else self._ref_to
-            self.tau_offset = values[torque_at] * 1e-3 * self.rated_torque if torque_at is not None else 0.0
+                sm.command(values[cw_at])
+            target = values[target_at] * self.rad_per_count if target_at is not None else loop.ref_to
+            tau_offset = values[torque_at] * 1e-3 * self.rated_torque if torque_at is not None else 0.0
+            if before == "OPERATION ENABLED" == sm.state and self.mode == MODE_CSP:  # the cycle's case, in one call
+                velocity = self.velocity_latched
+                loop.segment(target, tau_offset, 0.0 if velocity is None else
+                             self._vx.unpack(velocity)[self._vx_at] * self.rad_per_count)
+                return
+            loop.tau_offset = tau_offset
             self._apply(before, target)
         velocity = self.velocity_latched
-        if velocity is not None and self.sm.state == "OPERATION ENABLED" and self.mode == MODE_CSP:
-            self.velocity_offset = self._vx.unpack(velocity)[self._vx_at] * self.rad_per_count
+        if velocity is not None and sm.state == "OPERATION ENABLED" and self.mode == MODE_CSP:
+            loop.velocity_offset = self._vx.unpack(velocity)[self._vx_at] * self.rad_per_count
         else:
-            self.velocity_offset = 0.0
+            loop.velocity_offset = 0.0
 
     def _apply(self, before, target):
         state = self.sm.state
         if state == "OPERATION ENABLED" and self.mode == MODE_CSP:
+            loop = self._loop
             if before != "OPERATION ENABLED":
-                self._ref_to = self.theta   # enabling takes over from where the shaft is
-            self._ref_from, self._ref_to = self._ref_to, target
-            self._ref_rate = (self._ref_to - self._ref_from) / self.period
-            self._segment_t = 0.0
+                loop.ref_to = loop.theta   # enabling takes over from where the shaft is
+            loop.segment(target, loop.tau_offset, loop.velocity_offset)
         elif state == "QUICK STOP ACTIVE" and before != state:
             self._ref_to = self._reference_at_stop()
         elif state not in POWERED:  # the brake engages: the shaft stops where it is
@@ -484,84 +488,22 @@ class SimulatedDrive:
         h = self.h
         state = self.sm.state
         if state not in POWERED:  # the brake holds the shaft, the power stage makes no torque
-            self.omega = self.tau = 0.0
+            loop = self._loop
+            loop.omega = loop.tau = 0.0
             self.sm.target_reached = False
             self.now += steps * h
             return
-        J, b = self.motor.rotor_inertia, self.motor.viscous_friction
-        kp, kd, tau_max, tau_offset = self.kp, self.kd, self._tau_max, self.tau_offset
-        # the cable load: a constant read once; a tension profile evaluated here, as TorqueProfile
-        # does (the same arithmetic, without a call a substep); anything else called
-        load, external = self.load, 0.0
-        kind = type(load)
-        if kind is ConstantLoad:
-            external = load.torque
-        elif kind is TorqueProfile:
-            ts, tq, k, off = load.t, load.torque, load._k, load.t_offset
-            first, last, y_first, y_last = ts[0], ts[-1], tq[0], tq[-1]
-            t0, t1, y0 = ts[k], ts[k + 1] if k + 1 < len(ts) else ts[k], tq[k]
-            span, dy = t1 - t0, (tq[k + 1] if k + 1 < len(tq) else tq[k]) - y0
-        theta, omega, now = self.theta, self.omega, self.now
-        window, fe_time, fe_timeout = self.fe_window * self.rad_per_count, self._fe_time, self.fe_timeout
-        segment_t, period, ref_from, ref_to, rate = self._segment_t, self.period, self._ref_from, self._ref_to, \
-            self._ref_rate
-        feed, offset = self.velocity_feed_forward, self.velocity_offset
-        quick_stop, dv = state == "QUICK STOP ACTIVE", self.qs_decel * h
-        tau, end = 0.0, now + steps * h
-        for _ in range(steps):
-            now += h
-            if not quick_stop:
-                segment_t += h
-                # the segment's last substep ends on the next SYNC (to rounding): its rate holds to
-                # there, or the reference speed would drop to zero for one substep each cycle
-                if segment_t < period + 0.5 * h:
-                    ref, r = ref_from + rate * segment_t, feed * rate + offset
-                else:
-                    ref, r = ref_to, offset
-            else:  # the reference speed ramps to zero, then holds
-                rate = rate - dv if rate > dv else rate + dv if rate < -dv else 0.0
-                ref_to += rate * h
-                ref, r = ref_to, rate
-            tau = kp * (ref - theta) + kd * (r - omega) + tau_offset
-            if tau > tau_max:
-                tau = tau_max
-            elif tau < -tau_max:
-                tau = -tau_max
-            if kind is TorqueProfile:
-                t = now - off
-                if t <= first:
-                    external = y_first
-                elif t >= last:
-                    external = y_last
-                else:
-                    if t < t0 or t1 < t:
-                        if t < ts[k]:
-                            k = 0
-                        while ts[k + 1] < t:
-                            k += 1
-                        t0, t1, y0 = ts[k], ts[k + 1], tq[k]
-                        span, dy = t1 - t0, tq[k + 1] - y0
-                    external = y0 + (t - t0) / span * dy
-            elif kind is not ConstantLoad:
-                external = load(theta, omega, now)
-            omega += h * (tau + external - b * omega) / J
-            theta += h * omega
-            e = ref - theta
-            if e > window or e < -window:
-                fe_time += h
-                if fe_time > fe_timeout:
-                    break
-            else:
-                fe_time = 0.0
-        if kind is TorqueProfile:
-            load._k = k
-        self.theta, self.omega, self.tau, self.now, self._fe_time = theta, omega, tau, end, fe_time
-        self._segment_t, self._ref_to = segment_t, ref_to
-        if quick_stop:
-            self._ref_rate = rate
+        # the loop in C++ (usrt._core.MotorLoop): a constant load read once, a TorqueProfile
+        # evaluated there, anything else called each substep
+        load, now, loop, m = self.load, self.now, self._loop, self.motor
+        motor = m.rotor_inertia, m.viscous_friction
+        if motor != self._motor:  # the motor as it is now (a MotorModel may be changed)
+            self._motor = loop.inertia, loop.viscous_friction = motor
+        flags = loop.run(steps, state == "QUICK STOP ACTIVE", now, load.torque if type(load) is ConstantLoad else load)
+        self.now = now + steps * h
         # bit 10 in QUICK STOP ACTIVE: the ramp is over and the shaft moves less than a count a cycle
-        self.sm.target_reached = quick_stop and rate == 0.0 and abs(omega) * period <= self.rad_per_count
+        self.sm.target_reached = flags & AT_REST != 0
         # bit 13: out of the window for longer than 0x6066 (the fault reaction follows at once)
-        self.sm.following_error = fe_time > fe_timeout
-        if fe_time > fe_timeout:
+        lost = self.sm.following_error = flags & FOLLOWING_ERROR != 0
+        if lost:
             self.fault(EMCY_FOLLOWING_ERROR)  # the rest of the period passes braked
