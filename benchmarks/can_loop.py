@@ -4,7 +4,7 @@ drives of firmware_sim on python-can's virtual bus.
 * lockstep: cycles per second of CPU time over a streamed move (bring-up excluded),
   against the floor measured just before and after each repeat: the frames the loop
   moves a cycle -- its RPDOs (six of controlword, target and torque offset, six of the
-  velocity offset), a SYNC, six TPDOs: 19, counted from the controller's drives -- sent
+  velocity offset), a SYNC, its heartbeat, six TPDOs: 20, counted from the controller's drives -- sent
   and received on the bare virtual bus, no CANopen and no drives; the median of the
   repeats' ratios (CPU time, since both are one thread and the machine is shared: the
   wall clock would measure the neighbours);
@@ -154,9 +154,10 @@ def wall_clock(hz, seconds, limit, priority, busy):
 
 def frames_per_cycle(controller):
     """What the lockstep loop moves a cycle: the master's frames (each drive's RPDO, its
-    velocity offset's RPDO if it streams one, the SYNC) and the drives' TPDOs."""
+    velocity offset's RPDO if it streams one, the SYNC, the master's heartbeat) and the
+    drives' TPDOs."""
     drives = controller.drives
-    return len(drives) + sum(d.velocity_msg is not None for d in drives) + 1, len(drives)
+    return len(drives) + sum(d.velocity_msg is not None for d in drives) + 2, len(drives)
 
 
 def bare_bus_cycles_per_s(frames, cycles=3000):
@@ -270,7 +271,7 @@ def main():
     lo, hi = ls["fraction_of_bare_bus_range"]
     print(f"  lockstep, six drives: {ls['cycles_per_s_median']:.0f} cycles per CPU second, median of {args.repeats} "
           f"({ls['x_real_time_at_250Hz']:.1f}x real time at 250 Hz); the bare virtual bus moving the same "
-          f"{sum(frames)} frames ({frames[0]} from the master, RPDOs and SYNC, {frames[1]} TPDOs): "
+          f"{sum(frames)} frames ({frames[0]} from the master, RPDOs, SYNC and heartbeat, {frames[1]} TPDOs): "
           f"{ls['bare_bus_cycles_per_s']:.0f}; the loop runs at {100 * ls['fraction_of_bare_bus']:.0f} % of it "
           f"(repeats {100 * lo:.0f}-{100 * hi:.0f} %; goal >= {100 * ls['goal_fraction_of_bare_bus']:.0f} %)")
     split = ", ".join(f"{name} {100 * v:.0f} %" for name, v in ls["time_split"].items())
