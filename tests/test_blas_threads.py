@@ -3,6 +3,8 @@ inside them, as threadpoolctl reads the loaded libraries themselves -- in the sp
 the body-moment plan, each fanned-out run (here and on a Dask worker) and the CLIs -- unless
 the user chose: a BLAS variable in the environment, or a count given (``--blas-threads``)."""
 
+import threading
+
 import numpy as np
 import pytest
 from threadpoolctl import threadpool_info, threadpool_limits
@@ -97,6 +99,60 @@ def test_a_count_given_is_used_and_kept_by_the_loops_inside(no_user_setting, mon
                 pass
     with pytest.raises(InputError, match="blas_threads 0"):
         list(run_all(lambda task: None, [(0, None)], workers=0, blas_threads=0))
+
+
+def test_blocks_overlapping_in_two_threads_restore_in_any_order(no_user_setting, monkeypatch):
+    """A (this thread) enters, B (another) enters, A leaves while B is still inside, B
+    leaves. Old: each block restored what it found on entry: A's exit put the process
+    back to OUTSIDE under B (B ran unlimited), and B's restored A's one. Now only the last
+    exit restores, the setting from before the first. (The end is read from the calls:
+    this OpenBLAS ignores a count raised from any thread but the main one.)"""
+    import threadpoolctl
+
+    calls, real = [], threadpoolctl.threadpool_limits
+
+    def recording(limits=None, user_api=None):
+        calls.append((threading.current_thread().name, limits))
+        limiter = real(limits=limits, user_api=user_api)
+        restore = limiter.restore_original_limits
+
+        def restoring():
+            calls.append((threading.current_thread().name, "restore", limiter._original_info[0]["num_threads"]))
+            restore()
+        limiter.restore_original_limits = restoring
+        return limiter
+    monkeypatch.setattr(threadpoolctl, "threadpool_limits", recording)
+
+    a_in, b_in, a_out = threading.Event(), threading.Event(), threading.Event()
+    seen, errors = {}, []
+
+    def b():
+        try:
+            a_in.wait(10)
+            with small_solves():
+                seen["B inside"] = blas_counts()
+                b_in.set()
+                a_out.wait(10)
+                seen["B inside, A gone"] = blas_counts()
+        except BaseException as e:  # shown by the test
+            errors.append(e)
+            b_in.set()
+
+    thread = threading.Thread(target=b, name="B")
+    thread.start()
+    threading.current_thread().name, main_name = "A", threading.current_thread().name
+    try:
+        with small_solves():
+            seen["A inside"] = blas_counts()
+            a_in.set()
+            b_in.wait(10)
+        a_out.set()
+        thread.join(20)
+    finally:
+        threading.current_thread().name = main_name
+    assert not errors and not thread.is_alive()
+    assert seen == {"A inside": [1], "B inside": [1], "B inside, A gone": [1]}
+    assert calls == [("A", 1), ("B", "restore", OUTSIDE)]  # the first limits, the last restores what was before
 
 
 def test_the_cli_option(no_user_setting, monkeypatch, capsys):

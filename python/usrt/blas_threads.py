@@ -13,10 +13,16 @@ Inside :func:`small_solves` the BLAS libraries therefore run on one thread
 the user chose: a count given to it (the CLIs' ``--blas-threads``) is used instead, and so is
 a count chosen further out; a BLAS variable set in the environment (:data:`USER_VARIABLES`)
 is left alone, as the libraries read it. The setting before is restored on the way out.
+
+The BLAS libraries' threads are the process's, not a thread's: blocks open at once in
+several threads share one setting -- the count of the block entered last of those still
+open -- and the setting from before the first of them is restored when the last one ends,
+in whichever order they end.
 """
 
 import argparse
 import os
+import threading
 from contextlib import contextmanager
 from contextvars import ContextVar
 
@@ -27,6 +33,10 @@ USER_VARIABLES = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS",
 
 # the count chosen by an enclosing small_solves(threads) (a CLI's --blas-threads), for the ones inside it
 _chosen = ContextVar("usrt_blas_threads", default=None)
+
+_lock = threading.Lock()
+_open = []        # (count, token) of each block open in any thread, in the order they were entered
+_original = None  # the first open block's limiter: it restores the setting from before it
 
 
 def user_setting(environ=None):
@@ -64,13 +74,28 @@ def small_solves(threads=None):
     import scipy.linalg  # noqa: F401  (SciPy's own BLAS, loaded now so that it is limited with NumPy's)
     from threadpoolctl import threadpool_limits
 
+    global _original
+    entry = (threads or 1, object())
+    with _lock:
+        if not _open:
+            _original = threadpool_limits(limits=entry[0], user_api="blas")
+        elif _open[-1][0] != entry[0]:
+            threadpool_limits(limits=entry[0], user_api="blas")
+        _open.append(entry)
     token = _chosen.set(threads) if threads is not None else None
     try:
-        with threadpool_limits(limits=threads or 1, user_api="blas"):
-            yield
+        yield
     finally:
         if token is not None:
             _chosen.reset(token)
+        with _lock:
+            last = _open[-1] is entry
+            del _open[next(i for i, e in enumerate(_open) if e is entry)]
+            if not _open:
+                _original.restore_original_limits()
+                _original = None
+            elif last and _open[-1][0] != entry[0]:
+                threadpool_limits(limits=_open[-1][0], user_api="blas")
 
 
 def add_argument(parser):
