@@ -97,3 +97,47 @@ def test_replay_of_no_trace_is_refused(tmp_path, capsys):
     (tmp_path / "empty.csv").write_text("timestamp,arbitration_id,extended,remote,error,dlc,data\n")
     code, _ = replay(tmp_path, tmp_path / "empty.csv")
     assert code == 2 and "empty.csv: holds no frame" in capsys.readouterr().err
+
+
+def test_a_trace_on_a_full_disk_fails_the_run_but_writes_the_rest(tmp_path, monkeypatch, capsys):
+    """The disk holding the trace fills after 500 frames. Old: the trace's OSError escaped
+    usrt-run as a traceback and the staged folder, the finished run in it, was thrown
+    away. Now the run is written (solution, can_log.csv, plant.csv, summary.json with the
+    reason), no partial trace is left, one line names the trace, and the exit status is 1."""
+    import errno
+    import os
+
+    from usrt.cli import main
+    from usrt.control import can_trace
+
+    logger = can.Logger
+
+    class FillingDisk(can.Listener):
+        def __init__(self, path):
+            self.writer, self.frames = logger(path), 0
+
+        def on_message_received(self, msg):
+            if self.frames == 500:
+                raise OSError(errno.ENOSPC, "No space left on device")
+            self.frames += 1
+            self.writer.on_message_received(msg)
+
+        def stop(self):
+            self.writer.stop()
+
+    monkeypatch.setattr(can_trace.can, "Logger", FillingDisk)
+    out = tmp_path / "run"
+    code = main(["--trajectory", SWEEP, "--can", "--sim", "--plant", "--can-trace", "trace.log", "--out", str(out),
+                 "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 1
+    written = sorted(os.listdir(out))
+    assert {"solution.csv", "can_log.csv", "plant.csv", "summary.json"} <= set(written)
+    assert not any(name.startswith("trace") for name in written), written
+    summary = json.loads((out / "summary.json").read_text())["can"]
+    reason = "the CAN trace trace.log could not be written ([Errno 28] No space left on device)"
+    assert summary["fault"]["message"].startswith(reason)
+    assert summary["trace"]["frames"] == 500 and summary["trace"]["error"].startswith(reason)
+    assert len(csv_rows(out / "can_log.csv")) == 6 * summary["cycles"] > 0 and len(csv_rows(out / "plant.csv")) > 0
+    lines = [line for line in err.splitlines() if "trace" in line]  # (besides the run's own warnings)
+    assert len(lines) == 1 and lines[0].startswith(f"usrt-run: CAN: {reason}"), err

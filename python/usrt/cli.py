@@ -6,8 +6,8 @@ and write ``can_log.csv`` there too.
 
 Exit status: 0 on success, 2 for malformed input or options (nothing is written), 1 when
 the solver failed on some sample (the files are written, failed rows marked in
-``status``) or the CAN run failed (a drive did not come up, or the controller
-quick-stopped), 128 + the signal's number (130, 143; 129 for SIGHUP, 131 for SIGQUIT)
+``status``) or the CAN run failed (a drive did not come up, the controller
+quick-stopped, or the ``--can-trace`` could not be written: the rest is written), 128 + the signal's number (130, 143; 129 for SIGHUP, 131 for SIGQUIT)
 when SIGINT, SIGTERM, SIGHUP or SIGQUIT stopped a CAN run: every drive was stopped and
 disabled, ``can_log.csv`` and ``summary.json`` are written, one line says so; the same 130/143 when either signal stopped any other run
 (nothing is written: the output folder is as it was); 141 when standard output was
@@ -550,6 +550,9 @@ def _main(args, argv):
             print(line, file=sys.stderr)
         if can_failure is not None:
             print(f"{PROG}: CAN: {can_failure}", file=sys.stderr)
+        trace = (solution.summary.get("can") or {}).get("trace") or {}
+        if "error" in trace and str(can_failure) != trace["error"]:  # behind another failure: said too
+            print(f"{PROG}: CAN: {trace['error']}", file=sys.stderr)
         sys.stdout.flush()  # a closed pipe shows here, not at the interpreter's exit
         return 1 if len(solution.failed) or can_failure is not None else 0
     except BrokenPipeError:

@@ -16,6 +16,7 @@ import signal
 
 import numpy as np
 
+from usrt.control.can_trace import TraceNotWritten
 from usrt.csv_table import run_comments
 from usrt.errors import ControlError, InputError
 
@@ -111,7 +112,8 @@ class SolutionStream:
         """Stream; ``can_log.csv`` (and with a plant ``plant.csv``) into ``folder``;
         ``realtime`` as :meth:`StreamRun.run <usrt.control.streaming.StreamRun.run>` has it
         (default: lockstep with the simulated module, real time without). Returns the
-        summary's ``can`` section and the failure (None if none).
+        summary's ``can`` section and the failure (None if none; a trace that could not be
+        written is the failure of a run that had none other, and in ``section["trace"]["error"]``).
 
         :raises InputError: for lockstep without the simulated module; nothing is sent."""
         from usrt.control.controller import emcy_description
@@ -140,6 +142,11 @@ class SolutionStream:
         except ControlError as e:
             failure = e
             section.update(cycles=c.cycle)
+        except TraceNotWritten as e:  # after the run, the drives secured and can_log.csv written
+            e = TraceNotWritten(self.can_trace, e.failure)  # named as given, not in the staging folder
+            failure = c.fault if c.fault is not None else e
+            section.update(cycles=c.cycle)
+            section["trace"] = {"file": self.can_trace, "frames": stream.tracer.frames, "error": str(e)}
         finally:
             try:
                 if self.plant is not None:

@@ -26,6 +26,14 @@ from usrt.control.cycle_log import partial_path
 TRACE_FORMATS = (".blf", ".asc", ".log", ".csv", ".trc")
 
 
+class TraceNotWritten(OSError):
+    """The trace ``path`` could not be written (``failure``: a full disk): the run went on untraced."""
+
+    def __init__(self, path, failure):
+        super().__init__(f"the CAN trace {path} could not be written ({failure}); the run went on untraced")
+        self.path, self.failure = path, failure
+
+
 class TracingBus:
     """A python-can bus whose frames, both ways, also go to a trace once :meth:`start`
     has opened one; everything else is the wrapped bus's."""
@@ -81,7 +89,7 @@ class TracingBus:
     def stop(self):
         """Close the trace and give it its name (none if it holds no frame).
 
-        :raises OSError: naming the trace, when its recording failed (its partial file removed)."""
+        :raises TraceNotWritten: naming the trace, when its recording failed (its partial file removed)."""
         with self._lock:
             writer, self._writer = self._writer, None
             failure, self.failure = self.failure, None
@@ -89,8 +97,7 @@ class TracingBus:
             partial = partial_path(self.path)
             if os.path.lexists(partial):
                 os.unlink(partial)
-            raise OSError(f"the CAN trace {self.path} could not be written ({failure}); "
-                          f"the run went on untraced") from failure
+            raise TraceNotWritten(self.path, failure) from failure
         if writer is None:
             return
         writer.stop()

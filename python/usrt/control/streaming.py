@@ -106,6 +106,9 @@ class StreamRun:
         :raises BringUpError: when a drive does not come up; :raises Interrupted: on
             a stop signal during the bring-up. A signal during the cycles ends them
             with ``report.fault`` an Interrupted.
+        :raises TraceNotWritten: (an OSError, naming the trace) when the trace could not be
+            written, once the run has ended, the drives secured and the log and plant.csv
+            written.
         """
         c, sim = self.controller, self.sim
         if realtime is None:
@@ -145,11 +148,13 @@ class StreamRun:
                     sim.after_run(report.fault is not None, c.period, settle_s)
                 return report
             finally:
-                c.log.close()
-                if self.tracer is not None:
-                    self.tracer.stop()
-                if plant_path is not None and self.plant is not None:
-                    write_plant_csv(plant_path, self.plant, self.stream_reached(), comments)
+                try:
+                    c.log.close()
+                    if plant_path is not None and self.plant is not None:
+                        write_plant_csv(plant_path, self.plant, self.stream_reached(), comments)
+                finally:
+                    if self.tracer is not None:  # last: a trace that could not be written raises with the rest written
+                        self.tracer.stop()
 
     def finish(self):
         """The controller's end of the cycles (:meth:`Controller.finish`), the simulated
