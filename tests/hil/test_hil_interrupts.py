@@ -230,3 +230,26 @@ def test_the_log_streams_to_disk_as_the_run_goes(make_run, tmp_path):
     assert_left_de_energised(run)  # the normal end
     assert run.controller.log.cycles == []  # nothing held in memory
     assert len(csv_rows(path)) == 6 * report.cycles and not os.path.exists(partial_path(path))
+
+
+def test_a_signal_the_process_ignores_stays_ignored(make_run):
+    """``nohup usrt-run --can ...``: SIGHUP is ignored (SIG_IGN) when the run starts. Old:
+    StopOnSignals put its handler in, and the hang-up the user had asked to be ignored
+    quick-stopped the run. Now SIGHUP stays ignored (the run streams to its end), while
+    SIGTERM still stops it."""
+    if not hasattr(signal, "SIGHUP"):
+        pytest.skip("no SIGHUP on this platform")
+    before = signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    try:
+        run = make_run()
+        hook = when(Phase.STREAM, lambda c: os.kill(os.getpid(), signal.SIGHUP), 10)
+        with StopOnSignals(run.controller, redeliver=False) as held:
+            assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+            assert signal.getsignal(signal.SIGTERM) == held._handle
+            report = run.run(on_cycle=hook)
+        assert hook.at and held.received == [] and report.fault is None
+        assert run.controller.phase is Phase.DONE
+        assert_left_de_energised(run)
+        assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGHUP, before)

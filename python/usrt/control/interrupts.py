@@ -11,8 +11,9 @@ each signal received is handed to them in turn: Ctrl-C then raises KeyboardInter
 the others' default ends the process. Nested blocks pass the signals outwards one layer at
 a time, so each layer finishes (the quick stop, the log, the summary) before the signal
 takes its usual effect; ``redeliver=False`` keeps them for the caller to act on
-(``received``). Outside the main thread, where Python cannot set handlers, the block
-does nothing.
+(``received``). A signal the process ignores (``SIG_IGN``: ``nohup`` sets it for SIGHUP)
+is left ignored: whoever started the process chose that it should not stop it. Outside
+the main thread, where Python cannot set handlers, the block does nothing.
 """
 
 import signal
@@ -36,7 +37,8 @@ class StopOnSignals:
         if threading.current_thread() is threading.main_thread():
             for s in self.signals:
                 previous = signal.getsignal(s)
-                if previous is not None:  # None: a handler set outside Python, which cannot be put back
+                # None: a handler set outside Python, which cannot be put back
+                if previous is not None and previous != signal.SIG_IGN:
                     self._previous[s] = previous
                     signal.signal(s, self._handle)
         return self
