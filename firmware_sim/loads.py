@@ -48,6 +48,9 @@ class TorqueProfile(usrt._core.TorqueProfile):
     def __call__(self, theta, omega, t):
         return self.at(t)
 
+    def __reduce__(self):  # pickle, copy and deepcopy: the samples and the offset (the engine's has none)
+        return type(self), (self.t, self.torque, self.t_offset)
+
 
 def tension_profile(t, tension, spool_radius, gear_ratio, direction=1, t_offset=0.0):
     """A cable tension (N) over time, as the torque it puts on the motor shaft."""

@@ -154,3 +154,26 @@ def test_the_reported_position_and_torque_round_as_python_does():
     m.tau = math.nan
     with pytest.raises(ValueError, match="NaN"):
         m.torque_per_mille()
+
+
+def test_firmware_sims_profile_copies_and_pickles_to_the_same_torques():
+    """firmware_sim.loads.TorqueProfile, now the engine's class underneath: copy, deepcopy and
+    a pickle round trip give a profile of its own with the same samples, offset and torques
+    (old: TypeError, the engine's class could not be pickled), evaluated after the original
+    was read near its end (the index it keeps is not part of the value)."""
+    import copy
+    import pickle
+
+    from firmware_sim.loads import TorqueProfile as SimProfile
+
+    t = np.linspace(0.0, 1.0, 21)
+    profile = SimProfile(t, np.sin(3 * t), t_offset=0.25)
+    profile.at(1.1)
+    probes = np.linspace(-0.1, 1.4, 61)
+    for twin in (copy.copy(profile), copy.deepcopy(profile), pickle.loads(pickle.dumps(profile))):
+        assert type(twin) is SimProfile and twin is not profile
+        assert twin.t == profile.t and twin.torque == profile.torque and twin.t_offset == 0.25
+        assert [twin(0.0, 0.0, x) for x in probes] == [profile(0.0, 0.0, x) for x in probes]
+        assert np.allclose([twin.at(x) for x in probes], np.interp(probes - 0.25, t, np.sin(3 * t)), rtol=0, atol=1e-15)
+        twin.t_offset = 0.5  # its own
+        assert profile.t_offset == 0.25
