@@ -54,6 +54,19 @@ def test_the_median_is_the_upper_one_of_what_is_held():
     assert w.median() == pytest.approx(2.0 * P)
     w.take(4.0 * P, P, False)
     assert w.median() == pytest.approx(3.0 * P)
-    for x in (5.0, 6.0, 7.0, 8.0, 9.0):  # the ring: 1.0 and 2.0 ... the oldest leave
+    for x in (5.0, 6.0, 7.0, 8.0, 9.0):  # the ninth: 3.0, the oldest, leaves
         w.take(x * P, P, False)
-    assert len(w) == 8 and w.median() == pytest.approx(6.0 * P)  # 2..9 held: sorted[4] = 6
+    assert len(w) == 8 and w.median() == pytest.approx(6.0 * P)  # 1, 2, 4..9 held: sorted[4] = 6
+
+
+def test_the_oldest_leaves_a_full_window():
+    """Which one a ninth interval pushes out, told by the medians that follow: the oldest
+    gives 5, 9, 1; the smallest would give 5, 9, 9, the largest 5, 5, 1, the newest 5, 9, 5."""
+    w = SyncWindow()
+    for x in (5.0, 9.0, 9.0, 9.0, 1.0, 1.0, 1.0, 1.0):
+        w.take(x * P, P, False)
+    assert w.full and w.median() == pytest.approx(5.0 * P)  # sorted 1 1 1 1 5 9 9 9
+    w.take(9.0 * P, P, False)  # 5 leaves: 9 9 9 1 1 1 1 9
+    assert len(w) == 8 and w.median() == pytest.approx(9.0 * P)
+    w.take(1.0 * P, P, False)  # a 9 leaves: 9 9 1 1 1 1 9 1
+    assert len(w) == 8 and w.median() == pytest.approx(1.0 * P)
