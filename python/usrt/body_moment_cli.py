@@ -128,7 +128,7 @@ def _main(args, argv):
                 # the slack margins and the stretch add to the plan's cables: the streamed commands' own limits
                 try:
                     tracking = elastic_setpoints(tail, module, plan, args.cable_stiffness, args.cable_damping)
-                except SetpointLimitError as e:  # not a limit: a command that is not finite
+                except SetpointLimitError as e:  # the setpoints' own checks: a command not finite, or past a limit
                     reasons.append(f"no setpoints written: {e}")
                 else:
                     summary["plan"]["limits_reached"] += [vars(b) for b in tracking.binding]

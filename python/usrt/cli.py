@@ -7,11 +7,13 @@ and write ``can_log.csv`` there too.
 Exit status: 0 on success, 2 for malformed input or options (nothing is written), 1 when
 the solver failed on some sample (the files are written, failed rows marked in
 ``status``) or the CAN run failed (a drive did not come up, the controller
-quick-stopped, or the ``--can-trace`` could not be written: the rest is written), 128 + the signal's number (130, 143; 129 for SIGHUP, 131 for SIGQUIT)
-when SIGINT, SIGTERM, SIGHUP or SIGQUIT stopped a CAN run: every drive was stopped and
-disabled, ``can_log.csv`` and ``summary.json`` are written, one line says so; the same 130/143 when either signal stopped any other run
-(nothing is written: the output folder is as it was); 141 when standard output was
-closed (``| head``).
+quick-stopped, or the ``--can-trace`` could not be written: the rest is written), 128 + the
+signal's number when a signal stopped a CAN run -- SIGINT 130, SIGTERM 143, SIGHUP 129,
+SIGQUIT 131 (one the process ignores, as ``nohup`` has SIGHUP, stays ignored): every drive
+was stopped and disabled, ``can_log.csv`` and ``summary.json`` are written, one line says
+so; 130 or 143 when SIGINT or SIGTERM stopped any other run (nothing is written: the output
+folder is as it was; SIGHUP and SIGQUIT keep their default there, ending the process at
+once); 141 when standard output was closed (``| head``).
 """
 
 import argparse

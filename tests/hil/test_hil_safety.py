@@ -213,8 +213,15 @@ def test_lockstep_without_the_simulated_module_is_refused():
     module = patient_module()
     run = StreamRun(module, smooth_move(module), {"interface": "virtual", "channel": channel})
     try:
-        with pytest.raises(InputError, match="realtime=False: a lockstep run is paced by the simulated module"):
+        with pytest.raises(InputError, match="realtime=False: a lockstep run is paced by the simulated module") as e:
             run.run(realtime=False)
+        assert str(e.value).endswith("; nothing was sent")
+        # after a bring-up of the caller's (its flag here: no drive answers on this channel), frames
+        # were sent; the refusal says which were not (old: "nothing was sent" all the same)
+        run.brought_up = True
+        with pytest.raises(InputError) as e:
+            run.run(realtime=False)
+        assert str(e.value).endswith("; nothing was sent since the bring-up: the drives are as bring_up() left them")
     finally:
         run.close()
     try:

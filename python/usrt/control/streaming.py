@@ -102,7 +102,7 @@ class StreamRun:
 
         :raises InputError: for lockstep without the simulated module in this process
             (nothing else paces the cycles: the SYNCs would come as fast as the loop runs);
-            nothing is sent.
+            nothing is sent (by this call: after :meth:`bring_up` the drives are as it left them).
         :raises BringUpError: when a drive does not come up; :raises Interrupted: on
             a stop signal during the bring-up. A signal during the cycles ends them
             with ``report.fault`` an Interrupted.
@@ -116,7 +116,9 @@ class StreamRun:
         if not realtime and sim is None:
             raise InputError("realtime=False: a lockstep run is paced by the simulated module in this process (sim), "
                              "and this run has none: on drives of their own the SYNCs would come as fast as the loop "
-                             "runs; run it in real time (realtime=True); nothing was sent")
+                             "runs; run it in real time (realtime=True); " +
+                             ("nothing was sent" if not self.brought_up else
+                              "nothing was sent since the bring-up: the drives are as bring_up() left them"))
         hooks = [h for h in (sim.on_cycle if sim is not None else None, on_cycle) if h is not None]
 
         def after_cycle(controller):
