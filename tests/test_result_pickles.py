@@ -100,6 +100,30 @@ def test_another_layouts_number_or_none_is_refused_by_name(name):
         unpickled(obj, ("1",) + state[1:])
 
 
+@pytest.mark.parametrize("name", MAKERS)
+def test_a_later_layout_with_an_unnumbered_states_entries_is_read_by_its_number(name):
+    """A later build's layout 2 that happens to have as many entries as a state written
+    before layouts were numbered (here: this build's fields' count). Old: the entries were
+    matched first, and the state read by position as the unnumbered one."""
+    obj = MAKERS[name]()
+    state = obj.__getstate__()
+    later = (2,) + state[2:]
+    assert len(later) == len(state) - 1  # an unnumbered state of this build's fields has as many
+    with pytest.raises(ValueError, match=rf"^{name}: the unpickled state is in layout 2, written by another build; "):
+        unpickled(obj, later)
+
+
+@pytest.mark.parametrize("name", ["TaskResult", "TaskTrajectory"])
+def test_an_unnumbered_task_state_of_the_kind_1_is_not_taken_for_layout_1(name):
+    """Their first field, the kind, is an int: 1 (directions) is layout 1's number too; the
+    entries tell them apart."""
+    obj = MAKERS[name]()
+    state = obj.__getstate__()
+    assert state[1] == 0  # a tip task
+    directions = unpickled(obj, (1,) + state[2:])
+    assert same(directions.__getstate__(), (1, 1) + state[2:])  # layout 1, the kind 1, the rest as it was
+
+
 @pytest.mark.parametrize("make", [simulation, moving_base_simulation, partial_simulation])
 def test_simulation_results_round_trip_every_field(make):
     r = make()

@@ -3,7 +3,11 @@
 // (0.1.0 through every layout), so without the number a state of another layout would be
 // read by position, wrongly. Each class's layout is here, once: the number it writes and
 // reads, its fields' count, and the states its builds wrote before states were numbered
-// (known by their entries, matched first; a numbered layout never has one's entries).
+// (known by their entries; a numbered layout never has one's entries). A state whose first
+// entry is an exact int (not a bool) is numbered, unless that int can be an unnumbered
+// state's first field: only TaskResult's and TaskTrajectory's, a TaskKind (0 or 1), whose
+// entries then tell them from layout 1 (19 and 13 against 20 and 14), and which no later
+// layout's number (2 on) can be.
 #pragma once
 
 #include <pybind11/pybind11.h>
@@ -22,6 +26,7 @@ namespace py = pybind11;
 struct Unnumbered {
   std::size_t entries;
   const char* lacks;
+  long first_ints = 0;  // its first field an int in [0, first_ints) (0: never an int)
 };
 
 struct Layout {
@@ -70,11 +75,12 @@ inline constexpr Unnumbered kStaticTrajectoryUnnumbered[] = {
 inline constexpr Layout kStaticTrajectory{"StaticTrajectory", 1, 10, "solve the trajectory again",
                                           kStaticTrajectoryUnnumbered, std::size(kStaticTrajectoryUnnumbered)};
 
-inline constexpr Unnumbered kTaskResultUnnumbered[] = {{19, nullptr}};
+inline constexpr long kTaskKinds = 2;  // TaskKind: tip, directions (the Task states' first field)
+inline constexpr Unnumbered kTaskResultUnnumbered[] = {{19, nullptr, kTaskKinds}};
 inline constexpr Layout kTaskResult{"TaskResult", 1, 19, "solve the task again", kTaskResultUnnumbered,
                                     std::size(kTaskResultUnnumbered)};
 
-inline constexpr Unnumbered kTaskTrajectoryUnnumbered[] = {{13, nullptr}};
+inline constexpr Unnumbered kTaskTrajectoryUnnumbered[] = {{13, nullptr, kTaskKinds}};
 inline constexpr Layout kTaskTrajectory{"TaskTrajectory", 1, 13, "solve the trajectory again",
                                         kTaskTrajectoryUnnumbered, std::size(kTaskTrajectoryUnnumbered)};
 
@@ -114,24 +120,31 @@ inline py::tuple fields(const py::tuple& state, const Layout& layout) {
   const std::string type = layout.type, n = std::to_string(state.size());
   const std::string reads = "this build reads layout " + std::to_string(layout.number) + " (" +
                             std::to_string(layout.fields + 1) + " entries)";
+  const bool numbered = state.size() > 0 && PyLong_CheckExact(state[0].ptr());
+  const bool ours = numbered && py::int_(layout.number).equal(state[0]);
+  if (ours && state.size() == layout.fields + 1)
+    return state[py::slice(1, static_cast<py::ssize_t>(state.size()), 1)].cast<py::tuple>();
+  long first = -1;  // the first entry as an int, when it is one that fits a long
+  if (numbered) {
+    first = PyLong_AsLong(state[0].ptr());
+    if (first == -1 && PyErr_Occurred()) PyErr_Clear();
+  }
   for (std::size_t i = 0; i < layout.n_unnumbered; ++i) {
     const Unnumbered& u = layout.unnumbered[i];
-    if (u.entries != state.size()) continue;
+    if (u.entries != state.size() || (numbered && !(0 <= first && first < u.first_ints))) continue;
     if (u.lacks == nullptr) return state;
     throw py::value_error(type + ": the unpickled state has " + n + " entries and no layout number: written by a " +
                           "build before " + u.lacks + "; " + layout.redo);
   }
-  if (state.size() == 0 || !PyLong_CheckExact(state[0].ptr()))
+  if (!numbered)
     throw py::value_error(type + ": the unpickled state has " + n + " entries and no layout number, a layout no " +
                           "build wrote; " + reads);
-  if (!py::int_(layout.number).equal(state[0]))
+  if (!ours)
     throw py::value_error(type + ": the unpickled state is in layout " + py::str(state[0]).cast<std::string>() +
                           ", written by another build; " + reads + "; " + layout.redo +
                           " (or unpickle it where it was written)");
-  if (state.size() != layout.fields + 1)
-    throw py::value_error(type + ": the unpickled state is in layout " + std::to_string(layout.number) + " but has " +
-                          n + " entries, not " + std::to_string(layout.fields + 1) + " (damaged)");
-  return state[py::slice(1, static_cast<py::ssize_t>(state.size()), 1)].cast<py::tuple>();
+  throw py::value_error(type + ": the unpickled state is in layout " + std::to_string(layout.number) + " but has " + n +
+                        " entries, not " + std::to_string(layout.fields + 1) + " (damaged)");
 }
 
 }  // namespace usrt::pickle_layout
