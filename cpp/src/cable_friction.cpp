@@ -58,6 +58,17 @@ class AngleSum {
   int turns_ = 0;
 };
 
+// |a x c| and a . c, in scalars: Eigen's packets would load the cross product's components,
+// just stored one by one, two at a time (a store-forwarding stall, costlier than the
+// arithmetic); the same operations in the same order, so the same values
+struct CrossAndDot {
+  double cross_norm, dot;
+};
+CrossAndDot cross_and_dot(const Vector3& a, const Vector3& c) {
+  const double x = a.y() * c.z() - a.z() * c.y(), y = a.z() * c.x() - a.x() * c.z(), z = a.x() * c.y() - a.y() * c.x();
+  return {std::sqrt(x * x + y * y + z * z), a.x() * c.x() + a.y() * c.y() + a.z() * c.z()};
+}
+
 // The angle between chords a and c, and the vectors whose dot products with da and dc give
 // -d psi: psi = atan2(|a^ x c^|, a^ . c^), d psi = -(na . da + nc . dc).
 struct Wrap {
@@ -67,7 +78,8 @@ struct Wrap {
 Wrap wrap_between(const Vector3& a, const Vector3& c) {
   // with S = |a x c| = |a||c| sin psi and D = a . c: na = (c - (D / |a|^2) a) / S,
   // nc = (a - (D / |c|^2) c) / S
-  const double S = a.cross(c).norm(), D = a.dot(c);
+  const CrossAndDot sd = cross_and_dot(a, c);
+  const double S = sd.cross_norm, D = sd.dot;
   Wrap w;
   w.psi = angle_from(S, D);
   const double la2 = a.squaredNorm(), lc2 = c.squaredNorm();
@@ -128,8 +140,9 @@ void wrap_angles(const TailModel& model, TailData& data, int lowest, const std::
       if (i >= top[j]) continue;
       const Vector3 b = g.hole_lower[j] - above.hole_rotated[j];  // frame i
       const Vector3 c = rotated(t, b);                            // frame i-1
-      S[j] = below[j].cross(c).norm();                            // scale-free
-      D[j] = below[j].dot(c);
+      const CrossAndDot sd = cross_and_dot(below[j], c);          // scale-free
+      S[j] = sd.cross_norm;
+      D[j] = sd.dot;
       below[j] = b;
     }
     for (int j = 0; j < kCablesPerSegment; ++j)
