@@ -300,14 +300,17 @@ void forward_motor_gains(const TailModel& model, TailData& data) {
   f.motor = true;
 }
 
-void motor_tensions_at(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
-                       const Eigen::Ref<const VectorX>& qd, const Eigen::Ref<const MatrixX>& T, Eigen::Ref<MatrixX> out) {
-  joint_trig(model, data, q);
+void motor_tensions_from_trig(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
+                              const Eigen::Ref<const MatrixX>& T, Eigen::Ref<MatrixX> out, MatrixX* delta) {
+  require(data, stage::angles, "motor_tensions_from_trig");
   const Parameters& p = model.params;
   out = T;  // a slack cable's motor holds its T, 0
+  if (delta != nullptr) delta->setZero();
   // from the motor up, for the cables that pull: the chords (unit) through each hole, their
   // rates and the wrap angles' sum, each motor's gain exp(s mu Psi_0) at its cable's tie-off;
-  // the three holes side by side, their arithmetic overlapping
+  // the three holes side by side, their arithmetic overlapping. The chords are
+  // cable_displacements_from_trig's (chord_lengths'): with delta, every cable's lengths summed
+  // from them as it sums them.
   std::array<int, 3> top{};
   for (int k = 0; k < model.n_segments; ++k)
     for (int j = 0; j < kCablesPerSegment; ++j)
@@ -316,28 +319,42 @@ void motor_tensions_at(const TailModel& model, TailData& data, const Eigen::Ref<
   std::array<Vector3, 3> below;  // the chord below disk i-1, frame i-2: at disk 0 the lead to the motor
   below.fill(-Vector3::UnitZ());
   std::array<double, 3> rate{};
-  const int reach = std::max({top[0], top[1], top[2]});
+  const int reach = delta != nullptr ? model.n : std::max({top[0], top[1], top[2]});
   for (int i = 1, k = 0; i <= reach; ++i) {
     const JointTrig& t = data.trig[i];
     const SubsegmentGeometry& g = model.sub[i];
-    const Vector3 yaw(t.cp, 0.0, -t.sp);
+    const Eigen::Matrix3d Q = joint_rotation(t);
+    const Vector3 yaw = Q.col(0);
     const double phi_rate = qd[model.phi(i)], theta_rate = qd[model.theta(i)];
+    std::array<double, 3> ell;
     for (int j = 0; j < kCablesPerSegment; ++j) {
+      const Vector3 hp = Q * g.hole_upper[j];  // disk i's hole, frame i-1
+      const Vector3 u = g.hole_lower[j] - hp;  // chord i, frame i-1
+      ell[j] = u.norm();
       if (i > top[j]) continue;
-      const Vector3 hp = rotated(t, g.hole_upper[j]);  // disk i's hole, frame i-1
-      const Vector3 u = g.hole_lower[j] - hp;           // chord i, frame i-1
-      const double inverse_length = 1.0 / u.norm();
+      const double inverse_length = 1.0 / ell[j];
       const Vector2 dell = chord_gradient<double>(hp, u, yaw);
       rate[j] += (dell[0] * phi_rate + dell[1] * theta_rate) * inverse_length;
       const Vector3 chord = u * inverse_length, c = i == 1 ? chord : rotated(data.trig[i - 1], chord);
-      wrap[j].add(below[j].dot(c), below[j].cross(c).norm());
+      const CrossAndDot sd = cross_and_dot(below[j], c);
+      wrap[j].add(sd.dot, sd.cross_norm);
       below[j] = chord;
     }
+    if (delta != nullptr)
+      for (int s = 0; s < model.n_segments; ++s)
+        if (model.seg_end[s] >= i)
+          for (int j = 0; j < kCablesPerSegment; ++j) (*delta)(j, s) += ell[j] - p.l_h2h0;
     for (; k < model.n_segments && model.seg_end[k] == i; ++k)
       for (int j = 0; j < kCablesPerSegment; ++j)
         if (T(j, k) != 0.0)
           out(j, k) = T(j, k) * std::exp(-std::tanh(rate[j] / p.v_eps) * p.mu_cable * wrap[j].angle());
   }
+}
+
+void motor_tensions_at(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
+                       const Eigen::Ref<const VectorX>& qd, const Eigen::Ref<const MatrixX>& T, Eigen::Ref<MatrixX> out) {
+  joint_trig(model, data, q);
+  motor_tensions_from_trig(model, data, qd, T, out);
 }
 
 void add_friction_cable_forces(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,

@@ -67,6 +67,7 @@ Simulator::Simulator(const TailModel& model, SimulationOptions options)
       root_data_(model),
       output_data_(model),
       root_delta_(kCablesPerSegment, model.n_segments),
+      output_motor_(kCablesPerSegment, model.n_segments),
       released_rate_(kCablesPerSegment, model.n_segments),
       released_accel_(kCablesPerSegment, model.n_segments) {
   options_.validate();
@@ -495,15 +496,8 @@ void Simulator::record(SimulationResult& res, int i, double t, const Eigen::Ref<
   res.v.row(i) = v.transpose();
   res.vdot.row(i) = vdot.transpose();
   res.T.row(i) = state.segment(2 * nq, nc).transpose();
-  if (has_cable_friction(model_)) {
-    const Eigen::Map<const MatrixX> T(state.data() + 2 * nq, kCablesPerSegment, model_.n_segments);
-    MatrixX motor(kCablesPerSegment, model_.n_segments);
-    motor_tensions_at(model_, root_data_, q, v, T, motor);
-    res.motor_T.row(i) = Eigen::Map<const VectorX>(motor.data(), nc).transpose();
-  } else {
-    res.motor_T.row(i) = res.T.row(i);
-  }
-  // one kinematic pass for the displacements and the Newton-Euler pass of the body wrench
+  // one kinematic pass for the displacements, the motor tensions and the Newton-Euler pass
+  // of the body wrench; with friction one pass over the chords for the first two
   TailData& d = output_data_;
   BodyState body;
   d.base = level_base(model_);
@@ -519,7 +513,14 @@ void Simulator::record(SimulationResult& res, int i, double t, const Eigen::Ref<
     body.angular_velocity = pose.angular_velocity;
   }
   forward_kinematics(model_, d, q);
-  cable_displacements_from_trig(model_, d, root_delta_);
+  if (has_cable_friction(model_)) {
+    const Eigen::Map<const MatrixX> T(state.data() + 2 * nq, kCablesPerSegment, model_.n_segments);
+    motor_tensions_from_trig(model_, d, v, T, output_motor_, &root_delta_);
+    res.motor_T.row(i) = Eigen::Map<const VectorX>(output_motor_.data(), nc).transpose();
+  } else {
+    cable_displacements_from_trig(model_, d, root_delta_);
+    res.motor_T.row(i) = res.T.row(i);
+  }
   res.delta.row(i) = Eigen::Map<const VectorX>(root_delta_.data(), nc).transpose();
   forward_velocity(model_, d, v);
   forward_acceleration(model_, d, vdot);

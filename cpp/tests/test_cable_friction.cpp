@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "fixture.hpp"
+#include "usrt/body_wrench.hpp"
 #include "usrt/cable_friction.hpp"
 #include "usrt/simulator.hpp"
 #include "usrt/statics.hpp"
@@ -106,7 +107,7 @@ std::vector<MatrixX> rate_patterns() {
 
 TEST(CableFriction, OutputsMotorTensionsFromTheChordsAlone) {
   const TailModel m{with_friction(0.15)};
-  TailData d(m), light(m);
+  TailData d(m), light(m), outputs(m);
   std::mt19937 rng(9);
   // bends up to 1.2 rad a joint: the wrap angles of a cable sum past pi (about 4.9 rad at 0.8)
   // and past 2 pi (about 7.2 rad)
@@ -129,6 +130,69 @@ TEST(CableFriction, OutputsMotorTensionsFromTheChordsAlone) {
       for (int c = 0; c < 6; ++c)
         if (mask >> c & 1) EXPECT_EQ(fast(c % 3, c / 3), 0.0);
       if (mask == 0) EXPECT_GT((full - T).cwiseAbs().maxCoeff(), 1e-3);
+      // the outputs' one pass: the same motor tensions and, from its chords, the displacements
+      // of cable_displacements_from_trig exactly; the data at another shape and the outputs
+      // NaN before it, so that whatever it does not refresh shows
+      MatrixX shared = MatrixX::Constant(3, 2, std::nan("")), delta = shared, lengths(3, 2);
+      forward_kinematics(m, outputs, -q);
+      motor_tensions_from_trig(m, outputs, -qd, tensions_slack(0), shared, &delta);
+      shared.setConstant(std::nan(""));
+      delta.setConstant(std::nan(""));
+      forward_kinematics(m, outputs, q);
+      motor_tensions_from_trig(m, outputs, qd, T, shared, &delta);
+      cable_displacements_from_trig(m, outputs, lengths);
+      EXPECT_TRUE(near(shared, full, 1e-14)) << "slack cables " << mask;
+      EXPECT_EQ(delta, lengths) << "slack cables " << mask;
+    }
+  }
+}
+
+// A run's outputs, each sample against the stages run afresh at its (q, v, v', T): the
+// displacements, the motor tensions (the whole friction stage) and the body wrench; one
+// sample's pass must not lean on what an earlier one left. With and without friction, on a
+// bend and return whose cables go slack and are taken up again.
+TEST(CableFriction, ARunsOutputsAreThoseOfTheirStates) {
+  const VectorX t = VectorX::LinSpaced(201, 0.0, 1.0);
+  MatrixX q_des = MatrixX::Zero(201, 12);
+  for (int s = 0; s < 201; ++s)
+    q_des.rightCols(6).row(s).setConstant((5.0 + 15.0 * std::pow(std::sin(M_PI * t[s]), 2)) * M_PI / 180.0);
+  const Trajectory trajectory = Trajectory::joint_angles(t, q_des);
+  for (const double mu : {0.0, 0.15}) {
+    const TailModel m{with_friction(mu)};
+    Simulator sim(m);
+    const SimulationResult res = sim.simulate(trajectory, t);
+    ASSERT_EQ(res.outputs, 201);
+    EXPECT_GE(res.events.size(), 2u) << "cables go slack and are taken up";
+    TailData d(m);
+    MatrixX delta(3, 2), rate(3, 2), motor(3, 2);
+    double least_gain = 1.0, largest_gain = 1.0;
+    for (int s = 0; s < res.outputs; ++s) {
+      const VectorX q = res.q.row(s).transpose(), v = res.v.row(s).transpose(), vdot = res.vdot.row(s).transpose();
+      const MatrixX T = Eigen::Map<const MatrixX>(res.T.row(s).eval().data(), 3, 2);
+      forward_position(m, d, q);
+      forward_velocity(m, d, v);
+      forward_acceleration(m, d, vdot);
+      cable_displacements_from_trig(m, d, delta);
+      EXPECT_EQ(res.delta.row(s).transpose(), Eigen::Map<const VectorX>(delta.data(), 6)) << "sample " << s;
+      EXPECT_EQ(res.body_wrench.row(s).transpose(), body_wrench(m, d)) << "sample " << s;
+      const MatrixX motor_T = Eigen::Map<const MatrixX>(res.motor_T.row(s).eval().data(), 3, 2);
+      if (mu == 0.0) {
+        EXPECT_EQ(motor_T, T) << "sample " << s;
+        continue;
+      }
+      cable_rates(m, d, v, rate);
+      forward_cable_friction(m, d, rate);
+      motor_tensions(m, d, T, motor);
+      EXPECT_TRUE(near(motor_T, motor, 1e-13)) << "sample " << s;
+      for (int c = 0; c < 6; ++c)
+        if (T(c % 3, c / 3) > 0.1) {
+          least_gain = std::min(least_gain, motor(c % 3, c / 3) / T(c % 3, c / 3));
+          largest_gain = std::max(largest_gain, motor(c % 3, c / 3) / T(c % 3, c / 3));
+        }
+    }
+    if (mu > 0.0) {  // pulled in and paid out: the motors' tensions above and below the tie-offs'
+      EXPECT_GT(largest_gain, 1.05);
+      EXPECT_LT(least_gain, 0.95);
     }
   }
 }

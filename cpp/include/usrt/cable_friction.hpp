@@ -68,9 +68,15 @@ void friction_cable_jacobian(const TailModel& model, const TailData& data, Eigen
 void motor_tensions(const TailModel& model, const TailData& data, const Eigen::Ref<const MatrixX>& T,
                     Eigen::Ref<MatrixX> out);
 
-// T_mot at (q, qd) straight from the joints' trig values and the chords, for outputs: each
-// motor's gain exp(s mu Psi_0) in one exponential, for the cables that pull (the rest of
-// forward_position is not run, nor [friction]: data holds [angles] after it).
+// T_mot at qd straight from the joints' trig values (joint_trig, or a later stage, at q) and
+// the chords, for outputs: each motor's gain exp(s mu Psi_0) in one exponential, for the
+// cables that pull (neither the rest of forward_position nor [friction] is run). With delta
+// (3 x n_segments), every cable's displacement from the same chords too: those of
+// cable_displacements_from_trig, bit for bit, so that an output sample walks its chords once.
+void motor_tensions_from_trig(const TailModel& model, const TailData& data, const Eigen::Ref<const VectorX>& qd,
+                              const Eigen::Ref<const MatrixX>& T, Eigen::Ref<MatrixX> out, MatrixX* delta = nullptr);
+
+// joint_trig at q, then motor_tensions_from_trig (data holds [angles] after it).
 void motor_tensions_at(const TailModel& model, TailData& data, const Eigen::Ref<const VectorX>& q,
                        const Eigen::Ref<const VectorX>& qd, const Eigen::Ref<const MatrixX>& T, Eigen::Ref<MatrixX> out);
 

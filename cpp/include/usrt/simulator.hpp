@@ -140,6 +140,7 @@ class Simulator : private DaeSystem {
   TailData root_data_;   // delta(q) for the root functions and the outputs
   TailData output_data_;  // the outputs' kinematics and Newton-Euler pass
   MatrixX root_delta_;
+  MatrixX output_motor_;  // an output's motor tensions
   MatrixX released_rate_, released_accel_;  // the cables' rates in switch_taut_sets
   Mount mount_;
   double base_time_ = 0;  // time of the base motion in dae_ (NaN: none yet)
