@@ -73,7 +73,18 @@ int main() {
     qd[a] = 5 * u(rng);
     qdd[a] = 50 * u(rng);
   }
-  MatrixX T = MatrixX::Constant(3, 2, 2.0);
+  // the tensions of a solved state, at its shape: the static solution at the random shape's
+  // displacements, some cables slack (what the friction passes skip)
+  MatrixX delta0(3, 2);
+  forward_position(model, data, q);
+  cable_displacements(model, data, delta0);
+  const StaticResult solved = StaticSolver(model).solve(delta0);
+  if (!solved.converged) {
+    std::fprintf(stderr, "bench_engine: the static state did not solve: %s\n", solved.message.c_str());
+    return 1;
+  }
+  q = solved.q;
+  const MatrixX T = solved.T;
   VectorX rows(model.nq);
   MatrixX M(model.nq, model.nq);
 
