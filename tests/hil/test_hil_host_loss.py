@@ -296,3 +296,28 @@ def test_a_drive_without_the_objects_is_run_without(make_run):
     assert report.fault is None and run.controller.phase is Phase.DONE
     assert run.controller.host_loss_monitored == {n: n not in (2, 5) for n in range(1, 7)}
     assert_left_de_energised(run)
+
+
+@pytest.mark.wall_clock
+def test_securing_a_drive_that_does_not_answer_keeps_the_heartbeat_going(make_run):
+    """A securing SDO that gets no answer is tried again; the master's heartbeat goes out
+    before each try. Old: a try waited 0.1 s, so one silent drive let every drive's 40 ms
+    consumer lapse (each healthy drive disabled its voltage instead of taking the quick
+    stop sent to it). Now a try waits at most half the consumer time, as many tries as
+    keep the whole wait."""
+    run = make_run()
+    c, sim = streaming(run)  # the module is not polled now: no SDO is answered
+    beats, beat = [], c.heartbeat.beat
+
+    def timed_beat():
+        beats.append(time.monotonic())
+        beat()
+
+    c.heartbeat.beat = timed_beat
+    started = time.monotonic()
+    assert c._sdo(c.drives[2], 0x6041) is None
+    waited = time.monotonic() - started
+    gaps = [b - a for a, b in zip([started] + beats, beats + [started + waited])]
+    assert len(beats) == (c.settings.sdo_retries + 1) * 5  # 0.1 s tries cut into 20 ms ones
+    assert max(gaps) < CONSUMER_S, gaps
+    assert waited >= (c.settings.sdo_retries + 1) * 0.1 - 0.01

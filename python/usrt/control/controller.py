@@ -337,13 +337,19 @@ class Controller:
         queue, a bus-off the controller recovers from: tried again after the time an answer
         is waited for): the value read (or written), None if it failed. Once the cycles
         have sent the master's heartbeat, each try sends it first: the drives' reaction to
-        its loss stays armed while they are secured."""
+        its loss stays armed while they are secured: a try then waits at most half the
+        drives' consumer time (more tries, the same whole wait), or one drive that does not
+        answer would let every drive's consumer lapse."""
         sdo = d.node.sdo
         index = d.index(index)
         var = sdo[index] if sub is None else sdo[index][sub]
-        timeout, sdo.RESPONSE_TIMEOUT = sdo.RESPONSE_TIMEOUT, SECURE_SDO_TIMEOUT
+        wait, tries = SECURE_SDO_TIMEOUT, self.settings.sdo_retries + 1
+        if self.heartbeat.sent:
+            wait = min(wait, 0.5e-3 * self.settings.host_heartbeat_timeout_ms())
+            tries = math.ceil(tries * SECURE_SDO_TIMEOUT / wait - 1e-9)
+        timeout, sdo.RESPONSE_TIMEOUT = sdo.RESPONSE_TIMEOUT, wait
         try:
-            for _ in range(self.settings.sdo_retries + 1):
+            for _ in range(tries):
                 if self.heartbeat.sent:
                     self.heartbeat.beat()
                 try:
@@ -354,7 +360,7 @@ class Controller:
                 except canopen.SdoCommunicationError:
                     continue  # no answer: ask again
                 except can.CanError:
-                    time.sleep(SECURE_SDO_TIMEOUT)  # not sent: again, as for a request not answered
+                    time.sleep(wait)  # not sent: again, as for a request not answered
                 except canopen.SdoAbortedError:
                     return None  # an abort is an answer
             return None
